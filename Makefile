@@ -1,0 +1,35 @@
+# paperfold: the two commands a user needs are `make run` and `make test` (see README.md).
+PYTHON ?= $(shell command -v python3.11 || command -v python3)
+VENV := .venv
+BIN := $(VENV)/bin
+# the furthest pipeline target that exists today; becomes results/trajectories/A4_half.csv with planning
+TARGET ?= all
+JOBS ?= 2
+
+.PHONY: venv run test test-slow bench clean
+
+$(BIN)/python:
+	$(PYTHON) -m venv $(VENV)
+
+$(VENV)/.installed: environment.lock pyproject.toml | $(BIN)/python
+	$(BIN)/pip install --quiet --upgrade "pip>=24"
+	$(BIN)/pip install --quiet -r environment.lock
+	$(BIN)/pip install --quiet --no-deps -e .
+	touch $@
+
+venv: $(VENV)/.installed
+
+run: venv
+	$(BIN)/snakemake -j$(JOBS) $(TARGET)
+
+test: venv
+	$(BIN)/python -m pytest
+
+test-slow: venv
+	$(BIN)/python -m pytest -m slow
+
+bench: venv
+	$(BIN)/python benchmarks/bench_rod.py
+
+clean:
+	rm -rf results .snakemake

@@ -1,0 +1,225 @@
+"""Measuring a paper's ``L_gb`` from a hanging test (paper Sec. VI-A, Fig. 8).
+
+Clamp the sheet horizontally along one edge, let it hang, measure the vertical drop ``l_h`` of the free
+edge and the hanging length ``l``. The drop ratio ``eps = l_h / l`` depends only on ``lbar = l / L_gb``;
+this module computes that curve with the project's DER solver and inverts it: ``L_gb = l / lbar``.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+
+import numpy as np
+from scipy.optimize import brentq
+
+from paperfold.rod.cantilever import solve_hanging_strip
+
+__all__ = [
+    "CALIBRATION_EDGES",
+    "MAX_LBAR",
+    "LgbMeasurement",
+    "MeasurementError",
+    "calibration_curve",
+    "drop_ratio",
+    "lbar_from_drop_ratio",
+    "measure_lgb",
+]
+
+#: edges of the DER strip for the calibration; the tip error vs the exact elastica is below 3e-5 of the
+#: length for lbar <= 6 at this resolution (tests/test_calibration.py)
+CALIBRATION_EDGES = 400
+#: the largest lbar the inversion searches (eps ~ 0.97 there: far beyond any useful measurement)
+MAX_LBAR = 12.0
+#: a drop ratio that determines L_gb to worse than this relative uncertainty is refused
+MAX_RELATIVE_UNCERTAINTY = 0.05
+
+
+def drop_ratio(lbar: float, n_edges: int = CALIBRATION_EDGES) -> float:
+    """Drop ratio ``eps = l_h / l`` [-] of a strip of nondimensional length ``lbar`` [-]."""
+    if not lbar > 0:
+        raise ValueError(f"lbar must be positive, got {lbar!r}")
+    return solve_hanging_strip(float(lbar), n_edges).drop_ratio
+
+
+def calibration_curve(lbar: np.ndarray, n_edges: int = CALIBRATION_EDGES) -> dict[str, np.ndarray]:
+    """The curve ``eps(lbar)`` and the tip position (``x/l``, ``z/l``) on a grid of ``lbar`` values."""
+    lbar = np.asarray(lbar, dtype=float)
+    tips = np.array([solve_hanging_strip(float(lb), n_edges).tip / lb for lb in lbar])
+    return {"lbar": lbar, "eps": -tips[:, 1], "tip_x_over_l": tips[:, 0], "tip_z_over_l": tips[:, 1]}
+
+
+class MeasurementError(ValueError):
+    """A hanging-test measurement that cannot give ``L_gb``."""
+
+
+def lbar_from_drop_ratio(eps: float, n_edges: int = CALIBRATION_EDGES, xtol: float = 1e-12) -> float:
+    """Invert the calibration curve: the ``lbar`` whose drop ratio is ``eps`` (Brent's method on DER)."""
+    if not 0.0 < eps < 1.0:
+        raise MeasurementError(f"drop ratio eps = l_h / l must lie in (0, 1), got {eps!r}")
+    eps_max = drop_ratio(MAX_LBAR, n_edges)
+    if eps >= eps_max:
+        raise MeasurementError(
+            f"drop ratio eps = {eps:.4f} is beyond the calibrated range (eps({MAX_LBAR:g}) = {eps_max:.4f}); "
+            "the strip hangs almost vertically and L_gb is not determined: measure a shorter strip"
+        )
+    # small-deflection theory eps = lbar^3 / 16 over-predicts the drop, so it bounds lbar from below
+    lo = min((16.0 * eps) ** (1.0 / 3.0), MAX_LBAR) * 0.999
+    def f(lb: float) -> float:
+        return drop_ratio(lb, n_edges) - eps
+
+    hi = min(2.0 * lo, MAX_LBAR)
+    while f(hi) < 0.0:
+        lo, hi = hi, min(2.0 * hi, MAX_LBAR)
+    return float(brentq(f, lo, hi, xtol=xtol, rtol=4 * np.finfo(float).eps))
+
+
+@dataclass(frozen=True)
+class LgbMeasurement:
+    """``L_gb`` from one or more hanging tests of the same strip length.
+
+    ``lgb`` is the mean over the drops, ``lgb_std`` their sample standard deviation (0 for one drop) and
+    ``relative_uncertainty`` what the stated drop-reading uncertainty alone does to ``L_gb``.
+    """
+
+    length: float
+    drops: tuple[float, ...]
+    eps: tuple[float, ...]
+    lbar: tuple[float, ...]
+    lgbs: tuple[float, ...]
+    drop_uncertainty: float
+    relative_uncertainty: tuple[float, ...] = field(default=())
+
+    @property
+    def lgb(self) -> float:
+        return float(np.mean(self.lgbs))
+
+    @property
+    def lgb_std(self) -> float:
+        return float(np.std(self.lgbs, ddof=1)) if len(self.lgbs) > 1 else 0.0
+
+    def as_dict(self) -> dict:
+        out = {
+            "lgb": self.lgb,
+            "lbar": self.length / self.lgb,
+            "eps": float(np.mean(self.eps)),
+            "length": self.length,
+            "drop_uncertainty": self.drop_uncertainty,
+            "relative_uncertainty": max(self.relative_uncertainty),
+        }
+        if len(self.drops) > 1:
+            out.update(
+                lgb_std=self.lgb_std,
+                drops=list(self.drops),
+                lgb_each=list(self.lgbs),
+                lbar_each=list(self.lbar),
+                eps_each=list(self.eps),
+            )
+        return out
+
+
+def measure_lgb(
+    length: float, drops, drop_uncertainty: float = 1e-3, n_edges: int = CALIBRATION_EDGES
+) -> LgbMeasurement:
+    """``L_gb`` [m] from the hanging length ``length`` [m] and measured drop(s) ``l_h`` [m].
+
+    ``drop_uncertainty`` [m] is how well a drop is read (1 mm by default); a measurement whose ``L_gb``
+    that uncertainty would move by more than 5 % is refused with advice to use a shorter strip.
+    """
+    drops = tuple(float(d) for d in np.atleast_1d(drops))
+    if not drops:
+        raise MeasurementError("give at least one measured drop")
+    if not length > 0:
+        raise MeasurementError(f"the hanging length must be positive, got {length!r} m")
+    if not drop_uncertainty > 0:
+        raise MeasurementError(f"drop uncertainty must be positive, got {drop_uncertainty!r} m")
+    eps_l, lbar_l, lgb_l, rel_l = [], [], [], []
+    for d in drops:
+        if not d > 0:
+            raise MeasurementError(f"a drop must be positive (the free edge hangs below the clamp), got {d!r} m")
+        if d >= length:
+            raise MeasurementError(
+                f"drop {d!r} m is not smaller than the hanging length {length!r} m: the free edge cannot hang "
+                "lower than the strip is long; check that the drop is the vertical distance clamp -> free edge"
+            )
+        eps = d / length
+        lbar = lbar_from_drop_ratio(eps, n_edges)
+        # sensitivity of lbar to eps (central difference on the forward map)
+        h = 1e-3 * lbar
+        slope = (drop_ratio(lbar + h, n_edges) - drop_ratio(lbar - h, n_edges)) / (2 * h)
+        rel = (drop_uncertainty / length) / slope / lbar
+        if rel > MAX_RELATIVE_UNCERTAINTY:
+            good = 2.0 * length / lbar  # a strip of lbar ~ 2 hangs at eps ~ 0.4, where the curve is steep
+            raise MeasurementError(
+                f"drop ratio eps = {eps:.4f} lies where the calibration curve is flat: a {drop_uncertainty * 1e3:g} mm "
+                f"error in the drop moves L_gb by {100 * rel:.1f} % (limit {100 * MAX_RELATIVE_UNCERTAINTY:g} %). "
+                f"Measure a shorter strip: about {good:.3f} m hanging length suits this paper (eps near 0.4)."
+            )
+        eps_l.append(eps)
+        lbar_l.append(lbar)
+        lgb_l.append(length / lbar)
+        rel_l.append(rel)
+    return LgbMeasurement(
+        length=float(length),
+        drops=drops,
+        eps=tuple(eps_l),
+        lbar=tuple(lbar_l),
+        lgbs=tuple(lgb_l),
+        drop_uncertainty=float(drop_uncertainty),
+        relative_uncertainty=tuple(rel_l),
+    )
+
+
+def write_curve(path, lbar_min: float, lbar_max: float, n_points: int, n_edges: int = CALIBRATION_EDGES,
+                config: dict | None = None) -> None:
+    """Compute the calibration curve and write it as parquet with units and provenance metadata."""
+    import pyarrow as pa
+    import pyarrow.parquet as pq
+    from tqdm import tqdm
+
+    from paperfold.provenance import atomic_path, dumps, provenance_record
+
+    if not (0 < lbar_min < lbar_max) or n_points < 2:
+        raise ValueError(f"need 0 < lbar_min < lbar_max and n_points >= 2, got {lbar_min}, {lbar_max}, {n_points}")
+    grid = np.linspace(lbar_min, lbar_max, n_points)
+    rows = [calibration_curve([lb], n_edges) for lb in tqdm(grid, desc="L_gb calibration curve", unit="strip")]
+    curve = {k: np.concatenate([r[k] for r in rows]) for k in rows[0]}
+    units = {"lbar": "l / L_gb [-]", "eps": "l_h / l [-]", "tip_x_over_l": "[-]", "tip_z_over_l": "[-]"}
+    schema = pa.schema([pa.field(k, pa.float64(), metadata={"unit": u}) for k, u in units.items()])
+    table = pa.table({k: curve[k] for k in units}, schema=schema)
+    meta = provenance_record(config or {"lbar_min": lbar_min, "lbar_max": lbar_max, "n_points": n_points,
+                                        "n_edges": n_edges})
+    table = table.replace_schema_metadata({"paperfold.provenance": dumps(meta)})
+    with atomic_path(path) as tmp:
+        pq.write_table(table, tmp)
+
+
+def plot_curve(curve_path, out_path, papers: dict | None = None) -> None:
+    """Figure of ``eps(lbar)`` with the small-deflection line (paper Fig. 8(b))."""
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+    import pyarrow.parquet as pq
+
+    from paperfold.provenance import atomic_path
+
+    t = pq.read_table(curve_path).to_pydict()
+    lb, eps = np.asarray(t["lbar"]), np.asarray(t["eps"])
+    fig, ax = plt.subplots(figsize=(5.5, 4.0), constrained_layout=True)
+    ax.plot(lb, eps, "k-", lw=2, label="DER hanging strip")
+    small = lb[lb**3 / 16 <= 1.0]
+    ax.plot(small, small**3 / 16, "C1--", label=r"small deflection $\epsilon = \bar l^3/16$")
+    for name, p in (papers or {}).items():
+        x = 0.2 / p.lgb if hasattr(p, "lgb") else None
+        if x is not None and lb.min() <= x <= lb.max():
+            ax.plot([x], [np.interp(x, lb, eps)], "o", label=f"{name}: 0.20 m strip, $L_{{gb}}$ = {p.lgb} m")
+    ax.set_xlabel(r"$\bar l = l / L_{gb}$")
+    ax.set_ylabel(r"$\epsilon = l_h / l$")
+    ax.set_ylim(0, 1.02)
+    ax.set_xlim(0, lb.max())
+    ax.grid(alpha=0.3)
+    ax.legend(loc="lower right", fontsize=8)
+    ax.set_title("Hanging-test calibration of the gravito-bending length")
+    with atomic_path(out_path) as tmp:
+        fig.savefig(tmp, dpi=150, format="png")
+    plt.close(fig)

@@ -1,0 +1,128 @@
+"""The ``paperfold`` command line."""
+
+from __future__ import annotations
+
+import argparse
+import json
+import sys
+
+import paperfold
+
+__all__ = ["main"]
+
+
+class CliError(Exception):
+    """An error the user can act on: printed without a traceback, exit status 2."""
+
+
+def _positive(text: str) -> float:
+    try:
+        v = float(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"not a number: {text!r}") from None
+    if not v > 0:
+        raise argparse.ArgumentTypeError(f"must be positive, got {text}")
+    return v
+
+
+def _cmd_hang(args: argparse.Namespace) -> dict:
+    from paperfold.rod import SolveError
+    from paperfold.rod.cantilever import solve_hanging_strip
+
+    try:
+        hs = solve_hanging_strip(args.lbar, args.n_edges, max_total_iter=args.max_iter)
+    except SolveError as e:
+        raise CliError(f"the hanging-strip solve failed: {e}") from None
+    except ValueError as e:
+        raise CliError(str(e)) from None
+    eq = hs.equilibrium
+    return {
+        "lbar": args.lbar,
+        "n_edges": args.n_edges,
+        "eps": hs.drop_ratio,
+        "tip_x_bar": float(hs.tip[0]),
+        "tip_z_bar": float(hs.tip[1]),
+        "converged": eq.converged,
+        "residual_norm": eq.residual_norm,
+        "iterations": eq.iterations,
+    }
+
+
+def _cmd_measure_lgb(args: argparse.Namespace) -> dict:
+    from paperfold.calibration import MeasurementError, measure_lgb
+
+    try:
+        m = measure_lgb(args.length, args.drop, args.drop_uncertainty)
+    except MeasurementError as e:
+        raise CliError(str(e)) from None
+    return m.as_dict()
+
+
+def _print_human(cmd: str, out: dict) -> None:
+    if cmd == "measure-lgb":
+        line = f"L_gb = {out['lgb']:.5f} m   (lbar = l / L_gb = {out['lbar']:.4f}, eps = l_h / l = {out['eps']:.4f})"
+        print(line)
+        if "lgb_std" in out:
+            n = len(out["drops"])
+            print(f"  mean of {n} drops; spread (sample std) {out['lgb_std']:.5f} m "
+                  f"({100 * out['lgb_std'] / out['lgb']:.2f} %)")
+        print(f"  a +/-{1e3 * out['drop_uncertainty']:g} mm drop reading moves L_gb by "
+              f"{100 * out['relative_uncertainty']:.2f} %")
+        return
+    for k, v in out.items():
+        print(f"{k}: {v}")
+
+
+def build_parser() -> argparse.ArgumentParser:
+    p = argparse.ArgumentParser(
+        prog="paperfold",
+        description="Neural force manifolds for single-arm robotic paper folding: "
+        "DER simulation, calibration and planning.",
+    )
+    p.add_argument("--version", action="version", version=f"paperfold {paperfold.__version__}")
+    sub = p.add_subparsers(dest="command", metavar="COMMAND")
+
+    h = sub.add_parser("hang", help="solve the hanging strip (clamped horizontally, own weight) for one lbar")
+    h.add_argument("--lbar", type=_positive, required=True, help="strip length over L_gb [-]")
+    h.add_argument("--n-edges", type=int, default=200, help="DER edges (default 200)")
+    h.add_argument("--max-iter", type=int, default=500,
+                   help="limit on the Newton iterations of all load steps together (default 500)")
+    h.add_argument("--json", action="store_true", help="print one JSON object")
+    h.set_defaults(func=_cmd_hang)
+
+    m = sub.add_parser(
+        "measure-lgb",
+        help="L_gb of a paper from a hanging test",
+        description="Clamp the sheet horizontally along one edge, let the rest hang, measure the vertical "
+        "drop l_h of the free edge below the clamp and the hanging length l. Gives L_gb = l / lbar(l_h / l).",
+    )
+    m.add_argument("--length", type=float, required=True, help="hanging length l [m]")
+    m.add_argument("--drop", type=float, action="append", required=True,
+                   help="measured drop l_h [m]; repeat for several measurements")
+    m.add_argument("--drop-uncertainty", type=float, default=1e-3,
+                   help="how well a drop is read [m] (default 0.001)")
+    m.add_argument("--json", action="store_true", help="print one JSON object (keys lgb, lbar, eps, ...)")
+    m.set_defaults(func=_cmd_measure_lgb)
+    return p
+
+
+def main(argv: list[str] | None = None) -> int:
+    parser = build_parser()
+    args = parser.parse_args(argv)
+    if not getattr(args, "func", None):
+        parser.print_help()
+        return 0
+    try:
+        out = args.func(args)
+    except CliError as e:
+        print(f"paperfold {args.command}: error: {e}", file=sys.stderr)
+        return 2
+    if getattr(args, "json", False):
+        print(json.dumps(out))
+    else:
+        _print_human(args.command, out)
+    return 0
+
+
+if __name__ == "__main__":  # pragma: no cover
+    sys.exit(main())

@@ -1,0 +1,184 @@
+"""The planar rod: parameters, energy assembly and boundary conditions."""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from paperfold.rod.energy import (
+    BandMatrix,
+    BendingEnergy,
+    EnergyTerm,
+    GravityEnergy,
+    StretchingEnergy,
+)
+
+__all__ = ["Constraints", "RodModel", "clamp", "fix", "pin"]
+
+
+@dataclass(frozen=True)
+class RodModel:
+    """A planar discrete elastic rod of ``n_edges`` edges of rest length ``dl``.
+
+    ``node_weights`` are the lumped gravity loads [force] per node (``rho g A`` times the length each node
+    represents). ``extra_terms`` adds further energies (contact, penalties) to the three of the paper.
+    """
+
+    n_edges: int
+    dl: float
+    ks: float
+    kb: float
+    node_weights: np.ndarray
+    extra_terms: tuple[EnergyTerm, ...] = ()
+    terms: tuple[EnergyTerm, ...] = field(init=False, repr=False)
+
+    def __post_init__(self) -> None:
+        if self.n_edges < 2:
+            raise ValueError(f"a rod needs at least 2 edges, got n_edges={self.n_edges}")
+        for name in ("dl", "ks", "kb"):
+            if not getattr(self, name) > 0:
+                raise ValueError(f"{name} must be positive, got {getattr(self, name)!r}")
+        w = np.asarray(self.node_weights, dtype=float)
+        if w.shape != (self.n_edges + 1,):
+            raise ValueError(f"node_weights must have {self.n_edges + 1} entries, got shape {w.shape}")
+        object.__setattr__(self, "node_weights", w)
+        base = (StretchingEnergy(self.ks, self.dl), BendingEnergy(self.kb, self.dl), GravityEnergy(w))
+        object.__setattr__(self, "terms", base + tuple(self.extra_terms))
+
+    @classmethod
+    def uniform(
+        cls, length: float, n_edges: int, ks: float, kb: float, weight_per_length: float, **kw
+    ) -> RodModel:
+        """Rod of total ``length`` with uniform lumped weights (half weight at the two end nodes)."""
+        dl = length / n_edges
+        w = np.full(n_edges + 1, weight_per_length * dl)
+        w[[0, -1]] *= 0.5
+        return cls(n_edges=n_edges, dl=dl, ks=ks, kb=kb, node_weights=w, **kw)
+
+    @property
+    def n_nodes(self) -> int:
+        return self.n_edges + 1
+
+    @property
+    def n_dof(self) -> int:
+        return 2 * self.n_nodes
+
+    @property
+    def bandwidth(self) -> int:
+        """Upper bandwidth of the Hessian in DOFs."""
+        return 2 * max(t.stencil_nodes for t in self.terms) - 1
+
+    @property
+    def total_weight(self) -> float:
+        return float(self.node_weights.sum())
+
+    @property
+    def force_scale(self) -> float:
+        """A force typical of the problem [force]: the rod's weight or its bending force scale."""
+        length = self.n_edges * self.dl
+        return max(self.total_weight, self.kb / length**2)
+
+    def straight(self, start=(0.0, 0.0), direction=(1.0, 0.0)) -> np.ndarray:
+        """Node positions of the undeformed straight rod."""
+        d = np.asarray(direction, dtype=float)
+        d = d / np.linalg.norm(d)
+        s = self.dl * np.arange(self.n_nodes)
+        return np.asarray(start, dtype=float)[None, :] + s[:, None] * d[None, :]
+
+    def energy(self, q: np.ndarray) -> float:
+        """Total potential energy [energy units]."""
+        return sum(t.evaluate(q)[0] for t in self.terms)
+
+    def evaluate(self, q: np.ndarray, band: BandMatrix | None = None) -> tuple[float, np.ndarray]:
+        """Total energy and gradient ``(n_nodes, 2)``; adds the Hessian into ``band`` if given."""
+        if band is not None:
+            band.reset()
+        energy = 0.0
+        grad = np.zeros_like(q)
+        for t in self.terms:
+            e, g = t.evaluate(q, band)
+            energy += e
+            grad += g
+        return energy, grad
+
+    def hessian_dense(self, q: np.ndarray) -> np.ndarray:
+        """Dense Hessian (tests only)."""
+        band = BandMatrix(self.n_dof, self.bandwidth)
+        self.evaluate(q, band)
+        return band.to_dense()
+
+    def max_strain(self, q: np.ndarray) -> float:
+        e = np.diff(q, axis=0)
+        return float(np.max(np.abs(np.hypot(e[:, 0], e[:, 1]) / self.dl - 1.0)))
+
+
+@dataclass(frozen=True)
+class Constraints:
+    """Prescribed node positions: ``positions[k]`` is imposed on node ``nodes[k]``.
+
+    Clamps, pins and fixed nodes are all combinations of prescribed nodes; a moving boundary condition is
+    a sequence of ``Constraints`` with the same ``nodes`` and changing ``positions``.
+    """
+
+    nodes: np.ndarray
+    positions: np.ndarray
+
+    def __post_init__(self) -> None:
+        nodes = np.asarray(self.nodes, dtype=int).reshape(-1)
+        pos = np.asarray(self.positions, dtype=float).reshape(-1, 2)
+        if len(nodes) != len(pos):
+            raise ValueError(f"{len(nodes)} nodes but {len(pos)} positions")
+        if len(np.unique(nodes)) != len(nodes):
+            raise ValueError(f"a node is constrained twice: {nodes.tolist()}")
+        if not np.all(np.isfinite(pos)):
+            raise ValueError(f"prescribed positions must be finite, got {pos.tolist()}")
+        object.__setattr__(self, "nodes", nodes)
+        object.__setattr__(self, "positions", pos)
+
+    def __add__(self, other: Constraints) -> Constraints:
+        return Constraints(
+            np.concatenate([self.nodes, other.nodes]), np.concatenate([self.positions, other.positions])
+        )
+
+    def moved(self, positions: np.ndarray) -> Constraints:
+        return Constraints(self.nodes, positions)
+
+    def apply(self, q: np.ndarray) -> np.ndarray:
+        q = np.array(q, dtype=float, copy=True)
+        q[self.nodes] = self.positions
+        return q
+
+    def check(self, n_nodes: int) -> None:
+        bad = self.nodes[(self.nodes < -n_nodes) | (self.nodes >= n_nodes)]
+        if len(bad):
+            raise ValueError(f"constrained node(s) {bad.tolist()} outside a rod of {n_nodes} nodes")
+
+    def normalised(self, n_nodes: int) -> Constraints:
+        self.check(n_nodes)
+        return Constraints(np.mod(self.nodes, n_nodes), self.positions)
+
+
+def fix(nodes, positions) -> Constraints:
+    """Prescribe the positions of any set of nodes."""
+    return Constraints(nodes, positions)
+
+
+def pin(node: int, position) -> Constraints:
+    """A pinned end: position prescribed, rotation free (no moment)."""
+    return Constraints([node], [position])
+
+
+def clamp(node: int, position, direction, dl: float) -> Constraints:
+    """A clamped end: node at ``position`` and its neighbour at ``position + dl * direction``.
+
+    For ``node = 0`` the neighbour is node 1, for ``node = -1`` (the last node) it is node -2, so
+    ``direction`` points from the clamped end into the rod. In DER the tangent lives on edges, so the
+    clamp acts at the clamped edge's midpoint: to clamp the continuous rod at ``s = s_c`` to second order,
+    put the clamped edge's midpoint there (see :func:`paperfold.rod.cantilever.hanging_strip_model`).
+    """
+    d = np.asarray(direction, dtype=float)
+    d = d / np.linalg.norm(d)
+    p = np.asarray(position, dtype=float)
+    nxt = node + 1 if node >= 0 else node - 1
+    return Constraints([node, nxt], [p, p + dl * d])

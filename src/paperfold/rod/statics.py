@@ -1,0 +1,345 @@
+"""Quasi-static equilibrium of the planar rod: globalised Newton on banded matrices, and load stepping."""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+from scipy.linalg import LinAlgError, cho_solve_banded, cholesky_banded
+
+from paperfold.rod.energy import BandMatrix
+from paperfold.rod.model import Constraints, RodModel
+
+__all__ = ["Equilibrium", "SolveError", "SolverOptions", "solve_equilibrium", "solve_path"]
+
+
+class SolveError(RuntimeError):
+    """An equilibrium solve did not give a usable answer."""
+
+
+@dataclass(frozen=True)
+class SolverOptions:
+    """Settings of the Newton solver.
+
+    ``rtol`` is the convergence threshold on the largest free-DOF force residual relative to the model's
+    force scale. With a stiff stretching term the residual cannot fall below the round-off of the edge
+    forces (about ``eps k_s n_edges``); there a solve also counts as converged when the undamped Newton
+    correction is below ``xtol`` times the rod's length, i.e. the position is known to that accuracy, or
+    when the quadratic-convergence estimate of the next correction (``M |d|^2``, ``M`` measured from the
+    last two full Newton steps) is.
+    ``max_strain`` is the largest axial strain an answer may show before it is declared
+    non-physical (paper is practically inextensible: ``k_s / k_b ~ 1 / h^2``).
+    """
+
+    rtol: float = 1e-10
+    xtol: float = 1e-10
+    max_iter: int = 100
+    max_strain: float = 1e-3
+    armijo: float = 1e-4
+    min_step: float = 1e-10
+
+
+@dataclass(frozen=True)
+class Equilibrium:
+    """Result of one equilibrium solve.
+
+    ``reactions[k]`` is the force [force units] the constraint exerts on the rod at
+    ``constraints.nodes[k]``. ``success`` is true only if Newton converged *and* the answer is physical.
+    """
+
+    q: np.ndarray
+    constraints: Constraints
+    converged: bool
+    physical: bool
+    residual_norm: float
+    iterations: int
+    energy: float
+    reactions: np.ndarray
+    max_strain: float
+    message: str
+
+    @property
+    def success(self) -> bool:
+        return self.converged and self.physical
+
+    def raise_if_failed(self) -> Equilibrium:
+        if not self.success:
+            raise SolveError(self.message)
+        return self
+
+    def reaction_at(self, node: int) -> np.ndarray:
+        n = len(self.q)
+        idx = np.flatnonzero(self.constraints.nodes == node % n)
+        if not len(idx):
+            raise KeyError(f"node {node} is not constrained")
+        return self.reactions[idx[0]]
+
+
+class _System:
+    """Free/fixed DOF bookkeeping for one set of constrained nodes (reused along a path)."""
+
+    def __init__(self, model: RodModel, nodes: np.ndarray):
+        self.model = model
+        self.band = BandMatrix(model.n_dof, model.bandwidth)
+        fixed = np.zeros(model.n_dof, dtype=bool)
+        fixed[2 * nodes] = True
+        fixed[2 * nodes + 1] = True
+        self.free = ~fixed
+        self.fixed_dofs = np.flatnonzero(fixed)
+        u, n = self.band.u, self.band.n
+        j = np.arange(n)[None, :]
+        i = j - (u - np.arange(u + 1))[:, None]
+        valid = i >= 0
+        self.mask = valid & self.free[np.clip(i, 0, n - 1)] & self.free[j]
+
+    def factor(self, shift: float) -> np.ndarray:
+        ab = self.band.ab * self.mask
+        ab[-1, self.fixed_dofs] = 1.0
+        if shift:
+            ab[-1, self.free] += shift
+        return cholesky_banded(ab, lower=False, check_finite=False)
+
+
+def _linear_trial(q: np.ndarray, d: np.ndarray, step: float, c: Constraints) -> np.ndarray:
+    return q + step * d
+
+
+def _polar_trial(q: np.ndarray, d: np.ndarray, step: float, c: Constraints) -> np.ndarray:
+    """Trial point that applies the Newton step to edge lengths and angles instead of node positions.
+
+    To first order it is the same step, so the Armijo test is unchanged; but a rotation of the rod stays
+    a rotation instead of stretching every edge, which is what makes a straight Newton update of a nearly
+    inextensible rod crawl. The closure error at constrained nodes (second order in the step) is spread
+    linearly along the node index so that prescribed positions stay exact.
+    """
+    e = np.diff(q, axis=0)
+    de = np.diff(d, axis=0)
+    r2 = e[:, 0] ** 2 + e[:, 1] ** 2
+    r = np.sqrt(r2)
+    dth = (e[:, 0] * de[:, 1] - e[:, 1] * de[:, 0]) / r2
+    dr = (e[:, 0] * de[:, 0] + e[:, 1] * de[:, 1]) / r
+    th = np.arctan2(e[:, 1], e[:, 0]) + step * dth
+    rn = r + step * dr
+    qn = np.empty_like(q)
+    qn[0] = q[0] + step * d[0]
+    np.cumsum(rn[:, None] * np.stack([np.cos(th), np.sin(th)], axis=1), axis=0, out=qn[1:])
+    qn[1:] += qn[0]
+    nodes = c.nodes
+    if len(nodes):
+        order = np.argsort(nodes)
+        nodes = nodes[order]
+        miss = qn[nodes] - c.positions[order]
+        idx = np.arange(len(q))
+        qn[:, 0] -= np.interp(idx, nodes, miss[:, 0])
+        qn[:, 1] -= np.interp(idx, nodes, miss[:, 1])
+    return qn
+
+
+def _residual(grad: np.ndarray, free: np.ndarray) -> float:
+    g = grad.ravel()[free]
+    return float(np.max(np.abs(g))) if g.size else 0.0
+
+
+def solve_equilibrium(
+    model: RodModel,
+    constraints: Constraints,
+    q0: np.ndarray,
+    options: SolverOptions = SolverOptions(),
+    _system: _System | None = None,
+) -> Equilibrium:
+    """Static equilibrium (a stable one: a local energy minimum) near ``q0`` under ``constraints``.
+
+    Newton's method on the free DOFs with a Levenberg shift where the Hessian is not positive definite and
+    a backtracking (Armijo) line search on the energy. Never raises for a failed solve: the returned
+    :class:`Equilibrium` says ``converged``/``physical`` and why.
+    """
+    constraints = constraints.normalised(model.n_nodes)
+    q0 = np.asarray(q0, dtype=float)
+    if q0.shape != (model.n_nodes, 2):
+        raise ValueError(f"q0 must have shape {(model.n_nodes, 2)}, got {q0.shape}")
+    system = _system or _System(model, constraints.nodes)
+    free = system.free
+    tol = options.rtol * model.force_scale
+    xtol = options.xtol * model.n_edges * model.dl
+    q = constraints.apply(q0)
+    noise = 1e3 * np.finfo(float).eps * model.ks * max(float(np.max(np.abs(q))) / model.dl, model.n_edges)
+    energy, grad = model.evaluate(q, system.band)
+    res = _residual(grad, free)
+    converged = res <= tol
+    it = 0
+    prev_dnorm = 0.0
+    message = ""
+    e_roundoff = 1e3 * np.finfo(float).eps * (abs(energy) + model.force_scale * model.n_edges * model.dl)
+    shift_floor = 1e-12 * float(np.max(np.abs(system.band.ab[-1]))) + 1e-300
+    while not converged and it < options.max_iter:
+        it += 1
+        shift = 0.0
+        for _ in range(60):
+            try:
+                chol = system.factor(shift)
+                break
+            except LinAlgError:
+                shift = max(10.0 * shift, shift_floor * 1e6)
+        else:
+            message = "Hessian could not be regularised"
+            break
+        g = grad.ravel() * free
+        d = -cho_solve_banded((chol, False), g, check_finite=False)
+        dnorm = float(np.max(np.abs(d)))
+        if shift == 0.0 and res <= noise and dnorm <= xtol:
+            q = q + d.reshape(q.shape)
+            energy, grad = model.evaluate(q, system.band)
+            res = _residual(grad, free)
+            converged = True
+            break
+        slope = float(g @ d)
+        d2 = d.reshape(q.shape)
+        accepted = False
+        for trial in (_polar_trial, _linear_trial):
+            step = 1.0
+            while step >= options.min_step:
+                qn = trial(q, d2, step, constraints)
+                with np.errstate(all="ignore"):
+                    en, gn = model.evaluate(qn, system.band if step == 1.0 else None)
+                if np.isfinite(en):
+                    rn = _residual(gn, free)
+                    armijo = en <= energy + options.armijo * step * slope
+                    # near convergence energy differences drown in round-off: accept a pure Newton step
+                    # that reduces the force residual
+                    newton_ok = (
+                        shift == 0.0 and step == 1.0 and rn < 0.5 * res and en <= energy + e_roundoff
+                    )
+                    if armijo or newton_ok:
+                        accepted = True
+                        break
+                step *= 0.5
+            if accepted:
+                break
+        if not accepted:
+            message = f"line search failed at iteration {it} (residual {res:.3e})"
+            break
+        if step != 1.0:
+            en, gn = model.evaluate(qn, system.band)
+            rn = _residual(gn, free)
+        q, energy, grad, res = qn, en, gn, rn
+        converged = res <= tol
+        if shift == 0.0 and step == 1.0:
+            # quadratic convergence: the next correction is about M |d|^2, with M measured from the last
+            # two full Newton steps; stop when that is below xtol (saves the confirming iteration)
+            if prev_dnorm and res <= noise and dnorm * dnorm * (dnorm / prev_dnorm**2) <= xtol:
+                converged = True
+            prev_dnorm = dnorm
+        else:
+            prev_dnorm = 0.0
+    if not converged and not message:
+        message = f"no convergence in {options.max_iter} Newton iterations (residual {res:.3e}, tol {tol:.3e})"
+    strain = model.max_strain(q)
+    physical = bool(np.all(np.isfinite(q))) and strain <= options.max_strain
+    if converged and not physical:
+        message = (
+            f"non-physical equilibrium: axial strain {strain:.3e} exceeds max_strain {options.max_strain:g} "
+            "(the boundary conditions stretch the rod; are the constrained nodes farther apart than the "
+            "rod's length?)"
+        )
+    if converged and physical:
+        message = "converged"
+    reactions = grad[constraints.nodes].copy()
+    return Equilibrium(
+        q=q,
+        constraints=constraints,
+        converged=converged,
+        physical=physical,
+        residual_norm=res,
+        iterations=it,
+        energy=energy,
+        reactions=reactions,
+        max_strain=strain,
+        message=message,
+    )
+
+
+def solve_path(
+    model: RodModel,
+    path: list[Constraints],
+    q0: np.ndarray,
+    options: SolverOptions = SolverOptions(),
+    max_bisections: int = 8,
+    stop_on_failure: bool = True,
+) -> list[Equilibrium]:
+    """Load stepping: solve each constraint state of ``path`` warm-started from the previous answer.
+
+    All states must constrain the same nodes. A step that fails is split in halves (positions interpolated)
+    up to ``max_bisections`` times. With ``stop_on_failure`` the list ends with the first failed
+    :class:`Equilibrium`.
+    """
+    if not path:
+        return []
+    nodes = path[0].normalised(model.n_nodes).nodes
+    for c in path[1:]:
+        if not np.array_equal(c.normalised(model.n_nodes).nodes, nodes):
+            raise ValueError("all states of a path must constrain the same nodes in the same order")
+    system = _System(model, nodes)
+    results: list[Equilibrium] = []
+    q = np.asarray(q0, dtype=float)
+    pos = path[0].positions
+    first = solve_equilibrium(model, path[0], q, options, system)
+    results.append(first)
+    if not first.success and stop_on_failure:
+        return results
+    q, pos = first.q, first.constraints.positions
+    for target in path[1:]:
+        res = _step(model, system, target, q, pos, options, max_bisections)
+        results.append(res)
+        if not res.success:
+            if stop_on_failure:
+                break
+            continue
+        q, pos = res.q, target.positions
+    return results
+
+
+def _predict(system: _System, q: np.ndarray, c: Constraints) -> np.ndarray:
+    """Tangent predictor: the first-order response of the equilibrium ``q`` to the new prescribed positions.
+
+    Solves ``H_ff dq_f = -H_fc dq_c`` with the Hessian at ``q`` (left in ``system.band`` by the solve that
+    produced ``q``). Moving only the constrained nodes would stretch their edges enormously and cost
+    several Newton iterations to undo.
+    """
+    dq = np.zeros_like(q)
+    dq[c.nodes] = c.positions - q[c.nodes]
+    dflat = dq.ravel()
+    if not np.any(dflat):
+        return q.copy()
+    rhs = -_band_matvec(system.band, dflat)
+    rhs[~system.free] = 0.0
+    try:
+        chol = system.factor(0.0)
+    except LinAlgError:
+        return c.apply(q)
+    dfree = cho_solve_banded((chol, False), rhs, check_finite=False)
+    guess = q + dfree.reshape(q.shape)
+    return c.apply(guess)
+
+
+def _band_matvec(band: BandMatrix, v: np.ndarray) -> np.ndarray:
+    """``H v`` for the symmetric banded ``H`` in upper storage."""
+    ab, u = band.ab, band.u
+    out = ab[u] * v
+    for k in range(1, u + 1):
+        diag = ab[u - k, k:]  # H[i, i + k]
+        out[:-k] += diag * v[k:]
+        out[k:] += diag * v[:-k]
+    return out
+
+
+def _step(model, system, target, q, pos, options, depth) -> Equilibrium:
+    res = solve_equilibrium(model, target, _predict(system, q, target), options, system)
+    if res.success or depth == 0:
+        return res
+    # the failed solve overwrote the Hessian: restore it at q for the predictor
+    model.evaluate(q, system.band)
+    mid = target.moved(0.5 * (pos + target.positions))
+    half = _step(model, system, mid, q, pos, options, depth - 1)
+    if not half.success:
+        return half
+    return _step(model, system, target, half.q, mid.positions, options, depth - 1)

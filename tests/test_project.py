@@ -1,0 +1,67 @@
+"""Project-level checks: CLI entry point, config vs package constants, schema, Snakemake DAG."""
+
+import shutil
+import subprocess
+import sys
+from pathlib import Path
+
+import jsonschema
+import pytest
+import yaml
+
+import paperfold
+from paperfold.units import PAPERS
+
+ROOT = Path(__file__).resolve().parents[1]
+
+
+def test_cli_help_and_version():
+    r = subprocess.run([sys.executable, "-m", "paperfold.cli", "--help"], capture_output=True, text=True)
+    assert r.returncode == 0 and "measure-lgb" in r.stdout
+    r = subprocess.run([sys.executable, "-m", "paperfold.cli", "--version"], capture_output=True, text=True)
+    assert r.returncode == 0 and paperfold.__version__ in r.stdout
+
+
+def _cli(*args):
+    return subprocess.run([sys.executable, "-m", "paperfold.cli", *args], capture_output=True, text=True)
+
+
+def test_cli_unconverged_solve_exits_nonzero():
+    r = _cli("hang", "--lbar", "3", "--max-iter", "2")
+    assert r.returncode != 0
+    assert "no convergence" in r.stderr and "Traceback" not in r.stderr
+    ok = _cli("hang", "--lbar", "3", "--json")
+    assert ok.returncode == 0 and '"converged": true' in ok.stdout
+
+
+def test_cli_bad_input_is_a_message_not_a_traceback():
+    r = _cli("hang", "--lbar", "2", "--n-edges", "2")
+    assert r.returncode != 0 and "n_edges" in r.stderr and "Traceback" not in r.stderr
+    r = _cli("hang", "--lbar", "-1")
+    assert r.returncode != 0 and "positive" in r.stderr
+
+
+def test_config_papers_agree_with_package():
+    cfg = yaml.safe_load((ROOT / "config.yaml").read_text())
+    for name, p in PAPERS.items():
+        c = cfg["papers"][name]
+        assert (c["length"], c["width"], c["lgb"]) == (p.length, p.width, p.lgb)
+        assert c.get("penalty_ls_bar", 0.958) == p.penalty_ls_bar
+
+
+def test_config_validates_and_schema_rejects_bad_values():
+    schema = yaml.safe_load((ROOT / "workflow/schemas/config.schema.yaml").read_text())
+    cfg = yaml.safe_load((ROOT / "config.yaml").read_text())
+    jsonschema.validate(cfg, schema)
+    cfg["papers"]["A4"]["lgb"] = -0.048
+    with pytest.raises(jsonschema.ValidationError):
+        jsonschema.validate(cfg, schema)
+
+
+@pytest.mark.skipif(shutil.which("snakemake") is None and not (Path(sys.executable).parent / "snakemake").exists(),
+                    reason="snakemake not installed")
+def test_snakemake_dag_dry_run(tmp_path):
+    exe = Path(sys.executable).parent / "snakemake"
+    r = subprocess.run([str(exe) if exe.exists() else "snakemake", "-n", "-q", "--directory", str(ROOT), "all"],
+                       capture_output=True, text=True, cwd=ROOT)
+    assert r.returncode == 0, r.stderr[-2000:]

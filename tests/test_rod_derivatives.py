@@ -1,0 +1,67 @@
+"""Analytic gradient and Hessian of the DER energies against central finite differences."""
+
+import numpy as np
+import pytest
+
+from paperfold.rod import BandMatrix, RodModel, turning_angles
+from paperfold.rod.energy import BendingEnergy, GravityEnergy, StretchingEnergy
+
+
+def _configs():
+    rng = np.random.default_rng(42)
+    straight = RodModel.uniform(1.0, 8, ks=50.0, kb=2.0, weight_per_length=1.0).straight()
+    yield "noisy straight", straight + 0.03 * rng.standard_normal(straight.shape)
+    s = np.linspace(0, 1, 9)
+    # strongly bent (turning angles up to ~1.2 rad), stretched and compressed edges
+    arc = np.stack([np.sin(4 * s) / 4, (1 - np.cos(4 * s)) / 4], axis=1) * (1 + 0.1 * rng.standard_normal((9, 1)))
+    yield "tight arc", arc
+
+
+@pytest.mark.parametrize("name,q", list(_configs()))
+@pytest.mark.parametrize("term", [StretchingEnergy(50.0, 0.125), BendingEnergy(2.0, 0.125),
+                                  GravityEnergy(np.linspace(0.1, 0.2, 9))], ids=["stretch", "bend", "gravity"])
+def test_gradient_and_hessian_match_finite_differences(name, q, term):
+    e0, g = term.evaluate(q)
+    band = BandMatrix(q.size, 5)
+    term.evaluate(q, band)
+    H = band.to_dense()
+    h = 1e-6
+    gfd = np.zeros(q.size)
+    Hfd = np.zeros((q.size, q.size))
+    for k in range(q.size):
+        d = np.zeros(q.size)
+        d[k] = h
+        dp, dm = d.reshape(q.shape), -d.reshape(q.shape)
+        gfd[k] = (term.evaluate(q + dp)[0] - term.evaluate(q + dm)[0]) / (2 * h)
+        Hfd[:, k] = (term.evaluate(q + dp)[1].ravel() - term.evaluate(q + dm)[1].ravel()) / (2 * h)
+    scale_g = max(1.0, np.max(np.abs(g)))
+    scale_h = max(1.0, np.max(np.abs(H)))
+    assert np.max(np.abs(gfd - g.ravel())) < 1e-7 * scale_g
+    assert np.max(np.abs(Hfd - H)) < 1e-6 * scale_h
+    assert np.allclose(H, H.T)
+
+
+def test_bending_energy_is_the_tangent_formula():
+    q = np.array([[0, 0], [1, 0], [1 + np.cos(0.7), np.sin(0.7)]])
+    phi = turning_angles(q)
+    assert phi == pytest.approx([0.7])
+    e, _ = BendingEnergy(3.0, 1.0).evaluate(q)
+    assert e == pytest.approx(0.5 * 3.0 * (2 * np.tan(0.35)) ** 2)
+
+
+def test_band_assembly_matches_dense_for_the_whole_model():
+    model = RodModel.uniform(2.0, 12, ks=1e3, kb=2.0, weight_per_length=1.0)
+    rng = np.random.default_rng(1)
+    q = model.straight() + 0.05 * rng.standard_normal((13, 2))
+    H = model.hessian_dense(q)
+    # rebuild the dense Hessian from finite differences of the total gradient
+    h = 1e-6
+    Hfd = np.column_stack([
+        (model.evaluate(q + h * np.eye(q.size)[k].reshape(q.shape))[1]
+         - model.evaluate(q - h * np.eye(q.size)[k].reshape(q.shape))[1]).ravel() / (2 * h)
+        for k in range(q.size)
+    ])
+    assert np.max(np.abs(H - Hfd)) < 1e-6 * np.max(np.abs(H))
+    # banded: nothing beyond 2 nodes apart
+    i, j = np.nonzero(H)
+    assert np.max(np.abs(i - j)) <= model.bandwidth

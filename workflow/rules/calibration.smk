@@ -1,0 +1,35 @@
+# The hanging-test calibration curve eps(lbar) for `paperfold measure-lgb` (paper Fig. 8).
+
+
+rule lgb_curve:
+    output:
+        curve="results/calibration/lgb_curve.parquet",
+    params:
+        calibration=config["calibration"],
+        code=CODE_VERSION,
+    log:
+        "results/logs/lgb_curve.log",
+    threads: 1
+    resources:
+        mem_mb=1000,
+        runtime=10,
+    script:
+        "../scripts/lgb_curve.py"
+
+
+rule lgb_figure:
+    input:
+        curve="results/calibration/lgb_curve.parquet",
+    output:
+        figure="results/figures/lgb_calibration.png",
+    params:
+        papers=config["papers"],
+        code=CODE_VERSION,
+    log:
+        "results/logs/lgb_figure.log",
+    threads: 1
+    resources:
+        mem_mb=1000,
+        runtime=5,
+    script:
+        "../scripts/lgb_figure.py"
