@@ -86,3 +86,44 @@ def clamped_pinned(length: float, end: tuple[float, float], kb: float = 2.0, w: 
     if not sol.success:
         raise RuntimeError(f"elastica solve failed: {sol.message}")
     return sol.x, sol.y
+
+
+def suspended_region(grip: tuple[float, float], guess_q, kb: float = 2.0, w: float = 1.0, tol: float = 1e-9):
+    """The suspended region of DESIGN.md section 2 as a continuous heavy elastica.
+
+    Unknown suspended length ``ls`` (a parameter of the BVP); arc length ``s = ls t``, ``t in [0, 1]``.
+    At ``t = 0``: ``q_C = (ls, 0)``, tangent ``(-1, 0)`` (theta = pi), zero moment. At ``t = 1``: the grip
+    position, zero moment. ``guess_q`` (nodes from q_C to the grip) picks the branch.
+    Returns a dict with ls, lambda, alpha, ft, fn.
+    """
+    g = np.asarray(guess_q, dtype=float)
+    seg = np.hypot(*np.diff(g, axis=0).T)
+    ls0 = float(seg.sum())
+    tg = np.concatenate([[0.0], np.cumsum(seg)]) / ls0
+    t = np.linspace(0.0, 1.0, 401)
+    x, z = np.interp(t, tg, g[:, 0]), np.interp(t, tg, g[:, 1])
+    th = np.unwrap(np.arctan2(np.gradient(z, t), np.gradient(x, t)))
+    th += 2 * np.pi * np.round((np.pi - th[0]) / (2 * np.pi))
+
+    def rhs(t, y, p):
+        ls = p[0]
+        x, z, th, m, nx, nz = y
+        c, sn = np.cos(th), np.sin(th)
+        return ls * np.vstack([c, sn, m / kb, -(c * nz - sn * nx), np.zeros_like(x), np.full_like(x, w)])
+
+    def bc(ya, yb, p):
+        ls = p[0]
+        return np.array([ya[0] - ls, ya[1], ya[2] - np.pi, ya[3], yb[0] - grip[0], yb[1] - grip[1], yb[3]])
+
+    m0 = kb * np.gradient(th, t) / ls0
+    # crude force guess: table carries half the weight, no horizontal force
+    y0 = np.vstack([x, z, th, m0, np.zeros_like(t), w * ls0 * (t - 0.5)])
+    sol = solve_bvp(rhs, bc, t, y0, p=[ls0], tol=tol, max_nodes=200000)
+    if not sol.success:
+        raise RuntimeError(f"elastica solve failed: {sol.message}")
+    ls = float(sol.p[0])
+    nx0, nz0 = sol.y[4, 0], sol.y[5, 0]
+    fx, fn = -nx0, -nz0  # the table side's force on the suspended region is -n(0)
+    th_end = sol.y[2, -1]
+    return {"ls": ls, "ft": abs(fx), "fn": fn, "lambda": abs(fx) / fn, "alpha": float(np.pi - th_end),
+            "theta": sol.y[2]}

@@ -2,3 +2,12 @@
 from paperfold.provenance import code_version
 
 CODE_VERSION = code_version()
+
+
+def shard_ids():
+    """Shard names of the config's sampling grid: shard_000, shard_001, ..."""
+    return [f"shard_{i:03d}" for i in range(config["sampling"]["n_shards"])]
+
+
+def shard_index(wildcards):
+    return int(wildcards.shard.split("_")[1])

@@ -28,4 +28,25 @@ properties:
       n_points: {type: integer, minimum: 2}
     required: [n_edges, lbar_min, lbar_max, n_points]
     additionalProperties: false
-required: [papers, rod, calibration]
+  simulation:
+    type: object
+    properties:
+      lgb: {type: number, exclusiveMinimum: 0}
+      thickness: {type: number, exclusiveMinimum: 0}
+      density: {type: number, exclusiveMinimum: 0}
+      width: {type: number, exclusiveMinimum: 0}
+    required: [lgb, thickness, density, width]
+    additionalProperties: false
+  sampling:
+    type: object
+    properties:
+      ls_min: {type: number, exclusiveMinimum: 0}
+      ls_max: {type: number, exclusiveMinimum: 0, maximum: 6.84}
+      ls_step: {type: number, exclusiveMinimum: 0}
+      step: {type: number, exclusiveMinimum: 0, maximum: 0.5}
+      dl: {type: number, exclusiveMinimum: 0, maximum: 0.1}
+      min_edges: {type: integer, minimum: 8}
+      n_shards: {type: integer, minimum: 1}
+    required: [ls_min, ls_max, ls_step, step, dl, min_edges, n_shards]
+    additionalProperties: false
+required: [papers, rod, calibration, simulation, sampling]

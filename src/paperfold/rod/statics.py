@@ -109,29 +109,60 @@ def _polar_trial(q: np.ndarray, d: np.ndarray, step: float, c: Constraints) -> n
 
     To first order it is the same step, so the Armijo test is unchanged; but a rotation of the rod stays
     a rotation instead of stretching every edge, which is what makes a straight Newton update of a nearly
-    inextensible rod crawl. The closure error at constrained nodes (second order in the step) is spread
-    linearly along the node index so that prescribed positions stay exact.
+    inextensible rod crawl. Between two constrained nodes the rebuilt chain misses its far end by a
+    second-order amount; that closure error is removed by the smallest change of the edge angles that
+    closes the chain (so still no stretching; the error left is fourth order), and what remains, or all
+    of it where the chain is straight, is spread along the chain.
     """
     e = np.diff(q, axis=0)
     de = np.diff(d, axis=0)
-    r2 = e[:, 0] ** 2 + e[:, 1] ** 2
+    ex0, ez0 = e[:, 0], e[:, 1]
+    r2 = ex0 * ex0 + ez0 * ez0
     r = np.sqrt(r2)
-    dth = (e[:, 0] * de[:, 1] - e[:, 1] * de[:, 0]) / r2
-    dr = (e[:, 0] * de[:, 0] + e[:, 1] * de[:, 1]) / r
-    th = np.arctan2(e[:, 1], e[:, 0]) + step * dth
-    rn = r + step * dr
+    th = np.arctan2(ez0, ex0) + step * (ex0 * de[:, 1] - ez0 * de[:, 0]) / r2
+    rn = r + step * (ex0 * de[:, 0] + ez0 * de[:, 1]) / r
+    ex, ez = rn * np.cos(th), rn * np.sin(th)
     qn = np.empty_like(q)
-    qn[0] = q[0] + step * d[0]
-    np.cumsum(rn[:, None] * np.stack([np.cos(th), np.sin(th)], axis=1), axis=0, out=qn[1:])
-    qn[1:] += qn[0]
     nodes = c.nodes
-    if len(nodes):
-        order = np.argsort(nodes)
-        nodes = nodes[order]
-        miss = qn[nodes] - c.positions[order]
-        idx = np.arange(len(q))
-        qn[:, 0] -= np.interp(idx, nodes, miss[:, 0])
-        qn[:, 1] -= np.interp(idx, nodes, miss[:, 1])
+    if not len(nodes):
+        qn[0] = q[0] + step * d[0]
+        qn[1:, 0] = qn[0, 0] + np.cumsum(ex)
+        qn[1:, 1] = qn[0, 1] + np.cumsum(ez)
+        return qn
+    nodes = np.mod(nodes, len(q))
+    order = np.argsort(nodes)
+    nodes, targets = nodes[order], c.positions[order]
+    first = nodes[0]
+    qn[first] = targets[0]
+    if first > 0:  # free nodes before the first constrained one: build backwards from it
+        qn[:first, 0] = targets[0, 0] - np.cumsum(ex[:first][::-1])[::-1]
+        qn[:first, 1] = targets[0, 1] - np.cumsum(ez[:first][::-1])[::-1]
+    last = len(q) - 1
+    for k in range(len(nodes)):
+        a = nodes[k]
+        closed = k + 1 < len(nodes)
+        b = nodes[k + 1] if closed else last
+        if b == a:
+            continue
+        sx, sz = ex[a:b], ez[a:b]
+        if closed and b - a >= 2:
+            mx = targets[k, 0] + sx.sum() - targets[k + 1, 0]
+            mz = targets[k, 1] + sz.sum() - targets[k + 1, 1]
+            # d(end) / d(theta_j) = (-ez_j, ex_j): minimum-norm angle change through the 2 x 2 normal matrix
+            a11, a12, a22 = sz @ sz, -(sz @ sx), sx @ sx
+            det = a11 * a22 - a12 * a12
+            if det > 1e-20 * (a11 + a22) ** 2:
+                y1 = (a22 * mx - a12 * mz) / det
+                y2 = (a11 * mz - a12 * mx) / det
+                dth = sz * y1 - sx * y2
+                ths = th[a:b] + dth
+                sx, sz = rn[a:b] * np.cos(ths), rn[a:b] * np.sin(ths)
+        qn[a + 1 : b + 1, 0] = targets[k, 0] + np.cumsum(sx)
+        qn[a + 1 : b + 1, 1] = targets[k, 1] + np.cumsum(sz)
+        if closed:
+            miss = qn[b] - targets[k + 1]
+            frac = np.arange(1, b - a + 1) / (b - a)
+            qn[a + 1 : b + 1] -= frac[:, None] * miss[None, :]
     return qn
 
 

@@ -1,0 +1,21 @@
+# DER simulations of the suspended region, one job per shard (DESIGN.md sections 2 and 3).
+
+
+rule simulate_shard:
+    output:
+        shard="results/dataset/shards/{shard}.parquet",
+    params:
+        index=shard_index,
+        sampling=config["sampling"],
+        simulation=config["simulation"],
+        code=CODE_VERSION,
+    wildcard_constraints:
+        shard=r"shard_\d{3}",
+    log:
+        "results/logs/simulate/{shard}.log",
+    threads: 1
+    resources:
+        mem_mb=1000,
+        runtime=30,
+    script:
+        "../scripts/simulate_shard.py"
