@@ -5,6 +5,6 @@ sampling:
   ls_max: 6.84
   ls_step: 0.0175
   step: 0.03
-  dl: 0.02
-  min_edges: 40
+  dl: 0.015
+  min_edges: 80
   n_shards: 16

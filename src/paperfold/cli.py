@@ -58,6 +58,27 @@ def _cmd_measure_lgb(args: argparse.Namespace) -> dict:
     return m.as_dict()
 
 
+def _cmd_simulate_point(args: argparse.Namespace) -> dict:
+    from paperfold.dataset import load_sample_config
+    from paperfold.sampling import PointError, simulate_point
+
+    try:
+        cfg = load_sample_config(args.config)
+        st = simulate_point(args.x_bar, args.z_bar, cfg)
+    except (PointError, ValueError) as e:
+        raise CliError(str(e)) from None
+    return {
+        "x_bar": float(st.grip[0]),
+        "z_bar": float(st.grip[1]),
+        "lambda": st.lam,
+        "alpha": st.alpha,
+        "ls_bar": st.ls,
+        "ft_bar": st.ft,
+        "fn_bar": st.fn,
+        "converged": st.converged,
+    }
+
+
 def _print_human(cmd: str, out: dict) -> None:
     if cmd == "measure-lgb":
         line = f"L_gb = {out['lgb']:.5f} m   (lbar = l / L_gb = {out['lbar']:.4f}, eps = l_h / l = {out['eps']:.4f})"
@@ -103,6 +124,19 @@ def build_parser() -> argparse.ArgumentParser:
                    help="how well a drop is read [m] (default 0.001)")
     m.add_argument("--json", action="store_true", help="print one JSON object (keys lgb, lbar, eps, ...)")
     m.set_defaults(func=_cmd_measure_lgb)
+    sp = sub.add_parser(
+        "simulate-point",
+        help="DER equilibrium of the suspended region for one grip position (nondimensional)",
+        description="Solves the suspended region (DESIGN.md section 2) for the grip at (x_bar, z_bar) "
+        "[units of L_gb], reached by continuation on the primary branch; prints lambda, alpha, ls_bar and "
+        "the forces in units of rho g A L_gb. A position with no valid equilibrium exits non-zero.",
+    )
+    sp.add_argument("--x-bar", type=float, required=True)
+    sp.add_argument("--z-bar", type=float, required=True)
+    sp.add_argument("--config", default=None,
+                    help="config.yaml whose sampling/simulation sections set the resolution (default: built-in)")
+    sp.add_argument("--json", action="store_true", help="print one JSON object")
+    sp.set_defaults(func=_cmd_simulate_point)
     return p
 
 

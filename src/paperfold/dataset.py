@@ -45,6 +45,9 @@ _NONDIM_UNITS = {
     "ls_bar": "l_s / L_gb [-]",
     "ft_bar": "F_t / (rho g A L_gb) [-]",
     "fn_bar": "F_n / (rho g A L_gb) [-]",
+    "min_node_z_bar": "lowest suspended node height / L_gb [-]",
+    "theta_min": "smallest tangent angle of the suspended region [rad]",
+    "theta_max": "largest tangent angle of the suspended region [rad]",
 }
 _DIM_UNITS = {"x": "m", "z": "m", "ls": "m", "ft": "N", "fn": "N"}
 
@@ -82,6 +85,22 @@ def sample_config(sampling: dict, sim: dict) -> SampleConfig:
         dl=sampling["dl"], min_edges=sampling["min_edges"], step=sampling["step"],
         ks=mat.ks / mat.force_scale,
     )
+
+
+#: the ``simulation`` and ``sampling`` defaults of config.yaml (tests/test_sampling.py keeps them equal)
+DEFAULT_SIMULATION = {"lgb": 0.0365, "thickness": 1.0e-4, "density": 800.0, "width": 0.21}
+DEFAULT_SAMPLING = {"ls_min": 0.3, "ls_max": 6.84, "ls_step": 0.05, "step": 0.06, "dl": 0.015, "min_edges": 80,
+                    "n_shards": 8}
+
+
+def load_sample_config(config_path=None) -> SampleConfig:
+    """The sampling resolution of a config file, or of the defaults."""
+    if config_path is None:
+        return sample_config(DEFAULT_SAMPLING, DEFAULT_SIMULATION)
+    import yaml
+
+    cfg = yaml.safe_load(Path(config_path).read_text())
+    return sample_config(cfg["sampling"], cfg["simulation"])
 
 
 def write_shard(path, shard: int, sampling: dict, sim: dict, progress: bool = True) -> dict:

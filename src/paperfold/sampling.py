@@ -41,7 +41,15 @@ __all__ = [
 ]
 
 #: why a traced equilibrium is not kept (the per-shard summary counts each)
-REJECT_REASONS = ("fn_negative", "below_table", "loop", "near_flat", "unconverged")
+REJECT_REASONS = ("fn_negative", "below_table", "loop", "near_flat", "taut", "under_resolved", "unconverged")
+
+#: a strip whose chord q_C -> grip falls short of its arc length by less than this fraction is "taut":
+#: nearly straight under a large tension, its l_s is ill-determined by the grip position
+MIN_SLACK = 2e-3
+
+#: the boundary layer at q_C of a strip under tension F_t, ``sqrt(k_b / F_t)``, must span this many edges;
+#: thinner layers (the taut, barely lifted strips at lambda >> 1) are not resolved by the discretisation
+MIN_LAYER_EDGES = 5.0
 
 #: states whose grip is this close to the flat state [L_gb] are not kept: next to the bifurcation from
 #: the flat sheet l_s depends so steeply on the grip position that no discretisation pins it to 0.2 %
@@ -52,8 +60,8 @@ NEAR_FLAT_RADIUS = 0.1
 class SampleConfig:
     """Discretisation and continuation settings of the suspended-region simulations (nondimensional)."""
 
-    dl: float = 0.02  # target edge length of the suspended region [L_gb]
-    min_edges: int = 40
+    dl: float = 0.015  # target edge length of the suspended region [L_gb]
+    min_edges: int = 80
     ks: float = 5.0e6
     step: float = 0.03  # target spacing of samples along a family in the (x_bar, z_bar) plane
     max_samples: int = 4000
@@ -141,6 +149,11 @@ class SuspendedState:
             return "fn_negative"
         if np.hypot(*self.grip) < NEAR_FLAT_RADIUS:
             return "near_flat"
+        if 1.0 - np.hypot(self.grip[0] - self.ls, self.grip[1]) / self.ls < MIN_SLACK:
+            return "taut"
+        dl = self.ls / (len(self.q) - 2)
+        if self.ft > 0 and np.sqrt(KB_BAR / self.ft) < MIN_LAYER_EDGES * dl:
+            return "under_resolved"
         return None
 
 
@@ -470,12 +483,16 @@ def _family_tangent(state: SuspendedState, model: RodModel, cfg: SampleConfig) -
     return t if other.fn >= state.fn else -t
 
 
-#: columns of a shard, nondimensional (forces in rho g A L_gb)
-SAMPLE_COLUMNS = ("x_bar", "z_bar", "lambda", "alpha", "ls_bar", "ft_bar", "fn_bar")
+#: columns of a shard, nondimensional (forces in rho g A L_gb); the last three record the shape's
+#: validity margins (lowest suspended node, range of the tangent angle) so rows can be checked later
+SAMPLE_COLUMNS = ("x_bar", "z_bar", "lambda", "alpha", "ls_bar", "ft_bar", "fn_bar",
+                  "min_node_z_bar", "theta_min", "theta_max")
 
 
 def _row(st: SuspendedState) -> tuple[float, ...]:
-    return (float(st.grip[0]), float(st.grip[1]), st.lam, st.alpha, st.ls, st.ft, st.fn)
+    th = st.tangent_angles()
+    return (float(st.grip[0]), float(st.grip[1]), st.lam, st.alpha, st.ls, st.ft, st.fn,
+            float(st.q[2:, 1].min()), float(th.min()), float(th.max()))
 
 
 def sample_shard(ls_values, cfg: SampleConfig = SampleConfig(), progress: bool = False) -> tuple[dict, dict]:
@@ -577,11 +594,18 @@ def simulate_point(x_bar: float, z_bar: float, cfg: SampleConfig = SampleConfig(
         if not new.converged or abs(mu - ls) > 0.25 * ls:
             dt *= 0.5
             if dt < 1e-4:
+                if ls > ls_max:
+                    raise PointError(f"({x_bar}, {z_bar}) lies beyond l_s_bar = {ls_max}: continuation stalled "
+                                     f"at ({grip[0]:.3f}, {grip[1]:.3f}) with l_s_bar = {ls:.3f}")
                 raise PointError(f"({x_bar}, {z_bar}) is not reachable on the primary branch: continuation "
-                                 f"from ({g0[0]:.3f}, {g0[1]:.3f}) stalled at ({grip[0]:.3f}, {grip[1]:.3f})")
+                                 f"from ({g0[0]:.3f}, {g0[1]:.3f}) stalled at ({grip[0]:.3f}, {grip[1]:.3f}) "
+                                 f"with l_s_bar = {ls:.3f}")
             continue
         state, ls, t = new, mu, t_new
         dt = min(2 * dt, 0.2)
+        if ls > ls_max * 1.05:
+            raise PointError(f"({x_bar}, {z_bar}) lies beyond l_s_bar = {ls_max}: on the way there l_s_bar "
+                             f"already reached {ls:.3f} at ({grip[0]:.3f}, {grip[1]:.3f})")
     reason = state.reject_reason()
     if state.ls > ls_max:
         raise PointError(f"({x_bar}, {z_bar}) has l_s_bar = {state.ls:.4f} > {ls_max} (beyond the force manifold)")

@@ -1,0 +1,37 @@
+"""Benchmark: force-manifold sampling throughput in valid rows per CPU-second (one process).
+
+Traces the families of a few suspended lengths across the range with the default config's resolution,
+seeded from each other as a shard does, and prints valid rows per CPU-second, Newton iterations per row,
+and the share of time spent seeding. Run: `.venv/bin/python benchmarks/bench_sampling.py`.
+"""
+
+from __future__ import annotations
+
+import time
+
+import numpy as np
+
+from paperfold.dataset import DEFAULT_SAMPLING, load_sample_config
+from paperfold.sampling import sample_shard, seed_state
+
+
+def main() -> None:
+    cfg = load_sample_config()
+    ls_values = np.arange(3.0, 3.0 + 20 * DEFAULT_SAMPLING["ls_step"], DEFAULT_SAMPLING["ls_step"])
+    c0 = time.process_time()
+    seed_state(float(ls_values[0]), cfg)
+    seed_cpu = time.process_time() - c0
+    c0 = time.process_time()
+    cols, summary = sample_shard(ls_values, cfg)
+    cpu = time.process_time() - c0
+    rows = summary["rows_kept"]
+    print(f"default resolution: dl = {cfg.dl} L_gb, step = {cfg.step} L_gb; {len(ls_values)} families, "
+          f"l_s_bar {ls_values[0]:.2f}..{ls_values[-1]:.2f}")
+    print(f"  {rows} valid rows in {cpu:.1f} CPU-s: {rows / cpu:.0f} valid rows per CPU-second")
+    print(f"  of which seeding the first family by elastica shooting: {seed_cpu:.2f} CPU-s")
+    print(f"  rejected: {summary['rows_rejected']}")
+    print("  paper's C++ generator: 95,796 samples in 3.54 h on 8 cores = 0.94 samples per core-second")
+
+
+if __name__ == "__main__":
+    main()
