@@ -37,6 +37,6 @@ sampling:
   ls_max: 6.84
   ls_step: 0.05
   step: 0.06
-  dl: 0.015
+  dl: 0.0125
   min_edges: 80
   n_shards: 8

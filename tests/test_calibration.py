@@ -1,11 +1,10 @@
 """The L_gb hanging-test calibration: forward curve vs the exact elastica, inverse, and bad input."""
 
 import json
-import subprocess
-import sys
 
 import numpy as np
 import pytest
+from _cli import run_cli
 from elastica import hanging_cantilever
 
 from paperfold.calibration import MeasurementError, drop_ratio, lbar_from_drop_ratio, measure_lgb
@@ -49,12 +48,8 @@ def test_flat_region_refused_with_advice():
         measure_lgb(0.5, [0.975 * 0.5])
 
 
-def _cli(*args):
-    return subprocess.run([sys.executable, "-m", "paperfold.cli", *args], capture_output=True, text=True)
-
-
 def test_cli_measure_lgb_json():
-    r = _cli("measure-lgb", "--length", "0.297", "--drop", "0.2794", "--json")
+    r = run_cli("measure-lgb", "--length", "0.297", "--drop", "0.2794", "--json")
     assert r.returncode == 0, r.stderr
     out = json.loads(r.stdout)
     assert {"lgb", "lbar", "eps"} <= set(out)
@@ -67,9 +62,9 @@ def test_cli_measure_lgb_json():
 
 
 def test_cli_repeated_drops_and_errors():
-    r = _cli("measure-lgb", "--length", "0.297", "--drop", "0.279", "--drop", "0.2794", "--json")
+    r = run_cli("measure-lgb", "--length", "0.297", "--drop", "0.279", "--drop", "0.2794", "--json")
     out = json.loads(r.stdout)
     assert len(out["lgb_each"]) == 2 and out["lgb_std"] > 0
     assert np.mean(out["lgb_each"]) == pytest.approx(out["lgb"])
-    bad = _cli("measure-lgb", "--length", "0.297", "--drop", "0.35")
+    bad = run_cli("measure-lgb", "--length", "0.297", "--drop", "0.35")
     assert bad.returncode != 0 and "not smaller" in bad.stderr and "Traceback" not in bad.stderr

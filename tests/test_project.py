@@ -8,6 +8,7 @@ from pathlib import Path
 import jsonschema
 import pytest
 import yaml
+from _cli import run_cli
 
 import paperfold
 from paperfold.units import PAPERS
@@ -16,28 +17,24 @@ ROOT = Path(__file__).resolve().parents[1]
 
 
 def test_cli_help_and_version():
-    r = subprocess.run([sys.executable, "-m", "paperfold.cli", "--help"], capture_output=True, text=True)
+    r = run_cli("--help")
     assert r.returncode == 0 and "measure-lgb" in r.stdout
-    r = subprocess.run([sys.executable, "-m", "paperfold.cli", "--version"], capture_output=True, text=True)
+    r = run_cli("--version")
     assert r.returncode == 0 and paperfold.__version__ in r.stdout
 
 
-def _cli(*args):
-    return subprocess.run([sys.executable, "-m", "paperfold.cli", *args], capture_output=True, text=True)
-
-
 def test_cli_unconverged_solve_exits_nonzero():
-    r = _cli("hang", "--lbar", "3", "--max-iter", "2")
+    r = run_cli("hang", "--lbar", "3", "--max-iter", "2")
     assert r.returncode != 0
     assert "no convergence" in r.stderr and "Traceback" not in r.stderr
-    ok = _cli("hang", "--lbar", "3", "--json")
+    ok = run_cli("hang", "--lbar", "3", "--json")
     assert ok.returncode == 0 and '"converged": true' in ok.stdout
 
 
 def test_cli_bad_input_is_a_message_not_a_traceback():
-    r = _cli("hang", "--lbar", "2", "--n-edges", "2")
+    r = run_cli("hang", "--lbar", "2", "--n-edges", "2")
     assert r.returncode != 0 and "n_edges" in r.stderr and "Traceback" not in r.stderr
-    r = _cli("hang", "--lbar", "-1")
+    r = run_cli("hang", "--lbar", "-1")
     assert r.returncode != 0 and "positive" in r.stderr
 
 

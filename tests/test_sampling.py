@@ -1,13 +1,12 @@
 """Force-manifold samples against the tests' own continuous elastica of the suspended region."""
 
 import json
-import subprocess
-import sys
 from pathlib import Path
 
 import numpy as np
 import pytest
 import yaml
+from _cli import run_cli
 from elastica import suspended_region
 
 from paperfold import sampling as sm
@@ -78,12 +77,8 @@ def test_simulate_point_matches_elastica_and_the_family():
     assert np.allclose(st.grip, [2.0, 2.0])
 
 
-def _cli(*args):
-    return subprocess.run([sys.executable, "-m", "paperfold.cli", *args], capture_output=True, text=True)
-
-
 def test_cli_simulate_point_json():
-    r = _cli("simulate-point", "--x-bar", "3.0", "--z-bar", "2.5", "--json")
+    r = run_cli("simulate-point", "--x-bar", "3.0", "--z-bar", "2.5", "--json")
     assert r.returncode == 0, r.stderr
     out = json.loads(r.stdout)
     assert set(out) == {"x_bar", "z_bar", "lambda", "alpha", "ls_bar", "ft_bar", "fn_bar", "converged"}
@@ -94,6 +89,6 @@ def test_cli_simulate_point_json():
 @pytest.mark.parametrize("x,z,match", [(2.0, -0.5, "not above the table"), (-1.0, 1.0, "x_bar"),
                                        (12.0, 1.0, "beyond"), (0.01, 0.02, "flat state")])
 def test_cli_simulate_point_invalid(x, z, match):
-    r = _cli("simulate-point", "--x-bar", str(x), "--z-bar", str(z))
+    r = run_cli("simulate-point", "--x-bar", str(x), "--z-bar", str(z))
     assert r.returncode != 0
     assert match in r.stderr and "Traceback" not in r.stderr

@@ -89,7 +89,7 @@ def sample_config(sampling: dict, sim: dict) -> SampleConfig:
 
 #: the ``simulation`` and ``sampling`` defaults of config.yaml (tests/test_sampling.py keeps them equal)
 DEFAULT_SIMULATION = {"lgb": 0.0365, "thickness": 1.0e-4, "density": 800.0, "width": 0.21}
-DEFAULT_SAMPLING = {"ls_min": 0.3, "ls_max": 6.84, "ls_step": 0.05, "step": 0.06, "dl": 0.015, "min_edges": 80,
+DEFAULT_SAMPLING = {"ls_min": 0.3, "ls_max": 6.84, "ls_step": 0.05, "step": 0.06, "dl": 0.0125, "min_edges": 80,
                     "n_shards": 8}
 
 

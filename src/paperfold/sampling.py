@@ -60,7 +60,7 @@ NEAR_FLAT_RADIUS = 0.1
 class SampleConfig:
     """Discretisation and continuation settings of the suspended-region simulations (nondimensional)."""
 
-    dl: float = 0.015  # target edge length of the suspended region [L_gb]
+    dl: float = 0.0125  # target edge length of the suspended region [L_gb]
     min_edges: int = 80
     ks: float = 5.0e6
     step: float = 0.03  # target spacing of samples along a family in the (x_bar, z_bar) plane
@@ -259,7 +259,7 @@ def solve_augmented(problem, mu0: float, q0: np.ndarray, cfg: SampleConfig) -> t
     z2 = 2 * 2 + 1  # flat index of z of node 2
     tol = cfg.rtol * model.force_scale
     noise = 1e-4 * model.force_scale + 1e3 * np.finfo(float).eps * model.ks * (ls + 1.0) / model.dl
-    xtol = 1e-9 * ls
+    xtol = 1e-8 * ls
     prev_step = 0.0
     q = c.apply(q0)
     converged = False
@@ -290,13 +290,13 @@ def solve_augmented(problem, mu0: float, q0: np.ndarray, cfg: SampleConfig) -> t
         # positions stop changing, so convergence is judged on the Newton correction: done once it, or
         # its quadratic-convergence forecast M |d|^2 (M from the last two corrections), is below xtol.
         forecast = step_norm**3 / prev_step**2 if prev_step else np.inf
-        done = res <= noise and (step_norm <= xtol or forecast <= xtol)
+        done = step_norm <= xtol or forecast <= xtol  # the force residual is checked after the loop
         prev_step = step_norm
         mu = mu + dmu
         new_model = problem.model(mu)
         c = problem.constraints(mu)
-        # move the constrained nodes to their new places, apply the free correction as edge rotations
-        q = _polar_trial(q, dq_free + (c.apply(q) - q), 1.0, c)
+        # corrections after the shape predictor are small: a plain update, constrained nodes moved
+        q = c.apply(q + dq_free)
         if new_model is not model:
             model = new_model
             system = _System(model, c.nodes)
@@ -389,8 +389,13 @@ def trace_family(ls: float, cfg: SampleConfig = SampleConfig(), seed: np.ndarray
     first, _ = solve_augmented(GripLine(ls, cfg, p0, radial, model), 0.0, q, cfg)
     if not first.converged:
         return Family(ls, [first], 0)
-    back, fwd = (list(_march(first, direction, model, cfg)) for direction in (-1.0, 1.0))
-    return Family(ls, back[::-1] + [first] + fwd, len(back))
+    stalled = []
+    back, fwd = (list(_march(first, direction, model, cfg, stalled)) for direction in (-1.0, 1.0))
+    states = back[::-1] + [first] + fwd
+    anchor = len(back)
+    if states[0].fn > states[-1].fn:  # order from the barely lifted end (small F_n) to folded over
+        states, anchor = states[::-1], len(states) - 1 - anchor
+    return Family(ls, states, anchor, stalled=bool(stalled))
 
 
 @dataclass
@@ -400,10 +405,16 @@ class Family:
     ls: float
     states: list[SuspendedState]
     anchor: int
+    #: continuation gave up before the family left the valid region (so part of it is missing)
+    stalled: bool = False
 
     @property
     def seed(self) -> SuspendedState:
         return self.states[self.anchor]
+
+    @property
+    def n_valid(self) -> int:
+        return sum(st.reject_reason() is None for st in self.states)
 
     @property
     def middle(self) -> SuspendedState:
@@ -430,8 +441,11 @@ def rescale(state: SuspendedState, ls: float, cfg: SampleConfig, n: int | None =
     return q
 
 
-def _march(state: SuspendedState, direction: float, model: RodModel, cfg: SampleConfig):
-    """Pseudo-arclength steps from ``state``; ``direction`` picks the way along the family."""
+def _march(state: SuspendedState, direction: float, model: RodModel, cfg: SampleConfig, stalled: list):
+    """Pseudo-arclength steps from ``state``; ``direction`` picks the way along the family.
+
+    Appends to ``stalled`` if it gives up (step below its minimum) before the family ends.
+    """
     h = cfg.step
     h_min = 1e-3 * cfg.step
     pts = [state.grip.copy()]
@@ -446,10 +460,16 @@ def _march(state: SuspendedState, direction: float, model: RodModel, cfg: Sample
             tangent = direction * _family_tangent(state, model, cfg)
         nrm = np.array([-tangent[1], tangent[0]])
         pred = pts[-1] + h * tangent
-        q_guess = state.q if prev_q is None else state.q + (state.q - prev_q) * (h / h_prev)
+        # secant predictor of the shape, applied as edge rotations and closed at the predicted grip (a
+        # Cartesian extrapolation would stretch the edges and cost Newton iterations to undo)
+        d = np.zeros_like(state.q) if prev_q is None else (state.q - prev_q) * (h / h_prev)
+        q_guess = _polar_trial(state.q, d, 1.0, _constraints(state.ls, model.dl, pred))
         new, mu = solve_augmented(GripLine(state.ls, cfg, pred, nrm, model), 0.0, q_guess, cfg)
         reason = new.reject_reason() if new.converged else "unconverged"
-        ends = reason in ("loop", "below_table", "fn_negative") or new.grip[1] <= 0.0
+        # the family leaves the valid region: past these it does not come back (towards the barely lifted
+        # end it only grows tauter and flatter; towards the other end it dips below the table or loops)
+        ends = reason in ("loop", "below_table", "fn_negative", "taut", "near_flat", "under_resolved")
+        ends = ends or new.grip[1] <= 0.0
         # a failed correction, a large normal correction or leaving the valid region with a long step
         # (possibly a jump to another branch) is retried with half the step; the family ends where even a
         # short step leaves the valid region
@@ -458,6 +478,7 @@ def _march(state: SuspendedState, direction: float, model: RodModel, cfg: Sample
         if reason == "unconverged" or jump or abs(mu) > 0.5 * h or (ends and h > cfg.step / 8):
             h *= 0.5
             if h < h_min:
+                stalled.append(direction)
                 return
             continue
         prev_q, h_prev = state.q, h
@@ -472,14 +493,34 @@ def _march(state: SuspendedState, direction: float, model: RodModel, cfg: Sample
 
 
 def _family_tangent(state: SuspendedState, model: RodModel, cfg: SampleConfig) -> np.ndarray:
-    """Tangent of the family at ``state`` in the grip plane, oriented towards increasing F_n."""
-    eps = 1e-4 * cfg.step
-    grip = state.grip
-    # the family point at a slightly different grip height (x free)
-    line = GripLine(state.ls, cfg, grip + np.array([0.0, eps]), (1.0, 0.0), model)
-    other, _ = solve_augmented(line, 0.0, state.q, cfg)
-    t = other.grip - grip
-    t = t / np.linalg.norm(t)
+    """Tangent of the family at ``state`` in the grip plane, oriented towards increasing F_n.
+
+    The family is the kernel of the linearised equations with both grip coordinates free:
+    ``H dq + c_x dx + c_z dz = 0`` and ``dq_z2 = 0``. With ``a = H^-1 c`` the second gives
+    ``a_x,z2 dx + a_z,z2 dz = 0``, so the tangent is ``(a_z,z2, -a_x,z2)``: exact, and free of any choice of
+    a correction direction (which is tangent to the family somewhere).
+    """
+    from scipy.linalg import solve_banded
+
+    from paperfold.rod.statics import _band_matvec
+
+    c = _constraints(state.ls, model.dl, state.grip)
+    system = _System(model, c.nodes)
+    model.evaluate(state.q, system.band)
+    cols = []
+    for k in (0, 1):
+        v = np.zeros(state.q.size)
+        v[-2 + k] = 1.0
+        cols.append(_band_matvec(system.band, v) * system.free)
+    u = system.band.u
+    sol = solve_banded((u, u), _general_band(system), np.stack(cols, axis=1), check_finite=False)
+    z2 = 2 * 2 + 1
+    t = np.array([sol[z2, 1], -sol[z2, 0]])
+    t /= np.linalg.norm(t)
+    # orientation: the family point a little way along t (corrected along the normal) has the larger F_n?
+    eps = 0.2 * cfg.step
+    other, _ = solve_augmented(GripLine(state.ls, cfg, state.grip + eps * t, (-t[1], t[0]), model), 0.0,
+                               state.q, cfg)
     return t if other.fn >= state.fn else -t
 
 
@@ -499,7 +540,8 @@ def sample_shard(ls_values, cfg: SampleConfig = SampleConfig(), progress: bool =
     """Trace the families of the given suspended lengths (ascending), each seeded from the previous one.
 
     Returns ``(columns, summary)``: ``columns`` maps :data:`SAMPLE_COLUMNS` to arrays of the valid samples;
-    ``summary`` counts rows kept, rejected by reason, families and failed families.
+    ``summary`` counts rows kept, rejected by reason, families, failed families and the families whose
+    continuation from the neighbour stalled and were seeded afresh.
     """
     from collections import Counter
 
@@ -511,13 +553,23 @@ def sample_shard(ls_values, cfg: SampleConfig = SampleConfig(), progress: bool =
     rows: list[tuple[float, ...]] = []
     reasons: Counter = Counter()
     failed: list[float] = []
+    retried: list[float] = []
     prev: Family | None = None
     for ls in tqdm(ls_values, desc="families", unit="ls", disable=not progress, mininterval=2.0):
         fam = None
         if prev is not None:
             fam = trace_family(ls, cfg, seed=rescale(prev.middle, ls, cfg))
-            if not fam.seed.converged:
-                fam = None
+            # a failed seed, a stalled continuation or a family far shorter than its neighbour: start afresh
+            if not fam.seed.converged or fam.stalled or fam.n_valid < 0.5 * prev.n_valid:
+                try:
+                    retry = trace_family(ls, cfg)
+                except RuntimeError:  # no shooting seed found: keep what continuation gave
+                    retry = Family(ls, [fam.seed], 0)
+                retried.append(float(ls))
+                if retry.seed.converged and (retry.n_valid > fam.n_valid or not retry.stalled):
+                    fam = retry
+                elif not fam.seed.converged:
+                    fam = None
         if fam is None:
             try:
                 fam = trace_family(ls, cfg)
@@ -540,6 +592,7 @@ def sample_shard(ls_values, cfg: SampleConfig = SampleConfig(), progress: bool =
     summary = {
         "families": int(len(ls_values)),
         "families_failed": failed,
+        "families_reseeded": retried,
         "rows_kept": int(reasons.pop("kept", 0)),
         "rows_rejected": {r: int(reasons.get(r, 0)) for r in REJECT_REASONS},
     }
@@ -594,7 +647,7 @@ def simulate_point(x_bar: float, z_bar: float, cfg: SampleConfig = SampleConfig(
         if not new.converged or abs(mu - ls) > 0.25 * ls:
             dt *= 0.5
             if dt < 1e-4:
-                if ls > ls_max:
+                if ls > 0.98 * ls_max:  # stalled at the edge of the manifold's range
                     raise PointError(f"({x_bar}, {z_bar}) lies beyond l_s_bar = {ls_max}: continuation stalled "
                                      f"at ({grip[0]:.3f}, {grip[1]:.3f}) with l_s_bar = {ls:.3f}")
                 raise PointError(f"({x_bar}, {z_bar}) is not reachable on the primary branch: continuation "
