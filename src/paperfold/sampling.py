@@ -17,6 +17,7 @@ The grip is pinned (free rotation), so ``M_N = 0`` holds by construction.
 from __future__ import annotations
 
 from dataclasses import dataclass, field
+from functools import cached_property
 
 import numpy as np
 from scipy.linalg import LinAlgError
@@ -137,7 +138,11 @@ class SuspendedState:
         return th + 2 * np.pi * np.round((np.pi - th[0]) / (2 * np.pi))
 
     def reject_reason(self) -> str | None:
-        """``None`` for a valid sample, else one of :data:`REJECT_REASONS`."""
+        """``None`` for a valid sample, else one of :data:`REJECT_REASONS` (computed once)."""
+        return self._reject_reason
+
+    @cached_property
+    def _reject_reason(self) -> str | None:
         if not self.converged:
             return "unconverged"
         th = self.tangent_angles()
@@ -326,7 +331,8 @@ def _shoot(ls: float, fx: float, fn: float):
         return [c, sn, y[3] / KB_BAR, -(c * y[5] - sn * y[4]), 0.0, WEIGHT_BAR]
 
     # y = [x, z, theta, m, n_x, n_z]; n(s) is the force of the material beyond s, so n(0) = -F_C
-    return solve_ivp(rhs, (0.0, ls), [ls, 0.0, np.pi, 0.0, -fx, -fn], rtol=1e-9, atol=1e-11, dense_output=True)
+    return solve_ivp(rhs, (0.0, ls), [ls, 0.0, np.pi, 0.0, -fx, -fn], method="DOP853", rtol=1e-9, atol=1e-11,
+                     dense_output=True)
 
 
 def default_fn_fraction(ls: float) -> float:
