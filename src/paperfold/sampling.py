@@ -16,7 +16,7 @@ The grip is pinned (free rotation), so ``M_N = 0`` holds by construction.
 
 from __future__ import annotations
 
-from dataclasses import dataclass, field
+from dataclasses import dataclass
 from functools import cached_property
 
 import numpy as np
@@ -33,7 +33,6 @@ __all__ = [
     "GripLine",
     "FreeLength",
     "SampleConfig",
-    "Sample",
     "SuspendedState",
     "REJECT_REASONS",
     "suspended_model",
@@ -160,20 +159,6 @@ class SuspendedState:
         if self.ft > 0 and np.sqrt(KB_BAR / self.ft) < MIN_LAYER_EDGES * dl:
             return "under_resolved"
         return None
-
-
-@dataclass(frozen=True)
-class Sample:
-    """One row of the dataset (nondimensional)."""
-
-    x_bar: float
-    z_bar: float
-    lam: float
-    alpha: float
-    ls_bar: float
-    ft_bar: float
-    fn_bar: float
-    iterations: int = field(default=0, compare=False)
 
 
 def _general_band(system: _System) -> np.ndarray:

@@ -70,14 +70,9 @@ class BandMatrix:
             self._patterns[key] = pat
         return pat
 
-    def add_blocks(self, blocks: np.ndarray, first_node: int = 0) -> None:
-        """Add ``blocks[s]`` (a ``2k x 2k`` Hessian of nodes ``first_node + s ... + k - 1``) for every s."""
-        count, k2, _ = blocks.shape
-        a, b, flat = self._pattern(k2 // 2, first_node, count)
-        self.ab.ravel()[:] += np.bincount(flat, weights=blocks[:, a, b].ravel(), minlength=self.ab.size)
-
     def add_upper(self, values: np.ndarray, n_local_nodes: int, first_node: int = 0) -> None:
-        """Like :meth:`add_blocks`, with each block given by its upper triangle in ``np.triu_indices`` order."""
+        """Add one ``2k x 2k`` block per stencil (nodes ``first_node + s ... + k - 1``), each given by its
+        upper triangle in ``np.triu_indices`` order."""
         _, _, flat = self._pattern(n_local_nodes, first_node, len(values))
         self.ab.ravel()[:] += np.bincount(flat, weights=values.ravel(), minlength=self.ab.size)
 
@@ -87,12 +82,6 @@ class BandMatrix:
         This is the Hessian pattern of any energy that depends on an edge vector ``e_j = q_{j+1} - q_j``.
         """
         self.add_upper(h @ _EDGE_PATTERN, 2, 0)
-
-    def add_node_blocks(self, nodes: np.ndarray, blocks: np.ndarray) -> None:
-        """Add ``2 x 2`` blocks at arbitrary (distinct) nodes."""
-        nodes = np.asarray(nodes, dtype=int)
-        for a, b in ((0, 0), (0, 1), (1, 1)):
-            self.ab[self.u + a - b, 2 * nodes + b] += blocks[:, a, b]
 
     def to_dense(self) -> np.ndarray:
         """Dense symmetric copy (tests and debugging only)."""
