@@ -515,6 +515,14 @@ def _family_tangent(state: SuspendedState, model: RodModel, cfg: SampleConfig) -
     return t if other.fn >= state.fn else -t
 
 
+def _fresh_family(ls: float, cfg: SampleConfig) -> Family | None:
+    """The family of ``ls`` seeded by shooting, or ``None`` where no primary-branch seed is found."""
+    try:
+        return trace_family(ls, cfg)
+    except RuntimeError:
+        return None
+
+
 #: columns of a shard, nondimensional (forces in rho g A L_gb); the last three record the shape's
 #: validity margins (lowest suspended node, range of the tangent angle) so rows can be checked later
 SAMPLE_COLUMNS = ("x_bar", "z_bar", "lambda", "alpha", "ls_bar", "ft_bar", "fn_bar",
@@ -550,25 +558,17 @@ def sample_shard(ls_values, cfg: SampleConfig = SampleConfig(), progress: bool =
         fam = None
         if prev is not None:
             fam = trace_family(ls, cfg, seed=rescale(prev.middle, ls, cfg))
-            # a failed seed, a stalled continuation or a family far shorter than its neighbour: start afresh
-            if not fam.seed.converged or fam.stalled or fam.n_valid < 0.5 * prev.n_valid:
-                try:
-                    retry = trace_family(ls, cfg)
-                except RuntimeError:  # no shooting seed found: keep what continuation gave
-                    retry = Family(ls, [fam.seed], 0)
+        # no neighbour, a failed seed, a stalled continuation or a family far shorter than its neighbour:
+        # seed afresh by shooting and keep the better of the two
+        if fam is None or not fam.seed.converged or fam.stalled or fam.n_valid < 0.5 * prev.n_valid:
+            if fam is not None:
                 retried.append(float(ls))
-                if retry.seed.converged and (retry.n_valid > fam.n_valid or not retry.stalled):
-                    fam = retry
-                elif not fam.seed.converged:
-                    fam = None
-        if fam is None:
-            try:
-                fam = trace_family(ls, cfg)
-            except RuntimeError:
-                failed.append(float(ls))
-                prev = None
-                continue
-        if not fam.seed.converged:
+            fresh = _fresh_family(ls, cfg)
+            if fresh is not None and fresh.seed.converged and (
+                fam is None or not fam.seed.converged or fresh.n_valid > fam.n_valid or not fresh.stalled
+            ):
+                fam = fresh
+        if fam is None or not fam.seed.converged:
             failed.append(float(ls))
             prev = None
             continue
