@@ -119,6 +119,7 @@ def test_every_row_of_the_default_dataset_is_valid(default_dataset):
     assert np.all(c["theta_min"] >= -np.pi / 2 - 1e-9) and np.all(c["theta_max"] <= np.pi + 1e-9)  # primary
     assert np.all(c["z_bar"] > 0) and np.all(c["ls_bar"] <= 6.84 + 1e-12)
     assert np.allclose(c["lambda"], c["ft_bar"] / c["fn_bar"])
+    assert np.array_equal(c["ft_bar"], np.abs(c["fx_bar"]))
     chord = np.hypot(c["x_bar"] - c["ls_bar"], c["z_bar"])
     assert np.all(chord <= c["ls_bar"])  # an inextensible strip cannot span more than its length
     assert np.all((c["alpha"] >= -1e-9) & (c["alpha"] <= 1.5 * np.pi + 1e-9))

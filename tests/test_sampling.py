@@ -81,7 +81,7 @@ def test_cli_simulate_point_json():
     r = run_cli("simulate-point", "--x-bar", "3.0", "--z-bar", "2.5", "--json")
     assert r.returncode == 0, r.stderr
     out = json.loads(r.stdout)
-    assert set(out) == {"x_bar", "z_bar", "lambda", "alpha", "ls_bar", "ft_bar", "fn_bar", "converged"}
+    assert set(out) == {"x_bar", "z_bar", "lambda", "alpha", "ls_bar", "ft_bar", "fn_bar", "fx_bar", "converged"}
     assert out["converged"] is True
     assert out["lambda"] == pytest.approx(out["ft_bar"] / out["fn_bar"])
 

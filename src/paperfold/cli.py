@@ -75,8 +75,75 @@ def _cmd_simulate_point(args: argparse.Namespace) -> dict:
         "ls_bar": st.ls,
         "ft_bar": st.ft,
         "fn_bar": st.fn,
+        "fx_bar": float(st.fc[0]),
         "converged": st.converged,
     }
+
+
+def _load_model(path):
+    from paperfold.nfm import NFM, CheckpointError
+
+    try:
+        return NFM.load(path)
+    except CheckpointError as e:
+        raise CliError(str(e)) from None
+
+
+def _cmd_query(args: argparse.Namespace) -> dict:
+    import numpy as np
+
+    model = _load_model(args.model)
+    if args.input is not None:
+        if args.x_bar is not None or args.z_bar is not None:
+            raise CliError("give either --x-bar/--z-bar or --input, not both")
+        if args.output is None:
+            raise CliError("--input needs --output (the CSV to write)")
+        return _query_file(model, args.input, args.output)
+    if args.x_bar is None or args.z_bar is None:
+        raise CliError("give --x-bar and --z-bar (or --input points.csv --output preds.csv)")
+    if not (np.isfinite(args.x_bar) and np.isfinite(args.z_bar)):
+        raise CliError(f"the grip position must be finite, got ({args.x_bar}, {args.z_bar})")
+    p = model.predict(np.array([args.x_bar]), np.array([args.z_bar]))
+    raw = model.raw(np.array([args.x_bar]), np.array([args.z_bar]))[0]
+    from paperfold.nfm import OUTPUTS
+
+    return {
+        "x_bar": args.x_bar, "z_bar": args.z_bar,
+        "lambda": float(p["lambda"][0]), "alpha": float(p["alpha"][0]), "ls_bar": float(p["ls_bar"][0]),
+        "in_workspace": bool(p["in_workspace"][0]),
+        "raw": {k: float(v) for k, v in zip(OUTPUTS, raw)},
+        "model": str(args.model), "dataset_version": model.meta.get("dataset_version"),
+    }
+
+
+def _query_file(model, inp, outp) -> dict:
+    import numpy as np
+    import pandas as pd
+
+    from paperfold.provenance import atomic_path
+
+    try:
+        df = pd.read_csv(inp)
+    except (OSError, ValueError) as e:
+        raise CliError(f"{inp}: cannot read the CSV ({e})") from None
+    missing = {"x_bar", "z_bar"} - set(df.columns)
+    if missing:
+        raise CliError(f"{inp}: needs columns x_bar,z_bar; missing {sorted(missing)} (has {list(df.columns)})")
+    try:
+        x = df["x_bar"].to_numpy(dtype=float)
+        z = df["z_bar"].to_numpy(dtype=float)
+    except ValueError as e:
+        raise CliError(f"{inp}: x_bar/z_bar must be numbers ({e})") from None
+    bad = ~(np.isfinite(x) & np.isfinite(z))
+    if bad.any():
+        raise CliError(f"{inp}: {bad.sum()} rows with non-finite x_bar/z_bar (first at data row "
+                       f"{int(np.flatnonzero(bad)[0]) + 1})")
+    p = model.predict(x, z)
+    for k in ("lambda", "alpha", "ls_bar", "psi", "in_workspace"):
+        df[k] = p[k]
+    with atomic_path(outp) as tmp:
+        df.to_csv(tmp, index=False)
+    return {"points": int(len(df)), "outside_workspace": int((~p["in_workspace"]).sum()), "output": str(outp)}
 
 
 def _print_human(cmd: str, out: dict) -> None:
@@ -89,6 +156,11 @@ def _print_human(cmd: str, out: dict) -> None:
                   f"({100 * out['lgb_std'] / out['lgb']:.2f} %)")
         print(f"  a +/-{1e3 * out['drop_uncertainty']:g} mm drop reading moves L_gb by "
               f"{100 * out['relative_uncertainty']:.2f} %")
+        return
+    if cmd == "query" and "lambda" in out:
+        flag = "" if out["in_workspace"] else "   OUTSIDE the training workspace: do not trust"
+        print(f"lambda = {out['lambda']:.5f}   alpha = {out['alpha']:.5f} rad   ls_bar = {out['ls_bar']:.5f}{flag}")
+        print("  raw outputs: " + ", ".join(f"{k} = {v:.6f}" for k, v in out["raw"].items()))
         return
     for k, v in out.items():
         print(f"{k}: {v}")
@@ -137,6 +209,21 @@ def build_parser() -> argparse.ArgumentParser:
                     help="config.yaml whose sampling/simulation sections set the resolution (default: built-in)")
     sp.add_argument("--json", action="store_true", help="print one JSON object")
     sp.set_defaults(func=_cmd_simulate_point)
+
+    q = sub.add_parser(
+        "query",
+        help="the neural force manifold at a grip position (or a CSV of them)",
+        description="Evaluates a trained network (results/model/nfm.pt) at (x_bar, z_bar) [units of L_gb]: "
+        "lambda = F_t/F_n, the no-moment grip angle alpha [rad] and the suspended length ls_bar, plus the raw "
+        "outputs. A point outside the training data's workspace is answered but flagged in_workspace: false.",
+    )
+    q.add_argument("--model", required=True, help="checkpoint written by the training rule")
+    q.add_argument("--x-bar", type=float)
+    q.add_argument("--z-bar", type=float)
+    q.add_argument("--input", help="CSV with columns x_bar,z_bar (other columns are kept)")
+    q.add_argument("--output", help="CSV to write: the input plus lambda,alpha,ls_bar,psi,in_workspace")
+    q.add_argument("--json", action="store_true", help="print one JSON object")
+    q.set_defaults(func=_cmd_query)
     return p
 
 

@@ -45,11 +45,12 @@ _NONDIM_UNITS = {
     "ls_bar": "l_s / L_gb [-]",
     "ft_bar": "F_t / (rho g A L_gb) [-]",
     "fn_bar": "F_n / (rho g A L_gb) [-]",
+    "fx_bar": "signed horizontal component of F_C / (rho g A L_gb), +x positive [-]",
     "min_node_z_bar": "lowest suspended node height / L_gb [-]",
     "theta_min": "smallest tangent angle of the suspended region [rad]",
     "theta_max": "largest tangent angle of the suspended region [rad]",
 }
-_DIM_UNITS = {"x": "m", "z": "m", "ls": "m", "ft": "N", "fn": "N"}
+_DIM_UNITS = {"x": "m", "z": "m", "ls": "m", "ft": "N", "fn": "N", "fx": "N"}
 
 SHARD_SCHEMA = pa.schema([pa.field(k, pa.float64(), metadata={"unit": _NONDIM_UNITS[k]}) for k in SAMPLE_COLUMNS])
 DATASET_SCHEMA = pa.schema(
@@ -159,6 +160,7 @@ def merge_shards(shards, out_path, summary_path=None, config: dict | None = None
     cols["ls"] = cols["ls_bar"] * mat.lgb
     cols["ft"] = cols["ft_bar"] * mat.force_scale
     cols["fn"] = cols["fn_bar"] * mat.force_scale
+    cols["fx"] = cols["fx_bar"] * mat.force_scale
     table = pa.table({k: cols[k] for k in DATASET_SCHEMA.names}, schema=DATASET_SCHEMA)
     digest = hashlib.sha256()
     for k in SAMPLE_COLUMNS:
@@ -210,3 +212,33 @@ def plot_coverage(dataset_path, out_path) -> None:
     with atomic_path(out_path) as tmp:
         fig.savefig(tmp, dpi=150, format="png")
     plt.close(fig)
+
+
+def holdout_ls_values(sampling: dict, every: int) -> np.ndarray:
+    """Suspended lengths of the held-out families: half-way between the training grid's, every ``every``-th.
+
+    They are not in the training data (and their grip positions lie between its families), so the network's
+    error on them is an honest test of its interpolation.
+    """
+    if int(every) < 1:
+        raise ValueError(f"holdout 'every' must be >= 1, got {every}")
+    grid = np.arange(sampling["ls_min"], sampling["ls_max"] + 1e-9, sampling["ls_step"])
+    mid = grid[:-1] + 0.5 * sampling["ls_step"]
+    return mid[:: int(every)]
+
+
+def write_holdout(path, sampling: dict, sim: dict, every: int, progress: bool = True) -> dict:
+    """Simulate the held-out families (:func:`holdout_ls_values`) into one file with the dataset's schema."""
+    ls_values = holdout_ls_values(sampling, every)
+    cols, summary = sample_shard(ls_values, sample_config(sampling, sim), progress=progress)
+    mat = simulation_material(sim)
+    cols["x"], cols["z"], cols["ls"] = cols["x_bar"] * mat.lgb, cols["z_bar"] * mat.lgb, cols["ls_bar"] * mat.lgb
+    for k in ("ft", "fn", "fx"):
+        cols[k] = cols[f"{k}_bar"] * mat.force_scale
+    table = pa.table({k: cols[k] for k in DATASET_SCHEMA.names}, schema=DATASET_SCHEMA)
+    prov = provenance_record({"sampling": sampling, "simulation": sim, "holdout_every": int(every)})
+    prov.update(rows=table.num_rows, ls_values=[float(v) for v in ls_values], summary=summary)
+    table = table.replace_schema_metadata({_META_KEY: dumps(prov)})
+    with atomic_path(path) as tmp:
+        pq.write_table(table, tmp)
+    return {"rows": table.num_rows, **summary}

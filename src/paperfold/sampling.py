@@ -523,15 +523,17 @@ def _fresh_family(ls: float, cfg: SampleConfig) -> Family | None:
         return None
 
 
-#: columns of a shard, nondimensional (forces in rho g A L_gb); the last three record the shape's
+#: columns of a shard, nondimensional (forces in rho g A L_gb); ``fx_bar`` is the signed horizontal component
+#: of F_C (``ft_bar = |fx_bar|``: the sign tells the two sides of a low-lambda canyon apart, which the neural
+#: force manifold needs to fit the canyon's V without rounding it off); the last three record the shape's
 #: validity margins (lowest suspended node, range of the tangent angle) so rows can be checked later
-SAMPLE_COLUMNS = ("x_bar", "z_bar", "lambda", "alpha", "ls_bar", "ft_bar", "fn_bar",
+SAMPLE_COLUMNS = ("x_bar", "z_bar", "lambda", "alpha", "ls_bar", "ft_bar", "fn_bar", "fx_bar",
                   "min_node_z_bar", "theta_min", "theta_max")
 
 
 def _row(st: SuspendedState) -> tuple[float, ...]:
     th = st.tangent_angles()
-    return (float(st.grip[0]), float(st.grip[1]), st.lam, st.alpha, st.ls, st.ft, st.fn,
+    return (float(st.grip[0]), float(st.grip[1]), st.lam, st.alpha, st.ls, st.ft, st.fn, float(st.fc[0]),
             float(st.q[2:, 1].min()), float(th.min()), float(th.max()))
 
 
