@@ -80,5 +80,16 @@ def atomic_write_text(target: str | os.PathLike, text: str) -> None:
         tmp.write_text(text)
 
 
+def _json_default(o: Any):
+    import numpy as np
+
+    if isinstance(o, np.generic):
+        return o.item()
+    if isinstance(o, np.ndarray):
+        return o.tolist()
+    return str(o)
+
+
 def dumps(obj: Any) -> str:
-    return json.dumps(obj, indent=2, sort_keys=True, default=str)
+    """JSON text of ``obj`` (numpy scalars and arrays as plain numbers and lists)."""
+    return json.dumps(obj, indent=2, sort_keys=True, default=_json_default)

@@ -11,3 +11,11 @@ def shard_ids():
 
 def shard_index(wildcards):
     return int(wildcards.shard.split("_")[1])
+
+
+def penalty_levels():
+    """The l_s penalty thresholds of the config's papers, labelled by the papers that use each."""
+    levels = {}
+    for name, p in config["papers"].items():
+        levels.setdefault(float(p.get("penalty_ls_bar", 0.958)), []).append(name)
+    return {", ".join(names): thr for thr, names in sorted(levels.items())}

@@ -1,0 +1,192 @@
+"""The neural force manifold: a network from the grip position to the friction demand, grip angle and
+suspended length (paper Sec. IV-B, eq. 14), with its checkpoint format.
+
+Outputs. The network does not predict ``lambda = F_t / F_n`` itself. Where ``F_n`` is small (the barely
+lifted strip) ``lambda`` runs off to infinity, and along the two low-force canyons ``lambda = |F_x| / F_n``
+has a V-shaped kink where the horizontal force changes sign; a regression on ``lambda`` spends its capacity
+on the former and rounds off the latter (the canyons are exactly where the planner goes). The paper's
+released network predicts force components instead. Here the force output is the *direction* of the table's
+force on the suspended region, ``psi = atan2(F_x, F_n)`` (signed; ``F_n >= 0`` on the whole manifold, so
+``psi`` lies in ``(-pi/2, pi/2)``), and ``lambda = |tan psi|``:
+
+- ``psi`` is bounded and smooth everywhere on the workspace, including where ``F_n -> 0`` (it goes to
+  ``+-pi/2``) and through the canyons (it crosses zero linearly, so the V of ``lambda`` comes out sharp);
+- where ``lambda < 1`` (``|psi| < pi/4``), ``d lambda / d psi = 1 + lambda^2 <= 2``: an error in ``psi``
+  never turns into more than twice that error in ``lambda`` where the planner's costs matter;
+- unlike the force components, it needs no output scale that changes by orders of magnitude over the
+  workspace (``F_n`` runs from 0 to hundreds of ``rho g A L_gb`` at the taut rim).
+
+``alpha`` and ``l_s_bar`` are smooth and bounded and are predicted directly. Inputs are standardised with
+the dataset's mean and standard deviation (eq. 15) and outputs likewise; both travel in the checkpoint.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+from pathlib import Path
+
+import numpy as np
+
+__all__ = ["OUTPUTS", "CHECKPOINT_FORMAT", "CheckpointError", "NFM", "build_network", "targets_from_columns"]
+
+#: the network's raw outputs, in order
+OUTPUTS = ("psi", "alpha", "ls_bar")
+#: the checkpoint format this code reads and writes
+CHECKPOINT_FORMAT = "paperfold-nfm/1"
+#: hidden layers of the paper's network (Sec. IV-B)
+PAPER_HIDDEN = (392, 392, 392, 392)
+
+
+def _plain(obj):
+    """``obj`` as plain JSON types (numpy scalars and arrays converted), so ``weights_only`` loading works."""
+    import json
+
+    from paperfold.provenance import dumps
+
+    return json.loads(dumps(obj))
+
+
+class CheckpointError(ValueError):
+    """A checkpoint that cannot be loaded: missing, foreign, another format or another architecture."""
+
+
+def targets_from_columns(cols: dict[str, np.ndarray]) -> np.ndarray:
+    """The training targets ``(psi, alpha, ls_bar)`` of dataset columns, shape ``(n, 3)``."""
+    psi = np.arctan2(cols["fx_bar"], cols["fn_bar"])
+    return np.column_stack([psi, cols["alpha"], cols["ls_bar"]]).astype(np.float64)
+
+
+def build_network(hidden=PAPER_HIDDEN, n_in: int = 2, n_out: int = len(OUTPUTS)):
+    """Fully connected ReLU network (no activation after the last layer)."""
+    import torch
+
+    layers: list = []
+    d = n_in
+    for h in hidden:
+        layers += [torch.nn.Linear(d, int(h)), torch.nn.ReLU()]
+        d = int(h)
+    layers.append(torch.nn.Linear(d, n_out))
+    return torch.nn.Sequential(*layers)
+
+
+@dataclass
+class NFM:
+    """A trained neural force manifold: network, standardisation, workspace outline and provenance.
+
+    Call :meth:`predict` with arrays of ``x_bar, z_bar``; it returns ``lambda, alpha, ls_bar``, the raw
+    ``psi`` and ``in_workspace`` (a point outside the dataset's workspace is answered but flagged: the
+    network extrapolates there and a planner must not trust it).
+    """
+
+    net: object  # torch.nn.Sequential
+    hidden: tuple[int, ...]
+    x_mean: np.ndarray
+    x_std: np.ndarray
+    y_mean: np.ndarray
+    y_std: np.ndarray
+    workspace: dict | None = None
+    meta: dict = field(default_factory=dict)
+
+    # -- evaluation -------------------------------------------------------------------------------------
+    def raw(self, x_bar, z_bar, batch: int = 65536) -> np.ndarray:
+        """The network's outputs ``(psi, alpha, ls_bar)`` in physical units, shape ``(..., 3)``."""
+        import torch
+
+        x_bar, z_bar = np.broadcast_arrays(np.asarray(x_bar, float), np.asarray(z_bar, float))
+        shape = x_bar.shape
+        X = (np.column_stack([x_bar.ravel(), z_bar.ravel()]) - self.x_mean) / self.x_std
+        out = np.empty((X.shape[0], len(OUTPUTS)))
+        self.net.eval()
+        with torch.inference_mode():
+            for i in range(0, X.shape[0], batch):
+                out[i:i + batch] = self.net(torch.as_tensor(X[i:i + batch], dtype=torch.float32)).double().numpy()
+        out = out * self.y_std + self.y_mean
+        return out.reshape(*shape, len(OUTPUTS))
+
+    def predict(self, x_bar, z_bar) -> dict[str, np.ndarray]:
+        """``lambda, alpha, ls_bar, psi, in_workspace`` at the grip positions (nondimensional)."""
+        y = self.raw(x_bar, z_bar)
+        psi = y[..., 0]
+        out = {
+            "lambda": np.abs(np.tan(np.clip(psi, -0.5 * np.pi + 1e-9, 0.5 * np.pi - 1e-9))),
+            "alpha": y[..., 1],
+            "ls_bar": y[..., 2],
+            "psi": psi,
+        }
+        out["in_workspace"] = self.in_workspace(x_bar, z_bar)
+        return out
+
+    __call__ = predict
+
+    def in_workspace(self, x_bar, z_bar) -> np.ndarray:
+        """Whether each point lies inside the workspace outline of the training data."""
+        x_bar, z_bar = np.broadcast_arrays(np.asarray(x_bar, float), np.asarray(z_bar, float))
+        if self.workspace is None:
+            return np.zeros(x_bar.shape, dtype=bool)
+        return np.asarray(self.workspace_outline().contains(x_bar, z_bar), dtype=bool)
+
+    def workspace_outline(self):
+        """The :class:`paperfold.planning.workspace.Workspace` of the training data."""
+        from paperfold.planning.workspace import Workspace
+
+        if self.workspace is None:
+            raise CheckpointError("this model carries no workspace outline")
+        if not hasattr(self, "_ws"):
+            self._ws = Workspace.from_dict(self.workspace)
+        return self._ws
+
+    # -- checkpoint -------------------------------------------------------------------------------------
+    def save(self, path) -> None:
+        """Write the checkpoint atomically (weights, standardisation, architecture, workspace, meta)."""
+        import torch
+
+        from paperfold.provenance import atomic_path
+
+        blob = {
+            "format": CHECKPOINT_FORMAT,
+            "architecture": {"kind": "mlp-relu", "hidden": list(self.hidden), "inputs": ["x_bar", "z_bar"],
+                             "outputs": list(OUTPUTS)},
+            "state_dict": self.net.state_dict(),
+            "standardisation": {"x_mean": self.x_mean.tolist(), "x_std": self.x_std.tolist(),
+                                "y_mean": self.y_mean.tolist(), "y_std": self.y_std.tolist()},
+            "workspace": _plain(self.workspace),
+            "meta": _plain(self.meta),
+        }
+        with atomic_path(path) as tmp:
+            torch.save(blob, tmp)
+
+    @classmethod
+    def load(cls, path) -> NFM:
+        """Read a checkpoint written by :meth:`save`; :class:`CheckpointError` says what is wrong."""
+        import torch
+
+        path = Path(path)
+        if not path.is_file():
+            raise CheckpointError(f"{path}: no such model file (train one: snakemake -j2 results/model/nfm.pt)")
+        try:
+            blob = torch.load(path, map_location="cpu", weights_only=True)
+        except Exception as e:  # torch raises several types for a foreign or damaged file
+            raise CheckpointError(f"{path}: not a readable paperfold model checkpoint ({type(e).__name__}: {e})")
+        if not isinstance(blob, dict) or "format" not in blob:
+            raise CheckpointError(f"{path}: not a paperfold model checkpoint (no 'format' field)")
+        if blob["format"] != CHECKPOINT_FORMAT:
+            raise CheckpointError(f"{path}: checkpoint format {blob['format']!r}, this code reads "
+                                  f"{CHECKPOINT_FORMAT!r}; retrain with this version")
+        arch = blob.get("architecture", {})
+        if arch.get("kind") != "mlp-relu" or arch.get("outputs") != list(OUTPUTS) or arch.get("inputs") != [
+                "x_bar", "z_bar"]:
+            raise CheckpointError(f"{path}: architecture {arch} does not match this code's "
+                                  f"(mlp-relu, inputs x_bar,z_bar, outputs {','.join(OUTPUTS)})")
+        hidden = tuple(int(h) for h in arch.get("hidden", ()))
+        net = build_network(hidden)
+        state = blob["state_dict"]
+        expected = {k: tuple(v.shape) for k, v in net.state_dict().items()}
+        got = {k: tuple(v.shape) for k, v in state.items()}
+        if expected != got:
+            raise CheckpointError(f"{path}: weights do not fit the stated architecture (hidden {list(hidden)}): "
+                                  f"expected tensors {expected}, found {got}")
+        net.load_state_dict(state)
+        s = blob["standardisation"]
+        return cls(net=net, hidden=hidden, x_mean=np.array(s["x_mean"]), x_std=np.array(s["x_std"]),
+                   y_mean=np.array(s["y_mean"]), y_std=np.array(s["y_std"]), workspace=blob.get("workspace"),
+                   meta=blob.get("meta", {}))

@@ -1,0 +1,275 @@
+"""Training the neural force manifold as in the paper (Sec. IV-B).
+
+MAE loss, an 80/20 train/validation split, batch size 128 growing to 4,096, switching between Adam and SGD
+whenever the validation error stalls, and a final phase on the whole dataset once the error is low.
+Seeded and deterministic on CPU (fixed thread count, deterministic algorithms).
+
+The loss is the mean absolute error of the three outputs, each measured in units of its accuracy target
+(``TrainConfig.tolerance``): an error of ``tol_k`` in output ``k`` costs 1, so no output's accuracy is
+bought with another's.
+"""
+
+from __future__ import annotations
+
+import csv
+import time
+from dataclasses import asdict, dataclass, field
+
+import numpy as np
+
+from paperfold.nfm.model import NFM, OUTPUTS, PAPER_HIDDEN, build_network, targets_from_columns
+
+__all__ = ["TrainConfig", "EpochRecord", "train", "write_metrics", "plot_loss_curve"]
+
+
+@dataclass(frozen=True)
+class TrainConfig:
+    """The training schedule (config.yaml ``training``)."""
+
+    seed: int = 0
+    hidden: tuple[int, ...] = PAPER_HIDDEN
+    val_fraction: float = 0.2
+    batch_start: int = 128
+    batch_max: int = 4096
+    lr_adam: float = 1e-3
+    lr_sgd: float = 1e-3
+    momentum: float = 0.9
+    epochs: int = 300  # split phases (train on 80 %, validate on 20 %)
+    patience: int = 10  # epochs without a 1 % better validation error = stalled
+    final_loss: float = 1.0  # validation loss (in tolerance units) that starts the whole-dataset phase
+    final_epochs: int = 60
+    threads: int = 2
+    #: accuracy targets of (psi [rad], alpha [rad], ls_bar [-]) that weigh the loss
+    tolerance: tuple[float, float, float] = (0.0015, 0.001, 0.006)
+
+    @classmethod
+    def from_dict(cls, d: dict | None) -> TrainConfig:
+        d = dict(d or {})
+        for k in ("hidden", "tolerance"):
+            if k in d:
+                d[k] = tuple(d[k])
+        unknown = set(d) - set(cls.__dataclass_fields__)
+        if unknown:
+            raise ValueError(f"unknown training settings: {sorted(unknown)}")
+        return cls(**d)
+
+
+@dataclass
+class EpochRecord:
+    epoch: int
+    phase: str
+    optimizer: str
+    batch_size: int
+    lr: float
+    train_loss: float
+    val_loss: float
+    val_mae_psi: float
+    val_mae_alpha: float
+    val_mae_ls_bar: float
+    seconds: float
+
+
+@dataclass
+class _State:
+    opt_kind: str = "adam"
+    batch: int = 128
+    lr: float = 1e-3
+    decay: float = 1.0  # halved at every switch back to Adam
+    best: float = float("inf")
+    since_best: int = 0
+    history: list = field(default_factory=list)
+
+
+def _make_optimizer(torch, net, kind: str, lr: float, cfg: TrainConfig):
+    if kind == "adam":
+        return torch.optim.Adam(net.parameters(), lr=lr)
+    return torch.optim.SGD(net.parameters(), lr=lr, momentum=cfg.momentum, nesterov=True)
+
+
+def train(cols: dict[str, np.ndarray], cfg: TrainConfig = TrainConfig(), *, progress: bool = False,
+          meta: dict | None = None, workspace: dict | None = None) -> tuple[NFM, list[EpochRecord]]:
+    """Train on dataset columns (``x_bar, z_bar, fx_bar, fn_bar, alpha, ls_bar``); returns the model and
+    the per-epoch records. Same data and config -> the same weights."""
+    import torch
+    from tqdm import tqdm
+
+    torch.set_num_threads(cfg.threads)
+    torch.use_deterministic_algorithms(True)
+    torch.manual_seed(cfg.seed)
+    gen = torch.Generator().manual_seed(cfg.seed)
+
+    X = np.column_stack([cols["x_bar"], cols["z_bar"]]).astype(np.float64)
+    Y = targets_from_columns(cols)
+    if len(X) < 10 or not np.all(np.isfinite(X)) or not np.all(np.isfinite(Y)):
+        raise ValueError(f"training needs >= 10 finite rows, got {len(X)} (finite: {np.isfinite(Y).all()})")
+    x_mean, x_std = X.mean(0), X.std(0)
+    y_mean, y_std = Y.mean(0), Y.std(0)
+    weight = y_std / np.asarray(cfg.tolerance)  # standardised error * weight = error in tolerance units
+    Xt = torch.as_tensor((X - x_mean) / x_std, dtype=torch.float32)
+    Yt = torch.as_tensor((Y - y_mean) / y_std, dtype=torch.float32)
+    w = torch.as_tensor(weight / weight.mean(), dtype=torch.float32)
+    tol_scale = float(weight.mean())  # loss in tolerance units = weighted standardised MAE * tol_scale
+
+    perm = torch.randperm(len(X), generator=gen)
+    n_val = int(round(cfg.val_fraction * len(X)))
+    val_idx, tr_idx = perm[:n_val], perm[n_val:]
+    net = build_network(cfg.hidden)
+
+    def evaluate(idx):
+        net.eval()
+        with torch.inference_mode():
+            err = (net(Xt[idx]) - Yt[idx]).abs()
+        net.train()
+        loss = float((err * w).mean()) * tol_scale
+        mae = err.mean(0).double().numpy() * y_std
+        return loss, mae
+
+    def run_epoch(opt, idx, batch):
+        net.train()
+        order = idx[torch.randperm(len(idx), generator=gen)]
+        total = 0.0
+        for i in range(0, len(order), batch):
+            b = order[i:i + batch]
+            opt.zero_grad(set_to_none=True)
+            loss = ((net(Xt[b]) - Yt[b]).abs() * w).mean()
+            loss.backward()
+            opt.step()
+            total += float(loss.detach()) * len(b)
+        return total / len(order) * tol_scale
+
+    st = _State(batch=cfg.batch_start, lr=cfg.lr_adam)
+    opt = _make_optimizer(torch, net, st.opt_kind, st.lr, cfg)
+    best_state = None
+    t0 = time.perf_counter()
+    bar = tqdm(total=cfg.epochs + cfg.final_epochs, desc="train NFM", unit="epoch", disable=not progress,
+               mininterval=2.0)
+    epoch = 0
+    for epoch in range(1, cfg.epochs + 1):
+        tr = run_epoch(opt, tr_idx, st.batch)
+        val, mae = evaluate(val_idx)
+        st.history.append(EpochRecord(epoch, "split", st.opt_kind, st.batch, st.lr, tr, val, *mae,
+                                      time.perf_counter() - t0))
+        bar.update(1)
+        bar.set_postfix(val=f"{val:.3f}", opt=st.opt_kind, bs=st.batch)
+        if val < 0.99 * st.best:
+            st.best, st.since_best = val, 0
+            best_state = {k: v.clone() for k, v in net.state_dict().items()}
+        else:
+            st.since_best += 1
+        if st.best < cfg.final_loss:
+            break
+        if st.since_best >= cfg.patience:  # stalled: switch optimiser; back on Adam, a larger batch
+            net.load_state_dict(best_state)
+            if st.opt_kind == "adam":
+                st.opt_kind, st.lr = "sgd", cfg.lr_sgd * st.decay
+            else:
+                st.decay *= 0.5
+                st.opt_kind, st.lr = "adam", cfg.lr_adam * st.decay
+                st.batch = min(cfg.batch_max, st.batch * 2)
+            opt = _make_optimizer(torch, net, st.opt_kind, st.lr, cfg)
+            st.since_best = 0
+    if best_state is not None:
+        net.load_state_dict(best_state)
+
+    # final phase: the whole dataset, Adam at the largest batch, learning rate annealed to zero
+    all_idx = torch.arange(len(X))
+    lr0 = 0.5 * cfg.lr_adam * st.decay  # a fresh Adam takes lr-sized first steps: start below the last rate
+    opt = _make_optimizer(torch, net, "adam", lr0, cfg)
+    sched = torch.optim.lr_scheduler.CosineAnnealingLR(opt, T_max=max(1, cfg.final_epochs))
+    batch = cfg.batch_max
+    for k in range(cfg.final_epochs):
+        lr = opt.param_groups[0]["lr"]
+        tr = run_epoch(opt, all_idx, batch)
+        sched.step()
+        val, mae = evaluate(val_idx)  # no longer held out: recorded to show the phase's progress
+        st.history.append(EpochRecord(epoch + k + 1, "full", "adam", batch, lr, tr, val, *mae,
+                                      time.perf_counter() - t0))
+        bar.update(1)
+        bar.set_postfix(loss=f"{tr:.3f}", phase="full")
+    bar.close()
+
+    split_records = [r for r in st.history if r.phase == "split"]
+    best_split = min(split_records, key=lambda r: r.val_loss)
+    info = dict(meta or {})
+    info.update(
+        train_config=asdict(cfg),
+        rows=int(len(X)),
+        epochs=len(st.history),
+        train_seconds=round(time.perf_counter() - t0, 2),
+        best_validation={"epoch": best_split.epoch, "loss": best_split.val_loss,
+                         **{f"mae_{k}": getattr(best_split, f"val_mae_{k}") for k in OUTPUTS}},
+        final_train_loss=st.history[-1].train_loss,
+    )
+    model = NFM(net=net, hidden=tuple(cfg.hidden), x_mean=x_mean, x_std=x_std, y_mean=y_mean, y_std=y_std,
+                workspace=workspace, meta=info)
+    return model, st.history
+
+
+def write_metrics(history: list[EpochRecord], path) -> None:
+    """The per-epoch metrics as CSV (atomic)."""
+    from paperfold.provenance import atomic_path
+
+    with atomic_path(path) as tmp, open(tmp, "w", newline="") as f:
+        wr = csv.DictWriter(f, fieldnames=list(EpochRecord.__dataclass_fields__))
+        wr.writeheader()
+        for r in history:
+            wr.writerow(asdict(r))
+
+
+def plot_loss_curve(metrics_csv, out_path) -> None:
+    """Training and validation loss per epoch, with the optimiser/batch phases marked."""
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+    import pandas as pd
+
+    from paperfold.provenance import atomic_path
+
+    m = pd.read_csv(metrics_csv)
+    fig, ax = plt.subplots(figsize=(8, 4.5), constrained_layout=True)
+    ax.semilogy(m["epoch"], m["train_loss"], lw=1, label="training loss")
+    split = m[m["phase"] == "split"]
+    ax.semilogy(split["epoch"], split["val_loss"], lw=1, label="validation loss (20 % held out)")
+    changes = m.index[(m["optimizer"] != m["optimizer"].shift()) | (m["batch_size"] != m["batch_size"].shift())]
+    for i in changes[1:]:
+        ax.axvline(m.loc[i, "epoch"], color="0.7", lw=0.7, ls="--")
+        ax.text(m.loc[i, "epoch"], ax.get_ylim()[1], f" {m.loc[i, 'optimizer']} {m.loc[i, 'batch_size']}",
+                rotation=90, va="top", fontsize=7, color="0.4")
+    ax.axhline(1.0, color="k", lw=0.6, ls=":", label="accuracy targets")
+    ax.set_xlabel("epoch")
+    ax.set_ylabel("MAE in units of the accuracy targets")
+    ax.legend(loc="upper right", fontsize=8)
+    ax.set_title("neural force manifold training (last phase: whole dataset)")
+    with atomic_path(out_path) as tmp:
+        fig.savefig(tmp, dpi=130, format="png")
+    plt.close(fig)
+
+
+
+def train_from_dataset(dataset_path, model_path, metrics_path, training: dict | None = None, threads: int | None = None,
+                       progress: bool = True) -> NFM:
+    """Train on a merged dataset file and write the checkpoint and the per-epoch metrics.
+
+    The checkpoint records the dataset version id and file hash, the training config, the code version and
+    the workspace outline of the dataset's grip positions (for ``in_workspace`` and the planner).
+    """
+    from paperfold.dataset import read_dataset
+    from paperfold.planning.workspace import Workspace
+    from paperfold.provenance import file_sha256, provenance_record
+
+    training = dict(training or {})
+    if threads is not None:
+        training["threads"] = int(threads)
+    cfg = TrainConfig.from_dict(training)
+    cols, prov = read_dataset(dataset_path)
+    ws = Workspace.from_points(cols["x_bar"], cols["z_bar"])
+    meta = provenance_record({"training": asdict(cfg)}, inputs=[dataset_path])
+    meta.update(dataset_version=prov.get("dataset_version"), dataset_sha256=file_sha256(dataset_path),
+                simulation=prov.get("config", {}).get("simulation"))
+    model, history = train(cols, cfg, progress=progress, meta=meta, workspace=ws.to_dict())
+    write_metrics(history, metrics_path)
+    model.save(model_path)
+    print(f"trained on {len(cols['x_bar'])} rows in {model.meta['train_seconds']} s; "
+          f"best validation {model.meta['best_validation']}")
+    return model

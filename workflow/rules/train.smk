@@ -1,0 +1,77 @@
+# The neural force manifold: held-out DER families, training, accuracy, figures (paper Sec. IV-B, Fig. 5).
+
+
+rule holdout_dataset:
+    output:
+        holdout="results/dataset/holdout.parquet",
+    params:
+        sampling=config["sampling"],
+        simulation=config["simulation"],
+        every=config["evaluation"]["holdout_every"],
+        code=CODE_VERSION,
+    log:
+        "results/logs/holdout_dataset.log",
+    threads: 1
+    resources:
+        mem_mb=1000,
+        runtime=30,
+    script:
+        "../scripts/holdout_dataset.py"
+
+
+rule train_nfm:
+    input:
+        dataset="results/dataset/nfm_dataset.parquet",
+    output:
+        model="results/model/nfm.pt",
+        metrics="results/model/metrics.csv",
+    params:
+        training=config["training"],
+        code=CODE_VERSION,
+    log:
+        "results/logs/train_nfm.log",
+    threads: config["training"]["threads"]
+    resources:
+        mem_mb=4000,
+        runtime=60,
+    script:
+        "../scripts/train_nfm.py"
+
+
+rule evaluate_nfm:
+    input:
+        model="results/model/nfm.pt",
+        holdout="results/dataset/holdout.parquet",
+    output:
+        accuracy="results/model/accuracy.json",
+    params:
+        code=CODE_VERSION,
+    log:
+        "results/logs/evaluate_nfm.log",
+    threads: 1
+    resources:
+        mem_mb=2000,
+        runtime=5,
+    script:
+        "../scripts/evaluate_nfm.py"
+
+
+rule nfm_figures:
+    input:
+        model="results/model/nfm.pt",
+        metrics="results/model/metrics.csv",
+    output:
+        force="results/figures/force_manifold.png",
+        alpha="results/figures/alpha_manifold.png",
+        loss="results/figures/nfm_loss.png",
+    params:
+        penalties=penalty_levels(),
+        code=CODE_VERSION,
+    log:
+        "results/logs/nfm_figures.log",
+    threads: 1
+    resources:
+        mem_mb=2000,
+        runtime=5,
+    script:
+        "../scripts/nfm_figures.py"
