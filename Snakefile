@@ -14,6 +14,8 @@ include: "workflow/rules/common.smk"
 include: "workflow/rules/calibration.smk"
 include: "workflow/rules/simulate.smk"
 include: "workflow/rules/dataset.smk"
+include: "workflow/rules/train.smk"
+include: "workflow/rules/plan.smk"
 
 
 rule all:
@@ -22,3 +24,12 @@ rule all:
         "results/figures/lgb_calibration.png",
         "results/dataset/nfm_dataset.parquet",
         "results/figures/dataset_coverage.png",
+        "results/model/nfm.pt",
+        "results/model/accuracy.json",
+        "results/figures/force_manifold.png",
+        "results/figures/alpha_manifold.png",
+        "results/figures/nfm_loss.png",
+        expand("results/trajectories/{s}.csv", s=config["planning"]["scenarios"]),
+        expand("results/figures/trajectories/{s}.png", s=config["planning"]["scenarios"]),
+        "results/figures/trajectories_half_manifolds.png",
+        "results/figures/trajectories_lgb_sweep.png",

@@ -89,6 +89,10 @@ def _load_model(path):
         raise CliError(str(e)) from None
 
 
+def _pt(p) -> str:
+    return f"({p[0]:.4f}, {p[1]:.4f})"
+
+
 def _cmd_query(args: argparse.Namespace) -> dict:
     import numpy as np
 
@@ -146,6 +150,64 @@ def _query_file(model, inp, outp) -> dict:
     return {"points": int(len(df)), "outside_workspace": int((~p["in_workspace"]).sum()), "output": str(outp)}
 
 
+def _config_sections(path) -> dict:
+    """papers/planning/robot of a config file (default ./config.yaml), or the built-in defaults."""
+    from pathlib import Path
+
+    import yaml
+
+    from paperfold.units import PAPERS
+
+    if path is None and Path("config.yaml").is_file():
+        path = "config.yaml"
+    if path is None:
+        return {"papers": {k: {"length": p.length, "width": p.width, "lgb": p.lgb, "penalty_ls_bar": p.penalty_ls_bar}
+                           for k, p in PAPERS.items()}, "planning": {}, "robot": {}}
+    try:
+        cfg = yaml.safe_load(Path(path).read_text()) or {}
+    except (OSError, yaml.YAMLError) as e:
+        raise CliError(f"{path}: cannot read the config ({e})") from None
+    return {"papers": cfg.get("papers", {}), "planning": cfg.get("planning", {}), "robot": cfg.get("robot", {})}
+
+
+def _scenario_args(args):
+    from paperfold.scenarios import PlanningSettings, ScenarioError, scenario
+
+    cfg = _config_sections(args.config)
+    settings = PlanningSettings.from_dict(cfg["planning"])
+    if args.paper is None and (args.lgb is None or args.length is None):
+        raise CliError("give --paper NAME, or --lgb and --length for a paper not in the config")
+    try:
+        sc = scenario(args.paper, args.crease, cfg["papers"], settings, lgb=args.lgb, length=args.length)
+    except ScenarioError as e:
+        raise CliError(str(e)) from None
+    return sc, settings, cfg
+
+
+def _plan_json(summary: dict) -> dict:
+    keys = ("points", "cost", "max_lambda", "plan_seconds", "start", "goal", "out")
+    return {k: summary.get(k) for k in keys} | {k: v for k, v in summary.items() if k not in keys}
+
+
+def _cmd_plan(args: argparse.Namespace) -> dict:
+    from pathlib import Path
+
+    from paperfold.scenarios import ScenarioError, load_manifold_grid, plan_scenario
+    from paperfold.trajectory import RobotFrame
+
+    sc, settings, cfg = _scenario_args(args)
+    model = _load_model(args.model)
+    grid_path = args.grid if args.grid is not None else Path(args.model).with_name("manifold_grid.npz")
+    grid, sha = load_manifold_grid(model, args.model, grid_path, settings.grid_spacing_bar)
+    try:
+        _, summary = plan_scenario(sc, model, sha, grid, settings, out=args.out,
+                                   frame=RobotFrame.from_dict(cfg["robot"]), config=cfg)
+    except ScenarioError as e:
+        raise CliError(str(e)) from None
+    summary.setdefault("out", None)
+    return _plan_json(summary)
+
+
 def _print_human(cmd: str, out: dict) -> None:
     if cmd == "measure-lgb":
         line = f"L_gb = {out['lgb']:.5f} m   (lbar = l / L_gb = {out['lbar']:.4f}, eps = l_h / l = {out['eps']:.4f})"
@@ -157,6 +219,16 @@ def _print_human(cmd: str, out: dict) -> None:
         print(f"  a +/-{1e3 * out['drop_uncertainty']:g} mm drop reading moves L_gb by "
               f"{100 * out['relative_uncertainty']:.2f} %")
         return
+    if cmd in ("plan", "baseline"):
+        sc = out["scenario"]
+        print(f"{sc['paper']} C = {sc['C_m']} m (L_gb = {sc['lgb_m']} m), {out.get('method', 'nfm')}: "
+              f"{out['points']} points, start {_pt(out['start'])} m, goal {_pt(out['goal'])} m")
+        if out.get("cost") is not None:
+            print(f"  cost (sum of lambda over the grid path) {out['cost']:.4f}, max lambda {out['max_lambda']:.4f}, "
+                  f"share above mu_s = {out['mu_s']}: {100 * out['share_above_mu_s']:.1f} %")
+        print(f"  computed in {1e3 * out['plan_seconds']:.1f} ms" + (f"; written to {out['out']}" if out.get("out")
+                                                                      else " (no --out: nothing written)"))
+        return
     if cmd == "query" and "lambda" in out:
         flag = "" if out["in_workspace"] else "   OUTSIDE the training workspace: do not trust"
         print(f"lambda = {out['lambda']:.5f}   alpha = {out['alpha']:.5f} rad   ls_bar = {out['ls_bar']:.5f}{flag}")
@@ -164,6 +236,17 @@ def _print_human(cmd: str, out: dict) -> None:
         return
     for k, v in out.items():
         print(f"{k}: {v}")
+
+
+def _scenario_options(p: argparse.ArgumentParser) -> None:
+    p.add_argument("--paper", help="a paper of the config (A4, US, CB, OR, ...)")
+    p.add_argument("--crease", default="half", help="'half' (C = the paper's length) or C in metres (default half)")
+    p.add_argument("--lgb", type=float, help="L_gb [m] of a paper not in the config (with --length)")
+    p.add_argument("--length", type=float, help="length [m] of a paper not in the config (with --lgb)")
+    p.add_argument("--config", default=None, help="config file for papers/planning/robot (default ./config.yaml)")
+    p.add_argument("--out", default=None, help="trajectory CSV to write (a sidecar .json goes beside it)")
+    p.add_argument("--json", action="store_true",
+                   help="print one JSON object (points, cost, max_lambda, plan_seconds, start, goal, out, ...)")
 
 
 def build_parser() -> argparse.ArgumentParser:
@@ -224,6 +307,19 @@ def build_parser() -> argparse.ArgumentParser:
     q.add_argument("--output", help="CSV to write: the input plus lambda,alpha,ls_bar,psi,in_workspace")
     q.add_argument("--json", action="store_true", help="print one JSON object")
     q.set_defaults(func=_cmd_query)
+
+    pl = sub.add_parser(
+        "plan",
+        help="plan a folding trajectory over the neural force manifold",
+        description="Least-lambda gripper path (uniform cost search over the discretised manifold, smoothed) "
+        "for a paper and crease, in L_gb units, metres and the robot base frame. The CSV's columns are "
+        "documented in paperfold.trajectory; a sidecar JSON holds provenance and figures.",
+    )
+    _scenario_options(pl)
+    pl.add_argument("--model", default="results/model/nfm.pt", help="trained network (default %(default)s)")
+    pl.add_argument("--grid", default=None,
+                    help="tabulated network (default: manifold_grid.npz beside the model; made if missing or stale)")
+    pl.set_defaults(func=_cmd_plan)
     return p
 
 

@@ -12,6 +12,7 @@ properties:
         width: {type: number, exclusiveMinimum: 0, description: "width [m]"}
         lgb: {type: number, exclusiveMinimum: 0, description: "gravito-bending length [m]"}
         penalty_ls_bar: {type: number, exclusiveMinimum: 0, default: 0.958}
+        start_m: {type: array, items: {type: number}, minItems: 2, maxItems: 2, description: "own start (x, z) [m]"}
       required: [length, width, lgb]
       additionalProperties: false
   rod:
@@ -49,4 +50,56 @@ properties:
       n_shards: {type: integer, minimum: 1}
     required: [ls_min, ls_max, ls_step, step, dl, min_edges, n_shards]
     additionalProperties: false
-required: [papers, rod, calibration, simulation, sampling]
+  evaluation:
+    type: object
+    properties:
+      holdout_every: {type: integer, minimum: 1, description: "every n-th mid-grid l_s family is held out"}
+    required: [holdout_every]
+    additionalProperties: false
+  training:
+    type: object
+    properties:
+      seed: {type: integer}
+      hidden: {type: array, items: {type: integer, minimum: 1}, minItems: 1}
+      val_fraction: {type: number, exclusiveMinimum: 0, exclusiveMaximum: 1}
+      batch_start: {type: integer, minimum: 1}
+      batch_max: {type: integer, minimum: 1}
+      lr_adam: {type: number, exclusiveMinimum: 0}
+      lr_sgd: {type: number, exclusiveMinimum: 0}
+      momentum: {type: number, minimum: 0, maximum: 1}
+      epochs: {type: integer, minimum: 1}
+      patience: {type: integer, minimum: 1}
+      final_loss: {type: number, exclusiveMinimum: 0}
+      final_epochs: {type: integer, minimum: 0}
+      threads: {type: integer, minimum: 1}
+      tolerance: {type: array, items: {type: number, exclusiveMinimum: 0}, minItems: 3, maxItems: 3}
+    required: [seed, epochs, final_epochs, patience, threads]
+    additionalProperties: false
+  planning:
+    type: object
+    properties:
+      delta_m: {type: number, exclusiveMinimum: 0}
+      start_m: {type: array, items: {type: number}, minItems: 2, maxItems: 2}
+      goal_offset_m: {type: array, items: {type: number}, minItems: 2, maxItems: 2}
+      n_points: {type: integer, minimum: 2}
+      mu_s: {type: number, minimum: 0}
+      grid_spacing_bar: {type: number, exclusiveMinimum: 0}
+      search: {enum: [dijkstra, ucs]}
+      height_penalty:
+        type: object
+        properties:
+          z_min_m: {type: number, minimum: 0}
+          weight: {type: number, minimum: 0}
+        additionalProperties: false
+      scenarios: {type: array, items: {type: string, pattern: "^[A-Za-z0-9]+_(half|[0-9]*\\.?[0-9]+)$"}}
+    required: [delta_m, start_m, goal_offset_m, n_points, mu_s, grid_spacing_bar, search, scenarios]
+    additionalProperties: false
+  robot:
+    type: object
+    properties:
+      base_position: {type: array, items: {type: number}, minItems: 3, maxItems: 3}
+      base_rotation_deg: {type: array, items: {type: number}, minItems: 3, maxItems: 3}
+      euler_order: {type: string, pattern: "^[xyzXYZ]{3}$"}
+    required: [base_position, base_rotation_deg]
+    additionalProperties: false
+required: [papers, rod, calibration, simulation, sampling, evaluation, training, planning, robot]

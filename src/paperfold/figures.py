@@ -1,0 +1,168 @@
+"""Trajectory figures (paper Fig. 5): paths on the lambda and alpha manifolds, and in real space."""
+
+from __future__ import annotations
+
+import numpy as np
+
+__all__ = ["plot_trajectory", "plot_half_folds", "plot_lgb_sweep"]
+
+
+def _mpl():
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    return plt
+
+
+def _manifold_panel(ax, grid, ws, key, penalty, xlim, zlim):
+    """``key`` of the tabulated network over a window, outside W greyed, outline and penalty contour."""
+    from matplotlib.colors import PowerNorm
+
+    h = 0.02
+    xs = np.arange(xlim[0], xlim[1] + h, h)
+    zs = np.arange(max(zlim[0], 0.0) + 0.5 * h, zlim[1] + h, h)
+    X, Z = np.meshgrid(xs, zs)
+    vals = grid(X, Z)
+    inside = ws.contains(X, Z)
+    if key == "lambda":
+        im = ax.pcolormesh(xs, zs, np.clip(vals["lambda"], 0, 10), cmap="jet", norm=PowerNorm(0.3, 0, 10),
+                           shading="nearest", rasterized=True)
+        label = r"$\lambda$"
+    else:
+        im = ax.pcolormesh(xs, zs, vals["alpha"], cmap="viridis", shading="nearest", rasterized=True)
+        label = r"$\alpha$ [rad]"
+    ax.pcolormesh(xs, zs, np.where(inside, np.nan, 1.0), cmap="Greys", vmin=0, vmax=1.6, alpha=0.6,
+                  shading="nearest", rasterized=True)
+    o = ws.outline
+    ax.plot(o[:, 0], o[:, 1], "k-", lw=1)
+    ax.contour(xs, zs, np.where(inside, vals["ls_bar"], np.nan), levels=[penalty], colors="w", linewidths=1.2,
+               linestyles="--")
+    ax.set_xlim(*xlim)
+    ax.set_ylim(0, zlim[1])
+    ax.set_aspect("equal")
+    ax.set_xlabel(r"$\bar x$")
+    ax.set_ylabel(r"$\bar z$")
+    return im, label
+
+
+def plot_trajectory(traj_df, meta: dict, grid, ws, out_path) -> None:
+    """One scenario: the path on the lambda and alpha manifolds, in real space, and lambda along it."""
+    from paperfold.provenance import atomic_path
+
+    plt = _mpl()
+    sc = meta["scenario"]
+    xb, zb = traj_df["x_bar"].to_numpy(), traj_df["z_bar"].to_numpy()
+    pad = 0.5
+    xlim = (0.0, max(xb.max(), sc["goal_bar"][0]) + pad)
+    zlim = (0.0, max(zb.max() + pad, 1.5))
+    fig = plt.figure(figsize=(13, 7), constrained_layout=True)
+    gs = fig.add_gridspec(2, 3, height_ratios=[1.0, 1.0])
+    axs = {"lambda": fig.add_subplot(gs[0, :2]), "alpha": fig.add_subplot(gs[1, :2]),
+           "real": fig.add_subplot(gs[0, 2]), "along": fig.add_subplot(gs[1, 2])}
+    for key in ("lambda", "alpha"):
+        ax = axs[key]
+        im, label = _manifold_panel(ax, grid, ws, key, sc["penalty_ls_bar"], xlim, zlim)
+        ax.plot(xb, zb, "w-", lw=2.4)
+        ax.plot(xb, zb, "m-", lw=1.2, label="planned path")
+        ax.plot(*sc["start_bar"], "o", mfc="none", mec="w", ms=8, label="requested start / goal")
+        ax.plot(*sc["goal_bar"], "o", mfc="none", mec="w", ms=8)
+        fig.colorbar(im, ax=ax, label=label, shrink=0.8)
+        ax.set_title(f"on the {key} manifold (dashed: $\\bar l_s$ = {sc['penalty_ls_bar']})", fontsize=10)
+    ax = axs["real"]
+    x, z, a = traj_df["x"].to_numpy(), traj_df["z"].to_numpy(), traj_df["alpha"].to_numpy()
+    ax.plot(100 * x, 100 * z, "m-", lw=1.5)
+    step = max(1, len(x) // 16)
+    # the sheet's direction at the grip, (-cos alpha, sin alpha): short ticks show the grip angle
+    L = 0.6
+    for i in range(0, len(x), step):
+        ax.plot([100 * x[i], 100 * x[i] - L * np.cos(a[i])], [100 * z[i], 100 * z[i] + L * np.sin(a[i])], "k-", lw=1)
+    ax.plot([0, 100 * sc["length_m"]], [0, 0], color="0.6", lw=3, solid_capstyle="butt", label="flat sheet")
+    ax.axvline(100 * sc["C_m"], color="0.4", ls=":", lw=1, label=f"crease target C = {100 * sc['C_m']:.1f} cm")
+    ax.set_aspect("equal")
+    ax.set_xlabel("x [cm]")
+    ax.set_ylabel("z [cm]")
+    ax.legend(fontsize=8, loc="upper right")
+    ax.set_title(f"real space, $L_{{gb}}$ = {100 * sc['lgb_m']:.1f} cm\n(ticks: the sheet's direction at the grip)",
+                 fontsize=10)
+    ax = axs["along"]
+    lam = traj_df["lambda"].to_numpy()
+    ax.semilogy(np.arange(len(lam)), np.maximum(lam, 1e-4), "m-")
+    mu = meta.get("mu_s", 0.12)
+    ax.axhline(mu, color="k", ls="--", lw=1, label=f"$\\mu_s$ = {mu}")
+    ax.set_xlabel("path point")
+    ax.set_ylabel(r"$\lambda$ along the path (network)")
+    ax.legend(fontsize=8)
+    share = meta.get("share_above_mu_s")
+    ax.set_title(f"max $\\lambda$ {meta.get('max_lambda', np.nan):.3f}; {100 * (share or 0):.0f} % of points above "
+                 f"$\\mu_s$\nplanned in {1e3 * meta.get('plan_seconds', np.nan):.1f} ms", fontsize=10)
+    fig.suptitle(f"{sc['paper']} C = {sc['C_m']} m ({meta.get('method', 'nfm')})")
+    with atomic_path(out_path) as tmp:
+        fig.savefig(tmp, dpi=120, format="png")
+    plt.close(fig)
+
+
+def plot_half_folds(trajs: list, grid, ws, out_path, penalty: float = 0.958) -> None:
+    """Paper Fig. 5(a)-(c): the half-fold paths of several papers on both manifolds and in real space.
+
+    ``trajs`` is a list of ``(DataFrame, sidecar dict)``.
+    """
+    from paperfold.provenance import atomic_path
+
+    plt = _mpl()
+    fig = plt.figure(figsize=(13, 9), constrained_layout=True)
+    gs = fig.add_gridspec(2, 2)
+    axl, axa, axr = fig.add_subplot(gs[0, 0]), fig.add_subplot(gs[0, 1]), fig.add_subplot(gs[1, :])
+    xmax = max(df["x_bar"].max() for df, _ in trajs) + 0.5
+    zmax = max(df["z_bar"].max() for df, _ in trajs) + 0.5
+    colors = plt.cm.autumn(np.linspace(0, 0.8, len(trajs)))
+    for ax, key in ((axl, "lambda"), (axa, "alpha")):
+        im, label = _manifold_panel(ax, grid, ws, key, penalty, (0, xmax), (0, zmax))
+        fig.colorbar(im, ax=ax, label=label, shrink=0.8)
+        for (df, meta), c in zip(trajs, colors):
+            ax.plot(df["x_bar"], df["z_bar"], "-", color="w", lw=2.6)
+            ax.plot(df["x_bar"], df["z_bar"], "-", color=c, lw=1.4,
+                    label=f"$L_{{gb}}$ = {meta['scenario']['lgb_m']} m")
+        ax.legend(fontsize=8, loc="upper right")
+        ax.set_title(f"half folds on the {key} manifold", fontsize=10)
+    for (df, meta), c in zip(trajs, colors):
+        sc = meta["scenario"]
+        axr.plot(100 * df["x"], 100 * df["z"], "-", color=c, lw=1.6,
+                 label=f"{sc['paper']}: $L_{{gb}}$ = {sc['lgb_m']} m, C = {100 * sc['C_m']:.1f} cm")
+    axr.set_aspect("equal")
+    axr.set_xlabel("x [cm]")
+    axr.set_ylabel("z [cm]")
+    axr.legend(fontsize=8)
+    axr.set_title("the same paths in real space (what the robot follows)", fontsize=10)
+    with atomic_path(out_path) as tmp:
+        fig.savefig(tmp, dpi=120, format="png")
+    plt.close(fig)
+
+
+def plot_lgb_sweep(results: list, out_path, start_m, goal_m) -> None:
+    """Paper Fig. 5(d): paths for several ``L_gb`` between the same real start and goal.
+
+    ``results``: list of ``(lgb, Trajectory or None, error message or None)``.
+    """
+    from paperfold.provenance import atomic_path
+
+    plt = _mpl()
+    fig, ax = plt.subplots(figsize=(10, 5), constrained_layout=True)
+    colors = plt.cm.viridis(np.linspace(0, 0.9, len(results)))
+    for (lgb, traj, err), c in zip(results, colors):
+        if traj is None:
+            ax.plot([], [], " ", label=f"$L_{{gb}}$ = {lgb} m: no plan ({err[:60]}...)")
+            continue
+        ax.plot(100 * traj.x_bar * lgb, 100 * traj.z_bar * lgb, "-", color=c, lw=1.6,
+                label=f"$L_{{gb}}$ = {lgb} m (max $\\lambda$ {np.nanmax(traj.lam):.2f})")
+    ax.plot(100 * start_m[0], 100 * start_m[1], "ko", mfc="none", label="start / goal")
+    ax.plot(100 * goal_m[0], 100 * goal_m[1], "ko", mfc="none")
+    ax.set_aspect("equal")
+    ax.set_xlabel("x [cm]")
+    ax.set_ylabel("z [cm]")
+    ax.legend(fontsize=8, loc="upper right")
+    ax.set_title("the material changes the policy: same real start and goal, several $L_{gb}$", fontsize=10)
+    with atomic_path(out_path) as tmp:
+        fig.savefig(tmp, dpi=120, format="png")
+    plt.close(fig)

@@ -1,0 +1,210 @@
+"""Folding scenarios: a paper, a crease, and the trajectory the planner makes for them (DESIGN.md section 4).
+
+A scenario name is ``{paper}_{crease}``: ``crease`` is ``half`` (``C`` = the paper's length) or the crease
+target ``C`` in metres (``A4_0.25``). :func:`plan_scenario` runs the planner of :mod:`paperfold.planning` on
+the trained network (through a precomputed :class:`~paperfold.planning.manifold.GridManifold` of it), takes
+``alpha`` along the smoothed path from the network itself, re-dimensionalises with the paper's ``L_gb`` and
+writes the trajectory file of :mod:`paperfold.trajectory`.
+"""
+
+from __future__ import annotations
+
+import time
+from dataclasses import dataclass
+from pathlib import Path
+
+import numpy as np
+
+__all__ = ["ScenarioError", "Scenario", "PlanningSettings", "parse_crease", "scenario", "plan_scenario",
+           "load_manifold_grid", "build_manifold_grid"]
+
+#: defaults of config.yaml's ``planning`` section (tests keep them equal)
+DEFAULT_PLANNING = {"delta_m": 0.002, "start_m": [0.01, 0.03], "goal_offset_m": [0.01, 0.03], "n_points": 240,
+                    "mu_s": 0.12, "grid_spacing_bar": 0.01, "search": "dijkstra",
+                    "height_penalty": {"z_min_m": 0.0, "weight": 0.0}}
+
+
+class ScenarioError(ValueError):
+    """A scenario that cannot be planned: the message says what to change."""
+
+
+@dataclass(frozen=True)
+class Scenario:
+    """A paper (length, ``L_gb``, penalty) and a crease target ``C`` [m], with start and goal [m]."""
+
+    paper: str
+    crease: str
+    length: float
+    lgb: float
+    penalty_ls_bar: float
+    c: float
+    start: tuple[float, float]
+    goal: tuple[float, float]
+
+    @property
+    def name(self) -> str:
+        return f"{self.paper}_{self.crease}"
+
+    def as_dict(self) -> dict:
+        return {"paper": self.paper, "crease": self.crease, "length_m": self.length, "lgb_m": self.lgb,
+                "penalty_ls_bar": self.penalty_ls_bar, "C_m": self.c, "start_m": list(self.start),
+                "goal_m": list(self.goal), "start_bar": [v / self.lgb for v in self.start],
+                "goal_bar": [v / self.lgb for v in self.goal]}
+
+
+@dataclass(frozen=True)
+class PlanningSettings:
+    """config.yaml ``planning``."""
+
+    delta_m: float = 0.002
+    start_m: tuple[float, float] = (0.01, 0.03)
+    goal_offset_m: tuple[float, float] = (0.01, 0.03)
+    n_points: int = 240
+    mu_s: float = 0.12
+    grid_spacing_bar: float = 0.01
+    search: str = "dijkstra"
+    height_z_min_m: float = 0.0
+    height_weight: float = 0.0
+
+    @classmethod
+    def from_dict(cls, d: dict | None) -> PlanningSettings:
+        d = {**DEFAULT_PLANNING, **(d or {})}
+        hp = d.get("height_penalty") or {}
+        return cls(float(d["delta_m"]), tuple(map(float, d["start_m"])), tuple(map(float, d["goal_offset_m"])),
+                   int(d["n_points"]), float(d["mu_s"]), float(d["grid_spacing_bar"]), str(d["search"]),
+                   float(hp.get("z_min_m", 0.0)), float(hp.get("weight", 0.0)))
+
+
+def parse_crease(crease: str | float, length: float) -> tuple[str, float]:
+    """``(label, C [m])`` of a crease given as ``half`` or a distance in metres."""
+    if isinstance(crease, str) and crease.strip().lower() == "half":
+        return "half", float(length)
+    try:
+        c = float(crease)
+    except (TypeError, ValueError):
+        raise ScenarioError(f"crease must be 'half' or a distance in metres, got {crease!r}") from None
+    if not np.isfinite(c) or c <= 0:
+        raise ScenarioError(f"crease target C must be a positive distance in metres, got {crease!r}")
+    if c > length + 1e-12:
+        raise ScenarioError(f"crease target C = {c} m is longer than the paper ({length} m); "
+                            f"use at most {length} (or 'half')")
+    label = crease.strip() if isinstance(crease, str) else f"{c:g}"
+    return label, c
+
+
+def scenario(paper: str | None, crease: str | float, papers: dict | None = None, settings: PlanningSettings | None = None,
+             *, lgb: float | None = None, length: float | None = None, penalty_ls_bar: float | None = None) -> Scenario:
+    """Resolve a paper of the config (or one given by ``lgb`` and ``length``) and a crease."""
+    settings = settings or PlanningSettings()
+    papers = papers or {}
+    if paper is not None and (lgb is None or length is None):
+        if paper not in papers:
+            raise ScenarioError(f"unknown paper {paper!r}; the config has {sorted(papers)} "
+                                "(or give --lgb and --length for another paper)")
+        p = papers[paper]
+        lgb = p["lgb"] if lgb is None else lgb
+        length = p["length"] if length is None else length
+        if penalty_ls_bar is None:
+            penalty_ls_bar = p.get("penalty_ls_bar")
+        start = tuple(map(float, p.get("start_m", settings.start_m)))
+    else:
+        if lgb is None or length is None:
+            raise ScenarioError("give a paper of the config, or both --lgb and --length")
+        start = settings.start_m
+    name = paper or "custom"
+    for what, v in (("L_gb", lgb), ("length", length)):
+        if not (v is not None and np.isfinite(float(v)) and float(v) > 0):
+            raise ScenarioError(f"{what} must be a positive length in metres, got {v!r}")
+    label, c = parse_crease(crease, float(length))
+    goal = (c - settings.goal_offset_m[0], settings.goal_offset_m[1])
+    if goal[0] <= start[0]:
+        raise ScenarioError(f"crease target C = {c} m leaves no room: the goal x = {goal[0]:.4f} m is not beyond "
+                            f"the start x = {start[0]:.4f} m")
+    return Scenario(name, label, float(length), float(lgb), float(penalty_ls_bar or 0.958), c, start, goal)
+
+
+def build_manifold_grid(model, spacing: float, model_sha256: str | None = None):
+    """The network tabulated over its workspace's bounding box (what the planner reads per cell)."""
+    from paperfold.planning.manifold import GridManifold
+
+    x0, x1, z0, z1 = model.workspace_outline().bounds
+    h = float(spacing)
+    bounds = (max(0.0, x0 - 2 * h), x1 + 2 * h, max(0.0, z0 - 2 * h), z1 + 2 * h)
+    return GridManifold.from_function(model.predict, bounds, h, metadata={
+        "model_sha256": model_sha256, "dataset_version": model.meta.get("dataset_version"), "spacing": h})
+
+
+def load_manifold_grid(model, model_path, grid_path=None, spacing: float = 0.01):
+    """The tabulated network from ``grid_path`` when it was made from this model file, else made now."""
+    from paperfold.planning.manifold import GridManifold
+    from paperfold.provenance import file_sha256
+
+    sha = file_sha256(model_path)
+    if grid_path is not None and Path(grid_path).exists():
+        g = GridManifold.load(grid_path)
+        if g.metadata.get("model_sha256") == sha and abs(g.metadata.get("spacing", -1) - spacing) < 1e-12:
+            return g, sha
+    return build_manifold_grid(model, spacing, sha), sha
+
+
+def plan_scenario(sc: Scenario, model, model_sha256: str, grid, settings: PlanningSettings, out=None, frame=None,
+                  config: dict | None = None):
+    """Plan ``sc`` and (with ``out``) write its trajectory; returns ``(Trajectory, summary dict)``.
+
+    ``grid`` is the :class:`GridManifold` of ``model`` (see :func:`load_manifold_grid`); ``alpha``,
+    ``lambda`` and ``l_s`` along the smoothed path come from the network itself.
+    """
+    from paperfold.planning import PlanningError, plan
+    from paperfold.planning.manifold import HeightPenalty
+    from paperfold.provenance import code_version
+    from paperfold.trajectory import RobotFrame, Trajectory, path_stats, write_trajectory
+
+    ws = model.workspace_outline()
+    lgb = sc.lgb
+    hp = None
+    if settings.height_weight > 0 and settings.height_z_min_m > 0:
+        hp = HeightPenalty(settings.height_z_min_m / lgb, settings.height_weight)
+    t0 = time.perf_counter()
+    try:
+        res = plan(grid, ws, np.array(sc.start) / lgb, np.array(sc.goal) / lgb, delta_bar=settings.delta_m / lgb,
+                   penalty_ls_bar=sc.penalty_ls_bar, n_points=settings.n_points, height_penalty=hp,
+                   search=settings.search)
+    except PlanningError as e:
+        raise ScenarioError(f"{sc.name} (L_gb = {lgb} m): {e}") from None
+    t1 = time.perf_counter()
+    net = model.predict(res.x_bar, res.z_bar)
+    t2 = time.perf_counter()
+    stats = path_stats(net["lambda"], settings.mu_s)
+    summary = {
+        "scenario": sc.as_dict(),
+        "method": "nfm",
+        "points": int(len(res.x_bar)),
+        "cost": float(res.cost),
+        "max_lambda": stats["max_lambda"],
+        "sum_lambda": stats["sum_lambda"],
+        "share_above_mu_s": stats["share_above_mu_s"],
+        "mu_s": settings.mu_s,
+        "plan_seconds": t1 - t0,
+        "network_alpha_seconds": t2 - t1,
+        "timings": res.timings,
+        "delta_bar": settings.delta_m / lgb,
+        "grid_cells": int(np.prod(res.grid.shape)),
+        "valid_cells": int(res.grid.valid.sum()),
+        "start": [float(res.x_bar[0] * lgb), float(res.z_bar[0] * lgb)],
+        "goal": [float(res.x_bar[-1] * lgb), float(res.z_bar[-1] * lgb)],
+        "smoothing": res.smoothing,
+        "provenance": {"model_sha256": model_sha256, "dataset_version": model.meta.get("dataset_version"),
+                       "grid_manifold": grid.metadata, "code_version": code_version(),
+                       "config": config or {}, "created_utc": _now()},
+    }
+    traj = Trajectory(res.x_bar, res.z_bar, net["alpha"], lgb, lam=net["lambda"], ls_bar=net["ls_bar"], meta=summary)
+    if out is not None:
+        write_trajectory(out, traj, frame or RobotFrame())
+        summary["out"] = str(out)
+    return traj, summary
+
+
+def _now() -> str:
+    import datetime as dt
+
+    return dt.datetime.now(dt.UTC).isoformat(timespec="seconds")

@@ -1,0 +1,88 @@
+# Trajectories over the neural force manifold, one per {paper}_{crease} (DESIGN.md section 4), and figures.
+
+
+wildcard_constraints:
+    paper=r"[A-Za-z0-9]+",
+    crease=r"half|\d*\.?\d+",
+
+
+rule manifold_grid:
+    input:
+        model="results/model/nfm.pt",
+    output:
+        grid="results/model/manifold_grid.npz",
+    params:
+        spacing=config["planning"]["grid_spacing_bar"],
+        code=CODE_VERSION,
+    log:
+        "results/logs/manifold_grid.log",
+    threads: 2
+    resources:
+        mem_mb=3000,
+        runtime=10,
+    script:
+        "../scripts/manifold_grid.py"
+
+
+rule plan_trajectory:
+    input:
+        model="results/model/nfm.pt",
+        grid="results/model/manifold_grid.npz",
+    output:
+        trajectory="results/trajectories/{paper}_{crease}.csv",
+        sidecar="results/trajectories/{paper}_{crease}.json",
+    params:
+        papers=config["papers"],
+        planning=config["planning"],
+        robot=config["robot"],
+        code=CODE_VERSION,
+    log:
+        "results/logs/plan/{paper}_{crease}.log",
+    threads: 1
+    resources:
+        mem_mb=2000,
+        runtime=5,
+    script:
+        "../scripts/plan_trajectory.py"
+
+
+rule trajectory_figure:
+    input:
+        model="results/model/nfm.pt",
+        grid="results/model/manifold_grid.npz",
+        trajectory="results/trajectories/{paper}_{crease}.csv",
+    output:
+        figure="results/figures/trajectories/{paper}_{crease}.png",
+    params:
+        papers=config["papers"],
+        code=CODE_VERSION,
+    log:
+        "results/logs/plan/{paper}_{crease}_figure.log",
+    threads: 1
+    resources:
+        mem_mb=2000,
+        runtime=5,
+    script:
+        "../scripts/trajectory_figure.py"
+
+
+rule trajectory_overview:
+    input:
+        model="results/model/nfm.pt",
+        grid="results/model/manifold_grid.npz",
+        half=expand("results/trajectories/{s}.csv", s=["A4_half", "US_half", "CB_half"]),
+    output:
+        manifolds="results/figures/trajectories_half_manifolds.png",
+        lgb_sweep="results/figures/trajectories_lgb_sweep.png",
+    params:
+        papers=config["papers"],
+        planning=config["planning"],
+        code=CODE_VERSION,
+    log:
+        "results/logs/plan/overview.log",
+    threads: 1
+    resources:
+        mem_mb=2000,
+        runtime=10,
+    script:
+        "../scripts/trajectory_overview.py"
