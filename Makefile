@@ -2,8 +2,8 @@
 PYTHON ?= $(shell command -v python3.11 || command -v python3)
 VENV := .venv
 BIN := $(VENV)/bin
-# the furthest pipeline target that exists today; becomes results/trajectories/A4_half.csv with planning
-TARGET ?= all
+# the main job (DESIGN.md section 3): data, training, planning of the A4 half fold; `make run TARGET=all` for everything
+TARGET ?= results/trajectories/A4_half.csv
 JOBS ?= 2
 
 .PHONY: venv run test test-slow bench clean

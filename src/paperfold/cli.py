@@ -10,6 +10,9 @@ import paperfold
 
 __all__ = ["main"]
 
+#: the `baseline` subcommand's methods (paperfold.baselines.run.METHODS; kept here so that parsing imports no SciPy)
+BASELINE_METHODS = ("intuitive", "sota")
+
 
 class CliError(Exception):
     """An error the user can act on: printed without a traceback, exit status 2."""
@@ -198,13 +201,27 @@ def _cmd_plan(args: argparse.Namespace) -> dict:
     sc, settings, cfg = _scenario_args(args)
     model = _load_model(args.model)
     grid_path = args.grid if args.grid is not None else Path(args.model).with_name("manifold_grid.npz")
-    grid, sha = load_manifold_grid(model, args.model, grid_path, settings.grid_spacing_bar)
+    grid, sha = load_manifold_grid(model, args.model, grid_path, settings.grid_spacing_bar, cache=True)
     try:
         _, summary = plan_scenario(sc, model, sha, grid, settings, out=args.out,
                                    frame=RobotFrame.from_dict(cfg["robot"]), config=cfg)
     except ScenarioError as e:
         raise CliError(str(e)) from None
     summary.setdefault("out", None)
+    return _plan_json(summary)
+
+
+def _cmd_baseline(args: argparse.Namespace) -> dict:
+    from paperfold.baselines import BaselineError, run_baseline
+    from paperfold.trajectory import RobotFrame
+
+    sc, settings, cfg = _scenario_args(args)
+    try:
+        summary = run_baseline(sc, args.method, mu_s=settings.mu_s, out=args.out,
+                               frame=RobotFrame.from_dict(cfg["robot"]), config=cfg)
+    except BaselineError as e:
+        raise CliError(f"the {args.method} baseline cannot fold {sc.name} (C = {sc.c} m, L_gb = {sc.lgb} m): "
+                       f"{e}") from None
     return _plan_json(summary)
 
 
@@ -224,7 +241,9 @@ def _print_human(cmd: str, out: dict) -> None:
         print(f"{sc['paper']} C = {sc['C_m']} m (L_gb = {sc['lgb_m']} m), {out.get('method', 'nfm')}: "
               f"{out['points']} points, start {_pt(out['start'])} m, goal {_pt(out['goal'])} m")
         if out.get("cost") is not None:
-            print(f"  cost (sum of lambda over the grid path) {out['cost']:.4f}, max lambda {out['max_lambda']:.4f}, "
+            meth = out.get("method", "nfm")
+            what = "lambda over the grid path" if meth == "nfm" else f"the {meth} model's own lambda along its path"
+            print(f"  cost (sum of {what}) {out['cost']:.4f}, max lambda {out['max_lambda']:.4f}, "
                   f"share above mu_s = {out['mu_s']}: {100 * out['share_above_mu_s']:.1f} %")
         print(f"  computed in {1e3 * out['plan_seconds']:.1f} ms" + (f"; written to {out['out']}" if out.get("out")
                                                                       else " (no --out: nothing written)"))
@@ -320,6 +339,19 @@ def build_parser() -> argparse.ArgumentParser:
     pl.add_argument("--grid", default=None,
                     help="tabulated network (default: manifold_grid.npz beside the model; made if missing or stale)")
     pl.set_defaults(func=_cmd_plan)
+
+    bl = sub.add_parser(
+        "baseline",
+        help="a baseline folding trajectory (intuitive half circle, or the SOTA static planner)",
+        description="The paper's baselines in the planner's trajectory format (columns of "
+        "paperfold.trajectory, sidecar JSON with the same keys as `plan`). intuitive: the half circle of "
+        "radius C/2 (M = 250), no mechanics (lambda NaN). sota: Petrik et al.'s static heavy-elastica planner; "
+        "its lambda column is the SOTA model's own friction demand |F_x|/F_n. A method that cannot fold the "
+        "scenario exits with status 2 and the reason, writing nothing.",
+    )
+    bl.add_argument("--method", required=True, choices=BASELINE_METHODS, help="which baseline")
+    _scenario_options(bl)
+    bl.set_defaults(func=_cmd_baseline)
     return p
 
 

@@ -134,8 +134,9 @@ def build_manifold_grid(model, spacing: float, model_sha256: str | None = None):
         "model_sha256": model_sha256, "dataset_version": model.meta.get("dataset_version"), "spacing": h})
 
 
-def load_manifold_grid(model, model_path, grid_path=None, spacing: float = 0.01):
-    """The tabulated network from ``grid_path`` when it was made from this model file, else made now."""
+def load_manifold_grid(model, model_path, grid_path=None, spacing: float = 0.01, cache: bool = False):
+    """The tabulated network from ``grid_path`` when it was made from this model file, else made now (and,
+    with ``cache``, saved to ``grid_path`` for the next call; a read-only place is no error)."""
     from paperfold.planning.manifold import GridManifold
     from paperfold.provenance import file_sha256
 
@@ -144,7 +145,13 @@ def load_manifold_grid(model, model_path, grid_path=None, spacing: float = 0.01)
         g = GridManifold.load(grid_path)
         if g.metadata.get("model_sha256") == sha and abs(g.metadata.get("spacing", -1) - spacing) < 1e-12:
             return g, sha
-    return build_manifold_grid(model, spacing, sha), sha
+    g = build_manifold_grid(model, spacing, sha)
+    if cache and grid_path is not None:
+        try:
+            g.save(grid_path)
+        except OSError:
+            pass
+    return g, sha
 
 
 def plan_scenario(sc: Scenario, model, model_sha256: str, grid, settings: PlanningSettings, out=None, frame=None,

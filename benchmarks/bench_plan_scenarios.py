@@ -1,0 +1,60 @@
+"""Benchmark: planning time of every scenario of config.yaml on the trained network (issue 5's figure).
+
+Loads ``results/model/nfm.pt`` and its tabulation ``results/model/manifold_grid.npz`` (made and timed here
+when missing or stale: the one-off cost of a new model), then plans each scenario ``--repeat`` times with
+:func:`paperfold.scenarios.plan_scenario` and prints the median time of each phase: discretise (cells of
+delta = 2 mm read from the tabulated network), search, smooth, alpha (the network along the smoothed
+path), and the total. The paper reports 1.27-11.73 s per trajectory (4.13 s for A4 half).
+
+Run: ``.venv/bin/python benchmarks/bench_plan_scenarios.py [--repeat 7] [--model results/model/nfm.pt]``
+"""
+
+from __future__ import annotations
+
+import argparse
+import time
+from pathlib import Path
+
+import numpy as np
+import yaml
+
+from paperfold.nfm import NFM
+from paperfold.scenarios import PlanningSettings, load_manifold_grid, plan_scenario, scenario
+
+ROOT = Path(__file__).resolve().parents[1]
+
+
+def main() -> None:
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--model", type=Path, default=ROOT / "results/model/nfm.pt")
+    ap.add_argument("--config", type=Path, default=ROOT / "config.yaml")
+    ap.add_argument("--repeat", type=int, default=7)
+    args = ap.parse_args()
+    cfg = yaml.safe_load(args.config.read_text())
+    settings = PlanningSettings.from_dict(cfg["planning"])
+    model = NFM.load(args.model)
+    t = time.perf_counter()
+    grid, sha = load_manifold_grid(model, args.model, args.model.with_name("manifold_grid.npz"),
+                                   settings.grid_spacing_bar)
+    print(f"network tabulation: {grid.shape[0]} x {grid.shape[1]} nodes, loaded/made in "
+          f"{time.perf_counter() - t:.2f} s (once per model)")
+    print(f"{'scenario':10s} {'delta_bar':>9s} {'cells':>8s} {'valid':>8s} {'discr':>7s} {'search':>7s} "
+          f"{'smooth':>7s} {'alpha':>7s} {'total ms':>9s} {'cost':>8s} {'max lam':>8s}")
+    for name in cfg["planning"]["scenarios"]:
+        paper, crease = name.split("_", 1)
+        sc = scenario(paper, crease, cfg["papers"], settings)
+        runs = []
+        for _ in range(args.repeat):
+            _, s = plan_scenario(sc, model, sha, grid, settings)
+            runs.append(s)
+        med = {k: 1e3 * np.median([r["timings"][k] for r in runs]) for k in ("discretise", "search", "smooth")}
+        alpha = 1e3 * np.median([r["network_alpha_seconds"] for r in runs])
+        total = 1e3 * np.median([r["plan_seconds"] + r["network_alpha_seconds"] for r in runs])
+        r = runs[0]
+        print(f"{name:10s} {r['delta_bar']:9.4f} {r['grid_cells']:8d} {r['valid_cells']:8d} {med['discretise']:7.1f} "
+              f"{med['search']:7.1f} {med['smooth']:7.1f} {alpha:7.1f} {total:9.1f} {r['cost']:8.3f} "
+              f"{r['max_lambda']:8.3f}")
+
+
+if __name__ == "__main__":
+    main()
