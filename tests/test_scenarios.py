@@ -10,9 +10,9 @@ import json
 import numpy as np
 import pandas as pd
 import pytest
+from _cli import run_cli
 from scipy.spatial.transform import Rotation
 
-from _cli import run_cli
 from paperfold.nfm import NFM
 from paperfold.nfm.train import TrainConfig, train
 from paperfold.planning import discretise, shortest_path
@@ -66,9 +66,9 @@ def test_scenario_resolution():
 
 
 def test_config_planning_defaults_match_the_package():
-    import yaml
-
     from pathlib import Path
+
+    import yaml
 
     cfg = yaml.safe_load((Path(__file__).resolve().parents[1] / "config.yaml").read_text())
     planning = {k: v for k, v in cfg["planning"].items() if k != "scenarios"}

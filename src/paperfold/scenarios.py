@@ -92,8 +92,9 @@ def parse_crease(crease: str | float, length: float) -> tuple[str, float]:
     return label, c
 
 
-def scenario(paper: str | None, crease: str | float, papers: dict | None = None, settings: PlanningSettings | None = None,
-             *, lgb: float | None = None, length: float | None = None, penalty_ls_bar: float | None = None) -> Scenario:
+def scenario(paper: str | None, crease: str | float, papers: dict | None = None,
+             settings: PlanningSettings | None = None, *, lgb: float | None = None, length: float | None = None,
+             penalty_ls_bar: float | None = None) -> Scenario:
     """Resolve a paper of the config (or one given by ``lgb`` and ``length``) and a crease."""
     settings = settings or PlanningSettings()
     papers = papers or {}

@@ -7,8 +7,10 @@ Columns of ``<name>.csv`` (one row per gripper state, in order):
 ``x_bar``   grip position along the table / L_gb (frame of DESIGN.md section 1: origin at the initial grip)
 ``z_bar``   grip height / L_gb
 ``alpha``   grip angle [rad]: pi - tangent angle of the paper at the grip (0 flat, pi folded over)
-``lambda``  friction demand F_t / F_n predicted by the neural force manifold (NaN where not known)
-``ls_bar``  suspended length / L_gb predicted by the network (NaN where not known)
+``lambda``  friction demand F_t / F_n *of the model that made the path* (NaN where not known): the neural
+            force manifold for the planner; for the SOTA baseline its own model's |F_x| / F_n
+            (:mod:`paperfold.baselines.run`); NaN throughout for the intuitive baseline (no mechanics)
+``ls_bar``  suspended length / L_gb of that same model (network, or the SOTA model's l_s; NaN where not known)
 ``x, z``    grip position [m] (the paper's L_gb times x_bar, z_bar)
 ``px, py, pz``  grip position in the robot base frame [m]
 ``qx, qy, qz, qw``  grip orientation in the robot base frame (unit quaternion, scalar last)

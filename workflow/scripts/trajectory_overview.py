@@ -6,9 +6,9 @@ from _log import redirect
 
 from paperfold.figures import plot_half_folds, plot_lgb_sweep
 from paperfold.nfm import NFM
+from paperfold.planning.manifold import GridManifold
 from paperfold.provenance import file_sha256
 from paperfold.scenarios import PlanningSettings, ScenarioError, plan_scenario, scenario
-from paperfold.planning.manifold import GridManifold
 from paperfold.trajectory import read_trajectory
 
 redirect(snakemake)
