@@ -29,7 +29,11 @@ test-slow: venv
 	$(BIN)/python -m pytest -m slow
 
 bench: venv
-	$(BIN)/python benchmarks/bench_rod.py
+	OMP_NUM_THREADS=1 $(BIN)/python benchmarks/bench_rod.py
+	OMP_NUM_THREADS=1 $(BIN)/python benchmarks/bench_sampling.py
+	OMP_NUM_THREADS=1 $(BIN)/python benchmarks/bench_sota.py
+	@if [ -f results/model/nfm.pt ]; then OMP_NUM_THREADS=1 $(BIN)/python benchmarks/bench_plan_scenarios.py; \
+	else echo "bench_plan_scenarios: no results/model/nfm.pt yet (make run first)"; fi
 
 clean:
 	rm -rf results .snakemake

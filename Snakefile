@@ -16,6 +16,7 @@ include: "workflow/rules/simulate.smk"
 include: "workflow/rules/dataset.smk"
 include: "workflow/rules/train.smk"
 include: "workflow/rules/plan.smk"
+include: "workflow/rules/baselines.smk"
 
 
 rule all:
@@ -33,3 +34,6 @@ rule all:
         expand("results/figures/trajectories/{s}.png", s=config["planning"]["scenarios"]),
         "results/figures/trajectories_half_manifolds.png",
         "results/figures/trajectories_lgb_sweep.png",
+        expand("results/trajectories/{s}_{m}.csv", s=config["planning"]["scenarios"], m=["intuitive", "sota"]),
+        "results/tables/offline_times.md",
+        "results/tables/offline_times.csv",

@@ -1,0 +1,50 @@
+# The paper's baselines through the planner's trajectory format, and the offline-time table (paper Table I).
+# results/trajectories/{paper}_{crease}_{method}.csv (+ .json): method intuitive (half circle) or sota (Petrik
+# et al.); a method that cannot fold a scenario leaves a header-only CSV and a sidecar with "status": "failed".
+# The planner's own {paper}_{crease}.csv comes from plan.smk: its `crease` cannot contain "_", so the two
+# output patterns never match the same file.
+
+
+rule baseline_trajectory:
+    output:
+        trajectory="results/trajectories/{paper}_{crease}_{method}.csv",
+        sidecar="results/trajectories/{paper}_{crease}_{method}.json",
+    wildcard_constraints:
+        paper=r"[A-Za-z0-9]+",
+        crease=r"half|\d*\.?\d+",
+        method=r"intuitive|sota",
+    params:
+        papers=config["papers"],
+        planning=config["planning"],
+        robot=config["robot"],
+        code=CODE_VERSION,
+    log:
+        "results/logs/baselines/{paper}_{crease}_{method}.log",
+    threads: 1
+    resources:
+        mem_mb=1000,
+        runtime=15,
+    script:
+        "../scripts/baseline_trajectory.py"
+
+
+rule offline_times:
+    input:
+        model="results/model/nfm.pt",
+        grid="results/model/manifold_grid.npz",
+    output:
+        table="results/tables/offline_times.md",
+        csv="results/tables/offline_times.csv",
+    params:
+        papers=config["papers"],
+        planning=config["planning"],
+        code=CODE_VERSION,
+    log:
+        "results/logs/tables/offline_times.log",
+    # all the cores snakemake has, so no other job runs beside the timings; the timing itself uses one thread
+    threads: workflow.cores
+    resources:
+        mem_mb=3000,
+        runtime=20,
+    script:
+        "../scripts/offline_times.py"
