@@ -62,3 +62,24 @@ def test_snakemake_dag_dry_run(tmp_path):
     r = subprocess.run([str(exe) if exe.exists() else "snakemake", "-n", "-q", "--directory", str(ROOT), "all"],
                        capture_output=True, text=True, cwd=ROOT)
     assert r.returncode == 0, r.stderr[-2000:]
+
+
+def test_atomic_path_leaves_readable_files_and_nothing_on_failure(tmp_path):
+    import os
+    import stat
+
+    from paperfold.provenance import atomic_path
+
+    target = tmp_path / "a.txt"
+    with atomic_path(target) as tmp:
+        tmp.write_text("x")
+    umask = os.umask(0)
+    os.umask(umask)
+    assert stat.S_IMODE(target.stat().st_mode) == 0o666 & ~umask  # not mkstemp's private 0600
+    try:
+        with atomic_path(tmp_path / "b.txt") as tmp:
+            tmp.write_text("half")
+            raise RuntimeError("boom")
+    except RuntimeError:
+        pass
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["a.txt"]
