@@ -35,5 +35,6 @@ rule all:
         "results/figures/trajectories_half_manifolds.png",
         "results/figures/trajectories_lgb_sweep.png",
         expand("results/trajectories/{s}_{m}.csv", s=config["planning"]["scenarios"], m=["intuitive", "sota"]),
+        expand("results/figures/methods/{s}.png", s=config["planning"]["scenarios"]),
         "results/tables/offline_times.md",
         "results/tables/offline_times.csv",

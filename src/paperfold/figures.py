@@ -166,3 +166,49 @@ def plot_lgb_sweep(results: list, out_path, start_m, goal_m) -> None:
     with atomic_path(out_path) as tmp:
         fig.savefig(tmp, dpi=120, format="png")
     plt.close(fig)
+
+
+def plot_methods(paths: dict, model, out_path, mu_s: float = 0.12) -> None:
+    """One scenario's planner and baseline paths in real space, and ``lambda`` along each as the network
+    sees it (one model judging all three; NaN outside the network's workspace, drawn as gaps).
+
+    ``paths`` maps a method name to ``(DataFrame, sidecar dict)``; a failed method has an empty frame.
+    """
+    from paperfold.provenance import atomic_path
+
+    plt = _mpl()
+    fig, (ax, axl) = plt.subplots(1, 2, figsize=(13, 4.6), constrained_layout=True,
+                                  gridspec_kw={"width_ratios": [1.4, 1]})
+    styles = {"nfm": ("m", "NFM planner"), "sota": ("tab:blue", "SOTA (Petrik et al.)"),
+              "intuitive": ("tab:green", "intuitive semicircle")}
+    sc = None
+    for method, (df, meta) in paths.items():
+        color, label = styles.get(method, ("k", method))
+        sc = meta.get("scenario", sc)
+        if df.empty:
+            ax.plot([], [], " ", label=f"{label}: failed ({meta.get('reason', '')[:50]})")
+            continue
+        ax.plot(100 * df["x"], 100 * df["z"], "-", color=color, lw=1.6, label=label)
+        p = model.predict(df["x_bar"].to_numpy(), df["z_bar"].to_numpy())
+        lam = np.where(p["in_workspace"], p["lambda"], np.nan)
+        s = np.linspace(0, 1, len(lam))
+        share = np.nanmean(lam > mu_s) if np.any(np.isfinite(lam)) else np.nan
+        axl.semilogy(s, np.maximum(lam, 1e-4), "-", color=color,
+                     label=f"{label}: {100 * share:.0f} % of points above $\\mu_s$, "
+                           f"{100 * np.mean(~p['in_workspace']):.0f} % outside $\\mathcal{{W}}$")
+    if sc is not None:
+        ax.plot([0, 100 * sc["length_m"]], [0, 0], color="0.6", lw=3, solid_capstyle="butt")
+        ax.axvline(100 * sc["C_m"], color="0.4", ls=":", lw=1)
+        fig.suptitle(f"{sc['paper']} C = {sc['C_m']} m ($L_{{gb}}$ = {sc['lgb_m']} m): the planner and the baselines")
+    ax.set_aspect("equal")
+    ax.set_xlabel("x [cm]")
+    ax.set_ylabel("z [cm]")
+    ax.legend(fontsize=8, loc="upper left")
+    axl.axhline(mu_s, color="k", ls="--", lw=1)
+    axl.set_xlabel("fraction of the path")
+    axl.set_ylabel(r"$\lambda$ by the network")
+    axl.legend(fontsize=7, loc="lower left")
+    axl.set_title(r"friction demand along each path, by the same network (dashed: $\mu_s$)", fontsize=10)
+    with atomic_path(out_path) as tmp:
+        fig.savefig(tmp, dpi=120, format="png")
+    plt.close(fig)

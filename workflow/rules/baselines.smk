@@ -48,3 +48,24 @@ rule offline_times:
         runtime=20,
     script:
         "../scripts/offline_times.py"
+
+
+rule method_figure:
+    input:
+        model="results/model/nfm.pt",
+        nfm="results/trajectories/{paper}_{crease}.csv",
+        sota="results/trajectories/{paper}_{crease}_sota.csv",
+        intuitive="results/trajectories/{paper}_{crease}_intuitive.csv",
+    output:
+        figure="results/figures/methods/{paper}_{crease}.png",
+    params:
+        mu_s=config["planning"]["mu_s"],
+        code=CODE_VERSION,
+    log:
+        "results/logs/baselines/{paper}_{crease}_figure.log",
+    threads: 1
+    resources:
+        mem_mb=2000,
+        runtime=5,
+    script:
+        "../scripts/method_figure.py"
