@@ -19,7 +19,7 @@ import numpy as np
 import yaml
 
 from paperfold.nfm import NFM
-from paperfold.scenarios import PlanningSettings, load_manifold_grid, plan_scenario, scenario
+from paperfold.scenarios import PlanningSettings, load_manifold_grid, plan_scenario, scenario, split_scenario_name
 
 ROOT = Path(__file__).resolve().parents[1]
 
@@ -41,8 +41,7 @@ def main() -> None:
     print(f"{'scenario':10s} {'delta_bar':>9s} {'cells':>8s} {'valid':>8s} {'discr':>7s} {'search':>7s} "
           f"{'smooth':>7s} {'alpha':>7s} {'total ms':>9s} {'cost':>8s} {'max lam':>8s}")
     for name in cfg["planning"]["scenarios"]:
-        paper, crease = name.split("_", 1)
-        sc = scenario(paper, crease, cfg["papers"], settings)
+        sc = scenario(*split_scenario_name(name), cfg["papers"], settings)
         runs = []
         for _ in range(args.repeat):
             _, s = plan_scenario(sc, model, sha, grid, settings)

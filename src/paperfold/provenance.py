@@ -12,7 +12,7 @@ from typing import Any
 
 import paperfold
 
-__all__ = ["atomic_path", "atomic_write_text", "code_version", "file_sha256", "provenance_record"]
+__all__ = ["atomic_path", "atomic_write_text", "code_version", "file_sha256", "provenance_record", "utc_now"]
 
 _PACKAGE_DIR = Path(paperfold.__file__).resolve().parent
 
@@ -41,6 +41,11 @@ def file_sha256(path: str | os.PathLike) -> str:
     return h.hexdigest()
 
 
+def utc_now() -> str:
+    """The current UTC time, to the second, as every artifact records it."""
+    return _dt.datetime.now(_dt.UTC).isoformat(timespec="seconds")
+
+
 def provenance_record(config: dict[str, Any] | None = None, inputs: list[str | os.PathLike] = ()) -> dict:
     """What an artifact records about its origin: config, code version, input hashes, creation time."""
     return {
@@ -48,7 +53,7 @@ def provenance_record(config: dict[str, Any] | None = None, inputs: list[str | o
         "code_version": code_version(),
         "config": config or {},
         "inputs": {str(p): file_sha256(p) for p in inputs},
-        "created_utc": _dt.datetime.now(_dt.UTC).isoformat(timespec="seconds"),
+        "created_utc": utc_now(),
     }
 
 

@@ -15,8 +15,8 @@ from pathlib import Path
 
 import numpy as np
 
-__all__ = ["ScenarioError", "Scenario", "PlanningSettings", "parse_crease", "scenario", "plan_scenario",
-           "load_manifold_grid", "build_manifold_grid"]
+__all__ = ["ScenarioError", "Scenario", "PlanningSettings", "parse_crease", "split_scenario_name", "scenario",
+           "plan_scenario", "load_manifold_grid", "build_manifold_grid"]
 
 #: defaults of config.yaml's ``planning`` section (tests keep them equal)
 DEFAULT_PLANNING = {"delta_m": 0.002, "start_m": [0.01, 0.03], "goal_offset_m": [0.01, 0.03], "n_points": 240,
@@ -92,6 +92,14 @@ def parse_crease(crease: str | float, length: float) -> tuple[str, float]:
     return label, c
 
 
+def split_scenario_name(name: str) -> tuple[str, str]:
+    """``(paper, crease)`` of a scenario name ``{paper}_{crease}`` (``A4_half``, ``A4_0.25``)."""
+    paper, sep, crease = name.partition("_")
+    if not (sep and paper and crease):
+        raise ScenarioError(f"a scenario is named {{paper}}_{{crease}} (A4_half, A4_0.25), got {name!r}")
+    return paper, crease
+
+
 def scenario(paper: str | None, crease: str | float, papers: dict | None = None,
              settings: PlanningSettings | None = None, *, lgb: float | None = None, length: float | None = None,
              penalty_ls_bar: float | None = None) -> Scenario:
@@ -164,8 +172,8 @@ def plan_scenario(sc: Scenario, model, model_sha256: str, grid, settings: Planni
     """
     from paperfold.planning import PlanningError, plan
     from paperfold.planning.manifold import HeightPenalty
-    from paperfold.provenance import code_version
-    from paperfold.trajectory import RobotFrame, Trajectory, path_stats, write_trajectory
+    from paperfold.provenance import code_version, utc_now
+    from paperfold.trajectory import RobotFrame, Trajectory, path_summary, write_trajectory
 
     ws = model.workspace_outline()
     lgb = sc.lgb
@@ -182,37 +190,23 @@ def plan_scenario(sc: Scenario, model, model_sha256: str, grid, settings: Planni
     t1 = time.perf_counter()
     net = model.predict(res.x_bar, res.z_bar)
     t2 = time.perf_counter()
-    stats = path_stats(net["lambda"], settings.mu_s)
-    summary = {
-        "scenario": sc.as_dict(),
-        "method": "nfm",
-        "points": int(len(res.x_bar)),
-        "cost": float(res.cost),
-        "max_lambda": stats["max_lambda"],
-        "sum_lambda": stats["sum_lambda"],
-        "share_above_mu_s": stats["share_above_mu_s"],
-        "mu_s": settings.mu_s,
-        "plan_seconds": t1 - t0,
-        "network_alpha_seconds": t2 - t1,
-        "timings": res.timings,
-        "delta_bar": settings.delta_m / lgb,
-        "grid_cells": int(np.prod(res.grid.shape)),
-        "valid_cells": int(res.grid.valid.sum()),
-        "start": [float(res.x_bar[0] * lgb), float(res.z_bar[0] * lgb)],
-        "goal": [float(res.x_bar[-1] * lgb), float(res.z_bar[-1] * lgb)],
-        "smoothing": res.smoothing,
-        "provenance": {"model_sha256": model_sha256, "dataset_version": model.meta.get("dataset_version"),
-                       "grid_manifold": grid.metadata, "code_version": code_version(),
-                       "config": config or {}, "created_utc": _now()},
-    }
-    traj = Trajectory(res.x_bar, res.z_bar, net["alpha"], lgb, lam=net["lambda"], ls_bar=net["ls_bar"], meta=summary)
+    traj = Trajectory(res.x_bar, res.z_bar, net["alpha"], lgb, lam=net["lambda"], ls_bar=net["ls_bar"])
+    summary = path_summary(traj, sc.as_dict(), "nfm", settings.mu_s, t1 - t0)
+    summary.update(
+        cost=float(res.cost),  # the grid path's, as the search minimised it
+        network_alpha_seconds=t2 - t1,
+        timings=res.timings,
+        delta_bar=settings.delta_m / lgb,
+        grid_cells=int(np.prod(res.grid.shape)),
+        valid_cells=int(res.grid.valid.sum()),
+        smoothing=res.smoothing,
+        provenance={"model_sha256": model_sha256, "dataset_version": model.meta.get("dataset_version"),
+                    "grid_manifold": grid.metadata, "code_version": code_version(),
+                    "config": config or {}, "created_utc": utc_now()},
+    )
+    traj.meta = summary
     if out is not None:
         write_trajectory(out, traj, frame or RobotFrame())
         summary["out"] = str(out)
     return traj, summary
 
-
-def _now() -> str:
-    import datetime as dt
-
-    return dt.datetime.now(dt.UTC).isoformat(timespec="seconds")

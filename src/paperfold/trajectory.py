@@ -34,7 +34,8 @@ from pathlib import Path
 
 import numpy as np
 
-__all__ = ["COLUMNS", "Trajectory", "RobotFrame", "write_trajectory", "read_trajectory", "path_stats"]
+__all__ = ["COLUMNS", "Trajectory", "RobotFrame", "write_trajectory", "read_trajectory", "path_stats",
+           "path_summary"]
 
 COLUMNS = ("index", "x_bar", "z_bar", "alpha", "lambda", "ls_bar", "x", "z",
            "px", "py", "pz", "qx", "qy", "qz", "qw")
@@ -111,6 +112,25 @@ def path_stats(lam: np.ndarray, mu_s: float) -> dict:
         return {"sum_lambda": None, "max_lambda": None, "share_above_mu_s": None, "mu_s": mu_s}
     return {"sum_lambda": float(np.nansum(lam)), "max_lambda": float(np.nanmax(lam)),
             "share_above_mu_s": float(np.mean(lam[np.isfinite(lam)] > mu_s)), "mu_s": mu_s}
+
+
+def path_summary(traj: Trajectory, scenario: dict, method: str, mu_s: float, plan_seconds: float | None) -> dict:
+    """The sidecar keys every method's trajectory has (the planner and the baselines add their own):
+    ``scenario, method, points, max_lambda, sum_lambda, share_above_mu_s, mu_s, plan_seconds, start, goal``
+    (start and goal [m])."""
+    stats = path_stats(traj.lam, mu_s)
+    return {
+        "scenario": scenario,
+        "method": method,
+        "points": int(len(traj.x_bar)),
+        "max_lambda": stats["max_lambda"],
+        "sum_lambda": stats["sum_lambda"],
+        "share_above_mu_s": stats["share_above_mu_s"],
+        "mu_s": mu_s,
+        "plan_seconds": plan_seconds,
+        "start": [float(traj.x_bar[0] * traj.lgb), float(traj.z_bar[0] * traj.lgb)],
+        "goal": [float(traj.x_bar[-1] * traj.lgb), float(traj.z_bar[-1] * traj.lgb)],
+    }
 
 
 def write_trajectory(path, traj: Trajectory, frame: RobotFrame = RobotFrame()) -> Path:

@@ -15,7 +15,6 @@ source (machine-independent), and per path the largest ``lambda`` and the share 
 
 from __future__ import annotations
 
-import datetime as dt
 import os
 import platform
 import time
@@ -84,15 +83,6 @@ def machine_info() -> dict:
     return info
 
 
-def _split(name: str) -> tuple[str, str]:
-    paper, sep, crease = name.partition("_")
-    if not (sep and paper and crease):
-        from paperfold.scenarios import ScenarioError
-
-        raise ScenarioError(f"a scenario is named {{paper}}_{{crease}} (A4_half, A4_0.25), got {name!r}")
-    return paper, crease
-
-
 def _ratio(a, b):
     return None if a is None or b is None or not b > 0 else float(a) / float(b)
 
@@ -102,21 +92,28 @@ def measure_offline_times(names, papers: dict, settings, *, model=None, model_pa
     """Time the NFM planner and the SOTA baseline on the scenarios ``names`` (``["A4_0.25", "A4_half"]``).
 
     ``papers`` and ``settings`` (:class:`~paperfold.scenarios.PlanningSettings`) as in config.yaml. With
-    ``model`` (an :class:`~paperfold.nfm.NFM` loaded from ``model_path``) the NFM planner is timed on the
-    table in ``grid_path`` (tabulated anew where missing or stale); with ``tabulate`` its one-off tabulation is
-    timed once on its own (the table is built once more for that), and one untimed plan of the first scenario
+    ``model`` (an :class:`~paperfold.nfm.NFM` loaded from ``model_path``) the NFM planner is timed on a table
+    of the network: with ``tabulate`` made (and its one-off cost timed) here, otherwise the one in
+    ``grid_path`` (made anew where missing or stale); one untimed plan of the first scenario
     warms up the planner's imports before the timed plans. Without ``model`` only the SOTA baseline is timed
     (the NFM columns are N/A). ``threads``: torch threads (default: as set).
     """
     from paperfold.baselines.run import baseline_trajectory
     from paperfold.baselines.sota import BaselineError
-    from paperfold.provenance import code_version
-    from paperfold.scenarios import ScenarioError, build_manifold_grid, load_manifold_grid, plan_scenario, scenario
+    from paperfold.provenance import code_version, utc_now
+    from paperfold.scenarios import (
+        ScenarioError,
+        build_manifold_grid,
+        load_manifold_grid,
+        plan_scenario,
+        scenario,
+        split_scenario_name,
+    )
 
     names = list(names)
     if not names:
         raise ValueError("no scenarios to time")
-    scen = [(name, scenario(*_split(name), papers, settings)) for name in names]
+    scen = [(name, scenario(*split_scenario_name(name), papers, settings)) for name in names]
     if threads is not None:
         import torch
 
@@ -133,7 +130,7 @@ def measure_offline_times(names, papers: dict, settings, *, model=None, model_pa
             grid = build_manifold_grid(model, settings.grid_spacing_bar, sha)
             tab_s = time.perf_counter() - t0
             log(f"tabulated the network on {grid.shape[0]} x {grid.shape[1]} nodes in {tab_s:.2f} s")
-        if grid_path is not None or grid is None:
+        if grid is None:  # not tabulated here: the stored table (made anew if missing or stale)
             grid = load_manifold_grid(model, model_path, grid_path, settings.grid_spacing_bar)[0]
         nodes = tuple(int(n) for n in grid.shape)
         try:  # warm-up: the planner's lazy imports and first allocations are not planning time
@@ -182,7 +179,7 @@ def measure_offline_times(names, papers: dict, settings, *, model=None, model_pa
     return OfflineTimes(rows=rows, tabulation_seconds=tab_s, grid_nodes=nodes,
                         grid_spacing_bar=settings.grid_spacing_bar, machine=machine_info(),
                         code_version=code_version(),
-                        created_utc=dt.datetime.now(dt.UTC).isoformat(timespec="seconds"), notes=notes)
+                        created_utc=utc_now(), notes=notes)
 
 
 # -- the report ----------------------------------------------------------------------------------------

@@ -19,7 +19,6 @@ and the ``"reason"``.
 
 from __future__ import annotations
 
-import datetime as dt
 import time
 from pathlib import Path
 
@@ -51,15 +50,11 @@ def _check_method(method: str) -> None:
         raise ValueError(f"unknown baseline method {method!r}; choose one of {', '.join(METHODS)}")
 
 
-def _now() -> str:
-    return dt.datetime.now(dt.UTC).isoformat(timespec="seconds")
-
-
 def _provenance(method: str, config: dict | None) -> dict:
-    from paperfold.provenance import code_version
+    from paperfold.provenance import code_version, utc_now
 
     return {"code_version": code_version(), "method_reference": _REFERENCES[method], "config": config or {},
-            "created_utc": _now()}
+            "created_utc": utc_now()}
 
 
 def baseline_trajectory(sc, method: str, *, mu_s: float = 0.12, config: dict | None = None):
@@ -69,7 +64,7 @@ def baseline_trajectory(sc, method: str, *, mu_s: float = 0.12, config: dict | N
     :class:`~paperfold.baselines.sota.BaselineError` where the method cannot fold ``sc`` and
     :class:`ValueError` for an unknown ``method``.
     """
-    from paperfold.trajectory import Trajectory, path_stats
+    from paperfold.trajectory import Trajectory, path_summary
 
     _check_method(method)
     lgb = sc.lgb
@@ -89,24 +84,9 @@ def baseline_trajectory(sc, method: str, *, mu_s: float = 0.12, config: dict | N
                    "landing_error_m": float((p.x_bar[-1] - p.c_bar) * lgb), "first_lift_m": SOTA_START_M,
                    "lift_points": int(np.sum(p.phase == 1)), "fold_points": int(np.sum(p.phase == 2)),
                    "max_fn_bar": float(p.fn_bar.max())}
-    stats = path_stats(traj.lam, mu_s)
-    summary = {
-        "scenario": sc.as_dict(),
-        "method": method,
-        "status": "ok",
-        "points": int(len(traj.x_bar)),
-        "cost": stats["sum_lambda"],
-        "max_lambda": stats["max_lambda"],
-        "sum_lambda": stats["sum_lambda"],
-        "share_above_mu_s": stats["share_above_mu_s"],
-        "mu_s": mu_s,
-        "plan_seconds": seconds,
-        "start": [float(traj.x_bar[0] * lgb), float(traj.z_bar[0] * lgb)],
-        "goal": [float(traj.x_bar[-1] * lgb), float(traj.z_bar[-1] * lgb)],
-        "lambda_source": LAMBDA_SOURCE[method],
-        method: details,
-        "provenance": _provenance(method, config),
-    }
+    summary = path_summary(traj, sc.as_dict(), method, mu_s, seconds)
+    summary.update({"status": "ok", "cost": summary["sum_lambda"], "lambda_source": LAMBDA_SOURCE[method],
+                    method: details, "provenance": _provenance(method, config)})
     traj.meta = summary
     return traj, summary
 
