@@ -109,6 +109,11 @@ class Paper:
             if not getattr(self, f) > 0:
                 raise ValueError(f"paper {self.name!r}: {f} must be positive, got {getattr(self, f)!r}")
 
+    @classmethod
+    def from_config(cls, name: str, entry: dict) -> Paper:
+        """A ``papers:`` entry of config.yaml; its planning settings (e.g. ``start_m``) are not the paper's."""
+        return cls(name, **{f: entry[f] for f in ("length", "width", "lgb", "penalty_ls_bar") if f in entry})
+
     def to_bar(self, length_m):
         """Lengths [m] -> nondimensional [-]."""
         return np.asarray(length_m) / self.lgb
