@@ -4,7 +4,7 @@ from __future__ import annotations
 
 import numpy as np
 
-__all__ = ["plot_trajectory", "plot_half_folds", "plot_lgb_sweep"]
+__all__ = ["manifold_panel", "plot_trajectory", "plot_half_folds", "plot_lgb_sweep", "plot_methods"]
 
 
 def _mpl():
@@ -16,34 +16,43 @@ def _mpl():
     return plt
 
 
-def _manifold_panel(ax, grid, ws, key, penalty, xlim, zlim):
-    """``key`` of the tabulated network over a window, outside W greyed, outline and penalty contour."""
+def manifold_panel(ax, f, ws, key, penalties: dict[str, float], xlim, zlim, h: float = 0.02, labels: bool = False):
+    """``key`` (``lambda`` or ``alpha``) of the manifold function ``f`` over a window, the area outside the
+    workspace ``ws`` greyed, its outline, and the ``l_s`` penalty contours (``penalties``: label -> threshold).
+
+    ``f`` is the network's ``predict`` or its tabulation; ``labels`` adds legend entries for the outline and the
+    contours. Returns the colour mesh and its colour-bar label.
+    """
     from matplotlib.colors import PowerNorm
 
-    h = 0.02
     xs = np.arange(xlim[0], xlim[1] + h, h)
     zs = np.arange(max(zlim[0], 0.0) + 0.5 * h, zlim[1] + h, h)
     X, Z = np.meshgrid(xs, zs)
-    vals = grid(X, Z)
+    vals = f(X, Z)
     inside = ws.contains(X, Z)
     if key == "lambda":
         im = ax.pcolormesh(xs, zs, np.clip(vals["lambda"], 0, 10), cmap="jet", norm=PowerNorm(0.3, 0, 10),
                            shading="nearest", rasterized=True)
-        label = r"$\lambda$"
+        label = r"$\lambda = F_t / F_n$ (clipped at 10)"
     else:
         im = ax.pcolormesh(xs, zs, vals["alpha"], cmap="viridis", shading="nearest", rasterized=True)
         label = r"$\alpha$ [rad]"
     ax.pcolormesh(xs, zs, np.where(inside, np.nan, 1.0), cmap="Greys", vmin=0, vmax=1.6, alpha=0.6,
                   shading="nearest", rasterized=True)
     o = ws.outline
-    ax.plot(o[:, 0], o[:, 1], "k-", lw=1)
-    ax.contour(xs, zs, np.where(inside, vals["ls_bar"], np.nan), levels=[penalty], colors="w", linewidths=1.2,
-               linestyles="--")
-    ax.set_xlim(*xlim)
+    ax.plot(o[:, 0], o[:, 1], "k-", lw=1.2, label=r"workspace $\mathcal{W}$" if labels else None)
+    styles = ["--", ":", "-."]
+    for k, (name, thr) in enumerate(sorted(penalties.items(), key=lambda kv: kv[1])):
+        ls = styles[k % len(styles)]
+        ax.contour(xs, zs, np.where(inside, vals["ls_bar"], np.nan), levels=[thr], colors="w", linewidths=1.2,
+                   linestyles=ls)
+        if labels:
+            ax.plot([], [], color="w", ls=ls, lw=1.2, label=rf"penalty $\bar l_s < {thr}$ ({name})")
+    ax.set_xlim(xs[0], xlim[1])
     ax.set_ylim(0, zlim[1])
     ax.set_aspect("equal")
-    ax.set_xlabel(r"$\bar x$")
-    ax.set_ylabel(r"$\bar z$")
+    ax.set_xlabel(r"$\bar x = x / L_{gb}$")
+    ax.set_ylabel(r"$\bar z = z / L_{gb}$")
     return im, label
 
 
@@ -63,7 +72,7 @@ def plot_trajectory(traj_df, meta: dict, grid, ws, out_path) -> None:
            "real": fig.add_subplot(gs[0, 2]), "along": fig.add_subplot(gs[1, 2])}
     for key in ("lambda", "alpha"):
         ax = axs[key]
-        im, label = _manifold_panel(ax, grid, ws, key, sc["penalty_ls_bar"], xlim, zlim)
+        im, label = manifold_panel(ax, grid, ws, key, {sc["paper"]: sc["penalty_ls_bar"]}, xlim, zlim)
         ax.plot(xb, zb, "w-", lw=2.4)
         ax.plot(xb, zb, "m-", lw=1.2, label="planned path")
         ax.plot(*sc["start_bar"], "o", mfc="none", mec="w", ms=8, label="requested start / goal")
@@ -118,7 +127,7 @@ def plot_half_folds(trajs: list, grid, ws, out_path, penalty: float = 0.958) -> 
     zmax = max(df["z_bar"].max() for df, _ in trajs) + 0.5
     colors = plt.cm.autumn(np.linspace(0, 0.8, len(trajs)))
     for ax, key in ((axl, "lambda"), (axa, "alpha")):
-        im, label = _manifold_panel(ax, grid, ws, key, penalty, (0, xmax), (0, zmax))
+        im, label = manifold_panel(ax, grid, ws, key, {"": penalty}, (0, xmax), (0, zmax))
         fig.colorbar(im, ax=ax, label=label, shrink=0.8)
         for (df, meta), c in zip(trajs, colors):
             ax.plot(df["x_bar"], df["z_bar"], "-", color="w", lw=2.6)

@@ -6,7 +6,7 @@ import numpy as np
 
 from paperfold.nfm.model import NFM
 
-__all__ = ["accuracy", "manifold_grid", "plot_manifolds", "QUANTITIES"]
+__all__ = ["accuracy", "plot_manifolds", "QUANTITIES", "evaluate_files"]
 
 #: the predicted quantities that are checked, and their accuracy targets (issue: median where lambda < 1)
 QUANTITIES = {"lambda": 0.003, "alpha": 1e-3, "ls_bar": 0.006}
@@ -32,60 +32,33 @@ def accuracy(model: NFM, cols: dict[str, np.ndarray], lam_max: float = 1.0) -> d
     return out
 
 
-def manifold_grid(model: NFM, spacing: float = 0.02, pad: float = 0.3):
-    """The network on a regular grid over the workspace's bounding box: ``(xs, zs, predictions)``."""
-    ws = model.workspace_outline()
-    x0, x1, z0, z1 = ws.bounds
-    xs = np.arange(max(0.0, x0 - pad), x1 + pad + spacing, spacing)
-    zs = np.arange(max(0.0, z0 - pad) + 0.5 * spacing, z1 + pad + spacing, spacing)
-    X, Z = np.meshgrid(xs, zs)
-    return xs, zs, model.predict(X, Z)
-
-
-def plot_manifolds(model: NFM, force_png, alpha_png, penalties: dict[str, float], spacing: float = 0.02) -> None:
+def plot_manifolds(model: NFM, force_png, alpha_png, penalties: dict[str, float], spacing: float = 0.02,
+                   pad: float = 0.3) -> None:
     """``force_png``: the lambda manifold (power-law colours so both canyons show); ``alpha_png``: alpha.
 
-    Both show the workspace outline, grey out what lies outside it, and draw the ``l_s`` penalty boundaries
-    (``penalties`` maps a label to its ``l_s_bar`` threshold).
+    Both cover the workspace's bounding box (plus ``pad``), show the workspace outline, grey out what lies
+    outside it, and draw the ``l_s`` penalty boundaries (``penalties`` maps a label to its ``l_s_bar`` threshold).
     """
     import matplotlib
 
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
-    from matplotlib.colors import PowerNorm
 
+    from paperfold.figures import manifold_panel
     from paperfold.provenance import atomic_path
 
-    xs, zs, p = manifold_grid(model, spacing)
-    outline = model.workspace_outline().outline
-    outside = np.where(p["in_workspace"], np.nan, 1.0)
+    ws = model.workspace_outline()
+    x0, x1, z0, z1 = ws.bounds
+    xlim, zlim = (max(0.0, x0 - pad), x1 + pad), (max(0.0, z0 - pad), z1 + pad)
     dv = model.meta.get("dataset_version", "?")
-    specs = [
-        (force_png, np.clip(p["lambda"], 0, 10), "jet", PowerNorm(0.3, 0, 10),
-         r"$\lambda = F_t / F_n$ (clipped at 10)", "neural force manifold"),
-        (alpha_png, p["alpha"], "viridis", None, r"$\alpha$ [rad]", r"$\alpha$ manifold (no-moment grip angle)"),
-    ]
-    for path, field, cmap, norm, label, title in specs:
+    titles = {"lambda": "neural force manifold", "alpha": r"$\alpha$ manifold (no-moment grip angle)"}
+    for path, key in ((force_png, "lambda"), (alpha_png, "alpha")):
         fig, ax = plt.subplots(figsize=(9, 4.6), constrained_layout=True)
-        im = ax.pcolormesh(xs, zs, field, cmap=cmap, norm=norm, shading="nearest", rasterized=True)
-        ax.pcolormesh(xs, zs, outside, cmap="Greys", vmin=0, vmax=1.6, alpha=0.55, shading="nearest")
-        ax.plot(outline[:, 0], outline[:, 1], "k-", lw=1.2, label=r"workspace $\mathcal{W}$")
-        styles = ["--", ":", "-."]
-        for i, (name, thr) in enumerate(sorted(penalties.items(), key=lambda kv: kv[1])):
-            cs = ax.contour(xs, zs, np.where(p["in_workspace"], p["ls_bar"], np.nan), levels=[thr],
-                            colors="w", linewidths=1.3, linestyles=styles[i % len(styles)])
-            ax.plot([], [], color="w", ls=styles[i % len(styles)], lw=1.3,
-                    label=rf"penalty $\bar l_s < {thr}$ ({name})")
-            del cs
+        im, label = manifold_panel(ax, model.predict, ws, key, penalties, xlim, zlim, spacing, labels=True)
         fig.colorbar(im, ax=ax, label=label, shrink=0.9)
-        ax.set_xlabel(r"$\bar x = x / L_{gb}$")
-        ax.set_ylabel(r"$\bar z = z / L_{gb}$")
-        ax.set_aspect("equal")
-        ax.set_xlim(xs[0], xs[-1])
-        ax.set_ylim(0, zs[-1])
         leg = ax.legend(loc="upper right", fontsize=8, framealpha=0.8)
         leg.get_frame().set_facecolor("0.6")
-        ax.set_title(f"{title} (outside $\\mathcal{{W}}$ greyed; trained on {dv})", fontsize=10)
+        ax.set_title(f"{titles[key]} (outside $\\mathcal{{W}}$ greyed; trained on {dv})", fontsize=10)
         with atomic_path(path) as tmp:
             fig.savefig(tmp, dpi=150, format="png")
         plt.close(fig)
