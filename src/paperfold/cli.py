@@ -225,7 +225,54 @@ def _cmd_baseline(args: argparse.Namespace) -> dict:
     return _plan_json(summary)
 
 
+def _cmd_execute(args: argparse.Namespace) -> dict:
+    import numpy as np
+
+    from paperfold.robot import ExecutionError
+    from paperfold.robot.execute import TrajectoryError, draw_perturbation, execute, load_trajectory
+
+    cfg = _config_sections(args.config)
+    if args.paper not in cfg["papers"]:
+        raise CliError(f"unknown paper {args.paper!r}; known papers: {', '.join(sorted(cfg['papers']))}")
+    entry = cfg["papers"][args.paper]
+    try:
+        poses, meta = load_trajectory(args.trajectory)
+    except TrajectoryError as e:
+        raise CliError(str(e)) from None
+    sc = meta["scenario"]
+    if sc.get("paper") not in (None, args.paper):
+        print(f"paperfold execute: warning: {args.trajectory} was planned for paper {sc['paper']!r}, executing on "
+              f"{args.paper!r}", file=sys.stderr)
+    for name in ("mu_s", "mu_k"):
+        v = getattr(args, name)
+        if not (v >= 0):
+            raise CliError(f"--{name.replace('_', '-')} must be >= 0, got {v}")
+    if args.mu_k > args.mu_s:
+        raise CliError(f"--mu-k {args.mu_k} exceeds --mu-s {args.mu_s} (kinetic friction above static)")
+    profile = "diagonal" if entry.get("profile", "diagonal" if args.paper == "OR" else "uniform") == "diagonal" \
+        else "uniform"
+    pert = None
+    if args.seed is not None:
+        pert = draw_perturbation(np.random.default_rng(args.seed), len(poses), args.mu_s, args.mu_k)
+    try:
+        ex = execute(poses, float(sc["C_m"]), float(entry["length"]), float(entry["width"]), float(sc["lgb_m"]),
+                     profile=profile, mu_s=args.mu_s, mu_k=args.mu_k, perturbation=pert)
+    except (TrajectoryError, ExecutionError, ValueError) as e:
+        raise CliError(str(e)) from None
+    out = ex.summary()
+    out |= {"trajectory": str(args.trajectory), "paper": args.paper, "mu_s": args.mu_s, "mu_k": args.mu_k,
+            "seed": args.seed}
+    return out
+
+
 def _print_human(cmd: str, out: dict) -> None:
+    if cmd == "execute":
+        print(f"{out['paper']}: fold length {1e3 * out['fold_length_m']:.1f} mm (target "
+              f"{1e3 * out['target_fold_length_m']:.1f} mm), sliding {1e3 * out['sliding_m']:.1f} mm, spin "
+              f"{out['spin_error_deg']:.2f} deg, {out['snap_events']} snap event(s), {out['cpu_seconds']:.2f} CPU-s")
+        if not out["completed"]:
+            print(f"  stopped after {out['completed_waypoints']} of {out['waypoints']} waypoints: {out['failure']}")
+        return
     if cmd == "measure-lgb":
         line = f"L_gb = {out['lgb']:.5f} m   (lbar = l / L_gb = {out['lbar']:.4f}, eps = l_h / l = {out['eps']:.4f})"
         print(line)
@@ -352,6 +399,24 @@ def build_parser() -> argparse.ArgumentParser:
     bl.add_argument("--method", required=True, choices=BASELINE_METHODS, help="which baseline")
     _scenario_options(bl)
     bl.set_defaults(func=_cmd_baseline)
+
+    ex = sub.add_parser(
+        "execute",
+        help="execute a trajectory on the simulated sheet (a whole paper on a table with Coulomb friction)",
+        description="Runs any trajectory file of the project's format (planner or baseline) on the simulated "
+        "robot: the flat sheet gripped at (0, 0), a straight approach to the first waypoint, then the waypoints. "
+        "Prints the fold length after an ideal crease, the sliding of the far edge, the spin error and snap "
+        "events. Unperturbed unless --seed draws a trial's perturbation. Writes nothing.",
+    )
+    ex.add_argument("--trajectory", required=True, help="trajectory CSV (with its sidecar JSON)")
+    ex.add_argument("--paper", required=True, help="a paper of the config (A4, US, CB, OR, ...)")
+    ex.add_argument("--mu-s", type=float, default=0.12, help="static friction coefficient (default 0.12)")
+    ex.add_argument("--mu-k", type=float, default=0.12, help="kinetic friction coefficient (default 0.12)")
+    ex.add_argument("--seed", type=int, default=None, help="draw a trial's perturbation with this seed")
+    ex.add_argument("--config", default=None, help="config file for the papers (default ./config.yaml)")
+    ex.add_argument("--json", action="store_true",
+                    help="print one JSON object (fold_length_m, sliding_m, snap_events, cpu_seconds, ...)")
+    ex.set_defaults(func=_cmd_execute)
     return p
 
 

@@ -154,9 +154,10 @@ class BendingEnergy:
 
     ``phi_i`` is the turning angle at interior node ``i``; ``2 tan(phi/2)`` is the discrete curvature
     binormal of DER, which blows up at a full reversal and so keeps the rod from folding onto itself.
+    ``kb`` is one stiffness or one per interior node (a sheet whose width varies along the rod).
     """
 
-    kb: float
+    kb: float | np.ndarray
     dl: float
     stencil_nodes: int = field(default=3, init=False)
 
@@ -168,7 +169,7 @@ class BendingEnergy:
         dot = x[:-1] * x[1:] + z[:-1] * z[1:]
         kappa = 2.0 * cross / (np.sqrt(r2[:-1] * r2[1:]) + dot)  # = 2 tan(phi / 2)
         c = 0.5 * self.kb / self.dl
-        energy = c * float(kappa @ kappa)
+        energy = float(np.sum(c * kappa * kappa))
         dk = 1.0 + 0.25 * kappa * kappa  # d kappa / d phi = sec^2(phi / 2)
         de = 2.0 * c * kappa * dk  # dE / dphi
         # phi_i = theta_{i} - theta_{i-1} (edge angles), d theta / d e = (-z, x) / r^2. Edge j enters the

@@ -28,7 +28,7 @@ class RodModel:
     n_edges: int
     dl: float
     ks: float
-    kb: float
+    kb: float | np.ndarray
     node_weights: np.ndarray
     extra_terms: tuple[EnergyTerm, ...] = ()
     terms: tuple[EnergyTerm, ...] = field(init=False, repr=False)
@@ -36,9 +36,15 @@ class RodModel:
     def __post_init__(self) -> None:
         if self.n_edges < 2:
             raise ValueError(f"a rod needs at least 2 edges, got n_edges={self.n_edges}")
-        for name in ("dl", "ks", "kb"):
+        for name in ("dl", "ks"):
             if not getattr(self, name) > 0:
                 raise ValueError(f"{name} must be positive, got {getattr(self, name)!r}")
+        kb = np.asarray(self.kb, dtype=float)
+        if kb.shape not in ((), (self.n_edges - 1,)) or not np.all(kb > 0):
+            raise ValueError(f"kb must be positive, one value or one per interior node ({self.n_edges - 1}), "
+                             f"got shape {kb.shape}, min {np.min(kb) if kb.size else None}")
+        if kb.ndim:
+            object.__setattr__(self, "kb", kb)
         w = np.asarray(self.node_weights, dtype=float)
         if w.shape != (self.n_edges + 1,):
             raise ValueError(f"node_weights must have {self.n_edges + 1} entries, got shape {w.shape}")
@@ -77,7 +83,7 @@ class RodModel:
     def force_scale(self) -> float:
         """A force typical of the problem [force]: the rod's weight or its bending force scale."""
         length = self.n_edges * self.dl
-        return max(self.total_weight, self.kb / length**2)
+        return max(self.total_weight, float(np.max(self.kb)) / length**2)
 
     def straight(self, start=(0.0, 0.0), direction=(1.0, 0.0)) -> np.ndarray:
         """Node positions of the undeformed straight rod."""

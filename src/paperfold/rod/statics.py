@@ -2,7 +2,7 @@
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 
 import numpy as np
 from scipy.linalg import LinAlgError, cho_solve_banded, cholesky_banded
@@ -57,6 +57,8 @@ class Equilibrium:
     reactions: np.ndarray
     max_strain: float
     message: str
+    #: forces [force units] that ``fixed_dofs`` (single coordinates held at their value) exert on the rod
+    dof_reactions: np.ndarray = field(default_factory=lambda: np.zeros(0))
 
     @property
     def success(self) -> bool:
@@ -76,14 +78,22 @@ class Equilibrium:
 
 
 class _System:
-    """Free/fixed DOF bookkeeping for one set of constrained nodes (reused along a path)."""
+    """Free/fixed DOF bookkeeping for one set of constrained nodes (reused along a path).
 
-    def __init__(self, model: RodModel, nodes: np.ndarray):
+    ``extra_dofs`` are single coordinates (flat DOF indices) held at their current value on top of the
+    constrained nodes, e.g. the height of a node resting on a table; ``band`` lets systems with other fixed
+    sets share one Hessian buffer (and its cached scatter patterns).
+    """
+
+    def __init__(self, model: RodModel, nodes: np.ndarray, extra_dofs: np.ndarray | None = None,
+                 band: BandMatrix | None = None):
         self.model = model
-        self.band = BandMatrix(model.n_dof, model.bandwidth)
+        self.band = band if band is not None else BandMatrix(model.n_dof, model.bandwidth)
         fixed = np.zeros(model.n_dof, dtype=bool)
         fixed[2 * nodes] = True
         fixed[2 * nodes + 1] = True
+        self.extra_dofs = np.zeros(0, dtype=int) if extra_dofs is None else np.asarray(extra_dofs, dtype=int)
+        fixed[self.extra_dofs] = True
         self.free = ~fixed
         self.fixed_dofs = np.flatnonzero(fixed)
         u, n = self.band.u, self.band.n
@@ -180,6 +190,9 @@ def solve_equilibrium(
 ) -> Equilibrium:
     """Static equilibrium (a stable one: a local energy minimum) near ``q0`` under ``constraints``.
 
+    A ``_system`` built with ``extra_dofs`` also holds those single coordinates at their values in ``q0``
+    (their forces are ``Equilibrium.dof_reactions``): the table contact of :mod:`paperfold.rod.contact`.
+
     Newton's method on the free DOFs with a Levenberg shift where the Hessian is not positive definite and
     a backtracking (Armijo) line search on the energy. Never raises for a failed solve: the returned
     :class:`Equilibrium` says ``converged``/``physical`` and why.
@@ -190,6 +203,8 @@ def solve_equilibrium(
         raise ValueError(f"q0 must have shape {(model.n_nodes, 2)}, got {q0.shape}")
     system = _system or _System(model, constraints.nodes)
     free = system.free
+    extra = system.extra_dofs
+    trials = (_linear_trial, _polar_trial) if extra.size else (_polar_trial, _linear_trial)
     tol = options.rtol * model.force_scale
     xtol = options.xtol * model.n_edges * model.dl
     q = constraints.apply(q0)
@@ -226,10 +241,14 @@ def solve_equilibrium(
         slope = float(g @ d)
         d2 = d.reshape(q.shape)
         accepted = False
-        for trial in (_polar_trial, _linear_trial):
+        # with coordinates held on top of the constrained nodes (table contact) the rebuilt chain of the
+        # polar trial would be projected back onto them; there the plain step goes first
+        for trial in trials:
             step = 1.0
             while step >= options.min_step:
                 qn = trial(q, d2, step, constraints)
+                if extra.size:
+                    qn.ravel()[extra] = q.ravel()[extra]
                 with np.errstate(all="ignore"):
                     en, gn = model.evaluate(qn, system.band if step == 1.0 else None)
                 if np.isfinite(en):
@@ -286,6 +305,7 @@ def solve_equilibrium(
         reactions=reactions,
         max_strain=strain,
         message=message,
+        dof_reactions=grad.ravel()[extra].copy(),
     )
 
 

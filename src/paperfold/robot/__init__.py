@@ -1,0 +1,17 @@
+"""The simulated robot: a whole sheet on a table with Coulomb friction, gripped at one end and moved
+quasi-statically through any trajectory of the project's format (DESIGN.md section 7)."""
+
+from paperfold.robot.sheet import SheetSpec, grip_constraints, gripper_wrench, width_profile
+from paperfold.robot.simulator import ExecutionError, SheetSimulator, SnapEvent, StepRecord, liftoff_length
+
+__all__ = [
+    "ExecutionError",
+    "SheetSimulator",
+    "SheetSpec",
+    "SnapEvent",
+    "StepRecord",
+    "grip_constraints",
+    "gripper_wrench",
+    "liftoff_length",
+    "width_profile",
+]

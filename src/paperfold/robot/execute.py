@@ -1,0 +1,243 @@
+"""Execute a trajectory file on the simulated sheet and measure the fold (paper Sec. VI-D, DESIGN.md sec. 7).
+
+Protocol, the same for every method: the flat sheet gripped at ``(0, 0)`` with ``alpha = 0``; a straight
+approach to the trajectory's first waypoint; then the waypoints in order. The sheet is two rods, its left
+and right halves, driven by the same gripper, each with its own table friction (the paper's table is not
+flat, so the halves slide differently); without a perturbation the halves are identical and one is run.
+
+Metrics (one place for each, :func:`fold_length`, :func:`spin_error`):
+
+- **Sliding** ``d``: displacement of the free edge ``q_0`` along ``+x`` at the end.
+- **Fold length**: the top layer's length after an ideal crease. The gripped edge is put down at
+  ``x_e`` = its final ``x`` plus the planner's goal offset (the trajectory's ``C`` minus its last
+  waypoint's ``x``: 1 cm for the network's plans, 0 for the baselines, which end on the table at ``C``),
+  and the loop between the lift-off point and the edge is flattened. With the free edge at
+  ``x_0 = l + d``, an inextensible sheet of length ``l`` folded at ``x_k`` has a bottom layer
+  ``[x_k, x_0]`` and a top layer ``[x_k, x_e]``, so ``(x_0 - x_k) + (x_e - x_k) = l``, hence
+  ``x_k = (x_0 + x_e - l) / 2`` and the fold length is ``x_e - x_k = (x_e - d) / 2``. With no sliding and
+  the edge at ``C`` it is exactly ``C / 2``; every millimetre of sliding costs half a millimetre of fold.
+- **Spin error**: ``theta_err = atan((fold_left - fold_right) / w)``, ``w`` the sheet's width (for the
+  square folded along its diagonal, its widest section).
+"""
+
+from __future__ import annotations
+
+import time
+from dataclasses import asdict, dataclass, field
+
+import numpy as np
+
+from paperfold.robot.sheet import SheetSpec
+from paperfold.robot.simulator import ExecutionError, SheetSimulator
+from paperfold.rod.contact import Friction
+
+__all__ = ["Execution", "HalfResult", "PERTURBATION_SPREAD", "Perturbation", "TrajectoryError", "draw_perturbation",
+           "execute", "fold_length",
+           "load_trajectory", "spin_error"]
+
+
+class TrajectoryError(ValueError):
+    """A file that is not a trajectory of the project's format, or one the sheet cannot follow."""
+
+
+def fold_length(x_edge: float, sliding: float) -> float:
+    """Top-layer length after the ideal crease [m] (module docstring): ``(x_e - d) / 2``."""
+    return 0.5 * (x_edge - sliding)
+
+
+def spin_error(fold_left: float, fold_right: float, width: float) -> float:
+    """Spin error [deg]: ``atan((fold_left - fold_right) / w)``."""
+    return float(np.degrees(np.arctan((fold_left - fold_right) / width)))
+
+
+@dataclass(frozen=True)
+class Perturbation:
+    """What differs in one trial from the nominal execution (all drawn by :mod:`paperfold.robot.trials`).
+
+    ``mu_s``/``mu_k``: per half (left, right); ``lgb_scale``: the paper's true ``L_gb`` over the one the
+    planner used; ``jitter_m`` ``(n, 2)`` and ``jitter_rad`` ``(n,)``: gripper errors added per waypoint.
+    """
+
+    mu_s: tuple[float, float] = (0.12, 0.12)
+    mu_k: tuple[float, float] = (0.12, 0.12)
+    lgb_scale: float = 1.0
+    jitter_m: np.ndarray | None = None
+    jitter_rad: np.ndarray | None = None
+
+    @property
+    def symmetric(self) -> bool:
+        return self.mu_s[0] == self.mu_s[1] and self.mu_k[0] == self.mu_k[1]
+
+
+@dataclass(frozen=True)
+class HalfResult:
+    """One half's execution: sliding [m], fold length [m], snap events, largest gripper force [N/(rho g A)
+    units converted: a fraction of the half's weight], whether the whole path was followed."""
+
+    sliding_m: float
+    fold_length_m: float
+    snaps: list
+    max_force_over_weight: float
+    completed_waypoints: int
+    failure: str | None
+
+
+@dataclass
+class Execution:
+    """The result of one execution, both halves."""
+
+    left: HalfResult
+    right: HalfResult
+    fold_length_m: float
+    sliding_m: float
+    spin_error_deg: float
+    cpu_seconds: float
+    waypoints: int
+    c_m: float
+    simulators: list = field(default_factory=list, repr=False)
+
+    @property
+    def snap_events(self) -> int:
+        return len(self.left.snaps) + len(self.right.snaps)
+
+    @property
+    def completed(self) -> bool:
+        return self.left.failure is None and self.right.failure is None
+
+    def summary(self) -> dict:
+        """JSON-ready figures of the execution."""
+        return {
+            "fold_length_m": self.fold_length_m,
+            "fold_error_m": self.fold_length_m - 0.5 * self.c_m,
+            "target_fold_length_m": 0.5 * self.c_m,
+            "sliding_m": self.sliding_m,
+            "spin_error_deg": self.spin_error_deg,
+            "snap_events": self.snap_events,
+            "snaps": [asdict(s) for s in self.left.snaps + self.right.snaps],
+            "max_gripper_force_over_weight": max(self.left.max_force_over_weight, self.right.max_force_over_weight),
+            "completed": self.completed,
+            "completed_waypoints": min(self.left.completed_waypoints, self.right.completed_waypoints),
+            "waypoints": self.waypoints,
+            "failure": self.left.failure or self.right.failure,
+            "cpu_seconds": self.cpu_seconds,
+            "halves": {"left": _half_dict(self.left), "right": _half_dict(self.right)},
+        }
+
+
+def _half_dict(h: HalfResult) -> dict:
+    return {"sliding_m": h.sliding_m, "fold_length_m": h.fold_length_m, "snap_events": len(h.snaps),
+            "completed_waypoints": h.completed_waypoints, "failure": h.failure}
+
+
+#: spreads of a trial's perturbation (defaults of draw_perturbation): the friction of each half varies by
+#: 5 % around the table's (an assumption: the paper measured mu_s = 0.12 once, and blames a table that is not
+#: flat for the halves sliding differently); the paper's true L_gb differs from the planner's by 3.5 %
+#: (what a 1 mm error in the hanging-test drop does to an A4 sheet, `paperfold measure-lgb`); the gripper
+#: misses each waypoint by 0.1 mm (the Sawyer arm's stated repeatability) and 0.2 deg (an assumption)
+PERTURBATION_SPREAD = {"mu_rel": 0.05, "lgb_rel": 0.035, "jitter_m": 1e-4, "jitter_deg": 0.2}
+
+
+def draw_perturbation(rng: np.random.Generator, n_waypoints: int, mu_s: float = 0.12, mu_k: float = 0.12,
+                      spread: dict | None = None) -> Perturbation:
+    """One trial's perturbation, drawn from ``rng`` with the spreads of :data:`PERTURBATION_SPREAD`."""
+    sp = PERTURBATION_SPREAD | dict(spread or {})
+    scale = np.clip(1.0 + sp["mu_rel"] * rng.standard_normal(2), 0.5, 1.5)
+    return Perturbation(
+        mu_s=(float(mu_s * scale[0]), float(mu_s * scale[1])),
+        mu_k=(float(mu_k * scale[0]), float(mu_k * scale[1])),
+        lgb_scale=float(np.clip(1.0 + sp["lgb_rel"] * rng.standard_normal(), 0.8, 1.2)),
+        jitter_m=sp["jitter_m"] * rng.standard_normal((n_waypoints, 2)),
+        jitter_rad=np.deg2rad(sp["jitter_deg"]) * rng.standard_normal(n_waypoints),
+    )
+
+
+def load_trajectory(path) -> tuple[np.ndarray, dict]:
+    """Waypoints ``(n, 3)`` of ``(x [m], z [m], alpha [rad])`` and the sidecar of a trajectory CSV.
+
+    Raises :class:`TrajectoryError` for a file that is not one (missing columns, non-finite values, a
+    header-only file of a failed baseline, no sidecar with its crease target).
+    """
+    import pandas as pd
+
+    from paperfold.trajectory import read_trajectory
+
+    try:
+        df, meta = read_trajectory(path)
+    except FileNotFoundError:
+        raise TrajectoryError(f"{path}: no such trajectory file") from None
+    except (pd.errors.ParserError, pd.errors.EmptyDataError, UnicodeDecodeError) as e:
+        raise TrajectoryError(f"{path}: not a trajectory CSV ({e})") from None
+    missing = [c for c in ("x", "z", "alpha") if c not in df.columns]
+    if missing:
+        raise TrajectoryError(f"{path}: not a trajectory of the project's format (missing columns {missing})")
+    if meta.get("status") == "failed" or len(df) == 0:
+        raise TrajectoryError(f"{path}: the trajectory is empty (a failed plan: {meta.get('error', 'no rows')})")
+    poses = df[["x", "z", "alpha"]].to_numpy(dtype=float)
+    if not np.all(np.isfinite(poses)):
+        raise TrajectoryError(f"{path}: non-finite gripper states")
+    if "scenario" not in meta or "C_m" not in meta.get("scenario", {}):
+        raise TrajectoryError(f"{path}: its sidecar {path!s}.json with the crease target C is missing")
+    return poses, meta
+
+
+def _half(spec: SheetSpec, friction: Friction, poses_bar: np.ndarray,
+          settings: dict) -> tuple[SheetSimulator, str | None, int]:
+    sim = SheetSimulator(spec, friction, **settings)
+    done = 0
+    try:
+        for g in poses_bar:
+            sim.move_to(*g)
+            done += 1
+    except ExecutionError as e:
+        return sim, str(e), done
+    return sim, None, done
+
+
+def execute(poses_m: np.ndarray, c_m: float, length_m: float, width_m: float, lgb_m: float,
+            profile: str = "uniform", mu_s: float = 0.12, mu_k: float = 0.12,
+            perturbation: Perturbation | None = None, resolution: dict | None = None,
+            simulator: dict | None = None, keep_simulators: bool = False) -> Execution:
+    """Execute gripper states ``poses_m`` ``(n, 3)`` [m, m, rad] on the sheet (module docstring).
+
+    ``lgb_m`` is the ``L_gb`` the plan was made for; the sheet's true one is ``lgb_m * lgb_scale`` of the
+    perturbation. ``resolution``: :class:`SheetSpec` fields (``min_edges``, ``max_edge_m``,
+    ``thickness_m``); ``simulator``: :class:`SheetSimulator` fields (``max_step``, ``snap_jump``, ...).
+    """
+    t0 = time.process_time()
+    poses_m = np.asarray(poses_m, dtype=float).reshape(-1, 3)
+    p = perturbation or Perturbation((mu_s, mu_s), (mu_k, mu_k))
+    lgb_true = lgb_m * p.lgb_scale
+    spec = SheetSpec(length_m, lgb_true, profile, **(resolution or {}))
+    reach = float(np.max(np.hypot(poses_m[:, 0], poses_m[:, 1])))
+    if reach > 2.0 * length_m:
+        raise TrajectoryError(f"the trajectory reaches {reach:.3f} m from the start, beyond the sheet's reach "
+                              f"(its length is {length_m:.3f} m)")
+    cmd = poses_m.copy()
+    if p.jitter_m is not None:
+        cmd[:, :2] += p.jitter_m[: len(cmd)]
+    if p.jitter_rad is not None:
+        cmd[:, 2] += p.jitter_rad[: len(cmd)]
+    cmd[:, 1] = np.maximum(cmd[:, 1], 0.0)
+    bar = np.column_stack([cmd[:, 0] / lgb_true, cmd[:, 1] / lgb_true, cmd[:, 2]])
+    settings = dict(simulator or {})
+    halves = []
+    pairs = [(p.mu_s[0], p.mu_k[0])] if p.symmetric else [(p.mu_s[0], p.mu_k[0]), (p.mu_s[1], p.mu_k[1])]
+    for ms, mk in pairs:
+        halves.append(_half(spec, Friction(ms, mk), bar, settings))
+    if len(halves) == 1:
+        halves.append(halves[0])
+    results = []
+    offset = c_m - poses_m[-1, 0]  # the planner's goal offset (0 for the baselines)
+    for sim, failure, done in halves:
+        d = sim.sliding * lgb_true
+        x_edge = sim.grip[0] * lgb_true + offset
+        if failure is not None:
+            x_edge = c_m  # the crease step puts the edge at C from wherever the sheet was left
+        fmax = max(float(np.hypot(*r.force)) for r in sim.records) / sim.model.total_weight
+        results.append(HalfResult(d, fold_length(x_edge, d), list(sim.snaps), fmax, done, failure))
+    left, right = results
+    fold = 0.5 * (left.fold_length_m + right.fold_length_m)
+    return Execution(left, right, fold, 0.5 * (left.sliding_m + right.sliding_m),
+                     spin_error(left.fold_length_m, right.fold_length_m, width_m),
+                     time.process_time() - t0, len(poses_m), c_m,
+                     [h[0] for h in halves] if keep_simulators else [])

@@ -1,0 +1,185 @@
+"""The simulated sheet under a quasi-static gripper: load stepping, step bisection, snap-through events.
+
+:class:`SheetSimulator` holds one sheet (a :class:`~paperfold.robot.sheet.SheetSpec` rod on the table of
+:mod:`paperfold.rod.contact`) and moves its clamped end through gripper states ``(x_bar, z_bar, alpha)``,
+nondimensional in the sheet's own ``L_gb``. A controller drives it one move at a time (:meth:`move_to`);
+every accepted equilibrium is recorded with the gripper's force and moment, the sheet's energy, the work
+the gripper has done and what friction has dissipated, so that the work balance can be checked
+(``work = delta energy + dissipation``, up to the quadrature of the work integral and the energy a snap
+releases).
+
+A move longer than ``max_step`` (or turning the grip by more than ``max_turn``) is split into equal steps.
+A step whose solve fails is bisected (up to ``max_bisections`` times). A step in which some node jumps by
+more than ``snap_jump`` is bisected too: a smooth motion's jumps shrink with the step, an equilibrium that
+jumps discontinuously (snap-through) does not; a jump that survives every bisection is recorded as a
+:class:`SnapEvent` with where it happened and the energy it released.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from paperfold.robot.sheet import SheetSpec, grip_constraints, gripper_wrench
+from paperfold.rod.contact import Friction, TableContact, TableState
+
+__all__ = ["ExecutionError", "SheetSimulator", "SnapEvent", "StepRecord"]
+
+
+class ExecutionError(RuntimeError):
+    """The simulated sheet could not follow the gripper (no equilibrium even after bisection)."""
+
+
+@dataclass(frozen=True)
+class StepRecord:
+    """One accepted equilibrium (nondimensional: lengths in ``L_gb``, forces in ``rho g A L_gb``)."""
+
+    grip: tuple[float, float, float]  # x_bar, z_bar, alpha
+    force: tuple[float, float]  # gripper force on the sheet (F_x, F_z)
+    moment: float  # gripper moment on the sheet about q_N, counter-clockwise positive
+    energy: float  # elastic + gravitational
+    work: float  # work done by the gripper since the start
+    dissipation: float  # friction dissipation since the start
+    far_x: float  # x of the free end q_0
+    liftoff: float  # suspended length l_s (arc from the grip to the lift-off point)
+    table_force: tuple[float, float]  # total horizontal and normal force of the table on the sheet
+    passes: int  # active-set passes of the step
+
+
+@dataclass(frozen=True)
+class SnapEvent:
+    """An equilibrium that jumped: at grip ``(x_bar, z_bar, alpha)``, largest node displacement ``jump``
+    [L_gb], energy released (work in minus energy gained minus friction) [rho g A L_gb^2]."""
+
+    step: int
+    grip: tuple[float, float, float]
+    jump: float
+    energy_released: float
+
+
+def liftoff_length(q: np.ndarray, contact: np.ndarray, dl: float) -> float:
+    """Suspended length [rod units]: arc from the gripped end ``q_N`` to the lift-off point.
+
+    The lift-off point ends the contact run that starts at the free end ``q_0``. Between nodes it is placed
+    where the first suspended nodes' heights extrapolate to zero as ``z ~ (s - s_c)^3`` (the curvature
+    vanishes at lift-off and grows linearly: the continuous sheet's boundary layer), which puts it within a
+    small fraction of an edge.
+    """
+    n = len(q) - 1
+    off = np.flatnonzero(~contact[:n])
+    if not len(off):
+        return 0.0
+    c = int(off[0]) - 1  # last node of the run in contact from q_0
+    if c < 0:
+        return n * dl
+    s_c = c * dl
+    j = np.arange(c + 1, min(c + 4, n))
+    z = q[j, 1]
+    if len(j) >= 2 and np.all(z > 0):
+        y = np.cbrt(z)
+        slope, icpt = np.polyfit(j * dl, y, 1)
+        if slope > 0:
+            s_c = float(np.clip(-icpt / slope, c * dl, (c + 1) * dl))
+    return n * dl - s_c
+
+
+@dataclass
+class SheetSimulator:
+    """A sheet lying flat on the table, gripped at its end ``q_N = (0, 0)`` with ``alpha = 0``."""
+
+    spec: SheetSpec
+    friction: Friction = field(default_factory=Friction)
+    max_step: float = 0.05  # [L_gb] longest gripper step
+    max_turn: float = np.deg2rad(3.0)  # [rad] largest grip rotation per step
+    snap_jump: float = 0.1  # [L_gb] node displacement in one step that triggers bisection
+    max_bisections: int = 6
+    keep_shapes: bool = True
+
+    def __post_init__(self) -> None:
+        self.model = self.spec.model()
+        n = self.model.n_edges
+        self._clamped = np.array([n, n - 1])  # the order of grip_constraints' nodes and reactions
+        self.contact = TableContact(self.model, self.friction, gripped=(n, n - 1))
+        self.records: list[StepRecord] = []
+        self.snaps: list[SnapEvent] = []
+        self.shapes: list[np.ndarray] = []
+        self._grip = np.zeros(3)
+        self._work = 0.0
+        self._diss = 0.0
+        first = self.contact.step(TableState.resting(self.spec.flat()), self._constraints(self._grip))
+        if not first.success:
+            raise ExecutionError(f"the flat sheet has no equilibrium on the table: {first.message}")
+        self.state = first.state
+        self._reactions = first.equilibrium.reactions
+        self._record(first)
+
+    # -- public -------------------------------------------------------------------------------------------
+    @property
+    def grip(self) -> tuple[float, float, float]:
+        return tuple(float(v) for v in self._grip)
+
+    @property
+    def sliding(self) -> float:
+        """Displacement of the free end ``q_0`` along ``+x`` since the start [L_gb]."""
+        return float(self.state.q[0, 0] - self.spec.length_bar)
+
+    def move_to(self, x_bar: float, z_bar: float, alpha: float) -> None:
+        """Carry the grip quasi-statically in a straight line (and a linear turn) to ``(x_bar, z_bar, alpha)``."""
+        target = np.array([x_bar, z_bar, alpha], dtype=float)
+        if not np.all(np.isfinite(target)):
+            raise ValueError(f"gripper target must be finite, got {target.tolist()}")
+        if z_bar < 0:
+            raise ValueError(f"gripper target z_bar = {z_bar} is below the table")
+        start = self._grip.copy()
+        delta = target - start
+        n = int(max(1, np.ceil(max(np.hypot(*delta[:2]) / self.max_step, abs(delta[2]) / self.max_turn) - 1e-12)))
+        for k in range(1, n + 1):
+            self._advance(start + delta * (k / n), self.max_bisections)
+
+    def run(self, grips: np.ndarray) -> None:
+        """:meth:`move_to` each row ``(x_bar, z_bar, alpha)`` in turn."""
+        for g in np.asarray(grips, dtype=float).reshape(-1, 3):
+            self.move_to(*g)
+
+    # -- internals ----------------------------------------------------------------------------------------
+    def _constraints(self, g):
+        return grip_constraints(self.model, g[0], g[1], g[2])
+
+    def _advance(self, target: np.ndarray, depth: int) -> None:
+        res = self.contact.step(self.state, self._constraints(target))
+        jump = float(np.max(np.hypot(*(res.state.q - self.state.q).T))) if res.success else np.inf
+        if (not res.success or jump > self.snap_jump) and depth > 0:
+            mid = 0.5 * (self._grip + target)
+            self._advance(mid, depth - 1)
+            self._advance(target, depth - 1)
+            return
+        if not res.success:
+            raise ExecutionError(
+                f"no equilibrium at grip (x_bar, z_bar, alpha) = ({target[0]:.4f}, {target[1]:.4f}, "
+                f"{target[2]:.4f}) even with steps of 1/{2 ** self.max_bisections}: {res.message}")
+        old_q = self.state.q
+        eq = res.equilibrium
+        # gripper work over the step by the trapezoidal rule on the two clamped nodes (q_N, q_{N-1})
+        work = float(0.5 * np.sum((self._reactions + eq.reactions) * (eq.q[self._clamped] - old_q[self._clamped])))
+        energy_old = self.model.energy(old_q)
+        self._work += work
+        self._diss += res.dissipation
+        self._grip = target.copy()
+        self.state = res.state
+        self._reactions = eq.reactions
+        self._record(res)
+        if jump > self.snap_jump:
+            released = work - (self.records[-1].energy - energy_old) - res.dissipation
+            self.snaps.append(SnapEvent(len(self.records) - 1, self.grip, jump, float(released)))
+
+    def _record(self, res) -> None:
+        st = self.state
+        force, moment = gripper_wrench(st.q, res.equilibrium.reactions)
+        self.records.append(StepRecord(
+            grip=self.grip, force=(float(force[0]), float(force[1])), moment=moment,
+            energy=float(self.model.energy(st.q)), work=self._work, dissipation=self._diss,
+            far_x=float(st.q[0, 0]), liftoff=liftoff_length(st.q, st.contact, self.model.dl),
+            table_force=(float(st.tangential.sum()), float(st.normal.sum())), passes=res.passes))
+        if self.keep_shapes:
+            self.shapes.append(st.q.copy())

@@ -1,0 +1,384 @@
+"""A rigid table under the rod: unilateral contact and Coulomb friction, one quasi-static step at a time.
+
+One step takes the rod from its equilibrium ``q^{k-1}`` to the equilibrium under the next gripper
+constraints. It is the incremental problem of rate-independent friction (as in Incremental Potential
+Contact, but without smoothing in the answer)::
+
+    min_q  E(q) + sum_i mu_i N_i |x_i - x_i^{k-1}|      subject to  z_i >= 0 for every node,
+
+``E`` the rod's elastic + gravitational energy, ``N_i`` the table's normal force on node ``i`` (lagged:
+an outer fixed point makes it consistent with the answer). Its optimality conditions are exactly
+Coulomb's law per node:
+
+- *contact*: ``z_i = 0`` with ``N_i >= 0``, or ``z_i > 0`` with ``N_i = 0``;
+- *stick*: ``x_i = x_i^{k-1}`` with ``|f_i| <= mu_s N_i`` (``f_i`` the table's horizontal force);
+- *slip*: ``f_i = -mu N_i sign(x_i - x_i^{k-1})``.
+
+Static and kinetic friction meet through slip weakening (the standard well-posed form of Coulomb's
+static/kinetic law in friction mechanics, Ida 1972 / Palmer & Rice 1973): a node's coefficient falls
+linearly from ``mu_s`` to ``mu_k`` over the first ``weakening`` of slip since it last stuck, and returns to
+``mu_s`` when it sticks again. The coefficient of a step is the one at the start of the step. A nearly
+inextensible strip pulled along the table therefore holds until the pull reaches ``mu_s`` times the weight
+on the table, the elastic micro-slip of its stick front (~1e-7 ``L_gb``) being far below ``weakening``, and
+slides at ``mu_k`` times it once it has slid by more than ``weakening`` (tested). Without weakening
+(micro-slip at once kinetic) the strip would break loose at about ``mu_k`` times its weight whenever the
+steps are fine enough to resolve its stretch: a step-size dependence. With ``mu_s = mu_k`` it is moot.
+
+They are solved by an active set on top of the rod's own Newton solver
+(:func:`paperfold.rod.statics.solve_equilibrium`): contact nodes have their height held at 0 and stick
+nodes their ``x`` held at ``x^{k-1}`` (those coordinates' forces are the normal force and the stick
+force, read off the equilibrium), slip nodes carry the constant force ``-mu_k N_i s_i`` (a linear energy
+term). After each solve the sets are corrected (a contact node pulled up is released, a node below the
+table is added, a stick node asking for more than ``mu N`` slips, a slip node that moved backwards sticks)
+until none changes and the normal forces agree with the ones the friction forces were built from.
+
+When the sets are far from right (a whole flat strip breaking loose at once: with a nearly inextensible
+rod, the stick forces pile up at the node nearest the load and the stick zone would shrink one node per
+active-set pass), the sets are first identified on a smoothed problem: the friction is replaced by its
+Huber regularisation of width ``smoothing`` (a length), whose solution slips where ``|dx| > smoothing``.
+That only chooses the starting sets; the answer is always the exact one of the active set, so stick is
+exact (``x_i = x_i^{k-1}`` to round-off) wherever ``|f_i| < mu_s N_i``.
+
+The formulation is rate-independent by construction: dissipation is homogeneous of degree one in the
+increment, so the answer depends on the path of the gripper and not on how finely it is stepped, up to
+the discretisation error of the path itself (tested).
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field, replace
+
+import numpy as np
+
+from paperfold.rod.energy import BandMatrix
+from paperfold.rod.model import Constraints, RodModel
+from paperfold.rod.statics import Equilibrium, SolverOptions, _predict, _System, solve_equilibrium
+
+__all__ = ["Friction", "TableContact", "TableState", "TableStep"]
+
+
+@dataclass(frozen=True)
+class Friction:
+    """Coulomb friction between the rod and the table: static and kinetic coefficients [-]."""
+
+    mu_s: float = 0.12
+    mu_k: float = 0.12
+    #: slip [rod length units] over which the coefficient falls from mu_s to mu_k (module docstring)
+    weakening: float = 1e-5
+
+    def coefficient(self, slid: np.ndarray) -> np.ndarray:
+        """Friction coefficient after a slip of ``slid`` since the node last stuck."""
+        frac = np.clip(1.0 - np.asarray(slid, dtype=float) / self.weakening, 0.0, 1.0)
+        return self.mu_k + (self.mu_s - self.mu_k) * frac
+
+    def __post_init__(self) -> None:
+        if not self.weakening > 0:
+            raise ValueError(f"slip-weakening length must be positive, got {self.weakening}")
+        if not (np.isfinite(self.mu_s) and np.isfinite(self.mu_k) and self.mu_s >= 0 and self.mu_k >= 0):
+            raise ValueError(f"friction coefficients must be finite and >= 0, got mu_s={self.mu_s}, "
+                             f"mu_k={self.mu_k}")
+        if self.mu_k > self.mu_s:
+            raise ValueError(f"kinetic friction mu_k={self.mu_k} exceeds static friction mu_s={self.mu_s}")
+
+
+@dataclass(frozen=True)
+class TableState:
+    """The rod and its table contact after a step.
+
+    ``contact[i]``: node ``i`` rests on the table (``z_i = 0``); ``normal[i]`` >= 0 and ``tangential[i]``
+    are the table's forces on it (zero off the table); ``slipping[i]``: it slid during the step that led
+    here; ``slip_sign[i]``: the direction it slid (+1, -1, 0); ``slid[i]``: how far it has slid since it
+    last stuck (sets its friction coefficient, :meth:`Friction.coefficient`).
+    """
+
+    q: np.ndarray
+    contact: np.ndarray
+    normal: np.ndarray
+    tangential: np.ndarray
+    slipping: np.ndarray
+    slip_sign: np.ndarray
+    slid: np.ndarray
+
+    @classmethod
+    def resting(cls, q: np.ndarray, tol: float = 1e-12) -> TableState:
+        """Every node at or below ``z = tol`` on the table, no forces known yet."""
+        q = np.asarray(q, dtype=float)
+        n = len(q)
+        contact = q[:, 1] <= tol
+        q = q.copy()
+        q[contact, 1] = 0.0
+        return cls(q, contact, np.zeros(n), np.zeros(n), np.zeros(n, bool), np.zeros(n), np.zeros(n))
+
+
+@dataclass(frozen=True)
+class TableStep:
+    """Result of one step: the new state, the final equilibrium solve, what friction dissipated."""
+
+    state: TableState
+    equilibrium: Equilibrium
+    dissipation: float
+    converged: bool
+    passes: int
+    message: str
+    #: stick is exact (the active set settled); False: the smoothed answer (stick within ``smoothing``)
+    exact: bool = True
+
+    @property
+    def success(self) -> bool:
+        return self.converged and self.equilibrium.success
+
+
+class _FrictionTerm:
+    """Friction of the step as an energy term: linear (slip nodes) or Huber-smoothed (identification)."""
+
+    stencil_nodes = 1
+
+    def __init__(self, anchor: np.ndarray, weight: np.ndarray, sign: np.ndarray, smooth: bool, eps: float):
+        self.anchor, self.weight, self.sign, self.smooth, self.eps = anchor, weight, sign, smooth, eps
+
+    def evaluate(self, q: np.ndarray, band: BandMatrix | None = None) -> tuple[float, np.ndarray]:
+        dx = q[:, 0] - self.anchor
+        grad = np.zeros_like(q)
+        if not self.smooth:
+            grad[:, 0] = self.weight * self.sign
+            return float(np.sum(self.weight * self.sign * dx)), grad
+        a = np.abs(dx)
+        inside = a < self.eps
+        energy = np.where(inside, 0.5 * dx * dx / self.eps, a - 0.5 * self.eps) * self.weight
+        grad[:, 0] = self.weight * np.clip(dx / self.eps, -1.0, 1.0)
+        if band is not None:
+            h = np.zeros((len(q), 3))
+            h[:, 0] = np.where(inside, self.weight / self.eps, 0.0)
+            band.add_upper(h, 1, 0)
+        return float(np.sum(energy)), grad
+
+
+@dataclass
+class TableContact:
+    """Steps a rod on a rigid table at ``z = 0`` with Coulomb friction (module docstring).
+
+    ``gripped`` are the nodes the gripper prescribes (never in table contact). ``smoothing`` [length] is
+    the Huber width of the set-identification pass; ``max_passes`` bounds the active-set passes per step;
+    ``normal_tol`` (relative to the rod's weight) ends the fixed point of the lagged normal forces;
+    ``microslip`` [length] is how far a slip node may move against its slip direction before it is set to
+    stick again: the elastic micro-slip of a nearly inextensible sheet at a stick front (~``F / k_s``,
+    1e-9 to 1e-8 ``L_gb``) would otherwise make the front's nodes flip between stick and slip forever.
+    """
+
+    model: RodModel
+    friction: Friction
+    gripped: tuple[int, ...]
+    # a snap-through (a sheet buckling under the gripper's push) is a long way downhill for Newton
+    options: SolverOptions = SolverOptions(max_iter=150)
+    smoothing: float = 1e-9
+    max_passes: int = 60
+    normal_tol: float = 1e-7
+    microslip: float = 1e-8
+    _systems: dict = field(default_factory=dict, init=False, repr=False)
+    _band: BandMatrix = field(init=False, repr=False)
+
+    def __post_init__(self) -> None:
+        self._band = BandMatrix(self.model.n_dof, self.model.bandwidth)
+        n = self.model.n_nodes
+        self._grip_nodes = np.mod(np.asarray(self.gripped, dtype=int), n)
+        self._eligible = np.ones(n, dtype=bool)
+        self._eligible[self._grip_nodes] = False
+        length = self.model.n_edges * self.model.dl
+        self._ftol = 1e-8 * self.model.force_scale
+        # the lagged normal forces' fixed point: converged when no normal force changes by more than this
+        self._ntol = self.normal_tol * self.model.force_scale
+        self._xtol = 1e-11 * length
+        self._ztol = 1e-11 * length
+
+    # -- systems (free/fixed DOF bookkeeping), shared Hessian buffer ------------------------------------
+    def _system(self, contact: np.ndarray, stick: np.ndarray) -> tuple[_System, np.ndarray]:
+        extra = np.sort(np.concatenate([2 * np.flatnonzero(stick), 2 * np.flatnonzero(contact) + 1]))
+        key = extra.tobytes()
+        sys_ = self._systems.get(key)
+        if sys_ is None:
+            if len(self._systems) > 256:
+                self._systems.clear()
+            sys_ = _System(self.model, self._grip_nodes, extra, band=self._band)
+            self._systems[key] = sys_
+        return sys_, extra
+
+    def _solve(self, grip: Constraints, q0, contact, stick, term) -> tuple[Equilibrium, np.ndarray]:
+        sys_, extra = self._system(contact, stick)
+        model = replace(self.model, extra_terms=(term,))
+        eq = solve_equilibrium(model, grip, q0, self.options, sys_)
+        forces = np.zeros(2 * self.model.n_nodes)
+        forces[extra] = eq.dof_reactions
+        return eq, forces.reshape(-1, 2)
+
+    # -- one step -----------------------------------------------------------------------------------------
+    def step(self, state: TableState, grip: Constraints) -> TableStep:
+        """Equilibrium under the gripper constraints ``grip``, starting from ``state``."""
+        grip = grip.normalised(self.model.n_nodes)
+        if not np.array_equal(np.sort(grip.nodes), np.sort(self._grip_nodes)):
+            raise ValueError(f"grip constrains nodes {grip.nodes.tolist()}, the table was set up for "
+                             f"{self._grip_nodes.tolist()}")
+        anchor = state.q[:, 0].copy()
+        contact = state.contact & self._eligible
+        stick = contact & ~state.slipping
+        # tangent predictor with the sets of the state (the Hessian at the state itself: step() depends on
+        # nothing but its arguments, so a rejected or bisected step leaves no trace)
+        sys0, _ = self._system(contact, stick)
+        self.model.evaluate(state.q, self._band)
+        guess = _predict(sys0, state.q, grip)
+        normal = np.where(contact, np.maximum(state.normal, 0.0), 0.0)
+        sign = np.where(contact & state.slipping, state.slip_sign, 0.0)
+        mu_thr = self.friction.coefficient(state.slid)
+        passes = 0
+        exact = True
+        result = self._exact(grip, guess, anchor, contact, stick, sign, normal, mu_thr)
+        passes += result[-1]
+        if result[-2] or not result[0].success:
+            # sets far from right: identify them on the smoothed problem, then solve exactly again
+            smooth = self._identify(grip, result[0].q if result[0].converged else guess, anchor, result[2],
+                                    result[5], mu_thr)
+            passes += smooth[-1]
+            contact, stick, sign, normal, q_s, eq_s, forces_s, ok_s = smooth[:-1]
+            result = self._exact(grip, q_s, anchor, contact, stick, sign, normal, mu_thr)
+            passes += result[-1]
+            if (result[-2] or not result[0].success) and ok_s:
+                # the exact sets did not settle (a stick front flipping): keep the smoothed answer, whose
+                # stick nodes have moved by less than ``smoothing``
+                exact = False
+                slip = contact & ~stick
+                result = (eq_s, forces_s, contact, stick, np.where(slip, np.sign(q_s[:, 0] - anchor), 0.0),
+                          normal, False, 0)
+        eq, forces, contact_n, stick_n, sign_n, normal_n, changed, _ = result
+        q = eq.q
+        slip = contact_n & ~stick_n
+        dx = q[:, 0] - anchor
+        if exact:
+            tangential = np.where(stick_n, forces[:, 0], 0.0) - np.where(slip, mu_thr * normal_n * sign_n, 0.0)
+        else:
+            tangential = -mu_thr * normal_n * np.clip(dx / self.smoothing, -1.0, 1.0)
+        moving = slip & (np.abs(dx) > 0)
+        new = TableState(q, contact_n, np.where(contact_n, normal_n, 0.0), tangential, moving,
+                         np.where(slip, sign_n, 0.0), np.where(moving, state.slid + np.abs(dx), 0.0))
+        dissipation = float(np.sum(mu_thr[contact_n] * normal_n[contact_n] * np.abs(dx[contact_n])))
+        converged = not changed and eq.success
+        message = "converged" if converged else (
+            f"active set did not settle in {passes} passes" if eq.success else f"solve failed: {eq.message}")
+        return TableStep(new, eq, dissipation, converged, passes, message, exact)
+
+    def _exact(self, grip, guess, anchor, contact, stick, sign, normal, mu_thr):
+        """Active-set passes on the exact problem from the given sets (at most ``max_passes``)."""
+        contact, stick, sign, normal = contact.copy(), stick.copy(), sign.copy(), normal.copy()
+        q = guess
+        history: list[tuple[np.ndarray, np.ndarray]] = []
+        seen: set[bytes] = set()
+        for k in range(1, self.max_passes + 1):
+            q0 = q.copy()
+            q0[contact, 1] = 0.0
+            q0[stick, 0] = anchor[stick]
+            slip = contact & ~stick
+            term = _FrictionTerm(anchor, np.where(slip, mu_thr * normal, 0.0), sign, False, 0.0)
+            eq, forces = self._solve(grip, q0, contact, stick, term)
+            # a converged but stretched answer (wrong sets holding nodes apart) still tells which to change
+            if not eq.converged:
+                return eq, forces, contact, stick, sign, normal, True, k
+            q = eq.q
+            nz = forces[:, 1]
+            fx = forces[:, 0]
+            dx = q[:, 0] - anchor
+            changed = False
+            # contact: release nodes the table would have to pull down, add nodes below the table. A slip
+            # node whose lagged friction force (from its last normal force) did the pulling first gets
+            # its normal force, and so its friction, set to zero; it is released only if it still pulls
+            carrying = contact & ~stick & (normal > self._ntol)
+            release = contact & ~carrying & (nz < -self._ftol)
+            land = ~contact & self._eligible & (q[:, 1] < -self._ztol)
+            if release.any() or land.any():
+                changed = True
+                contact = (contact & ~release) | land
+                stick &= contact
+                stick |= land
+                sign = np.where(contact & ~stick, sign, 0.0)
+            raw = np.where(contact, nz, 0.0)
+            raw[land] = 0.0
+            new_normal = np.maximum(raw, 0.0)
+            # stick nodes asking for more than mu N slip, opposite to the force they needed
+            viol = stick & ~land & (np.abs(fx) > mu_thr * new_normal + self._ftol)
+            # slip nodes that moved against their slip direction stick
+            back = contact & ~stick & (sign * dx < -self.microslip)
+            if viol.any() or back.any():
+                changed = True
+                sign = np.where(viol, -np.sign(fx), sign)
+                stick = (stick & ~viol) | back
+                sign = np.where(back, 0.0, sign)
+            if changed:
+                key = contact.tobytes() + stick.tobytes() + sign.tobytes()
+                if key in seen:  # the sets cycle (a stick front flipping): hand over to the smoothed problem
+                    return eq, forces, contact, stick, sign, new_normal, True, k
+                seen.add(key)
+                history.clear()
+                normal = new_normal
+            elif np.max(np.abs(raw - normal), initial=0.0) > self._ntol:
+                # the lagged normal forces' fixed point N = G(N): a slip node's friction moves its own
+                # normal force, and plain iteration can oscillate (|dG/dN| > 1 at a lift-off node);
+                # a secant slope per node solves the nearly affine map in a few passes
+                changed = True
+                normal = _secant(history, normal, raw)
+            else:
+                normal = new_normal
+            if not changed and eq.success:
+                return eq, forces, contact, stick, sign, normal, False, k
+        return eq, forces, contact, stick, sign, normal, True, k
+
+    def _identify(self, grip, guess, anchor, contact, normal, mu_thr):
+        """Sets from the Huber-smoothed problem (module docstring): slip where ``|dx| > smoothing``."""
+        contact = contact.copy()
+        normal = normal.copy()
+        q = guess
+        no_stick = np.zeros_like(contact)
+        history: list = []
+        settled = False
+        for k in range(1, self.max_passes + 1):
+            q0 = q.copy()
+            q0[contact, 1] = 0.0
+            weight = np.where(contact, mu_thr * normal, 0.0)
+            term = _FrictionTerm(anchor, weight, np.zeros(len(q)), True, self.smoothing)
+            eq, forces = self._solve(grip, q0, contact, no_stick, term)
+            if not eq.converged:
+                break
+            q = eq.q
+            nz = forces[:, 1]
+            release = contact & (normal <= self._ntol) & (nz < -self._ftol)
+            land = ~contact & self._eligible & (q[:, 1] < -self._ztol)
+            contact = (contact & ~release) | land
+            raw = np.where(contact, nz, 0.0)
+            raw[land] = 0.0
+            if release.any() or land.any():
+                history.clear()
+                normal = np.maximum(raw, 0.0)
+            elif np.max(np.abs(raw - normal), initial=0.0) > self._ntol:
+                normal = _secant(history, normal, raw)
+            else:
+                settled = True
+                break
+        dx = q[:, 0] - anchor
+        stick = contact & (np.abs(dx) <= self.smoothing)
+        sign = np.where(contact & ~stick, np.sign(dx), 0.0)
+        return contact, stick, sign, normal, q, eq, forces, bool(eq.success and settled), k
+
+
+def _secant(history: list, x: np.ndarray, g: np.ndarray) -> np.ndarray:
+    """One update of the fixed point ``x = g(x)`` with a secant slope per component, clipped at 0.
+
+    Each node's normal force depends mostly on its own lagged friction force, so a diagonal secant
+    ``b_i = dg_i / dx_i`` from the last pass solves the map ``g_i ~ a_i + b_i x_i`` in about two passes,
+    including where plain iteration oscillates (``b_i < -1``). ``history`` holds the last ``(x, g)``.
+    """
+    new = g.copy()
+    if history:
+        xp, gp = history[-1]
+        dx = x - xp
+        ok = np.abs(dx) > 1e-14
+        b = np.zeros_like(x)
+        b[ok] = np.clip((g[ok] - gp[ok]) / dx[ok], -1e3, 0.9)
+        new = (g - b * x) / (1.0 - b)
+    history[:] = [(x.copy(), g.copy())]
+    return np.maximum(new, 0.0)

@@ -1,0 +1,73 @@
+"""The simulated sheet on the table: Coulomb friction limits, frictionless lift, exact stick, work balance."""
+
+import numpy as np
+import pytest
+
+from paperfold.robot import SheetSimulator, SheetSpec
+from paperfold.robot.execute import fold_length, spin_error
+from paperfold.rod import RodModel, pin
+from paperfold.rod.contact import Friction, TableContact, TableState
+
+
+def _pull(mu_s, mu_k, n_steps=140):
+    """A flat strip (3 L_gb, paper-like axial stiffness) pulled along the table at its end node."""
+    length, n, ks = 3.0, 100, 5.5e6
+    rod = RodModel.uniform(length, n, ks=ks, kb=2.0, weight_per_length=1.0)
+    tc = TableContact(rod, Friction(mu_s, mu_k), gripped=(n,))
+    st = tc.step(TableState.resting(rod.straight(start=(length, 0), direction=(-1, 0))), pin(n, (0, 0))).state
+    weight_on_table = st.normal.sum()
+    du = mu_s * weight_on_table * length / (2 * ks) / 50  # 50 steps to stretch the strip to mu_s W
+    out = []
+    # fine steps through the break-loose, then slide on by 20 weakening lengths
+    pulls = np.concatenate([du * np.arange(1, n_steps + 1), n_steps * du + 2e-5 * np.arange(1, 11)])
+    for u in pulls:
+        res = tc.step(st, pin(n, (-u, 0)))
+        assert res.success, res.message
+        st = res.state
+        out.append((-res.equilibrium.reaction_at(n)[0] / weight_on_table, st.q[0, 0] - length))
+    return np.array(out)
+
+
+def test_strip_holds_until_mu_s_weight_then_slides_at_mu_k():
+    f, far = _pull(0.3, 0.2).T
+    unmoved = far == 0.0  # exact stick: the far end has not moved at all
+    assert unmoved[:10].all() and not unmoved[-1]
+    assert f[unmoved].max() == pytest.approx(0.3, rel=0.01)
+    assert f[unmoved].max() <= 0.3 * (1 + 1e-6)
+    assert f[-1] == pytest.approx(0.2, rel=0.01)  # slid far beyond the weakening length
+
+
+def test_frictionless_lift_has_no_horizontal_table_force_and_no_gripper_pull():
+    sim = SheetSimulator(SheetSpec(0.297, 0.048), Friction(0.0, 0.0))
+    sim.move_to(0.3, 1.5, 0.9)
+    rec = sim.records[-1]
+    assert abs(rec.table_force[0]) < 1e-9
+    assert abs(rec.force[0]) < 1e-7  # the gripper needs no horizontal force: F_x = 0 lift
+    assert sim.sliding < -0.05  # the sheet was pulled towards the gripper instead
+
+
+@pytest.mark.xfail(strict=True, reason="known defect: with mu >= 1 the active set of the lift-off front does not "
+                   "settle (contact release and stick interleave); see README, simulated robot")
+def test_large_friction_sticks_exactly():
+    sim = SheetSimulator(SheetSpec(0.297, 0.048), Friction(1.0, 1.0))
+    sim.move_to(0.3, 0.3, 0.3)
+    assert sim.sliding == 0.0
+    assert sim.state.q[0, 0] == sim.spec.length_bar
+
+
+def test_work_balance_over_a_sliding_path():
+    sim = SheetSimulator(SheetSpec(0.297, 0.048), Friction(0.12, 0.12))
+    path = [(0.2, 1.0, 0.6), (0.6, 2.0, 1.2), (1.5, 2.4, 1.8), (2.5, 2.0, 2.3)]
+    for g in path:
+        sim.move_to(*g)
+    rec, first = sim.records[-1], sim.records[0]
+    assert rec.dissipation > 0.05 * rec.work  # the path slides: dissipation is not negligible
+    balance = rec.work - (rec.energy - first.energy) - rec.dissipation
+    assert abs(balance) < 0.01 * abs(rec.work)
+
+
+def test_fold_length_and_spin_error():
+    assert fold_length(0.297, 0.0) == pytest.approx(0.1485)
+    assert fold_length(0.297, 0.02) == pytest.approx(0.1385)
+    assert spin_error(0.15, 0.15, 0.21) == 0.0
+    assert spin_error(0.151, 0.149, 0.21) == pytest.approx(np.degrees(np.arctan(0.002 / 0.21)))
