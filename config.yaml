@@ -9,6 +9,7 @@ papers:
   CB: {length: 0.2794, width: 0.2159, lgb: 0.132, start_m: [0.005, 0.029]}
   # square origami paper folded along its diagonal; `length` is the diagonal of a 26 cm square
   OR: {length: 0.3677, width: 0.3677, lgb: 0.043, penalty_ls_bar: 1.137}
+  # penalty_ls_bar: a paper's own l_s penalty threshold (default 0.958; 0: no penalty region)
 
 # planar DER resolution for the simulations
 rod:
@@ -72,6 +73,9 @@ planning:
   grid_spacing_bar: 0.01
   search: dijkstra
   height_penalty: {z_min_m: 0.0, weight: 0.0}   # off; e.g. {z_min_m: 0.01, weight: 1.0} keeps off the table
+  # a sheet of length l cannot lift more than l: the plan keeps l_s <= l - length_margin_m (a flat part on the
+  # table, which the network's model assumes); a goal beyond that ends with a segment marked outside the model
+  length_margin_m: 0.01
   # the trajectories `rule all` builds ({paper}_{crease}: crease `half` or C in metres)
   scenarios: [A4_0.25, A4_half, US_0.20, US_half, CB_0.20, CB_half, OR_0.30]
 
@@ -81,3 +85,8 @@ robot:
   base_position: [0.45, 0.0, 0.0]
   base_rotation_deg: [0.0, 0.0, 0.0]
   euler_order: xyz
+
+# physics re-check of every planned and baseline trajectory (rule verify_trajectory, `paperfold verify`): the
+# DER solved (simulate-point) at `points` grip positions evenly spread along each path
+verification:
+  points: 16

@@ -287,7 +287,9 @@ def test_plan_follows_a_low_cost_corridor():
         assert r.cost == pytest.approx(0.01 * (len(r.cell_path) - 1), rel=1e-9)
         assert r.cost < 1.0  # the straight line would cost ~33
         assert np.max(np.abs(c[[0, -1]] - np.array([start, goal]))) <= d  # ends within one cell
-        assert len(r.x_bar) == 240 and (r.x_bar[0], r.z_bar[0]) == tuple(c[0])
+        # the path begins and ends exactly at the requested points
+        assert len(r.x_bar) == 240 and (r.x_bar[0], r.z_bar[0]) == tuple(start)
+        assert (r.x_bar[-1], r.z_bar[-1]) == tuple(goal) and r.valid_until == 239 and r.goal_in_model
         assert np.allclose(r.alpha, r.x_bar / 4) and r.max_lambda == r.lam.max()
         assert set(r.timings) == {"discretise", "search", "smooth", "alpha", "total"}
 

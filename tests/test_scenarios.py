@@ -111,9 +111,10 @@ def test_plan_cli_end_to_end(model_path, tmp_path):
     df, meta = read_trajectory(out)
     assert len(df) == res["points"] == 240
     delta = DEFAULT_PLANNING["delta_m"]
-    # end points within one cell of the requested ones
-    assert np.hypot(df["x"].iloc[0] - 0.01, df["z"].iloc[0] - 0.03) <= np.sqrt(2) * delta
-    assert np.hypot(df["x"].iloc[-1] - (LENGTH - 0.01), df["z"].iloc[-1] - 0.03) <= np.sqrt(2) * delta
+    # end points exactly the requested ones (issue 14: to 1e-9 m; before, the path ran between cell centres)
+    assert np.hypot(df["x"].iloc[0] - 0.01, df["z"].iloc[0] - 0.03) <= 1e-9
+    assert np.hypot(df["x"].iloc[-1] - (LENGTH - 0.01), df["z"].iloc[-1] - 0.03) <= 1e-9
+    assert meta["valid_until"] == len(df) - 1 and meta["length_limit"]["goal_in_model"]
     # the planner follows the synthetic valley (z_bar = 1) between the end points
     mid = df.iloc[60:180]
     assert np.all(np.abs(mid["z_bar"] - 1.0) < 0.1)

@@ -181,7 +181,8 @@ def _scenario_args(args):
     if args.paper is None and (args.lgb is None or args.length is None):
         raise CliError("give --paper NAME, or --lgb and --length for a paper not in the config")
     try:
-        sc = scenario(args.paper, args.crease, cfg["papers"], settings, lgb=args.lgb, length=args.length)
+        sc = scenario(args.paper, args.crease, cfg["papers"], settings, lgb=args.lgb, length=args.length,
+                      penalty_ls_bar=args.penalty_ls_bar)
     except ScenarioError as e:
         raise CliError(str(e)) from None
     return sc, settings, cfg
@@ -262,6 +263,9 @@ def _scenario_options(p: argparse.ArgumentParser) -> None:
     p.add_argument("--crease", default="half", help="'half' (C = the paper's length) or C in metres (default half)")
     p.add_argument("--lgb", type=float, help="L_gb [m] of a paper not in the config (with --length)")
     p.add_argument("--length", type=float, help="length [m] of a paper not in the config (with --lgb)")
+    p.add_argument("--penalty-ls-bar", type=float, default=None,
+                   help="l_s penalty threshold of the paper (default: its config entry's penalty_ls_bar, else 0.958; "
+                        "0: no penalty region)")
     p.add_argument("--config", default=None, help="config file for papers/planning/robot (default ./config.yaml)")
     p.add_argument("--out", default=None, help="trajectory CSV to write (a sidecar .json goes beside it)")
     p.add_argument("--json", action="store_true",

@@ -4,6 +4,8 @@ from __future__ import annotations
 
 import numpy as np
 
+from paperfold.quantities import share_above
+
 __all__ = ["manifold_panel", "plot_trajectory", "plot_half_folds", "plot_lgb_sweep", "plot_methods"]
 
 
@@ -201,7 +203,8 @@ def plot_methods(paths: dict, model, out_path, mu_s: float = 0.12) -> None:
         p = model.predict(df["x_bar"].to_numpy(), df["z_bar"].to_numpy())
         lam = np.where(p["in_workspace"], p["lambda"], np.nan)
         s = np.linspace(0, 1, len(lam))
-        share = np.nanmean(lam > mu_s) if np.any(np.isfinite(lam)) else np.nan
+        share = share_above(p["lambda"], mu_s, known=p["in_workspace"])
+        share = np.nan if share is None else share
         axl.semilogy(s, np.maximum(lam, 1e-4), "-", color=color,
                      label=f"{label}: {100 * share:.0f} % of points above $\\mu_s$, "
                            f"{100 * np.mean(~p['in_workspace']):.0f} % outside $\\mathcal{{W}}$")

@@ -22,6 +22,7 @@ from functools import cached_property
 import numpy as np
 from scipy.linalg import LinAlgError
 
+from paperfold.quantities import friction_demand, grip_angle_of_edge
 from paperfold.rod import Constraints, RodModel, SolverOptions
 from paperfold.rod.statics import _polar_trial, _residual, _System
 from paperfold.units import KB_BAR, WEIGHT_BAR
@@ -122,13 +123,12 @@ class SuspendedState:
 
     @property
     def lam(self) -> float:
-        return self.ft / self.fn if self.fn > 0 else float("inf")
+        return friction_demand(self.fc[0], self.fc[1])
 
     @property
     def alpha(self) -> float:
         """``pi - theta_N``: 0 flat, pi folded over pointing +x [rad]."""
-        e = self.q[-1] - self.q[-2]
-        return float(np.pi - np.arctan2(e[1], e[0]))
+        return grip_angle_of_edge(self.q[-1] - self.q[-2])
 
     def tangent_angles(self) -> np.ndarray:
         """Unwrapped tangent angles of the suspended edges, starting at pi at ``q_C``."""

@@ -9,19 +9,23 @@ writes the trajectory file of :mod:`paperfold.trajectory`.
 
 from __future__ import annotations
 
+import sys
 import time
 from dataclasses import dataclass
 from pathlib import Path
 
 import numpy as np
 
-__all__ = ["ScenarioError", "Scenario", "PlanningSettings", "parse_crease", "split_scenario_name", "scenario",
+__all__ = ["ScenarioError", "Scenario", "PlanningSettings", "DEFAULT_PENALTY_LS_BAR", "parse_crease",
+           "split_scenario_name", "scenario",
            "plan_scenario", "load_manifold_grid", "build_manifold_grid"]
 
 #: defaults of config.yaml's ``planning`` section (tests keep them equal)
 DEFAULT_PLANNING = {"delta_m": 0.002, "start_m": [0.01, 0.03], "goal_offset_m": [0.01, 0.03], "n_points": 240,
                     "mu_s": 0.12, "grid_spacing_bar": 0.01, "search": "dijkstra",
-                    "height_penalty": {"z_min_m": 0.0, "weight": 0.0}}
+                    "height_penalty": {"z_min_m": 0.0, "weight": 0.0}, "length_margin_m": 0.01}
+#: the paper's l_s penalty threshold (DESIGN.md section 4) where a paper sets none; 0 means no penalty region
+DEFAULT_PENALTY_LS_BAR = 0.958
 
 
 class ScenarioError(ValueError):
@@ -30,7 +34,11 @@ class ScenarioError(ValueError):
 
 @dataclass(frozen=True)
 class Scenario:
-    """A paper (length, ``L_gb``, penalty) and a crease target ``C`` [m], with start and goal [m]."""
+    """A paper (length, ``L_gb``, penalty) and a crease target ``C`` [m], with start and goal [m].
+
+    ``length_margin`` [m]: the flat part the plan keeps on the table; the planner stays where
+    ``l̄_s <= ls_max_bar = (length - length_margin) / L_gb``.
+    """
 
     paper: str
     crease: str
@@ -40,6 +48,12 @@ class Scenario:
     c: float
     start: tuple[float, float]
     goal: tuple[float, float]
+    length_margin: float = 0.0
+
+    @property
+    def ls_max_bar(self) -> float:
+        """The largest suspended length the sheet allows, ``(l - margin) / L_gb``."""
+        return (self.length - self.length_margin) / self.lgb
 
     @property
     def name(self) -> str:
@@ -49,7 +63,8 @@ class Scenario:
         return {"paper": self.paper, "crease": self.crease, "length_m": self.length, "lgb_m": self.lgb,
                 "penalty_ls_bar": self.penalty_ls_bar, "C_m": self.c, "start_m": list(self.start),
                 "goal_m": list(self.goal), "start_bar": [v / self.lgb for v in self.start],
-                "goal_bar": [v / self.lgb for v in self.goal]}
+                "goal_bar": [v / self.lgb for v in self.goal], "length_margin_m": self.length_margin,
+                "ls_max_bar": self.ls_max_bar, "length_bar": self.length / self.lgb}
 
 
 @dataclass(frozen=True)
@@ -65,6 +80,7 @@ class PlanningSettings:
     search: str = "dijkstra"
     height_z_min_m: float = 0.0
     height_weight: float = 0.0
+    length_margin_m: float = 0.01
 
     @classmethod
     def from_dict(cls, d: dict | None) -> PlanningSettings:
@@ -72,7 +88,7 @@ class PlanningSettings:
         hp = d.get("height_penalty") or {}
         return cls(float(d["delta_m"]), tuple(map(float, d["start_m"])), tuple(map(float, d["goal_offset_m"])),
                    int(d["n_points"]), float(d["mu_s"]), float(d["grid_spacing_bar"]), str(d["search"]),
-                   float(hp.get("z_min_m", 0.0)), float(hp.get("weight", 0.0)))
+                   float(hp.get("z_min_m", 0.0)), float(hp.get("weight", 0.0)), float(d["length_margin_m"]))
 
 
 def parse_crease(crease: str | float, length: float) -> tuple[str, float]:
@@ -103,7 +119,11 @@ def split_scenario_name(name: str) -> tuple[str, str]:
 def scenario(paper: str | None, crease: str | float, papers: dict | None = None,
              settings: PlanningSettings | None = None, *, lgb: float | None = None, length: float | None = None,
              penalty_ls_bar: float | None = None) -> Scenario:
-    """Resolve a paper of the config (or one given by ``lgb`` and ``length``) and a crease."""
+    """Resolve a paper of the config (or one given by ``lgb`` and ``length``) and a crease.
+
+    ``penalty_ls_bar``: the paper's ``l_s`` penalty threshold (overrides the config entry's
+    ``penalty_ls_bar``); default :data:`DEFAULT_PENALTY_LS_BAR`; ``0`` means no penalty region.
+    """
     settings = settings or PlanningSettings()
     papers = papers or {}
     if paper is not None and (lgb is None or length is None):
@@ -129,7 +149,13 @@ def scenario(paper: str | None, crease: str | float, papers: dict | None = None,
     if goal[0] <= start[0]:
         raise ScenarioError(f"crease target C = {c} m leaves no room: the goal x = {goal[0]:.4f} m is not beyond "
                             f"the start x = {start[0]:.4f} m")
-    return Scenario(name, label, float(length), float(lgb), float(penalty_ls_bar or 0.958), c, start, goal)
+    penalty = DEFAULT_PENALTY_LS_BAR if penalty_ls_bar is None else float(penalty_ls_bar)
+    if not (np.isfinite(penalty) and penalty >= 0):
+        raise ScenarioError(f"the l_s penalty threshold must be >= 0 (0: no penalty region), got {penalty_ls_bar!r}")
+    margin = settings.length_margin_m
+    if not (np.isfinite(margin) and 0 <= margin < float(length)):
+        raise ScenarioError(f"planning.length_margin_m must lie in [0, the sheet's length {length} m), got {margin}")
+    return Scenario(name, label, float(length), float(lgb), penalty, c, start, goal, float(margin))
 
 
 def build_manifold_grid(model, spacing: float, model_sha256: str | None = None):
@@ -184,14 +210,32 @@ def plan_scenario(sc: Scenario, model, model_sha256: str, grid, settings: Planni
     try:
         res = plan(grid, ws, np.array(sc.start) / lgb, np.array(sc.goal) / lgb, delta_bar=settings.delta_m / lgb,
                    penalty_ls_bar=sc.penalty_ls_bar, n_points=settings.n_points, height_penalty=hp,
-                   search=settings.search)
+                   search=settings.search, ls_max_bar=sc.ls_max_bar)
     except PlanningError as e:
-        raise ScenarioError(f"{sc.name} (L_gb = {lgb} m): {e}") from None
+        dist = getattr(e, "distance_bar", None)
+        far = f" (the nearest valid point is {1e3 * dist * lgb:.1f} mm away)" if dist is not None and np.isfinite(
+            dist) else ""
+        raise ScenarioError(f"{sc.name} (L_gb = {lgb} m): {e}{far}") from None
     t1 = time.perf_counter()
     net = model.predict(res.x_bar, res.z_bar)
     t2 = time.perf_counter()
     traj = Trajectory(res.x_bar, res.z_bar, net["alpha"], lgb, lam=net["lambda"], ls_bar=net["ls_bar"])
-    summary = path_summary(traj, sc.as_dict(), "nfm", settings.mu_s, t1 - t0)
+    summary = path_summary(traj, sc.as_dict(), "nfm", settings.mu_s, t1 - t0, valid_until=res.valid_until)
+    n = len(res.x_bar)
+    outside = n - 1 - res.valid_until
+    summary["length_limit"] = {
+        "ls_max_bar": sc.ls_max_bar, "length_bar": sc.length / lgb, "margin_m": sc.length_margin,
+        "goal_in_model": res.goal_in_model,
+        "model_end_m": [float(res.model_end[0] * lgb), float(res.model_end[1] * lgb)],
+        "outside_points": int(outside),
+        "note": None if res.goal_in_model else (
+            f"the goal needs l_s_bar > {sc.ls_max_bar:.3f} (the sheet, {sc.length / lgb:.3f} L_gb, less a "
+            f"{sc.length_margin} m flat part): planned to the valid point nearest the goal, "
+            f"{1e3 * np.hypot(*(np.array(sc.goal) - res.model_end * lgb)):.1f} mm from it; points "
+            f"{res.valid_until + 1}..{n - 1} are a straight final segment outside the model"),
+    }
+    if not res.goal_in_model:
+        print(f"paperfold plan: warning: {sc.name}: {summary['length_limit']['note']}", file=sys.stderr)
     summary.update(
         cost=float(res.cost),  # the grid path's, as the search minimised it
         network_alpha_seconds=t2 - t1,

@@ -23,7 +23,11 @@ direction at the grip, ``-x`` when flat, to ``(-cos alpha, 0, sin alpha)``). ``r
 ``q = R * R_y(alpha)`` (``scipy.spatial.transform.Rotation``).
 
 The sidecar ``<name>.json`` holds what the path came from (model hash, dataset version, config, code
-version) and its figures: points, cost, max lambda, the share of the path with ``lambda > mu_s``, timing.
+version) and its figures: points, cost, max lambda, the share of the path with ``lambda > mu_s``, timing,
+and ``valid_until``: the index of the last row inside the model. Rows after it (only where the goal needs
+more sheet than there is: ``l̄_s`` beyond the sheet's length less a margin) are a straight final segment to
+the requested goal that the network cannot vouch for; ``length_limit`` says why, and a reader of the CSV
+must treat them as such.
 """
 
 from __future__ import annotations
@@ -33,6 +37,8 @@ from dataclasses import dataclass, field
 from pathlib import Path
 
 import numpy as np
+
+from paperfold.quantities import share_above
 
 __all__ = ["COLUMNS", "Trajectory", "RobotFrame", "write_trajectory", "read_trajectory", "path_stats",
            "path_summary"]
@@ -111,18 +117,27 @@ def path_stats(lam: np.ndarray, mu_s: float) -> dict:
     if not np.any(np.isfinite(lam)):
         return {"sum_lambda": None, "max_lambda": None, "share_above_mu_s": None, "mu_s": mu_s}
     return {"sum_lambda": float(np.nansum(lam)), "max_lambda": float(np.nanmax(lam)),
-            "share_above_mu_s": float(np.mean(lam[np.isfinite(lam)] > mu_s)), "mu_s": mu_s}
+            "share_above_mu_s": share_above(lam, mu_s), "mu_s": mu_s}
 
 
-def path_summary(traj: Trajectory, scenario: dict, method: str, mu_s: float, plan_seconds: float | None) -> dict:
+def path_summary(traj: Trajectory, scenario: dict, method: str, mu_s: float, plan_seconds: float | None,
+                 valid_until: int | None = None) -> dict:
     """The sidecar keys every method's trajectory has (the planner and the baselines add their own):
-    ``scenario, method, points, max_lambda, sum_lambda, share_above_mu_s, mu_s, plan_seconds, start, goal``
-    (start and goal [m])."""
-    stats = path_stats(traj.lam, mu_s)
+    ``scenario, method, points, max_lambda, sum_lambda, share_above_mu_s, mu_s, plan_seconds, start, goal,
+    valid_until`` (start and goal [m]).
+
+    ``valid_until``: index of the last point inside the model (default the last point); the points after it
+    (a final segment to a goal that needs more sheet than there is) are left out of the lambda figures.
+    """
+    n = len(traj.x_bar)
+    vu = n - 1 if valid_until is None else int(valid_until)
+    if not 0 <= vu < n:
+        raise ValueError(f"valid_until must be an index of the {n} points, got {valid_until}")
+    stats = path_stats(traj.lam[:vu + 1], mu_s)
     return {
         "scenario": scenario,
         "method": method,
-        "points": int(len(traj.x_bar)),
+        "points": int(n),
         "max_lambda": stats["max_lambda"],
         "sum_lambda": stats["sum_lambda"],
         "share_above_mu_s": stats["share_above_mu_s"],
@@ -130,6 +145,7 @@ def path_summary(traj: Trajectory, scenario: dict, method: str, mu_s: float, pla
         "plan_seconds": plan_seconds,
         "start": [float(traj.x_bar[0] * traj.lgb), float(traj.z_bar[0] * traj.lgb)],
         "goal": [float(traj.x_bar[-1] * traj.lgb), float(traj.z_bar[-1] * traj.lgb)],
+        "valid_until": vu,
     }
 
 

@@ -11,7 +11,7 @@ properties:
         length: {type: number, exclusiveMinimum: 0, description: "length along the fold direction [m]"}
         width: {type: number, exclusiveMinimum: 0, description: "width [m]"}
         lgb: {type: number, exclusiveMinimum: 0, description: "gravito-bending length [m]"}
-        penalty_ls_bar: {type: number, exclusiveMinimum: 0, default: 0.958}
+        penalty_ls_bar: {type: number, minimum: 0, default: 0.958, description: "l_s penalty threshold; 0: no penalty region"}
         start_m: {type: array, items: {type: number}, minItems: 2, maxItems: 2, description: "own start (x, z) [m]"}
       required: [length, width, lgb]
       additionalProperties: false
@@ -91,6 +91,7 @@ properties:
           z_min_m: {type: number, minimum: 0}
           weight: {type: number, minimum: 0}
         additionalProperties: false
+      length_margin_m: {type: number, minimum: 0, default: 0.01, description: "flat part kept on the table [m]: l_s <= length - margin"}
       scenarios: {type: array, items: {type: string, pattern: "^[A-Za-z0-9]+_(half|[0-9]*\\.?[0-9]+)$"}}
     required: [delta_m, start_m, goal_offset_m, n_points, mu_s, grid_spacing_bar, search, scenarios]
     additionalProperties: false
@@ -102,4 +103,10 @@ properties:
       euler_order: {type: string, pattern: "^[xyzXYZ]{3}$"}
     required: [base_position, base_rotation_deg]
     additionalProperties: false
+  verification:
+    type: object
+    properties:
+      points: {type: integer, minimum: 2, default: 16, description: "DER re-solves along each trajectory"}
+    additionalProperties: false
+    default: {points: 16}
 required: [papers, rod, calibration, simulation, sampling, evaluation, training, planning, robot]

@@ -30,6 +30,7 @@ from scipy.integrate import solve_bvp
 from scipy.interpolate import PchipInterpolator
 from scipy.optimize import brentq
 
+from paperfold.quantities import friction_demand, grip_angle
 from paperfold.units import KB_BAR, WEIGHT_BAR, paper
 
 __all__ = ["SCENARIOS", "BaselineError", "SotaPath", "scenario_path", "sota_path"]
@@ -75,7 +76,7 @@ class _State:
 
     @property
     def alpha(self) -> float:
-        return float(np.pi - self.sol.y[2, -1])
+        return grip_angle(float(self.sol.y[2, -1]))
 
     def dense(self, n: int = 401) -> np.ndarray:
         """``(4, n)`` samples of ``[x, z, theta, m]`` at even ``t``."""
@@ -355,7 +356,7 @@ class SotaPath:
     @property
     def friction_demand(self) -> np.ndarray:
         """``|F_x| / F_n`` along the path: the friction coefficient the table must supply for no sliding."""
-        return np.abs(self.fx_bar) / self.fn_bar
+        return friction_demand(self.fx_bar, self.fn_bar)
 
     def __len__(self) -> int:
         return len(self.x_bar)

@@ -27,6 +27,8 @@ from pathlib import Path
 
 import numpy as np
 
+from paperfold.quantities import force_direction, lambda_from_direction
+
 __all__ = ["OUTPUTS", "CHECKPOINT_FORMAT", "CheckpointError", "NFM", "build_network", "targets_from_columns"]
 
 #: the network's raw outputs, in order
@@ -52,7 +54,7 @@ class CheckpointError(ValueError):
 
 def targets_from_columns(cols: dict[str, np.ndarray]) -> np.ndarray:
     """The training targets ``(psi, alpha, ls_bar)`` of dataset columns, shape ``(n, 3)``."""
-    psi = np.arctan2(cols["fx_bar"], cols["fn_bar"])
+    psi = force_direction(cols["fx_bar"], cols["fn_bar"])
     return np.column_stack([psi, cols["alpha"], cols["ls_bar"]]).astype(np.float64)
 
 
@@ -108,7 +110,7 @@ class NFM:
         y = self.raw(x_bar, z_bar)
         psi = y[..., 0]
         out = {
-            "lambda": np.abs(np.tan(np.clip(psi, -0.5 * np.pi + 1e-9, 0.5 * np.pi - 1e-9))),
+            "lambda": lambda_from_direction(psi),
             "alpha": y[..., 1],
             "ls_bar": y[..., 2],
             "psi": psi,

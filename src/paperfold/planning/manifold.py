@@ -6,8 +6,10 @@ shape; nondimensional, lengths in units of ``L_gb``). The network supplies one; 
 tabulates one on a regular grid once so that a plan does not run the network again.
 
 :func:`discretise` turns a manifold function into the planner's grid (paper Sec. IV-C): ``δ̄ x δ̄`` cells,
-one value per cell taken at the cell's midpoint, and a ``valid`` mask = inside the workspace ``W`` and not
-in the penalty region ``L_s`` (``l̄_s < penalty_ls_bar``). Cell ``(ix, iz)`` spans
+one value per cell taken at the cell's midpoint, and a ``valid`` mask = inside the workspace ``W``, not
+in the penalty region ``L_s`` (``l̄_s < penalty_ls_bar``; none where ``penalty_ls_bar <= 0``) and within the
+sheet's own length (``l̄_s <= ls_max_bar``, where given: a sheet of length ``l`` cannot lift more than
+``l / L_gb``). Cell ``(ix, iz)`` spans
 ``[ix δ̄, (ix + 1) δ̄] x [iz δ̄, (iz + 1) δ̄]``: the cells are anchored at the origin for every window, so
 that plans over different windows (e.g. the replanning of the closed loop) share the same cells. Arrays
 are indexed ``[ix, iz]`` (x first), shape ``(nx, nz)``.
@@ -25,7 +27,7 @@ import numpy as np
 from paperfold.planning.workspace import Workspace
 from paperfold.provenance import atomic_path
 
-__all__ = ["ManifoldFunction", "GridManifold", "HeightPenalty", "Grid", "discretise", "MANIFOLD_KEYS"]
+__all__ = ["ManifoldFunction", "GridManifold", "HeightPenalty", "Grid", "discretise", "ls_admissible", "MANIFOLD_KEYS"]
 
 ManifoldFunction = Callable[[np.ndarray, np.ndarray], dict[str, np.ndarray]]
 MANIFOLD_KEYS = ("lambda", "alpha", "ls_bar")
@@ -173,7 +175,8 @@ class Grid:
     inside : (nx, nz) bool array
         Midpoint in ``W``.
     valid : (nx, nz) bool array
-        ``inside``, finite values and ``ls >= penalty_ls_bar``.
+        ``inside``, finite values, ``ls >= penalty_ls_bar`` (where ``penalty_ls_bar > 0``) and
+        ``ls <= ls_max_bar``.
     cost : (nx, nz) array
         Cost of entering the cell: ``max(λ, 0)`` plus the height penalty; ``inf`` where not valid.
     """
@@ -192,6 +195,7 @@ class Grid:
     penalty_ls_bar: float
     window: tuple[float, float, float, float]
     height_penalty: HeightPenalty | None = None
+    ls_max_bar: float = float("inf")
     _cache: dict = field(default_factory=dict, repr=False, compare=False)
 
     @property
@@ -220,9 +224,20 @@ class Grid:
         return int(ix[k]), int(iz[k])
 
 
+def ls_admissible(ls: np.ndarray, penalty_ls_bar: float, ls_max_bar: float = float("inf")) -> np.ndarray:
+    """Where a suspended length is admissible: not in the penalty region ``L_s`` (``l̄_s < penalty_ls_bar``;
+    a threshold ``<= 0`` means no penalty region) and within the sheet (``l̄_s <= ls_max_bar``); NaN -> False."""
+    ls = np.asarray(ls, dtype=float)
+    with np.errstate(invalid="ignore"):
+        ok = np.isfinite(ls) & (ls <= ls_max_bar)
+        if penalty_ls_bar > 0:
+            ok &= ls >= penalty_ls_bar
+    return ok
+
+
 def discretise(f: ManifoldFunction, workspace: Workspace, delta_bar: float, *, penalty_ls_bar: float,
                window: tuple[float, float, float, float] | None = None,
-               height_penalty: HeightPenalty | None = None) -> Grid:
+               height_penalty: HeightPenalty | None = None, ls_max_bar: float | None = None) -> Grid:
     """Discretise a manifold function on the ``δ̄ x δ̄`` cells covering ``window``.
 
     Parameters
@@ -233,11 +248,13 @@ def discretise(f: ManifoldFunction, workspace: Workspace, delta_bar: float, *, p
     delta_bar : float
         Cell size ``δ̄ = δ / L_gb``.
     penalty_ls_bar : float
-        Cells with ``l̄_s < penalty_ls_bar`` form the penalty region ``L_s`` (not valid).
+        Cells with ``l̄_s < penalty_ls_bar`` form the penalty region ``L_s`` (not valid); ``0``: none.
     window : (x_min, x_max, z_min, z_max), optional
         Area covered by the cells (every cell that overlaps it); default the workspace bounds.
     height_penalty : HeightPenalty, optional
         Extra cost near the table (off by default).
+    ls_max_bar : float, optional
+        Cells with ``l̄_s > ls_max_bar`` are not valid (the sheet's length, less a margin; default no limit).
 
     Returns
     -------
@@ -269,11 +286,12 @@ def discretise(f: ManifoldFunction, workspace: Workspace, delta_bar: float, *, p
         lam[inside] = np.asarray(out["lambda"], dtype=float).ravel()
         alpha[inside] = np.asarray(out["alpha"], dtype=float).ravel()
         ls[inside] = np.asarray(out["ls_bar"], dtype=float).ravel()
-    with np.errstate(invalid="ignore"):
-        valid = inside & np.isfinite(lam) & np.isfinite(alpha) & np.isfinite(ls) & (ls >= penalty_ls_bar)
+    ls_max = float("inf") if ls_max_bar is None else float(ls_max_bar)
+    valid = inside & np.isfinite(lam) & np.isfinite(alpha) & ls_admissible(ls, penalty_ls_bar, ls_max)
     cost = np.full((nx, nz), np.inf)
     c = np.maximum(lam[valid], 0.0)
     if height_penalty is not None:
         c = c + height_penalty(Z[valid])
     cost[valid] = c
-    return Grid(d, ix0, iz0, x, z, lam, alpha, ls, inside, valid, cost, float(penalty_ls_bar), win, height_penalty)
+    return Grid(d, ix0, iz0, x, z, lam, alpha, ls, inside, valid, cost, float(penalty_ls_bar), win, height_penalty,
+                ls_max)

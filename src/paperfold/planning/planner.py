@@ -13,7 +13,7 @@ from dataclasses import dataclass, field
 import numpy as np
 from scipy.sparse.csgraph import breadth_first_order
 
-from paperfold.planning.manifold import Grid, HeightPenalty, ManifoldFunction, discretise
+from paperfold.planning.manifold import Grid, HeightPenalty, ManifoldFunction, discretise, ls_admissible
 from paperfold.planning.search import SEARCHES, PlanningError, neighbour_graph
 from paperfold.planning.smooth import WEIGHT_DATA, WEIGHT_SMOOTH, resample, smooth_within
 from paperfold.planning.workspace import Workspace
@@ -30,7 +30,8 @@ class PlanResult:
     Attributes
     ----------
     x_bar, z_bar : (n,) arrays
-        The smoothed path; every point lies in ``W \\ L_s``.
+        The smoothed path, from exactly the requested start to exactly the requested goal; every point up to
+        ``valid_until`` lies in ``W \\ L_s`` within the sheet's length.
     alpha, lam, ls_bar : (n,) arrays
         The manifold function at the smoothed points.
     cell_path : (k, 2) int array
@@ -48,6 +49,13 @@ class PlanResult:
         The discretised manifold the path was searched on.
     smoothing : dict
         What :func:`~paperfold.planning.smooth.smooth_within` had to do to keep the points valid.
+    valid_until : int
+        Index of the last point inside the model (``n - 1`` when the whole path is); the points after it are the
+        straight final segment to a goal that needs more sheet than there is.
+    goal_in_model : bool
+        Whether the goal itself is valid (then ``valid_until = n - 1``).
+    model_end : (2,) array
+        The last point inside the model: the goal, or the valid cell centre nearest to it.
     """
 
     x_bar: np.ndarray
@@ -63,65 +71,98 @@ class PlanResult:
     goal_cell: tuple[int, int]
     grid: Grid = field(repr=False)
     smoothing: dict = field(default_factory=dict)
+    valid_until: int = -1
+    goal_in_model: bool = True
+    model_end: np.ndarray | None = None
 
 
 def _fmt(p) -> str:
     return f"({float(p[0]):.4f}, {float(p[1]):.4f})"
 
 
-def _nearest_hint(grid: Grid, point: np.ndarray, mask: np.ndarray | None = None) -> str:
-    if mask is None:
-        c = grid.nearest_valid_cell(point[0], point[1])
-    else:
-        ix, iz = np.nonzero(mask)
-        c = None
-        if len(ix):
-            k = int(np.argmin((grid.x[ix] - point[0]) ** 2 + (grid.z[iz] - point[1]) ** 2))
-            c = (int(ix[k]), int(iz[k]))
+def _nearest_valid(grid: Grid, point: np.ndarray,
+                   mask: np.ndarray | None = None) -> tuple[tuple[int, int] | None, float]:
+    """The cell of ``mask`` (default the valid cells) whose midpoint is nearest to ``point``, and that distance."""
+    ix, iz = np.nonzero(grid.valid if mask is None else mask)
+    if len(ix) == 0:
+        return None, float("inf")
+    d2 = (grid.x[ix] - point[0]) ** 2 + (grid.z[iz] - point[1]) ** 2
+    k = int(np.argmin(d2))
+    return (int(ix[k]), int(iz[k])), float(np.sqrt(d2[k]))
+
+
+def _nearest_hint(grid: Grid, point: np.ndarray, mask: np.ndarray | None = None) -> tuple[str, float]:
+    c, dist = _nearest_valid(grid, point, mask)
     if c is None:
-        return "no cell of the window is valid"
-    return f"nearest valid point: cell centre {_fmt(grid.centre(c))} (cell {c})"
+        return "no cell of the window is valid", dist
+    return f"nearest valid point: cell centre {_fmt(grid.centre(c))} (cell {c}), {dist:.4f} L_gb away", dist
 
 
-def _snap(f: ManifoldFunction, workspace: Workspace, grid: Grid, point: np.ndarray, what: str) -> tuple[int, int]:
-    """The valid cell containing ``point`` or, failing that, the nearest valid cell within one cell of it."""
+def _refuse(msg: str, grid: Grid, point: np.ndarray, mask: np.ndarray | None = None) -> PlanningError:
+    hint, dist = _nearest_hint(grid, point, mask)
+    err = PlanningError(f"{msg}; {hint}")
+    err.distance_bar = dist  # how far the requested point is from the nearest valid one [L_gb]
+    return err
+
+
+def _segment_valid(is_valid, a: np.ndarray, b: np.ndarray, n: int = 8) -> bool:
+    t = np.linspace(0.0, 1.0, n)
+    p = a[None, :] + t[:, None] * (b - a)[None, :]
+    return bool(np.all(is_valid(p[:, 0], p[:, 1])))
+
+
+def _point_state(f: ManifoldFunction, workspace: Workspace, grid: Grid, point: np.ndarray) -> str:
+    """Why ``point`` is not a valid end point (``"ok"`` if it is): ``outside_window``, ``outside_w``,
+    ``undefined``, ``penalty`` or ``beyond_length``."""
     if not workspace.contains(point[0], point[1]):
-        raise PlanningError(f"{what} {_fmt(point)} lies outside the workspace W (the dataset's outline); "
-                            f"{_nearest_hint(grid, point)}")
+        return "outside_w"
     x0, x1, z0, z1 = grid.window
     if not (x0 <= point[0] <= x1 and z0 <= point[1] <= z1):
-        raise PlanningError(f"{what} {_fmt(point)} lies outside the planning window "
-                            f"(x_bar {x0:.4f}..{x1:.4f}, z_bar {z0:.4f}..{z1:.4f}); {_nearest_hint(grid, point)}")
+        return "outside_window"
     out = f(np.array([point[0]]), np.array([point[1]]))
     ls = float(np.asarray(out["ls_bar"]).ravel()[0])
     lam = float(np.asarray(out["lambda"]).ravel()[0])
     if not np.isfinite(ls) or not np.isfinite(lam):
-        raise PlanningError(f"{what} {_fmt(point)}: the manifold is undefined there (l_s_bar = {ls}, lambda = {lam}); "
-                            f"{_nearest_hint(grid, point)}")
-    if ls < grid.penalty_ls_bar:
-        raise PlanningError(f"{what} {_fmt(point)} lies in the penalty region L_s (l_s_bar = {ls:.4f} < "
-                            f"{grid.penalty_ls_bar:g}); {_nearest_hint(grid, point)}")
+        return "undefined"
+    if grid.penalty_ls_bar > 0 and ls < grid.penalty_ls_bar:
+        return "penalty"
+    if ls > grid.ls_max_bar:
+        return "beyond_length"
+    return "ok"
+
+
+def _snap(f: ManifoldFunction, workspace: Workspace, grid: Grid, point: np.ndarray, what: str,
+          is_valid) -> tuple[int, int]:
+    """The valid cell, among the one containing ``point`` and its 8 neighbours, nearest to ``point`` whose
+    straight connection to ``point`` stays valid (so the path can begin or end exactly at ``point``)."""
+    state = _point_state(f, workspace, grid, point)
+    if state != "ok":
+        ls = float(np.asarray(f(np.array([point[0]]), np.array([point[1]]))["ls_bar"]).ravel()[0])
+        x0, x1, z0, z1 = grid.window
+        msg = {"outside_w": "lies outside the workspace W (the dataset's outline)",
+               "outside_window": f"lies outside the planning window (x_bar {x0:.4f}..{x1:.4f}, "
+                                 f"z_bar {z0:.4f}..{z1:.4f})",
+               "undefined": f"the manifold is undefined there (l_s_bar = {ls})",
+               "penalty": f"lies in the penalty region L_s (l_s_bar = {ls:.4f} < {grid.penalty_ls_bar:g})",
+               "beyond_length": f"needs more sheet than there is (l_s_bar = {ls:.4f} > {grid.ls_max_bar:.4f}, "
+                                "the sheet's length less the margin)"}[state]
+        raise _refuse(f"{what} {_fmt(point)} {msg}", grid, point)
     c = grid.cell_of(point[0], point[1])
-    if grid.in_range(c) and grid.valid[c]:
-        return c
-    best, best_d = None, np.inf
-    for dx in (-1, 0, 1):
-        for dz in (-1, 0, 1):
-            n = (c[0] + dx, c[1] + dz)
-            if grid.in_range(n) and grid.valid[n]:
-                d = float(np.sum((grid.centre(n) - point) ** 2))
-                if d < best_d:
-                    best, best_d = n, d
-    if best is None:
-        raise PlanningError(f"{what} {_fmt(point)} is valid but no cell within one cell of it is (the cells' "
-                            f"midpoints leave W \\ L_s there); {_nearest_hint(grid, point)}")
-    return best
+    cand = [(c[0] + dx, c[1] + dz) for dx in (-1, 0, 1) for dz in (-1, 0, 1)]
+    cand = [n for n in cand if grid.in_range(n) and grid.valid[n]]
+    cand.sort(key=lambda n: (n != c, float(np.sum((grid.centre(n) - point) ** 2))))
+    for n in cand:
+        if _segment_valid(is_valid, point, grid.centre(n)):
+            return n
+    raise _refuse(f"{what} {_fmt(point)} is valid but no cell within one cell of it can be joined to it inside "
+                  "W \\ L_s", grid, point)
 
 
 def plan(f: ManifoldFunction, workspace: Workspace, start_bar, goal_bar, *, delta_bar: float, penalty_ls_bar: float,
          n_points: int = 240, window: tuple[float, float, float, float] | None = None,
          height_penalty: HeightPenalty | None = None, search: str = DEFAULT_SEARCH,
-         weight_data: float = WEIGHT_DATA, weight_smooth: float = WEIGHT_SMOOTH) -> PlanResult:
+         weight_data: float = WEIGHT_DATA, weight_smooth: float = WEIGHT_SMOOTH,
+         ls_max_bar: float | None = None) -> PlanResult:
     """Plan a folding trajectory from ``start_bar`` to ``goal_bar`` over the force manifold ``f``.
 
     Parameters
@@ -132,14 +173,17 @@ def plan(f: ManifoldFunction, workspace: Workspace, start_bar, goal_bar, *, delt
     workspace : Workspace
         ``W``.
     start_bar, goal_bar : (x̄, z̄)
-        End points; each is snapped to the valid cell that contains it (or the nearest valid cell next
-        to it), so the path's end points lie within one cell of them.
+        End points. The path begins exactly at ``start_bar`` and ends exactly at ``goal_bar``: each is joined
+        by a straight valid segment to a valid cell next to it. Where ``goal_bar`` needs more sheet than
+        there is (``l̄_s > ls_max_bar``), the path is planned to the valid cell centre nearest the goal
+        (reachable from the start) and joined to the goal by a straight final segment that lies outside the
+        model: ``valid_until`` is the index of its first point.
     delta_bar : float
         Cell size ``δ̄ = δ / L_gb``.
     penalty_ls_bar : float
-        ``L_s = {l̄_s < penalty_ls_bar}`` is excluded.
+        ``L_s = {l̄_s < penalty_ls_bar}`` is excluded; ``0``: no penalty region.
     n_points : int
-        Points of the smoothed path.
+        Points of the smoothed path (the final segment outside the model included).
     window : (x_min, x_max, z_min, z_max), optional
         Restrict the grid (default: the workspace bounds); the plan is optimal within the window only.
     height_penalty : HeightPenalty, optional
@@ -148,12 +192,17 @@ def plan(f: ManifoldFunction, workspace: Workspace, start_bar, goal_bar, *, delt
         :func:`~paperfold.planning.search.shortest_path` or :func:`~paperfold.planning.search.ucs` (same cost).
     weight_data, weight_smooth : float
         Smoother weights (the released code's 0.02, 0.98).
+    ls_max_bar : float, optional
+        The largest suspended length the sheet allows (its length over ``L_gb`` less a margin); no limit if
+        ``None``.
 
     Raises
     ------
     PlanningError
-        Non-positive or NaN ``delta_bar``, an end point outside the window or ``W`` or in ``L_s`` (the
-        message names the end point and the nearest valid cell centre), or no path between them.
+        Non-positive or NaN ``delta_bar``, the start outside the window or ``W``, in ``L_s`` or beyond the
+        length limit, the goal outside the window or ``W`` or in ``L_s`` (the message names the end point,
+        the nearest valid cell centre and its distance, also as the error's ``distance_bar``), or no path
+        between them.
     """
     t0 = time.perf_counter()
     try:
@@ -164,6 +213,10 @@ def plan(f: ManifoldFunction, workspace: Workspace, start_bar, goal_bar, *, delt
         raise PlanningError(f"delta_bar must be a positive number, got {delta_bar!r}")
     if not np.isfinite(penalty_ls_bar):
         raise PlanningError(f"penalty_ls_bar must be a number, got {penalty_ls_bar!r}")
+    lim = float("inf") if ls_max_bar is None else float(ls_max_bar)
+    if np.isnan(lim) or not lim > max(penalty_ls_bar, 0.0):
+        raise PlanningError(f"the sheet's length limit l_s_bar <= {ls_max_bar!r} leaves no room above the penalty "
+                            f"threshold {penalty_ls_bar:g}: the sheet is too short for this model")
     if int(n_points) < 2:
         raise PlanningError(f"n_points must be >= 2, got {n_points}")
     if search not in SEARCHES:
@@ -174,42 +227,68 @@ def plan(f: ManifoldFunction, workspace: Workspace, start_bar, goal_bar, *, delt
         if p.shape != (2,) or not np.all(np.isfinite(p)):
             raise PlanningError(f"{what} must be a finite (x_bar, z_bar) pair, got {p!r}")
     try:
-        grid = discretise(f, workspace, d, penalty_ls_bar=penalty_ls_bar, window=window, height_penalty=height_penalty)
+        grid = discretise(f, workspace, d, penalty_ls_bar=penalty_ls_bar, window=window, height_penalty=height_penalty,
+                          ls_max_bar=ls_max_bar)
     except ValueError as e:
         raise PlanningError(str(e)) from None
     t1 = time.perf_counter()
-
-    s = _snap(f, workspace, grid, start, "start")
-    g = _snap(f, workspace, grid, goal, "goal")
-    try:
-        cells, cost = SEARCHES[search](grid, s, g)
-    except PlanningError as e:
-        graph, node_of = neighbour_graph(grid)
-        nodes = breadth_first_order(graph, int(node_of[s]), return_predecessors=False)
-        vix, viz = np.nonzero(grid.valid)  # node k is the k-th valid cell
-        reach = np.zeros(grid.shape, dtype=bool)
-        reach[vix[nodes], viz[nodes]] = True
-        raise PlanningError(f"no path from start {_fmt(start)} to goal {_fmt(goal)}: {e}; "
-                            f"for the goal, {_nearest_hint(grid, goal, reach)} reachable from the start") from None
-    t2 = time.perf_counter()
-
-    centres = grid.centre(cells)
 
     def is_valid(x: np.ndarray, z: np.ndarray) -> np.ndarray:
         ok = workspace.contains(x, z)
         out = f(x, z)
         with np.errstate(invalid="ignore"):
-            return ok & np.isfinite(out["lambda"]) & np.isfinite(out["alpha"]) & (out["ls_bar"] >= penalty_ls_bar)
+            return ok & np.isfinite(out["lambda"]) & np.isfinite(out["alpha"]) & ls_admissible(
+                out["ls_bar"], penalty_ls_bar, lim)
 
-    raw = resample(centres, int(n_points))
-    y, info = smooth_within(raw, is_valid, fallback=centres, weight_data=weight_data, weight_smooth=weight_smooth)
+    def reachable(cell) -> np.ndarray:
+        graph, node_of = neighbour_graph(grid)
+        nodes = breadth_first_order(graph, int(node_of[cell]), return_predecessors=False)
+        vix, viz = np.nonzero(grid.valid)  # node k is the k-th valid cell
+        reach = np.zeros(grid.shape, dtype=bool)
+        reach[vix[nodes], viz[nodes]] = True
+        return reach
+
+    s = _snap(f, workspace, grid, start, "start", is_valid)
+    end = goal
+    beyond = _point_state(f, workspace, grid, goal) == "beyond_length"
+    if beyond:  # plan to the valid point nearest the goal; the last stretch lies outside the model
+        g, _ = _nearest_valid(grid, goal, reachable(s))
+        end = grid.centre(g)
+    else:
+        g = _snap(f, workspace, grid, goal, "goal", is_valid)
+    try:
+        cells, cost = SEARCHES[search](grid, s, g)
+    except PlanningError as e:
+        raise _refuse(f"no path from start {_fmt(start)} to goal {_fmt(goal)}: {e}; for the goal", grid, goal,
+                      reachable(s)) from None
+    t2 = time.perf_counter()
+
+    centres = grid.centre(cells)
+    poly = np.vstack([start, centres, end])
+    n_total = int(n_points)
+    n_out = 0
+    if beyond:
+        l_in = float(np.sum(np.linalg.norm(np.diff(poly, axis=0), axis=1)))
+        l_out = float(np.linalg.norm(goal - end))
+        n_out = int(np.clip(round(n_total * l_out / max(l_in + l_out, 1e-300)), 1, n_total - 2))
+    n_in = n_total - n_out
+    raw = resample(poly, n_in)
+    y, info = smooth_within(raw, is_valid, fallback=np.vstack([start, centres, end]), weight_data=weight_data,
+                            weight_smooth=weight_smooth)
+    y[0], y[-1] = start, end  # exactly (the smoother keeps its end points; no round-off either)
+    if n_out:
+        t = np.arange(1, n_out + 1) / n_out
+        y = np.vstack([y, end[None, :] + t[:, None] * (goal - end)[None, :]])
+        y[-1] = goal
     t3 = time.perf_counter()
 
     out = f(y[:, 0], y[:, 1])
     lam = np.asarray(out["lambda"], dtype=float)
     t4 = time.perf_counter()
+    valid_until = n_in - 1
     timings = {"discretise": t1 - t0, "search": t2 - t1, "smooth": t3 - t2, "alpha": t4 - t3, "total": t4 - t0}
     return PlanResult(x_bar=y[:, 0].copy(), z_bar=y[:, 1].copy(), alpha=np.asarray(out["alpha"], dtype=float),
                       lam=lam, ls_bar=np.asarray(out["ls_bar"], dtype=float), cell_path=cells, cost=float(cost),
-                      max_lambda=float(np.max(lam)), timings=timings, start_cell=s, goal_cell=g, grid=grid,
-                      smoothing=info)
+                      max_lambda=float(np.nanmax(lam[:valid_until + 1])), timings=timings, start_cell=s, goal_cell=g,
+                      grid=grid, smoothing=info, valid_until=valid_until, goal_in_model=not beyond,
+                      model_end=np.asarray(end, dtype=float).copy())
