@@ -17,6 +17,7 @@ include: "workflow/rules/dataset.smk"
 include: "workflow/rules/train.smk"
 include: "workflow/rules/plan.smk"
 include: "workflow/rules/baselines.smk"
+include: "workflow/rules/verify.smk"
 
 
 rule all:
@@ -25,6 +26,8 @@ rule all:
         "results/figures/lgb_calibration.png",
         "results/dataset/nfm_dataset.parquet",
         "results/figures/dataset_coverage.png",
+        "results/dataset/workspace.json",
+        "results/figures/workspace.png",
         "results/model/nfm.pt",
         "results/model/accuracy.json",
         "results/figures/force_manifold.png",
@@ -38,3 +41,5 @@ rule all:
         expand("results/figures/methods/{s}.png", s=config["planning"]["scenarios"]),
         "results/tables/offline_times.md",
         "results/tables/offline_times.csv",
+        "results/tables/path_verification.md",
+        "results/tables/path_verification.csv",

@@ -50,8 +50,8 @@ evaluation:
   holdout_every: 4
 
 # neural force manifold training (paper Sec. IV-B; src/paperfold/nfm/train.py): 4 x 392 ReLU, MAE loss,
-# 80/20 split, batch 128 doubling to 4096 at each switch back to Adam, Adam <-> SGD when the validation
-# error stalls for `patience` epochs, then `final_epochs` on the whole dataset. Seeded, deterministic on CPU.
+# 80/20 split by l_s family (no family on both sides), batch 128 doubling to 4096 at each switch back to Adam,
+# Adam <-> SGD when the validation error stalls for `patience` epochs, then `final_epochs` on the whole dataset. Seeded, deterministic on CPU.
 training:
   seed: 0
   epochs: 250
@@ -78,6 +78,9 @@ planning:
   length_margin_m: 0.01
   # the trajectories `rule all` builds ({paper}_{crease}: crease `half` or C in metres)
   scenarios: [A4_0.25, A4_half, US_0.20, US_half, CB_0.20, CB_half, OR_0.30]
+  # paper Fig. 5(d) (results/figures/trajectories_lgb_sweep.png): one paper of `papers` and crease, planned with
+  # each of these L_gb [m] between the same real start and goal
+  lgb_sweep: {paper: A4, crease: "0.25", lgb_m: [0.03, 0.04, 0.048, 0.06, 0.075]}
 
 # where the paper frame (origin at the initial grip, x towards the crease, z up) sits in the robot's base
 # frame: p_base = R p_paper + base_position, R from extrinsic Euler angles [deg]

@@ -71,7 +71,7 @@ def test_config_planning_defaults_match_the_package():
     import yaml
 
     cfg = yaml.safe_load((Path(__file__).resolve().parents[1] / "config.yaml").read_text())
-    planning = {k: v for k, v in cfg["planning"].items() if k != "scenarios"}
+    planning = {k: v for k, v in cfg["planning"].items() if k not in ("scenarios", "lgb_sweep")}
     assert planning == DEFAULT_PLANNING
 
 

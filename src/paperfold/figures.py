@@ -6,7 +6,8 @@ import numpy as np
 
 from paperfold.quantities import share_above
 
-__all__ = ["manifold_panel", "plot_trajectory", "plot_half_folds", "plot_lgb_sweep", "plot_methods"]
+__all__ = ["manifold_panel", "plot_trajectory", "plot_half_folds", "plot_lgb_sweep", "plot_methods",
+           "network_lambda_along"]
 
 
 def _mpl():
@@ -45,6 +46,8 @@ def manifold_panel(ax, f, ws, key, penalties: dict[str, float], xlim, zlim, h: f
     ax.plot(o[:, 0], o[:, 1], "k-", lw=1.2, label=r"workspace $\mathcal{W}$" if labels else None)
     styles = ["--", ":", "-."]
     for k, (name, thr) in enumerate(sorted(penalties.items(), key=lambda kv: kv[1])):
+        if not thr > 0:  # 0: no penalty region
+            continue
         ls = styles[k % len(styles)]
         ax.contour(xs, zs, np.where(inside, vals["ls_bar"], np.nan), levels=[thr], colors="w", linewidths=1.2,
                    linestyles=ls)
@@ -75,12 +78,21 @@ def plot_trajectory(traj_df, meta: dict, grid, ws, out_path) -> None:
     for key in ("lambda", "alpha"):
         ax = axs[key]
         im, label = manifold_panel(ax, grid, ws, key, {sc["paper"]: sc["penalty_ls_bar"]}, xlim, zlim)
-        ax.plot(xb, zb, "w-", lw=2.4)
-        ax.plot(xb, zb, "m-", lw=1.2, label="planned path")
+        vu = int(meta.get("valid_until", len(xb) - 1))
+        ax.plot(xb[:vu + 1], zb[:vu + 1], "w-", lw=2.4)
+        ax.plot(xb[:vu + 1], zb[:vu + 1], "m-", lw=1.2, label="planned path")
+        if vu < len(xb) - 1:
+            ax.plot(xb[vu:], zb[vu:], "r--", lw=1.4, label="final segment outside the model (sheet too short)")
+        lim = sc.get("ls_max_bar")
+        if lim is not None:
+            Xl, Zl = np.meshgrid(np.linspace(*xlim, 300), np.linspace(*zlim, 200))
+            ax.contour(Xl, Zl, np.where(ws.contains(Xl, Zl), grid(Xl, Zl)["ls_bar"], np.nan), levels=[lim],
+                       colors="r", linewidths=0.9, linestyles=":")
         ax.plot(*sc["start_bar"], "o", mfc="none", mec="w", ms=8, label="requested start / goal")
         ax.plot(*sc["goal_bar"], "o", mfc="none", mec="w", ms=8)
         fig.colorbar(im, ax=ax, label=label, shrink=0.8)
-        ax.set_title(f"on the {key} manifold (dashed: $\\bar l_s$ = {sc['penalty_ls_bar']})", fontsize=10)
+        ax.set_title(f"on the {key} manifold (dashed: $\\bar l_s$ = {sc['penalty_ls_bar']}; red dotted: the sheet's "
+                     f"limit $\\bar l_s$ = {sc.get('ls_max_bar', float('nan')):.2f})", fontsize=10)
     ax = axs["real"]
     x, z, a = traj_df["x"].to_numpy(), traj_df["z"].to_numpy(), traj_df["alpha"].to_numpy()
     ax.plot(100 * x, 100 * z, "m-", lw=1.5)
@@ -114,10 +126,10 @@ def plot_trajectory(traj_df, meta: dict, grid, ws, out_path) -> None:
     plt.close(fig)
 
 
-def plot_half_folds(trajs: list, grid, ws, out_path, penalty: float = 0.958) -> None:
+def plot_half_folds(trajs: list, grid, ws, out_path) -> None:
     """Paper Fig. 5(a)-(c): the half-fold paths of several papers on both manifolds and in real space.
 
-    ``trajs`` is a list of ``(DataFrame, sidecar dict)``.
+    ``trajs`` is a list of ``(DataFrame, sidecar dict)``; the penalty contours are those of their papers.
     """
     from paperfold.provenance import atomic_path
 
@@ -129,7 +141,11 @@ def plot_half_folds(trajs: list, grid, ws, out_path, penalty: float = 0.958) -> 
     zmax = max(df["z_bar"].max() for df, _ in trajs) + 0.5
     colors = plt.cm.autumn(np.linspace(0, 0.8, len(trajs)))
     for ax, key in ((axl, "lambda"), (axa, "alpha")):
-        im, label = manifold_panel(ax, grid, ws, key, {"": penalty}, (0, xmax), (0, zmax))
+        levels: dict[float, list[str]] = {}
+        for _, meta in trajs:
+            levels.setdefault(float(meta["scenario"]["penalty_ls_bar"]), []).append(meta["scenario"]["paper"])
+        penalties = {", ".join(v): k for k, v in levels.items()}
+        im, label = manifold_panel(ax, grid, ws, key, penalties, (0, xmax), (0, zmax))
         fig.colorbar(im, ax=ax, label=label, shrink=0.8)
         for (df, meta), c in zip(trajs, colors):
             ax.plot(df["x_bar"], df["z_bar"], "-", color="w", lw=2.6)
@@ -179,6 +195,16 @@ def plot_lgb_sweep(results: list, out_path, start_m, goal_m) -> None:
     plt.close(fig)
 
 
+def network_lambda_along(model, x_bar, z_bar, mu_s: float) -> tuple[np.ndarray, float | None, float]:
+    """``lambda`` along a path by the network (NaN outside its workspace), the share of the points *inside W*
+    above ``mu_s`` (points outside are unknown, neither above nor below; ``None`` if none is inside) and the
+    share of points outside W."""
+    p = model.predict(np.asarray(x_bar, float), np.asarray(z_bar, float))
+    inside = np.asarray(p["in_workspace"], bool)
+    lam = np.where(inside, p["lambda"], np.nan)
+    return lam, share_above(p["lambda"], mu_s, known=inside), float(np.mean(~inside))
+
+
 def plot_methods(paths: dict, model, out_path, mu_s: float = 0.12) -> None:
     """One scenario's planner and baseline paths in real space, and ``lambda`` along each as the network
     sees it (one model judging all three; NaN outside the network's workspace, drawn as gaps).
@@ -200,14 +226,12 @@ def plot_methods(paths: dict, model, out_path, mu_s: float = 0.12) -> None:
             ax.plot([], [], " ", label=f"{label}: failed ({meta.get('reason', '')[:50]})")
             continue
         ax.plot(100 * df["x"], 100 * df["z"], "-", color=color, lw=1.6, label=label)
-        p = model.predict(df["x_bar"].to_numpy(), df["z_bar"].to_numpy())
-        lam = np.where(p["in_workspace"], p["lambda"], np.nan)
+        lam, share, outside = network_lambda_along(model, df["x_bar"].to_numpy(), df["z_bar"].to_numpy(), mu_s)
         s = np.linspace(0, 1, len(lam))
-        share = share_above(p["lambda"], mu_s, known=p["in_workspace"])
-        share = np.nan if share is None else share
+        share_txt = ("no point in $\\mathcal{W}$" if share is None
+                     else f"{100 * share:.0f} % of its points in W above $\\mu_s$")
         axl.semilogy(s, np.maximum(lam, 1e-4), "-", color=color,
-                     label=f"{label}: {100 * share:.0f} % of points above $\\mu_s$, "
-                           f"{100 * np.mean(~p['in_workspace']):.0f} % outside $\\mathcal{{W}}$")
+                     label=f"{label}: {share_txt}, {100 * outside:.0f} % outside $\\mathcal{{W}}$ (unknown)")
     if sc is not None:
         ax.plot([0, 100 * sc["length_m"]], [0, 0], color="0.6", lw=3, solid_capstyle="butt")
         ax.axvline(100 * sc["C_m"], color="0.4", ls=":", lw=1)

@@ -39,6 +39,9 @@ __all__ = [
     "suspended_model",
     "solve_augmented",
     "trace_family",
+    "simulate_point",
+    "simulate_along",
+    "PointError",
 ]
 
 #: why a traced equilibrium is not kept (the per-shard summary counts each)
@@ -630,6 +633,13 @@ def simulate_point(x_bar: float, z_bar: float, cfg: SampleConfig = SampleConfig(
     if not valid:
         raise PointError(f"no primary-branch family found near l_s_bar = {ls0:.3f}")
     start = min(valid, key=lambda st: np.hypot(*(st.grip - p)))
+    return _move_grip(start, p, cfg, ls_max)
+
+
+def _move_grip(start: SuspendedState, p: np.ndarray, cfg: SampleConfig, ls_max: float) -> SuspendedState:
+    """Continuation from the equilibrium ``start`` to the grip position ``p``: the grip moves in a straight
+    line, ``l_s`` is the extra unknown. Raises :class:`PointError` where it stalls or ends off the manifold."""
+    x_bar, z_bar = float(p[0]), float(p[1])
     n = len(start.q) - 2
     state, ls, g0 = start, start.ls, start.grip.copy()
     t, dt = 0.0, min(1.0, 0.05 / max(np.hypot(*(p - g0)), 1e-12))
@@ -658,3 +668,32 @@ def simulate_point(x_bar: float, z_bar: float, cfg: SampleConfig = SampleConfig(
     if reason is not None:
         raise PointError(f"({x_bar}, {z_bar}) has no valid equilibrium on the primary branch: {reason}")
     return state
+
+
+def simulate_along(x_bar, z_bar, cfg: SampleConfig = SampleConfig(), ls_max: float = LS_MAX,
+                   max_jump: float = 0.5) -> list:
+    """:func:`simulate_point` at a sequence of grip positions along a path, each warm-started from the previous
+    one (continuation over the short step between them) and solved afresh by :func:`simulate_point` where
+    that fails or the step is longer than ``max_jump``. Returns one :class:`SuspendedState` or
+    :class:`PointError` (the reason) per position."""
+    xs, zs = np.atleast_1d(np.asarray(x_bar, dtype=float)), np.atleast_1d(np.asarray(z_bar, dtype=float))
+    out: list = []
+    prev: SuspendedState | None = None
+    for x, z in zip(xs, zs):
+        p = np.array([x, z])
+        st = None
+        if prev is not None and np.hypot(*(p - prev.grip)) <= max_jump and z > 0 and x > 0:
+            try:
+                st = _move_grip(prev, p, cfg, ls_max)
+            except PointError:
+                st = None
+        if st is None:
+            try:
+                st = simulate_point(float(x), float(z), cfg, ls_max)
+            except PointError as e:
+                out.append(e)
+                prev = None
+                continue
+        out.append(st)
+        prev = st
+    return out

@@ -18,7 +18,7 @@ import numpy as np
 
 __all__ = ["ScenarioError", "Scenario", "PlanningSettings", "DEFAULT_PENALTY_LS_BAR", "parse_crease",
            "split_scenario_name", "scenario",
-           "plan_scenario", "load_manifold_grid", "build_manifold_grid"]
+           "plan_scenario", "load_manifold_grid", "build_manifold_grid", "plan_lgb_sweep"]
 
 #: defaults of config.yaml's ``planning`` section (tests keep them equal)
 DEFAULT_PLANNING = {"delta_m": 0.002, "start_m": [0.01, 0.03], "goal_offset_m": [0.01, 0.03], "n_points": 240,
@@ -254,3 +254,21 @@ def plan_scenario(sc: Scenario, model, model_sha256: str, grid, settings: Planni
         summary["out"] = str(out)
     return traj, summary
 
+
+
+def plan_lgb_sweep(paper: str, crease: str, lgbs, papers: dict, settings: PlanningSettings, model, model_sha256: str,
+                   grid) -> tuple[list, Scenario]:
+    """Paper Fig. 5(d): the paper ``paper`` of the config (its length and start) with several ``L_gb``, one plan
+    each between the same real start and goal. Returns ``([(lgb, Trajectory or None, error or None)], the
+    scenario of the last L_gb)``; a scenario that cannot be planned gives its error message instead."""
+    results = []
+    sc = None
+    for lgb in lgbs:
+        sc = scenario(paper, crease, papers, settings, lgb=float(lgb), length=float(papers[paper]["length"]))
+        try:
+            traj, _ = plan_scenario(sc, model, model_sha256, grid, settings)
+            results.append((float(lgb), traj, None))
+        except ScenarioError as e:
+            print("no plan:", e)
+            results.append((float(lgb), None, str(e)))
+    return results, sc

@@ -1,4 +1,5 @@
-# Merge the shards into the nondimensional + dimensional dataset, with a summary and a coverage figure.
+# Merge the shards into the nondimensional + dimensional dataset, with a summary and a coverage figure, and the
+# workspace W of its grip positions (an artifact of the dataset alone: the training copies it into the checkpoint).
 
 
 rule merge_dataset:
@@ -36,3 +37,21 @@ rule dataset_coverage:
         runtime=5,
     script:
         "../scripts/dataset_coverage.py"
+
+
+rule workspace:
+    input:
+        dataset="results/dataset/nfm_dataset.parquet",
+    output:
+        workspace="results/dataset/workspace.json",
+        figure="results/figures/workspace.png",
+    params:
+        code=CODE_VERSION,
+    log:
+        "results/logs/workspace.log",
+    threads: 1
+    resources:
+        mem_mb=2000,
+        runtime=5,
+    script:
+        "../scripts/workspace.py"

@@ -70,13 +70,14 @@ rule trajectory_overview:
     input:
         model="results/model/nfm.pt",
         grid="results/model/manifold_grid.npz",
-        half=expand("results/trajectories/{s}.csv", s=["A4_half", "US_half", "CB_half"]),
+        half=expand("results/trajectories/{s}.csv", s=half_fold_scenarios()),
     output:
         manifolds="results/figures/trajectories_half_manifolds.png",
         lgb_sweep="results/figures/trajectories_lgb_sweep.png",
     params:
         papers=config["papers"],
         planning=config["planning"],
+        sweep=config["planning"]["lgb_sweep"],
         code=CODE_VERSION,
     log:
         "results/logs/plan/overview.log",

@@ -22,6 +22,7 @@ rule holdout_dataset:
 rule train_nfm:
     input:
         dataset="results/dataset/nfm_dataset.parquet",
+        workspace="results/dataset/workspace.json",
     output:
         model="results/model/nfm.pt",
         metrics="results/model/metrics.csv",

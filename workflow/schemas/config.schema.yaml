@@ -92,6 +92,14 @@ properties:
           weight: {type: number, minimum: 0}
         additionalProperties: false
       length_margin_m: {type: number, minimum: 0, default: 0.01, description: "flat part kept on the table [m]: l_s <= length - margin"}
+      lgb_sweep:
+        type: object
+        properties:
+          paper: {type: string}
+          crease: {type: string, pattern: "^(half|[0-9]*\\.?[0-9]+)$"}
+          lgb_m: {type: array, items: {type: number, exclusiveMinimum: 0}, minItems: 1}
+        required: [paper, crease, lgb_m]
+        additionalProperties: false
       scenarios: {type: array, items: {type: string, pattern: "^[A-Za-z0-9]+_(half|[0-9]*\\.?[0-9]+)$"}}
     required: [delta_m, start_m, goal_offset_m, n_points, mu_s, grid_spacing_bar, search, scenarios]
     additionalProperties: false

@@ -72,6 +72,10 @@ def evaluate_files(model_path, holdout_path, out_json) -> dict:
     model = NFM.load(model_path)
     cols, hprov = read_dataset(holdout_path)
     acc = accuracy(model, cols)
+    # beside the held-out families: the same errors on the training's validation families (whole l_s families
+    # left out of the split phase; the last phase trains on them too), as recorded at the end of that phase
+    acc["validation"] = model.meta.get("validation_accuracy")
+    acc["validation_split"] = model.meta.get("validation_split")
     acc["provenance"] = provenance_record(inputs=[model_path, holdout_path])
     acc["provenance"].update(model_sha256=file_sha256(model_path), dataset_version=model.meta.get("dataset_version"),
                              train_seconds=model.meta.get("train_seconds"),

@@ -1,7 +1,9 @@
 """Training the neural force manifold as in the paper (Sec. IV-B).
 
-MAE loss, an 80/20 train/validation split, batch size 128 growing to 4,096, switching between Adam and SGD
-whenever the validation error stalls, and a final phase on the whole dataset once the error is low.
+MAE loss, an 80/20 train/validation split *by family* (:func:`split_by_family`: whole ``l_s`` families are
+held out for validation, so early stopping never sees near-copies of training rows), batch size 128 growing
+to 4,096, switching between Adam and SGD whenever the validation error stalls, and a final phase on the whole
+dataset once the error is low.
 Seeded and deterministic on CPU (fixed thread count, deterministic algorithms).
 
 The loss is the mean absolute error of the three outputs, each measured in units of its accuracy target
@@ -19,7 +21,8 @@ import numpy as np
 
 from paperfold.nfm.model import NFM, OUTPUTS, PAPER_HIDDEN, build_network, targets_from_columns
 
-__all__ = ["TrainConfig", "EpochRecord", "train", "write_metrics", "plot_loss_curve"]
+__all__ = ["TrainConfig", "EpochRecord", "train", "write_metrics", "plot_loss_curve", "split_by_family",
+           "validation_errors"]
 
 
 @dataclass(frozen=True)
@@ -80,6 +83,42 @@ class _State:
     history: list = field(default_factory=list)
 
 
+def split_by_family(ls_bar: np.ndarray, val_fraction: float, seed: int) -> tuple[np.ndarray, np.ndarray]:
+    """Row indices ``(train, validation)``: whole families (rows of one ``l_s_bar`` value) go to one side.
+
+    ``round(val_fraction * families)`` families (at least one, at most all but one) are drawn at random
+    (seeded) for validation; each family's rows stay together, so no family is in both sets.
+    """
+    ls = np.asarray(ls_bar, dtype=float)
+    fam, inverse = np.unique(np.round(ls, 9), return_inverse=True)
+    if len(fam) < 2:
+        raise ValueError(f"a family-wise split needs at least 2 l_s families, got {len(fam)}")
+    n_val = int(np.clip(round(val_fraction * len(fam)), 1, len(fam) - 1))
+    val_fam = np.random.default_rng(seed).permutation(len(fam))[:n_val]
+    is_val = np.isin(inverse, val_fam)
+    return np.flatnonzero(~is_val), np.flatnonzero(is_val)
+
+
+def validation_errors(model: NFM, cols: dict[str, np.ndarray], idx: np.ndarray, lam_max: float = 1.0) -> dict:
+    """Median, 90th percentile and worst error of ``lambda, alpha, ls_bar`` on the rows ``idx`` where the
+    DER's ``lambda < lam_max`` (the same measure as :func:`paperfold.nfm.evaluate.accuracy`)."""
+    from paperfold.quantities import friction_demand
+
+    idx = np.asarray(idx)
+    lam = friction_demand(cols["fx_bar"][idx], cols["fn_bar"][idx])
+    sel = idx[lam < lam_max]
+    out: dict = {"points": int(len(sel)), "lambda_below": lam_max}
+    if len(sel) == 0:
+        return out
+    pred = model.predict(cols["x_bar"][sel], cols["z_bar"][sel])
+    truth = {"lambda": friction_demand(cols["fx_bar"][sel], cols["fn_bar"][sel]), "alpha": cols["alpha"][sel],
+             "ls_bar": cols["ls_bar"][sel]}
+    for k, v in truth.items():
+        err = np.abs(pred[k] - v)
+        out[k] = {"median": float(np.median(err)), "p90": float(np.percentile(err, 90)), "max": float(err.max())}
+    return out
+
+
 def _make_optimizer(torch, net, kind: str, lr: float, cfg: TrainConfig):
     if kind == "adam":
         return torch.optim.Adam(net.parameters(), lr=lr)
@@ -110,9 +149,8 @@ def train(cols: dict[str, np.ndarray], cfg: TrainConfig = TrainConfig(), *, prog
     w = torch.as_tensor(weight / weight.mean(), dtype=torch.float32)
     tol_scale = float(weight.mean())  # loss in tolerance units = weighted standardised MAE * tol_scale
 
-    perm = torch.randperm(len(X), generator=gen)
-    n_val = int(round(cfg.val_fraction * len(X)))
-    val_idx, tr_idx = perm[:n_val], perm[n_val:]
+    tr_np, val_np = split_by_family(cols["ls_bar"], cfg.val_fraction, cfg.seed)
+    tr_idx, val_idx = torch.as_tensor(tr_np), torch.as_tensor(val_np)
     net = build_network(cfg.hidden)
 
     def evaluate(idx):
@@ -170,6 +208,11 @@ def train(cols: dict[str, np.ndarray], cfg: TrainConfig = TrainConfig(), *, prog
             st.since_best = 0
     if best_state is not None:
         net.load_state_dict(best_state)
+    # the split phase's model on its validation families (before the whole-dataset phase sees them)
+    val_acc = validation_errors(NFM(net=net, hidden=tuple(cfg.hidden), x_mean=x_mean, x_std=x_std, y_mean=y_mean,
+                                    y_std=y_std), cols, val_np)
+    val_fams = sorted({round(float(v), 9) for v in np.asarray(cols["ls_bar"])[val_np]})
+    val_acc.update(families=len(val_fams), rows=int(len(val_np)))
 
     # final phase: the whole dataset, Adam at the largest batch, learning rate annealed to zero
     all_idx = torch.arange(len(X))
@@ -199,6 +242,10 @@ def train(cols: dict[str, np.ndarray], cfg: TrainConfig = TrainConfig(), *, prog
         best_validation={"epoch": best_split.epoch, "loss": best_split.val_loss,
                          **{f"mae_{k}": getattr(best_split, f"val_mae_{k}") for k in OUTPUTS}},
         final_train_loss=st.history[-1].train_loss,
+        validation_split={"kind": "by l_s family", "train_rows": int(len(tr_np)), "validation_rows": int(len(val_np)),
+                          "validation_families": val_acc["families"],
+                          "validation_ls_bar": val_fams if len(val_fams) <= 200 else None},
+        validation_accuracy=val_acc,
     )
     model = NFM(net=net, hidden=tuple(cfg.hidden), x_mean=x_mean, x_std=x_std, y_mean=y_mean, y_std=y_std,
                 workspace=workspace, meta=info)
@@ -230,7 +277,7 @@ def plot_loss_curve(metrics_csv, out_path) -> None:
     fig, ax = plt.subplots(figsize=(8, 4.5), constrained_layout=True)
     ax.semilogy(m["epoch"], m["train_loss"], lw=1, label="training loss")
     split = m[m["phase"] == "split"]
-    ax.semilogy(split["epoch"], split["val_loss"], lw=1, label="validation loss (20 % held out)")
+    ax.semilogy(split["epoch"], split["val_loss"], lw=1, label="validation loss (20 % of the families held out)")
     changes = m.index[(m["optimizer"] != m["optimizer"].shift()) | (m["batch_size"] != m["batch_size"].shift())]
     for i in changes[1:]:
         ax.axvline(m.loc[i, "epoch"], color="0.7", lw=0.7, ls="--")
@@ -248,14 +295,16 @@ def plot_loss_curve(metrics_csv, out_path) -> None:
 
 
 def train_from_dataset(dataset_path, model_path, metrics_path, training: dict | None = None, threads: int | None = None,
-                       progress: bool = True) -> NFM:
+                       progress: bool = True, workspace_path=None) -> NFM:
     """Train on a merged dataset file and write the checkpoint and the per-epoch metrics.
 
     The checkpoint records the dataset version id and file hash, the training config, the code version and
-    the workspace outline of the dataset's grip positions (for ``in_workspace`` and the planner).
+    a copy of the dataset's workspace outline (for ``in_workspace`` and the planner): the dataset artifact
+    ``workspace_path`` (``results/dataset/workspace.json``, :func:`paperfold.planning.workspace.write_workspace`;
+    its hash is recorded), or, without one, the same outline built from the dataset here.
     """
     from paperfold.dataset import read_dataset
-    from paperfold.planning.workspace import Workspace
+    from paperfold.planning.workspace import Workspace, read_workspace
     from paperfold.provenance import file_sha256, provenance_record
 
     training = dict(training or {})
@@ -263,13 +312,22 @@ def train_from_dataset(dataset_path, model_path, metrics_path, training: dict | 
         training["threads"] = int(threads)
     cfg = TrainConfig.from_dict(training)
     cols, prov = read_dataset(dataset_path)
-    ws = Workspace.from_points(cols["x_bar"], cols["z_bar"])
+    if workspace_path is not None:
+        ws, wsd = read_workspace(workspace_path)
+        wdv = wsd.get("provenance", {}).get("dataset_version")
+        if wdv is not None and wdv != prov.get("dataset_version"):
+            raise ValueError(f"{workspace_path} was built from dataset {wdv}, not {prov.get('dataset_version')} "
+                             f"({dataset_path}); rebuild it")
+    else:
+        ws = Workspace.from_points(cols["x_bar"], cols["z_bar"])
     meta = provenance_record({"training": asdict(cfg)}, inputs=[dataset_path])
     meta.update(dataset_version=prov.get("dataset_version"), dataset_sha256=file_sha256(dataset_path),
-                simulation=prov.get("config", {}).get("simulation"))
+                simulation=prov.get("config", {}).get("simulation"),
+                workspace_sha256=None if workspace_path is None else file_sha256(workspace_path))
     model, history = train(cols, cfg, progress=progress, meta=meta, workspace=ws.to_dict())
     write_metrics(history, metrics_path)
     model.save(model_path)
     print(f"trained on {len(cols['x_bar'])} rows in {model.meta['train_seconds']} s; "
-          f"best validation {model.meta['best_validation']}")
+          f"best validation {model.meta['best_validation']}; validation families "
+          f"{model.meta['validation_split']['validation_families']}")
     return model

@@ -2,7 +2,8 @@
 
 Outline method: an *alpha shape* of the input points by edge length. Delaunay-triangulate the points
 (:class:`scipy.spatial.Delaunay`), keep the triangles whose longest edge is at most ``scale`` and take
-the boundary of their union. Why this one:
+their union (``shapely.coverage_union_all``: the kept triangles tile the region without overlaps). Why
+this one:
 
 - it is what the released code of the paper does (an alpha shape from a Delaunay triangulation), with
   no raster in between, so the outline runs through data points and does not depend on a pixel size;
@@ -12,127 +13,77 @@ the boundary of their union. Why this one:
 - the longest-edge test (rather than the classic circumradius test) never punches holes into the
   interior through slivers of nearly collinear points, which a curve-by-curve sampling is full of.
 
-The boundary is kept as rings (outer boundaries counter-clockwise, holes clockwise); a point is in W if
-it lies inside an odd number of rings. :meth:`Workspace.contains` is a raster lookup, exact: a raster
-of about 1000 pixels across is filled once by scanlines at the pixel centres; pixels that an edge of a
-ring passes through (and their neighbours) are answered by :meth:`matplotlib.path.Path.contains_points`
-instead, all others by the raster. The rings are plain lists of floats in :meth:`Workspace.to_dict`, so
-the workspace travels in a JSON sidecar or a model checkpoint.
+The geometry is a ``shapely`` (2.x) polygon or multipolygon: :meth:`Workspace.contains` is
+``shapely.contains_xy`` on the prepared geometry (vectorised; a point on the outline counts as outside),
+:meth:`Workspace.nearest_inside` uses ``shapely.shortest_line`` (the nearest points). The boundary rings
+(outer boundaries counter-clockwise, holes clockwise; a point is in W if it lies inside an odd number of
+them) are plain lists of floats in :meth:`Workspace.to_dict`, so the workspace travels as a JSON artifact
+of the dataset (``results/dataset/workspace.json``, :func:`write_workspace`) and in a model checkpoint.
 """
 
 from __future__ import annotations
 
-from dataclasses import dataclass, field
+from dataclasses import dataclass
 
 import numpy as np
-from matplotlib.path import Path
-from scipy import ndimage
+import shapely
 from scipy.spatial import Delaunay, cKDTree
 
-__all__ = ["Workspace", "alpha_shape_rings"]
+__all__ = ["Workspace", "alpha_shape", "read_workspace", "write_workspace", "plot_workspace"]
 
-_RASTER_PIXELS = 1024  # raster pixels along the longer side of the bounds
-
-
-def _signed_area(ring: np.ndarray) -> float:
-    x, z = ring[:, 0], ring[:, 1]
-    return 0.5 * float(np.dot(x, np.roll(z, -1)) - np.dot(np.roll(x, -1), z))
+#: the workspace's format in to_dict / workspace.json
+WORKSPACE_KIND = "paperfold.planning.Workspace"
 
 
-def alpha_shape_rings(points: np.ndarray, scale: float) -> list[np.ndarray]:
-    """Boundary rings of the union of the Delaunay triangles whose longest edge is at most ``scale``.
+def alpha_shape(points: np.ndarray, scale: float):
+    """The union (a shapely polygon or multipolygon) of the Delaunay triangles whose longest edge is at most
+    ``scale``.
 
     Parameters
     ----------
     points : (n, 2) array
     scale : float
         Longest triangle edge kept.
-
-    Returns
-    -------
-    list of (m, 2) arrays, not closed (first point not repeated); outer rings counter-clockwise, holes
-    clockwise, largest area first.
     """
     pts = np.unique(np.asarray(points, dtype=float), axis=0)
     if len(pts) < 3:
         raise ValueError("a workspace needs at least 3 distinct points")
     tri = Delaunay(pts)
-    s = tri.simplices.copy()
-    nb = tri.neighbors.copy()
-    a, b, c = pts[s[:, 0]], pts[s[:, 1]], pts[s[:, 2]]
+    s = tri.simplices
+    corners = pts[s]  # (m, 3, 2)
+    a, b, c = corners[:, 0], corners[:, 1], corners[:, 2]
     cross = (b[:, 0] - a[:, 0]) * (c[:, 1] - a[:, 1]) - (b[:, 1] - a[:, 1]) * (c[:, 0] - a[:, 0])
-    cw = cross < 0  # orient every triangle counter-clockwise (swap vertices 1, 2 and their opposite neighbours)
-    s[cw, 1], s[cw, 2] = s[cw, 2].copy(), s[cw, 1].copy()
-    nb[cw, 1], nb[cw, 2] = nb[cw, 2].copy(), nb[cw, 1].copy()
-    longest = np.max(np.linalg.norm(pts[s] - pts[np.roll(s, -1, axis=1)], axis=2), axis=1)
+    longest = np.max(np.linalg.norm(corners - np.roll(corners, -1, axis=1), axis=2), axis=1)
     keep = (longest <= scale) & (np.abs(cross) > 0)
     if not keep.any():
         raise ValueError(f"no Delaunay triangle has all edges <= scale = {scale:g}; increase scale")
-    # boundary edges: edge k of a kept triangle (opposite vertex k) whose neighbour is missing or dropped;
-    # directed along the counter-clockwise triangle, so W lies on the left
-    starts, ends = [], []
-    for k in range(3):
-        n = nb[:, k]
-        bnd = keep & ((n < 0) | ~keep[np.maximum(n, 0)])
-        starts.append(s[bnd, (k + 1) % 3])
-        ends.append(s[bnd, (k + 2) % 3])
-    e0, e1 = np.concatenate(starts), np.concatenate(ends)
-    out: dict[int, list[int]] = {}
-    for i, v in enumerate(e0.tolist()):
-        out.setdefault(v, []).append(i)
-    used = np.zeros(len(e0), dtype=bool)
-    rings = []
-    for first in range(len(e0)):
-        if used[first]:
-            continue
-        ring = [int(e0[first])]
-        e = first
-        while True:
-            used[e] = True
-            v = int(e1[e])
-            cand = [j for j in out[v] if not used[j] or j == first]
-            if len(cand) > 1:  # a pinch vertex: stay on the same wedge (first edge clockwise from the way back)
-                back = pts[int(e0[e])] - pts[v]
-                ang_back = np.arctan2(back[1], back[0])
-                d = pts[e1[cand]] - pts[v]
-                cw_turn = np.mod(ang_back - np.arctan2(d[:, 1], d[:, 0]), 2 * np.pi)
-                cw_turn[cw_turn == 0] = 2 * np.pi
-                cand = [cand[int(np.argmin(cw_turn))]]
-            if not cand:  # cannot happen for a triangulated region; guard against an endless loop
-                break
-            e = cand[0]
-            if e == first:
-                break
-            ring.append(v)
-        r = pts[np.array(ring)]
-        if len(r) >= 3 and abs(_signed_area(r)) > 0:
-            rings.append(r)
-    rings.sort(key=lambda r: -abs(_signed_area(r)))
-    return rings
+    tris = shapely.polygons(corners[keep])
+    return shapely.normalize(shapely.coverage_union_all(tris))
+
+
+def _polygons(geom) -> list:
+    return list(geom.geoms) if hasattr(geom, "geoms") else [geom]
 
 
 @dataclass(eq=False)
 class Workspace:
-    """The workspace W as a set of boundary rings (see the module docstring).
+    """The workspace W as a shapely (multi)polygon (see the module docstring).
 
     Attributes
     ----------
-    rings : list of (m, 2) arrays
-        Outer boundaries counter-clockwise, holes clockwise, largest first; not closed.
+    geometry : shapely Polygon or MultiPolygon
     scale : float
-        The alpha-shape length scale the rings were made with (informative).
+        The alpha-shape length scale it was made with (informative).
     """
 
-    rings: list[np.ndarray]
+    geometry: object
     scale: float = float("nan")
-    _raster: dict = field(default=None, init=False, repr=False, compare=False)
 
     def __post_init__(self) -> None:
-        self.rings = [np.ascontiguousarray(r, dtype=float).reshape(-1, 2) for r in self.rings]
-        if not self.rings:
-            raise ValueError("a workspace needs at least one ring")
-        self._paths = [Path(np.vstack([r, r[:1]]), closed=True) for r in self.rings]
-        self._raster = self._build_raster()
+        g = self.geometry
+        if g is None or g.is_empty or g.geom_type not in ("Polygon", "MultiPolygon"):
+            raise ValueError(f"a workspace needs a non-empty polygon, got {getattr(g, 'geom_type', g)!r}")
+        shapely.prepare(g)
 
     # ------------------------------------------------------------------ construction
     @classmethod
@@ -148,125 +99,144 @@ class Workspace:
             scale = 2.5 * float(np.percentile(d[:, 1], 90))
         if not (scale > 0):
             raise ValueError(f"scale must be positive, got {scale}")
-        return cls(alpha_shape_rings(pts, float(scale)), float(scale))
+        return cls(alpha_shape(pts, float(scale)), float(scale))
+
+    @classmethod
+    def from_rings(cls, rings, scale: float = float("nan")) -> Workspace:
+        """The region inside an odd number of the rings (each an (m, 2) array, closed or not)."""
+        polys = [shapely.Polygon(np.asarray(r, dtype=float)) for r in rings]
+        if not polys:
+            raise ValueError("a workspace needs at least one ring")
+        g = polys[0]
+        for p in polys[1:]:
+            g = shapely.symmetric_difference(g, p)
+        return cls(shapely.normalize(g), scale)
+
+    @property
+    def rings(self) -> list[np.ndarray]:
+        """Boundary rings, not closed: outer boundaries counter-clockwise, holes clockwise, largest area first."""
+        out = []
+        for p in _polygons(shapely.orient_polygons(self.geometry)):
+            out.append(np.asarray(p.exterior.coords)[:-1])
+            out += [np.asarray(h.coords)[:-1] for h in p.interiors]
+        areas = [abs(shapely.Polygon(r).area) for r in out]
+        return [out[i] for i in np.argsort(areas)[::-1]]
 
     def to_dict(self) -> dict:
         """JSON-serialisable form (rings as lists of [x̄, z̄])."""
-        return {"kind": "paperfold.planning.Workspace", "version": 1,
+        return {"kind": WORKSPACE_KIND, "version": 1,
                 "scale": self.scale if np.isfinite(self.scale) else None, "rings": [r.tolist() for r in self.rings]}
 
     @classmethod
     def from_dict(cls, d: dict) -> Workspace:
         """Inverse of :meth:`to_dict`."""
-        if d.get("kind", "paperfold.planning.Workspace") != "paperfold.planning.Workspace":
+        if d.get("kind", WORKSPACE_KIND) != WORKSPACE_KIND:
             raise ValueError(f"not a workspace dict: kind = {d.get('kind')!r}")
         scale = d.get("scale")
-        return cls([np.asarray(r, dtype=float) for r in d["rings"]], float("nan") if scale is None else float(scale))
+        return cls.from_rings(d["rings"], float("nan") if scale is None else float(scale))
 
     # ------------------------------------------------------------------ geometry
     @property
     def outline(self) -> np.ndarray:
-        """The largest ring, closed (first point repeated at the end), shape (n, 2)."""
-        r = self.rings[0]
-        return np.vstack([r, r[:1]])
+        """The largest outer boundary, closed (first point repeated at the end), shape (n, 2)."""
+        big = max(_polygons(self.geometry), key=lambda p: p.area)
+        return np.asarray(shapely.orient_polygons(big).exterior.coords)
 
     @property
     def bounds(self) -> tuple[float, float, float, float]:
-        """(x_min, x_max, z_min, z_max) of all rings."""
-        allp = np.vstack(self.rings)
-        return (float(allp[:, 0].min()), float(allp[:, 0].max()), float(allp[:, 1].min()), float(allp[:, 1].max()))
+        """(x_min, x_max, z_min, z_max)."""
+        x0, z0, x1, z1 = self.geometry.bounds
+        return (float(x0), float(x1), float(z0), float(z1))
 
     @property
     def area(self) -> float:
-        return float(sum(_signed_area(r) for r in self.rings))
-
-    def _exact(self, pts: np.ndarray) -> np.ndarray:
-        odd = np.zeros(len(pts), dtype=bool)
-        for p in self._paths:
-            odd ^= p.contains_points(pts)
-        return odd
-
-    def _build_raster(self) -> dict:
-        x0, x1, z0, z1 = self.bounds
-        px = max(x1 - x0, z1 - z0) / _RASTER_PIXELS
-        px = px if px > 0 else 1.0
-        ox, oz = x0 - 2 * px, z0 - 2 * px
-        nx = int(np.ceil((x1 - ox) / px)) + 3
-        nz = int(np.ceil((z1 - oz) / px)) + 3
-        # scanline parity at the pixel centres (half-open crossing rule)
-        zc = oz + (np.arange(nz) + 0.5) * px
-        toggles = np.zeros((nz, nx + 1), dtype=np.int32)
-        for r in self.rings:
-            a, b = r, np.roll(r, -1, axis=0)
-            lo, hi = np.minimum(a[:, 1], b[:, 1]), np.maximum(a[:, 1], b[:, 1])
-            j0 = np.ceil((lo - oz) / px - 0.5).astype(int)  # rows with lo <= zc < hi
-            j1 = np.ceil((hi - oz) / px - 0.5).astype(int)
-            cnt = np.maximum(j1 - j0, 0)
-            if cnt.sum() == 0:
-                continue
-            e = np.repeat(np.arange(len(a)), cnt)
-            j = np.repeat(j0, cnt) + (np.arange(cnt.sum()) - np.repeat(np.cumsum(cnt) - cnt, cnt))
-            t = (zc[j] - a[e, 1]) / (b[e, 1] - a[e, 1])
-            xcross = a[e, 0] + t * (b[e, 0] - a[e, 0])
-            k = np.clip(np.floor((xcross - ox) / px - 0.5).astype(int) + 1, 0, nx)
-            np.add.at(toggles, (j, k), 1)
-        inside = (np.cumsum(toggles[:, :nx], axis=1) % 2).astype(bool)
-        # pixels an edge passes through, grown by one pixel: answered exactly
-        band = np.zeros((nz, nx), dtype=bool)
-        for r in self.rings:
-            a, b = r, np.roll(r, -1, axis=0)
-            n = np.ceil(np.linalg.norm(b - a, axis=1) / (0.25 * px)).astype(int) + 1
-            e = np.repeat(np.arange(len(a)), n)
-            t = (np.arange(n.sum()) - np.repeat(np.cumsum(n) - n, n)) / np.repeat(n, n)
-            p = a[e] + t[:, None] * (b[e] - a[e])
-            band[np.floor((p[:, 1] - oz) / px).astype(int), np.floor((p[:, 0] - ox) / px).astype(int)] = True
-        band = ndimage.binary_dilation(band, structure=np.ones((3, 3), dtype=bool))
-        return {"ox": ox, "oz": oz, "px": px, "inside": inside, "band": band}
+        return float(self.geometry.area)
 
     def contains(self, x_bar: np.ndarray | float, z_bar: np.ndarray | float) -> np.ndarray:
         """Whether points lie in W (vectorised; NaN -> False); same shape as the broadcast inputs."""
         x, z = np.broadcast_arrays(np.asarray(x_bar, dtype=float), np.asarray(z_bar, dtype=float))
-        R = self._raster
-        inside, band = R["inside"], R["band"]
-        xf, zf = x.ravel(), z.ravel()
-        with np.errstate(invalid="ignore"):
-            i = np.floor((xf - R["ox"]) / R["px"])
-            j = np.floor((zf - R["oz"]) / R["px"])
-        ok = np.isfinite(i) & np.isfinite(j) & (i >= 0) & (j >= 0) & (i < inside.shape[1]) & (j < inside.shape[0])
-        res = np.zeros(xf.shape, dtype=bool)
-        ii, jj = i[ok].astype(int), j[ok].astype(int)
-        res[ok] = inside[jj, ii]
-        amb = np.flatnonzero(ok)[band[jj, ii]]
-        if len(amb):
-            res[amb] = self._exact(np.column_stack([xf[amb], zf[amb]]))
-        return res.reshape(x.shape)
+        return np.asarray(shapely.contains_xy(self.geometry, x, z), dtype=bool)
 
     def nearest_inside(self, x_bar: np.ndarray | float, z_bar: np.ndarray | float) -> tuple[np.ndarray, np.ndarray]:
         """The nearest point of W to each query point (points in W are returned unchanged).
 
-        A point outside is projected onto the nearest boundary segment and nudged inside by a tiny step.
+        A point outside goes to its nearest point on the outline (``shapely.shortest_line``), nudged inside
+        by a tiny step along the same direction.
         """
         x, z = np.broadcast_arrays(np.asarray(x_bar, dtype=float), np.asarray(z_bar, dtype=float))
         xo, zo = x.astype(float).ravel().copy(), z.astype(float).ravel().copy()
         out = np.flatnonzero(~self.contains(xo, zo) & np.isfinite(xo) & np.isfinite(zo))
         if len(out):
-            a = np.vstack(self.rings)
-            b = np.vstack([np.roll(r, -1, axis=0) for r in self.rings])
-            ab = b - a
-            L2 = np.maximum(np.einsum("ij,ij->i", ab, ab), 1e-300)
+            lines = shapely.shortest_line(self.geometry, shapely.points(xo[out], zo[out]))
+            near = shapely.get_coordinates(lines).reshape(-1, 2, 2)[:, 0]  # first point: on W
+            q = np.column_stack([xo[out], zo[out]])
+            d = near - q
+            d /= np.maximum(np.linalg.norm(d, axis=1, keepdims=True), 1e-300)
             x0, x1, z0, z1 = self.bounds
             tiny = 1e-9 * max(x1 - x0, z1 - z0, 1.0)
-            for q in out:
-                p = np.array([xo[q], zo[q]])
-                t = np.clip(np.einsum("ij,ij->i", p - a, ab) / L2, 0, 1)
-                proj = a + t[:, None] * ab
-                k = int(np.argmin(np.einsum("ij,ij->i", proj - p, proj - p)))
-                normal = np.array([-ab[k, 1], ab[k, 0]]) / np.sqrt(L2[k])  # W is on the left of each edge
-                best = proj[k]
-                for step in tiny * 10.0 ** np.arange(0, 8):
-                    cand = proj[k] + step * normal
-                    if self.contains(cand[0], cand[1]):
-                        best = cand
-                        break
-                xo[q], zo[q] = best
+            best = near.copy()
+            todo = np.ones(len(out), dtype=bool)
+            for step in tiny * 10.0 ** np.arange(0, 8):
+                cand = near + step * d
+                ok = todo & self.contains(cand[:, 0], cand[:, 1])
+                best[ok] = cand[ok]
+                todo &= ~ok
+                if not todo.any():
+                    break
+            xo[out], zo[out] = best[:, 0], best[:, 1]
         return xo.reshape(x.shape), zo.reshape(x.shape)
+
+
+# ---------------------------------------------------------------------- the dataset artifact
+def write_workspace(dataset_path, out_json, scale: float | None = None) -> Workspace:
+    """Build W from a merged dataset's grip positions and write it as JSON with provenance (atomic)."""
+    from paperfold.dataset import read_dataset
+    from paperfold.provenance import atomic_write_text, dumps, file_sha256, provenance_record
+
+    cols, prov = read_dataset(dataset_path)
+    ws = Workspace.from_points(cols["x_bar"], cols["z_bar"], scale=scale)
+    d = ws.to_dict()
+    d["provenance"] = provenance_record(inputs=[dataset_path])
+    d["provenance"].update(dataset_version=prov.get("dataset_version"), dataset_sha256=file_sha256(dataset_path),
+                           samples=int(len(cols["x_bar"])))
+    d["area_bar"] = ws.area
+    d["bounds_bar"] = list(ws.bounds)
+    atomic_write_text(out_json, dumps(d))
+    return ws
+
+
+def read_workspace(path) -> tuple[Workspace, dict]:
+    """``(Workspace, the file's dict)`` of a ``workspace.json``."""
+    import json
+    from pathlib import Path
+
+    d = json.loads(Path(path).read_text())
+    return Workspace.from_dict(d), d
+
+
+def plot_workspace(ws: Workspace, dataset_path, out_png) -> None:
+    """The dataset's grip positions and the workspace outline (holes and notches shown)."""
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    from paperfold.dataset import read_dataset
+    from paperfold.provenance import atomic_path
+
+    cols, prov = read_dataset(dataset_path)
+    fig, ax = plt.subplots(figsize=(9, 4.6), constrained_layout=True)
+    ax.plot(cols["x_bar"], cols["z_bar"], ".", ms=0.8, color="0.55", rasterized=True,
+            label=f"grip positions of the dataset ({len(cols['x_bar'])})")
+    for k, r in enumerate(ws.rings):
+        rr = np.vstack([r, r[:1]])
+        ax.plot(rr[:, 0], rr[:, 1], "-", color="C3", lw=1.1, label=r"outline of $\mathcal{W}$" if k == 0 else None)
+    ax.set_aspect("equal")
+    ax.set_xlabel(r"$\bar x = x / L_{gb}$")
+    ax.set_ylabel(r"$\bar z = z / L_{gb}$")
+    ax.legend(loc="upper right", fontsize=8)
+    ax.set_title(f"workspace W: union of the Delaunay triangles with edges <= {ws.scale:.3f} L_gb "
+                 f"(area {ws.area:.2f} L_gb^2; {prov.get('dataset_version', '?')})", fontsize=9)
+    with atomic_path(out_png) as tmp:
+        fig.savefig(tmp, dpi=140, format="png")
+    plt.close(fig)

@@ -1,0 +1,44 @@
+# Physics re-checks of every trajectory (planner and baselines): the DER solved again along each path, the
+# network's errors there, and the table of all of them (src/paperfold/verification.py, `paperfold verify`).
+
+
+rule verify_trajectory:
+    input:
+        model="results/model/nfm.pt",
+        trajectory="results/trajectories/{name}.csv",
+    output:
+        report="results/verification/{name}.json",
+    wildcard_constraints:
+        name=r"[A-Za-z0-9]+_(half|\d*\.?\d+)(_intuitive|_sota)?",
+    params:
+        points=config["verification"]["points"],
+        sampling=config["sampling"],
+        simulation=config["simulation"],
+        code=CODE_VERSION,
+    log:
+        "results/logs/verification/{name}.log",
+    threads: 1
+    resources:
+        mem_mb=2000,
+        runtime=30,
+    script:
+        "../scripts/verify_trajectory.py"
+
+
+rule path_verification:
+    input:
+        reports=verification_reports(),
+        accuracy="results/model/accuracy.json",
+    output:
+        table="results/tables/path_verification.md",
+        csv="results/tables/path_verification.csv",
+    params:
+        code=CODE_VERSION,
+    log:
+        "results/logs/tables/path_verification.log",
+    threads: 1
+    resources:
+        mem_mb=1000,
+        runtime=5,
+    script:
+        "../scripts/path_verification.py"

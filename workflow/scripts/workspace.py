@@ -1,0 +1,12 @@
+import sys
+from pathlib import Path
+
+sys.path.insert(0, str(Path(snakemake.scriptdir)))
+from _log import redirect
+
+from paperfold.planning.workspace import plot_workspace, write_workspace
+
+redirect(snakemake)
+ws = write_workspace(snakemake.input.dataset, snakemake.output.workspace)
+plot_workspace(ws, snakemake.input.dataset, snakemake.output.figure)
+print(f"workspace: scale {ws.scale:.4f}, area {ws.area:.4f}, {len(ws.rings)} rings")
