@@ -14,7 +14,7 @@ from _cli import run_cli
 
 from paperfold.nfm import NFM, CheckpointError
 from paperfold.nfm.model import targets_from_columns
-from paperfold.nfm.train import TrainConfig, plot_loss_curve, train, write_metrics
+from paperfold.nfm.train import TrainConfig, plot_loss_curve, split_by_family, train, write_metrics
 from paperfold.planning.workspace import Workspace
 
 SMALL = TrainConfig(hidden=(48, 48), epochs=40, final_epochs=10, patience=5, threads=1, batch_start=64)
@@ -186,3 +186,27 @@ def test_default_model_accuracy_on_held_out_families(tmp_path):
     assert acc["lambda"]["median"] <= 0.003
     assert acc["alpha"]["median"] <= 1e-3
     assert acc["ls_bar"]["median"] <= 0.006
+
+
+def test_family_wise_split_has_no_family_on_both_sides():
+    ls = np.repeat(np.round(np.arange(0.3, 6.84, 0.05), 6), 40)  # 131 families of 40 rows
+    tr, val = split_by_family(ls, 0.2, seed=0)
+    assert len(np.intersect1d(tr, val)) == 0 and len(tr) + len(val) == len(ls)
+    assert not set(np.unique(ls[tr])) & set(np.unique(ls[val]))  # no family in both sets
+    assert len(np.unique(ls[val])) == round(0.2 * 131)
+    assert np.array_equal(split_by_family(ls, 0.2, seed=0)[1], val)  # seeded
+    assert not np.array_equal(split_by_family(ls, 0.2, seed=1)[1], val)
+    # the families are spread over the range, not a contiguous block
+    fam_val = np.unique(ls[val])
+    assert fam_val.min() < 2.0 and fam_val.max() > 5.0
+    with pytest.raises(ValueError, match="2 l_s families"):
+        split_by_family(np.ones(10), 0.2, 0)
+
+
+def test_training_records_the_validation_families(trained):
+    _, model, _, _ = trained
+    vs, va = model.meta["validation_split"], model.meta["validation_accuracy"]
+    assert vs["kind"] == "by l_s family" and vs["validation_rows"] == va["rows"] > 0
+    assert vs["train_rows"] + vs["validation_rows"] == model.meta["rows"]
+    for k in ("lambda", "alpha", "ls_bar"):
+        assert 0 <= va[k]["median"] <= va[k]["p90"] <= va[k]["max"]

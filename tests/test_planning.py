@@ -369,3 +369,46 @@ def test_plan_on_the_dataset_a4_half():
     assert ws.contains(r.x_bar, r.z_bar).all() and np.all(r.ls_bar >= 0.958)
     assert plan(gm, ws, (0.01 / lgb, 0.03 / lgb), (0.287 / lgb, 0.03 / lgb), delta_bar=0.002 / lgb,
                 penalty_ls_bar=0.958, search="ucs").cost == pytest.approx(r.cost, rel=1e-12)
+
+
+# ---------------------------------------------------------------- issue 14: penalty 0, the sheet's length
+def test_penalty_zero_means_no_penalty_region():
+    """A cheap corridor (z = 1) where l_s < 0.958: the default threshold keeps the path out, 0 lets it in."""
+    ws = rect_workspace()
+    corridor = lambda x, z: np.abs(z - 1.0) < 0.15  # noqa: E731
+    f = field_fn(lambda x, z: np.where(corridor(x, z), 0.01, 1.0), ls=lambda x, z: np.where(corridor(x, z), 0.5, 2.0))
+    start, goal = np.array([0.3, 0.4]), np.array([3.7, 0.4])
+    d = 0.05
+    r0 = plan(f, ws, start, goal, delta_bar=d, penalty_ls_bar=0.0)
+    c0 = r0.grid.centre(r0.cell_path)
+    assert np.any(np.abs(c0[:, 1] - 1.0) < 0.15)  # through the corridor, below 0.958
+    assert r0.cost < 0.5 * np.hypot(*(goal - start)) / d
+    assert r0.grid.valid.sum() == r0.grid.inside.sum()  # nothing excluded by l_s
+    r1 = plan(f, ws, start, goal, delta_bar=d, penalty_ls_bar=0.958)
+    c1 = r1.grid.centre(r1.cell_path)
+    assert not np.any(np.abs(c1[:, 1] - 1.0) < 0.15) and r1.cost > 3 * r0.cost
+
+
+def test_sheet_length_limit_and_a_goal_beyond_it():
+    """l_s = 1 + x: with l_s <= 3.5 the model ends at x = 2.5; a goal at x = 3.5 is joined by a marked segment."""
+    ws = rect_workspace()
+    f = field_fn(lambda x, z: 0.05 + 0.1 * (z - 1.0) ** 2, ls=lambda x, z: 1.0 + x)
+    start, goal = np.array([0.3, 0.7]), np.array([3.5, 0.7])
+    r = plan(f, ws, start, goal, delta_bar=0.05, penalty_ls_bar=0.958, ls_max_bar=3.5)
+    n, vu = len(r.x_bar), r.valid_until
+    assert n == 240 and 0 < vu < n - 1 and not r.goal_in_model
+    assert (r.x_bar[0], r.z_bar[0]) == tuple(start) and (r.x_bar[-1], r.z_bar[-1]) == tuple(goal)
+    assert np.all(1.0 + r.x_bar[:vu + 1] <= 3.5 + 1e-12)  # the model's part stays within the sheet
+    assert r.model_end[0] == pytest.approx(2.5 - 0.025, abs=0.03)  # the valid cell centre nearest the goal
+    assert np.allclose([r.x_bar[vu], r.z_bar[vu]], r.model_end)
+    seg = np.column_stack([r.x_bar[vu:], r.z_bar[vu:]])  # straight from model_end to the goal
+    t = (seg[:, 0] - r.model_end[0]) / (goal[0] - r.model_end[0])
+    assert np.allclose(seg, r.model_end + t[:, None] * (goal - r.model_end), atol=1e-12)
+    assert np.all(np.diff(t) > 0)
+    # without the limit the same goal is in the model
+    free = plan(f, ws, start, goal, delta_bar=0.05, penalty_ls_bar=0.958)
+    assert free.goal_in_model and free.valid_until == 239 and np.max(1.0 + free.x_bar) > 4.4
+    # a start beyond the limit is refused, with the distance to the nearest valid point
+    with pytest.raises(PlanningError, match="needs more sheet than there is") as e:
+        plan(f, ws, np.array([3.0, 0.7]), goal, delta_bar=0.05, penalty_ls_bar=0.958, ls_max_bar=3.5)
+    assert e.value.distance_bar == pytest.approx(0.5 + 0.025, abs=0.04) and "L_gb away" in str(e.value)

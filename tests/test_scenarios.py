@@ -163,3 +163,33 @@ def test_robot_pose_columns(model_path, tmp_path):
     df = pd.read_csv(out)
     assert np.allclose(df["px"], df["x"] + 0.4) and np.allclose(df["pz"], df["z"] + 0.1)
     assert np.allclose(np.linalg.norm(df[["qx", "qy", "qz", "qw"]].to_numpy(), axis=1), 1.0)
+
+
+def test_penalty_zero_is_kept_and_custom_papers_can_set_it():
+    assert scenario(None, "half", lgb=LGB, length=LENGTH, penalty_ls_bar=0.0).penalty_ls_bar == 0.0
+    assert scenario(None, "half", lgb=LGB, length=LENGTH).penalty_ls_bar == 0.958
+    papers = {"P": {"length": LENGTH, "width": 0.2, "lgb": LGB, "penalty_ls_bar": 0.0}}
+    assert scenario("P", "half", papers).penalty_ls_bar == 0.0
+    with pytest.raises(ScenarioError, match="penalty"):
+        scenario(None, "half", lgb=LGB, length=LENGTH, penalty_ls_bar=-1.0)
+
+
+def test_cardboard_half_stays_within_the_sheet(model_path, tmp_path):
+    """Cardboard (L_gb 0.132 m, 0.2794 m long: 2.12 L_gb). The synthetic manifold has l_s = 1.5 + 0.5 x, so its
+    half-fold goal needs l_s = 2.5 > 2.12: the plan stops at the valid point nearest the goal, joins the goal by
+    a marked final segment and warns."""
+    lgb, length = 0.132, 0.2794
+    out = tmp_path / "CB_like.csv"
+    r = run_cli("plan", "--lgb", str(lgb), "--length", str(length), "--crease", "half", "--model", str(model_path),
+                "--out", str(out), "--json")
+    assert r.returncode == 0, r.stderr
+    assert "warning" in r.stderr and "outside the model" in r.stderr
+    df, meta = read_trajectory(out)
+    vu = meta["valid_until"]
+    lim = meta["length_limit"]
+    assert 0 < vu < len(df) - 1 and not lim["goal_in_model"] and lim["outside_points"] == len(df) - 1 - vu
+    assert lim["ls_max_bar"] == pytest.approx((length - 0.01) / lgb)
+    assert df["ls_bar"].iloc[:vu + 1].max() <= length / lgb  # never more suspended than the sheet is long
+    assert df["ls_bar"].iloc[:vu + 1].max() <= lim["ls_max_bar"] + 0.02
+    assert np.hypot(df["x"].iloc[0] - 0.01, df["z"].iloc[0] - 0.03) <= 1e-9
+    assert np.hypot(df["x"].iloc[-1] - (length - 0.01), df["z"].iloc[-1] - 0.03) <= 1e-9

@@ -171,7 +171,7 @@ def render_verification_markdown(df, accuracy: dict | None = None, note: str = "
         pct = "N/A" if r["der_share_above_mu_s"] is None or r["der_share_above_mu_s"] != r["der_share_above_mu_s"] \
             else f"{100 * r['der_share_above_mu_s']:.0f} %"
         lines.append(
-            f"| {r['scenario']} | {r['method']} | {r['solved']}/{r['points']} | {r['judged']} "
+            f"| {r['scenario']} | {r['method']} | {int(r['solved'])}/{int(r['points'])} | {int(r['judged'])} "
             f"| {_f(r['lambda_median'])} | {_f(r['lambda_worst'])} | {_f(r['alpha_median'])} | {_f(r['alpha_worst'])} "
             f"| {_f(r['ls_bar_median'])} | {_f(r['ls_bar_worst'])} | {_f(r['path_alpha_worst'])} "
             f"| {_f(r['der_lambda_max'])} | {pct} "
