@@ -35,7 +35,7 @@ CSV_COLUMNS = ("scenario", "paper", "crease", "C_m", "lgb_m",
                "nfm_max_lambda", "nfm_max_lambda_index", "nfm_share_above_mu_s",
                "sota_max_lambda", "sota_share_above_mu_s", "mu_s",
                "sota_l_star_m", "sota_vs_network_median_dlambda", "nfm_tabulation_s",
-               "nfm_status", "nfm_reason", "sota_status", "sota_reason")
+               "nfm_status", "nfm_reason", "sota_status", "sota_reason", "nfm_goal_in_model", "nfm_length_note")
 
 
 @dataclass
@@ -153,8 +153,11 @@ def measure_offline_times(names, papers: dict, settings, *, model=None, model_pa
                 row.update(nfm_status="failed", nfm_reason=str(e))
             else:
                 row.update(nfm_status="ok", nfm_s=s["plan_seconds"], nfm_total_s=time.perf_counter() - t0,
-                           nfm_max_lambda=s["max_lambda"], nfm_max_lambda_index=int(np.nanargmax(nfm_traj.lam)),
-                           nfm_share_above_mu_s=s["share_above_mu_s"])
+                           nfm_max_lambda=s["max_lambda"],
+                           nfm_max_lambda_index=int(np.nanargmax(nfm_traj.lam[:s["valid_until"] + 1])),
+                           nfm_share_above_mu_s=s["share_above_mu_s"],
+                           nfm_goal_in_model=s["length_limit"]["goal_in_model"],
+                           nfm_length_note=s["length_limit"]["note"])
         c0 = time.process_time()
         try:
             traj, s = baseline_trajectory(sc, "sota", mu_s=settings.mu_s)
@@ -264,6 +267,9 @@ def render_markdown(res: OfflineTimes) -> str:
         lines.append(f"- Cross-check: the SOTA model and the network describe the same statics; along the SOTA "
                      f"paths the network's λ differs from the SOTA model's own by a median of {min(dl):.2g} to "
                      f"{max(dl):.2g} (points inside the network's workspace; CSV `sota_vs_network_median_dlambda`).")
+    for r in rows:
+        if r.get("nfm_goal_in_model") is False:
+            lines.append(f"- NFM {r['scenario']}: {r['nfm_length_note']}; its λ figures are of the model's part.")
     for r in rows:
         for meth, label in (("nfm", "NFM"), ("sota", "SOTA")):
             if r[f"{meth}_status"] != "ok":
