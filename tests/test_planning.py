@@ -412,3 +412,27 @@ def test_sheet_length_limit_and_a_goal_beyond_it():
     with pytest.raises(PlanningError, match="needs more sheet than there is") as e:
         plan(f, ws, np.array([3.0, 0.7]), goal, delta_bar=0.05, penalty_ls_bar=0.958, ls_max_bar=3.5)
     assert e.value.distance_bar == pytest.approx(0.5 + 0.025, abs=0.04) and "L_gb away" in str(e.value)
+
+
+def test_workspace_is_the_union_of_the_kept_delaunay_triangles():
+    """Independent of shapely's union: the area is the sum of the kept triangles' areas, every kept triangle's
+    centroid is inside, every dropped one's (a long-edged triangle across the notch) outside."""
+    from scipy.spatial import Delaunay
+
+    pts = c_shape_cloud()
+    scale = 0.15
+    ws = Workspace.from_points(pts[:, 0], pts[:, 1], scale=scale)
+    tri = Delaunay(np.unique(pts, axis=0))
+    c = tri.points[tri.simplices]
+    longest = np.max(np.linalg.norm(c - np.roll(c, -1, axis=1), axis=2), axis=1)
+    area = 0.5 * np.abs((c[:, 1, 0] - c[:, 0, 0]) * (c[:, 2, 1] - c[:, 0, 1])
+                        - (c[:, 1, 1] - c[:, 0, 1]) * (c[:, 2, 0] - c[:, 0, 0]))
+    keep = (longest <= scale) & (area > 0)
+    assert ws.area == pytest.approx(area[keep].sum(), rel=1e-12)
+    cen = c.mean(axis=1)
+    assert ws.contains(cen[keep, 0], cen[keep, 1]).all()
+    dropped = ~keep & (area > 1e-6)  # slivers' centroids lie on a neighbour's edge
+    assert dropped.sum() > 10 and not ws.contains(cen[dropped, 0], cen[dropped, 1]).any()
+    # the rings of to_dict describe the same region (odd-even rule)
+    ws2 = Workspace.from_dict(ws.to_dict())
+    assert ws2.area == pytest.approx(ws.area, rel=1e-12) and ws2.geometry.equals(ws.geometry)

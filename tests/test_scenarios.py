@@ -6,6 +6,7 @@ poses out, provenance, clear errors and no partial files.
 """
 
 import json
+import re
 
 import numpy as np
 import pandas as pd
@@ -151,6 +152,9 @@ def test_plan_cli_errors(model_path, tmp_path):
     cfg.write_text("papers: {}\nplanning: {start_m: [0.1, 0.2]}\nrobot: {}\n")
     r = run_cli(*base, "--lgb", "0.048", "--length", "0.297", "--config", str(cfg))
     assert r.returncode == 2 and "outside" in r.stderr and "nearest valid" in r.stderr, r.stderr
+    # the refusal says how far the nearest valid point is, in L_gb and in mm
+    m = re.search(r"([0-9.]+) L_gb away.*the nearest valid point is ([0-9.]+) mm away", r.stderr)
+    assert m and float(m.group(2)) == pytest.approx(1e3 * LGB * float(m.group(1)), rel=2e-3, abs=0.06)
 
 
 def test_robot_pose_columns(model_path, tmp_path):
