@@ -674,7 +674,8 @@ def simulate_along(x_bar, z_bar, cfg: SampleConfig = SampleConfig(), ls_max: flo
                    max_jump: float = 0.5) -> list:
     """:func:`simulate_point` at a sequence of grip positions along a path, each warm-started from the previous
     one (continuation over the short step between them) and solved afresh by :func:`simulate_point` where
-    that fails or the step is longer than ``max_jump``. Returns one :class:`SuspendedState` or
+    that fails, the step is longer than ``max_jump`` or the continued rod would be coarser than the
+    resolution ``cfg.dl`` asks for (it keeps its edge count while ``l_s`` changes). Returns one :class:`SuspendedState` or
     :class:`PointError` (the reason) per position."""
     xs, zs = np.atleast_1d(np.asarray(x_bar, dtype=float)), np.atleast_1d(np.asarray(z_bar, dtype=float))
     out: list = []
@@ -686,6 +687,10 @@ def simulate_along(x_bar, z_bar, cfg: SampleConfig = SampleConfig(), ls_max: flo
             try:
                 st = _move_grip(prev, p, cfg, ls_max)
             except PointError:
+                st = None
+            # the continuation keeps its edge count while l_s changes: where that leaves the rod coarser than
+            # the dataset's resolution (dl), solve afresh
+            if st is not None and len(st.q) - 2 < 0.9 * cfg.n_edges(st.ls):
                 st = None
         if st is None:
             try:
