@@ -379,7 +379,12 @@ def test_penalty_zero_means_no_penalty_region():
     f = field_fn(lambda x, z: np.where(corridor(x, z), 0.01, 1.0), ls=lambda x, z: np.where(corridor(x, z), 0.5, 2.0))
     start, goal = np.array([0.3, 0.4]), np.array([3.7, 0.4])
     d = 0.05
-    r0 = plan(f, ws, start, goal, delta_bar=d, penalty_ls_bar=0.0)
+    # the threshold as a paper's config entry gives it (0 was silently replaced by 0.958 before)
+    from paperfold.scenarios import scenario
+
+    sc = scenario("P", "half", {"P": {"length": 0.3, "width": 0.2, "lgb": 0.05, "penalty_ls_bar": 0}})
+    assert sc.penalty_ls_bar == 0.0
+    r0 = plan(f, ws, start, goal, delta_bar=d, penalty_ls_bar=sc.penalty_ls_bar)
     c0 = r0.grid.centre(r0.cell_path)
     assert np.any(np.abs(c0[:, 1] - 1.0) < 0.15)  # through the corridor, below 0.958
     assert r0.cost < 0.5 * np.hypot(*(goal - start)) / d
