@@ -83,6 +83,53 @@ def _cmd_simulate_point(args: argparse.Namespace) -> dict:
     }
 
 
+def _cmd_verify(args: argparse.Namespace) -> dict:
+    from pathlib import Path
+
+    from paperfold.dataset import load_sample_config
+    from paperfold.provenance import atomic_write_text, dumps
+    from paperfold.verification import verify_trajectory
+
+    if not Path(args.trajectory).is_file():
+        raise CliError(f"{args.trajectory}: no such trajectory file")
+    if args.points < 2:
+        raise CliError(f"--points must be >= 2, got {args.points}")
+    model = _load_model(args.model)
+    try:
+        cfg = load_sample_config(args.config)
+        rep = verify_trajectory(args.trajectory, model, points=args.points, sample_config=cfg)
+    except (ValueError, KeyError) as e:
+        raise CliError(f"{args.trajectory}: {e}") from None
+    if args.out:
+        atomic_write_text(args.out, dumps(rep))
+    return rep
+
+
+def _print_verify(out: dict) -> None:
+    print(f"{out['scenario']} ({out.get('method')}): {out['status']}"
+          + (f" ({out.get('reason')})" if out["status"] != "ok" else ""))
+    if out["status"] != "ok":
+        return
+    print(f"  DER solved at {out['solved']} of {out['points']} points; {out['judged']} inside W and the model")
+    for q, e in out["network_error"].items():
+        if e["median"] is not None:
+            print(f"  network {q:<6} error: median {e['median']:.3g}, worst {e['worst']:.3g} (row {e['worst_index']})")
+    pa = out["path_alpha_error"]
+    if pa["median"] is not None:
+        print(f"  trajectory alpha error: median {pa['median']:.3g} rad, worst {pa['worst']:.3g} rad")
+    dl = out["der_lambda"]
+    if dl["max"] is not None:
+        print(f"  DER lambda: max {dl['max']:.3g}, share above mu_s = {out['mu_s']}: "
+              f"{100 * dl['share_above_mu_s']:.0f} %")
+        print("  DER lambda profile (row: lambda): " + ", ".join(
+            f"{i}: {'-' if v is None else f'{v:.3g}'}" for i, v in dl["profile"]))
+    if out["sheet_length_bar"] is not None and out["der_ls_bar_max"] is not None:
+        print(f"  DER l_s_bar max {out['der_ls_bar_max']:.3f} against the sheet's {out['sheet_length_bar']:.3f}"
+              f" ({out['beyond_sheet']} points beyond it)")
+    for r in out["no_equilibrium"]:
+        print(f"  row {r['index']}: no DER equilibrium: {r['reason']}")
+
+
 def _load_model(path):
     from paperfold.nfm import NFM, CheckpointError
 
@@ -226,57 +273,7 @@ def _cmd_baseline(args: argparse.Namespace) -> dict:
     return _plan_json(summary)
 
 
-def _cmd_verify(args: argparse.Namespace) -> dict:
-    from pathlib import Path
-
-    from paperfold.dataset import load_sample_config
-    from paperfold.provenance import atomic_write_text, dumps
-    from paperfold.verification import verify_trajectory
-
-    if not Path(args.trajectory).is_file():
-        raise CliError(f"{args.trajectory}: no such trajectory file")
-    if args.points < 2:
-        raise CliError(f"--points must be >= 2, got {args.points}")
-    model = _load_model(args.model)
-    try:
-        cfg = load_sample_config(args.config)
-        rep = verify_trajectory(args.trajectory, model, points=args.points, sample_config=cfg)
-    except (ValueError, KeyError) as e:
-        raise CliError(f"{args.trajectory}: {e}") from None
-    if args.out:
-        atomic_write_text(args.out, dumps(rep))
-    return rep
-
-
-def _print_verify(out: dict) -> None:
-    print(f"{out['scenario']} ({out.get('method')}): {out['status']}"
-          + (f" ({out.get('reason')})" if out["status"] != "ok" else ""))
-    if out["status"] != "ok":
-        return
-    print(f"  DER solved at {out['solved']} of {out['points']} points; {out['judged']} inside W and the model")
-    for q, e in out["network_error"].items():
-        if e["median"] is not None:
-            print(f"  network {q:<6} error: median {e['median']:.3g}, worst {e['worst']:.3g} (row {e['worst_index']})")
-    pa = out["path_alpha_error"]
-    if pa["median"] is not None:
-        print(f"  trajectory alpha error: median {pa['median']:.3g} rad, worst {pa['worst']:.3g} rad")
-    dl = out["der_lambda"]
-    if dl["max"] is not None:
-        print(f"  DER lambda: max {dl['max']:.3g}, share above mu_s = {out['mu_s']}: "
-              f"{100 * dl['share_above_mu_s']:.0f} %")
-        print("  DER lambda profile (row: lambda): " + ", ".join(
-            f"{i}: {'-' if v is None else f'{v:.3g}'}" for i, v in dl["profile"]))
-    if out["sheet_length_bar"] is not None and out["der_ls_bar_max"] is not None:
-        print(f"  DER l_s_bar max {out['der_ls_bar_max']:.3f} against the sheet's {out['sheet_length_bar']:.3f}"
-              f" ({out['beyond_sheet']} points beyond it)")
-    for r in out["no_equilibrium"]:
-        print(f"  row {r['index']}: no DER equilibrium: {r['reason']}")
-
-
 def _print_human(cmd: str, out: dict) -> None:
-    if cmd == "verify":
-        _print_verify(out)
-        return
     if cmd == "measure-lgb":
         line = f"L_gb = {out['lgb']:.5f} m   (lbar = l / L_gb = {out['lbar']:.4f}, eps = l_h / l = {out['eps']:.4f})"
         print(line)
@@ -298,6 +295,9 @@ def _print_human(cmd: str, out: dict) -> None:
                   f"share above mu_s = {out['mu_s']}: {100 * out['share_above_mu_s']:.1f} %")
         print(f"  computed in {1e3 * out['plan_seconds']:.1f} ms" + (f"; written to {out['out']}" if out.get("out")
                                                                       else " (no --out: nothing written)"))
+        return
+    if cmd == "verify":
+        _print_verify(out)
         return
     if cmd == "query" and "lambda" in out:
         flag = "" if out["in_workspace"] else "   OUTSIDE the training workspace: do not trust"
@@ -366,6 +366,23 @@ def build_parser() -> argparse.ArgumentParser:
     sp.add_argument("--json", action="store_true", help="print one JSON object")
     sp.set_defaults(func=_cmd_simulate_point)
 
+    vf = sub.add_parser(
+        "verify",
+        help="re-solve the DER along a trajectory and report the network's errors there",
+        description="Solves the suspended region with the DER (simulate-point, warm-started along the path) at "
+        "points spread evenly along a trajectory CSV (any method's) and reports the network's errors there "
+        "(lambda, alpha, ls_bar: median and worst, over the points inside W), the error of the trajectory's "
+        "own alpha column, the physics' own lambda profile and the points with no valid equilibrium.",
+    )
+    vf.add_argument("--trajectory", required=True, help="trajectory CSV (its sidecar .json beside it)")
+    vf.add_argument("--model", default="results/model/nfm.pt", help="trained network (default %(default)s)")
+    vf.add_argument("--points", type=int, default=16, help="DER solves along the path (default 16)")
+    vf.add_argument("--config", default=None,
+                    help="config.yaml whose sampling/simulation sections set the DER resolution (default: built-in)")
+    vf.add_argument("--out", default=None, help="write the full report (JSON) here")
+    vf.add_argument("--json", action="store_true", help="print one JSON object (the full report)")
+    vf.set_defaults(func=_cmd_verify)
+
     q = sub.add_parser(
         "query",
         help="the neural force manifold at a grip position (or a CSV of them)",
@@ -406,23 +423,6 @@ def build_parser() -> argparse.ArgumentParser:
     bl.add_argument("--method", required=True, choices=BASELINE_METHODS, help="which baseline")
     _scenario_options(bl)
     bl.set_defaults(func=_cmd_baseline)
-
-    vf = sub.add_parser(
-        "verify",
-        help="re-solve the DER along a trajectory and report the network's errors there",
-        description="Solves the suspended region with the DER (simulate-point, warm-started along the path) at "
-        "points spread evenly along a trajectory CSV (any method's) and reports the network's errors there "
-        "(lambda, alpha, ls_bar: median and worst, over the points inside W), the error of the trajectory's "
-        "own alpha column, the physics' own lambda profile and the points with no valid equilibrium.",
-    )
-    vf.add_argument("--trajectory", required=True, help="trajectory CSV (its sidecar .json beside it)")
-    vf.add_argument("--model", default="results/model/nfm.pt", help="trained network (default %(default)s)")
-    vf.add_argument("--points", type=int, default=16, help="DER solves along the path (default 16)")
-    vf.add_argument("--config", default=None,
-                    help="config.yaml whose sampling/simulation sections set the DER resolution (default: built-in)")
-    vf.add_argument("--out", default=None, help="write the full report (JSON) here")
-    vf.add_argument("--json", action="store_true", help="print one JSON object (the full report)")
-    vf.set_defaults(func=_cmd_verify)
     return p
 
 

@@ -674,9 +674,9 @@ def simulate_along(x_bar, z_bar, cfg: SampleConfig = SampleConfig(), ls_max: flo
                    max_jump: float = 0.5) -> list:
     """:func:`simulate_point` at a sequence of grip positions along a path, each warm-started from the previous
     one (continuation over the short step between them) and solved afresh by :func:`simulate_point` where
-    that fails, the step is longer than ``max_jump`` or the continued rod would be coarser than the
-    resolution ``cfg.dl`` asks for (it keeps its edge count while ``l_s`` changes). Returns one :class:`SuspendedState` or
-    :class:`PointError` (the reason) per position."""
+    that fails, the step is longer than ``max_jump`` or the continued rod would be coarser than
+    the resolution ``cfg.dl`` asks for (it keeps its edge count while ``l_s`` changes). Returns one
+    :class:`SuspendedState` or :class:`PointError` (the reason) per position."""
     xs, zs = np.atleast_1d(np.asarray(x_bar, dtype=float)), np.atleast_1d(np.asarray(z_bar, dtype=float))
     out: list = []
     prev: SuspendedState | None = None
