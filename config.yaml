@@ -9,6 +9,7 @@ papers:
   CB: {length: 0.2794, width: 0.2159, lgb: 0.132, start_m: [0.005, 0.029]}
   # square origami paper folded along its diagonal; `length` is the diagonal of a 26 cm square
   OR: {length: 0.3677, width: 0.3677, lgb: 0.043, penalty_ls_bar: 1.137}
+  # penalty_ls_bar: a paper's own l_s penalty threshold (default 0.958; 0: no penalty region)
 
 # planar DER resolution for the simulations
 rod:
@@ -49,8 +50,8 @@ evaluation:
   holdout_every: 4
 
 # neural force manifold training (paper Sec. IV-B; src/paperfold/nfm/train.py): 4 x 392 ReLU, MAE loss,
-# 80/20 split, batch 128 doubling to 4096 at each switch back to Adam, Adam <-> SGD when the validation
-# error stalls for `patience` epochs, then `final_epochs` on the whole dataset. Seeded, deterministic on CPU.
+# 80/20 split by l_s family (no family on both sides), batch 128 doubling to 4096 at each switch back to Adam,
+# Adam <-> SGD when the validation error stalls for `patience` epochs, then `final_epochs` on the whole dataset. Seeded, deterministic on CPU.
 training:
   seed: 0
   epochs: 250
@@ -72,8 +73,14 @@ planning:
   grid_spacing_bar: 0.01
   search: dijkstra
   height_penalty: {z_min_m: 0.0, weight: 0.0}   # off; e.g. {z_min_m: 0.01, weight: 1.0} keeps off the table
+  # a sheet of length l cannot lift more than l: the plan keeps l_s <= l - length_margin_m (a flat part on the
+  # table, which the network's model assumes); a goal beyond that ends with a segment marked outside the model
+  length_margin_m: 0.01
   # the trajectories `rule all` builds ({paper}_{crease}: crease `half` or C in metres)
   scenarios: [A4_0.25, A4_half, US_0.20, US_half, CB_0.20, CB_half, OR_0.30]
+  # paper Fig. 5(d) (results/figures/trajectories_lgb_sweep.png): one paper of `papers` and crease, planned with
+  # each of these L_gb [m] between the same real start and goal
+  lgb_sweep: {paper: A4, crease: "0.25", lgb_m: [0.03, 0.04, 0.048, 0.06, 0.075]}
 
 # where the paper frame (origin at the initial grip, x towards the crease, z up) sits in the robot's base
 # frame: p_base = R p_paper + base_position, R from extrinsic Euler angles [deg]
@@ -81,3 +88,8 @@ robot:
   base_position: [0.45, 0.0, 0.0]
   base_rotation_deg: [0.0, 0.0, 0.0]
   euler_order: xyz
+
+# physics re-check of every planned and baseline trajectory (rule verify_trajectory, `paperfold verify`): the
+# DER solved (simulate-point) at `points` grip positions evenly spread along each path
+verification:
+  points: 16

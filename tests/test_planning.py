@@ -287,7 +287,9 @@ def test_plan_follows_a_low_cost_corridor():
         assert r.cost == pytest.approx(0.01 * (len(r.cell_path) - 1), rel=1e-9)
         assert r.cost < 1.0  # the straight line would cost ~33
         assert np.max(np.abs(c[[0, -1]] - np.array([start, goal]))) <= d  # ends within one cell
-        assert len(r.x_bar) == 240 and (r.x_bar[0], r.z_bar[0]) == tuple(c[0])
+        # the path begins and ends exactly at the requested points
+        assert len(r.x_bar) == 240 and (r.x_bar[0], r.z_bar[0]) == tuple(start)
+        assert (r.x_bar[-1], r.z_bar[-1]) == tuple(goal) and r.valid_until == 239 and r.goal_in_model
         assert np.allclose(r.alpha, r.x_bar / 4) and r.max_lambda == r.lam.max()
         assert set(r.timings) == {"discretise", "search", "smooth", "alpha", "total"}
 
@@ -367,3 +369,75 @@ def test_plan_on_the_dataset_a4_half():
     assert ws.contains(r.x_bar, r.z_bar).all() and np.all(r.ls_bar >= 0.958)
     assert plan(gm, ws, (0.01 / lgb, 0.03 / lgb), (0.287 / lgb, 0.03 / lgb), delta_bar=0.002 / lgb,
                 penalty_ls_bar=0.958, search="ucs").cost == pytest.approx(r.cost, rel=1e-12)
+
+
+# ---------------------------------------------------------------- issue 14: penalty 0, the sheet's length
+def test_penalty_zero_means_no_penalty_region():
+    """A cheap corridor (z = 1) where l_s < 0.958: the default threshold keeps the path out, 0 lets it in."""
+    ws = rect_workspace()
+    corridor = lambda x, z: np.abs(z - 1.0) < 0.15  # noqa: E731
+    f = field_fn(lambda x, z: np.where(corridor(x, z), 0.01, 1.0), ls=lambda x, z: np.where(corridor(x, z), 0.5, 2.0))
+    start, goal = np.array([0.3, 0.4]), np.array([3.7, 0.4])
+    d = 0.05
+    # the threshold as a paper's config entry gives it (0 was silently replaced by 0.958 before)
+    from paperfold.scenarios import scenario
+
+    sc = scenario("P", "half", {"P": {"length": 0.3, "width": 0.2, "lgb": 0.05, "penalty_ls_bar": 0}})
+    assert sc.penalty_ls_bar == 0.0
+    r0 = plan(f, ws, start, goal, delta_bar=d, penalty_ls_bar=sc.penalty_ls_bar)
+    c0 = r0.grid.centre(r0.cell_path)
+    assert np.any(np.abs(c0[:, 1] - 1.0) < 0.15)  # through the corridor, below 0.958
+    assert r0.cost < 0.5 * np.hypot(*(goal - start)) / d
+    assert r0.grid.valid.sum() == r0.grid.inside.sum()  # nothing excluded by l_s
+    r1 = plan(f, ws, start, goal, delta_bar=d, penalty_ls_bar=0.958)
+    c1 = r1.grid.centre(r1.cell_path)
+    assert not np.any(np.abs(c1[:, 1] - 1.0) < 0.15) and r1.cost > 3 * r0.cost
+
+
+def test_sheet_length_limit_and_a_goal_beyond_it():
+    """l_s = 1 + x: with l_s <= 3.5 the model ends at x = 2.5; a goal at x = 3.5 is joined by a marked segment."""
+    ws = rect_workspace()
+    f = field_fn(lambda x, z: 0.05 + 0.1 * (z - 1.0) ** 2, ls=lambda x, z: 1.0 + x)
+    start, goal = np.array([0.3, 0.7]), np.array([3.5, 0.7])
+    r = plan(f, ws, start, goal, delta_bar=0.05, penalty_ls_bar=0.958, ls_max_bar=3.5)
+    n, vu = len(r.x_bar), r.valid_until
+    assert n == 240 and 0 < vu < n - 1 and not r.goal_in_model
+    assert (r.x_bar[0], r.z_bar[0]) == tuple(start) and (r.x_bar[-1], r.z_bar[-1]) == tuple(goal)
+    assert np.all(1.0 + r.x_bar[:vu + 1] <= 3.5 + 1e-12)  # the model's part stays within the sheet
+    assert r.model_end[0] == pytest.approx(2.5 - 0.025, abs=0.03)  # the valid cell centre nearest the goal
+    assert np.allclose([r.x_bar[vu], r.z_bar[vu]], r.model_end)
+    seg = np.column_stack([r.x_bar[vu:], r.z_bar[vu:]])  # straight from model_end to the goal
+    t = (seg[:, 0] - r.model_end[0]) / (goal[0] - r.model_end[0])
+    assert np.allclose(seg, r.model_end + t[:, None] * (goal - r.model_end), atol=1e-12)
+    assert np.all(np.diff(t) > 0)
+    # without the limit the same goal is in the model
+    free = plan(f, ws, start, goal, delta_bar=0.05, penalty_ls_bar=0.958)
+    assert free.goal_in_model and free.valid_until == 239 and np.max(1.0 + free.x_bar) > 4.4
+    # a start beyond the limit is refused, with the distance to the nearest valid point
+    with pytest.raises(PlanningError, match="needs more sheet than there is") as e:
+        plan(f, ws, np.array([3.0, 0.7]), goal, delta_bar=0.05, penalty_ls_bar=0.958, ls_max_bar=3.5)
+    assert e.value.distance_bar == pytest.approx(0.5 + 0.025, abs=0.04) and "L_gb away" in str(e.value)
+
+
+def test_workspace_is_the_union_of_the_kept_delaunay_triangles():
+    """Independent of shapely's union: the area is the sum of the kept triangles' areas, every kept triangle's
+    centroid is inside, every dropped one's (a long-edged triangle across the notch) outside."""
+    from scipy.spatial import Delaunay
+
+    pts = c_shape_cloud()
+    scale = 0.15
+    ws = Workspace.from_points(pts[:, 0], pts[:, 1], scale=scale)
+    tri = Delaunay(np.unique(pts, axis=0))
+    c = tri.points[tri.simplices]
+    longest = np.max(np.linalg.norm(c - np.roll(c, -1, axis=1), axis=2), axis=1)
+    area = 0.5 * np.abs((c[:, 1, 0] - c[:, 0, 0]) * (c[:, 2, 1] - c[:, 0, 1])
+                        - (c[:, 1, 1] - c[:, 0, 1]) * (c[:, 2, 0] - c[:, 0, 0]))
+    keep = (longest <= scale) & (area > 0)
+    assert ws.area == pytest.approx(area[keep].sum(), rel=1e-12)
+    cen = c.mean(axis=1)
+    assert ws.contains(cen[keep, 0], cen[keep, 1]).all()
+    dropped = ~keep & (area > 1e-6)  # slivers' centroids lie on a neighbour's edge
+    assert dropped.sum() > 10 and not ws.contains(cen[dropped, 0], cen[dropped, 1]).any()
+    # the rings of to_dict describe the same region (odd-even rule)
+    ws2 = Workspace.from_dict(ws.to_dict())
+    assert ws2.area == pytest.approx(ws.area, rel=1e-12) and ws2.geometry.equals(ws.geometry)
