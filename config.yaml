@@ -81,3 +81,39 @@ robot:
   base_position: [0.45, 0.0, 0.0]
   base_rotation_deg: [0.0, 0.0, 0.0]
   euler_order: xyz
+
+# the online module (src/paperfold/online/, paper Sec. V-B/C, Algorithm 2): the top-down camera the simulated
+# one renders (and a real driver reports), perception's thresholds and the closed-loop MPC. Frame of DESIGN.md:
+# x along the table towards the crease, y = z x x, z up, origin at the initial grip.
+online:
+  camera:
+    # RealSense D435 colour stream at 640 x 480: pinhole intrinsics [px], distortion (k1, k2, p1, p2, k3);
+    # `distort: false` renders and measures without it
+    resolution: [640, 480]
+    fx: 615.0
+    fy: 615.0
+    cx: 319.5
+    cy: 239.5
+    distortion: [0.06, -0.12, 0.0005, -0.0004, 0.04]
+    distort: false
+    # straight down from height_m [m] above the table, optical centre over (x, y) = position_m [m]: 0.62 x 0.47 m
+    # of table, about 1 mm per pixel, the whole sheet (origami diagonal + 50 mm of sliding included) in view
+    height_m: 0.6
+    position_m: [0.2, 0.0]
+  render:
+    supersample: 4          # the outline is drawn at 4 x 4 sub-pixels per pixel and averaged (anti-aliasing)
+    noise_sigma: 2.0        # Gaussian sensor noise [grey levels]
+    gradient: 0.15          # illumination falls linearly by this share across the image (direction gradient_deg)
+    gradient_deg: 30.0
+    vignette: 0.25          # and by this share at the image corners (quadratic in the radius)
+    table_bgr: [70, 45, 20]     # dark blue table
+    paper_bgr: [235, 238, 240]  # white paper
+  perception:
+    hsv_lower: [0, 0, 110]      # paper: low saturation, bright
+    hsv_upper: [180, 80, 255]
+    dark_value: 20              # a frame whose mean HSV value is below this is dark
+    min_area_px: 2000
+  mpc:
+    n_parts: 5
+    max_start_shift_m: 0.005    # a shifted start in L_s or outside W moves to the nearest valid cell within this
+    window_margin_m: 0.03       # the replan's window: the part's start and goal box grown by this

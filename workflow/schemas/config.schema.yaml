@@ -102,4 +102,49 @@ properties:
       euler_order: {type: string, pattern: "^[xyzXYZ]{3}$"}
     required: [base_position, base_rotation_deg]
     additionalProperties: false
+  online:
+    description: the online module (camera, rendering, perception, closed-loop MPC); src/paperfold/online/
+    type: object
+    properties:
+      camera:
+        type: object
+        properties:
+          resolution: {type: array, items: {type: integer, minimum: 16}, minItems: 2, maxItems: 2}
+          fx: {type: number, exclusiveMinimum: 0}
+          fy: {type: number, exclusiveMinimum: 0}
+          cx: {type: number}
+          cy: {type: number}
+          distortion: {type: array, items: {type: number}, minItems: 5, maxItems: 5}
+          distort: {type: boolean}
+          height_m: {type: number, exclusiveMinimum: 0}
+          position_m: {type: array, items: {type: number}, minItems: 2, maxItems: 2}
+        required: [resolution, fx, fy, cx, cy, height_m, position_m]
+        additionalProperties: false
+      render:
+        type: object
+        properties:
+          supersample: {type: integer, minimum: 1, maximum: 16}
+          noise_sigma: {type: number, minimum: 0}
+          gradient: {type: number, minimum: 0, maximum: 1}
+          gradient_deg: {type: number}
+          vignette: {type: number, minimum: 0, maximum: 1}
+          table_bgr: {type: array, items: {type: integer, minimum: 0, maximum: 255}, minItems: 3, maxItems: 3}
+          paper_bgr: {type: array, items: {type: integer, minimum: 0, maximum: 255}, minItems: 3, maxItems: 3}
+        additionalProperties: false
+      perception:
+        type: object
+        properties:
+          hsv_lower: {type: array, items: {type: integer, minimum: 0, maximum: 255}, minItems: 3, maxItems: 3}
+          hsv_upper: {type: array, items: {type: integer, minimum: 0, maximum: 255}, minItems: 3, maxItems: 3}
+          dark_value: {type: number, minimum: 0}
+          min_area_px: {type: integer, minimum: 1}
+        additionalProperties: false
+      mpc:
+        type: object
+        properties:
+          n_parts: {type: integer, minimum: 1}
+          max_start_shift_m: {type: number, minimum: 0}
+          window_margin_m: {type: number, exclusiveMinimum: 0}
+        additionalProperties: false
+    additionalProperties: false
 required: [papers, rod, calibration, simulation, sampling, evaluation, training, planning, robot]

@@ -1,0 +1,260 @@
+"""The simulated top-down camera: a pure renderer ``sheet state -> image`` and a :class:`Camera` around it.
+
+The sheet is two halves (:class:`HalfSheet`), each a planar centreline with a lateral half width per
+node, as the simulated robot models it (two rods, one per half, for the spin error). The camera sees the
+*vertical projection* of the sheet on the table: the union over both halves of the quadrilaterals between
+consecutive nodes at ``(x_i, 0..±half_width_i)``, flat part and lifted part alike, in the paper's colour
+on a table of another colour. The outline is drawn at ``supersample x supersample`` sub-pixels per pixel
+with fixed-point sub-pixel vertices (``cv2.fillConvexPoly`` with ``shift``) and averaged, so an edge's
+position is resolved to a small fraction of a pixel (``1 / (2 supersample)`` at worst); then a smooth
+illumination (linear gradient times a vignette), optional lens distortion (``cv2.remap`` through the
+camera's own distortion model) and Gaussian sensor noise. Seeded through the ``rng`` argument.
+"""
+
+from __future__ import annotations
+
+import time
+from collections.abc import Callable, Sequence
+from dataclasses import dataclass
+from functools import lru_cache
+
+import cv2
+import numpy as np
+
+from paperfold.online.interfaces import CameraModel, Frame
+
+__all__ = ["HalfSheet", "RenderSettings", "render", "coverage", "SimulatedCamera", "rectangle_halves",
+           "diagonal_halves", "lifted_centreline"]
+
+_SHIFT = 8  # fixed-point fraction bits of the polygon vertices (1/256 sub-pixel)
+
+
+@dataclass(frozen=True)
+class HalfSheet:
+    """One lateral half of the sheet: its centreline nodes and half width, in the paper frame [m].
+
+    Attributes
+    ----------
+    x_m, z_m : (n_nodes,) arrays
+        Node positions; node 0 is the free far end ``q_0``, the last node the gripped end ``q_N``.
+    half_width_m : (n_nodes,) array
+        Lateral extent of this half at each node (``w/2`` for a rectangle; ``min(s, D - s)`` along the
+        arc ``s`` from the far corner for a square folded along its diagonal ``D``).
+    side : +1 or -1
+        ``+1``: the half at ``y in [0, +half_width]``; ``-1``: ``y in [-half_width, 0]``.
+    """
+
+    x_m: np.ndarray
+    z_m: np.ndarray
+    half_width_m: np.ndarray
+    side: int
+
+    def __post_init__(self) -> None:
+        n = len(np.ravel(self.x_m))
+        for name in ("x_m", "z_m", "half_width_m"):
+            v = np.asarray(getattr(self, name), dtype=float).ravel()
+            if v.shape != (n,) or not np.all(np.isfinite(v)):
+                raise ValueError(f"HalfSheet.{name} must be {n} finite values, got shape {v.shape}")
+            object.__setattr__(self, name, v)
+        if n < 2:
+            raise ValueError("a half sheet needs at least two nodes")
+        if np.any(self.half_width_m < 0):
+            raise ValueError("HalfSheet.half_width_m must be >= 0")
+        if self.side not in (1, -1):
+            raise ValueError(f"HalfSheet.side must be +1 or -1, got {self.side!r}")
+
+    @property
+    def far_end_x_m(self) -> float:
+        """``x`` of the free far end ``q_0`` [m]."""
+        return float(self.x_m[0])
+
+
+@dataclass(frozen=True)
+class RenderSettings:
+    """Scene and sensor of the rendered image (config.yaml ``online.render``)."""
+
+    supersample: int = 4
+    noise_sigma: float = 2.0  # grey levels
+    gradient: float = 0.15  # share by which the illumination falls across the image
+    gradient_deg: float = 30.0  # direction of that fall in the image (0: along +u)
+    vignette: float = 0.25  # share by which it falls at the image corners
+    table_bgr: tuple[int, int, int] = (70, 45, 20)
+    paper_bgr: tuple[int, int, int] = (235, 238, 240)
+
+    @classmethod
+    def from_config(cls, online: dict | None) -> RenderSettings:
+        d = dict((online or {}).get("render") or {})
+        kw = {k: d[k] for k in ("supersample", "noise_sigma", "gradient", "gradient_deg", "vignette") if k in d}
+        for k in ("table_bgr", "paper_bgr"):
+            if k in d:
+                kw[k] = tuple(int(c) for c in d[k])
+        return cls(**kw)
+
+
+# ------------------------------------------------------------------------------------------ sheet shapes
+def lifted_centreline(length_m: float, lifted_m: float, slide_m: float = 0.0, turn: float = np.pi,
+                      n_nodes: int = 121) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """A plausible centreline for tests and figures: flat from the far end, then a circular arc.
+
+    The sheet of length ``length_m`` has slid by ``slide_m``; its last ``lifted_m`` leave the table
+    tangentially at ``q_C`` and bend on a circle through the angle ``turn`` (``pi``: a semicircle standing
+    over ``q_C``; ``3 pi / 2``: folded over, the end pointing down beyond ``q_C``). Returns ``(x, z, s)``
+    with node 0 the far end and ``s`` the arc length from it [m].
+    """
+    s = np.linspace(0.0, length_m, n_nodes)
+    x = length_m + slide_m - s
+    z = np.zeros_like(s)
+    if lifted_m > 0:
+        xc = length_m + slide_m - (length_m - lifted_m)  # lift-off point q_C
+        r = lifted_m / turn
+        on = s > length_m - lifted_m
+        th = (s[on] - (length_m - lifted_m)) / r
+        x[on] = xc - r * np.sin(th)
+        z[on] = r * (1.0 - np.cos(th))
+    return x, z, s
+
+
+def rectangle_halves(x_m: np.ndarray, z_m: np.ndarray, width_m: float,
+                     x_other_m: np.ndarray | None = None, z_other_m: np.ndarray | None = None) -> list[HalfSheet]:
+    """Two halves of a rectangular sheet of width ``width_m`` (the second may have its own centreline)."""
+    xo = x_m if x_other_m is None else x_other_m
+    zo = z_m if z_other_m is None else z_other_m
+    hw = np.full(len(np.ravel(x_m)), width_m / 2)
+    return [HalfSheet(x_m, z_m, hw, +1), HalfSheet(xo, zo, np.full(len(np.ravel(xo)), width_m / 2), -1)]
+
+
+def diagonal_halves(x_m: np.ndarray, z_m: np.ndarray, s_m: np.ndarray, diagonal_m: float,
+                    x_other_m: np.ndarray | None = None, z_other_m: np.ndarray | None = None) -> list[HalfSheet]:
+    """Two halves of a square folded along its diagonal ``D``: half width ``min(s, D - s)`` (tip at ``s = 0``)."""
+    hw = np.minimum(s_m, diagonal_m - np.asarray(s_m))
+    xo = x_m if x_other_m is None else x_other_m
+    zo = z_m if z_other_m is None else z_other_m
+    return [HalfSheet(x_m, z_m, hw, +1), HalfSheet(xo, zo, hw, -1)]
+
+
+# ------------------------------------------------------------------------------------------ rendering
+@lru_cache(maxsize=8)
+def _illumination(width: int, height: int, gradient: float, gradient_deg: float, vignette: float) -> np.ndarray:
+    """Smooth illumination factor (H, W): a linear fall ``gradient`` across the image times a vignette."""
+    u = (np.arange(width) - (width - 1) / 2) / ((width - 1) / 2)
+    v = (np.arange(height) - (height - 1) / 2) / ((height - 1) / 2)
+    U, V = np.meshgrid(u, v)
+    a = np.deg2rad(gradient_deg)
+    lin = 1.0 - gradient * 0.5 * (1.0 + (U * np.cos(a) + V * np.sin(a)) / np.hypot(1.0, 1.0))
+    r2 = (U ** 2 + V ** 2) / 2.0  # 1 at the corners
+    return (lin * (1.0 - vignette * r2)).astype(np.float32)
+
+
+@lru_cache(maxsize=8)
+def _distortion_maps(model: CameraModel) -> tuple[np.ndarray, np.ndarray]:
+    """For each pixel of the distorted image, where it lies in the ideal (undistorted) pinhole image."""
+    k = model.intrinsics
+    U, V = np.meshgrid(np.arange(k.width, dtype=np.float64), np.arange(k.height, dtype=np.float64))
+    pts = np.column_stack([U.ravel(), V.ravel()]).reshape(-1, 1, 2)
+    n = cv2.undistortPoints(pts, k.matrix, k.dist_coeffs,
+                            criteria=(cv2.TERM_CRITERIA_COUNT | cv2.TERM_CRITERIA_EPS, 40, 1e-12)).reshape(-1, 2)
+    mx = (k.fx * n[:, 0] + k.cx).reshape(k.height, k.width).astype(np.float32)
+    my = (k.fy * n[:, 1] + k.cy).reshape(k.height, k.width).astype(np.float32)
+    return mx, my
+
+
+def coverage(halves: Sequence[HalfSheet], model: CameraModel, supersample: int = 4) -> np.ndarray:
+    """Share of each pixel of the ideal pinhole image covered by the sheet's vertical projection (H, W)."""
+    k = model.intrinsics
+    s = int(supersample)
+    hi = np.zeros((k.height * s, k.width * s), dtype=np.uint8)
+    scale = float(1 << _SHIFT)
+    h, (xc, yc) = model.height_m, model.position_m
+    for half in halves:
+        y_out = half.side * half.half_width_m
+        y_in = np.full_like(y_out, -half.side * 0.25 * model.metres_per_pixel / s)  # overlap the seam
+        # ideal pinhole pixels, then sub-pixel canvas: pixel centre u -> (u + 1/2) s - 1/2
+        u = k.fx * (half.x_m - xc) / h + k.cx
+        v_out = k.fy * (-(y_out - yc)) / h + k.cy
+        v_in = k.fy * (-(y_in - yc)) / h + k.cy
+        U = ((u + 0.5) * s - 0.5) * scale
+        Vo = ((v_out + 0.5) * s - 0.5) * scale
+        Vi = ((v_in + 0.5) * s - 0.5) * scale
+        quads = np.stack([np.column_stack([U[:-1], Vi[:-1]]), np.column_stack([U[1:], Vi[1:]]),
+                          np.column_stack([U[1:], Vo[1:]]), np.column_stack([U[:-1], Vo[:-1]])], axis=1)
+        quads = np.round(quads).astype(np.int32)
+        for q in quads:
+            cv2.fillConvexPoly(hi, q, 255, lineType=cv2.LINE_8, shift=_SHIFT)
+    cov = cv2.resize(hi, (k.width, k.height), interpolation=cv2.INTER_AREA)
+    return cov.astype(np.float32) / 255.0
+
+
+def render(halves: Sequence[HalfSheet], camera_model: CameraModel, rng: np.random.Generator | None,
+           settings: RenderSettings = RenderSettings()) -> np.ndarray:
+    """The camera's image (uint8 H x W x 3, BGR) of the sheet ``halves`` on the table.
+
+    Parameters
+    ----------
+    halves : sequence of HalfSheet
+        The sheet (usually two halves; none: an empty table).
+    camera_model : CameraModel
+        Intrinsics (distortion applied when it has any) and pose above the table.
+    rng : numpy Generator or None
+        Source of the sensor noise (``None``: no noise).
+    settings : RenderSettings
+        Colours, illumination, noise, supersampling.
+    """
+    k = camera_model.intrinsics
+    cov = coverage(halves, camera_model, settings.supersample)
+    light = _illumination(k.width, k.height, float(settings.gradient), float(settings.gradient_deg),
+                          float(settings.vignette))
+    img = np.empty((k.height, k.width, 3), dtype=np.float32)
+    for c, (t, p) in enumerate(zip(settings.table_bgr, settings.paper_bgr, strict=True)):
+        img[:, :, c] = (float(t) + float(p - t) * cov) * light
+    if k.distorted:
+        mx, my = _distortion_maps(camera_model)
+        img = cv2.remap(img, mx, my, interpolation=cv2.INTER_LINEAR, borderMode=cv2.BORDER_REPLICATE)
+    if rng is not None and settings.noise_sigma > 0:
+        # OpenCV's generator (several times faster than numpy's normal here), seeded from ``rng``
+        cv2.setRNGSeed(int(rng.integers(0, 2**31 - 1)))
+        noise = np.empty_like(img)
+        cv2.randn(noise, (0.0, 0.0, 0.0), (float(settings.noise_sigma),) * 3)
+        img += noise
+    return np.clip(np.rint(img), 0, 255).astype(np.uint8)
+
+
+class SimulatedCamera:
+    """A :class:`~paperfold.online.interfaces.Camera` that renders the state a simulator hands it.
+
+    Parameters
+    ----------
+    state_source : callable
+        ``state_source() -> Sequence[HalfSheet]``: the sheet now (the simulated robot supplies it).
+    model : CameraModel
+        Intrinsics and pose above the table.
+    settings : RenderSettings
+    seed : int
+        Seed of the sensor noise (frame ``k`` of two cameras with the same seed has the same noise).
+    clock : callable, optional
+        ``clock() -> seconds`` for the frames' timestamps (default: ``time.monotonic``).
+    """
+
+    def __init__(self, state_source: Callable[[], Sequence[HalfSheet]], model: CameraModel = CameraModel(),
+                 settings: RenderSettings = RenderSettings(), seed: int = 0,
+                 clock: Callable[[], float] | None = None):
+        self.state_source = state_source
+        self.model = model
+        self.settings = settings
+        self.rng = np.random.default_rng(seed)
+        self.clock = clock or time.monotonic
+
+    @property
+    def intrinsics(self):
+        return self.model.intrinsics
+
+    @property
+    def height_m(self) -> float:
+        return self.model.height_m
+
+    @property
+    def position_m(self) -> tuple[float, float]:
+        return self.model.position_m
+
+    def capture(self) -> Frame:
+        halves = list(self.state_source())
+        return Frame(render(halves, self.model, self.rng, self.settings), float(self.clock()))

@@ -1,0 +1,285 @@
+"""Perception: the far edge of the paper on the table from one top-down image (paper Sec. V-B).
+
+A pure function, :func:`measure`: ``image -> Measurement`` (far-edge position [m], sliding ``dx`` since a
+reference frame, a confidence), or a :class:`PerceptionError` that says what is wrong: never a guess.
+
+The paper's method, with OpenCV:
+
+1. colour segmentation: HSV threshold (``cv2.inRange``; paper = bright and unsaturated on a coloured
+   table), morphological opening and closing, the largest outer contour;
+2. Shi–Tomasi corners (``cv2.goodFeaturesToTrack``) of that region near its far end, refined with
+   ``cv2.cornerSubPix``: the far edge's two corners (a rectangular sheet) or its tip (a square folded
+   along its diagonal);
+3. sub-pixel edge: on each image row of the far edge (a margin away from the corners and from the seam
+   between the two halves) the edge lies where the paper's share of the pixels across it adds up to:
+   ``u = u_first - 1/2 + sum_j c_j`` with ``c_j = (I_j - I_table) / (I_paper - I_table)`` clipped to
+   ``[0, 1]``, the two levels read just beside the window (so a smooth illumination cancels);
+4. pixels -> table: the camera looks straight down from a known height, so a pixel is a table point
+   through the intrinsics (``cv2.undistortPoints`` when the camera has distortion);
+5. one robust straight line per half of the far edge through those points (the halves may slide apart);
+   a rectangle's corner = its half's line at the corner; the tip = the intersection of its two edges.
+
+The far edge's position is the mean ``x`` of its corners (the tip's ``x``); ``dx`` is that minus the
+reference frame's. The camera's image columns run along the table's ``+x``
+(:class:`~paperfold.online.interfaces.CameraModel`), so the far edge is the region's largest column.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, replace
+
+import cv2
+import numpy as np
+
+from paperfold.online.interfaces import CameraModel, Frame
+
+__all__ = ["PerceptionError", "PerceptionSettings", "Measurement", "measure", "FAR_ENDS"]
+
+FAR_ENDS = ("edge", "tip")
+
+
+class PerceptionError(RuntimeError):
+    """The frame does not show a measurable far edge: the message says what was seen and what is needed."""
+
+
+@dataclass(frozen=True)
+class PerceptionSettings:
+    """Thresholds of :func:`measure` (config.yaml ``online.perception``).
+
+    ``far_end``: ``"edge"`` for a rectangular sheet (two far corners), ``"tip"`` for a square folded along
+    its diagonal (one far corner).
+    """
+
+    far_end: str = "edge"
+    hsv_lower: tuple[int, int, int] = (0, 0, 110)
+    hsv_upper: tuple[int, int, int] = (180, 80, 255)
+    dark_value: float = 20.0  # mean HSV value below which a frame is dark
+    min_area_px: int = 2000  # smallest paper region [px]
+    roi_px: int = 90  # depth of the far-end region searched [px]
+    far_corner_px: float = 25.0  # a far corner lies within this of the region's far end [px]
+    margin_px: int = 4  # rows left out next to a corner or the seam [px]
+    tip_rows_px: int = 45  # rows of each tip edge used [px]
+    window_px: int = 3  # half width of the sub-pixel window across the edge [px]
+    level_px: int = 3  # pixels beside the window that give the paper's and the table's levels
+    min_rows: int = 8  # fewest edge rows per half
+
+    def __post_init__(self) -> None:
+        if self.far_end not in FAR_ENDS:
+            raise ValueError(f"far_end must be one of {FAR_ENDS}, got {self.far_end!r}")
+
+    @classmethod
+    def from_config(cls, online: dict | None, far_end: str = "edge") -> PerceptionSettings:
+        d = dict((online or {}).get("perception") or {})
+        kw: dict = {"far_end": far_end}
+        for k in ("hsv_lower", "hsv_upper"):
+            if k in d:
+                kw[k] = tuple(int(c) for c in d[k])
+        if "dark_value" in d:
+            kw["dark_value"] = float(d["dark_value"])
+        if "min_area_px" in d:
+            kw["min_area_px"] = int(d["min_area_px"])
+        return cls(**kw)
+
+
+@dataclass(frozen=True)
+class Measurement:
+    """What one frame says about the far edge (table coordinates of the paper frame, metres).
+
+    Attributes
+    ----------
+    far_edge_x_m : float
+        Mean ``x`` of the far corners (the tip's ``x``).
+    corners_m : (k, 2) array
+        The far corners ``(x, y)``, ``y`` descending (two for an edge, one for a tip).
+    half_x_m : tuple of float
+        Far end ``x`` of each half, in the order of ``corners_m`` (the tip: its ``x`` twice).
+    dx_m : float
+        ``far_edge_x_m`` minus the reference frame's (0 without a reference): the sliding since then.
+    confidence : float
+        In ``(0, 1]``: share of the edge rows the line fits kept, damped by their scatter
+        (``1 / (1 + (rms / 0.25 px)^2)``).
+    residual_px : float
+        RMS distance of the kept edge points from their lines [px].
+    n_points : int
+        Edge points the lines were fitted to.
+    far_end : str
+    timestamp : float or None
+        The frame's timestamp [s] where known.
+    """
+
+    far_edge_x_m: float
+    corners_m: np.ndarray
+    half_x_m: tuple[float, ...]
+    dx_m: float
+    confidence: float
+    residual_px: float
+    n_points: int
+    far_end: str
+    timestamp: float | None = None
+
+    def relative_to(self, reference: Measurement | None) -> Measurement:
+        """This measurement with ``dx_m`` measured from ``reference`` (itself: 0)."""
+        if reference is None:
+            return replace(self, dx_m=0.0)
+        return replace(self, dx_m=self.far_edge_x_m - reference.far_edge_x_m)
+
+
+def _robust_line(y: np.ndarray, x: np.ndarray, scale: float) -> tuple[float, float, np.ndarray]:
+    """``x = a + b y`` by least squares, again after dropping points off by more than 4 robust sigmas
+    (``scale``: metres per pixel)."""
+    A = np.column_stack([np.ones_like(y), y - y.mean()])
+    coef = np.linalg.lstsq(A, x, rcond=None)[0]
+    r = x - A @ coef
+    mad = 1.4826 * np.median(np.abs(r - np.median(r)))
+    tol = max(4.0 * mad, 0.3 * scale)  # not below 0.3 px: a rasterised edge's own ripple
+    keep = np.abs(r) <= tol
+    if keep.sum() >= 3 and not keep.all():
+        coef = np.linalg.lstsq(A[keep], x[keep], rcond=None)[0]
+        r = x - A @ coef
+        keep = np.abs(r) <= tol
+    b = float(coef[1])
+    return float(coef[0] - b * y.mean()), b, keep
+
+
+def measure(image: np.ndarray | Frame, camera_model: CameraModel, settings: PerceptionSettings = PerceptionSettings(),
+            reference: Measurement | None = None) -> Measurement:
+    """The far edge of the paper in one top-down image (see the module docstring for the method).
+
+    Parameters
+    ----------
+    image : (H, W, 3) uint8 BGR array or Frame
+    camera_model : CameraModel
+        Intrinsics (resolution must match the image) and pose above the table.
+    settings : PerceptionSettings
+        Thresholds, and whether the far end is an ``edge`` or a ``tip``.
+    reference : Measurement, optional
+        The frame ``dx_m`` is measured from (usually the first one, before any motion).
+
+    Raises
+    ------
+    PerceptionError
+        A dark frame, no paper-coloured region of the least size, a paper cut off by the image border
+        at its far edge, far corners not found, too few edge rows.
+    """
+    timestamp = None
+    if isinstance(image, Frame):
+        timestamp = image.timestamp
+        image = image.image
+    k = camera_model.intrinsics
+    if not (isinstance(image, np.ndarray) and image.dtype == np.uint8 and image.shape == (k.height, k.width, 3)):
+        got = f"{image.dtype} {image.shape}" if isinstance(image, np.ndarray) else type(image).__name__
+        raise PerceptionError(f"expected a uint8 {k.height} x {k.width} x 3 BGR image (the camera's resolution), "
+                              f"got {got}")
+    s = settings
+    H, W = k.height, k.width
+    hsv = cv2.cvtColor(image, cv2.COLOR_BGR2HSV)
+    v_mean = cv2.mean(hsv)[2]
+    if v_mean < s.dark_value:
+        raise PerceptionError(f"the frame is dark: mean brightness {v_mean:.1f} of 255 (at least {s.dark_value:g} "
+                              "needed); check the lighting, the exposure and that the lens is uncovered")
+    mask = cv2.inRange(hsv, np.array(s.hsv_lower, np.uint8), np.array(s.hsv_upper, np.uint8))
+    kernel = np.ones((3, 3), np.uint8)
+    mask = cv2.morphologyEx(mask, cv2.MORPH_OPEN, kernel)
+    mask = cv2.morphologyEx(mask, cv2.MORPH_CLOSE, kernel)
+    contours, _ = cv2.findContours(mask, cv2.RETR_EXTERNAL, cv2.CHAIN_APPROX_NONE)
+    areas = [cv2.contourArea(c) for c in contours]
+    if not contours or max(areas) < s.min_area_px:
+        biggest = max(areas) if areas else 0.0
+        raise PerceptionError(f"no paper in the frame: the largest paper-coloured region (HSV {s.hsv_lower}.."
+                              f"{s.hsv_upper}) has {biggest:.0f} px, at least {s.min_area_px} needed")
+    contour = contours[int(np.argmax(areas))]
+    pts = contour.reshape(-1, 2)
+    u_far = int(pts[:, 0].max())
+    on_border = (pts[:, 0] <= 0) | (pts[:, 0] >= W - 1) | (pts[:, 1] <= 0) | (pts[:, 1] >= H - 1)
+    near_far = pts[:, 0] > u_far - s.roi_px
+    if u_far >= W - 1 - (s.window_px + s.level_px) or np.any(on_border & near_far):
+        raise PerceptionError(f"the paper is cut off by the image border at its far edge (its far end reaches "
+                              f"column {u_far} of {W}); move the camera or widen its view so the far edge is "
+                              "inside the image")
+
+    # the far-end region, as a crop
+    u0 = max(u_far - s.roi_px, 0)
+    u1 = min(u_far + s.window_px + s.level_px + 2, W)
+    region = np.zeros((H, u1 - u0), np.uint8)
+    cv2.drawContours(region, [contour], -1, 255, thickness=cv2.FILLED, offset=(-u0, 0))
+    gray = cv2.cvtColor(np.ascontiguousarray(image[:, u0:u1]), cv2.COLOR_BGR2GRAY)
+    corners = cv2.goodFeaturesToTrack(region, maxCorners=20, qualityLevel=0.05, minDistance=8, blockSize=5)
+    if corners is None:
+        raise PerceptionError("no corners of the paper found at its far end (Shi-Tomasi); is the far edge in view?")
+    corners = cv2.cornerSubPix(gray, corners.astype(np.float32), (4, 4), (-1, -1),
+                               (cv2.TERM_CRITERIA_EPS | cv2.TERM_CRITERIA_COUNT, 30, 0.01)).reshape(-1, 2)
+    far = corners[corners[:, 0] >= (u_far - u0) - s.far_corner_px]
+    if s.far_end == "edge":
+        if len(far) < 2 or far[:, 1].max() - far[:, 1].min() < 4 * s.margin_px + 2 * s.min_rows:
+            raise PerceptionError(f"expected the two corners of the far edge, found {len(far)} corner(s) within "
+                                  f"{s.far_corner_px:g} px of the far end; is the sheet rectangular "
+                                  "(else far_end='tip')?")
+        c_top, c_bot = far[np.argmin(far[:, 1])], far[np.argmax(far[:, 1])]
+        v_mid = 0.5 * (c_top[1] + c_bot[1])
+        v_a = np.arange(int(np.ceil(c_top[1])) + s.margin_px, int(np.floor(v_mid)) - s.margin_px + 1)
+        v_b = np.arange(int(np.ceil(v_mid)) + s.margin_px, int(np.floor(c_bot[1])) - s.margin_px + 1)
+        groups = [v_a, v_b]
+    else:
+        if len(far) < 1:
+            raise PerceptionError("no tip found at the far end (Shi-Tomasi); is the sheet folded along its diagonal?")
+        c_tip = far[np.argmax(far[:, 0])]
+        vt = c_tip[1]
+        groups = [np.arange(int(np.ceil(vt - s.tip_rows_px)), int(np.floor(vt)) - s.margin_px + 1),
+                  np.arange(int(np.ceil(vt)) + s.margin_px, int(np.floor(vt + s.tip_rows_px)) + 1)]
+    groups = [g[(g >= 0) & (g < H)] for g in groups]
+
+    # sub-pixel far-edge crossing on each row
+    wk, lv = s.window_px, s.level_px
+    g32 = gray.astype(np.float32)
+    cols = region.shape[1]
+    lines, n_pts, res2, n_rows = [], 0, 0.0, 0
+    scale = camera_model.metres_per_pixel
+    for rows in groups:
+        sub = region[rows] > 0
+        has = sub.any(axis=1)
+        last = cols - 1 - np.argmax(sub[:, ::-1], axis=1)
+        ok = has & (last - wk - lv >= 0) & (last + wk + lv < cols)
+        rows, last = rows[ok], last[ok]
+        if len(rows) < s.min_rows:
+            raise PerceptionError(f"too few rows of the far edge to fit ({len(rows)}, at least {s.min_rows} needed "
+                                  "per half); the far edge is too short, cut off or ragged in this frame")
+        j = last[:, None] + np.arange(-wk, wk + 1)[None, :]
+        paper = g32[rows[:, None], last[:, None] - wk - np.arange(1, lv + 1)[None, :]].mean(axis=1)
+        table = g32[rows[:, None], last[:, None] + wk + np.arange(1, lv + 1)[None, :]].mean(axis=1)
+        contrast = paper - table
+        good = contrast > 20.0
+        c = np.clip((g32[rows[:, None], j] - table[:, None]) / np.where(good, contrast, 1.0)[:, None], 0.0, 1.0)
+        u_edge = (last - wk - 0.5) + c.sum(axis=1)
+        rows, u_edge = rows[good], u_edge[good]
+        if len(rows) < s.min_rows:
+            raise PerceptionError(f"the far edge has too little contrast ({int(good.sum())} rows with paper - table "
+                                  f"> 20 grey levels, at least {s.min_rows} needed)")
+        xy = camera_model.pixel_to_table(u_edge + u0, rows.astype(float))
+        a, b, keep = _robust_line(xy[:, 1], xy[:, 0], scale)
+        r = xy[keep, 0] - (a + b * xy[keep, 1])
+        lines.append((a, b))
+        n_pts += int(keep.sum())
+        n_rows += len(rows)
+        res2 += float(np.sum((r / scale) ** 2))
+    rms = float(np.sqrt(res2 / max(n_pts, 1)))
+    confidence = (n_pts / max(n_rows, 1)) / (1.0 + (rms / 0.25) ** 2)
+
+    if s.far_end == "edge":
+        cxy = camera_model.pixel_to_table(np.array([c_top[0], c_bot[0]]) + u0, np.array([c_top[1], c_bot[1]]))
+        xs = [a + b * y for (a, b), y in zip(lines, cxy[:, 1], strict=True)]
+        corners_m = np.column_stack([xs, cxy[:, 1]])
+        half_x = (float(xs[0]), float(xs[1]))
+    else:
+        (a1, b1), (a2, b2) = lines
+        if abs(b1 - b2) < 0.2:
+            raise PerceptionError(f"the tip's two edges are nearly parallel (slopes {b1:.3f}, {b2:.3f}); "
+                                  "is the sheet folded along its diagonal (else far_end='edge')?")
+        y = (a2 - a1) / (b1 - b2)
+        x = a1 + b1 * y
+        corners_m = np.array([[x, y]])
+        half_x = (float(x), float(x))
+    if len(corners_m) == 2 and corners_m[1, 1] > corners_m[0, 1]:
+        corners_m, half_x = corners_m[::-1], half_x[::-1]
+    m = Measurement(float(np.mean(corners_m[:, 0])), corners_m, half_x, 0.0, float(confidence), rms, n_pts,
+                    s.far_end, timestamp)
+    return m.relative_to(reference) if reference is not None else m
