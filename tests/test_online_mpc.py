@@ -181,3 +181,14 @@ def test_an_unreadable_first_frame_moves_nothing(manifold, nominal):
     cam = SimulatedCamera(lambda: [], CameraModel())  # an empty table
     res = ClosedLoop(manifold).run(poses, robot, cam)
     assert res.status == "stopped" and "no paper" in res.message and robot.sent == []
+
+
+def test_the_offline_pipeline_never_imports_the_online_module():
+    from pathlib import Path
+
+    root = Path(__file__).resolve().parents[1]
+    online = root / "src" / "paperfold" / "online"
+    files = [p for p in (root / "src" / "paperfold").rglob("*.py") if online not in p.parents]
+    files += list((root / "workflow").rglob("*.py")) + list((root / "workflow").rglob("*.smk")) + [root / "Snakefile"]
+    offenders = [str(p.relative_to(root)) for p in files if "paperfold.online" in p.read_text()]
+    assert len(files) > 20 and offenders == []

@@ -19,7 +19,7 @@ from paperfold.online.camera import (
     render,
 )
 from paperfold.online.interfaces import Camera, CameraModel, Frame, Intrinsics
-from paperfold.online.perception import PerceptionError, PerceptionSettings, measure
+from paperfold.online.perception import PerceptionError, PerceptionSettings, draw_measurement, measure
 
 DISTORTION = (0.06, -0.12, 0.0005, -0.0004, 0.04)  # config.yaml's
 PAPERS = {  # length, width [m], far end, lifted shapes (lifted length [m], turn [rad])
@@ -102,6 +102,7 @@ def test_simulated_camera_is_a_camera():
     m = CameraModel.of(cam)
     d = measure(f1, m, reference=measure(f0, m))
     assert d.dx_m == pytest.approx(0.02, abs=3e-4) and d.timestamp == 2.5
+    assert cam.last_halves[0].far_end_x_m == pytest.approx(0.297 + 0.02)  # the truth of the last frame
 
 
 def test_pixel_table_round_trip_with_distortion():
@@ -177,3 +178,31 @@ def test_refuses_a_wrong_image():
         measure(np.zeros((240, 320, 3), np.uint8), m)
     with pytest.raises(ValueError, match="uint8 H x W x 3"):
         Frame(np.zeros((480, 640), np.uint8), 0.0)
+
+
+def test_config_online_section_matches_the_package_defaults():
+    from pathlib import Path
+
+    import yaml
+
+    from paperfold.online.mpc import MPCSettings
+
+    cfg = yaml.safe_load((Path(__file__).resolve().parents[1] / "config.yaml").read_text())
+    online = cfg["online"]
+    assert CameraModel.from_config(online) == CameraModel()  # distort: false
+    distorted = CameraModel.from_config({"camera": {**online["camera"], "distort": True}})
+    assert distorted.intrinsics.distortion == DISTORTION
+    assert RenderSettings.from_config(online) == RenderSettings()
+    assert PerceptionSettings.from_config(online) == PerceptionSettings()
+    assert MPCSettings.from_config(cfg) == MPCSettings()
+
+
+def test_draw_measurement_marks_the_edge_and_the_lines():
+    m = model()
+    img = render(sheet("A4", 0.01), m, np.random.default_rng(0))
+    got = measure(img, m)
+    out = draw_measurement(img, got, m, desired_x_m=0.287, crease_x_m=0.15)
+    assert out.shape == img.shape and not np.array_equal(out, img) and np.array_equal(img, render(
+        sheet("A4", 0.01), m, np.random.default_rng(0)))  # a copy: the frame is untouched
+    u_green = int(round(m.table_to_pixel(np.array([0.287]), np.array([0.0]))[0, 0]))
+    assert out[5, u_green - 1:u_green + 2, 1].max() > 150 and out[5, u_green - 1:u_green + 2, 0].max() < 120

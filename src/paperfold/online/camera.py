@@ -232,6 +232,9 @@ class SimulatedCamera:
         Seed of the sensor noise (frame ``k`` of two cameras with the same seed has the same noise).
     clock : callable, optional
         ``clock() -> seconds`` for the frames' timestamps (default: ``time.monotonic``).
+
+    ``last_halves`` keeps the state the last frame was rendered from, for logging the truth beside what
+    perception made of it; a controller never reads it.
     """
 
     def __init__(self, state_source: Callable[[], Sequence[HalfSheet]], model: CameraModel = CameraModel(),
@@ -242,6 +245,7 @@ class SimulatedCamera:
         self.settings = settings
         self.rng = np.random.default_rng(seed)
         self.clock = clock or time.monotonic
+        self.last_halves: list[HalfSheet] | None = None  # what the last frame showed (the simulator's truth)
 
     @property
     def intrinsics(self):
@@ -257,4 +261,5 @@ class SimulatedCamera:
 
     def capture(self) -> Frame:
         halves = list(self.state_source())
+        self.last_halves = halves
         return Frame(render(halves, self.model, self.rng, self.settings), float(self.clock()))

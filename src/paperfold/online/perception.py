@@ -33,7 +33,7 @@ import numpy as np
 
 from paperfold.online.interfaces import CameraModel, Frame
 
-__all__ = ["PerceptionError", "PerceptionSettings", "Measurement", "measure", "FAR_ENDS"]
+__all__ = ["PerceptionError", "PerceptionSettings", "Measurement", "measure", "draw_measurement", "FAR_ENDS"]
 
 FAR_ENDS = ("edge", "tip")
 
@@ -283,3 +283,41 @@ def measure(image: np.ndarray | Frame, camera_model: CameraModel, settings: Perc
     m = Measurement(float(np.mean(corners_m[:, 0])), corners_m, half_x, 0.0, float(confidence), rms, n_pts,
                     s.far_end, timestamp)
     return m.relative_to(reference) if reference is not None else m
+
+
+def _vertical_line(camera_model: CameraModel, x_m: float, n: int = 48) -> np.ndarray:
+    """Pixels of the table line ``x = x_m`` across the whole view (a polyline: distortion bends it)."""
+    k = camera_model.intrinsics
+    ys = camera_model.pixel_to_table(np.full(2, k.cx), np.array([-0.5, k.height - 0.5]))[:, 1]
+    y = np.linspace(ys.min(), ys.max(), n)
+    return camera_model.table_to_pixel(np.full(n, x_m), y)
+
+
+def draw_measurement(image: np.ndarray, measurement: Measurement | None, camera_model: CameraModel,
+                     desired_x_m: float | None = None, crease_x_m: float | None = None) -> np.ndarray:
+    """A copy of ``image`` with the paper's Fig. 7 overlay: the detected far edge and corners (red), the
+    desired end-effector line ``x = desired_x_m`` (solid green) and the crease ``x = crease_x_m`` (dashed blue)."""
+    out = np.ascontiguousarray(image).copy()
+    sh = 4  # fixed-point bits of the drawn coordinates
+
+    def fx(p: np.ndarray) -> np.ndarray:
+        return np.round(np.asarray(p) * (1 << sh)).astype(np.int32)
+
+    if desired_x_m is not None:
+        cv2.polylines(out, [fx(_vertical_line(camera_model, desired_x_m))], False, (0, 200, 0), 2, cv2.LINE_AA, sh)
+    if crease_x_m is not None:
+        pts = _vertical_line(camera_model, crease_x_m, 96)
+        for a in range(0, len(pts) - 1, 4):  # dashes
+            cv2.polylines(out, [fx(pts[a:a + 3])], False, (255, 80, 0), 2, cv2.LINE_AA, sh)
+    if measurement is not None:
+        c = measurement.corners_m
+        if len(c) == 2:
+            y = np.linspace(c[0, 1], c[1, 1], 24)
+            x = np.interp(y, [c[1, 1], c[0, 1]], [c[1, 0], c[0, 0]])
+            cv2.polylines(out, [fx(camera_model.table_to_pixel(x, y))], False, (0, 0, 255), 1, cv2.LINE_AA, sh)
+        for u, v in camera_model.table_to_pixel(c[:, 0], c[:, 1]):
+            cv2.circle(out, (int(round(u * (1 << sh))), int(round(v * (1 << sh)))), 5 << sh, (0, 0, 255), 1,
+                       cv2.LINE_AA, sh)
+        cv2.putText(out, f"dx = {1e3 * measurement.dx_m:+.2f} mm  conf {measurement.confidence:.2f}", (10, 22),
+                    cv2.FONT_HERSHEY_SIMPLEX, 0.6, (0, 0, 255), 1, cv2.LINE_AA)
+    return out
