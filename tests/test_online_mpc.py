@@ -192,3 +192,31 @@ def test_the_offline_pipeline_never_imports_the_online_module():
     files += list((root / "workflow").rglob("*.py")) + list((root / "workflow").rglob("*.smk")) + [root / "Snakefile"]
     offenders = [str(p.relative_to(root)) for p in files if "paperfold.online" in p.read_text()]
     assert len(files) > 20 and offenders == []
+
+
+def test_a_trained_network_loads_once_and_closes_the_loop(tmp_path):
+    """OnlineManifold.load on a small network trained on a made-up manifold (as test_scenarios.py does)."""
+    from paperfold.nfm.train import TrainConfig, train
+
+    rng = np.random.default_rng(3)
+    x, z = rng.uniform(0.0, 7.0, 2000), rng.uniform(0.05, 3.0, 2000)
+    cols = {"x_bar": x, "z_bar": z, "fx_bar": 0.05 + 0.5 * (z - 1.0) ** 2, "fn_bar": np.ones_like(x),
+            "alpha": 0.3 * x, "ls_bar": 1.5 + 0.5 * x}
+    ws = Workspace.from_points(x, z, scale=0.6)
+    cfg = TrainConfig(hidden=(32, 32), epochs=15, final_epochs=5, patience=5, threads=1, batch_start=64)
+    model, _ = train(cols, cfg, workspace=ws.to_dict(), meta={"dataset_version": "nfm-synthetic"})
+    path = tmp_path / "nfm.pt"
+    model.save(path)
+    mf = OnlineManifold.load(path, LGB, grid_path=tmp_path / "grid.npz")
+    assert isinstance(mf.table, GridManifold) and mf.lgb == LGB
+    r = plan(mf.table, mf.workspace, (0.02 / LGB, 0.03 / LGB), ((LENGTH - 0.01) / LGB, 0.03 / LGB),
+             delta_bar=0.002 / LGB, penalty_ls_bar=0.958, n_points=120)
+    poses = np.column_stack([r.x_bar * LGB, r.z_bar * LGB, mf.network(r.x_bar, r.z_bar)["alpha"]])
+    robot = ScriptedRobot([0.002, 0.002, 0.0])
+    res = ClosedLoop(mf, MPCSettings(n_parts=3)).run(poses, robot, camera_for(robot))
+    assert res.status == "completed", res.message
+    assert [s.status for s in res.steps] == ["reference", "ok", "ok", "final"]
+    assert res.final.dx_m == pytest.approx(0.004, abs=3e-4)
+    assert robot.sent[-1][-1, 0] == pytest.approx(poses[-1, 0] + res.steps[-2].dx_measured_m, abs=4e-4)
+    d = res.to_dict()
+    assert len(d["replan_seconds"]) == 2 and d["steps"][1]["dx_measured_m"] == pytest.approx(0.002, abs=3e-4)
