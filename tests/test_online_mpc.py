@@ -220,3 +220,18 @@ def test_a_trained_network_loads_once_and_closes_the_loop(tmp_path):
     assert robot.sent[-1][-1, 0] == pytest.approx(poses[-1, 0] + res.steps[-2].dx_measured_m, abs=4e-4)
     d = res.to_dict()
     assert len(d["replan_seconds"]) == 2 and d["steps"][1]["dx_measured_m"] == pytest.approx(0.002, abs=3e-4)
+
+
+def test_network_alpha_is_the_networks(tmp_path):
+    from paperfold.nfm.train import TrainConfig, train
+    from paperfold.online.mpc import network_alpha
+
+    rng = np.random.default_rng(4)
+    x, z = rng.uniform(0.0, 4.0, 600), rng.uniform(0.05, 2.0, 600)
+    cols = {"x_bar": x, "z_bar": z, "fx_bar": 0.1 + z, "fn_bar": np.ones_like(x), "alpha": 0.3 * x + z,
+            "ls_bar": 1.5 + 0.5 * x}
+    model, _ = train(cols, TrainConfig(hidden=(16,), epochs=3, final_epochs=1, patience=2, threads=1),
+                     workspace=Workspace.from_points(x, z, scale=0.6).to_dict(), meta={})
+    f = network_alpha(model)
+    xq, zq = np.linspace(0.1, 3.9, 7).reshape(7, 1), np.linspace(0.1, 1.9, 3).reshape(1, 3)
+    assert np.array_equal(f(xq, zq)["alpha"], model.predict(xq, zq)["alpha"])

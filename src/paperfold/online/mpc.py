@@ -43,7 +43,7 @@ from paperfold.planning.manifold import ManifoldFunction
 from paperfold.planning.workspace import Workspace
 
 __all__ = ["MPCSettings", "OnlineManifold", "StepLog", "MPCResult", "ClosedLoop", "nominal_poses", "split_indices",
-           "blend_weights"]
+           "blend_weights", "network_alpha"]
 
 
 @dataclass(frozen=True)
@@ -76,9 +76,10 @@ class MPCSettings:
 class OnlineManifold:
     """What replanning needs, loaded once: the tabulated manifold, the network, ``W`` and the paper.
 
-    ``table`` is read per cell by the planner (a :class:`~paperfold.planning.manifold.GridManifold`);
-    ``network`` gives ``α`` along a replanned part (the paper's ``F_NN``; the table itself will do where
-    no network is at hand). Both are manifold functions ``f(x̄, z̄) -> {"lambda", "alpha", "ls_bar"}``.
+    ``table`` is read per cell by the planner (a :class:`~paperfold.planning.manifold.GridManifold`), a
+    manifold function ``f(x̄, z̄) -> {"lambda", "alpha", "ls_bar"}``; ``network`` gives ``α`` along a
+    replanned part (the paper's ``F_NN``): any function ``f(x̄, z̄) -> {"alpha", ...}`` (the table itself
+    will do where no network is at hand).
     """
 
     table: ManifoldFunction
@@ -90,7 +91,7 @@ class OnlineManifold:
     @classmethod
     def from_model(cls, model, table, lgb: float, penalty_ls_bar: float = 0.958) -> OnlineManifold:
         """From a loaded :class:`~paperfold.nfm.NFM` and its tabulation."""
-        return cls(table, model.predict, model.workspace_outline(), float(lgb), float(penalty_ls_bar))
+        return cls(table, network_alpha(model), model.workspace_outline(), float(lgb), float(penalty_ls_bar))
 
     @classmethod
     def load(cls, model_path, lgb: float, penalty_ls_bar: float = 0.958, grid_path=None,
@@ -157,6 +158,28 @@ class MPCResult:
         return {"status": self.status, "message": self.message, "steps": [asdict(s) for s in self.steps],
                 "sliding_measured_m": None if self.final is None else self.final.dx_m,
                 "replan_seconds": [s.replan_seconds for s in self.steps if s.replan_seconds is not None]}
+
+
+def network_alpha(model):
+    """``f(x̄, z̄) -> {"alpha"}`` straight from an :class:`~paperfold.nfm.NFM`'s network: the same numbers
+    as ``model.predict(...)["alpha"]`` without the other outputs and the workspace test, for the loop."""
+    import torch
+
+    from paperfold.nfm.model import OUTPUTS
+
+    net = model.net.eval()
+    k = OUTPUTS.index("alpha")
+    x_mean, x_std = np.asarray(model.x_mean, float), np.asarray(model.x_std, float)
+    y_mean, y_std = float(np.ravel(model.y_mean)[k]), float(np.ravel(model.y_std)[k])
+
+    def f(x_bar, z_bar) -> dict[str, np.ndarray]:
+        x, z = np.broadcast_arrays(np.asarray(x_bar, float), np.asarray(z_bar, float))
+        X = (np.column_stack([x.ravel(), z.ravel()]) - x_mean) / x_std
+        with torch.inference_mode():
+            a = net(torch.as_tensor(X, dtype=torch.float32)).double().numpy()[:, k]
+        return {"alpha": (a * y_std + y_mean).reshape(x.shape)}
+
+    return f
 
 
 def nominal_poses(trajectory) -> tuple[np.ndarray, float]:
@@ -261,8 +284,9 @@ class ClosedLoop:
         pinned = xz + w * (start - xz[0]) + (1.0 - w) * (goal - xz[-1])
         if np.all(mf.is_valid(pinned[:, 0], pinned[:, 1])):
             xz = pinned
-        alpha = np.asarray(mf.network(xz[:, 0], xz[:, 1])["alpha"], float).reshape(-1)
-        alpha_c = float(np.asarray(mf.network(np.array([start[0]]), np.array([start[1]]))["alpha"]).ravel()[0])
+        # one network call: the part's points and the shifted start
+        a = np.asarray(mf.network(np.append(xz[:, 0], start[0]), np.append(xz[:, 1], start[1]))["alpha"], float)
+        alpha, alpha_c = a[:-1], float(a[-1])
         d_alpha = float(alpha_now) - alpha_c
         info["delta_alpha_rad"] = d_alpha
         return np.column_stack([xz, alpha + d_alpha * blend_weights(len(xz))]), info
