@@ -5,7 +5,8 @@ the nominal trajectory of a scenario (default A4 half) with :func:`paperfold.sce
 splits it into ``online.mpc.n_parts`` parts and replans each part after the first from its shifted start
 ``x̄_c = (x - Δx) / L_gb`` for slidings ``Δx`` of 0-10 mm, ``--repeat`` times, with
 :meth:`paperfold.online.mpc.ClosedLoop.replan` (window, search, smoothing, exact ends, ``α`` from the
-network, angle blend). Prints the median, 90th percentile and worst time per replan for each search.
+network, angle blend). Prints the median, 90th percentile and worst time per replan for each search, and
+the time of the whole offline plan of the scenario for scale (the machine's load shows in both).
 
 Run: ``OMP_NUM_THREADS=1 .venv/bin/python benchmarks/bench_replan.py [--scenario A4_half] [--repeat 5]``
 """
@@ -48,6 +49,13 @@ def main() -> None:
 
     model = NFM.load(args.model)
     traj, _ = plan_scenario(sc, model, "", mf.table, settings)
+    full = []
+    for _ in range(args.repeat):
+        t = time.perf_counter()
+        plan_scenario(sc, model, "", mf.table, settings)
+        full.append(time.perf_counter() - t)
+    print(f"for scale, the whole {sc.name} plan (plan_scenario; README: 14.4 ms on an idle machine): "
+          f"{1e3 * np.median(full):.1f} ms median now")
     poses = np.column_stack([traj.x_bar * sc.lgb, traj.z_bar * sc.lgb, traj.alpha])
     base = MPCSettings.from_config(cfg)
     b = split_indices(len(poses), base.n_parts)

@@ -200,9 +200,11 @@ def measure(image: np.ndarray | Frame, camera_model: CameraModel, settings: Perc
     # the far-end region, as a crop
     u0 = max(u_far - s.roi_px, 0)
     u1 = min(u_far + s.window_px + s.level_px + 2, W)
-    region = np.zeros((H, u1 - u0), np.uint8)
-    cv2.drawContours(region, [contour], -1, 255, thickness=cv2.FILLED, offset=(-u0, 0))
-    gray = cv2.cvtColor(np.ascontiguousarray(image[:, u0:u1]), cv2.COLOR_BGR2GRAY)
+    v_near = pts[pts[:, 0] >= u0, 1]
+    v0, v1 = max(int(v_near.min()) - 8, 0), min(int(v_near.max()) + 9, H)
+    region = np.zeros((v1 - v0, u1 - u0), np.uint8)  # crop coordinates from here on: (u - u0, v - v0)
+    cv2.drawContours(region, [contour], -1, 255, thickness=cv2.FILLED, offset=(-u0, -v0))
+    gray = cv2.cvtColor(np.ascontiguousarray(image[v0:v1, u0:u1]), cv2.COLOR_BGR2GRAY)
     corners = cv2.goodFeaturesToTrack(region, maxCorners=20, qualityLevel=0.05, minDistance=8, blockSize=5)
     if corners is None:
         raise PerceptionError("no corners of the paper found at its far end (Shi-Tomasi); is the far edge in view?")
@@ -226,7 +228,7 @@ def measure(image: np.ndarray | Frame, camera_model: CameraModel, settings: Perc
         vt = c_tip[1]
         groups = [np.arange(int(np.ceil(vt - s.tip_rows_px)), int(np.floor(vt)) - s.margin_px + 1),
                   np.arange(int(np.ceil(vt)) + s.margin_px, int(np.floor(vt + s.tip_rows_px)) + 1)]
-    groups = [g[(g >= 0) & (g < H)] for g in groups]
+    groups = [g[(g >= 0) & (g < region.shape[0])] for g in groups]
 
     # sub-pixel far-edge crossing on each row
     wk, lv = s.window_px, s.level_px
@@ -254,7 +256,7 @@ def measure(image: np.ndarray | Frame, camera_model: CameraModel, settings: Perc
         if len(rows) < s.min_rows:
             raise PerceptionError(f"the far edge has too little contrast ({int(good.sum())} rows with paper - table "
                                   f"> 20 grey levels, at least {s.min_rows} needed)")
-        xy = camera_model.pixel_to_table(u_edge + u0, rows.astype(float))
+        xy = camera_model.pixel_to_table(u_edge + u0, rows + float(v0))
         a, b, keep = _robust_line(xy[:, 1], xy[:, 0], scale)
         r = xy[keep, 0] - (a + b * xy[keep, 1])
         lines.append((a, b))
@@ -265,7 +267,7 @@ def measure(image: np.ndarray | Frame, camera_model: CameraModel, settings: Perc
     confidence = (n_pts / max(n_rows, 1)) / (1.0 + (rms / 0.25) ** 2)
 
     if s.far_end == "edge":
-        cxy = camera_model.pixel_to_table(np.array([c_top[0], c_bot[0]]) + u0, np.array([c_top[1], c_bot[1]]))
+        cxy = camera_model.pixel_to_table(np.array([c_top[0], c_bot[0]]) + u0, np.array([c_top[1], c_bot[1]]) + v0)
         xs = [a + b * y for (a, b), y in zip(lines, cxy[:, 1], strict=True)]
         corners_m = np.column_stack([xs, cxy[:, 1]])
         half_x = (float(xs[0]), float(xs[1]))
