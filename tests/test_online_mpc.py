@@ -220,6 +220,9 @@ def test_a_trained_network_loads_once_and_closes_the_loop(tmp_path):
     assert robot.sent[-1][-1, 0] == pytest.approx(poses[-1, 0] + res.steps[-2].dx_measured_m, abs=4e-4)
     d = res.to_dict()
     assert len(d["replan_seconds"]) == 2 and d["steps"][1]["dx_measured_m"] == pytest.approx(0.002, abs=3e-4)
+    import json
+
+    assert json.loads(json.dumps(d))["status"] == "completed"  # JSON-ready
 
 
 def test_network_alpha_is_the_networks(tmp_path):
@@ -235,3 +238,21 @@ def test_network_alpha_is_the_networks(tmp_path):
     f = network_alpha(model)
     xq, zq = np.linspace(0.1, 3.9, 7).reshape(7, 1), np.linspace(0.1, 1.9, 3).reshape(1, 3)
     assert np.array_equal(f(xq, zq)["alpha"], model.predict(xq, zq)["alpha"])
+
+
+def test_the_config_schema_checks_the_online_section():
+    from pathlib import Path
+
+    import jsonschema
+    import yaml
+
+    root = Path(__file__).resolve().parents[1]
+    schema = yaml.safe_load((root / "workflow/schemas/config.schema.yaml").read_text())
+    cfg = yaml.safe_load((root / "config.yaml").read_text())
+    jsonschema.validate(cfg, schema)
+    for section, key, bad in (("mpc", "n_parts", 0), ("camera", "height_m", -0.6), ("mpc", "n_prats", 5),
+                              ("render", "table_bgr", [0, 0, 300])):
+        broken = yaml.safe_load((root / "config.yaml").read_text())
+        broken["online"][section][key] = bad
+        with pytest.raises(jsonschema.ValidationError):
+            jsonschema.validate(broken, schema)
