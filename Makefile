@@ -34,6 +34,9 @@ bench: venv
 	OMP_NUM_THREADS=1 $(BIN)/python benchmarks/bench_sota.py
 	@if [ -f results/model/nfm.pt ]; then OMP_NUM_THREADS=1 $(BIN)/python benchmarks/bench_plan_scenarios.py; \
 	else echo "bench_plan_scenarios: no results/model/nfm.pt yet (make run first)"; fi
+	OMP_NUM_THREADS=1 $(BIN)/python benchmarks/bench_perception.py
+	@if [ -f results/model/nfm.pt ]; then OMP_NUM_THREADS=1 $(BIN)/python benchmarks/bench_replan.py; \
+	else echo "bench_replan: no results/model/nfm.pt yet (make run first)"; fi
 
 clean:
 	rm -rf results .snakemake
