@@ -206,3 +206,12 @@ def test_draw_measurement_marks_the_edge_and_the_lines():
         sheet("A4", 0.01), m, np.random.default_rng(0)))  # a copy: the frame is untouched
     u_green = int(round(m.table_to_pixel(np.array([0.287]), np.array([0.0]))[0, 0]))
     assert out[5, u_green - 1:u_green + 2, 1].max() > 150 and out[5, u_green - 1:u_green + 2, 0].max() < 120
+
+
+def test_a_sheet_cut_off_at_its_gripped_end_is_still_measured():
+    m = CameraModel(position_m=(0.34, 0.0))  # the image's left border lies at x = 0.03 m: the grip side is cut
+    assert m.pixel_to_table(np.array([-0.5]), np.array([0.0]))[0, 0] > 0.02
+    rng = np.random.default_rng(9)
+    ref = measure(render(sheet("A4", 0.0), m, rng), m)
+    got = measure(render(sheet("A4", 0.03, 0.12), m, rng), m, reference=ref)
+    assert got.dx_m == pytest.approx(0.03, abs=3e-4)
