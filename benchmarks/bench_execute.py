@@ -1,0 +1,35 @@
+"""Speed and outcome of one execution on the simulated sheet (issue 11's figure: aim <= 1 CPU-second for the
+A4 half-fold NFM trajectory of 240 waypoints).
+
+    OMP_NUM_THREADS=1 .venv/bin/python benchmarks/bench_execute.py [results/trajectories/A4_half.csv ...]
+
+Prints, per trajectory: CPU seconds, waypoints followed, sliding, fold length against C/2, and where the
+simulation stopped if it did.
+"""
+
+import sys
+import time
+
+import yaml
+
+from paperfold.robot.execute import execute, load_trajectory
+
+
+def main(paths):
+    papers = yaml.safe_load(open("config.yaml"))["papers"]
+    for path in paths:
+        poses, meta = load_trajectory(path)
+        sc = meta["scenario"]
+        entry = papers[sc["paper"]]
+        t0 = time.process_time()
+        ex = execute(poses, sc["C_m"], entry["length"], entry["width"], sc["lgb_m"],
+                     profile="diagonal" if sc["paper"] == "OR" else "uniform")
+        cpu = time.process_time() - t0
+        s = ex.summary()
+        print(f"{path}: {cpu:.2f} CPU-s, {s['completed_waypoints']}/{s['waypoints']} waypoints, sliding "
+              f"{1e3 * s['sliding_m']:.1f} mm, fold {1e3 * s['fold_length_m']:.1f} mm (C/2 = "
+              f"{1e3 * s['target_fold_length_m']:.1f} mm)" + ("" if s["completed"] else f"; stopped: {s['failure']}"))
+
+
+if __name__ == "__main__":
+    main(sys.argv[1:] or ["results/trajectories/A4_half.csv"])
