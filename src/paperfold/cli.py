@@ -313,7 +313,96 @@ def _cmd_execute(args: argparse.Namespace) -> dict:
     return out
 
 
+def _cmd_fold(args: argparse.Namespace) -> dict:
+    from pathlib import Path
+
+    import numpy as np
+    import yaml
+
+    from paperfold.online.camera import RenderSettings, SimulatedCamera
+    from paperfold.online.interfaces import CameraModel
+    from paperfold.online.mpc import ClosedLoop, MPCSettings, OnlineManifold
+    from paperfold.online.perception import PerceptionSettings
+    from paperfold.online.simulated import SimulatedRobot
+    from paperfold.robot.execute import TrajectoryError, draw_perturbation, fold_length, load_trajectory
+
+    cfg_path = Path(args.config or "config.yaml")
+    try:
+        cfg = yaml.safe_load(cfg_path.read_text()) or {}
+    except (OSError, yaml.YAMLError) as e:
+        raise CliError(f"{cfg_path}: cannot read the config ({e})") from None
+    papers = cfg.get("papers", {})
+    if args.paper not in papers:
+        raise CliError(f"unknown paper {args.paper!r}; known papers: {', '.join(sorted(papers))}")
+    entry = papers[args.paper]
+    traj = Path(args.trajectory or f"results/trajectories/{args.paper}_{args.crease}.csv")
+    try:
+        poses, meta = load_trajectory(traj)
+    except TrajectoryError as e:
+        raise CliError(f"{e} (plan it first: snakemake -j2 {traj})") from None
+    if not Path(args.model).is_file():
+        raise CliError(f"{args.model}: no trained network (snakemake -j2 {args.model})")
+    if args.mu_k is None:
+        args.mu_k = args.mu_s
+    if not (0 <= args.mu_k <= args.mu_s):
+        raise CliError(f"need 0 <= --mu-k <= --mu-s, got mu_s = {args.mu_s}, mu_k = {args.mu_k}")
+    sc = meta["scenario"]
+    lgb_plan = float(sc["lgb_m"])
+    diagonal = args.paper == "OR"
+    pert = (draw_perturbation(np.random.default_rng(args.seed), 1, args.mu_s, args.mu_k)
+            if args.seed is not None else None)
+    lgb_true = lgb_plan * (pert.lgb_scale if pert else 1.0)
+    if pert is not None:  # the gripper's jitter belongs to the trajectory executor, not to the MPC's parts
+        pert = type(pert)(pert.mu_s, pert.mu_k, pert.lgb_scale)
+    robot = SimulatedRobot(float(entry["length"]), float(entry["width"]), lgb_true,
+                           "diagonal" if diagonal else "uniform", perturbation=pert)
+    online = cfg.get("online") or {}
+    truth: list[float] = []
+
+    class _Logged:  # the camera, plus the simulator's truth at each capture (for the log only)
+        def __init__(self, cam):
+            self.cam = cam
+            self.intrinsics, self.height_m, self.position_m = cam.intrinsics, cam.height_m, cam.position_m
+
+        def capture(self):
+            truth.append(float(np.mean(robot.true_sliding_m())))
+            return self.cam.capture()
+
+    camera = _Logged(SimulatedCamera(robot.halves, CameraModel.from_config(online),
+                                     RenderSettings.from_config(online), seed=args.seed or 0))
+    manifold = OnlineManifold.load(args.model, lgb_plan, float(sc.get("penalty_ls_bar", 0.958)))
+    settings = MPCSettings.from_config(cfg, closed_loop=not args.open_loop)
+    perception = PerceptionSettings.from_config(online, "tip" if diagonal else "edge")
+    result = ClosedLoop(manifold, settings, perception).run(poses, robot, camera)
+    log = result.to_dict()
+    steps = []
+    for k, st in enumerate(log["steps"]):
+        steps.append({"step": st["step"], "status": st["status"], "dx_measured_m": st.get("dx_measured_m"),
+                      "dx_true_m": truth[k] if k < len(truth) else None,
+                      "replan_seconds": st.get("replan_seconds"), "delta_alpha_rad": st.get("delta_alpha_rad"),
+                      "message": st.get("message", "")})
+    d = float(np.mean(robot.true_sliding_m()))
+    x_edge = robot.pose()[0] + (float(sc["C_m"]) - poses[-1, 0])
+    folds = [fold_length(x_edge, dh) for dh in robot.true_sliding_m()]
+    return {"paper": args.paper, "crease": args.crease, "closed_loop": not args.open_loop, "status": result.status,
+            "message": result.message, "fold_length_m": float(np.mean(folds)),
+            "target_fold_length_m": 0.5 * float(sc["C_m"]), "sliding_m": d,
+            "spin_error_deg": float(np.degrees(np.arctan((folds[0] - folds[1]) / float(entry["width"])))),
+            "steps": steps, "seed": args.seed, "trajectory": str(traj)}
+
+
 def _print_human(cmd: str, out: dict) -> None:
+    if cmd == "fold":
+        mode = "closed loop" if out["closed_loop"] else "open loop"
+        print(f"{out['paper']} {out['crease']}, {mode}: fold length {1e3 * out['fold_length_m']:.1f} mm (target "
+              f"{1e3 * out['target_fold_length_m']:.1f} mm), sliding {1e3 * out['sliding_m']:.1f} mm, "
+              f"status {out['status']}")
+        for st in out["steps"]:
+            dxm = "-" if st["dx_measured_m"] is None else f"{1e3 * st['dx_measured_m']:.2f}"
+            dxt = "-" if st["dx_true_m"] is None else f"{1e3 * st['dx_true_m']:.2f}"
+            rp = "-" if st["replan_seconds"] is None else f"{1e3 * st['replan_seconds']:.1f} ms"
+            print(f"  step {st['step']}: {st['status']}, dx measured {dxm} mm, true {dxt} mm, replan {rp}")
+        return
     if cmd == "execute":
         print(f"{out['paper']}: fold length {1e3 * out['fold_length_m']:.1f} mm (target "
               f"{1e3 * out['target_fold_length_m']:.1f} mm), sliding {1e3 * out['sliding_m']:.1f} mm, spin "
@@ -488,6 +577,28 @@ def build_parser() -> argparse.ArgumentParser:
     ex.add_argument("--json", action="store_true",
                     help="print one JSON object (fold_length_m, sliding_m, snap_events, cpu_seconds, ...)")
     ex.set_defaults(func=_cmd_execute)
+
+    fo = sub.add_parser(
+        "fold",
+        help="fold on the simulated robot with the simulated camera: the paper's open or closed loop (MPC)",
+        description="Executes a planned trajectory on the simulated sheet in N parts (config online.mpc); after "
+        "each part the rendered top-down camera image is measured (perception) and, in closed loop, the next part "
+        "is replanned from the shifted start (paper Algorithm 2). Prints the fold length, the sliding measured "
+        "and true per step and the replan times. Writes nothing.",
+    )
+    fo.add_argument("--paper", required=True, help="a paper of the config (A4, US, CB, OR, ...)")
+    fo.add_argument("--crease", default="half", help="'half' or C in metres, as in the trajectory's name")
+    mode = fo.add_mutually_exclusive_group()
+    mode.add_argument("--closed-loop", action="store_true", default=True, help="replan after each part (default)")
+    mode.add_argument("--open-loop", action="store_true", help="the same parts and frames, no replanning")
+    fo.add_argument("--trajectory", default=None, help="default results/trajectories/{paper}_{crease}.csv")
+    fo.add_argument("--model", default="results/model/nfm.pt", help="trained network (default %(default)s)")
+    fo.add_argument("--mu-s", type=float, default=0.12, help="static friction (default 0.12)")
+    fo.add_argument("--mu-k", type=float, default=None, help="kinetic friction (default: --mu-s)")
+    fo.add_argument("--seed", type=int, default=None, help="draw a trial's friction and L_gb perturbation")
+    fo.add_argument("--config", default=None, help="config file (default ./config.yaml)")
+    fo.add_argument("--json", action="store_true", help="print one JSON object (fold_length_m, sliding_m, steps)")
+    fo.set_defaults(func=_cmd_fold)
     return p
 
 
