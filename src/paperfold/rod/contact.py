@@ -316,12 +316,13 @@ class TableContact:
                 seen.add(key)
                 history.clear()
                 normal = new_normal
-            elif np.max(np.abs(raw - normal), initial=0.0) > self._ntol:
+            elif np.max(np.abs(raw - normal)[contact & ~stick], initial=0.0) > self._ntol:
+                # (only slip nodes' friction depends on the lagged normal force; stick nodes take theirs)
                 # the lagged normal forces' fixed point N = G(N): a slip node's friction moves its own
                 # normal force, and plain iteration can oscillate (|dG/dN| > 1 at a lift-off node);
                 # a secant slope per node solves the nearly affine map in a few passes
                 changed = True
-                normal = _secant(history, normal, raw)
+                normal = np.where(contact & ~stick, _secant(history, normal, raw), new_normal)
             else:
                 normal = new_normal
             if not changed and eq.success:
