@@ -71,3 +71,36 @@ def test_fold_length_and_spin_error():
     assert fold_length(0.297, 0.02) == pytest.approx(0.1385)
     assert spin_error(0.15, 0.15, 0.21) == 0.0
     assert spin_error(0.151, 0.149, 0.21) == pytest.approx(np.degrees(np.arctan(0.002 / 0.21)))
+
+
+def _short_trajectory(path, lgb=0.048):
+    from paperfold.trajectory import Trajectory, write_trajectory
+
+    t = np.linspace(0, 1, 20)
+    traj = Trajectory(x_bar=0.2 + 0.6 * t, z_bar=0.6 + 0.9 * t, alpha=0.4 + 0.6 * t, lgb=lgb,
+                      meta={"scenario": {"paper": "A4", "C_m": 0.297, "lgb_m": lgb, "length_m": 0.297}})
+    write_trajectory(path, traj)
+    return path
+
+
+def test_execute_cli_json_and_refusals(tmp_path, capsys):
+    import json
+
+    from paperfold.cli import main
+
+    good = _short_trajectory(tmp_path / "short.csv")
+    assert main(["execute", "--trajectory", str(good), "--paper", "A4", "--json"]) == 0
+    out = json.loads(capsys.readouterr().out)
+    for key in ("fold_length_m", "sliding_m", "snap_events", "cpu_seconds"):
+        assert key in out
+    assert out["completed"] and out["snap_events"] == 0
+    # the fold length is (x_e - d) / 2 with the edge put down at C: the formula, on the simulator's own sliding
+    assert out["fold_length_m"] == pytest.approx(0.5 * (0.297 - out["sliding_m"]), abs=1e-12)
+    bad = tmp_path / "bad.csv"
+    bad.write_text("a,b\n1,2\n")
+    before = sorted(p.name for p in tmp_path.iterdir())
+    assert main(["execute", "--trajectory", str(bad), "--paper", "A4"]) == 2
+    assert main(["execute", "--trajectory", str(good), "--paper", "NOPE"]) == 2
+    assert main(["execute", "--trajectory", str(good), "--paper", "A4", "--mu-s", "0.1", "--mu-k", "0.2"]) == 2
+    assert sorted(p.name for p in tmp_path.iterdir()) == before  # nothing written
+    assert "error" in capsys.readouterr().err
