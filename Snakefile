@@ -1,12 +1,17 @@
 # paperfold: neural force manifolds for robotic paper folding. See README.md and ../shared/DESIGN.md.
 from snakemake.utils import min_version, validate
 
+from paperfold.config import load_config
+
 min_version("9.0")
 
 
 configfile: "config.yaml"
 
 
+# one config model (src/paperfold/config.py): a bad key gets one message naming it; defaults are filled in here,
+# so every rule's params carry every value that shapes its output. The schema below is generated from the model.
+config.update(load_config(config).as_dict())
 validate(config, "workflow/schemas/config.schema.yaml")
 
 

@@ -1,12 +1,14 @@
-# paperfold experiment configuration; validated against workflow/schemas/config.schema.yaml.
-# Lengths in metres. Add a paper by its L_gb (from `paperfold measure-lgb`) and its size.
+# paperfold experiment configuration. The one model of it, with every default, bound and unit, is
+# src/paperfold/config.py (the schema workflow/schemas/config.schema.yaml is generated from it); a key left out
+# takes its default there. Lengths in metres. Add a paper by its L_gb (from `paperfold measure-lgb`) and its size.
 
 papers:
   A4: {length: 0.297, width: 0.210, lgb: 0.048}
   US: {length: 0.2794, width: 0.2159, lgb: 0.060}
   # cardboard, US Letter size. The common start (0.01, 0.03) m lies in its l_s penalty region (l_s_bar = 0.58 <
-  # 0.958 at L_gb = 0.132 m); its start is the nearest valid cell centre, 5 mm nearer the edge
-  CB: {length: 0.2794, width: 0.2159, lgb: 0.132, start_m: [0.005, 0.029]}
+  # 0.958 at L_gb = 0.132 m); planning.snap_start moves it to the nearest valid cell of the trained network
+  # at run time (logged, and recorded in the trajectory's sidecar as start_snapped)
+  CB: {length: 0.2794, width: 0.2159, lgb: 0.132}
   # square origami paper folded along its diagonal; `length` is the diagonal of a 26 cm square
   OR: {length: 0.3677, width: 0.3677, lgb: 0.043, penalty_ls_bar: 1.137}
 
@@ -72,6 +74,7 @@ planning:
   grid_spacing_bar: 0.01
   search: dijkstra
   height_penalty: {z_min_m: 0.0, weight: 0.0}   # off; e.g. {z_min_m: 0.01, weight: 1.0} keeps off the table
+  snap_start: true   # a start outside W or in the penalty region: plan from the nearest valid cell (logged)
   # the trajectories `rule all` builds ({paper}_{crease}: crease `half` or C in metres)
   scenarios: [A4_0.25, A4_half, US_0.20, US_half, CB_0.20, CB_half, OR_0.30]
 

@@ -11,13 +11,15 @@ import time
 
 import numpy as np
 
-from paperfold.dataset import DEFAULT_SAMPLING, load_sample_config
+from paperfold.config import default_config
+from paperfold.dataset import load_sample_config
 from paperfold.sampling import sample_shard, seed_state
 
 
 def main() -> None:
     cfg = load_sample_config()
-    ls_values = np.arange(3.0, 3.0 + 20 * DEFAULT_SAMPLING["ls_step"], DEFAULT_SAMPLING["ls_step"])
+    step = default_config().sampling.ls_step
+    ls_values = np.arange(3.0, 3.0 + 20 * step, step)
     c0 = time.process_time()
     seed_state(float(ls_values[0]), cfg)
     seed_cpu = time.process_time() - c0

@@ -10,14 +10,16 @@ from __future__ import annotations
 
 import time
 
-from paperfold.baselines import SCENARIOS, BaselineError, scenario_path
+from paperfold.baselines import BaselineError, scenario_path
+from paperfold.config import default_config
+from paperfold.scenarios import split_scenario_name
 from paperfold.units import paper
 
 
 def main() -> None:
     total = 0.0
-    for name, crease in SCENARIOS:
-        label = f"{name}_{crease}"
+    for label in default_config().planning.scenarios:
+        name, crease = split_scenario_name(label)
         lgb = paper(name).lgb
         c0 = time.process_time()
         try:

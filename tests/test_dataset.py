@@ -8,9 +8,8 @@ import pyarrow as pa
 import pyarrow.parquet as pq
 import pytest
 
+from paperfold.config import default_config
 from paperfold.dataset import (
-    DEFAULT_SAMPLING,
-    DEFAULT_SIMULATION,
     SHARD_SCHEMA,
     ShardError,
     merge_shards,
@@ -19,6 +18,9 @@ from paperfold.dataset import (
     write_shard,
 )
 from paperfold.provenance import file_sha256
+
+DEFAULT_SAMPLING = default_config().sampling.model_dump()
+DEFAULT_SIMULATION = default_config().simulation.model_dump()
 
 TINY = {"ls_min": 2.0, "ls_max": 3.0, "ls_step": 0.5, "step": 0.25, "dl": 0.03, "min_edges": 40, "n_shards": 2}
 

@@ -11,7 +11,6 @@ import yaml
 from _cli import run_cli
 
 import paperfold
-from paperfold.units import PAPERS
 
 ROOT = Path(__file__).resolve().parents[1]
 
@@ -36,14 +35,6 @@ def test_cli_bad_input_is_a_message_not_a_traceback():
     assert r.returncode != 0 and "n_edges" in r.stderr and "Traceback" not in r.stderr
     r = run_cli("hang", "--lbar", "-1")
     assert r.returncode != 0 and "positive" in r.stderr
-
-
-def test_config_papers_agree_with_package():
-    cfg = yaml.safe_load((ROOT / "config.yaml").read_text())
-    for name, p in PAPERS.items():
-        c = cfg["papers"][name]
-        assert (c["length"], c["width"], c["lgb"]) == (p.length, p.width, p.lgb)
-        assert c.get("penalty_ls_bar", 0.958) == p.penalty_ls_bar
 
 
 def test_config_validates_and_schema_rejects_bad_values():

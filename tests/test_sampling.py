@@ -5,21 +5,14 @@ from pathlib import Path
 
 import numpy as np
 import pytest
-import yaml
 from _cli import run_cli
 from elastica import suspended_region
 
 from paperfold import sampling as sm
-from paperfold.dataset import DEFAULT_SAMPLING, DEFAULT_SIMULATION, load_sample_config
+from paperfold.dataset import load_sample_config
 
 ROOT = Path(__file__).resolve().parents[1]
 CFG = load_sample_config()
-
-
-def test_defaults_match_config_yaml():
-    cfg = yaml.safe_load((ROOT / "config.yaml").read_text())
-    assert cfg["sampling"] == DEFAULT_SAMPLING
-    assert cfg["simulation"] == DEFAULT_SIMULATION
 
 
 def _check(st, ref):

@@ -13,11 +13,12 @@ import pytest
 from _cli import run_cli
 from scipy.spatial.transform import Rotation
 
+from paperfold.config import default_config
 from paperfold.nfm import NFM
 from paperfold.nfm.train import TrainConfig, train
 from paperfold.planning import discretise, shortest_path
 from paperfold.planning.workspace import Workspace
-from paperfold.scenarios import DEFAULT_PLANNING, ScenarioError, parse_crease, scenario
+from paperfold.scenarios import ScenarioError, parse_crease, scenario
 from paperfold.trajectory import COLUMNS, RobotFrame, Trajectory, read_trajectory, write_trajectory
 
 LGB, LENGTH = 0.048, 0.297  # A4
@@ -65,16 +66,6 @@ def test_scenario_resolution():
         scenario(None, "half", papers, lgb=-0.05, length=0.3)
 
 
-def test_config_planning_defaults_match_the_package():
-    from pathlib import Path
-
-    import yaml
-
-    cfg = yaml.safe_load((Path(__file__).resolve().parents[1] / "config.yaml").read_text())
-    planning = {k: v for k, v in cfg["planning"].items() if k != "scenarios"}
-    assert planning == DEFAULT_PLANNING
-
-
 def test_robot_frame_poses():
     x, z = np.array([0.0, 0.1]), np.array([0.0, 0.05])
     alpha = np.array([0.0, np.pi / 2])
@@ -110,7 +101,7 @@ def test_plan_cli_end_to_end(model_path, tmp_path):
     assert list(res)[:7] == ["points", "cost", "max_lambda", "plan_seconds", "start", "goal", "out"]
     df, meta = read_trajectory(out)
     assert len(df) == res["points"] == 240
-    delta = DEFAULT_PLANNING["delta_m"]
+    delta = default_config().planning.delta_m
     # end points within one cell of the requested ones
     assert np.hypot(df["x"].iloc[0] - 0.01, df["z"].iloc[0] - 0.03) <= np.sqrt(2) * delta
     assert np.hypot(df["x"].iloc[-1] - (LENGTH - 0.01), df["z"].iloc[-1] - 0.03) <= np.sqrt(2) * delta
@@ -147,14 +138,14 @@ def test_plan_cli_errors(model_path, tmp_path):
         assert msg in r.stderr and "Traceback" not in r.stderr, (args, r.stderr)
         assert not out.exists() and not list(tmp_path.glob(".x*"))
     cfg = tmp_path / "c.yaml"
-    cfg.write_text("papers: {}\nplanning: {start_m: [0.1, 0.2]}\nrobot: {}\n")
+    cfg.write_text("planning: {start_m: [0.1, 0.2], snap_start: false}\nrobot: {}\n")
     r = run_cli(*base, "--lgb", "0.048", "--length", "0.297", "--config", str(cfg))
     assert r.returncode == 2 and "outside" in r.stderr and "nearest valid" in r.stderr, r.stderr
 
 
 def test_robot_pose_columns(model_path, tmp_path):
     cfg = tmp_path / "c.yaml"
-    cfg.write_text("papers: {}\nplanning: {}\nrobot: {base_position: [0.4, 0.0, 0.1], base_rotation_deg: [0, 0, 0]}\n")
+    cfg.write_text("planning: {}\nrobot: {base_position: [0.4, 0.0, 0.1], base_rotation_deg: [0, 0, 0]}\n")
     out = tmp_path / "p.csv"
     r = run_cli("plan", "--lgb", str(LGB), "--length", str(LENGTH), "--model", str(model_path), "--out", str(out),
                 "--config", str(cfg))

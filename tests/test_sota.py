@@ -5,10 +5,10 @@ import pytest
 
 from paperfold.baselines import BaselineError, scenario_path, sota_path
 from paperfold.sampling import _shoot, simulate_point
-from paperfold.units import PAPERS, Material, gravito_bending_length
+from paperfold.units import Material, gravito_bending_length, paper
 
-A4 = PAPERS["A4"]
-CB = PAPERS["CB"]
+A4 = paper("A4")
+CB = paper("CB")
 #: static friction coefficient of the paper's table (Sec. VI-D)
 MU_S = 0.12
 
@@ -80,7 +80,7 @@ def test_mid_path_state_matches_der(a4_half, phase):
 
 
 def test_nondimensional_path_is_the_same_for_papers_of_equal_lgb():
-    lgb = PAPERS["US"].lgb
+    lgb = paper("US").lgb
     m1 = Material.from_lgb(lgb, h=1.0e-4, rho=800.0)
     m2 = Material.from_lgb(lgb, h=5.0e-4, rho=1200.0)
     assert m1.E / m2.E > 10 or m2.E / m1.E > 10  # really different papers

@@ -154,23 +154,19 @@ def _query_file(model, inp, outp) -> dict:
 
 
 def _config_sections(path) -> dict:
-    """papers/planning/robot of a config file (default ./config.yaml), or the built-in defaults."""
+    """papers/planning/robot of a config file (default ./config.yaml, else the defaults), validated by
+    :func:`paperfold.config.load_config` as the Snakefile validates it."""
     from pathlib import Path
 
-    import yaml
-
-    from paperfold.units import PAPERS
+    from paperfold.config import ConfigError, load_config
 
     if path is None and Path("config.yaml").is_file():
         path = "config.yaml"
-    if path is None:
-        return {"papers": {k: {"length": p.length, "width": p.width, "lgb": p.lgb, "penalty_ls_bar": p.penalty_ls_bar}
-                           for k, p in PAPERS.items()}, "planning": {}, "robot": {}}
     try:
-        cfg = yaml.safe_load(Path(path).read_text()) or {}
-    except (OSError, yaml.YAMLError) as e:
-        raise CliError(f"{path}: cannot read the config ({e})") from None
-    return {"papers": cfg.get("papers", {}), "planning": cfg.get("planning", {}), "robot": cfg.get("robot", {})}
+        cfg = load_config(path).as_dict()
+    except ConfigError as e:
+        raise CliError(str(e)) from None
+    return {"papers": cfg["papers"], "planning": cfg["planning"], "robot": cfg["robot"]}
 
 
 def _scenario_args(args):

@@ -88,19 +88,11 @@ def sample_config(sampling: dict, sim: dict) -> SampleConfig:
     )
 
 
-#: the ``simulation`` and ``sampling`` defaults of config.yaml (tests/test_sampling.py keeps them equal)
-DEFAULT_SIMULATION = {"lgb": 0.0365, "thickness": 1.0e-4, "density": 800.0, "width": 0.21}
-DEFAULT_SAMPLING = {"ls_min": 0.3, "ls_max": 6.84, "ls_step": 0.05, "step": 0.06, "dl": 0.0125, "min_edges": 80,
-                    "n_shards": 8}
-
-
 def load_sample_config(config_path=None) -> SampleConfig:
-    """The sampling resolution of a config file, or of the defaults."""
-    if config_path is None:
-        return sample_config(DEFAULT_SAMPLING, DEFAULT_SIMULATION)
-    import yaml
+    """The sampling resolution of a config file (validated, :mod:`paperfold.config`), or of the defaults."""
+    from paperfold.config import load_config
 
-    cfg = yaml.safe_load(Path(config_path).read_text())
+    cfg = load_config(config_path).as_dict()
     return sample_config(cfg["sampling"], cfg["simulation"])
 
 

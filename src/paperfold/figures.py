@@ -4,6 +4,8 @@ from __future__ import annotations
 
 import numpy as np
 
+from paperfold.config import PENALTY_LS_BAR
+
 __all__ = ["manifold_panel", "plot_trajectory", "plot_half_folds", "plot_lgb_sweep", "plot_methods"]
 
 
@@ -112,7 +114,7 @@ def plot_trajectory(traj_df, meta: dict, grid, ws, out_path) -> None:
     plt.close(fig)
 
 
-def plot_half_folds(trajs: list, grid, ws, out_path, penalty: float = 0.958) -> None:
+def plot_half_folds(trajs: list, grid, ws, out_path, penalty: float = PENALTY_LS_BAR) -> None:
     """Paper Fig. 5(a)-(c): the half-fold paths of several papers on both manifolds and in real space.
 
     ``trajs`` is a list of ``(DataFrame, sidecar dict)``.

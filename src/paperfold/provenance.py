@@ -2,7 +2,9 @@
 
 from __future__ import annotations
 
+import ast
 import datetime as _dt
+import functools
 import hashlib
 import json
 import os
@@ -12,24 +14,97 @@ from typing import Any
 
 import paperfold
 
-__all__ = ["atomic_path", "atomic_write_text", "code_version", "file_sha256", "provenance_record", "utc_now"]
+__all__ = ["atomic_path", "atomic_write_text", "code_version", "file_sha256", "module_closure", "provenance_record",
+           "script_code_version", "utc_now"]
 
 _PACKAGE_DIR = Path(paperfold.__file__).resolve().parent
 
 
-def code_version() -> str:
-    """``<package version>+<sha256 prefix of the package's source files>``.
+def _module_file(name: str) -> Path | None:
+    """The source file of module ``paperfold.x.y`` (a package's ``__init__.py``), or None outside the package."""
+    parts = name.split(".")
+    if parts[0] != "paperfold":
+        return None
+    base = _PACKAGE_DIR.joinpath(*parts[1:])
+    for cand in (base.with_suffix(".py"), base / "__init__.py"):
+        if cand.is_file():
+            return cand
+    return None
 
-    Snakemake does not see edits inside ``src/paperfold``; rules take this string as a ``params:`` entry
-    so that any change of the code reruns the artifacts it shapes.
+
+#: not part of any stage's code version: the config model only fills in defaults and validates; the values it
+#: yields reach every rule as ``params:`` (all defaults filled in), so a changed default reruns what it shapes
+#: through those, and a new config section (a new stage's) reruns nothing
+_NOT_STAGE_CODE = {"paperfold.config"}
+
+
+def _imported_modules(source: str) -> set[str]:
+    """``paperfold`` modules a source text imports, at module level or inside functions (lazy imports count)."""
+    out: set[str] = set()
+    for node in ast.walk(ast.parse(source)):
+        if isinstance(node, ast.Import):
+            out.update(a.name for a in node.names)
+        elif isinstance(node, ast.ImportFrom) and node.module and node.level == 0:
+            out.add(node.module)
+            # ``from paperfold.planning import manifold`` imports a submodule
+            out.update(f"{node.module}.{a.name}" for a in node.names)
+    return {m for m in out if _module_file(m) is not None and m not in _NOT_STAGE_CODE}
+
+
+@functools.cache
+def module_closure(*roots: str) -> tuple[Path, ...]:
+    """Source files of the ``paperfold`` modules that ``roots`` import, transitively (parents' ``__init__`` too).
+
+    ``roots`` are module names (``paperfold.dataset``) or paths of Python files outside the package (a workflow
+    script). This is the code a stage runs: an edit outside it cannot change the stage's output.
     """
+    todo: list[str] = []
+    seen: set[Path] = set()
+    for r in roots:
+        if r.endswith(".py"):
+            todo.extend(_imported_modules(Path(r).read_text()))
+        else:
+            todo.append(r)
+    todo.append("paperfold")
+    while todo:
+        name = todo.pop()
+        parts = name.split(".")
+        for i in range(1, len(parts) + 1):  # importing a.b.c runs a/__init__ and a/b/__init__ first
+            f = _module_file(".".join(parts[:i]))
+            if f is None or f in seen:
+                continue
+            seen.add(f)
+            todo.extend(_imported_modules(f.read_text()))
+    return tuple(sorted(seen))
+
+
+def _hash_files(files) -> str:
     h = hashlib.sha256()
-    for path in sorted(_PACKAGE_DIR.rglob("*")):
-        if path.is_file() and path.suffix in {".py", ".json", ".yaml", ".parquet"} and "__pycache__" not in path.parts:
-            h.update(path.relative_to(_PACKAGE_DIR).as_posix().encode())
-            h.update(b"\0")
-            h.update(path.read_bytes())
-    return f"{paperfold.__version__}+{h.hexdigest()[:12]}"
+    for path in files:
+        h.update(path.relative_to(_PACKAGE_DIR).as_posix().encode())
+        h.update(b"\0")
+        h.update(path.read_bytes())
+    return h.hexdigest()[:12]
+
+
+def code_version(*roots: str) -> str:
+    """``<package version>+<sha256 prefix of the source files that shape an artifact>``.
+
+    Without ``roots``: every source file of the package. With module names or a workflow script's path: only
+    the modules those import (:func:`module_closure`), so that an edit of, say, a figure module does not change
+    the version of the shards. Snakemake does not see edits inside ``src/paperfold``; rules take this string as
+    a ``params:`` entry so that a change of a stage's code reruns that stage and what depends on it, only.
+    """
+    if roots:
+        return f"{paperfold.__version__}+{_hash_files(module_closure(*roots))}"
+    files = [p for p in sorted(_PACKAGE_DIR.rglob("*"))
+             if p.is_file() and p.suffix in {".py", ".json", ".yaml", ".parquet"} and "__pycache__" not in p.parts]
+    return f"{paperfold.__version__}+{_hash_files(files)}"
+
+
+def script_code_version(script: str | os.PathLike) -> str:
+    """:func:`code_version` of the modules a workflow script imports (the stage's code version)."""
+    return code_version(str(Path(script).resolve()))
 
 
 def file_sha256(path: str | os.PathLike) -> str:

@@ -9,20 +9,17 @@ writes the trajectory file of :mod:`paperfold.trajectory`.
 
 from __future__ import annotations
 
+import sys
 import time
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 from pathlib import Path
 
 import numpy as np
 
+from paperfold.config import PENALTY_LS_BAR, PlanningConfig
+
 __all__ = ["ScenarioError", "Scenario", "PlanningSettings", "parse_crease", "split_scenario_name", "scenario",
            "plan_scenario", "load_manifold_grid", "build_manifold_grid"]
-
-#: defaults of config.yaml's ``planning`` section (tests keep them equal)
-DEFAULT_PLANNING = {"delta_m": 0.002, "start_m": [0.01, 0.03], "goal_offset_m": [0.01, 0.03], "n_points": 240,
-                    "mu_s": 0.12, "grid_spacing_bar": 0.01, "search": "dijkstra",
-                    "height_penalty": {"z_min_m": 0.0, "weight": 0.0}}
-
 
 class ScenarioError(ValueError):
     """A scenario that cannot be planned: the message says what to change."""
@@ -54,25 +51,26 @@ class Scenario:
 
 @dataclass(frozen=True)
 class PlanningSettings:
-    """config.yaml ``planning``."""
+    """config.yaml ``planning`` (validated, defaults filled in: :class:`paperfold.config.PlanningConfig`)."""
 
-    delta_m: float = 0.002
-    start_m: tuple[float, float] = (0.01, 0.03)
-    goal_offset_m: tuple[float, float] = (0.01, 0.03)
-    n_points: int = 240
-    mu_s: float = 0.12
-    grid_spacing_bar: float = 0.01
-    search: str = "dijkstra"
-    height_z_min_m: float = 0.0
-    height_weight: float = 0.0
+    delta_m: float
+    start_m: tuple[float, float]
+    goal_offset_m: tuple[float, float]
+    n_points: int
+    mu_s: float
+    grid_spacing_bar: float
+    search: str
+    height_z_min_m: float
+    height_weight: float
+    snap_start: bool = False
 
     @classmethod
     def from_dict(cls, d: dict | None) -> PlanningSettings:
-        d = {**DEFAULT_PLANNING, **(d or {})}
-        hp = d.get("height_penalty") or {}
-        return cls(float(d["delta_m"]), tuple(map(float, d["start_m"])), tuple(map(float, d["goal_offset_m"])),
-                   int(d["n_points"]), float(d["mu_s"]), float(d["grid_spacing_bar"]), str(d["search"]),
-                   float(hp.get("z_min_m", 0.0)), float(hp.get("weight", 0.0)))
+        from paperfold.config import validate_section
+
+        p = validate_section(PlanningConfig, dict(d or {}), "planning")
+        return cls(p.delta_m, p.start_m, p.goal_offset_m, p.n_points, p.mu_s, p.grid_spacing_bar, p.search,
+                   p.height_penalty.z_min_m, p.height_penalty.weight, p.snap_start)
 
 
 def parse_crease(crease: str | float, length: float) -> tuple[str, float]:
@@ -104,7 +102,7 @@ def scenario(paper: str | None, crease: str | float, papers: dict | None = None,
              settings: PlanningSettings | None = None, *, lgb: float | None = None, length: float | None = None,
              penalty_ls_bar: float | None = None) -> Scenario:
     """Resolve a paper of the config (or one given by ``lgb`` and ``length``) and a crease."""
-    settings = settings or PlanningSettings()
+    settings = settings or PlanningSettings.from_dict(None)
     papers = papers or {}
     if paper is not None and (lgb is None or length is None):
         if paper not in papers:
@@ -115,7 +113,7 @@ def scenario(paper: str | None, crease: str | float, papers: dict | None = None,
         length = p["length"] if length is None else length
         if penalty_ls_bar is None:
             penalty_ls_bar = p.get("penalty_ls_bar")
-        start = tuple(map(float, p.get("start_m", settings.start_m)))
+        start = tuple(map(float, p.get("start_m") or settings.start_m))
     else:
         if lgb is None or length is None:
             raise ScenarioError("give a paper of the config, or both --lgb and --length")
@@ -129,7 +127,8 @@ def scenario(paper: str | None, crease: str | float, papers: dict | None = None,
     if goal[0] <= start[0]:
         raise ScenarioError(f"crease target C = {c} m leaves no room: the goal x = {goal[0]:.4f} m is not beyond "
                             f"the start x = {start[0]:.4f} m")
-    return Scenario(name, label, float(length), float(lgb), float(penalty_ls_bar or 0.958), c, start, goal)
+    penalty = PENALTY_LS_BAR if penalty_ls_bar is None else float(penalty_ls_bar)
+    return Scenario(name, label, float(length), float(lgb), penalty, c, start, goal)
 
 
 def build_manifold_grid(model, spacing: float, model_sha256: str | None = None):
@@ -163,6 +162,15 @@ def load_manifold_grid(model, model_path, grid_path=None, spacing: float = 0.01,
     return g, sha
 
 
+def _nearest_valid_start(grid, ws, sc: Scenario, settings: PlanningSettings, hp) -> list[float] | None:
+    """The centre [m] of the valid cell nearest to the scenario's start, on the cells the planner uses."""
+    from paperfold.planning import discretise
+
+    cells = discretise(grid, ws, settings.delta_m / sc.lgb, penalty_ls_bar=sc.penalty_ls_bar, height_penalty=hp)
+    c = cells.nearest_valid_cell(sc.start[0] / sc.lgb, sc.start[1] / sc.lgb)
+    return None if c is None else [float(v) * sc.lgb for v in cells.centre(c)]
+
+
 def plan_scenario(sc: Scenario, model, model_sha256: str, grid, settings: PlanningSettings, out=None, frame=None,
                   config: dict | None = None):
     """Plan ``sc`` and (with ``out``) write its trajectory; returns ``(Trajectory, summary dict)``.
@@ -181,12 +189,24 @@ def plan_scenario(sc: Scenario, model, model_sha256: str, grid, settings: Planni
     if settings.height_weight > 0 and settings.height_z_min_m > 0:
         hp = HeightPenalty(settings.height_z_min_m / lgb, settings.height_weight)
     t0 = time.perf_counter()
-    try:
-        res = plan(grid, ws, np.array(sc.start) / lgb, np.array(sc.goal) / lgb, delta_bar=settings.delta_m / lgb,
-                   penalty_ls_bar=sc.penalty_ls_bar, n_points=settings.n_points, height_penalty=hp,
-                   search=settings.search)
-    except PlanningError as e:
-        raise ScenarioError(f"{sc.name} (L_gb = {lgb} m): {e}") from None
+    snapped = None
+    for attempt in (0, 1):
+        try:
+            res = plan(grid, ws, np.array(sc.start) / lgb, np.array(sc.goal) / lgb,
+                       delta_bar=settings.delta_m / lgb, penalty_ls_bar=sc.penalty_ls_bar, n_points=settings.n_points,
+                       height_penalty=hp, search=settings.search)
+            break
+        except PlanningError as e:
+            if attempt or not settings.snap_start or not str(e).startswith("start"):
+                raise ScenarioError(f"{sc.name} (L_gb = {lgb} m): {e}") from None
+            # the start depends on the trained network (its workspace and l_s): derived now, not frozen in config
+            used = _nearest_valid_start(grid, ws, sc, settings, hp)
+            if used is None:
+                raise ScenarioError(f"{sc.name} (L_gb = {lgb} m): {e}") from None
+            snapped = {"requested_m": list(sc.start), "used_m": used, "reason": str(e)}
+            print(f"{sc.name}: start {sc.start} m is not valid on this network; planning from the nearest valid "
+                  f"cell centre ({used[0]:.4f}, {used[1]:.4f}) m (planning.snap_start)", file=sys.stderr)
+            sc = replace(sc, start=tuple(used))
     t1 = time.perf_counter()
     net = model.predict(res.x_bar, res.z_bar)
     t2 = time.perf_counter()
@@ -200,6 +220,7 @@ def plan_scenario(sc: Scenario, model, model_sha256: str, grid, settings: Planni
         grid_cells=int(np.prod(res.grid.shape)),
         valid_cells=int(res.grid.valid.sum()),
         smoothing=res.smoothing,
+        start_snapped=snapped,
         provenance={"model_sha256": model_sha256, "dataset_version": model.meta.get("dataset_version"),
                     "grid_manifold": grid.metadata, "code_version": code_version(),
                     "config": config or {}, "created_utc": utc_now()},

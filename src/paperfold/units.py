@@ -11,9 +11,10 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from paperfold.config import PENALTY_LS_BAR, PaperConfig, default_config
+
 __all__ = [
     "KB_BAR",
-    "PAPERS",
     "WEIGHT_BAR",
     "G",
     "Material",
@@ -102,7 +103,7 @@ class Paper:
     length: float
     width: float
     lgb: float
-    penalty_ls_bar: float = 0.958
+    penalty_ls_bar: float = PENALTY_LS_BAR
 
     def __post_init__(self) -> None:
         for f in ("length", "width", "lgb"):
@@ -112,7 +113,8 @@ class Paper:
     @classmethod
     def from_config(cls, name: str, entry: dict) -> Paper:
         """A ``papers:`` entry of config.yaml; its planning settings (e.g. ``start_m``) are not the paper's."""
-        return cls(name, **{f: entry[f] for f in ("length", "width", "lgb", "penalty_ls_bar") if f in entry})
+        e = entry if isinstance(entry, PaperConfig) else PaperConfig.model_validate(entry)
+        return cls(name, e.length, e.width, e.lgb, e.penalty_ls_bar)
 
     def to_bar(self, length_m):
         """Lengths [m] -> nondimensional [-]."""
@@ -123,20 +125,12 @@ class Paper:
         return np.asarray(length_bar) * self.lgb
 
 
-#: The four papers of the paper's experiments (Sec. VI-C). ``config.yaml`` carries the same values
-#: (a test checks they agree) and lets a user add more.
-PAPERS: dict[str, Paper] = {
-    "A4": Paper("A4", 0.297, 0.210, 0.048),
-    "US": Paper("US", 0.2794, 0.2159, 0.060),
-    "CB": Paper("CB", 0.2794, 0.2159, 0.132),
-    # square origami paper folded along its diagonal: ``length`` is the diagonal
-    "OR": Paper("OR", 0.3677, 0.3677, 0.043, penalty_ls_bar=1.137),
-}
-
-
 def paper(name: str, papers: dict[str, Paper] | None = None) -> Paper:
-    """Look a paper up by name, with an error that lists the known ones."""
-    table = PAPERS if papers is None else papers
+    """Look a paper up by name (default: the papers of :func:`paperfold.config.default_config`), with an error
+    that lists the known ones."""
+    if papers is None:
+        papers = {k: Paper.from_config(k, v) for k, v in default_config().papers.items()}
+    table = papers
     try:
         return table[name]
     except KeyError:

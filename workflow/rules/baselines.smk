@@ -17,7 +17,7 @@ rule baseline_trajectory:
         papers=config["papers"],
         planning=config["planning"],
         robot=config["robot"],
-        code=CODE_VERSION,
+        code=stage_code("baseline_trajectory"),
     log:
         "results/logs/baselines/{paper}_{crease}_{method}.log",
     threads: 1
@@ -38,7 +38,7 @@ rule offline_times:
     params:
         papers=config["papers"],
         planning=config["planning"],
-        code=CODE_VERSION,
+        code=stage_code("offline_times"),
     log:
         "results/logs/tables/offline_times.log",
     # all the cores snakemake has, so no other job runs beside the timings; the timing itself uses one thread
@@ -60,7 +60,7 @@ rule method_figure:
         figure="results/figures/methods/{paper}_{crease}.png",
     params:
         mu_s=config["planning"]["mu_s"],
-        code=CODE_VERSION,
+        code=stage_code("method_figure"),
     log:
         "results/logs/baselines/{paper}_{crease}_figure.log",
     threads: 1

@@ -6,7 +6,7 @@ rule lgb_curve:
         curve="results/calibration/lgb_curve.parquet",
     params:
         calibration=config["calibration"],
-        code=CODE_VERSION,
+        code=stage_code("lgb_curve"),
     log:
         "results/logs/lgb_curve.log",
     threads: 1
@@ -24,7 +24,7 @@ rule lgb_figure:
         figure="results/figures/lgb_calibration.png",
     params:
         papers=config["papers"],
-        code=CODE_VERSION,
+        code=stage_code("lgb_figure"),
     log:
         "results/logs/lgb_figure.log",
     threads: 1

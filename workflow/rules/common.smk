@@ -1,7 +1,17 @@
-# Helpers shared by the rules: the code version (so that edits in src/paperfold rerun what they shape).
-from paperfold.provenance import code_version
+# Helpers shared by the rules: the code versions (so that edits in src/paperfold rerun what they shape).
+from pathlib import Path
 
+from paperfold.provenance import code_version, script_code_version
+
+#: the whole package's code version (for a rule whose code cannot be told apart; prefer stage_code)
 CODE_VERSION = code_version()
+
+
+def stage_code(script):
+    """The code version of what the workflow script ``script`` runs: a hash of only the ``paperfold`` modules
+    it imports, transitively (paperfold.provenance.module_closure). An edit of a figure module changes the
+    figure rules' version and nothing upstream, so no shard or training job reruns."""
+    return script_code_version(Path(workflow.basedir) / "workflow" / "scripts" / f"{script}.py")
 
 
 def shard_ids():
@@ -17,5 +27,5 @@ def penalty_levels():
     """The l_s penalty thresholds of the config's papers, labelled by the papers that use each."""
     levels = {}
     for name, p in config["papers"].items():
-        levels.setdefault(float(p.get("penalty_ls_bar", 0.958)), []).append(name)
+        levels.setdefault(float(p["penalty_ls_bar"]), []).append(name)  # filled in by paperfold.config
     return {", ".join(names): thr for thr, names in sorted(levels.items())}

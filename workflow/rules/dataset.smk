@@ -10,7 +10,7 @@ rule merge_dataset:
     params:
         sampling=config["sampling"],
         simulation=config["simulation"],
-        code=CODE_VERSION,
+        code=stage_code("merge_dataset"),
     log:
         "results/logs/merge_dataset.log",
     threads: 1
@@ -27,7 +27,7 @@ rule dataset_coverage:
     output:
         figure="results/figures/dataset_coverage.png",
     params:
-        code=CODE_VERSION,
+        code=stage_code("dataset_coverage"),
     log:
         "results/logs/dataset_coverage.log",
     threads: 1

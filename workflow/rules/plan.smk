@@ -13,7 +13,7 @@ rule manifold_grid:
         grid="results/model/manifold_grid.npz",
     params:
         spacing=config["planning"]["grid_spacing_bar"],
-        code=CODE_VERSION,
+        code=stage_code("manifold_grid"),
     log:
         "results/logs/manifold_grid.log",
     threads: 2
@@ -35,7 +35,7 @@ rule plan_trajectory:
         papers=config["papers"],
         planning=config["planning"],
         robot=config["robot"],
-        code=CODE_VERSION,
+        code=stage_code("plan_trajectory"),
     log:
         "results/logs/plan/{paper}_{crease}.log",
     threads: 1
@@ -55,7 +55,7 @@ rule trajectory_figure:
         figure="results/figures/trajectories/{paper}_{crease}.png",
     params:
         papers=config["papers"],
-        code=CODE_VERSION,
+        code=stage_code("trajectory_figure"),
     log:
         "results/logs/plan/{paper}_{crease}_figure.log",
     threads: 1
@@ -77,7 +77,7 @@ rule trajectory_overview:
     params:
         papers=config["papers"],
         planning=config["planning"],
-        code=CODE_VERSION,
+        code=stage_code("trajectory_overview"),
     log:
         "results/logs/plan/overview.log",
     threads: 1

@@ -8,7 +8,7 @@ rule simulate_shard:
         index=shard_index,
         sampling=config["sampling"],
         simulation=config["simulation"],
-        code=CODE_VERSION,
+        code=stage_code("simulate_shard"),
     wildcard_constraints:
         shard=r"shard_\d{3}",
     log:

@@ -8,7 +8,7 @@ rule holdout_dataset:
         sampling=config["sampling"],
         simulation=config["simulation"],
         every=config["evaluation"]["holdout_every"],
-        code=CODE_VERSION,
+        code=stage_code("holdout_dataset"),
     log:
         "results/logs/holdout_dataset.log",
     threads: 1
@@ -27,7 +27,7 @@ rule train_nfm:
         metrics="results/model/metrics.csv",
     params:
         training=config["training"],
-        code=CODE_VERSION,
+        code=stage_code("train_nfm"),
     log:
         "results/logs/train_nfm.log",
     threads: config["training"]["threads"]
@@ -45,7 +45,7 @@ rule evaluate_nfm:
     output:
         accuracy="results/model/accuracy.json",
     params:
-        code=CODE_VERSION,
+        code=stage_code("evaluate_nfm"),
     log:
         "results/logs/evaluate_nfm.log",
     threads: 1
@@ -66,7 +66,7 @@ rule nfm_figures:
         loss="results/figures/nfm_loss.png",
     params:
         penalties=penalty_levels(),
-        code=CODE_VERSION,
+        code=stage_code("nfm_figures"),
     log:
         "results/logs/nfm_figures.log",
     threads: 1

@@ -1,105 +1,514 @@
-$schema: "https://json-schema.org/draft/2020-12/schema"
-description: paperfold experiment configuration
-type: object
+# GENERATED from paperfold.config (the one config model) by `python -m paperfold.config --write-schema`;
+# do not edit: change src/paperfold/config.py and regenerate (tests/test_config.py checks they agree).
+$schema: https://json-schema.org/draft/2020-12/schema
+$defs:
+  CalibrationConfig:
+    additionalProperties: false
+    description: The hanging-test curve eps(lbar) (results/calibration/lgb_curve.parquet).
+    properties:
+      n_edges:
+        default: 400
+        minimum: 50
+        title: N Edges
+        type: integer
+      lbar_min:
+        default: 0.1
+        exclusiveMinimum: 0
+        title: Lbar Min
+        type: number
+      lbar_max:
+        default: 10.0
+        exclusiveMinimum: 0
+        maximum: 12
+        title: Lbar Max
+        type: number
+      n_points:
+        default: 100
+        minimum: 2
+        title: N Points
+        type: integer
+    title: CalibrationConfig
+    type: object
+  EvaluationConfig:
+    additionalProperties: false
+    properties:
+      holdout_every:
+        default: 4
+        description: every n-th mid-grid l_s family is held out
+        minimum: 1
+        title: Holdout Every
+        type: integer
+    title: EvaluationConfig
+    type: object
+  HeightPenaltyConfig:
+    additionalProperties: false
+    description: Soft cost ``weight * max(0, 1 - z / z_min)`` that keeps the gripper off the table; off by default.
+    properties:
+      z_min_m:
+        default: 0.0
+        description: '[m]'
+        minimum: 0
+        title: Z Min M
+        type: number
+      weight:
+        default: 0.0
+        minimum: 0
+        title: Weight
+        type: number
+    title: HeightPenaltyConfig
+    type: object
+  PaperConfig:
+    additionalProperties: false
+    description: A sheet of the experiments (``papers:``).
+    properties:
+      length:
+        description: length along the fold direction [m]
+        exclusiveMinimum: 0
+        title: Length
+        type: number
+      width:
+        description: width [m]
+        exclusiveMinimum: 0
+        title: Width
+        type: number
+      lgb:
+        description: gravito-bending length L_gb [m] (paperfold measure-lgb)
+        exclusiveMinimum: 0
+        title: Lgb
+        type: number
+      penalty_ls_bar:
+        default: 0.958
+        description: l_s/L_gb below which cells are penalised [-]
+        minimum: 0
+        title: Penalty Ls Bar
+        type: number
+      start_m:
+        anyOf:
+        - maxItems: 2
+          minItems: 2
+          prefixItems:
+          - type: number
+          - type: number
+          type: array
+        - type: 'null'
+        default: null
+        description: this paper's own start (x, z) [m]
+        title: Start M
+    required:
+    - length
+    - width
+    - lgb
+    title: PaperConfig
+    type: object
+  PlanningConfig:
+    additionalProperties: false
+    description: Planning over the neural force manifold (DESIGN.md section 4).
+    properties:
+      delta_m:
+        default: 0.002
+        description: cell size [m]
+        exclusiveMinimum: 0
+        title: Delta M
+        type: number
+      start_m:
+        default:
+        - 0.01
+        - 0.03
+        description: start (x, z) [m]
+        maxItems: 2
+        minItems: 2
+        prefixItems:
+        - type: number
+        - type: number
+        title: Start M
+        type: array
+      goal_offset_m:
+        default:
+        - 0.01
+        - 0.03
+        description: goal = (C - [0], [1]) [m]
+        maxItems: 2
+        minItems: 2
+        prefixItems:
+        - type: number
+        - type: number
+        title: Goal Offset M
+        type: array
+      n_points:
+        default: 240
+        minimum: 2
+        title: N Points
+        type: integer
+      mu_s:
+        default: 0.12
+        description: the table's static friction
+        minimum: 0
+        title: Mu S
+        type: number
+      grid_spacing_bar:
+        default: 0.01
+        description: tabulation spacing of the network [L_gb]
+        exclusiveMinimum: 0
+        title: Grid Spacing Bar
+        type: number
+      search:
+        default: dijkstra
+        enum:
+        - dijkstra
+        - ucs
+        title: Search
+        type: string
+      height_penalty:
+        $ref: '#/$defs/HeightPenaltyConfig'
+        default:
+          z_min_m: 0.0
+          weight: 0.0
+      snap_start:
+        default: true
+        description: a start in the penalty region or outside W moves to the nearest valid cell centre of the trained network
+          (logged)
+        title: Snap Start
+        type: boolean
+      scenarios:
+        default:
+        - A4_0.25
+        - A4_half
+        - US_0.20
+        - US_half
+        - CB_0.20
+        - CB_half
+        - OR_0.30
+        description: the trajectories `rule all` builds
+        items:
+          type: string
+        title: Scenarios
+        type: array
+    title: PlanningConfig
+    type: object
+  RobotConfig:
+    additionalProperties: false
+    description: 'Where the paper frame sits in the robot''s base frame: ``p_base = R p_paper + base_position``.'
+    properties:
+      base_position:
+        default:
+        - 0.45
+        - 0.0
+        - 0.0
+        description: '[m]'
+        maxItems: 3
+        minItems: 3
+        prefixItems:
+        - type: number
+        - type: number
+        - type: number
+        title: Base Position
+        type: array
+      base_rotation_deg:
+        default:
+        - 0.0
+        - 0.0
+        - 0.0
+        description: extrinsic Euler [deg]
+        maxItems: 3
+        minItems: 3
+        prefixItems:
+        - type: number
+        - type: number
+        - type: number
+        title: Base Rotation Deg
+        type: array
+      euler_order:
+        default: xyz
+        pattern: ^[xyzXYZ]{3}$
+        title: Euler Order
+        type: string
+    title: RobotConfig
+    type: object
+  RodConfig:
+    additionalProperties: false
+    properties:
+      n_edges:
+        default: 100
+        description: DER edges of a rod
+        minimum: 10
+        title: N Edges
+        type: integer
+    title: RodConfig
+    type: object
+  SamplingConfig:
+    additionalProperties: false
+    description: 'Force-manifold samples: one family per l_s of ls_min:ls_step:ls_max, in nondimensional units.'
+    properties:
+      ls_min:
+        default: 0.3
+        exclusiveMinimum: 0
+        title: Ls Min
+        type: number
+      ls_max:
+        default: 6.84
+        exclusiveMinimum: 0
+        maximum: 6.84
+        title: Ls Max
+        type: number
+      ls_step:
+        default: 0.05
+        exclusiveMinimum: 0
+        title: Ls Step
+        type: number
+      step:
+        default: 0.06
+        description: spacing of samples along a family [L_gb]
+        exclusiveMinimum: 0
+        maximum: 0.5
+        title: Step
+        type: number
+      dl:
+        default: 0.0125
+        description: DER edge length [L_gb]
+        exclusiveMinimum: 0
+        maximum: 0.1
+        title: Dl
+        type: number
+      min_edges:
+        default: 80
+        minimum: 8
+        title: Min Edges
+        type: integer
+      n_shards:
+        default: 8
+        minimum: 1
+        title: N Shards
+        type: integer
+    title: SamplingConfig
+    type: object
+  SimulationConfig:
+    additionalProperties: false
+    description: The paper the force-manifold simulation stands for.
+    properties:
+      lgb:
+        default: 0.0365
+        description: L_gb of the dimensional columns [m]
+        exclusiveMinimum: 0
+        title: Lgb
+        type: number
+      thickness:
+        default: 0.0001
+        description: '[m]; sets k_s / (rho g A L_gb) = 24 (L_gb / h)^2'
+        exclusiveMinimum: 0
+        title: Thickness
+        type: number
+      density:
+        default: 800.0
+        description: '[kg/m^3]'
+        exclusiveMinimum: 0
+        title: Density
+        type: number
+      width:
+        default: 0.21
+        description: '[m]'
+        exclusiveMinimum: 0
+        title: Width
+        type: number
+    title: SimulationConfig
+    type: object
+  TrainingConfig:
+    additionalProperties: false
+    description: The training schedule of the neural force manifold (paper Sec. IV-B; paperfold.nfm.train).
+    properties:
+      seed:
+        default: 0
+        title: Seed
+        type: integer
+      hidden:
+        default:
+        - 392
+        - 392
+        - 392
+        - 392
+        items:
+          type: integer
+        minItems: 1
+        title: Hidden
+        type: array
+      val_fraction:
+        default: 0.2
+        exclusiveMaximum: 1
+        exclusiveMinimum: 0
+        title: Val Fraction
+        type: number
+      batch_start:
+        default: 128
+        minimum: 1
+        title: Batch Start
+        type: integer
+      batch_max:
+        default: 4096
+        minimum: 1
+        title: Batch Max
+        type: integer
+      lr_adam:
+        default: 0.001
+        exclusiveMinimum: 0
+        title: Lr Adam
+        type: number
+      lr_sgd:
+        default: 0.001
+        exclusiveMinimum: 0
+        title: Lr Sgd
+        type: number
+      momentum:
+        default: 0.9
+        maximum: 1
+        minimum: 0
+        title: Momentum
+        type: number
+      epochs:
+        default: 250
+        description: split phases (train on 80 %, validate on 20 %)
+        minimum: 1
+        title: Epochs
+        type: integer
+      patience:
+        default: 10
+        description: epochs without a 1 % better validation error = stalled
+        minimum: 1
+        title: Patience
+        type: integer
+      final_loss:
+        default: 1.0
+        description: validation loss (tolerance units) that ends the split phase
+        exclusiveMinimum: 0
+        title: Final Loss
+        type: number
+      final_epochs:
+        default: 50
+        description: epochs on the whole dataset at the end
+        minimum: 0
+        title: Final Epochs
+        type: integer
+      threads:
+        default: 2
+        minimum: 1
+        title: Threads
+        type: integer
+      tolerance:
+        default:
+        - 0.0015
+        - 0.001
+        - 0.006
+        description: accuracy targets of psi [rad], alpha [rad], ls_bar
+        maxItems: 3
+        minItems: 3
+        prefixItems:
+        - type: number
+        - type: number
+        - type: number
+        title: Tolerance
+        type: array
+    title: TrainingConfig
+    type: object
+additionalProperties: false
+description: 'The whole experiment (``config.yaml``). Add a section: one :class:`Section` class and one field here.'
 properties:
   papers:
-    type: object
-    minProperties: 1
     additionalProperties:
-      type: object
-      properties:
-        length: {type: number, exclusiveMinimum: 0, description: "length along the fold direction [m]"}
-        width: {type: number, exclusiveMinimum: 0, description: "width [m]"}
-        lgb: {type: number, exclusiveMinimum: 0, description: "gravito-bending length [m]"}
-        penalty_ls_bar: {type: number, exclusiveMinimum: 0, default: 0.958}
-        start_m: {type: array, items: {type: number}, minItems: 2, maxItems: 2, description: "own start (x, z) [m]"}
-      required: [length, width, lgb]
-      additionalProperties: false
+      $ref: '#/$defs/PaperConfig'
+    minProperties: 1
+    title: Papers
+    type: object
   rod:
-    type: object
-    properties:
-      n_edges: {type: integer, minimum: 10}
-    required: [n_edges]
+    $ref: '#/$defs/RodConfig'
+    default:
+      n_edges: 100
   calibration:
-    type: object
-    properties:
-      n_edges: {type: integer, minimum: 50}
-      lbar_min: {type: number, exclusiveMinimum: 0}
-      lbar_max: {type: number, exclusiveMinimum: 0, maximum: 12}
-      n_points: {type: integer, minimum: 2}
-    required: [n_edges, lbar_min, lbar_max, n_points]
-    additionalProperties: false
+    $ref: '#/$defs/CalibrationConfig'
+    default:
+      n_edges: 400
+      lbar_min: 0.1
+      lbar_max: 10.0
+      n_points: 100
   simulation:
-    type: object
-    properties:
-      lgb: {type: number, exclusiveMinimum: 0}
-      thickness: {type: number, exclusiveMinimum: 0}
-      density: {type: number, exclusiveMinimum: 0}
-      width: {type: number, exclusiveMinimum: 0}
-    required: [lgb, thickness, density, width]
-    additionalProperties: false
+    $ref: '#/$defs/SimulationConfig'
+    default:
+      lgb: 0.0365
+      thickness: 0.0001
+      density: 800.0
+      width: 0.21
   sampling:
-    type: object
-    properties:
-      ls_min: {type: number, exclusiveMinimum: 0}
-      ls_max: {type: number, exclusiveMinimum: 0, maximum: 6.84}
-      ls_step: {type: number, exclusiveMinimum: 0}
-      step: {type: number, exclusiveMinimum: 0, maximum: 0.5}
-      dl: {type: number, exclusiveMinimum: 0, maximum: 0.1}
-      min_edges: {type: integer, minimum: 8}
-      n_shards: {type: integer, minimum: 1}
-    required: [ls_min, ls_max, ls_step, step, dl, min_edges, n_shards]
-    additionalProperties: false
+    $ref: '#/$defs/SamplingConfig'
+    default:
+      ls_min: 0.3
+      ls_max: 6.84
+      ls_step: 0.05
+      step: 0.06
+      dl: 0.0125
+      min_edges: 80
+      n_shards: 8
   evaluation:
-    type: object
-    properties:
-      holdout_every: {type: integer, minimum: 1, description: "every n-th mid-grid l_s family is held out"}
-    required: [holdout_every]
-    additionalProperties: false
+    $ref: '#/$defs/EvaluationConfig'
+    default:
+      holdout_every: 4
   training:
-    type: object
-    properties:
-      seed: {type: integer}
-      hidden: {type: array, items: {type: integer, minimum: 1}, minItems: 1}
-      val_fraction: {type: number, exclusiveMinimum: 0, exclusiveMaximum: 1}
-      batch_start: {type: integer, minimum: 1}
-      batch_max: {type: integer, minimum: 1}
-      lr_adam: {type: number, exclusiveMinimum: 0}
-      lr_sgd: {type: number, exclusiveMinimum: 0}
-      momentum: {type: number, minimum: 0, maximum: 1}
-      epochs: {type: integer, minimum: 1}
-      patience: {type: integer, minimum: 1}
-      final_loss: {type: number, exclusiveMinimum: 0}
-      final_epochs: {type: integer, minimum: 0}
-      threads: {type: integer, minimum: 1}
-      tolerance: {type: array, items: {type: number, exclusiveMinimum: 0}, minItems: 3, maxItems: 3}
-    required: [seed, epochs, final_epochs, patience, threads]
-    additionalProperties: false
+    $ref: '#/$defs/TrainingConfig'
+    default:
+      seed: 0
+      hidden:
+      - 392
+      - 392
+      - 392
+      - 392
+      val_fraction: 0.2
+      batch_start: 128
+      batch_max: 4096
+      lr_adam: 0.001
+      lr_sgd: 0.001
+      momentum: 0.9
+      epochs: 250
+      patience: 10
+      final_loss: 1.0
+      final_epochs: 50
+      threads: 2
+      tolerance:
+      - 0.0015
+      - 0.001
+      - 0.006
   planning:
-    type: object
-    properties:
-      delta_m: {type: number, exclusiveMinimum: 0}
-      start_m: {type: array, items: {type: number}, minItems: 2, maxItems: 2}
-      goal_offset_m: {type: array, items: {type: number}, minItems: 2, maxItems: 2}
-      n_points: {type: integer, minimum: 2}
-      mu_s: {type: number, minimum: 0}
-      grid_spacing_bar: {type: number, exclusiveMinimum: 0}
-      search: {enum: [dijkstra, ucs]}
+    $ref: '#/$defs/PlanningConfig'
+    default:
+      delta_m: 0.002
+      start_m:
+      - 0.01
+      - 0.03
+      goal_offset_m:
+      - 0.01
+      - 0.03
+      n_points: 240
+      mu_s: 0.12
+      grid_spacing_bar: 0.01
+      search: dijkstra
       height_penalty:
-        type: object
-        properties:
-          z_min_m: {type: number, minimum: 0}
-          weight: {type: number, minimum: 0}
-        additionalProperties: false
-      scenarios: {type: array, items: {type: string, pattern: "^[A-Za-z0-9]+_(half|[0-9]*\\.?[0-9]+)$"}}
-    required: [delta_m, start_m, goal_offset_m, n_points, mu_s, grid_spacing_bar, search, scenarios]
-    additionalProperties: false
+        weight: 0.0
+        z_min_m: 0.0
+      snap_start: true
+      scenarios:
+      - A4_0.25
+      - A4_half
+      - US_0.20
+      - US_half
+      - CB_0.20
+      - CB_half
+      - OR_0.30
   robot:
-    type: object
-    properties:
-      base_position: {type: array, items: {type: number}, minItems: 3, maxItems: 3}
-      base_rotation_deg: {type: array, items: {type: number}, minItems: 3, maxItems: 3}
-      euler_order: {type: string, pattern: "^[xyzXYZ]{3}$"}
-    required: [base_position, base_rotation_deg]
-    additionalProperties: false
-required: [papers, rod, calibration, simulation, sampling, evaluation, training, planning, robot]
+    $ref: '#/$defs/RobotConfig'
+    default:
+      base_position:
+      - 0.45
+      - 0.0
+      - 0.0
+      base_rotation_deg:
+      - 0.0
+      - 0.0
+      - 0.0
+      euler_order: xyz
+title: Config
+type: object

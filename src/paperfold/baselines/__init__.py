@@ -8,7 +8,7 @@ measures the paper's Table I.
 
 from paperfold.baselines.intuitive import M_POINTS, IntuitivePath, intuitive_path
 from paperfold.baselines.run import METHODS, baseline_trajectory, record_baseline, run_baseline, write_failure
-from paperfold.baselines.sota import SCENARIOS, BaselineError, SotaPath, scenario_path, sota_path
+from paperfold.baselines.sota import BaselineError, SotaPath, scenario_path, sota_path
 
-__all__ = ["METHODS", "M_POINTS", "SCENARIOS", "BaselineError", "IntuitivePath", "SotaPath", "baseline_trajectory",
+__all__ = ["METHODS", "M_POINTS", "BaselineError", "IntuitivePath", "SotaPath", "baseline_trajectory",
            "intuitive_path", "record_baseline", "run_baseline", "scenario_path", "sota_path", "write_failure"]

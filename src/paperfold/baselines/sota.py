@@ -32,11 +32,7 @@ from scipy.optimize import brentq
 
 from paperfold.units import KB_BAR, WEIGHT_BAR, paper
 
-__all__ = ["SCENARIOS", "BaselineError", "SotaPath", "scenario_path", "sota_path"]
-
-#: the paper's seven folding scenarios (paper name in :data:`paperfold.units.PAPERS`, crease C [m] or "half")
-SCENARIOS = (("A4", 0.25), ("A4", "half"), ("US", 0.20), ("US", "half"), ("CB", 0.20), ("CB", "half"),
-             ("OR", 0.30))
+__all__ = ["BaselineError", "SotaPath", "scenario_path", "sota_path"]
 
 #: relative collocation tolerance of solve_bvp (its error in positions is far below the 1e-4 L_gb target)
 BVP_TOL = 1e-6
@@ -540,7 +536,7 @@ def sota_path(c_bar: float, *, l_start_bar: float, length_bar: float | None = No
 
 
 def scenario_path(paper_name: str, crease, *, start_m: float = 0.01, **kw) -> SotaPath:
-    """:func:`sota_path` for a paper of :data:`paperfold.units.PAPERS` and a crease ``C`` [m] or ``"half"``.
+    """:func:`sota_path` for a paper of the default config and a crease ``C`` [m] or ``"half"``.
 
     ``start_m`` is the first suspended length [m] (1 cm); other keywords go to :func:`sota_path`.
     """

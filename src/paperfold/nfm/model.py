@@ -27,14 +27,14 @@ from pathlib import Path
 
 import numpy as np
 
+from paperfold.config import PAPER_HIDDEN  # the paper's network (Sec. IV-B), declared with the config
+
 __all__ = ["OUTPUTS", "CHECKPOINT_FORMAT", "CheckpointError", "NFM", "build_network", "targets_from_columns"]
 
 #: the network's raw outputs, in order
 OUTPUTS = ("psi", "alpha", "ls_bar")
 #: the checkpoint format this code reads and writes
 CHECKPOINT_FORMAT = "paperfold-nfm/1"
-#: hidden layers of the paper's network (Sec. IV-B)
-PAPER_HIDDEN = (392, 392, 392, 392)
 
 
 def _plain(obj):

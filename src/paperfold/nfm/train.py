@@ -17,41 +17,14 @@ from dataclasses import asdict, dataclass, field
 
 import numpy as np
 
-from paperfold.nfm.model import NFM, OUTPUTS, PAPER_HIDDEN, build_network, targets_from_columns
+from paperfold.config import TrainingConfig
+from paperfold.nfm.model import NFM, OUTPUTS, build_network, targets_from_columns
 
 __all__ = ["TrainConfig", "EpochRecord", "train", "write_metrics", "plot_loss_curve"]
 
 
-@dataclass(frozen=True)
-class TrainConfig:
-    """The training schedule (config.yaml ``training``)."""
-
-    seed: int = 0
-    hidden: tuple[int, ...] = PAPER_HIDDEN
-    val_fraction: float = 0.2
-    batch_start: int = 128
-    batch_max: int = 4096
-    lr_adam: float = 1e-3
-    lr_sgd: float = 1e-3
-    momentum: float = 0.9
-    epochs: int = 300  # split phases (train on 80 %, validate on 20 %)
-    patience: int = 10  # epochs without a 1 % better validation error = stalled
-    final_loss: float = 1.0  # validation loss (in tolerance units) that starts the whole-dataset phase
-    final_epochs: int = 60
-    threads: int = 2
-    #: accuracy targets of (psi [rad], alpha [rad], ls_bar [-]) that weigh the loss
-    tolerance: tuple[float, float, float] = (0.0015, 0.001, 0.006)
-
-    @classmethod
-    def from_dict(cls, d: dict | None) -> TrainConfig:
-        d = dict(d or {})
-        for k in ("hidden", "tolerance"):
-            if k in d:
-                d[k] = tuple(d[k])
-        unknown = set(d) - set(cls.__dataclass_fields__)
-        if unknown:
-            raise ValueError(f"unknown training settings: {sorted(unknown)}")
-        return cls(**d)
+#: the training schedule: config.yaml ``training`` (paperfold.config.TrainingConfig; its defaults live there)
+TrainConfig = TrainingConfig
 
 
 @dataclass
@@ -192,7 +165,7 @@ def train(cols: dict[str, np.ndarray], cfg: TrainConfig = TrainConfig(), *, prog
     best_split = min(split_records, key=lambda r: r.val_loss)
     info = dict(meta or {})
     info.update(
-        train_config=asdict(cfg),
+        train_config=cfg.model_dump(mode="json"),
         rows=int(len(X)),
         epochs=len(st.history),
         train_seconds=round(time.perf_counter() - t0, 2),
@@ -264,7 +237,7 @@ def train_from_dataset(dataset_path, model_path, metrics_path, training: dict | 
     cfg = TrainConfig.from_dict(training)
     cols, prov = read_dataset(dataset_path)
     ws = Workspace.from_points(cols["x_bar"], cols["z_bar"])
-    meta = provenance_record({"training": asdict(cfg)}, inputs=[dataset_path])
+    meta = provenance_record({"training": cfg.model_dump(mode="json")}, inputs=[dataset_path])
     meta.update(dataset_version=prov.get("dataset_version"), dataset_sha256=file_sha256(dataset_path),
                 simulation=prov.get("config", {}).get("simulation"))
     model, history = train(cols, cfg, progress=progress, meta=meta, workspace=ws.to_dict())

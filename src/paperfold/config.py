@@ -1,0 +1,386 @@
+"""The experiment configuration: one typed model of ``config.yaml``, its defaults, and its errors.
+
+Every setting is declared here once, with its default, its unit and its bounds. The command line and the
+Snakefile both load a config through :func:`load_config`; the JSON schema the Snakefile validates against
+(``workflow/schemas/config.schema.yaml``) is generated from this model (``python -m paperfold.config
+--write-schema``; a test keeps the file equal to the model). A bad config gets one :class:`ConfigError` that
+names each wrong key, the value seen and what is allowed.
+
+A new section is one small class (deriving from :class:`Section`) and one field of :class:`Config`.
+"""
+
+from __future__ import annotations
+
+import difflib
+import hashlib
+import json
+import re
+from pathlib import Path
+from typing import Any, Literal
+
+from pydantic import BaseModel, ConfigDict, Field, ValidationError, model_validator
+
+__all__ = [
+    "Config",
+    "ConfigError",
+    "PENALTY_LS_BAR",
+    "PAPER_HIDDEN",
+    "PaperConfig",
+    "PlanningConfig",
+    "SamplingConfig",
+    "SimulationConfig",
+    "TrainingConfig",
+    "config_digest",
+    "default_config",
+    "load_config",
+    "schema",
+    "SCHEMA_PATH",
+]
+
+#: the l_s penalty threshold of Sec. IV-C: below it the suspended part is too short to fold reliably [-]
+PENALTY_LS_BAR = 0.958
+#: the paper's network: 4 hidden layers of 392 ReLU units (Sec. IV-B)
+PAPER_HIDDEN = (392, 392, 392, 392)
+#: a scenario is named {paper}_{crease}: crease ``half`` or C in metres
+SCENARIO_PATTERN = r"^[A-Za-z0-9]+_(half|[0-9]*\.?[0-9]+)$"
+#: where the generated schema lives, relative to the repository root
+SCHEMA_PATH = Path("workflow/schemas/config.schema.yaml")
+
+
+class ConfigError(ValueError):
+    """A config that does not fit the model; the message names every wrong key."""
+
+
+class Section(BaseModel):
+    """A config section: unknown keys are errors (a typo must not pass silently), values are frozen."""
+
+    model_config = ConfigDict(extra="forbid", frozen=True)
+
+
+
+class PaperConfig(Section):
+    """A sheet of the experiments (``papers:``)."""
+
+    length: float = Field(gt=0, description="length along the fold direction [m]")
+    width: float = Field(gt=0, description="width [m]")
+    lgb: float = Field(gt=0, description="gravito-bending length L_gb [m] (paperfold measure-lgb)")
+    penalty_ls_bar: float = Field(PENALTY_LS_BAR, ge=0, description="l_s/L_gb below which cells are penalised [-]")
+    start_m: tuple[float, float] | None = Field(None, description="this paper's own start (x, z) [m]")
+
+
+class RodConfig(Section):
+    n_edges: int = Field(100, ge=10, description="DER edges of a rod")
+
+
+class CalibrationConfig(Section):
+    """The hanging-test curve eps(lbar) (results/calibration/lgb_curve.parquet)."""
+
+    n_edges: int = Field(400, ge=50)
+    lbar_min: float = Field(0.1, gt=0)
+    lbar_max: float = Field(10.0, gt=0, le=12)
+    n_points: int = Field(100, ge=2)
+
+    @model_validator(mode="after")
+    def _range(self):
+        if self.lbar_min >= self.lbar_max:
+            raise ValueError(f"lbar_min ({self.lbar_min}) must be below lbar_max ({self.lbar_max})")
+        return self
+
+
+class SimulationConfig(Section):
+    """The paper the force-manifold simulation stands for."""
+
+    lgb: float = Field(0.0365, gt=0, description="L_gb of the dimensional columns [m]")
+    thickness: float = Field(1.0e-4, gt=0, description="[m]; sets k_s / (rho g A L_gb) = 24 (L_gb / h)^2")
+    density: float = Field(800.0, gt=0, description="[kg/m^3]")
+    width: float = Field(0.21, gt=0, description="[m]")
+
+
+class SamplingConfig(Section):
+    """Force-manifold samples: one family per l_s of ls_min:ls_step:ls_max, in nondimensional units."""
+
+    ls_min: float = Field(0.3, gt=0)
+    ls_max: float = Field(6.84, gt=0, le=6.84)
+    ls_step: float = Field(0.05, gt=0)
+    step: float = Field(0.06, gt=0, le=0.5, description="spacing of samples along a family [L_gb]")
+    dl: float = Field(0.0125, gt=0, le=0.1, description="DER edge length [L_gb]")
+    min_edges: int = Field(80, ge=8)
+    n_shards: int = Field(8, ge=1)
+
+    @model_validator(mode="after")
+    def _range(self):
+        if self.ls_min > self.ls_max:
+            raise ValueError(f"ls_min ({self.ls_min}) must not exceed ls_max ({self.ls_max})")
+        return self
+
+
+class EvaluationConfig(Section):
+    holdout_every: int = Field(4, ge=1, description="every n-th mid-grid l_s family is held out")
+
+
+class TrainingConfig(Section):
+    """The training schedule of the neural force manifold (paper Sec. IV-B; paperfold.nfm.train)."""
+
+    seed: int = 0
+    hidden: tuple[int, ...] = Field(PAPER_HIDDEN, min_length=1)
+    val_fraction: float = Field(0.2, gt=0, lt=1)
+    batch_start: int = Field(128, ge=1)
+    batch_max: int = Field(4096, ge=1)
+    lr_adam: float = Field(1e-3, gt=0)
+    lr_sgd: float = Field(1e-3, gt=0)
+    momentum: float = Field(0.9, ge=0, le=1)
+    epochs: int = Field(250, ge=1, description="split phases (train on 80 %, validate on 20 %)")
+    patience: int = Field(10, ge=1, description="epochs without a 1 % better validation error = stalled")
+    final_loss: float = Field(1.0, gt=0, description="validation loss (tolerance units) that ends the split phase")
+    final_epochs: int = Field(50, ge=0, description="epochs on the whole dataset at the end")
+    threads: int = Field(2, ge=1)
+    tolerance: tuple[float, float, float] = Field((0.0015, 0.001, 0.006),
+                                                  description="accuracy targets of psi [rad], alpha [rad], ls_bar")
+
+    @model_validator(mode="after")
+    def _checks(self):
+        if any(h < 1 for h in self.hidden):
+            raise ValueError(f"hidden layer sizes must be >= 1, got {list(self.hidden)}")
+        if any(t <= 0 for t in self.tolerance):
+            raise ValueError(f"tolerances must be > 0, got {list(self.tolerance)}")
+        return self
+
+    @classmethod
+    def from_dict(cls, d: dict | None) -> TrainingConfig:
+        return validate_section(cls, dict(d or {}), "training")
+
+
+class HeightPenaltyConfig(Section):
+    """Soft cost ``weight * max(0, 1 - z / z_min)`` that keeps the gripper off the table; off by default."""
+
+    z_min_m: float = Field(0.0, ge=0, description="[m]")
+    weight: float = Field(0.0, ge=0)
+
+    @model_validator(mode="after")
+    def _both(self):
+        if self.weight > 0 and self.z_min_m <= 0:
+            raise ValueError(f"weight = {self.weight} with z_min_m = {self.z_min_m} penalises nothing; "
+                             "give z_min_m > 0 (e.g. 0.01) or weight 0 to switch it off")
+        return self
+
+
+class PlanningConfig(Section):
+    """Planning over the neural force manifold (DESIGN.md section 4)."""
+
+    delta_m: float = Field(0.002, gt=0, description="cell size [m]")
+    start_m: tuple[float, float] = Field((0.01, 0.03), description="start (x, z) [m]")
+    goal_offset_m: tuple[float, float] = Field((0.01, 0.03), description="goal = (C - [0], [1]) [m]")
+    n_points: int = Field(240, ge=2)
+    mu_s: float = Field(0.12, ge=0, description="the table's static friction")
+    grid_spacing_bar: float = Field(0.01, gt=0, description="tabulation spacing of the network [L_gb]")
+    search: Literal["dijkstra", "ucs"] = "dijkstra"
+    height_penalty: HeightPenaltyConfig = HeightPenaltyConfig()
+    snap_start: bool = Field(True, description="a start in the penalty region or outside W moves to the nearest "
+                                               "valid cell centre of the trained network (logged)")
+    scenarios: tuple[str, ...] = Field(("A4_0.25", "A4_half", "US_0.20", "US_half", "CB_0.20", "CB_half", "OR_0.30"),
+                                       description="the trajectories `rule all` builds")
+
+    @model_validator(mode="after")
+    def _names(self):
+        for i, s in enumerate(self.scenarios):
+            if not re.match(SCENARIO_PATTERN, s):
+                raise ValueError(f"scenarios[{i}] = {s!r}: a scenario is {{paper}}_{{crease}}, crease 'half' or "
+                                 "C in metres (A4_half, A4_0.25)")
+        return self
+
+
+class RobotConfig(Section):
+    """Where the paper frame sits in the robot's base frame: ``p_base = R p_paper + base_position``."""
+
+    base_position: tuple[float, float, float] = Field((0.45, 0.0, 0.0), description="[m]")
+    base_rotation_deg: tuple[float, float, float] = Field((0.0, 0.0, 0.0), description="extrinsic Euler [deg]")
+    euler_order: str = Field("xyz", pattern="^[xyzXYZ]{3}$")
+
+
+def _default_papers() -> dict[str, PaperConfig]:
+    """The four papers of the paper's experiments (Sec. VI-C; DESIGN.md section 1)."""
+    return {
+        "A4": PaperConfig(length=0.297, width=0.210, lgb=0.048),
+        "US": PaperConfig(length=0.2794, width=0.2159, lgb=0.060),
+        "CB": PaperConfig(length=0.2794, width=0.2159, lgb=0.132),
+        # square origami paper folded along its diagonal: ``length`` is the diagonal of a 26 cm square
+        "OR": PaperConfig(length=0.3677, width=0.3677, lgb=0.043, penalty_ls_bar=1.137),
+    }
+
+
+class Config(Section):
+    """The whole experiment (``config.yaml``). Add a section: one :class:`Section` class and one field here."""
+
+    papers: dict[str, PaperConfig] = Field(default_factory=_default_papers, min_length=1)
+    rod: RodConfig = RodConfig()
+    calibration: CalibrationConfig = CalibrationConfig()
+    simulation: SimulationConfig = SimulationConfig()
+    sampling: SamplingConfig = SamplingConfig()
+    evaluation: EvaluationConfig = EvaluationConfig()
+    training: TrainingConfig = TrainingConfig()
+    planning: PlanningConfig = PlanningConfig()
+    robot: RobotConfig = RobotConfig()
+
+    @model_validator(mode="after")
+    def _scenarios_name_papers(self):
+        for i, s in enumerate(self.planning.scenarios):
+            paper, _, crease = s.partition("_")
+            if paper not in self.papers:
+                raise _KeyedError(f"planning.scenarios[{i}]",
+                                  f"{s!r} names paper {paper!r}, which is not under papers: "
+                                  f"(known: {', '.join(sorted(self.papers))})")
+            length = self.papers[paper].length
+            if crease != "half" and float(crease) > length + 1e-12:
+                raise _KeyedError(f"planning.scenarios[{i}]",
+                                  f"{s!r}: crease C = {crease} m is longer than paper {paper} ({length} m)")
+        return self
+
+    def as_dict(self) -> dict[str, Any]:
+        """Plain JSON-able values (lists for tuples), every default filled in."""
+        return self.model_dump(mode="json")
+
+
+class _KeyedError(ValueError):
+    """A cross-section error that knows which key it is about (pydantic reports it at the model's root)."""
+
+    def __init__(self, key: str, msg: str):
+        super().__init__(f"{key}: {msg}")
+        self.key, self.msg = key, msg
+
+
+def _loc(loc: tuple) -> str:
+    out = ""
+    for p in loc:
+        out += f"[{p}]" if isinstance(p, int) else (f".{p}" if out else str(p))
+    return out
+
+
+def _model_at(model: type[BaseModel], loc: tuple) -> type[BaseModel] | None:
+    """The section model that holds the key at ``loc`` (for the allowed keys of a typo)."""
+    cur: Any = model
+    for p in loc[:-1]:
+        if isinstance(p, int) or not (isinstance(cur, type) and issubclass(cur, BaseModel)):
+            continue
+        f = cur.model_fields.get(p)
+        if f is None:
+            return None
+        ann = f.annotation
+        if isinstance(ann, type) and issubclass(ann, BaseModel):
+            cur = ann
+        elif getattr(ann, "__origin__", None) is dict:
+            cur = ann.__args__[1]
+        else:
+            return None
+    return cur if isinstance(cur, type) and issubclass(cur, BaseModel) else None
+
+
+def _messages(e: ValidationError, model: type[BaseModel], prefix: str) -> list[str]:
+    lines = []
+    for err in e.errors(include_url=False):
+        loc = tuple(err["loc"])
+        key = _loc(((prefix,) if prefix else ()) + loc)
+        ctx_exc = (err.get("ctx") or {}).get("error")
+        if isinstance(ctx_exc, _KeyedError):
+            lines.append(f"config key {ctx_exc.key}: {ctx_exc.msg}")
+            continue
+        if err["type"] == "extra_forbidden":
+            owner = _model_at(model, loc)
+            allowed = sorted(owner.model_fields) if owner else []
+            close = difflib.get_close_matches(str(loc[-1]), allowed, n=1)
+            hint = f"; did you mean {close[0]!r}?" if close else ""
+            lines.append(f"config key {key}: unknown key{hint} (allowed: {', '.join(allowed)})")
+        elif err["type"] == "missing":
+            lines.append(f"config key {key}: required, missing")
+        else:
+            msg = err["msg"].removeprefix("Value error, ")
+            seen = "" if err["type"] == "value_error" else f", got {err['input']!r}"
+            lines.append(f"config key {key or '(top level)'}: {msg}{seen}")
+    return lines
+
+
+def validate_section(model: type[BaseModel], data: Any, prefix: str = "", source: str = "config"):
+    try:
+        return model.model_validate(data)
+    except ValidationError as e:
+        lines = _messages(e, model, prefix)
+        raise ConfigError(f"{source}: invalid configuration\n  " + "\n  ".join(lines)) from None
+
+
+def load_config(source: str | Path | dict | None = None, overlays: tuple = ()) -> Config:
+    """The validated :class:`Config` of a YAML file, a dict (Snakemake's ``config``) or the defaults.
+
+    ``overlays`` (more files or dicts) are merged over it section by section, as ``--configfile`` does.
+    """
+    import yaml
+
+    def read(src) -> tuple[dict, str]:
+        if isinstance(src, dict):
+            return dict(src), "config"
+        p = Path(src)
+        if not p.is_file():
+            raise ConfigError(f"{p}: no such config file")
+        try:
+            data = yaml.safe_load(p.read_text()) or {}
+        except yaml.YAMLError as e:
+            raise ConfigError(f"{p}: not valid YAML ({e})") from None
+        if not isinstance(data, dict):
+            raise ConfigError(f"{p}: a config is a mapping of sections, got {type(data).__name__}")
+        return data, str(p)
+
+    data, name = read(source) if source is not None else ({}, "defaults")
+    for o in overlays:
+        more, oname = read(o)
+        for k, v in more.items():
+            data[k] = {**data[k], **v} if isinstance(v, dict) and isinstance(data.get(k), dict) else v
+        name = f"{name} + {oname}"
+    return validate_section(Config, data, source=name)
+
+
+def default_config() -> Config:
+    """The config of the defaults above (what ``config.yaml`` states)."""
+    return Config()
+
+
+def config_digest(values: Any) -> str:
+    """SHA-256 prefix of the canonical JSON of some config values (what an artifact's version keys on)."""
+    text = json.dumps(values, sort_keys=True, separators=(",", ":"), default=list)
+    return hashlib.sha256(text.encode()).hexdigest()[:16]
+
+
+def schema() -> dict:
+    """The JSON schema of :class:`Config` (draft 2020-12), as the Snakefile validates against."""
+    s = Config.model_json_schema()
+    return {"$schema": "https://json-schema.org/draft/2020-12/schema", **s}
+
+
+def schema_text() -> str:
+    import yaml
+
+    head = ("# GENERATED from paperfold.config (the one config model) by `python -m paperfold.config --write-schema`;\n"
+            "# do not edit: change src/paperfold/config.py and regenerate (tests/test_config.py checks they agree).\n")
+    return head + yaml.safe_dump(schema(), sort_keys=False, width=120)
+
+
+def main(argv=None) -> int:
+    import argparse
+    import sys
+
+    ap = argparse.ArgumentParser(prog="python -m paperfold.config", description=__doc__.splitlines()[0])
+    ap.add_argument("--write-schema", type=Path, nargs="?", const=SCHEMA_PATH, help="write the JSON schema")
+    ap.add_argument("--check", type=Path, nargs="*", help="validate config files (merged in order)")
+    a = ap.parse_args(argv)
+    if a.write_schema:
+        a.write_schema.write_text(schema_text())
+        print(f"wrote {a.write_schema}")
+    if a.check:
+        try:
+            load_config(a.check[0], tuple(a.check[1:]))
+        except ConfigError as e:
+            print(f"error: {e}", file=sys.stderr)
+            return 2
+        print("ok")
+    return 0
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())
