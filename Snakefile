@@ -1,7 +1,11 @@
 # paperfold: neural force manifolds for robotic paper folding. See README.md and ../shared/DESIGN.md.
+import os
+from pathlib import Path
+
 from snakemake.utils import min_version, validate
 
 from paperfold.config import load_config
+from paperfold.versions import check_store
 
 min_version("9.0")
 
@@ -13,6 +17,14 @@ configfile: "config.yaml"
 # so every rule's params carry every value that shapes its output. The schema below is generated from the model.
 config.update(load_config(config).as_dict())
 validate(config, "workflow/schemas/config.schema.yaml")
+
+
+# the versioned-artifact store: Snakemake's between-workflow output cache, keyed by each job's provenance hash
+# (its script, params with the stage's code version and config values, and its inputs' provenance). A local
+# folder by default; point SNAKEMAKE_OUTPUT_CACHE at a shared one to share versions between clones and users.
+os.environ.setdefault("SNAKEMAKE_OUTPUT_CACHE", str(Path(workflow.basedir) / "store"))
+if workflow.enable_cache:
+    check_store(os.environ["SNAKEMAKE_OUTPUT_CACHE"])
 
 
 include: "workflow/rules/common.smk"

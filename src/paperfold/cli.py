@@ -244,6 +244,11 @@ def _print_human(cmd: str, out: dict) -> None:
         print(f"  computed in {1e3 * out['plan_seconds']:.1f} ms" + (f"; written to {out['out']}" if out.get("out")
                                                                       else " (no --out: nothing written)"))
         return
+    if cmd in ("lineage", "versions"):
+        from paperfold.versions import format_lineage, format_versions
+
+        print(format_lineage(out) if cmd == "lineage" else format_versions(out))
+        return
     if cmd == "query" and "lambda" in out:
         flag = "" if out["in_workspace"] else "   OUTSIDE the training workspace: do not trust"
         print(f"lambda = {out['lambda']:.5f}   alpha = {out['alpha']:.5f} rad   ls_bar = {out['ls_bar']:.5f}{flag}")
@@ -348,7 +353,50 @@ def build_parser() -> argparse.ArgumentParser:
     bl.add_argument("--method", required=True, choices=BASELINE_METHODS, help="which baseline")
     _scenario_options(bl)
     bl.set_defaults(func=_cmd_baseline)
+
+    li = sub.add_parser(
+        "lineage",
+        help="trace a trajectory to its manifold tabulation, network, dataset and shards; check every hash",
+        description="Prints the chain trajectory -> manifold tabulation -> network -> dataset -> shards, each with "
+        "its version, content hash, config digest, code version and creation time, and checks each file on disk "
+        "against the hash its child recorded. Exit status 1 when a link is missing or changed.",
+    )
+    li.add_argument("trajectory", help="a trajectory CSV, e.g. results/trajectories/A4_half.csv")
+    li.add_argument("--root", default=None, help="folder the recorded relative paths start from (default: the "
+                    "one holding the trajectory's results/)")
+    li.add_argument("--json", action="store_true", help="print one JSON object")
+    li.set_defaults(func=_cmd_lineage)
+
+    ve = sub.add_parser(
+        "versions",
+        help="the versions in the output store, with the config values in which they differ",
+        description="Lists the versioned artifacts in the store ($SNAKEMAKE_OUTPUT_CACHE, default ./store) by "
+        "kind, marks those results/ links to now, and shows the config values in which versions of a kind differ.",
+    )
+    ve.add_argument("--store", default=None, help="the store folder (default $SNAKEMAKE_OUTPUT_CACHE or ./store)")
+    ve.add_argument("--results", default="results", help="the results folder whose links mark versions in use")
+    ve.add_argument("--json", action="store_true", help="print one JSON object")
+    ve.set_defaults(func=_cmd_versions)
     return p
+
+
+def _cmd_lineage(args: argparse.Namespace) -> dict:
+    from pathlib import Path
+
+    from paperfold.versions import lineage
+
+    if not Path(args.trajectory).exists() and not Path(args.trajectory).is_symlink():
+        raise CliError(f"{args.trajectory}: no such trajectory")
+    return lineage(args.trajectory, args.root)
+
+
+def _cmd_versions(args: argparse.Namespace) -> dict:
+    from paperfold.versions import StoreError, list_versions
+
+    try:
+        return list_versions(args.store, args.results)
+    except StoreError as e:
+        raise CliError(str(e)) from None
 
 
 def main(argv: list[str] | None = None) -> int:
@@ -366,7 +414,7 @@ def main(argv: list[str] | None = None) -> int:
         print(json.dumps(out))
     else:
         _print_human(args.command, out)
-    return 0
+    return 1 if args.command == "lineage" and not out["ok"] else 0
 
 
 if __name__ == "__main__":  # pragma: no cover

@@ -12,8 +12,6 @@ A new section is one small class (deriving from :class:`Section`) and one field 
 from __future__ import annotations
 
 import difflib
-import hashlib
-import json
 import re
 from pathlib import Path
 from typing import Any, Literal
@@ -30,7 +28,6 @@ __all__ = [
     "SamplingConfig",
     "SimulationConfig",
     "TrainingConfig",
-    "config_digest",
     "default_config",
     "load_config",
     "schema",
@@ -339,12 +336,6 @@ def load_config(source: str | Path | dict | None = None, overlays: tuple = ()) -
 def default_config() -> Config:
     """The config of the defaults above (what ``config.yaml`` states)."""
     return Config()
-
-
-def config_digest(values: Any) -> str:
-    """SHA-256 prefix of the canonical JSON of some config values (what an artifact's version keys on)."""
-    text = json.dumps(values, sort_keys=True, separators=(",", ":"), default=list)
-    return hashlib.sha256(text.encode()).hexdigest()[:16]
 
 
 def schema() -> dict:

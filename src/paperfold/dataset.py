@@ -17,7 +17,7 @@ import numpy as np
 import pyarrow as pa
 import pyarrow.parquet as pq
 
-from paperfold.provenance import atomic_path, code_version, dumps, file_sha256, provenance_record
+from paperfold.provenance import atomic_path, code_version, dumps, file_sha256, provenance_record, write_sidecar
 from paperfold.sampling import SAMPLE_COLUMNS, SampleConfig, sample_shard
 from paperfold.units import Material
 
@@ -35,6 +35,8 @@ __all__ = [
 ]
 
 _META_KEY = b"paperfold.provenance"
+#: the code that makes shards and merges them (its code version is recorded in both and checked at the merge)
+DATASET_CODE = ("paperfold.dataset",)
 _SUMMARY_KEY = b"paperfold.summary"
 
 _NONDIM_UNITS = {
@@ -102,10 +104,15 @@ def write_shard(path, shard: int, sampling: dict, sim: dict, progress: bool = Tr
     cols, summary = sample_shard(ls_values, sample_config(sampling, sim), progress=progress)
     summary = {"shard": shard, "ls_values": [float(v) for v in ls_values], **summary}
     table = pa.table({k: cols[k] for k in SAMPLE_COLUMNS}, schema=SHARD_SCHEMA)
-    meta = {"code_version": code_version(), "sampling": sampling, "simulation": sim, "shard": shard}
+    prov = provenance_record({"sampling": sampling, "simulation": sim, "shard": shard}, code=DATASET_CODE,
+                             kind="shard")
+    meta = {"code_version": prov["code_version"], "sampling": sampling, "simulation": sim, "shard": shard,
+            "config_digest": prov["config_digest"], "version": prov["version"]}
+    timings = {"seconds": summary.pop("seconds")} if "seconds" in summary else {}
     table = table.replace_schema_metadata({_META_KEY: dumps(meta), _SUMMARY_KEY: dumps(summary)})
     with atomic_path(path) as tmp:
         pq.write_table(table, tmp)
+    write_sidecar(path, prov, **timings)
     return summary
 
 
@@ -131,7 +138,7 @@ def merge_shards(shards, out_path, summary_path=None, config: dict | None = None
     shards = [Path(s) for s in shards]
     if not shards:
         raise ShardError("no shards to merge")
-    current = code_version()
+    current = code_version(*DATASET_CODE)
     tables, metas, summaries = [], [], []
     for p in shards:
         t, meta, summ = _read_shard(p)
@@ -158,7 +165,8 @@ def merge_shards(shards, out_path, summary_path=None, config: dict | None = None
     for k in SAMPLE_COLUMNS:
         digest.update(np.ascontiguousarray(cols[k]).tobytes())
     version = "nfm-" + digest.hexdigest()[:16]
-    prov = provenance_record(config or {"sampling": metas[0]["sampling"], "simulation": sim}, inputs=shards)
+    prov = provenance_record(config or {"sampling": metas[0]["sampling"], "simulation": sim}, inputs=shards,
+                             code=DATASET_CODE, kind="dataset")
     prov.update(dataset_version=version, rows=table.num_rows, simulation_lgb_m=mat.lgb,
                 force_unit_N=mat.force_scale)
     table = table.replace_schema_metadata({_META_KEY: dumps(prov), b"paperfold.dataset_version": version})
@@ -169,6 +177,7 @@ def merge_shards(shards, out_path, summary_path=None, config: dict | None = None
     }
     with atomic_path(out_path) as tmp:
         pq.write_table(table, tmp)
+    write_sidecar(out_path, prov)
     if summary_path is not None:
         with atomic_path(summary_path) as tmp:
             Path(tmp).write_text(dumps(total))
@@ -228,7 +237,8 @@ def write_holdout(path, sampling: dict, sim: dict, every: int, progress: bool = 
     for k in ("ft", "fn", "fx"):
         cols[k] = cols[f"{k}_bar"] * mat.force_scale
     table = pa.table({k: cols[k] for k in DATASET_SCHEMA.names}, schema=DATASET_SCHEMA)
-    prov = provenance_record({"sampling": sampling, "simulation": sim, "holdout_every": int(every)})
+    prov = provenance_record({"sampling": sampling, "simulation": sim, "holdout_every": int(every)}, code=DATASET_CODE,
+                             kind="holdout")
     prov.update(rows=table.num_rows, ls_values=[float(v) for v in ls_values], summary=summary)
     table = table.replace_schema_metadata({_META_KEY: dumps(prov)})
     with atomic_path(path) as tmp:

@@ -14,8 +14,8 @@ from typing import Any
 
 import paperfold
 
-__all__ = ["atomic_path", "atomic_write_text", "code_version", "file_sha256", "module_closure", "provenance_record",
-           "script_code_version", "utc_now"]
+__all__ = ["atomic_path", "atomic_write_text", "code_version", "config_digest", "file_sha256", "module_closure",
+           "provenance_record", "script_code_version", "sidecar_path", "utc_now", "write_npz", "write_sidecar"]
 
 _PACKAGE_DIR = Path(paperfold.__file__).resolve().parent
 
@@ -121,15 +121,62 @@ def utc_now() -> str:
     return _dt.datetime.now(_dt.UTC).isoformat(timespec="seconds")
 
 
-def provenance_record(config: dict[str, Any] | None = None, inputs: list[str | os.PathLike] = ()) -> dict:
-    """What an artifact records about its origin: config, code version, input hashes, creation time."""
+def config_digest(values: Any) -> str:
+    """SHA-256 prefix of the canonical JSON of the config values that shaped an artifact."""
+    text = json.dumps(values, sort_keys=True, separators=(",", ":"), default=_json_default)
+    return hashlib.sha256(text.encode()).hexdigest()[:16]
+
+
+def provenance_record(config: dict[str, Any] | None = None, inputs: list[str | os.PathLike] = (),
+                      code: tuple[str, ...] = (), kind: str = "artifact") -> dict:
+    """What an artifact records about its origin, inside its own bytes: config values and their digest, the
+    stage's code version (:func:`code_version` of the modules ``code``; the whole package without), the input
+    files' hashes, and a version id derived from those three (``<kind>-<hash>``).
+
+    Nothing here depends on when or how fast it ran, so the same config and inputs give the same bytes; the
+    creation time and timings go into the sidecar (:func:`write_sidecar`).
+    """
+    config = config or {}
+    cv = code_version(*code)
+    ins = {str(p): file_sha256(p) for p in inputs}
+    digest = config_digest(config)
+    version = hashlib.sha256(json.dumps([digest, cv, sorted(ins.values())]).encode()).hexdigest()[:16]
     return {
         "paperfold_version": paperfold.__version__,
-        "code_version": code_version(),
-        "config": config or {},
-        "inputs": {str(p): file_sha256(p) for p in inputs},
-        "created_utc": utc_now(),
+        "code_version": cv,
+        "code_modules": list(code) or ["paperfold"],
+        "config": config,
+        "config_digest": digest,
+        "inputs": ins,
+        "version": f"{kind}-{version}",
     }
+
+
+def sidecar_path(target: str | os.PathLike) -> Path:
+    """``results/model/nfm.pt`` -> ``results/model/nfm.prov.json``: an artifact's provenance sidecar."""
+    return Path(target).with_suffix(".prov.json")
+
+
+def write_sidecar(target: str | os.PathLike, record: dict, **volatile: Any) -> Path:
+    """Write the sidecar of a finished artifact: its content hash, its provenance record, the creation time and
+    whatever depends on the run (``volatile``: timings). Kept out of the artifact's bytes on purpose."""
+    side = sidecar_path(target)
+    body = {"file": Path(target).name, "sha256": file_sha256(target), **record, "created_utc": utc_now(), **volatile}
+    atomic_write_text(side, dumps(body))
+    return side
+
+
+def write_npz(fh, arrays: dict) -> None:
+    """``numpy.savez`` with fixed member timestamps, so the same arrays give the same bytes."""
+    import zipfile
+
+    import numpy as np
+
+    with zipfile.ZipFile(fh, "w", compression=zipfile.ZIP_STORED) as zf:
+        for name, arr in arrays.items():
+            info = zipfile.ZipInfo(f"{name}.npy", date_time=(1980, 1, 1, 0, 0, 0))
+            with zf.open(info, "w", force_zip64=True) as f:
+                np.lib.format.write_array(f, np.asanyarray(arr), allow_pickle=False)
 
 
 class atomic_path:

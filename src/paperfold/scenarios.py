@@ -171,8 +171,12 @@ def _nearest_valid_start(grid, ws, sc: Scenario, settings: PlanningSettings, hp)
     return None if c is None else [float(v) * sc.lgb for v in cells.centre(c)]
 
 
+#: the code that plans a scenario (the plan stage's code version, recorded in the sidecar)
+PLAN_CODE = ("paperfold.nfm", "paperfold.scenarios", "paperfold.trajectory")
+
+
 def plan_scenario(sc: Scenario, model, model_sha256: str, grid, settings: PlanningSettings, out=None, frame=None,
-                  config: dict | None = None):
+                  config: dict | None = None, inputs: tuple = ()):
     """Plan ``sc`` and (with ``out``) write its trajectory; returns ``(Trajectory, summary dict)``.
 
     ``grid`` is the :class:`GridManifold` of ``model`` (see :func:`load_manifold_grid`); ``alpha``,
@@ -180,7 +184,7 @@ def plan_scenario(sc: Scenario, model, model_sha256: str, grid, settings: Planni
     """
     from paperfold.planning import PlanningError, plan
     from paperfold.planning.manifold import HeightPenalty
-    from paperfold.provenance import code_version, utc_now
+    from paperfold.provenance import provenance_record, utc_now
     from paperfold.trajectory import RobotFrame, Trajectory, path_summary, write_trajectory
 
     ws = model.workspace_outline()
@@ -222,8 +226,9 @@ def plan_scenario(sc: Scenario, model, model_sha256: str, grid, settings: Planni
         smoothing=res.smoothing,
         start_snapped=snapped,
         provenance={"model_sha256": model_sha256, "dataset_version": model.meta.get("dataset_version"),
-                    "grid_manifold": grid.metadata, "code_version": code_version(),
-                    "config": config or {}, "created_utc": utc_now()},
+                    "grid_manifold": grid.metadata,
+                    **provenance_record(config, inputs=inputs, code=PLAN_CODE, kind="trajectory"),
+                    "created_utc": utc_now()},
     )
     traj.meta = summary
     if out is not None:

@@ -135,7 +135,7 @@ def path_summary(traj: Trajectory, scenario: dict, method: str, mu_s: float, pla
 
 def write_trajectory(path, traj: Trajectory, frame: RobotFrame = RobotFrame()) -> Path:
     """Write ``path`` (CSV) and its sidecar ``.json`` atomically; returns the sidecar's path."""
-    from paperfold.provenance import atomic_path, atomic_write_text, dumps
+    from paperfold.provenance import atomic_path, atomic_write_text, dumps, file_sha256
 
     path = Path(path)
     side = path.with_suffix(".json")
@@ -143,6 +143,7 @@ def write_trajectory(path, traj: Trajectory, frame: RobotFrame = RobotFrame()) -
     with atomic_path(path) as tmp:
         table.to_csv(tmp, index=False, float_format="%.9g")
     meta = dict(traj.meta)
+    meta["csv_sha256"] = file_sha256(path)  # the CSV's bytes, for `paperfold lineage`
     meta.setdefault("points", int(len(table)))
     meta["robot_frame"] = {"base_position": list(frame.base_position),
                            "base_rotation_deg": list(frame.base_rotation_deg), "euler_order": frame.euler_order}

@@ -6,11 +6,14 @@ rule merge_dataset:
         shards=expand("results/dataset/shards/{shard}.parquet", shard=shard_ids()),
     output:
         dataset="results/dataset/nfm_dataset.parquet",
+        prov="results/dataset/nfm_dataset.prov.json",
         summary="results/dataset/summary.json",
     params:
         sampling=config["sampling"],
         simulation=config["simulation"],
         code=stage_code("merge_dataset"),
+    # versioned in the output store (SNAKEMAKE_OUTPUT_CACHE, ./store by default): see README, Versions
+    cache: True
     log:
         "results/logs/merge_dataset.log",
     threads: 1

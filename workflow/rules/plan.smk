@@ -11,9 +11,13 @@ rule manifold_grid:
         model="results/model/nfm.pt",
     output:
         grid="results/model/manifold_grid.npz",
+        prov="results/model/manifold_grid.prov.json",
     params:
         spacing=config["planning"]["grid_spacing_bar"],
+        model_code=stage_code("train_nfm"),
         code=stage_code("manifold_grid"),
+    # versioned in the output store (SNAKEMAKE_OUTPUT_CACHE, ./store by default): see README, Versions
+    cache: True
     log:
         "results/logs/manifold_grid.log",
     threads: 2
@@ -35,7 +39,10 @@ rule plan_trajectory:
         papers=config["papers"],
         planning=config["planning"],
         robot=config["robot"],
+        model_code=stage_code("train_nfm"),
         code=stage_code("plan_trajectory"),
+    # versioned in the output store (SNAKEMAKE_OUTPUT_CACHE, ./store by default): see README, Versions
+    cache: True
     log:
         "results/logs/plan/{paper}_{crease}.log",
     threads: 1

@@ -4,6 +4,7 @@
 rule simulate_shard:
     output:
         shard="results/dataset/shards/{shard}.parquet",
+        prov="results/dataset/shards/{shard}.prov.json",
     params:
         index=shard_index,
         sampling=config["sampling"],
@@ -11,6 +12,8 @@ rule simulate_shard:
         code=stage_code("simulate_shard"),
     wildcard_constraints:
         shard=r"shard_\d{3}",
+    # versioned in the output store (SNAKEMAKE_OUTPUT_CACHE, ./store by default): see README, Versions
+    cache: True
     log:
         "results/logs/simulate/{shard}.log",
     threads: 1

@@ -9,6 +9,8 @@ rule holdout_dataset:
         simulation=config["simulation"],
         every=config["evaluation"]["holdout_every"],
         code=stage_code("holdout_dataset"),
+    # versioned in the output store (SNAKEMAKE_OUTPUT_CACHE, ./store by default): see README, Versions
+    cache: True
     log:
         "results/logs/holdout_dataset.log",
     threads: 1
@@ -24,10 +26,13 @@ rule train_nfm:
         dataset="results/dataset/nfm_dataset.parquet",
     output:
         model="results/model/nfm.pt",
+        prov="results/model/nfm.prov.json",
         metrics="results/model/metrics.csv",
     params:
         training=config["training"],
         code=stage_code("train_nfm"),
+    # versioned in the output store (SNAKEMAKE_OUTPUT_CACHE, ./store by default): see README, Versions
+    cache: True
     log:
         "results/logs/train_nfm.log",
     threads: config["training"]["threads"]
@@ -59,6 +64,7 @@ rule evaluate_nfm:
 rule nfm_figures:
     input:
         model="results/model/nfm.pt",
+        prov="results/model/nfm.prov.json",
         metrics="results/model/metrics.csv",
     output:
         force="results/figures/force_manifold.png",

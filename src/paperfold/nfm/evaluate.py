@@ -64,6 +64,16 @@ def plot_manifolds(model: NFM, force_png, alpha_png, penalties: dict[str, float]
         plt.close(fig)
 
 
+def _train_seconds(model_path):
+    """The training time from the model's sidecar (kept out of the checkpoint's bytes), or None."""
+    import json
+
+    from paperfold.provenance import sidecar_path
+
+    side = sidecar_path(model_path)
+    return json.loads(side.read_text()).get("train_seconds") if side.is_file() else None
+
+
 def evaluate_files(model_path, holdout_path, out_json) -> dict:
     """:func:`accuracy` of a checkpoint on a held-out file, written as JSON with provenance."""
     from paperfold.dataset import read_dataset
@@ -74,7 +84,7 @@ def evaluate_files(model_path, holdout_path, out_json) -> dict:
     acc = accuracy(model, cols)
     acc["provenance"] = provenance_record(inputs=[model_path, holdout_path])
     acc["provenance"].update(model_sha256=file_sha256(model_path), dataset_version=model.meta.get("dataset_version"),
-                             train_seconds=model.meta.get("train_seconds"),
+                             train_seconds=_train_seconds(model_path),
                              holdout_ls_values=hprov.get("ls_values"))
     atomic_write_text(out_json, dumps(acc))
     return acc

@@ -156,8 +156,12 @@ class NFM:
             torch.save(blob, tmp)
 
     @classmethod
-    def load(cls, path) -> NFM:
-        """Read a checkpoint written by :meth:`save`; :class:`CheckpointError` says what is wrong."""
+    def load(cls, path, code_version: str | None = None) -> NFM:
+        """Read a checkpoint written by :meth:`save`; :class:`CheckpointError` says what is wrong.
+
+        With ``code_version`` (the training stage's, as the pipeline knows it), a checkpoint made by other
+        training code is refused: what is planned must come from the network this code would train.
+        """
         import torch
 
         path = Path(path)
@@ -185,8 +189,12 @@ class NFM:
         if expected != got:
             raise CheckpointError(f"{path}: weights do not fit the stated architecture (hidden {list(hidden)}): "
                                   f"expected tensors {expected}, found {got}")
+        meta = blob.get("meta", {})
+        if code_version is not None and meta.get("code_version") != code_version:
+            raise CheckpointError(f"{path}: made by training code {meta.get('code_version')!r}, this pipeline's "
+                                  f"training code is {code_version!r}; retrain it (snakemake -j2 {path})")
         net.load_state_dict(state)
         s = blob["standardisation"]
         return cls(net=net, hidden=hidden, x_mean=np.array(s["x_mean"]), x_std=np.array(s["x_std"]),
                    y_mean=np.array(s["y_mean"]), y_std=np.array(s["y_std"]), workspace=blob.get("workspace"),
-                   meta=blob.get("meta", {}))
+                   meta=meta)

@@ -25,6 +25,8 @@ __all__ = ["TrainConfig", "EpochRecord", "train", "write_metrics", "plot_loss_cu
 
 #: the training schedule: config.yaml ``training`` (paperfold.config.TrainingConfig; its defaults live there)
 TrainConfig = TrainingConfig
+#: the code that trains (its code version is recorded in the checkpoint; paperfold.nfm.model.check_code_version)
+TRAIN_CODE = ("paperfold.nfm.train",)
 
 
 @dataclass
@@ -168,7 +170,6 @@ def train(cols: dict[str, np.ndarray], cfg: TrainConfig = TrainConfig(), *, prog
         train_config=cfg.model_dump(mode="json"),
         rows=int(len(X)),
         epochs=len(st.history),
-        train_seconds=round(time.perf_counter() - t0, 2),
         best_validation={"epoch": best_split.epoch, "loss": best_split.val_loss,
                          **{f"mae_{k}": getattr(best_split, f"val_mae_{k}") for k in OUTPUTS}},
         final_train_loss=st.history[-1].train_loss,
@@ -183,7 +184,9 @@ def write_metrics(history: list[EpochRecord], path) -> None:
     from paperfold.provenance import atomic_path
 
     with atomic_path(path) as tmp, open(tmp, "w", newline="") as f:
-        wr = csv.DictWriter(f, fieldnames=list(EpochRecord.__dataclass_fields__))
+        # wall seconds are left out: the same schedule gives the same bytes (the total is in the model's sidecar)
+        fields = [k for k in EpochRecord.__dataclass_fields__ if k != "seconds"]
+        wr = csv.DictWriter(f, fieldnames=fields, extrasaction="ignore")
         wr.writeheader()
         for r in history:
             wr.writerow(asdict(r))
@@ -229,7 +232,7 @@ def train_from_dataset(dataset_path, model_path, metrics_path, training: dict | 
     """
     from paperfold.dataset import read_dataset
     from paperfold.planning.workspace import Workspace
-    from paperfold.provenance import file_sha256, provenance_record
+    from paperfold.provenance import file_sha256, provenance_record, write_sidecar
 
     training = dict(training or {})
     if threads is not None:
@@ -237,12 +240,16 @@ def train_from_dataset(dataset_path, model_path, metrics_path, training: dict | 
     cfg = TrainConfig.from_dict(training)
     cols, prov = read_dataset(dataset_path)
     ws = Workspace.from_points(cols["x_bar"], cols["z_bar"])
-    meta = provenance_record({"training": cfg.model_dump(mode="json")}, inputs=[dataset_path])
+    meta = provenance_record({"training": cfg.model_dump(mode="json")}, inputs=[dataset_path], code=TRAIN_CODE,
+                             kind="model")
     meta.update(dataset_version=prov.get("dataset_version"), dataset_sha256=file_sha256(dataset_path),
                 simulation=prov.get("config", {}).get("simulation"))
     model, history = train(cols, cfg, progress=progress, meta=meta, workspace=ws.to_dict())
     write_metrics(history, metrics_path)
     model.save(model_path)
-    print(f"trained on {len(cols['x_bar'])} rows in {model.meta['train_seconds']} s; "
+    seconds = round(history[-1].seconds, 2) if history else 0.0
+    write_sidecar(model_path, {k: meta[k] for k in ("version", "code_version", "config_digest", "config", "inputs")},
+                  train_seconds=seconds)
+    print(f"trained on {len(cols['x_bar'])} rows in {seconds} s; "
           f"best validation {model.meta['best_validation']}")
     return model

@@ -23,7 +23,7 @@ from pathlib import Path
 import numpy as np
 
 from paperfold.planning.workspace import Workspace
-from paperfold.provenance import atomic_path
+from paperfold.provenance import atomic_path, write_npz
 
 __all__ = ["ManifoldFunction", "GridManifold", "HeightPenalty", "Grid", "discretise", "MANIFOLD_KEYS"]
 
@@ -121,10 +121,10 @@ class GridManifold:
     def save(self, path: str | Path) -> None:
         """Write a ``.npz`` (atomic: a temporary file beside ``path`` renamed onto it)."""
         with atomic_path(path) as tmp, open(tmp, "wb") as fh:
-            np.savez(fh, _grid=np.array([self.x0, self.z0, self.hx, self.hz]),
-                     _keys=np.array(list(self.fields), dtype=str),
-                     _metadata=np.array(json.dumps(self.metadata, sort_keys=True, default=str)),
-                     **{f"field_{i}": v for i, v in enumerate(self.fields.values())})
+            write_npz(fh, {"_grid": np.array([self.x0, self.z0, self.hx, self.hz]),
+                           "_keys": np.array(list(self.fields), dtype=str),
+                           "_metadata": np.array(json.dumps(self.metadata, sort_keys=True, default=str)),
+                           **{f"field_{i}": v for i, v in enumerate(self.fields.values())}})
 
     @classmethod
     def load(cls, path: str | Path) -> GridManifold:
