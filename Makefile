@@ -5,8 +5,12 @@ BIN := $(VENV)/bin
 # the main job (DESIGN.md section 3): data, training, planning of the A4 half fold; `make run TARGET=all` for everything
 TARGET ?= results/trajectories/A4_half.csv
 JOBS ?= 2
+# CONFIG=profiles/paper.yaml: a config merged over config.yaml (the paper-scale dataset);
+# PROFILE=slurm: a Snakemake profile under workflow/profiles/ (default: workflow/profiles/default)
+CONFIG ?=
+PROFILE ?=
 
-.PHONY: venv run test test-slow bench clean
+.PHONY: venv run check-args test test-slow bench clean
 
 $(BIN)/python:
 	$(PYTHON) -m venv $(VENV)
@@ -19,8 +23,17 @@ $(VENV)/.installed: environment.lock pyproject.toml | $(BIN)/python
 
 venv: $(VENV)/.installed
 
-run: venv
-	$(BIN)/snakemake -j$(JOBS) $(TARGET)
+# checked before anything is installed or run, so a typo costs nothing
+check-args:
+	@if [ -n "$(CONFIG)" ] && [ ! -f "$(CONFIG)" ]; then \
+	  echo "make run: CONFIG=$(CONFIG): no such config file; configs: $(wildcard profiles/*.yaml)" >&2; exit 2; fi
+	@if [ -n "$(PROFILE)" ] && [ ! -f "workflow/profiles/$(PROFILE)/config.yaml" ]; then \
+	  echo "make run: PROFILE=$(PROFILE): no workflow/profiles/$(PROFILE)/config.yaml; profiles:" \
+	    "$(notdir $(patsubst %/,%,$(dir $(wildcard workflow/profiles/*/config.yaml))))" >&2; exit 2; fi
+
+run: check-args venv
+	$(BIN)/snakemake -j$(JOBS) $(if $(PROFILE),--profile workflow/profiles/$(PROFILE)) $(TARGET) \
+	  $(if $(CONFIG),--configfile $(CONFIG))
 
 test: venv
 	$(BIN)/python -m pytest

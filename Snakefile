@@ -23,8 +23,17 @@ validate(config, "workflow/schemas/config.schema.yaml")
 # (its script, params with the stage's code version and config values, and its inputs' provenance). A local
 # folder by default; point SNAKEMAKE_OUTPUT_CACHE at a shared one to share versions between clones and users.
 os.environ.setdefault("SNAKEMAKE_OUTPUT_CACHE", str(Path(workflow.basedir) / "store"))
+
+
+envvars:
+    "SNAKEMAKE_OUTPUT_CACHE",
+
+
 if workflow.enable_cache:
     check_store(os.environ["SNAKEMAKE_OUTPUT_CACHE"])
+
+
+report: "workflow/report/workflow.rst"
 
 
 include: "workflow/rules/common.smk"

@@ -48,7 +48,8 @@ def check_store(path: str | os.PathLike) -> Path:
     except OSError as e:
         raise StoreError(f"output store {p} ({STORE_ENVVAR}) cannot be created: {e.strerror}; set {STORE_ENVVAR} "
                          "to a folder you can write") from None
-    if not os.access(p, os.W_OK | os.X_OK):
+    # no write bit at all means read-only, for an administrator too (who could write it anyway)
+    if not os.access(p, os.W_OK | os.X_OK) or not p.stat().st_mode & 0o222:
         raise StoreError(f"output store {p} ({STORE_ENVVAR}) is read-only: new versions could not be filed there "
                          f"and nothing was run. Point {STORE_ENVVAR} at a writable folder (a shared lab store needs "
                          "group write permission), or run without the store: snakemake --workflow-profile none ...")

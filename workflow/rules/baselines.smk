@@ -36,7 +36,7 @@ rule offline_times:
         grid="results/model/manifold_grid.npz",
     output:
         table="results/tables/offline_times.md",
-        csv="results/tables/offline_times.csv",
+        csv=report("results/tables/offline_times.csv", caption="../report/offline_times.rst", category="Tables"),
     params:
         papers=config["papers"],
         planning=config["planning"],
@@ -59,7 +59,7 @@ rule method_figure:
         sota="results/trajectories/{paper}_{crease}_sota.csv",
         intuitive="results/trajectories/{paper}_{crease}_intuitive.csv",
     output:
-        figure="results/figures/methods/{paper}_{crease}.png",
+        figure=report("results/figures/methods/{paper}_{crease}.png", caption="../report/method_figure.rst", category="Baselines"),
     params:
         mu_s=config["planning"]["mu_s"],
         code=stage_code("method_figure"),

@@ -23,7 +23,7 @@ rule lgb_figure:
     input:
         curve="results/calibration/lgb_curve.parquet",
     output:
-        figure="results/figures/lgb_calibration.png",
+        figure=report("results/figures/lgb_calibration.png", caption="../report/lgb_calibration.rst", category="Calibration"),
     params:
         papers=config["papers"],
         code=stage_code("lgb_figure"),

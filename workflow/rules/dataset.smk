@@ -28,7 +28,7 @@ rule dataset_coverage:
     input:
         dataset="results/dataset/nfm_dataset.parquet",
     output:
-        figure="results/figures/dataset_coverage.png",
+        figure=report("results/figures/dataset_coverage.png", caption="../report/dataset_coverage.rst", category="Dataset"),
     params:
         code=stage_code("dataset_coverage"),
     log:

@@ -59,7 +59,7 @@ rule trajectory_figure:
         grid="results/model/manifold_grid.npz",
         trajectory="results/trajectories/{paper}_{crease}.csv",
     output:
-        figure="results/figures/trajectories/{paper}_{crease}.png",
+        figure=report("results/figures/trajectories/{paper}_{crease}.png", caption="../report/trajectory_figure.rst", category="Planning", subcategory="Trajectories"),
     params:
         papers=config["papers"],
         code=stage_code("trajectory_figure"),
@@ -79,8 +79,8 @@ rule trajectory_overview:
         grid="results/model/manifold_grid.npz",
         half=expand("results/trajectories/{s}.csv", s=["A4_half", "US_half", "CB_half"]),
     output:
-        manifolds="results/figures/trajectories_half_manifolds.png",
-        lgb_sweep="results/figures/trajectories_lgb_sweep.png",
+        manifolds=report("results/figures/trajectories_half_manifolds.png", caption="../report/half_manifolds.rst", category="Planning"),
+        lgb_sweep=report("results/figures/trajectories_lgb_sweep.png", caption="../report/lgb_sweep.rst", category="Planning"),
     params:
         papers=config["papers"],
         planning=config["planning"],

@@ -67,9 +67,9 @@ rule nfm_figures:
         prov="results/model/nfm.prov.json",
         metrics="results/model/metrics.csv",
     output:
-        force="results/figures/force_manifold.png",
-        alpha="results/figures/alpha_manifold.png",
-        loss="results/figures/nfm_loss.png",
+        force=report("results/figures/force_manifold.png", caption="../report/force_manifold.rst", category="Network"),
+        alpha=report("results/figures/alpha_manifold.png", caption="../report/alpha_manifold.rst", category="Network"),
+        loss=report("results/figures/nfm_loss.png", caption="../report/nfm_loss.rst", category="Network"),
     params:
         penalties=penalty_levels(),
         code=stage_code("nfm_figures"),

@@ -1,0 +1,221 @@
+"""The pipeline as a lab uses it, at CI size (tests/data/tiny.yaml), in copies of this repository in temporary
+folders: versions in the output store, a rerun that does nothing, switching configs back and forth, a second
+clone sharing the first one's store, stage-level code versions, byte-identical reruns, a kill -9 mid-shards,
+lineage, and the faults that must give a clear message and leave nothing half-written.
+
+Each copy runs the copy's own ``src/paperfold`` (PYTHONPATH), so editing a module there is what a user's edit is.
+"""
+
+from __future__ import annotations
+
+import json
+import os
+import shutil
+import signal
+import subprocess
+import sys
+import time
+from pathlib import Path
+
+import pytest
+
+ROOT = Path(__file__).resolve().parents[1]
+BIN = Path(sys.executable).parent
+SNAKEMAKE = BIN / "snakemake"
+TINY = "tests/data/tiny.yaml"
+TARGET = "results/trajectories/TT_half.csv"
+#: the artifacts whose bytes must not depend on when, where or how often the pipeline ran
+HASHED = ["results/dataset/shards/shard_000.parquet", "results/dataset/shards/shard_001.parquet",
+          "results/dataset/nfm_dataset.parquet", "results/model/nfm.pt", "results/model/metrics.csv",
+          "results/model/manifold_grid.npz", TARGET]
+
+pytestmark = pytest.mark.skipif(not SNAKEMAKE.exists() or shutil.which("git") is None,
+                                reason="needs snakemake in the venv and git")
+
+
+def clone(dest: Path) -> Path:
+    """A copy of this working tree's tracked and new files (what a clone of this branch would hold)."""
+    files = subprocess.run(["git", "ls-files", "-co", "--exclude-standard", "-z"], cwd=ROOT, capture_output=True,
+                           check=True).stdout.split(b"\0")
+    for f in filter(None, files):
+        src = ROOT / f.decode()
+        if src.is_file() or src.is_symlink():
+            (dest / f.decode()).parent.mkdir(parents=True, exist_ok=True)
+            shutil.copy2(src, dest / f.decode(), follow_symlinks=False)
+    return dest
+
+
+def env_for(repo: Path, store: Path | None = None) -> dict:
+    env = {**os.environ, "PYTHONPATH": str(repo / "src"), "OMP_NUM_THREADS": "1"}
+    env["SNAKEMAKE_OUTPUT_CACHE"] = str(store or repo / "store")
+    env["PATH"] = f"{BIN}{os.pathsep}{env.get('PATH', '')}"
+    return env
+
+
+def snake(repo: Path, *args: str, store: Path | None = None, config: str = TINY, check: bool = True):
+    cmd = [str(SNAKEMAKE), "-j2", *args, "--configfile", config]
+    r = subprocess.run(cmd, cwd=repo, env=env_for(repo, store), capture_output=True, text=True)
+    if check:
+        assert r.returncode == 0, (r.stdout + r.stderr)[-3000:]
+    return r
+
+
+def cli(repo: Path, *args: str) -> subprocess.CompletedProcess:
+    return subprocess.run([sys.executable, "-m", "paperfold.cli", *args], cwd=repo, env=env_for(repo),
+                          capture_output=True, text=True)
+
+
+def digests(repo: Path) -> dict[str, str]:
+    from paperfold.provenance import file_sha256
+
+    return {f: file_sha256(repo / f) for f in HASHED}
+
+
+def planned_rules(dry_run_output: str) -> set[str]:
+    """Rule names of the jobs a ``snakemake -n`` would run."""
+    return {line.split("rule ", 1)[1].rstrip(":").strip() for line in dry_run_output.splitlines()
+            if line.startswith(("rule ", "localrule "))}
+
+
+@pytest.fixture(scope="module")
+def repo_a(tmp_path_factory):
+    """Clone A: the tiny pipeline run once to the trajectory, its versions in its own store."""
+    repo = clone(tmp_path_factory.mktemp("clone_a"))
+    t0 = time.perf_counter()
+    snake(repo, TARGET)
+    repo.joinpath("run_seconds").write_text(f"{time.perf_counter() - t0:.1f}")
+    return repo
+
+
+def test_versions_live_in_the_store_and_a_rerun_does_nothing(repo_a):
+    for f in HASHED:
+        p = repo_a / f
+        assert p.is_symlink() and Path(os.readlink(p)).parent == repo_a / "store", f
+    r = snake(repo_a, TARGET, "-n")
+    assert "Nothing to be done" in r.stdout + r.stderr
+
+
+def test_lineage_of_a_trajectory(repo_a, tmp_path):
+    r = cli(repo_a, "lineage", TARGET, "--json")
+    assert r.returncode == 0, r.stderr
+    res = json.loads(r.stdout)
+    kinds = [lk["kind"] for lk in res["links"]]
+    assert kinds == ["trajectory", "manifold tabulation", "network", "dataset", "shard", "shard"]
+    for lk in res["links"]:
+        assert lk["ok"] and lk["version"].split("-")[0] in ("trajectory", "grid", "model", "dataset", "shard")
+        assert lk["code_version"] and lk["config_digest"] and lk["created_utc"] and len(lk["sha256"]) == 64
+    # the shards' code version is the sampling stage's, not the planner's
+    assert res["links"][4]["code_version"] == res["links"][3]["code_version"] != res["links"][0]["code_version"]
+
+    # a copy of the results with one changed link: the lineage says which, and exits 1
+    broken = tmp_path / "broken"
+    shutil.copytree(repo_a / "results", broken / "results", symlinks=False)
+    assert cli(broken, "lineage", "results/trajectories/TT_half.csv").returncode == 0
+    (broken / "results/dataset/shards/shard_001.parquet").unlink()
+    r = cli(broken, "lineage", "results/trajectories/TT_half.csv", "--json")
+    links = json.loads(r.stdout)["links"]
+    assert r.returncode == 1 and links[-1]["problems"] == ["missing"] and all(lk["ok"] for lk in links[:-1])
+    ds = broken / "results/dataset/nfm_dataset.parquet"
+    ds.write_bytes(ds.read_bytes()[:-100] + b"\0" * 100)
+    r = cli(broken, "lineage", "results/trajectories/TT_half.csv")
+    assert r.returncode == 1, r.stdout
+    assert "BROKEN" in r.stdout and "[BAD] dataset" in r.stdout and "is not the" in r.stdout
+
+
+def test_switching_configs_keeps_both_versions(repo_a, tmp_path):
+    """Another config's model coexists with the first; switching back recomputes nothing."""
+    first = {f: os.readlink(repo_a / f) for f in HASHED}
+    other = repo_a / "tests/data/tiny_other.yaml"
+    other.write_text(Path(repo_a / TINY).read_text().replace("epochs: 12", "epochs: 10"))
+    r = snake(repo_a, TARGET, config=str(other))
+    assert {"train_nfm", "manifold_grid", "plan_trajectory"} <= planned_rules(r.stdout + r.stderr)
+    assert "simulate_shard" not in planned_rules(r.stdout + r.stderr)  # the same shards: already in the store
+    assert os.readlink(repo_a / "results/model/nfm.pt") != first["results/model/nfm.pt"]
+    res = json.loads(cli(repo_a, "versions", "--json").stdout)
+    nets = res["kinds"]["network"]
+    assert len(nets) == 2 and sorted(v["config_differences"]["training.epochs"] for v in nets) == [10, 12]
+    assert sum(v["in_use"] for v in nets) == 1
+
+    t0 = time.perf_counter()
+    r = snake(repo_a, TARGET)  # back to the first config
+    back = time.perf_counter() - t0
+    out = r.stdout + r.stderr
+    assert {f: os.readlink(repo_a / f) for f in HASHED} == first
+    assert "from cache" in out and "Moving output file" not in out  # fetched, none made
+    print(f"switch back: {back:.1f} s")
+
+
+def test_second_clone_shares_the_first_ones_store(repo_a, tmp_path):
+    """Another user's clone, pointed at clone A's store: same bytes, in seconds, nothing computed."""
+    b = clone(tmp_path / "clone_b")
+    t0 = time.perf_counter()
+    r = snake(b, TARGET, store=repo_a / "store")
+    took = time.perf_counter() - t0
+    assert "Moving output file" not in r.stdout + r.stderr
+    assert digests(b) == digests(repo_a)
+    assert took < 30, took
+    print(f"second clone: {took:.1f} s (first run: {(repo_a / 'run_seconds').read_text()} s)")
+
+
+def test_editing_a_figure_module_reruns_no_upstream_stage(repo_a):
+    fig = repo_a / "src/paperfold/figures.py"
+    text = fig.read_text()
+    targets = (TARGET, "results/figures/trajectories/TT_half.png")
+    try:
+        fig.write_text(text + "\n# an edit of a figure module\n")
+        rules = planned_rules(snake(repo_a, *targets, "-n").stdout)
+        assert rules == {"trajectory_figure"}, rules
+    finally:
+        fig.write_text(text)
+    # the same dry run after an edit of the sampling code reruns the shards: the test can tell them apart
+    sampling = repo_a / "src/paperfold/sampling.py"
+    text = sampling.read_text()
+    try:
+        sampling.write_text(text + "\n# an edit of the sampling code\n")
+        rules = planned_rules(snake(repo_a, TARGET, "-n").stdout)
+        assert {"simulate_shard", "merge_dataset", "train_nfm", "plan_trajectory"} <= rules, rules
+    finally:
+        sampling.write_text(text)
+
+
+def test_same_bytes_from_scratch_and_after_kill_9_mid_shards(repo_a, tmp_path):
+    """A fresh clone with its own empty store: killed (SIGKILL, the whole process group) while the shards run,
+    the same command again completes, and every hashed artifact has clone A's bytes."""
+    c = clone(tmp_path / "clone_c")
+    cmd = [str(SNAKEMAKE), "-j2", TARGET, "--configfile", TINY]
+    p = subprocess.Popen(cmd, cwd=c, env=env_for(c), stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL,
+                         start_new_session=True)
+    logs = c / "results/logs/simulate"
+    deadline = time.time() + 120
+    while time.time() < deadline and not (logs.is_dir() and any(logs.iterdir())):
+        time.sleep(0.2)
+    time.sleep(1.0)  # in the middle of the shard jobs
+    assert p.poll() is None, "the run ended before it could be killed"
+    os.killpg(p.pid, signal.SIGKILL)
+    p.wait()
+    assert not (c / "results/dataset/nfm_dataset.parquet").exists()
+    snake(c, TARGET)
+    assert digests(c) == digests(repo_a)
+
+
+def test_faults_give_a_message_and_leave_nothing(repo_a, tmp_path):
+    # a read-only store: refused before any job runs
+    ro = tmp_path / "ro_store"
+    ro.mkdir()
+    ro.chmod(0o555)
+    try:
+        d = clone(tmp_path / "clone_ro")
+        r = snake(d, TARGET, store=ro, check=False)
+        assert r.returncode != 0 and "read-only" in r.stdout + r.stderr
+        assert not (d / "results").exists() and not list(ro.iterdir())
+    finally:
+        ro.chmod(0o755)
+
+
+def test_nonexistent_profile_or_config_is_named(repo_a):
+    r = subprocess.run(["make", "-s", "run", "CONFIG=profiles/nope.yaml"], cwd=repo_a, capture_output=True,
+                       text=True, env=env_for(repo_a))
+    assert r.returncode != 0 and "profiles/nope.yaml" in r.stderr and "paper.yaml" in r.stderr, r.stderr
+    r = subprocess.run(["make", "-s", "run", "PROFILE=nope"], cwd=repo_a, capture_output=True, text=True,
+                       env=env_for(repo_a))
+    assert r.returncode != 0 and "nope" in r.stderr and "slurm" in r.stderr, r.stderr
