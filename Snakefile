@@ -1,11 +1,12 @@
 # paperfold: neural force manifolds for robotic paper folding. See README.md and ../shared/DESIGN.md.
 import os
+import sys
 from pathlib import Path
 
 from snakemake.utils import min_version, validate
 
 from paperfold.config import load_config
-from paperfold.versions import check_store
+from paperfold.versions import check_store, release_stale_locks
 
 min_version("9.0")
 
@@ -31,6 +32,9 @@ envvars:
 
 if workflow.enable_cache:
     check_store(os.environ["SNAKEMAKE_OUTPUT_CACHE"])
+# a run killed with SIGKILL leaves its directory locks behind; with no snakemake alive here they are stale
+for lock in release_stale_locks(Path.cwd()):
+    print(f"released the stale lock {lock.name} of a run that was killed", file=sys.stderr)
 
 
 report: "workflow/report/workflow.rst"

@@ -186,3 +186,22 @@ def test_default_model_accuracy_on_held_out_families(tmp_path):
     assert acc["lambda"]["median"] <= 0.003
     assert acc["alpha"]["median"] <= 1e-3
     assert acc["ls_bar"]["median"] <= 0.006
+
+
+def test_checkpoint_from_other_training_code_is_refused(trained):
+    _, model, _, path = trained
+    recorded = NFM.load(path).meta.get("code_version")
+    assert NFM.load(path, code_version=recorded).meta == NFM.load(path).meta
+    with pytest.raises(CheckpointError, match=r"made by training code .* pipeline's training code is '0\.1\.0\+other'"):
+        NFM.load(path, code_version="0.1.0+other")
+
+
+def test_truncated_dataset_is_named_and_no_model_is_written(tmp_path):
+    from paperfold.dataset import ShardError
+    from paperfold.nfm.train import train_from_dataset
+
+    bad = tmp_path / "nfm_dataset.parquet"
+    bad.write_bytes(b"PAR1" + b"\0" * 200)
+    with pytest.raises(ShardError, match="nfm_dataset.parquet: not a readable parquet dataset"):
+        train_from_dataset(bad, tmp_path / "nfm.pt", tmp_path / "metrics.csv", {"epochs": 1}, progress=False)
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["nfm_dataset.parquet"]

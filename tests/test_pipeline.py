@@ -121,6 +121,16 @@ def test_lineage_of_a_trajectory(repo_a, tmp_path):
     assert r.returncode == 1, r.stdout
     assert "BROKEN" in r.stdout and "[BAD] dataset" in r.stdout and "is not the" in r.stdout
 
+    # a trajectory whose network is no longer the one it was planned with (retrained or replaced)
+    other = tmp_path / "other"
+    shutil.copytree(repo_a / "results", other / "results", symlinks=False)
+    model = other / "results/model/nfm.pt"
+    model.write_bytes(model.read_bytes() + b"\0")
+    r = cli(other, "lineage", "results/trajectories/TT_half.csv", "--json")
+    bad = [lk for lk in json.loads(r.stdout)["links"] if not lk["ok"]]
+    assert r.returncode == 1 and [lk["kind"] for lk in bad] == ["network"]
+    assert any("its child was made from" in p for p in bad[0]["problems"])
+
 
 def test_switching_configs_keeps_both_versions(repo_a, tmp_path):
     """Another config's model coexists with the first; switching back recomputes nothing."""
@@ -141,7 +151,8 @@ def test_switching_configs_keeps_both_versions(repo_a, tmp_path):
     back = time.perf_counter() - t0
     out = r.stdout + r.stderr
     assert {f: os.readlink(repo_a / f) for f in HASHED} == first
-    assert "from cache" in out and "Moving output file" not in out  # fetched, none made
+    made = [line for line in out.splitlines() if "Moving output file" in line or "reason:" in line]
+    assert "from cache" in out and not any("Moving" in line for line in made), made  # fetched, none made
     print(f"switch back: {back:.1f} s")
 
 

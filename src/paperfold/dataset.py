@@ -185,8 +185,11 @@ def merge_shards(shards, out_path, summary_path=None, config: dict | None = None
 
 
 def read_dataset(path) -> tuple[dict[str, np.ndarray], dict]:
-    """Columns and provenance of a merged dataset."""
-    table = pq.read_table(path)
+    """Columns and provenance of a merged dataset; a damaged file is a :class:`ShardError` naming it."""
+    try:
+        table = pq.read_table(path)
+    except Exception as e:  # pyarrow raises several types for a damaged file
+        raise ShardError(f"{path}: not a readable parquet dataset ({e}); rebuild it (snakemake -j2 {path})") from None
     md = table.schema.metadata or {}
     return {k: table.column(k).to_numpy() for k in table.schema.names}, json.loads(md.get(_META_KEY, b"{}"))
 

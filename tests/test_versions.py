@@ -1,0 +1,83 @@
+"""Stage-level code versions, provenance records and the store's checks (fast; the pipeline-level proofs are in
+test_pipeline.py)."""
+
+import json
+from pathlib import Path
+
+import pytest
+
+from paperfold.provenance import code_version, module_closure, provenance_record, script_code_version
+from paperfold.versions import StoreError, check_store, list_versions
+
+ROOT = Path(__file__).resolve().parents[1]
+SCRIPTS = ROOT / "workflow/scripts"
+
+
+def names(files):
+    return {f.relative_to(ROOT / "src/paperfold").as_posix() for f in files}
+
+
+def test_stage_closures_hold_what_the_stage_runs_and_not_the_figures():
+    shards = names(module_closure(str(SCRIPTS / "simulate_shard.py")))
+    assert {"dataset.py", "sampling.py", "rod/statics.py", "units.py"} <= shards
+    assert "figures.py" not in shards and "nfm/train.py" not in shards and "config.py" not in shards
+    train = names(module_closure(str(SCRIPTS / "train_nfm.py")))
+    assert "nfm/train.py" in train and "figures.py" not in train
+    assert "figures.py" in names(module_closure(str(SCRIPTS / "trajectory_figure.py")))
+
+
+def test_recorded_code_versions_are_the_rules_stage_versions():
+    """What an artifact records is what its rule keys on, so the lineage and the pipeline agree."""
+    from paperfold.dataset import DATASET_CODE
+    from paperfold.nfm.train import TRAIN_CODE
+    from paperfold.scenarios import PLAN_CODE
+
+    assert code_version(*DATASET_CODE) == script_code_version(SCRIPTS / "simulate_shard.py") \
+        == script_code_version(SCRIPTS / "merge_dataset.py")
+    assert code_version(*TRAIN_CODE) == script_code_version(SCRIPTS / "train_nfm.py")
+    assert code_version(*PLAN_CODE) == script_code_version(SCRIPTS / "plan_trajectory.py")
+    assert code_version(*DATASET_CODE) != code_version()  # a stage's version is not the whole package's
+
+
+def test_provenance_record_has_no_time_and_a_version_from_what_made_it(tmp_path):
+    f = tmp_path / "in.bin"
+    f.write_bytes(b"abc")
+    def rec(cfg):
+        return provenance_record(cfg, inputs=[f], code=("paperfold.dataset",), kind="dataset")
+
+    a = rec({"x": 1})
+    assert a == rec({"x": 1}) and "created_utc" not in a and a["version"].startswith("dataset-")
+    assert rec({"x": 2})["version"] != a["version"]
+    f.write_bytes(b"abd")
+    assert rec({"x": 1})["version"] != a["version"]
+
+
+def test_store_checks(tmp_path):
+    assert check_store(tmp_path / "new").is_dir()
+    ro = tmp_path / "ro"
+    ro.mkdir()
+    ro.chmod(0o555)
+    try:
+        with pytest.raises(StoreError, match="read-only.*nothing was run"):
+            check_store(ro)
+    finally:
+        ro.chmod(0o755)
+    blocker = tmp_path / "file"
+    blocker.write_text("x")
+    with pytest.raises(StoreError, match="cannot be created"):
+        check_store(blocker / "store")
+    with pytest.raises(StoreError, match="no output store"):
+        list_versions(tmp_path / "absent")
+
+
+def test_versions_show_config_differences(tmp_path):
+    store = tmp_path / "store"
+    store.mkdir()
+    for key, epochs in (("aaa", 10), ("bbb", 12)):
+        rec = {"version": f"model-{key}", "config": {"training": {"epochs": epochs, "seed": 0}}, "config_digest": key,
+               "code_version": "0.1.0+x", "created_utc": "2026-01-01T00:00:00+00:00"}
+        (store / f"{key}_prov.json").write_text(json.dumps(rec))
+        (store / f"{key}_model.pt").write_bytes(b"")
+    res = list_versions(store, tmp_path / "results")
+    nets = res["kinds"]["network"]
+    assert [v["config_differences"] for v in nets] == [{"training.epochs": 10}, {"training.epochs": 12}]
