@@ -51,10 +51,10 @@ def _check_method(method: str) -> None:
 
 
 def _provenance(method: str, config: dict | None) -> dict:
-    from paperfold.provenance import code_version, utc_now
+    from paperfold.provenance import provenance_record, utc_now
 
-    return {"code_version": code_version(), "method_reference": _REFERENCES[method], "config": config or {},
-            "created_utc": utc_now()}
+    return {**provenance_record(config, code=("paperfold.baselines.run",), kind="trajectory"),
+            "method_reference": _REFERENCES[method], "created_utc": utc_now()}
 
 
 def baseline_trajectory(sc, method: str, *, mu_s: float = 0.12, config: dict | None = None):

@@ -22,6 +22,7 @@ the dataset's mean and standard deviation (eq. 15) and outputs likewise; both tr
 
 from __future__ import annotations
 
+import io
 from dataclasses import dataclass, field
 from pathlib import Path
 
@@ -152,8 +153,11 @@ class NFM:
             "workspace": _plain(self.workspace),
             "meta": _plain(self.meta),
         }
+        # through memory: torch names the archive's folder after the file, and the temporary name is random
+        buf = io.BytesIO()
+        torch.save(blob, buf)
         with atomic_path(path) as tmp:
-            torch.save(blob, tmp)
+            tmp.write_bytes(buf.getvalue())
 
     @classmethod
     def load(cls, path, code_version: str | None = None) -> NFM:
