@@ -132,6 +132,7 @@ def test_lineage_of_a_trajectory(repo_a, tmp_path):
     assert any("its child was made from" in p for p in bad[0]["problems"])
 
 
+@pytest.mark.slow  # two more pipeline runs (a second network, then back): about a minute on 2 idle cores
 def test_switching_configs_keeps_both_versions(repo_a, tmp_path):
     """Another config's model coexists with the first; switching back recomputes nothing."""
     first = {f: os.readlink(repo_a / f) for f in HASHED}
@@ -159,10 +160,13 @@ def test_switching_configs_keeps_both_versions(repo_a, tmp_path):
 def test_second_clone_shares_the_first_ones_store(repo_a, tmp_path):
     """Another user's clone, pointed at clone A's store: same bytes, in seconds, nothing computed."""
     b = clone(tmp_path / "clone_b")
+    venv = BIN.parent  # this venv stands for the clone's own (-o: do not reinstall into it)
     t0 = time.perf_counter()
-    r = snake(b, TARGET, store=repo_a / "store")
+    make = ["make", "run", f"VENV={venv}", f"TARGET={TARGET}", f"CONFIG={TINY}", "-o", f"{venv}/.installed"]
+    r = subprocess.run(make, cwd=b, env=env_for(b, repo_a / "store"), capture_output=True, text=True)
     took = time.perf_counter() - t0
-    assert "Moving output file" not in r.stdout + r.stderr
+    assert r.returncode == 0, (r.stdout + r.stderr)[-3000:]
+    assert "Moving output file" not in r.stdout + r.stderr and "from cache" in r.stdout + r.stderr
     assert digests(b) == digests(repo_a)
     assert took < 30, took
     print(f"second clone: {took:.1f} s (first run: {(repo_a / 'run_seconds').read_text()} s)")
@@ -189,6 +193,7 @@ def test_editing_a_figure_module_reruns_no_upstream_stage(repo_a):
         sampling.write_text(text)
 
 
+@pytest.mark.slow  # a third pipeline from scratch: about a minute on 2 idle cores
 def test_same_bytes_from_scratch_and_after_kill_9_mid_shards(repo_a, tmp_path):
     """A fresh clone with its own empty store: killed (SIGKILL, the whole process group) while the shards run,
     the same command again completes, and every hashed artifact has clone A's bytes."""
