@@ -153,3 +153,20 @@ def test_robot_pose_columns(model_path, tmp_path):
     df = pd.read_csv(out)
     assert np.allclose(df["px"], df["x"] + 0.4) and np.allclose(df["pz"], df["z"] + 0.1)
     assert np.allclose(np.linalg.norm(df[["qx", "qy", "qz", "qw"]].to_numpy(), axis=1), 1.0)
+
+
+def test_invalid_start_is_snapped_at_plan_time_and_recorded(model_path, tmp_path):
+    """planning.snap_start: a start the trained network cannot serve moves to its nearest valid cell, logged."""
+    cfg = tmp_path / "c.yaml"
+    cfg.write_text("planning: {start_m: [0.01, 0.001]}\n")  # z = 1 mm: below the synthetic workspace (z_bar >= 0.05)
+    out = tmp_path / "s.csv"
+    r = run_cli("plan", "--lgb", str(LGB), "--length", str(LENGTH), "--model", str(model_path), "--out", str(out),
+                "--config", str(cfg))
+    assert r.returncode == 0, r.stderr
+    assert "is not valid on this network; planning from the nearest valid cell centre" in r.stderr
+    df, meta = read_trajectory(out)
+    snap = meta["start_snapped"]
+    assert snap["requested_m"] == [0.01, 0.001] and "outside the workspace" in snap["reason"]
+    used = np.array(snap["used_m"])
+    assert used[1] > 0.05 * LGB - 1e-9 and np.linalg.norm(used - [0.01, 0.001]) < 0.01
+    assert np.hypot(df["x"].iloc[0] - used[0], df["z"].iloc[0] - used[1]) <= np.sqrt(2) * 0.002

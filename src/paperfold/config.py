@@ -217,6 +217,11 @@ class Config(Section):
     training: TrainingConfig = TrainingConfig()
     planning: PlanningConfig = PlanningConfig()
     robot: RobotConfig = RobotConfig()
+    # sections of stages being built (the simulated-robot experiments, the online MPC and its camera): accepted
+    # as they are until their stage replaces the line with its own Section class, as above
+    experiments: dict[str, Any] = Field(default_factory=dict, description="untyped until its stage types it")
+    online: dict[str, Any] = Field(default_factory=dict, description="untyped until its stage types it")
+    camera: dict[str, Any] = Field(default_factory=dict, description="untyped until its stage types it")
 
     @model_validator(mode="after")
     def _scenarios_name_papers(self):

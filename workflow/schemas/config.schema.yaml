@@ -510,5 +510,20 @@ properties:
       - 0.0
       - 0.0
       euler_order: xyz
+  experiments:
+    additionalProperties: true
+    description: untyped until its stage types it
+    title: Experiments
+    type: object
+  online:
+    additionalProperties: true
+    description: untyped until its stage types it
+    title: Online
+    type: object
+  camera:
+    additionalProperties: true
+    description: untyped until its stage types it
+    title: Camera
+    type: object
 title: Config
 type: object
