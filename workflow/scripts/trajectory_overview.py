@@ -1,4 +1,5 @@
 import sys
+from dataclasses import replace
 from pathlib import Path
 
 sys.path.insert(0, str(Path(snakemake.scriptdir)))
@@ -18,7 +19,8 @@ ws = model.workspace_outline()
 plot_half_folds([read_trajectory(p) for p in snakemake.input.half], grid, ws, snakemake.output.manifolds)
 
 # several L_gb between the same real start and goal (paper Fig. 5(d)): a 0.297 m sheet, C = 0.25 m
-settings = PlanningSettings.from_dict(dict(snakemake.params.planning))
+# the same real start for every L_gb: not moved to each network cell's nearest valid one (planning.snap_start)
+settings = replace(PlanningSettings.from_dict(dict(snakemake.params.planning)), snap_start=False)
 sha = file_sha256(snakemake.input.model)
 results = []
 for lgb in (0.03, 0.04, 0.048, 0.06, 0.075):
