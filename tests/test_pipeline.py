@@ -24,6 +24,8 @@ BIN = Path(sys.executable).parent
 SNAKEMAKE = BIN / "snakemake"
 TINY = "tests/data/tiny.yaml"
 TARGET = "results/trajectories/TT_half.csv"
+#: a second scenario of the same rule: the store must keep the two apart (they differ only in wildcards)
+OTHER = "results/trajectories/TT_0.2.csv"
 #: the artifacts whose bytes must not depend on when, where or how often the pipeline ran
 HASHED = ["results/dataset/shards/shard_000.parquet", "results/dataset/shards/shard_001.parquet",
           "results/dataset/nfm_dataset.parquet", "results/model/nfm.pt", "results/model/metrics.csv",
@@ -82,7 +84,7 @@ def repo_a(tmp_path_factory):
     """Clone A: the tiny pipeline run once to the trajectory, its versions in its own store."""
     repo = clone(tmp_path_factory.mktemp("clone_a"))
     t0 = time.perf_counter()
-    snake(repo, TARGET)
+    snake(repo, TARGET, OTHER)
     repo.joinpath("run_seconds").write_text(f"{time.perf_counter() - t0:.1f}")
     return repo
 
@@ -91,8 +93,14 @@ def test_versions_live_in_the_store_and_a_rerun_does_nothing(repo_a):
     for f in HASHED:
         p = repo_a / f
         assert p.is_symlink() and Path(os.readlink(p)).parent == repo_a / "store", f
-    r = snake(repo_a, TARGET, "-n")
+    r = snake(repo_a, TARGET, OTHER, "-n")
     assert "Nothing to be done" in r.stdout + r.stderr
+    # two jobs of one rule are two versions, not one
+    assert os.readlink(repo_a / TARGET) != os.readlink(repo_a / OTHER)
+    goals = [json.loads((repo_a / t).with_suffix(".json").read_text())["scenario"]["C_m"] for t in (TARGET, OTHER)]
+    assert goals == [0.25, 0.2]
+    trajectories = json.loads(cli(repo_a, "versions", "--json").stdout)["kinds"]["trajectory"]
+    assert len(trajectories) == 2
 
 
 def test_lineage_of_a_trajectory(repo_a, tmp_path):

@@ -4,5 +4,5 @@ sampling: {ls_min: 0.3, ls_max: 6.84, ls_step: 0.4, step: 0.2, dl: 0.04, min_edg
 evaluation: {holdout_every: 8}
 training: {hidden: [24, 24], epochs: 12, final_epochs: 3, patience: 4, threads: 1}
 # TT: a made-up sheet whose half fold lies where the coarse families cover the workspace
-papers: {TT: {length: 0.2, width: 0.2, lgb: 0.1}}
-planning: {scenarios: [TT_half], delta_m: 0.004, grid_spacing_bar: 0.04}
+papers: {TT: {length: 0.25, width: 0.2, lgb: 0.1}}
+planning: {scenarios: [TT_half, TT_0.2], delta_m: 0.004, grid_spacing_bar: 0.04}

@@ -14,6 +14,7 @@ rule baseline_trajectory:
         crease=r"half|\d*\.?\d+",
         method=r"intuitive|sota",
     params:
+        wildcards=job_wildcards,
         papers=config["papers"],
         planning=config["planning"],
         robot=config["robot"],

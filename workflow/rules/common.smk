@@ -14,6 +14,13 @@ def stage_code(script):
     return script_code_version(Path(workflow.basedir) / "workflow" / "scripts" / f"{script}.py")
 
 
+def job_wildcards(wildcards):
+    """A job's wildcards as a param. The output store keys a job by its script, params and inputs, not by its
+    wildcards: a rule marked ``cache: True`` whose output depends on a wildcard must carry it in its params, or
+    two jobs of the rule (A4_half, CB_half) would share one version."""
+    return dict(wildcards.items())
+
+
 def shard_ids():
     """Shard names of the config's sampling grid: shard_000, shard_001, ..."""
     return [f"shard_{i:03d}" for i in range(config["sampling"]["n_shards"])]

@@ -36,6 +36,7 @@ rule plan_trajectory:
         trajectory="results/trajectories/{paper}_{crease}.csv",
         sidecar="results/trajectories/{paper}_{crease}.json",
     params:
+        wildcards=job_wildcards,
         papers=config["papers"],
         planning=config["planning"],
         robot=config["robot"],
