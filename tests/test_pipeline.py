@@ -100,7 +100,8 @@ def test_versions_live_in_the_store_and_a_rerun_does_nothing(repo_a):
     goals = [json.loads((repo_a / t).with_suffix(".json").read_text())["scenario"]["C_m"] for t in (TARGET, OTHER)]
     assert goals == [0.25, 0.2]
     trajectories = json.loads(cli(repo_a, "versions", "--json").stdout)["kinds"]["trajectory"]
-    assert len(trajectories) == 2
+    assert len({v["version"] for v in trajectories}) == 2
+    assert sorted(v["config_differences"]["scenario"] for v in trajectories) == ["TT_0.2", "TT_half"]
 
 
 def test_lineage_of_a_trajectory(repo_a, tmp_path):

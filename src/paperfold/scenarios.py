@@ -227,7 +227,9 @@ def plan_scenario(sc: Scenario, model, model_sha256: str, grid, settings: Planni
         start_snapped=snapped,
         provenance={"model_sha256": model_sha256, "dataset_version": model.meta.get("dataset_version"),
                     "grid_manifold": grid.metadata,
-                    **provenance_record(config, inputs=inputs, code=PLAN_CODE, kind="trajectory"),
+                    # the scenario is in what the version keys on: one config makes many trajectories
+                    **provenance_record({"scenario": sc.name, **(config or {})}, inputs=inputs, code=PLAN_CODE,
+                                        kind="trajectory"),
                     "created_utc": utc_now()},
     )
     traj.meta = summary

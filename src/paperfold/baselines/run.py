@@ -50,10 +50,13 @@ def _check_method(method: str) -> None:
         raise ValueError(f"unknown baseline method {method!r}; choose one of {', '.join(METHODS)}")
 
 
-def _provenance(method: str, config: dict | None) -> dict:
+def _provenance(method: str, config: dict | None, scenario: str) -> dict:
     from paperfold.provenance import provenance_record, utc_now
 
-    return {**provenance_record(config, code=("paperfold.baselines.run",), kind="trajectory"),
+    # the scenario and the method are in what the version keys on: one config makes many trajectories
+    rec = provenance_record({"scenario": scenario, "method": method, **(config or {})},
+                            code=("paperfold.baselines.run",), kind="trajectory")
+    return {**rec,
             "method_reference": _REFERENCES[method], "created_utc": utc_now()}
 
 
@@ -86,7 +89,7 @@ def baseline_trajectory(sc, method: str, *, mu_s: float = 0.12, config: dict | N
                    "max_fn_bar": float(p.fn_bar.max())}
     summary = path_summary(traj, sc.as_dict(), method, mu_s, seconds)
     summary.update({"status": "ok", "cost": summary["sum_lambda"], "lambda_source": LAMBDA_SOURCE[method],
-                    method: details, "provenance": _provenance(method, config)})
+                    method: details, "provenance": _provenance(method, config, sc.name)})
     traj.meta = summary
     return traj, summary
 
@@ -120,7 +123,7 @@ def write_failure(out, sc, method: str, reason: str, *, mu_s: float = 0.12, seco
                "cost": None, "max_lambda": None, "sum_lambda": None, "share_above_mu_s": None, "mu_s": mu_s,
                "plan_seconds": seconds, "start": None, "goal": None, "out": str(out),
                "lambda_source": LAMBDA_SOURCE[method], "columns": list(COLUMNS),
-               "provenance": _provenance(method, config)}
+               "provenance": _provenance(method, config, sc.name)}
     with atomic_path(out) as tmp:
         tmp.write_text(",".join(COLUMNS) + "\n")
     atomic_write_text(out.with_suffix(".json"), dumps(summary))

@@ -25,7 +25,7 @@ __all__ = ["TrainConfig", "EpochRecord", "train", "write_metrics", "plot_loss_cu
 
 #: the training schedule: config.yaml ``training`` (paperfold.config.TrainingConfig; its defaults live there)
 TrainConfig = TrainingConfig
-#: the code that trains (its code version is recorded in the checkpoint; paperfold.nfm.model.check_code_version)
+#: the code that trains (its code version is recorded in the checkpoint and checked by NFM.load(code_version=...))
 TRAIN_CODE = ("paperfold.nfm.train",)
 
 
