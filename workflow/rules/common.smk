@@ -16,8 +16,8 @@ def stage_code(script):
 
 def job_wildcards(wildcards):
     """A job's wildcards as a param. The output store keys a job by its script, params and inputs, not by its
-    wildcards: a rule marked ``cache: True`` whose output depends on a wildcard must carry it in its params, or
-    two jobs of the rule (A4_half, CB_half) would share one version."""
+    wildcards. A cached rule (``cache`` set to True) whose output depends on a wildcard must carry it in its
+    params, or two of its jobs (A4_half, CB_half) would share one version."""
     return dict(wildcards.items())
 
 
