@@ -1,5 +1,12 @@
 # paperfold: neural force manifolds for robotic paper folding. See README.md and ../shared/DESIGN.md.
+import os
+import sys
+from pathlib import Path
+
 from snakemake.utils import min_version, validate
+
+from paperfold.config import load_config
+from paperfold.versions import check_store, release_stale_locks
 
 min_version("9.0")
 
@@ -7,7 +14,30 @@ min_version("9.0")
 configfile: "config.yaml"
 
 
+# one config model (src/paperfold/config.py): a bad key gets one message naming it; defaults are filled in here,
+# so every rule's params carry every value that shapes its output. The schema below is generated from the model.
+config.update(load_config(config).as_dict())
 validate(config, "workflow/schemas/config.schema.yaml")
+
+
+# the versioned-artifact store: Snakemake's between-workflow output cache, keyed by each job's provenance hash
+# (its script, params with the stage's code version and config values, and its inputs' provenance). A local
+# folder by default; point SNAKEMAKE_OUTPUT_CACHE at a shared one to share versions between clones and users.
+os.environ.setdefault("SNAKEMAKE_OUTPUT_CACHE", str(Path(workflow.basedir) / "store"))
+
+
+envvars:
+    "SNAKEMAKE_OUTPUT_CACHE",
+
+
+if workflow.enable_cache:
+    check_store(os.environ["SNAKEMAKE_OUTPUT_CACHE"])
+# a run killed with SIGKILL leaves its directory locks behind; with no snakemake alive here they are stale
+for lock in release_stale_locks(Path.cwd()):
+    print(f"released the stale lock {lock.name} of a run that was killed", file=sys.stderr)
+
+
+report: "workflow/report/workflow.rst"
 
 
 include: "workflow/rules/common.smk"

@@ -201,23 +201,19 @@ def _query_file(model, inp, outp) -> dict:
 
 
 def _config_sections(path) -> dict:
-    """papers/planning/robot of a config file (default ./config.yaml), or the built-in defaults."""
+    """papers/planning/robot/online of a config file (default ./config.yaml, else the defaults), validated by
+    :func:`paperfold.config.load_config` as the Snakefile validates it."""
     from pathlib import Path
 
-    import yaml
-
-    from paperfold.units import PAPERS
+    from paperfold.config import ConfigError, load_config
 
     if path is None and Path("config.yaml").is_file():
         path = "config.yaml"
-    if path is None:
-        return {"papers": {k: {"length": p.length, "width": p.width, "lgb": p.lgb, "penalty_ls_bar": p.penalty_ls_bar}
-                           for k, p in PAPERS.items()}, "planning": {}, "robot": {}}
     try:
-        cfg = yaml.safe_load(Path(path).read_text()) or {}
-    except (OSError, yaml.YAMLError) as e:
-        raise CliError(f"{path}: cannot read the config ({e})") from None
-    return {"papers": cfg.get("papers", {}), "planning": cfg.get("planning", {}), "robot": cfg.get("robot", {})}
+        cfg = load_config(path).as_dict()
+    except ConfigError as e:
+        raise CliError(str(e)) from None
+    return {k: cfg[k] for k in ("papers", "planning", "robot", "online")}
 
 
 def _scenario_args(args):
@@ -317,7 +313,6 @@ def _cmd_fold(args: argparse.Namespace) -> dict:
     from pathlib import Path
 
     import numpy as np
-    import yaml
 
     from paperfold.online.camera import RenderSettings, SimulatedCamera
     from paperfold.online.interfaces import CameraModel
@@ -326,11 +321,7 @@ def _cmd_fold(args: argparse.Namespace) -> dict:
     from paperfold.online.simulated import SimulatedRobot
     from paperfold.robot.execute import TrajectoryError, draw_perturbation, fold_length, load_trajectory
 
-    cfg_path = Path(args.config or "config.yaml")
-    try:
-        cfg = yaml.safe_load(cfg_path.read_text()) or {}
-    except (OSError, yaml.YAMLError) as e:
-        raise CliError(f"{cfg_path}: cannot read the config ({e})") from None
+    cfg = _config_sections(args.config)
     papers = cfg.get("papers", {})
     if args.paper not in papers:
         raise CliError(f"unknown paper {args.paper!r}; known papers: {', '.join(sorted(papers))}")
@@ -434,6 +425,10 @@ def _print_human(cmd: str, out: dict) -> None:
         return
     if cmd == "verify":
         _print_verify(out)
+    if cmd in ("lineage", "versions"):
+        from paperfold.versions import format_lineage, format_versions
+
+        print(format_lineage(out) if cmd == "lineage" else format_versions(out))
         return
     if cmd == "query" and "lambda" in out:
         flag = "" if out["in_workspace"] else "   OUTSIDE the training workspace: do not trust"
@@ -599,7 +594,49 @@ def build_parser() -> argparse.ArgumentParser:
     fo.add_argument("--config", default=None, help="config file (default ./config.yaml)")
     fo.add_argument("--json", action="store_true", help="print one JSON object (fold_length_m, sliding_m, steps)")
     fo.set_defaults(func=_cmd_fold)
+    li = sub.add_parser(
+        "lineage",
+        help="trace a trajectory to its manifold tabulation, network, dataset and shards; check every hash",
+        description="Prints the chain trajectory -> manifold tabulation -> network -> dataset -> shards, each with "
+        "its version, content hash, config digest, code version and creation time, and checks each file on disk "
+        "against the hash its child recorded. Exit status 1 when a link is missing or changed.",
+    )
+    li.add_argument("trajectory", help="a trajectory CSV, e.g. results/trajectories/A4_half.csv")
+    li.add_argument("--root", default=None, help="folder the recorded relative paths start from (default: the "
+                    "one holding the trajectory's results/)")
+    li.add_argument("--json", action="store_true", help="print one JSON object")
+    li.set_defaults(func=_cmd_lineage)
+
+    ve = sub.add_parser(
+        "versions",
+        help="the versions in the output store, with the config values in which they differ",
+        description="Lists the versioned artifacts in the store ($SNAKEMAKE_OUTPUT_CACHE, default ./store) by "
+        "kind, marks those results/ links to now, and shows the config values in which versions of a kind differ.",
+    )
+    ve.add_argument("--store", default=None, help="the store folder (default $SNAKEMAKE_OUTPUT_CACHE or ./store)")
+    ve.add_argument("--results", default="results", help="the results folder whose links mark versions in use")
+    ve.add_argument("--json", action="store_true", help="print one JSON object")
+    ve.set_defaults(func=_cmd_versions)
     return p
+
+
+def _cmd_lineage(args: argparse.Namespace) -> dict:
+    from pathlib import Path
+
+    from paperfold.versions import lineage
+
+    if not Path(args.trajectory).exists() and not Path(args.trajectory).is_symlink():
+        raise CliError(f"{args.trajectory}: no such trajectory")
+    return lineage(args.trajectory, args.root)
+
+
+def _cmd_versions(args: argparse.Namespace) -> dict:
+    from paperfold.versions import StoreError, list_versions
+
+    try:
+        return list_versions(args.store, args.results)
+    except StoreError as e:
+        raise CliError(str(e)) from None
 
 
 def main(argv: list[str] | None = None) -> int:
@@ -617,7 +654,7 @@ def main(argv: list[str] | None = None) -> int:
         print(json.dumps(out))
     else:
         _print_human(args.command, out)
-    return 0
+    return 1 if args.command == "lineage" and not out["ok"] else 0
 
 
 if __name__ == "__main__":  # pragma: no cover

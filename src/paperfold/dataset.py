@@ -17,7 +17,7 @@ import numpy as np
 import pyarrow as pa
 import pyarrow.parquet as pq
 
-from paperfold.provenance import atomic_path, code_version, dumps, file_sha256, provenance_record
+from paperfold.provenance import atomic_path, code_version, dumps, file_sha256, provenance_record, write_sidecar
 from paperfold.sampling import SAMPLE_COLUMNS, SampleConfig, sample_shard
 from paperfold.units import Material
 
@@ -35,6 +35,8 @@ __all__ = [
 ]
 
 _META_KEY = b"paperfold.provenance"
+#: the code that makes shards and merges them (its code version is recorded in both and checked at the merge)
+DATASET_CODE = ("paperfold.dataset",)
 _SUMMARY_KEY = b"paperfold.summary"
 
 _NONDIM_UNITS = {
@@ -88,19 +90,11 @@ def sample_config(sampling: dict, sim: dict) -> SampleConfig:
     )
 
 
-#: the ``simulation`` and ``sampling`` defaults of config.yaml (tests/test_sampling.py keeps them equal)
-DEFAULT_SIMULATION = {"lgb": 0.0365, "thickness": 1.0e-4, "density": 800.0, "width": 0.21}
-DEFAULT_SAMPLING = {"ls_min": 0.3, "ls_max": 6.84, "ls_step": 0.05, "step": 0.06, "dl": 0.0125, "min_edges": 80,
-                    "n_shards": 8}
-
-
 def load_sample_config(config_path=None) -> SampleConfig:
-    """The sampling resolution of a config file, or of the defaults."""
-    if config_path is None:
-        return sample_config(DEFAULT_SAMPLING, DEFAULT_SIMULATION)
-    import yaml
+    """The sampling resolution of a config file (validated, :mod:`paperfold.config`), or of the defaults."""
+    from paperfold.config import load_config
 
-    cfg = yaml.safe_load(Path(config_path).read_text())
+    cfg = load_config(config_path).as_dict()
     return sample_config(cfg["sampling"], cfg["simulation"])
 
 
@@ -110,10 +104,15 @@ def write_shard(path, shard: int, sampling: dict, sim: dict, progress: bool = Tr
     cols, summary = sample_shard(ls_values, sample_config(sampling, sim), progress=progress)
     summary = {"shard": shard, "ls_values": [float(v) for v in ls_values], **summary}
     table = pa.table({k: cols[k] for k in SAMPLE_COLUMNS}, schema=SHARD_SCHEMA)
-    meta = {"code_version": code_version(), "sampling": sampling, "simulation": sim, "shard": shard}
+    prov = provenance_record({"sampling": sampling, "simulation": sim, "shard": shard}, code=DATASET_CODE,
+                             kind="shard")
+    meta = {"code_version": prov["code_version"], "sampling": sampling, "simulation": sim, "shard": shard,
+            "config_digest": prov["config_digest"], "version": prov["version"]}
+    timings = {"seconds": summary.pop("seconds")} if "seconds" in summary else {}
     table = table.replace_schema_metadata({_META_KEY: dumps(meta), _SUMMARY_KEY: dumps(summary)})
     with atomic_path(path) as tmp:
         pq.write_table(table, tmp)
+    write_sidecar(path, prov, **timings)
     return summary
 
 
@@ -139,7 +138,7 @@ def merge_shards(shards, out_path, summary_path=None, config: dict | None = None
     shards = [Path(s) for s in shards]
     if not shards:
         raise ShardError("no shards to merge")
-    current = code_version()
+    current = code_version(*DATASET_CODE)
     tables, metas, summaries = [], [], []
     for p in shards:
         t, meta, summ = _read_shard(p)
@@ -166,7 +165,8 @@ def merge_shards(shards, out_path, summary_path=None, config: dict | None = None
     for k in SAMPLE_COLUMNS:
         digest.update(np.ascontiguousarray(cols[k]).tobytes())
     version = "nfm-" + digest.hexdigest()[:16]
-    prov = provenance_record(config or {"sampling": metas[0]["sampling"], "simulation": sim}, inputs=shards)
+    prov = provenance_record(config or {"sampling": metas[0]["sampling"], "simulation": sim}, inputs=shards,
+                             code=DATASET_CODE, kind="dataset")
     prov.update(dataset_version=version, rows=table.num_rows, simulation_lgb_m=mat.lgb,
                 force_unit_N=mat.force_scale)
     table = table.replace_schema_metadata({_META_KEY: dumps(prov), b"paperfold.dataset_version": version})
@@ -177,6 +177,7 @@ def merge_shards(shards, out_path, summary_path=None, config: dict | None = None
     }
     with atomic_path(out_path) as tmp:
         pq.write_table(table, tmp)
+    write_sidecar(out_path, prov)
     if summary_path is not None:
         with atomic_path(summary_path) as tmp:
             Path(tmp).write_text(dumps(total))
@@ -184,8 +185,11 @@ def merge_shards(shards, out_path, summary_path=None, config: dict | None = None
 
 
 def read_dataset(path) -> tuple[dict[str, np.ndarray], dict]:
-    """Columns and provenance of a merged dataset."""
-    table = pq.read_table(path)
+    """Columns and provenance of a merged dataset; a damaged file is a :class:`ShardError` naming it."""
+    try:
+        table = pq.read_table(path)
+    except Exception as e:  # pyarrow raises several types for a damaged file
+        raise ShardError(f"{path}: not a readable parquet dataset ({e}); rebuild it (snakemake -j2 {path})") from None
     md = table.schema.metadata or {}
     return {k: table.column(k).to_numpy() for k in table.schema.names}, json.loads(md.get(_META_KEY, b"{}"))
 
@@ -236,7 +240,8 @@ def write_holdout(path, sampling: dict, sim: dict, every: int, progress: bool = 
     for k in ("ft", "fn", "fx"):
         cols[k] = cols[f"{k}_bar"] * mat.force_scale
     table = pa.table({k: cols[k] for k in DATASET_SCHEMA.names}, schema=DATASET_SCHEMA)
-    prov = provenance_record({"sampling": sampling, "simulation": sim, "holdout_every": int(every)})
+    prov = provenance_record({"sampling": sampling, "simulation": sim, "holdout_every": int(every)}, code=DATASET_CODE,
+                             kind="holdout")
     prov.update(rows=table.num_rows, ls_values=[float(v) for v in ls_values], summary=summary)
     table = table.replace_schema_metadata({_META_KEY: dumps(prov)})
     with atomic_path(path) as tmp:

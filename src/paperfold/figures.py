@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import numpy as np
 
+from paperfold.config import PENALTY_LS_BAR
 from paperfold.quantities import share_above
 
 __all__ = ["manifold_panel", "plot_trajectory", "plot_half_folds", "plot_lgb_sweep", "plot_methods",
@@ -126,7 +127,7 @@ def plot_trajectory(traj_df, meta: dict, grid, ws, out_path) -> None:
     plt.close(fig)
 
 
-def plot_half_folds(trajs: list, grid, ws, out_path) -> None:
+def plot_half_folds(trajs: list, grid, ws, out_path, penalty: float = PENALTY_LS_BAR) -> None:
     """Paper Fig. 5(a)-(c): the half-fold paths of several papers on both manifolds and in real space.
 
     ``trajs`` is a list of ``(DataFrame, sidecar dict)``; the penalty contours are those of their papers.

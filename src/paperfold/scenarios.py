@@ -11,21 +11,19 @@ from __future__ import annotations
 
 import sys
 import time
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 from pathlib import Path
 
 import numpy as np
 
-__all__ = ["ScenarioError", "Scenario", "PlanningSettings", "DEFAULT_PENALTY_LS_BAR", "parse_crease",
-           "split_scenario_name", "scenario",
-           "plan_scenario", "load_manifold_grid", "build_manifold_grid", "plan_lgb_sweep"]
+from paperfold.config import PENALTY_LS_BAR, PlanningConfig
 
-#: defaults of config.yaml's ``planning`` section (tests keep them equal)
-DEFAULT_PLANNING = {"delta_m": 0.002, "start_m": [0.01, 0.03], "goal_offset_m": [0.01, 0.03], "n_points": 240,
-                    "mu_s": 0.12, "grid_spacing_bar": 0.01, "search": "dijkstra",
-                    "height_penalty": {"z_min_m": 0.0, "weight": 0.0}, "length_margin_m": 0.01}
+__all__ = ["ScenarioError", "Scenario", "PlanningSettings", "DEFAULT_PENALTY_LS_BAR", "parse_crease",
+           "split_scenario_name", "scenario", "plan_scenario", "load_manifold_grid", "build_manifold_grid",
+           "plan_lgb_sweep"]
+
 #: the paper's l_s penalty threshold (DESIGN.md section 4) where a paper sets none; 0 means no penalty region
-DEFAULT_PENALTY_LS_BAR = 0.958
+DEFAULT_PENALTY_LS_BAR = PENALTY_LS_BAR
 
 
 class ScenarioError(ValueError):
@@ -69,26 +67,27 @@ class Scenario:
 
 @dataclass(frozen=True)
 class PlanningSettings:
-    """config.yaml ``planning``."""
+    """config.yaml ``planning`` (validated, defaults filled in: :class:`paperfold.config.PlanningConfig`)."""
 
-    delta_m: float = 0.002
-    start_m: tuple[float, float] = (0.01, 0.03)
-    goal_offset_m: tuple[float, float] = (0.01, 0.03)
-    n_points: int = 240
-    mu_s: float = 0.12
-    grid_spacing_bar: float = 0.01
-    search: str = "dijkstra"
-    height_z_min_m: float = 0.0
-    height_weight: float = 0.0
-    length_margin_m: float = 0.01
+    delta_m: float
+    start_m: tuple[float, float]
+    goal_offset_m: tuple[float, float]
+    n_points: int
+    mu_s: float
+    grid_spacing_bar: float
+    search: str
+    height_z_min_m: float
+    height_weight: float
+    length_margin_m: float
+    snap_start: bool = False
 
     @classmethod
     def from_dict(cls, d: dict | None) -> PlanningSettings:
-        d = {**DEFAULT_PLANNING, **(d or {})}
-        hp = d.get("height_penalty") or {}
-        return cls(float(d["delta_m"]), tuple(map(float, d["start_m"])), tuple(map(float, d["goal_offset_m"])),
-                   int(d["n_points"]), float(d["mu_s"]), float(d["grid_spacing_bar"]), str(d["search"]),
-                   float(hp.get("z_min_m", 0.0)), float(hp.get("weight", 0.0)), float(d["length_margin_m"]))
+        from paperfold.config import validate_section
+
+        p = validate_section(PlanningConfig, dict(d or {}), "planning")
+        return cls(p.delta_m, p.start_m, p.goal_offset_m, p.n_points, p.mu_s, p.grid_spacing_bar, p.search,
+                   p.height_penalty.z_min_m, p.height_penalty.weight, p.length_margin_m, p.snap_start)
 
 
 def parse_crease(crease: str | float, length: float) -> tuple[str, float]:
@@ -124,7 +123,7 @@ def scenario(paper: str | None, crease: str | float, papers: dict | None = None,
     ``penalty_ls_bar``: the paper's ``l_s`` penalty threshold (overrides the config entry's
     ``penalty_ls_bar``); default :data:`DEFAULT_PENALTY_LS_BAR`; ``0`` means no penalty region.
     """
-    settings = settings or PlanningSettings()
+    settings = settings or PlanningSettings.from_dict(None)
     papers = papers or {}
     if paper is not None and (lgb is None or length is None):
         if paper not in papers:
@@ -135,7 +134,7 @@ def scenario(paper: str | None, crease: str | float, papers: dict | None = None,
         length = p["length"] if length is None else length
         if penalty_ls_bar is None:
             penalty_ls_bar = p.get("penalty_ls_bar")
-        start = tuple(map(float, p.get("start_m", settings.start_m)))
+        start = tuple(map(float, p.get("start_m") or settings.start_m))
     else:
         if lgb is None or length is None:
             raise ScenarioError("give a paper of the config, or both --lgb and --length")
@@ -189,8 +188,21 @@ def load_manifold_grid(model, model_path, grid_path=None, spacing: float = 0.01,
     return g, sha
 
 
+def _nearest_valid_start(grid, ws, sc: Scenario, settings: PlanningSettings, hp) -> list[float] | None:
+    """The centre [m] of the valid cell nearest to the scenario's start, on the cells the planner uses."""
+    from paperfold.planning import discretise
+
+    cells = discretise(grid, ws, settings.delta_m / sc.lgb, penalty_ls_bar=sc.penalty_ls_bar, height_penalty=hp)
+    c = cells.nearest_valid_cell(sc.start[0] / sc.lgb, sc.start[1] / sc.lgb)
+    return None if c is None else [float(v) * sc.lgb for v in cells.centre(c)]
+
+
+#: the code that plans a scenario (the plan stage's code version, recorded in the sidecar)
+PLAN_CODE = ("paperfold.nfm", "paperfold.scenarios", "paperfold.trajectory")
+
+
 def plan_scenario(sc: Scenario, model, model_sha256: str, grid, settings: PlanningSettings, out=None, frame=None,
-                  config: dict | None = None):
+                  config: dict | None = None, inputs: tuple = ()):
     """Plan ``sc`` and (with ``out``) write its trajectory; returns ``(Trajectory, summary dict)``.
 
     ``grid`` is the :class:`GridManifold` of ``model`` (see :func:`load_manifold_grid`); ``alpha``,
@@ -198,7 +210,7 @@ def plan_scenario(sc: Scenario, model, model_sha256: str, grid, settings: Planni
     """
     from paperfold.planning import PlanningError, plan
     from paperfold.planning.manifold import HeightPenalty
-    from paperfold.provenance import code_version, utc_now
+    from paperfold.provenance import provenance_record, utc_now
     from paperfold.trajectory import RobotFrame, Trajectory, path_summary, write_trajectory
 
     ws = model.workspace_outline()
@@ -207,15 +219,27 @@ def plan_scenario(sc: Scenario, model, model_sha256: str, grid, settings: Planni
     if settings.height_weight > 0 and settings.height_z_min_m > 0:
         hp = HeightPenalty(settings.height_z_min_m / lgb, settings.height_weight)
     t0 = time.perf_counter()
-    try:
-        res = plan(grid, ws, np.array(sc.start) / lgb, np.array(sc.goal) / lgb, delta_bar=settings.delta_m / lgb,
-                   penalty_ls_bar=sc.penalty_ls_bar, n_points=settings.n_points, height_penalty=hp,
-                   search=settings.search, ls_max_bar=sc.ls_max_bar)
-    except PlanningError as e:
-        dist = getattr(e, "distance_bar", None)
-        far = f" (the nearest valid point is {1e3 * dist * lgb:.1f} mm away)" if dist is not None and np.isfinite(
-            dist) else ""
-        raise ScenarioError(f"{sc.name} (L_gb = {lgb} m): {e}{far}") from None
+    snapped = None
+    for attempt in (0, 1):
+        try:
+            res = plan(grid, ws, np.array(sc.start) / lgb, np.array(sc.goal) / lgb,
+                       delta_bar=settings.delta_m / lgb, penalty_ls_bar=sc.penalty_ls_bar, n_points=settings.n_points,
+                       height_penalty=hp, search=settings.search, ls_max_bar=sc.ls_max_bar)
+            break
+        except PlanningError as e:
+            if attempt or not settings.snap_start or not str(e).startswith("start"):
+                dist = getattr(e, "distance_bar", None)
+                far = (f" (the nearest valid point is {1e3 * dist * lgb:.1f} mm away)"
+                       if dist is not None and np.isfinite(dist) else "")
+                raise ScenarioError(f"{sc.name} (L_gb = {lgb} m): {e}{far}") from None
+            # the start depends on the trained network (its workspace and l_s): derived now, not frozen in config
+            used = _nearest_valid_start(grid, ws, sc, settings, hp)
+            if used is None:
+                raise ScenarioError(f"{sc.name} (L_gb = {lgb} m): {e}") from None
+            snapped = {"requested_m": list(sc.start), "used_m": used, "reason": str(e)}
+            print(f"{sc.name}: start {sc.start} m is not valid on this network; planning from the nearest valid "
+                  f"cell centre ({used[0]:.4f}, {used[1]:.4f}) m (planning.snap_start)", file=sys.stderr)
+            sc = replace(sc, start=tuple(used))
     t1 = time.perf_counter()
     net = model.predict(res.x_bar, res.z_bar)
     t2 = time.perf_counter()
@@ -244,9 +268,13 @@ def plan_scenario(sc: Scenario, model, model_sha256: str, grid, settings: Planni
         grid_cells=int(np.prod(res.grid.shape)),
         valid_cells=int(res.grid.valid.sum()),
         smoothing=res.smoothing,
+        start_snapped=snapped,
         provenance={"model_sha256": model_sha256, "dataset_version": model.meta.get("dataset_version"),
-                    "grid_manifold": grid.metadata, "code_version": code_version(),
-                    "config": config or {}, "created_utc": utc_now()},
+                    "grid_manifold": grid.metadata,
+                    # the scenario is in what the version keys on: one config makes many trajectories
+                    **provenance_record({"scenario": sc.name, **(config or {})}, inputs=inputs, code=PLAN_CODE,
+                                        kind="trajectory"),
+                    "created_utc": utc_now()},
     )
     traj.meta = summary
     if out is not None:

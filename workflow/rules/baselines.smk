@@ -14,10 +14,13 @@ rule baseline_trajectory:
         crease=r"half|\d*\.?\d+",
         method=r"intuitive|sota",
     params:
+        wildcards=job_wildcards,
         papers=config["papers"],
         planning=config["planning"],
         robot=config["robot"],
-        code=CODE_VERSION,
+        code=stage_code("baseline_trajectory"),
+    # versioned in the output store (SNAKEMAKE_OUTPUT_CACHE, ./store by default): see README, Versions
+    cache: True
     log:
         "results/logs/baselines/{paper}_{crease}_{method}.log",
     threads: 1
@@ -34,11 +37,11 @@ rule offline_times:
         grid="results/model/manifold_grid.npz",
     output:
         table="results/tables/offline_times.md",
-        csv="results/tables/offline_times.csv",
+        csv=report("results/tables/offline_times.csv", caption="../report/offline_times.rst", category="Tables"),
     params:
         papers=config["papers"],
         planning=config["planning"],
-        code=CODE_VERSION,
+        code=stage_code("offline_times"),
     log:
         "results/logs/tables/offline_times.log",
     # all the cores snakemake has, so no other job runs beside the timings; the timing itself uses one thread
@@ -57,10 +60,10 @@ rule method_figure:
         sota="results/trajectories/{paper}_{crease}_sota.csv",
         intuitive="results/trajectories/{paper}_{crease}_intuitive.csv",
     output:
-        figure="results/figures/methods/{paper}_{crease}.png",
+        figure=report("results/figures/methods/{paper}_{crease}.png", caption="../report/method_figure.rst", category="Baselines"),
     params:
         mu_s=config["planning"]["mu_s"],
-        code=CODE_VERSION,
+        code=stage_code("method_figure"),
     log:
         "results/logs/baselines/{paper}_{crease}_figure.log",
     threads: 1

@@ -6,7 +6,9 @@ rule lgb_curve:
         curve="results/calibration/lgb_curve.parquet",
     params:
         calibration=config["calibration"],
-        code=CODE_VERSION,
+        code=stage_code("lgb_curve"),
+    # versioned in the output store (SNAKEMAKE_OUTPUT_CACHE, ./store by default): see README, Versions
+    cache: True
     log:
         "results/logs/lgb_curve.log",
     threads: 1
@@ -21,10 +23,10 @@ rule lgb_figure:
     input:
         curve="results/calibration/lgb_curve.parquet",
     output:
-        figure="results/figures/lgb_calibration.png",
+        figure=report("results/figures/lgb_calibration.png", caption="../report/lgb_calibration.rst", category="Calibration"),
     params:
         papers=config["papers"],
-        code=CODE_VERSION,
+        code=stage_code("lgb_figure"),
     log:
         "results/logs/lgb_figure.log",
     threads: 1

@@ -7,11 +7,14 @@ rule merge_dataset:
         shards=expand("results/dataset/shards/{shard}.parquet", shard=shard_ids()),
     output:
         dataset="results/dataset/nfm_dataset.parquet",
+        prov="results/dataset/nfm_dataset.prov.json",
         summary="results/dataset/summary.json",
     params:
         sampling=config["sampling"],
         simulation=config["simulation"],
-        code=CODE_VERSION,
+        code=stage_code("merge_dataset"),
+    # versioned in the output store (SNAKEMAKE_OUTPUT_CACHE, ./store by default): see README, Versions
+    cache: True
     log:
         "results/logs/merge_dataset.log",
     threads: 1
@@ -26,9 +29,9 @@ rule dataset_coverage:
     input:
         dataset="results/dataset/nfm_dataset.parquet",
     output:
-        figure="results/figures/dataset_coverage.png",
+        figure=report("results/figures/dataset_coverage.png", caption="../report/dataset_coverage.rst", category="Dataset"),
     params:
-        code=CODE_VERSION,
+        code=stage_code("dataset_coverage"),
     log:
         "results/logs/dataset_coverage.log",
     threads: 1

@@ -11,9 +11,13 @@ rule manifold_grid:
         model="results/model/nfm.pt",
     output:
         grid="results/model/manifold_grid.npz",
+        prov="results/model/manifold_grid.prov.json",
     params:
         spacing=config["planning"]["grid_spacing_bar"],
-        code=CODE_VERSION,
+        model_code=stage_code("train_nfm"),
+        code=stage_code("manifold_grid"),
+    # versioned in the output store (SNAKEMAKE_OUTPUT_CACHE, ./store by default): see README, Versions
+    cache: True
     log:
         "results/logs/manifold_grid.log",
     threads: 2
@@ -32,10 +36,14 @@ rule plan_trajectory:
         trajectory="results/trajectories/{paper}_{crease}.csv",
         sidecar="results/trajectories/{paper}_{crease}.json",
     params:
+        wildcards=job_wildcards,
         papers=config["papers"],
         planning=config["planning"],
         robot=config["robot"],
-        code=CODE_VERSION,
+        model_code=stage_code("train_nfm"),
+        code=stage_code("plan_trajectory"),
+    # versioned in the output store (SNAKEMAKE_OUTPUT_CACHE, ./store by default): see README, Versions
+    cache: True
     log:
         "results/logs/plan/{paper}_{crease}.log",
     threads: 1
@@ -52,10 +60,10 @@ rule trajectory_figure:
         grid="results/model/manifold_grid.npz",
         trajectory="results/trajectories/{paper}_{crease}.csv",
     output:
-        figure="results/figures/trajectories/{paper}_{crease}.png",
+        figure=report("results/figures/trajectories/{paper}_{crease}.png", caption="../report/trajectory_figure.rst", category="Planning", subcategory="Trajectories"),
     params:
         papers=config["papers"],
-        code=CODE_VERSION,
+        code=stage_code("trajectory_figure"),
     log:
         "results/logs/plan/{paper}_{crease}_figure.log",
     threads: 1
@@ -72,13 +80,13 @@ rule trajectory_overview:
         grid="results/model/manifold_grid.npz",
         half=expand("results/trajectories/{s}.csv", s=half_fold_scenarios()),
     output:
-        manifolds="results/figures/trajectories_half_manifolds.png",
-        lgb_sweep="results/figures/trajectories_lgb_sweep.png",
+        manifolds=report("results/figures/trajectories_half_manifolds.png", caption="../report/half_manifolds.rst", category="Planning"),
+        lgb_sweep=report("results/figures/trajectories_lgb_sweep.png", caption="../report/lgb_sweep.rst", category="Planning"),
     params:
         papers=config["papers"],
         planning=config["planning"],
         sweep=config["planning"]["lgb_sweep"],
-        code=CODE_VERSION,
+        code=stage_code("trajectory_overview"),
     log:
         "results/logs/plan/overview.log",
     threads: 1

@@ -4,13 +4,16 @@
 rule simulate_shard:
     output:
         shard="results/dataset/shards/{shard}.parquet",
+        prov="results/dataset/shards/{shard}.prov.json",
     params:
         index=shard_index,
         sampling=config["sampling"],
         simulation=config["simulation"],
-        code=CODE_VERSION,
+        code=stage_code("simulate_shard"),
     wildcard_constraints:
         shard=r"shard_\d{3}",
+    # versioned in the output store (SNAKEMAKE_OUTPUT_CACHE, ./store by default): see README, Versions
+    cache: True
     log:
         "results/logs/simulate/{shard}.log",
     threads: 1

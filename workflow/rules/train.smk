@@ -8,7 +8,9 @@ rule holdout_dataset:
         sampling=config["sampling"],
         simulation=config["simulation"],
         every=config["evaluation"]["holdout_every"],
-        code=CODE_VERSION,
+        code=stage_code("holdout_dataset"),
+    # versioned in the output store (SNAKEMAKE_OUTPUT_CACHE, ./store by default): see README, Versions
+    cache: True
     log:
         "results/logs/holdout_dataset.log",
     threads: 1
@@ -25,10 +27,13 @@ rule train_nfm:
         workspace="results/dataset/workspace.json",
     output:
         model="results/model/nfm.pt",
+        prov="results/model/nfm.prov.json",
         metrics="results/model/metrics.csv",
     params:
         training=config["training"],
-        code=CODE_VERSION,
+        code=stage_code("train_nfm"),
+    # versioned in the output store (SNAKEMAKE_OUTPUT_CACHE, ./store by default): see README, Versions
+    cache: True
     log:
         "results/logs/train_nfm.log",
     threads: config["training"]["threads"]
@@ -46,7 +51,7 @@ rule evaluate_nfm:
     output:
         accuracy="results/model/accuracy.json",
     params:
-        code=CODE_VERSION,
+        code=stage_code("evaluate_nfm"),
     log:
         "results/logs/evaluate_nfm.log",
     threads: 1
@@ -60,14 +65,15 @@ rule evaluate_nfm:
 rule nfm_figures:
     input:
         model="results/model/nfm.pt",
+        prov="results/model/nfm.prov.json",
         metrics="results/model/metrics.csv",
     output:
-        force="results/figures/force_manifold.png",
-        alpha="results/figures/alpha_manifold.png",
-        loss="results/figures/nfm_loss.png",
+        force=report("results/figures/force_manifold.png", caption="../report/force_manifold.rst", category="Network"),
+        alpha=report("results/figures/alpha_manifold.png", caption="../report/alpha_manifold.rst", category="Network"),
+        loss=report("results/figures/nfm_loss.png", caption="../report/nfm_loss.rst", category="Network"),
     params:
         penalties=penalty_levels(),
-        code=CODE_VERSION,
+        code=stage_code("nfm_figures"),
     log:
         "results/logs/nfm_figures.log",
     threads: 1

@@ -1,4 +1,5 @@
 import sys
+from dataclasses import replace
 from pathlib import Path
 
 sys.path.insert(0, str(Path(snakemake.scriptdir)))
@@ -16,9 +17,10 @@ model = NFM.load(snakemake.input.model)
 grid = GridManifold.load(snakemake.input.grid)
 plot_half_folds([read_trajectory(p) for p in snakemake.input.half], grid, model.workspace_outline(),
                 snakemake.output.manifolds)
+# the same real start for every L_gb of the sweep: not moved to each one's nearest valid cell (snap_start)
 sweep = dict(snakemake.params.sweep)
 papers = {k: dict(v) for k, v in dict(snakemake.params.papers).items()}
-results, sc = plan_lgb_sweep(sweep["paper"], str(sweep["crease"]), sweep["lgb_m"], papers,
-                             PlanningSettings.from_dict(dict(snakemake.params.planning)), model,
+settings = replace(PlanningSettings.from_dict(dict(snakemake.params.planning)), snap_start=False)
+results, sc = plan_lgb_sweep(sweep["paper"], str(sweep["crease"]), sweep["lgb_m"], papers, settings, model,
                              file_sha256(snakemake.input.model), grid)
 plot_lgb_sweep(results, snakemake.output.lgb_sweep, sc.start, sc.goal)

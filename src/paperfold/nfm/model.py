@@ -22,11 +22,13 @@ the dataset's mean and standard deviation (eq. 15) and outputs likewise; both tr
 
 from __future__ import annotations
 
+import io
 from dataclasses import dataclass, field
 from pathlib import Path
 
 import numpy as np
 
+from paperfold.config import PAPER_HIDDEN  # the paper's network (Sec. IV-B), declared with the config
 from paperfold.quantities import force_direction, lambda_from_direction
 
 __all__ = ["OUTPUTS", "CHECKPOINT_FORMAT", "CheckpointError", "NFM", "build_network", "targets_from_columns"]
@@ -35,8 +37,6 @@ __all__ = ["OUTPUTS", "CHECKPOINT_FORMAT", "CheckpointError", "NFM", "build_netw
 OUTPUTS = ("psi", "alpha", "ls_bar")
 #: the checkpoint format this code reads and writes
 CHECKPOINT_FORMAT = "paperfold-nfm/1"
-#: hidden layers of the paper's network (Sec. IV-B)
-PAPER_HIDDEN = (392, 392, 392, 392)
 
 
 def _plain(obj):
@@ -154,12 +154,19 @@ class NFM:
             "workspace": _plain(self.workspace),
             "meta": _plain(self.meta),
         }
+        # through memory: torch names the archive's folder after the file, and the temporary name is random
+        buf = io.BytesIO()
+        torch.save(blob, buf)
         with atomic_path(path) as tmp:
-            torch.save(blob, tmp)
+            tmp.write_bytes(buf.getvalue())
 
     @classmethod
-    def load(cls, path) -> NFM:
-        """Read a checkpoint written by :meth:`save`; :class:`CheckpointError` says what is wrong."""
+    def load(cls, path, code_version: str | None = None) -> NFM:
+        """Read a checkpoint written by :meth:`save`; :class:`CheckpointError` says what is wrong.
+
+        With ``code_version`` (the training stage's, as the pipeline knows it), a checkpoint made by other
+        training code is refused: what is planned must come from the network this code would train.
+        """
         import torch
 
         path = Path(path)
@@ -187,8 +194,12 @@ class NFM:
         if expected != got:
             raise CheckpointError(f"{path}: weights do not fit the stated architecture (hidden {list(hidden)}): "
                                   f"expected tensors {expected}, found {got}")
+        meta = blob.get("meta", {})
+        if code_version is not None and meta.get("code_version") != code_version:
+            raise CheckpointError(f"{path}: made by training code {meta.get('code_version')!r}, this pipeline's "
+                                  f"training code is {code_version!r}; retrain it (snakemake -j2 {path})")
         net.load_state_dict(state)
         s = blob["standardisation"]
         return cls(net=net, hidden=hidden, x_mean=np.array(s["x_mean"]), x_std=np.array(s["x_std"]),
                    y_mean=np.array(s["y_mean"]), y_std=np.array(s["y_std"]), workspace=blob.get("workspace"),
-                   meta=blob.get("meta", {}))
+                   meta=meta)

@@ -19,42 +19,17 @@ from dataclasses import asdict, dataclass, field
 
 import numpy as np
 
-from paperfold.nfm.model import NFM, OUTPUTS, PAPER_HIDDEN, build_network, targets_from_columns
+from paperfold.config import TrainingConfig
+from paperfold.nfm.model import NFM, OUTPUTS, build_network, targets_from_columns
 
 __all__ = ["TrainConfig", "EpochRecord", "train", "write_metrics", "plot_loss_curve", "split_by_family",
            "validation_errors"]
 
 
-@dataclass(frozen=True)
-class TrainConfig:
-    """The training schedule (config.yaml ``training``)."""
-
-    seed: int = 0
-    hidden: tuple[int, ...] = PAPER_HIDDEN
-    val_fraction: float = 0.2
-    batch_start: int = 128
-    batch_max: int = 4096
-    lr_adam: float = 1e-3
-    lr_sgd: float = 1e-3
-    momentum: float = 0.9
-    epochs: int = 300  # split phases (train on 80 %, validate on 20 %)
-    patience: int = 10  # epochs without a 1 % better validation error = stalled
-    final_loss: float = 1.0  # validation loss (in tolerance units) that starts the whole-dataset phase
-    final_epochs: int = 60
-    threads: int = 2
-    #: accuracy targets of (psi [rad], alpha [rad], ls_bar [-]) that weigh the loss
-    tolerance: tuple[float, float, float] = (0.0015, 0.001, 0.006)
-
-    @classmethod
-    def from_dict(cls, d: dict | None) -> TrainConfig:
-        d = dict(d or {})
-        for k in ("hidden", "tolerance"):
-            if k in d:
-                d[k] = tuple(d[k])
-        unknown = set(d) - set(cls.__dataclass_fields__)
-        if unknown:
-            raise ValueError(f"unknown training settings: {sorted(unknown)}")
-        return cls(**d)
+#: the training schedule: config.yaml ``training`` (paperfold.config.TrainingConfig; its defaults live there)
+TrainConfig = TrainingConfig
+#: the code that trains (its code version is recorded in the checkpoint and checked by NFM.load(code_version=...))
+TRAIN_CODE = ("paperfold.nfm.train",)
 
 
 @dataclass
@@ -235,10 +210,9 @@ def train(cols: dict[str, np.ndarray], cfg: TrainConfig = TrainConfig(), *, prog
     best_split = min(split_records, key=lambda r: r.val_loss)
     info = dict(meta or {})
     info.update(
-        train_config=asdict(cfg),
+        train_config=cfg.model_dump(mode="json"),
         rows=int(len(X)),
         epochs=len(st.history),
-        train_seconds=round(time.perf_counter() - t0, 2),
         best_validation={"epoch": best_split.epoch, "loss": best_split.val_loss,
                          **{f"mae_{k}": getattr(best_split, f"val_mae_{k}") for k in OUTPUTS}},
         final_train_loss=st.history[-1].train_loss,
@@ -257,7 +231,9 @@ def write_metrics(history: list[EpochRecord], path) -> None:
     from paperfold.provenance import atomic_path
 
     with atomic_path(path) as tmp, open(tmp, "w", newline="") as f:
-        wr = csv.DictWriter(f, fieldnames=list(EpochRecord.__dataclass_fields__))
+        # wall seconds are left out: the same schedule gives the same bytes (the total is in the model's sidecar)
+        fields = [k for k in EpochRecord.__dataclass_fields__ if k != "seconds"]
+        wr = csv.DictWriter(f, fieldnames=fields, extrasaction="ignore")
         wr.writeheader()
         for r in history:
             wr.writerow(asdict(r))
@@ -305,7 +281,7 @@ def train_from_dataset(dataset_path, model_path, metrics_path, training: dict | 
     """
     from paperfold.dataset import read_dataset
     from paperfold.planning.workspace import Workspace, read_workspace
-    from paperfold.provenance import file_sha256, provenance_record
+    from paperfold.provenance import file_sha256, provenance_record, write_sidecar
 
     training = dict(training or {})
     if threads is not None:
@@ -320,14 +296,18 @@ def train_from_dataset(dataset_path, model_path, metrics_path, training: dict | 
                              f"({dataset_path}); rebuild it")
     else:
         ws = Workspace.from_points(cols["x_bar"], cols["z_bar"])
-    meta = provenance_record({"training": asdict(cfg)}, inputs=[dataset_path])
+    meta = provenance_record({"training": cfg.model_dump(mode="json")}, inputs=[dataset_path], code=TRAIN_CODE,
+                             kind="model")
     meta.update(dataset_version=prov.get("dataset_version"), dataset_sha256=file_sha256(dataset_path),
                 simulation=prov.get("config", {}).get("simulation"),
                 workspace_sha256=None if workspace_path is None else file_sha256(workspace_path))
     model, history = train(cols, cfg, progress=progress, meta=meta, workspace=ws.to_dict())
     write_metrics(history, metrics_path)
     model.save(model_path)
-    print(f"trained on {len(cols['x_bar'])} rows in {model.meta['train_seconds']} s; "
+    seconds = round(history[-1].seconds, 2) if history else 0.0
+    write_sidecar(model_path, {k: meta[k] for k in ("version", "code_version", "config_digest", "config", "inputs")},
+                  train_seconds=seconds)
+    print(f"trained on {len(cols['x_bar'])} rows in {seconds} s; "
           f"best validation {model.meta['best_validation']}; validation families "
           f"{model.meta['validation_split']['validation_families']}")
     return model
