@@ -175,6 +175,52 @@ class VerificationConfig(Section):
     points: int = Field(16, ge=2, description="DER re-solves (simulate-point) along each trajectory")
 
 
+class OnlineCameraConfig(Section):
+    """The top-down camera (RealSense D435 colour stream): pinhole intrinsics [px], distortion, pose [m]."""
+
+    resolution: tuple[int, int] = (640, 480)
+    fx: float = Field(615.0, gt=0)
+    fy: float = Field(615.0, gt=0)
+    cx: float = 319.5
+    cy: float = 239.5
+    distortion: tuple[float, float, float, float, float] = (0.06, -0.12, 0.0005, -0.0004, 0.04)
+    distort: bool = False
+    height_m: float = Field(0.6, gt=0)
+    position_m: tuple[float, float] = (0.2, 0.0)
+
+
+class OnlineRenderConfig(Section):
+    supersample: int = Field(4, ge=1)
+    noise_sigma: float = Field(2.0, ge=0)
+    gradient: float = Field(0.15, ge=0, lt=1)
+    gradient_deg: float = 30.0
+    vignette: float = Field(0.25, ge=0, lt=1)
+    table_bgr: tuple[int, int, int] = (70, 45, 20)
+    paper_bgr: tuple[int, int, int] = (235, 238, 240)
+
+
+class OnlinePerceptionConfig(Section):
+    hsv_lower: tuple[int, int, int] = (0, 0, 110)
+    hsv_upper: tuple[int, int, int] = (180, 80, 255)
+    dark_value: float = Field(20.0, ge=0)
+    min_area_px: int = Field(2000, ge=1)
+
+
+class OnlineMPCConfig(Section):
+    n_parts: int = Field(5, ge=1)
+    max_start_shift_m: float = Field(0.005, ge=0)
+    window_margin_m: float = Field(0.03, gt=0)
+
+
+class OnlineConfig(Section):
+    """The online module (src/paperfold/online/): camera, rendering, perception, closed-loop MPC."""
+
+    camera: OnlineCameraConfig = OnlineCameraConfig()
+    render: OnlineRenderConfig = OnlineRenderConfig()
+    perception: OnlinePerceptionConfig = OnlinePerceptionConfig()
+    mpc: OnlineMPCConfig = OnlineMPCConfig()
+
+
 class PlanningConfig(Section):
     """Planning over the neural force manifold (DESIGN.md section 4)."""
 
@@ -238,7 +284,7 @@ class Config(Section):
     # sections of stages being built (the simulated-robot experiments, the online MPC and its camera): accepted
     # as they are until their stage replaces the line with its own Section class, as above
     experiments: dict[str, Any] = Field(default_factory=dict, description="untyped until its stage types it")
-    online: dict[str, Any] = Field(default_factory=dict, description="untyped until its stage types it")
+    online: OnlineConfig = OnlineConfig()
     camera: dict[str, Any] = Field(default_factory=dict, description="untyped until its stage types it")
 
     @model_validator(mode="after")

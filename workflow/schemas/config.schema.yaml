@@ -83,6 +83,258 @@ $defs:
         type: array
     title: LgbSweepConfig
     type: object
+  OnlineCameraConfig:
+    additionalProperties: false
+    description: 'The top-down camera (RealSense D435 colour stream): pinhole intrinsics [px], distortion, pose [m].'
+    properties:
+      resolution:
+        default:
+        - 640
+        - 480
+        maxItems: 2
+        minItems: 2
+        prefixItems:
+        - type: integer
+        - type: integer
+        title: Resolution
+        type: array
+      fx:
+        default: 615.0
+        exclusiveMinimum: 0
+        title: Fx
+        type: number
+      fy:
+        default: 615.0
+        exclusiveMinimum: 0
+        title: Fy
+        type: number
+      cx:
+        default: 319.5
+        title: Cx
+        type: number
+      cy:
+        default: 239.5
+        title: Cy
+        type: number
+      distortion:
+        default:
+        - 0.06
+        - -0.12
+        - 0.0005
+        - -0.0004
+        - 0.04
+        maxItems: 5
+        minItems: 5
+        prefixItems:
+        - type: number
+        - type: number
+        - type: number
+        - type: number
+        - type: number
+        title: Distortion
+        type: array
+      distort:
+        default: false
+        title: Distort
+        type: boolean
+      height_m:
+        default: 0.6
+        exclusiveMinimum: 0
+        title: Height M
+        type: number
+      position_m:
+        default:
+        - 0.2
+        - 0.0
+        maxItems: 2
+        minItems: 2
+        prefixItems:
+        - type: number
+        - type: number
+        title: Position M
+        type: array
+    title: OnlineCameraConfig
+    type: object
+  OnlineConfig:
+    additionalProperties: false
+    description: 'The online module (src/paperfold/online/): camera, rendering, perception, closed-loop MPC.'
+    properties:
+      camera:
+        $ref: '#/$defs/OnlineCameraConfig'
+        default:
+          resolution:
+          - 640
+          - 480
+          fx: 615.0
+          fy: 615.0
+          cx: 319.5
+          cy: 239.5
+          distortion:
+          - 0.06
+          - -0.12
+          - 0.0005
+          - -0.0004
+          - 0.04
+          distort: false
+          height_m: 0.6
+          position_m:
+          - 0.2
+          - 0.0
+      render:
+        $ref: '#/$defs/OnlineRenderConfig'
+        default:
+          supersample: 4
+          noise_sigma: 2.0
+          gradient: 0.15
+          gradient_deg: 30.0
+          vignette: 0.25
+          table_bgr:
+          - 70
+          - 45
+          - 20
+          paper_bgr:
+          - 235
+          - 238
+          - 240
+      perception:
+        $ref: '#/$defs/OnlinePerceptionConfig'
+        default:
+          hsv_lower:
+          - 0
+          - 0
+          - 110
+          hsv_upper:
+          - 180
+          - 80
+          - 255
+          dark_value: 20.0
+          min_area_px: 2000
+      mpc:
+        $ref: '#/$defs/OnlineMPCConfig'
+        default:
+          n_parts: 5
+          max_start_shift_m: 0.005
+          window_margin_m: 0.03
+    title: OnlineConfig
+    type: object
+  OnlineMPCConfig:
+    additionalProperties: false
+    properties:
+      n_parts:
+        default: 5
+        minimum: 1
+        title: N Parts
+        type: integer
+      max_start_shift_m:
+        default: 0.005
+        minimum: 0
+        title: Max Start Shift M
+        type: number
+      window_margin_m:
+        default: 0.03
+        exclusiveMinimum: 0
+        title: Window Margin M
+        type: number
+    title: OnlineMPCConfig
+    type: object
+  OnlinePerceptionConfig:
+    additionalProperties: false
+    properties:
+      hsv_lower:
+        default:
+        - 0
+        - 0
+        - 110
+        maxItems: 3
+        minItems: 3
+        prefixItems:
+        - type: integer
+        - type: integer
+        - type: integer
+        title: Hsv Lower
+        type: array
+      hsv_upper:
+        default:
+        - 180
+        - 80
+        - 255
+        maxItems: 3
+        minItems: 3
+        prefixItems:
+        - type: integer
+        - type: integer
+        - type: integer
+        title: Hsv Upper
+        type: array
+      dark_value:
+        default: 20.0
+        minimum: 0
+        title: Dark Value
+        type: number
+      min_area_px:
+        default: 2000
+        minimum: 1
+        title: Min Area Px
+        type: integer
+    title: OnlinePerceptionConfig
+    type: object
+  OnlineRenderConfig:
+    additionalProperties: false
+    properties:
+      supersample:
+        default: 4
+        minimum: 1
+        title: Supersample
+        type: integer
+      noise_sigma:
+        default: 2.0
+        minimum: 0
+        title: Noise Sigma
+        type: number
+      gradient:
+        default: 0.15
+        exclusiveMaximum: 1
+        minimum: 0
+        title: Gradient
+        type: number
+      gradient_deg:
+        default: 30.0
+        title: Gradient Deg
+        type: number
+      vignette:
+        default: 0.25
+        exclusiveMaximum: 1
+        minimum: 0
+        title: Vignette
+        type: number
+      table_bgr:
+        default:
+        - 70
+        - 45
+        - 20
+        maxItems: 3
+        minItems: 3
+        prefixItems:
+        - type: integer
+        - type: integer
+        - type: integer
+        title: Table Bgr
+        type: array
+      paper_bgr:
+        default:
+        - 235
+        - 238
+        - 240
+        maxItems: 3
+        minItems: 3
+        prefixItems:
+        - type: integer
+        - type: integer
+        - type: integer
+        title: Paper Bgr
+        type: array
+    title: OnlineRenderConfig
+    type: object
   PaperConfig:
     additionalProperties: false
     description: A sheet of the experiments (``papers:``).
@@ -585,10 +837,56 @@ properties:
     title: Experiments
     type: object
   online:
-    additionalProperties: true
-    description: untyped until its stage types it
-    title: Online
-    type: object
+    $ref: '#/$defs/OnlineConfig'
+    default:
+      camera:
+        cx: 319.5
+        cy: 239.5
+        distort: false
+        distortion:
+        - 0.06
+        - -0.12
+        - 0.0005
+        - -0.0004
+        - 0.04
+        fx: 615.0
+        fy: 615.0
+        height_m: 0.6
+        position_m:
+        - 0.2
+        - 0.0
+        resolution:
+        - 640
+        - 480
+      render:
+        gradient: 0.15
+        gradient_deg: 30.0
+        noise_sigma: 2.0
+        paper_bgr:
+        - 235
+        - 238
+        - 240
+        supersample: 4
+        table_bgr:
+        - 70
+        - 45
+        - 20
+        vignette: 0.25
+      perception:
+        dark_value: 20.0
+        hsv_lower:
+        - 0
+        - 0
+        - 110
+        hsv_upper:
+        - 180
+        - 80
+        - 255
+        min_area_px: 2000
+      mpc:
+        max_start_shift_m: 0.005
+        n_parts: 5
+        window_margin_m: 0.03
   camera:
     additionalProperties: true
     description: untyped until its stage types it
