@@ -14,7 +14,7 @@ from __future__ import annotations
 import difflib
 import re
 from pathlib import Path
-from typing import Any, Literal
+from typing import Annotated, Any, Literal
 
 from pydantic import BaseModel, ConfigDict, Field, ValidationError, model_validator
 
@@ -175,6 +175,10 @@ class VerificationConfig(Section):
     points: int = Field(16, ge=2, description="DER re-solves (simulate-point) along each trajectory")
 
 
+#: a colour channel or an 8-bit HSV value
+Byte = Annotated[int, Field(ge=0, le=255)]
+
+
 class OnlineCameraConfig(Section):
     """The top-down camera (RealSense D435 colour stream): pinhole intrinsics [px], distortion, pose [m]."""
 
@@ -195,13 +199,13 @@ class OnlineRenderConfig(Section):
     gradient: float = Field(0.15, ge=0, lt=1)
     gradient_deg: float = 30.0
     vignette: float = Field(0.25, ge=0, lt=1)
-    table_bgr: tuple[int, int, int] = (70, 45, 20)
-    paper_bgr: tuple[int, int, int] = (235, 238, 240)
+    table_bgr: tuple[Byte, Byte, Byte] = (70, 45, 20)
+    paper_bgr: tuple[Byte, Byte, Byte] = (235, 238, 240)
 
 
 class OnlinePerceptionConfig(Section):
-    hsv_lower: tuple[int, int, int] = (0, 0, 110)
-    hsv_upper: tuple[int, int, int] = (180, 80, 255)
+    hsv_lower: tuple[Byte, Byte, Byte] = (0, 0, 110)
+    hsv_upper: tuple[Byte, Byte, Byte] = (180, 80, 255)
     dark_value: float = Field(20.0, ge=0)
     min_area_px: int = Field(2000, ge=1)
 

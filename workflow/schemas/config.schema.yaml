@@ -248,9 +248,15 @@ $defs:
         maxItems: 3
         minItems: 3
         prefixItems:
-        - type: integer
-        - type: integer
-        - type: integer
+        - maximum: 255
+          minimum: 0
+          type: integer
+        - maximum: 255
+          minimum: 0
+          type: integer
+        - maximum: 255
+          minimum: 0
+          type: integer
         title: Hsv Lower
         type: array
       hsv_upper:
@@ -261,9 +267,15 @@ $defs:
         maxItems: 3
         minItems: 3
         prefixItems:
-        - type: integer
-        - type: integer
-        - type: integer
+        - maximum: 255
+          minimum: 0
+          type: integer
+        - maximum: 255
+          minimum: 0
+          type: integer
+        - maximum: 255
+          minimum: 0
+          type: integer
         title: Hsv Upper
         type: array
       dark_value:
@@ -315,9 +327,15 @@ $defs:
         maxItems: 3
         minItems: 3
         prefixItems:
-        - type: integer
-        - type: integer
-        - type: integer
+        - maximum: 255
+          minimum: 0
+          type: integer
+        - maximum: 255
+          minimum: 0
+          type: integer
+        - maximum: 255
+          minimum: 0
+          type: integer
         title: Table Bgr
         type: array
       paper_bgr:
@@ -328,9 +346,15 @@ $defs:
         maxItems: 3
         minItems: 3
         prefixItems:
-        - type: integer
-        - type: integer
-        - type: integer
+        - maximum: 255
+          minimum: 0
+          type: integer
+        - maximum: 255
+          minimum: 0
+          type: integer
+        - maximum: 255
+          minimum: 0
+          type: integer
         title: Paper Bgr
         type: array
     title: OnlineRenderConfig
