@@ -23,7 +23,7 @@ ROOT = Path(__file__).resolve().parents[1]
 BIN = Path(sys.executable).parent
 SNAKEMAKE = BIN / "snakemake"
 TINY = "tests/data/tiny.yaml"
-TARGET = "results/trajectories/TT_half.csv"
+TARGET = "results/trajectories/TT_0.25.csv"
 #: a second scenario of the same rule: the store must keep the two apart (they differ only in wildcards)
 OTHER = "results/trajectories/TT_0.2.csv"
 #: the artifacts whose bytes must not depend on when, where or how often the pipeline ran
@@ -101,7 +101,7 @@ def test_versions_live_in_the_store_and_a_rerun_does_nothing(repo_a):
     assert goals == [0.25, 0.2]
     trajectories = json.loads(cli(repo_a, "versions", "--json").stdout)["kinds"]["trajectory"]
     assert len({v["version"] for v in trajectories}) == 2
-    assert sorted(v["config_differences"]["scenario"] for v in trajectories) == ["TT_0.2", "TT_half"]
+    assert sorted(v["config_differences"]["scenario"] for v in trajectories) == ["TT_0.2", "TT_0.25"]
 
 
 def test_lineage_of_a_trajectory(repo_a, tmp_path):
@@ -119,14 +119,14 @@ def test_lineage_of_a_trajectory(repo_a, tmp_path):
     # a copy of the results with one changed link: the lineage says which, and exits 1
     broken = tmp_path / "broken"
     shutil.copytree(repo_a / "results", broken / "results", symlinks=False)
-    assert cli(broken, "lineage", "results/trajectories/TT_half.csv").returncode == 0
+    assert cli(broken, "lineage", "results/trajectories/TT_0.25.csv").returncode == 0
     (broken / "results/dataset/shards/shard_001.parquet").unlink()
-    r = cli(broken, "lineage", "results/trajectories/TT_half.csv", "--json")
+    r = cli(broken, "lineage", "results/trajectories/TT_0.25.csv", "--json")
     links = json.loads(r.stdout)["links"]
     assert r.returncode == 1 and links[-1]["problems"] == ["missing"] and all(lk["ok"] for lk in links[:-1])
     ds = broken / "results/dataset/nfm_dataset.parquet"
     ds.write_bytes(ds.read_bytes()[:-100] + b"\0" * 100)
-    r = cli(broken, "lineage", "results/trajectories/TT_half.csv")
+    r = cli(broken, "lineage", "results/trajectories/TT_0.25.csv")
     assert r.returncode == 1, r.stdout
     assert "BROKEN" in r.stdout and "[BAD] dataset" in r.stdout and "is not the" in r.stdout
 
@@ -135,7 +135,7 @@ def test_lineage_of_a_trajectory(repo_a, tmp_path):
     shutil.copytree(repo_a / "results", other / "results", symlinks=False)
     model = other / "results/model/nfm.pt"
     model.write_bytes(model.read_bytes() + b"\0")
-    r = cli(other, "lineage", "results/trajectories/TT_half.csv", "--json")
+    r = cli(other, "lineage", "results/trajectories/TT_0.25.csv", "--json")
     bad = [lk for lk in json.loads(r.stdout)["links"] if not lk["ok"]]
     assert r.returncode == 1 and [lk["kind"] for lk in bad] == ["network"]
     assert any("its child was made from" in p for p in bad[0]["problems"])
@@ -184,7 +184,7 @@ def test_second_clone_shares_the_first_ones_store(repo_a, tmp_path):
 def test_editing_a_figure_module_reruns_no_upstream_stage(repo_a):
     fig = repo_a / "src/paperfold/figures.py"
     text = fig.read_text()
-    targets = (TARGET, "results/figures/trajectories/TT_half.png")
+    targets = (TARGET, "results/figures/trajectories/TT_0.25.png")
     try:
         fig.write_text(text + "\n# an edit of a figure module\n")
         rules = planned_rules(snake(repo_a, *targets, "-n").stdout)

@@ -3,6 +3,7 @@
 sampling: {ls_min: 0.3, ls_max: 6.84, ls_step: 0.4, step: 0.2, dl: 0.04, min_edges: 30, n_shards: 2}
 evaluation: {holdout_every: 8}
 training: {hidden: [24, 24], epochs: 12, final_epochs: 3, patience: 4, threads: 1}
-# TT: a made-up sheet whose half fold lies where the coarse families cover the workspace
-papers: {TT: {length: 0.25, width: 0.2, lgb: 0.1}}
-planning: {scenarios: [TT_half, TT_0.2], delta_m: 0.004, grid_spacing_bar: 0.04}
+# TT: a made-up sheet, long enough (10 L_gb) that the tiny network's crude l_s never meets the sheet-length limit;
+# its creases lie where the coarse families cover the workspace
+papers: {TT: {length: 1.0, width: 0.2, lgb: 0.1}}
+planning: {scenarios: [TT_0.25, TT_0.2], delta_m: 0.004, grid_spacing_bar: 0.04}

@@ -49,7 +49,7 @@ rule workspace:
         workspace="results/dataset/workspace.json",
         figure="results/figures/workspace.png",
     params:
-        code=CODE_VERSION,
+        code=stage_code("workspace"),
     log:
         "results/logs/workspace.log",
     threads: 1

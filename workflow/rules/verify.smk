@@ -14,7 +14,7 @@ rule verify_trajectory:
         points=config["verification"]["points"],
         sampling=config["sampling"],
         simulation=config["simulation"],
-        code=CODE_VERSION,
+        code=stage_code("verify_trajectory"),
     log:
         "results/logs/verification/{name}.log",
     threads: 1
@@ -33,7 +33,7 @@ rule path_verification:
         table="results/tables/path_verification.md",
         csv="results/tables/path_verification.csv",
     params:
-        code=CODE_VERSION,
+        code=stage_code("path_verification"),
     log:
         "results/logs/tables/path_verification.log",
     threads: 1
