@@ -19,7 +19,7 @@ from pathlib import Path
 import numpy as np
 import yaml
 
-from paperfold.online.camera import RenderSettings, diagonal_halves, lifted_centreline, rectangle_halves, render
+from paperfold.online.camera import RenderSettings, lifted_halves, render
 from paperfold.online.interfaces import CameraModel
 from paperfold.online.perception import PerceptionSettings, measure
 
@@ -30,12 +30,8 @@ SHAPES = [(0.0, np.pi), (0.06, 0.5 * np.pi), (0.12, np.pi), (0.18, 1.4 * np.pi)]
 
 
 def sheet(paper: str, slide: float, lifted: float, turn: float, spread: float):
-    length, width, far_end = PAPERS[paper]
-    x, z, s = lifted_centreline(length, lifted, slide, turn)
-    x2, z2, _ = lifted_centreline(length, lifted, slide + spread, turn)
-    if far_end == "edge":
-        return rectangle_halves(x, z, width, x2, z2)
-    return diagonal_halves(x, z, s, length, x2, z2)
+    length, width, far_end = PAPERS[paper][:3]
+    return lifted_halves(length, width, far_end, slide, lifted, turn, spread)
 
 
 def main() -> None:

@@ -13,8 +13,8 @@ from paperfold.online.camera import (
     RenderSettings,
     SimulatedCamera,
     coverage,
-    diagonal_halves,
     lifted_centreline,
+    lifted_halves,
     rectangle_halves,
     render,
 )
@@ -37,12 +37,8 @@ def model(distort: bool = False) -> CameraModel:
 
 def sheet(paper: str, slide: float, lifted: float = 0.0, turn: float = np.pi, spread: float = 0.0):
     """Both halves; the ``-1`` half slid ``spread`` further than the ``+1`` half (a spin)."""
-    length, width, far_end = PAPERS[paper]
-    x, z, s = lifted_centreline(length, lifted, slide, turn)
-    x2, z2, _ = lifted_centreline(length, lifted, slide + spread, turn)
-    if far_end == "edge":
-        return rectangle_halves(x, z, width, x2, z2)
-    return diagonal_halves(x, z, s, length, x2, z2)
+    length, width, far_end = PAPERS[paper][:3]
+    return lifted_halves(length, width, far_end, slide, lifted, turn, spread)
 
 
 def true_dx(halves, paper: str) -> float:

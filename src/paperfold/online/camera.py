@@ -132,6 +132,18 @@ def diagonal_halves(x_m: np.ndarray, z_m: np.ndarray, s_m: np.ndarray, diagonal_
     return [HalfSheet(x_m, z_m, hw, +1), HalfSheet(xo, zo, hw, -1)]
 
 
+def lifted_halves(length_m: float, width_m: float, far_end: str, slide_m: float, lifted_m: float = 0.0,
+                  turn: float = np.pi, spread_m: float = 0.0) -> list[HalfSheet]:
+    """Both halves of a sheet slid by ``slide_m`` with a lifted part of ``lifted_m`` (:func:`lifted_centreline`);
+    the ``-1`` half slid ``spread_m`` further (a spin). ``far_end``: ``edge`` (rectangle) or ``tip`` (a square
+    folded along its diagonal, ``length_m`` its diagonal). For tests and benchmarks of perception."""
+    x, z, s = lifted_centreline(length_m, lifted_m, slide_m, turn)
+    x2, z2, _ = lifted_centreline(length_m, lifted_m, slide_m + spread_m, turn)
+    if far_end == "edge":
+        return rectangle_halves(x, z, width_m, x2, z2)
+    return diagonal_halves(x, z, s, length_m, x2, z2)
+
+
 # ------------------------------------------------------------------------------------------ rendering
 @lru_cache(maxsize=8)
 def _illumination(width: int, height: int, gradient: float, gradient_deg: float, vignette: float) -> np.ndarray:
