@@ -94,7 +94,7 @@ class SheetSimulator:
     max_turn: float = np.deg2rad(3.0)  # [rad] largest grip rotation per step
     snap_jump: float = 0.1  # [L_gb] node displacement in one step that triggers bisection
     max_bisections: int = 6
-    keep_shapes: bool = True
+    keep_shapes: bool = False  # every accepted shape in .shapes (for side views and animations)
 
     def __post_init__(self) -> None:
         self.model = self.spec.model()

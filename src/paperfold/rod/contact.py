@@ -187,7 +187,6 @@ class TableContact:
         self._ftol = 1e-8 * self.model.force_scale
         # the lagged normal forces' fixed point: converged when no normal force changes by more than this
         self._ntol = self.normal_tol * self.model.force_scale
-        self._xtol = 1e-11 * length
         self._ztol = 1e-11 * length
 
     # -- systems (free/fixed DOF bookkeeping), shared Hessian buffer ------------------------------------
