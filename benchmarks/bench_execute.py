@@ -13,6 +13,7 @@ import time
 import yaml
 
 from paperfold.robot.execute import execute, load_trajectory
+from paperfold.robot.sheet import sheet_profile
 
 
 def main(paths):
@@ -23,7 +24,7 @@ def main(paths):
         entry = papers[sc["paper"]]
         t0 = time.process_time()
         ex = execute(poses, sc["C_m"], entry["length"], entry["width"], sc["lgb_m"],
-                     profile="diagonal" if sc["paper"] == "OR" else "uniform")
+                     profile=sheet_profile(sc["paper"]))
         cpu = time.process_time() - t0
         s = ex.summary()
         print(f"{path}: {cpu:.2f} CPU-s, {s['completed_waypoints']}/{s['waypoints']} waypoints, sliding "

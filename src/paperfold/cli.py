@@ -274,6 +274,7 @@ def _cmd_execute(args: argparse.Namespace) -> dict:
 
     from paperfold.robot import ExecutionError
     from paperfold.robot.execute import TrajectoryError, draw_perturbation, execute, load_trajectory
+    from paperfold.robot.sheet import sheet_profile
 
     cfg = _config_sections(args.config)
     if args.paper not in cfg["papers"]:
@@ -293,8 +294,7 @@ def _cmd_execute(args: argparse.Namespace) -> dict:
             raise CliError(f"--{name.replace('_', '-')} must be >= 0, got {v}")
     if args.mu_k > args.mu_s:
         raise CliError(f"--mu-k {args.mu_k} exceeds --mu-s {args.mu_s} (kinetic friction above static)")
-    profile = "diagonal" if entry.get("profile", "diagonal" if args.paper == "OR" else "uniform") == "diagonal" \
-        else "uniform"
+    profile = sheet_profile(args.paper)
     pert = None
     if args.seed is not None:
         pert = draw_perturbation(np.random.default_rng(args.seed), len(poses), args.mu_s, args.mu_k)
@@ -320,6 +320,7 @@ def _cmd_fold(args: argparse.Namespace) -> dict:
     from paperfold.online.perception import PerceptionSettings
     from paperfold.online.simulated import SimulatedRobot
     from paperfold.robot.execute import TrajectoryError, draw_perturbation, fold_length, load_trajectory
+    from paperfold.robot.sheet import sheet_profile
 
     cfg = _config_sections(args.config)
     papers = cfg.get("papers", {})
@@ -339,14 +340,14 @@ def _cmd_fold(args: argparse.Namespace) -> dict:
         raise CliError(f"need 0 <= --mu-k <= --mu-s, got mu_s = {args.mu_s}, mu_k = {args.mu_k}")
     sc = meta["scenario"]
     lgb_plan = float(sc["lgb_m"])
-    diagonal = args.paper == "OR"
+    profile = sheet_profile(args.paper)
     pert = (draw_perturbation(np.random.default_rng(args.seed), 1, args.mu_s, args.mu_k)
             if args.seed is not None else None)
     lgb_true = lgb_plan * (pert.lgb_scale if pert else 1.0)
     if pert is not None:  # the gripper's jitter belongs to the trajectory executor, not to the MPC's parts
         pert = type(pert)(pert.mu_s, pert.mu_k, pert.lgb_scale)
     robot = SimulatedRobot(float(entry["length"]), float(entry["width"]), lgb_true,
-                           "diagonal" if diagonal else "uniform", perturbation=pert)
+                           profile, perturbation=pert)
     online = cfg.get("online") or {}
     truth: list[float] = []
 
@@ -363,7 +364,7 @@ def _cmd_fold(args: argparse.Namespace) -> dict:
                                      RenderSettings.from_config(online), seed=args.seed or 0))
     manifold = OnlineManifold.load(args.model, lgb_plan, float(sc.get("penalty_ls_bar", 0.958)))
     settings = MPCSettings.from_config(cfg, closed_loop=not args.open_loop)
-    perception = PerceptionSettings.from_config(online, "tip" if diagonal else "edge")
+    perception = PerceptionSettings.from_config(online, "tip" if profile == "diagonal" else "edge")
     result = ClosedLoop(manifold, settings, perception).run(poses, robot, camera)
     log = result.to_dict()
     steps = []

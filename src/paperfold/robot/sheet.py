@@ -19,10 +19,19 @@ import numpy as np
 from paperfold.rod import Constraints, RodModel
 from paperfold.units import KB_BAR, stretch_stiffness_bar
 
-__all__ = ["SheetSpec", "grip_constraints", "gripper_wrench", "width_profile"]
+__all__ = ["DIAGONAL_PAPERS", "SheetSpec", "grip_constraints", "gripper_wrench", "sheet_profile", "width_profile"]
 
 #: footprints a sheet can have along its rod
 PROFILES = ("uniform", "diagonal")
+
+
+#: papers folded corner to corner (the square origami sheet): their rod has the diagonal's width profile
+DIAGONAL_PAPERS = ("OR",)
+
+
+def sheet_profile(paper: str) -> str:
+    """The width profile of a paper of the experiments: ``diagonal`` for the origami square, else ``uniform``."""
+    return "diagonal" if paper in DIAGONAL_PAPERS else "uniform"
 
 
 def width_profile(profile: str, s: np.ndarray, length: float) -> np.ndarray:
