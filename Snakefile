@@ -48,6 +48,7 @@ include: "workflow/rules/train.smk"
 include: "workflow/rules/plan.smk"
 include: "workflow/rules/baselines.smk"
 include: "workflow/rules/verify.smk"
+include: "workflow/rules/experiments.smk"
 
 
 rule all:
@@ -73,3 +74,10 @@ rule all:
         "results/tables/offline_times.csv",
         "results/tables/path_verification.md",
         "results/tables/path_verification.csv",
+        "results/experiments/trials.parquet",
+        "results/tables/fold_results.md",
+        "results/tables/fold_results.csv",
+        "results/tables/width_study.md",
+        "results/tables/width_study.csv",
+        "results/figures/fold_boxplots.png",
+        expand("results/figures/executions/{s}.png", s=experiment_base_scenarios()),

@@ -132,3 +132,30 @@ online:
     n_parts: 5
     max_start_shift_m: 0.005    # a shifted start in L_s or outside W moves to the nearest valid cell within this
     window_margin_m: 0.03       # the replan's window: the part's start and goal box grown by this
+
+# the simulated experiments of paper Sec. VI (workflow/rules/experiments.smk, src/paperfold/robot/trials.py):
+# every scenario x method x trial executed on the simulated sheet (src/paperfold/robot/execute.py)
+experiments:
+  trials: 10            # per scenario and method: the paper ran 10 (7 scenarios x 4 methods x 10 = 280 trials)
+  seed: 0               # trial k of a scenario draws its perturbation from (seed, scenario, k): every method meets it
+  methods: [intuitive, sota, nfm_open]   # the baselines and the open-loop plan; closed_loop comes with the online module
+  scenarios: null       # null: planning.scenarios (the paper's seven)
+  # the narrow strips of Table II (w = 2.5 cm of A4 and cardboard, half fold): {name}_{crease} executes the
+  # trajectories of {paper}_{crease} (a plan depends on L_gb and the length, not the width)
+  narrow:
+    - {name: A4n, paper: A4, width: 0.025, crease: half}
+    - {name: CBn, paper: CB, width: 0.025, crease: half}
+  mu_s: 0.12            # the table's friction: the paper measured mu_s = 0.12 (Sec. VI, a slick table)
+  mu_k: 0.12            # not measured in the paper: taken equal to mu_s
+  # spreads (sigma) of each trial's perturbation, paperfold.robot.execute.PERTURBATION_SPREAD:
+  spread:
+    mu_rel: 0.05        # each half's friction +-5 % around mu_s: an assumption (the paper blames an uneven table)
+    lgb_rel: 0.035      # the true L_gb vs the planner's: what a 1 mm drop-reading error does to A4 (measure-lgb)
+    jitter_m: 0.0001    # gripper position error per waypoint: the Sawyer arm's stated repeatability, 0.1 mm
+    jitter_deg: 0.2     # gripper angle error per waypoint: an assumption
+  # the simulated sheet's rod and load stepping; null = the simulator's own defaults (at least 100 edges, edges of
+  # at most 2 mm; steps of 0.05 L_gb or 3 deg, bisection on a jump of 0.1 L_gb, 6 bisections). Coarser values
+  # (e.g. min_edges: 40, max_edge_m: 0.05) are for quick development runs only.
+  resolution: {min_edges: null, max_edge_m: null}
+  simulator: {max_step: null, max_turn: null, snap_jump: null, max_bisections: null}
+  figure_instants: 5    # side views per method in results/figures/executions/{scenario}.png

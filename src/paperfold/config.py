@@ -21,6 +21,8 @@ from pydantic import BaseModel, ConfigDict, Field, ValidationError, model_valida
 __all__ = [
     "Config",
     "ConfigError",
+    "EXPERIMENT_METHODS",
+    "ExperimentsConfig",
     "PENALTY_LS_BAR",
     "PAPER_HIDDEN",
     "PaperConfig",
@@ -261,6 +263,84 @@ class RobotConfig(Section):
     euler_order: str = Field("xyz", pattern="^[xyzXYZ]{3}$")
 
 
+#: the methods the experiment stage knows (paperfold.robot.trials.METHODS; the online module adds closed_loop)
+EXPERIMENT_METHODS = ("intuitive", "sota", "nfm_open", "closed_loop")
+
+
+class NarrowStripConfig(Section):
+    """A narrow strip of a paper (Table II): the wide paper's trajectory, executed on a sheet of ``width``.
+
+    Its scenario is ``{name}_{crease}`` (``A4n_half``); it reuses ``{paper}_{crease}``'s trajectories, since the
+    plan depends on ``L_gb`` and the length, not on the width.
+    """
+
+    name: str = Field(pattern=r"^[A-Za-z0-9]+$", description="the strip's paper name in scenario names (A4n)")
+    paper: str = Field(description="the paper of papers: it is cut from")
+    width: float = Field(gt=0, description="the strip's width [m]")
+    crease: str = Field("half", pattern=r"^(half|[0-9]*\.?[0-9]+)$", description="'half' or C [m]")
+
+
+class PerturbationSpreadConfig(Section):
+    """Spreads of a trial's perturbation (paperfold.robot.execute.PERTURBATION_SPREAD, where each comes from)."""
+
+    mu_rel: float = Field(0.05, ge=0, le=0.5, description="relative sigma of each half's friction [-]")
+    lgb_rel: float = Field(0.035, ge=0, le=0.2, description="relative sigma of the true L_gb vs the planner's [-]")
+    jitter_m: float = Field(1e-4, ge=0, description="sigma of the gripper's position error per waypoint [m]")
+    jitter_deg: float = Field(0.2, ge=0, description="sigma of the gripper's angle error per waypoint [deg]")
+
+
+class SheetResolutionConfig(Section):
+    """The simulated sheet's rod (paperfold.robot.sheet.SheetSpec); null = the simulator's own default."""
+
+    min_edges: int | None = Field(None, ge=4, description="at least this many edges (simulator default 100)")
+    max_edge_m: float | None = Field(None, gt=0, description="edges no longer than this [m] (default 0.002)")
+
+
+class SimulatorStepConfig(Section):
+    """Load stepping of the simulated robot (paperfold.robot.simulator.SheetSimulator); null = its default."""
+
+    max_step: float | None = Field(None, gt=0, description="longest gripper step [L_gb] (default 0.05)")
+    max_turn: float | None = Field(None, gt=0, description="largest grip turn per step [rad] (default 3 deg)")
+    snap_jump: float | None = Field(None, gt=0, description="node jump that triggers bisection [L_gb] (default 0.1)")
+    max_bisections: int | None = Field(None, ge=0, description="step bisections before giving up (default 6)")
+
+
+def _default_narrow() -> tuple[NarrowStripConfig, ...]:
+    """The narrow strips of the paper's Table II: w = 2.5 cm of A4 and cardboard, half fold."""
+    return (NarrowStripConfig(name="A4n", paper="A4", width=0.025),
+            NarrowStripConfig(name="CBn", paper="CB", width=0.025))
+
+
+class ExperimentsConfig(Section):
+    """The simulated experiments of paper Sec. VI (workflow/rules/experiments.smk, paperfold.robot.trials)."""
+
+    trials: int = Field(10, ge=1, description="trials per scenario and method (the paper: 10)")
+    seed: int = Field(0, ge=0, description="trial k of a scenario draws from (seed, scenario, k)")
+    methods: tuple[Literal[EXPERIMENT_METHODS], ...] = Field(("intuitive", "sota", "nfm_open"), min_length=1)
+    scenarios: tuple[str, ...] | None = Field(None, description="null: planning.scenarios")
+    narrow: tuple[NarrowStripConfig, ...] = Field(default_factory=_default_narrow)
+    mu_s: float = Field(0.12, ge=0, description="the table's static friction (the paper's measured value)")
+    mu_k: float = Field(0.12, ge=0, description="the table's kinetic friction")
+    spread: PerturbationSpreadConfig = PerturbationSpreadConfig()
+    resolution: SheetResolutionConfig = SheetResolutionConfig()
+    simulator: SimulatorStepConfig = SimulatorStepConfig()
+    figure_instants: int = Field(5, ge=2, le=12, description="side views per method in the execution figures")
+
+    @model_validator(mode="after")
+    def _checks(self):
+        if self.mu_k > self.mu_s:
+            raise ValueError(f"mu_k ({self.mu_k}) exceeds mu_s ({self.mu_s})")
+        if len(set(self.methods)) != len(self.methods):
+            raise ValueError(f"methods are listed twice: {list(self.methods)}")
+        for i, s in enumerate(self.scenarios or ()):
+            if not re.match(SCENARIO_PATTERN, s):
+                raise ValueError(f"scenarios[{i}] = {s!r}: a scenario is {{paper}}_{{crease}}")
+        names = [n.name for n in self.narrow]
+        if len(set(names)) != len(names):
+            raise ValueError(f"narrow strip names are listed twice: {names}")
+        return self
+
+
 def _default_papers() -> dict[str, PaperConfig]:
     """The four papers of the paper's experiments (Sec. VI-C; DESIGN.md section 1)."""
     return {
@@ -285,9 +365,9 @@ class Config(Section):
     planning: PlanningConfig = PlanningConfig()
     robot: RobotConfig = RobotConfig()
     verification: VerificationConfig = VerificationConfig()
-    # sections of stages being built (the simulated-robot experiments, the online MPC and its camera): accepted
-    # as they are until their stage replaces the line with its own Section class, as above
-    experiments: dict[str, Any] = Field(default_factory=dict, description="untyped until its stage types it")
+    experiments: ExperimentsConfig = ExperimentsConfig()
+    # sections of stages being built (the camera): accepted as they are until their stage replaces the line with
+    # its own Section class, as above
     online: OnlineConfig = OnlineConfig()
     camera: dict[str, Any] = Field(default_factory=dict, description="untyped until its stage types it")
 
@@ -303,6 +383,24 @@ class Config(Section):
             if crease != "half" and float(crease) > length + 1e-12:
                 raise _KeyedError(f"planning.scenarios[{i}]",
                                   f"{s!r}: crease C = {crease} m is longer than paper {paper} ({length} m)")
+        for i, s in enumerate(self.experiments.scenarios or ()):
+            paper = s.partition("_")[0]
+            if paper not in self.papers:
+                raise _KeyedError(f"experiments.scenarios[{i}]",
+                                  f"{s!r} names paper {paper!r}, which is not under papers: "
+                                  f"(known: {', '.join(sorted(self.papers))})")
+        for i, n in enumerate(self.experiments.narrow):
+            key = f"experiments.narrow[{i}]"
+            if n.paper not in self.papers:
+                raise _KeyedError(key, f"{n.name!r} is cut from paper {n.paper!r}, which is not under papers: "
+                                       f"(known: {', '.join(sorted(self.papers))})")
+            if n.name in self.papers:
+                raise _KeyedError(key, f"{n.name!r} is already a paper's name; a strip needs its own")
+            if n.width > self.papers[n.paper].width + 1e-12:
+                raise _KeyedError(key, f"{n.name!r}: width {n.width} m is wider than paper {n.paper} "
+                                       f"({self.papers[n.paper].width} m)")
+            if n.crease != "half" and float(n.crease) > self.papers[n.paper].length + 1e-12:
+                raise _KeyedError(key, f"{n.name!r}: crease C = {n.crease} m is longer than paper {n.paper}")
         return self
 
     def as_dict(self) -> dict[str, Any]:

@@ -40,6 +40,91 @@ $defs:
         type: integer
     title: EvaluationConfig
     type: object
+  ExperimentsConfig:
+    additionalProperties: false
+    description: The simulated experiments of paper Sec. VI (workflow/rules/experiments.smk, paperfold.robot.trials).
+    properties:
+      trials:
+        default: 10
+        description: 'trials per scenario and method (the paper: 10)'
+        minimum: 1
+        title: Trials
+        type: integer
+      seed:
+        default: 0
+        description: trial k of a scenario draws from (seed, scenario, k)
+        minimum: 0
+        title: Seed
+        type: integer
+      methods:
+        default:
+        - intuitive
+        - sota
+        - nfm_open
+        items:
+          enum:
+          - intuitive
+          - sota
+          - nfm_open
+          - closed_loop
+          type: string
+        minItems: 1
+        title: Methods
+        type: array
+      scenarios:
+        anyOf:
+        - items:
+            type: string
+          type: array
+        - type: 'null'
+        default: null
+        description: 'null: planning.scenarios'
+        title: Scenarios
+      narrow:
+        items:
+          $ref: '#/$defs/NarrowStripConfig'
+        title: Narrow
+        type: array
+      mu_s:
+        default: 0.12
+        description: the table's static friction (the paper's measured value)
+        minimum: 0
+        title: Mu S
+        type: number
+      mu_k:
+        default: 0.12
+        description: the table's kinetic friction
+        minimum: 0
+        title: Mu K
+        type: number
+      spread:
+        $ref: '#/$defs/PerturbationSpreadConfig'
+        default:
+          mu_rel: 0.05
+          lgb_rel: 0.035
+          jitter_m: 0.0001
+          jitter_deg: 0.2
+      resolution:
+        $ref: '#/$defs/SheetResolutionConfig'
+        default:
+          min_edges: null
+          max_edge_m: null
+      simulator:
+        $ref: '#/$defs/SimulatorStepConfig'
+        default:
+          max_step: null
+          max_turn: null
+          snap_jump: null
+          max_bisections: null
+      figure_instants:
+        default: 5
+        description: side views per method in the execution figures
+        maximum: 12
+        minimum: 2
+        title: Figure Instants
+        type: integer
+    title: ExperimentsConfig
+    type: object
   HeightPenaltyConfig:
     additionalProperties: false
     description: Soft cost ``weight * max(0, 1 - z / z_min)`` that keeps the gripper off the table; off by default.
@@ -82,6 +167,41 @@ $defs:
         title: Lgb M
         type: array
     title: LgbSweepConfig
+    type: object
+  NarrowStripConfig:
+    additionalProperties: false
+    description: 'A narrow strip of a paper (Table II): the wide paper''s trajectory, executed on a sheet of ``width``.
+
+
+      Its scenario is ``{name}_{crease}`` (``A4n_half``); it reuses ``{paper}_{crease}``''s trajectories, since the
+
+      plan depends on ``L_gb`` and the length, not on the width.'
+    properties:
+      name:
+        description: the strip's paper name in scenario names (A4n)
+        pattern: ^[A-Za-z0-9]+$
+        title: Name
+        type: string
+      paper:
+        description: 'the paper of papers: it is cut from'
+        title: Paper
+        type: string
+      width:
+        description: the strip's width [m]
+        exclusiveMinimum: 0
+        title: Width
+        type: number
+      crease:
+        default: half
+        description: '''half'' or C [m]'
+        pattern: ^(half|[0-9]*\.?[0-9]+)$
+        title: Crease
+        type: string
+    required:
+    - name
+    - paper
+    - width
+    title: NarrowStripConfig
     type: object
   OnlineCameraConfig:
     additionalProperties: false
@@ -402,6 +522,38 @@ $defs:
     - lgb
     title: PaperConfig
     type: object
+  PerturbationSpreadConfig:
+    additionalProperties: false
+    description: Spreads of a trial's perturbation (paperfold.robot.execute.PERTURBATION_SPREAD, where each comes from).
+    properties:
+      mu_rel:
+        default: 0.05
+        description: relative sigma of each half's friction [-]
+        maximum: 0.5
+        minimum: 0
+        title: Mu Rel
+        type: number
+      lgb_rel:
+        default: 0.035
+        description: relative sigma of the true L_gb vs the planner's [-]
+        maximum: 0.2
+        minimum: 0
+        title: Lgb Rel
+        type: number
+      jitter_m:
+        default: 0.0001
+        description: sigma of the gripper's position error per waypoint [m]
+        minimum: 0
+        title: Jitter M
+        type: number
+      jitter_deg:
+        default: 0.2
+        description: sigma of the gripper's angle error per waypoint [deg]
+        minimum: 0
+        title: Jitter Deg
+        type: number
+    title: PerturbationSpreadConfig
+    type: object
   PlanningConfig:
     additionalProperties: false
     description: Planning over the neural force manifold (DESIGN.md section 4).
@@ -600,6 +752,28 @@ $defs:
         type: integer
     title: SamplingConfig
     type: object
+  SheetResolutionConfig:
+    additionalProperties: false
+    description: The simulated sheet's rod (paperfold.robot.sheet.SheetSpec); null = the simulator's own default.
+    properties:
+      min_edges:
+        anyOf:
+        - minimum: 4
+          type: integer
+        - type: 'null'
+        default: null
+        description: at least this many edges (simulator default 100)
+        title: Min Edges
+      max_edge_m:
+        anyOf:
+        - exclusiveMinimum: 0
+          type: number
+        - type: 'null'
+        default: null
+        description: edges no longer than this [m] (default 0.002)
+        title: Max Edge M
+    title: SheetResolutionConfig
+    type: object
   SimulationConfig:
     additionalProperties: false
     description: The paper the force-manifold simulation stands for.
@@ -629,6 +803,44 @@ $defs:
         title: Width
         type: number
     title: SimulationConfig
+    type: object
+  SimulatorStepConfig:
+    additionalProperties: false
+    description: Load stepping of the simulated robot (paperfold.robot.simulator.SheetSimulator); null = its default.
+    properties:
+      max_step:
+        anyOf:
+        - exclusiveMinimum: 0
+          type: number
+        - type: 'null'
+        default: null
+        description: longest gripper step [L_gb] (default 0.05)
+        title: Max Step
+      max_turn:
+        anyOf:
+        - exclusiveMinimum: 0
+          type: number
+        - type: 'null'
+        default: null
+        description: largest grip turn per step [rad] (default 3 deg)
+        title: Max Turn
+      snap_jump:
+        anyOf:
+        - exclusiveMinimum: 0
+          type: number
+        - type: 'null'
+        default: null
+        description: node jump that triggers bisection [L_gb] (default 0.1)
+        title: Snap Jump
+      max_bisections:
+        anyOf:
+        - minimum: 0
+          type: integer
+        - type: 'null'
+        default: null
+        description: step bisections before giving up (default 6)
+        title: Max Bisections
+    title: SimulatorStepConfig
     type: object
   TrainingConfig:
     additionalProperties: false
@@ -856,10 +1068,40 @@ properties:
     default:
       points: 16
   experiments:
-    additionalProperties: true
-    description: untyped until its stage types it
-    title: Experiments
-    type: object
+    $ref: '#/$defs/ExperimentsConfig'
+    default:
+      trials: 10
+      seed: 0
+      methods:
+      - intuitive
+      - sota
+      - nfm_open
+      scenarios: null
+      narrow:
+      - crease: half
+        name: A4n
+        paper: A4
+        width: 0.025
+      - crease: half
+        name: CBn
+        paper: CB
+        width: 0.025
+      mu_s: 0.12
+      mu_k: 0.12
+      spread:
+        jitter_deg: 0.2
+        jitter_m: 0.0001
+        lgb_rel: 0.035
+        mu_rel: 0.05
+      resolution:
+        max_edge_m: null
+        min_edges: null
+      simulator:
+        max_bisections: null
+        max_step: null
+        max_turn: null
+        snap_jump: null
+      figure_instants: 5
   online:
     $ref: '#/$defs/OnlineConfig'
     default:

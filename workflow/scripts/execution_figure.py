@@ -1,0 +1,27 @@
+import sys
+from pathlib import Path
+
+sys.path.insert(0, str(Path(snakemake.scriptdir)))
+from _log import redirect
+
+from paperfold.figures_experiments import execution_frames, plot_executions
+from paperfold.robot.execute import TrajectoryError, load_trajectory
+from paperfold.robot.simulator import ExecutionError
+from paperfold.robot.trials import ScenarioSpec, TrialSettings
+
+redirect(snakemake)
+spec = ScenarioSpec(**dict(snakemake.params.spec))
+experiments = dict(snakemake.params.experiments)
+st = TrialSettings.from_config(experiments)
+frames = {}
+for method, path in dict(snakemake.input).items():
+    try:
+        poses, meta = load_trajectory(path)
+        frames[method] = execution_frames(poses, float(meta["scenario"]["C_m"]), spec.length_m, spec.width_m,
+                                          float(meta["scenario"]["lgb_m"]), spec.profile, st.mu_s, st.mu_k,
+                                          st.resolution or None, st.simulator or None, method=method)
+    except (TrajectoryError, ExecutionError, ValueError) as e:
+        frames[method] = f"no execution: {e}"
+    print(method, frames[method] if isinstance(frames[method], str) else
+          f"{len(frames[method].shapes_m)} shapes, sliding {1e3 * frames[method].sliding_m:.1f} mm")
+plot_executions(frames, spec.name, snakemake.output.figure, instants=int(experiments["figure_instants"]))
