@@ -294,18 +294,39 @@ def _cmd_execute(args: argparse.Namespace) -> dict:
             raise CliError(f"--{name.replace('_', '-')} must be >= 0, got {v}")
     if args.mu_k > args.mu_s:
         raise CliError(f"--mu-k {args.mu_k} exceeds --mu-s {args.mu_s} (kinetic friction above static)")
+    anim = None
+    if args.animation is not None:
+        from pathlib import Path
+
+        anim = Path(args.animation)
+        if anim.suffix.lower() != ".gif":
+            raise CliError(f"--animation {anim}: the animation is a GIF; give a path ending in .gif")
+        if not anim.parent.is_dir():
+            raise CliError(f"--animation {anim}: no such directory {anim.parent}/ (nothing was run or written)")
     profile = sheet_profile(args.paper)
     pert = None
     if args.seed is not None:
         pert = draw_perturbation(np.random.default_rng(args.seed), len(poses), args.mu_s, args.mu_k)
     try:
         ex = execute(poses, float(sc["C_m"]), float(entry["length"]), float(entry["width"]), float(sc["lgb_m"]),
-                     profile=profile, mu_s=args.mu_s, mu_k=args.mu_k, perturbation=pert)
+                     profile=profile, mu_s=args.mu_s, mu_k=args.mu_k, perturbation=pert,
+                     simulator={"keep_shapes": True} if anim else None, keep_simulators=anim is not None)
     except (TrajectoryError, ExecutionError, ValueError) as e:
         raise CliError(str(e)) from None
     out = ex.summary()
     out |= {"trajectory": str(args.trajectory), "paper": args.paper, "mu_s": args.mu_s, "mu_k": args.mu_k,
             "seed": args.seed}
+    if anim is not None:
+        from paperfold.figures_experiments import ExecutionFrames, write_animation
+
+        lgb_true = float(sc["lgb_m"]) * (pert.lgb_scale if pert else 1.0)
+        sim = ex.simulators[0]  # the left half (both halves are one run when unperturbed)
+        frames = ExecutionFrames("", float(entry["length"]), 0.5 * float(sc["C_m"]),
+                                 [q * lgb_true for q in sim.shapes], ex.left.sliding_m, ex.left.fold_length_m,
+                                 ex.left.completed_waypoints, len(poses), ex.left.failure)
+        n = write_animation(frames, anim, title=f"{Path(args.trajectory).name} on {args.paper}"
+                                                + ("" if pert is None else f" (seed {args.seed}, left half)"))
+        out |= {"animation": str(anim), "animation_frames": n}
     return out
 
 
@@ -401,6 +422,8 @@ def _print_human(cmd: str, out: dict) -> None:
               f"{out['spin_error_deg']:.2f} deg, {out['snap_events']} snap event(s), {out['cpu_seconds']:.2f} CPU-s")
         if not out["completed"]:
             print(f"  stopped after {out['completed_waypoints']} of {out['waypoints']} waypoints: {out['failure']}")
+        if out.get("animation"):
+            print(f"  animation: {out['animation']} ({out['animation_frames']} frames)")
         return
     if cmd == "measure-lgb":
         line = f"L_gb = {out['lgb']:.5f} m   (lbar = l / L_gb = {out['lbar']:.4f}, eps = l_h / l = {out['eps']:.4f})"
@@ -562,7 +585,7 @@ def build_parser() -> argparse.ArgumentParser:
         description="Runs any trajectory file of the project's format (planner or baseline) on the simulated "
         "robot: the flat sheet gripped at (0, 0), a straight approach to the first waypoint, then the waypoints. "
         "Prints the fold length after an ideal crease, the sliding of the far edge, the spin error and snap "
-        "events. Unperturbed unless --seed draws a trial's perturbation. Writes nothing.",
+        "events. Unperturbed unless --seed draws a trial's perturbation. Writes nothing but the --animation GIF.",
     )
     ex.add_argument("--trajectory", required=True, help="trajectory CSV (with its sidecar JSON)")
     ex.add_argument("--paper", required=True, help="a paper of the config (A4, US, CB, OR, ...)")
@@ -570,6 +593,8 @@ def build_parser() -> argparse.ArgumentParser:
     ex.add_argument("--mu-k", type=float, default=0.12, help="kinetic friction coefficient (default 0.12)")
     ex.add_argument("--seed", type=int, default=None, help="draw a trial's perturbation with this seed")
     ex.add_argument("--config", default=None, help="config file for the papers (default ./config.yaml)")
+    ex.add_argument("--animation", default=None, metavar="FILE.gif",
+                    help="also write a GIF of the side view (its directory must exist)")
     ex.add_argument("--json", action="store_true",
                     help="print one JSON object (fold_length_m, sliding_m, snap_events, cpu_seconds, ...)")
     ex.set_defaults(func=_cmd_execute)

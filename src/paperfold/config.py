@@ -389,8 +389,11 @@ class Config(Section):
                 raise _KeyedError(f"experiments.scenarios[{i}]",
                                   f"{s!r} names paper {paper!r}, which is not under papers: "
                                   f"(known: {', '.join(sorted(self.papers))})")
+        explicit = "narrow" in self.experiments.model_fields_set
         for i, n in enumerate(self.experiments.narrow):
             key = f"experiments.narrow[{i}]"
+            if n.paper not in self.papers and not explicit:
+                continue  # the default strips of a config without their papers: the grid leaves them out
             if n.paper not in self.papers:
                 raise _KeyedError(key, f"{n.name!r} is cut from paper {n.paper!r}, which is not under papers: "
                                        f"(known: {', '.join(sorted(self.papers))})")

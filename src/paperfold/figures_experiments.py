@@ -130,7 +130,7 @@ def plot_executions(frames: dict, scenario: str, out_path, instants: int = 5) ->
     plt.close(fig)
 
 
-def write_animation(fr: ExecutionFrames, out_path, title: str = "", max_frames: int = 120, fps: int = 20) -> int:
+def write_animation(fr: ExecutionFrames, out_path, title: str = "", max_frames: int = 60, fps: int = 12) -> int:
     """A GIF of the side view of one execution (matplotlib ``FuncAnimation`` + ``PillowWriter``), written
     atomically. Returns the number of frames."""
     from matplotlib.animation import FuncAnimation, PillowWriter

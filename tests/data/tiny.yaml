@@ -7,3 +7,12 @@ training: {hidden: [24, 24], epochs: 12, final_epochs: 3, patience: 4, threads: 
 # its creases lie where the coarse families cover the workspace
 papers: {TT: {length: 1.0, width: 0.2, lgb: 0.1}}
 planning: {scenarios: [TT_0.25, TT_0.2], delta_m: 0.004, grid_spacing_bar: 0.04}
+# the experiment grid at CI size (tests/test_experiments.py): one scenario and a narrow strip of it, two trials, a
+# coarse sheet (30 edges of at most 5 cm: 3.3 cm on TT's 1 m) so that an execution takes about a second
+experiments:
+  trials: 2
+  scenarios: [TT_0.25]
+  methods: [intuitive, sota, nfm_open]
+  narrow: [{name: TTn, paper: TT, width: 0.05, crease: "0.25"}]
+  resolution: {min_edges: 30, max_edge_m: 0.05}
+  figure_instants: 3

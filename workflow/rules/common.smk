@@ -2,6 +2,7 @@
 from pathlib import Path
 
 from paperfold.provenance import code_version, script_code_version
+from paperfold.robot.trials import ScenarioSpec, get_method
 
 #: the whole package's code version (for a rule whose code cannot be told apart; prefer stage_code)
 CODE_VERSION = code_version()
@@ -51,3 +52,46 @@ def half_fold_scenarios():
 def verification_reports():
     """One physics re-check per trajectory: every scenario, the planner and both baselines."""
     return [f"results/verification/{s}{m}.json" for s in scenario_names() for m in ("", "_intuitive", "_sota")]
+
+def narrow_strips():
+    """The config's narrow strips (a default strip whose paper the config does not have is left out)."""
+    return [n for n in config["experiments"]["narrow"] if n["paper"] in config["papers"]]
+
+
+def experiment_scenarios():
+    """The grid's scenarios: the config's (experiments.scenarios, else planning.scenarios), then the strips."""
+    ex = config["experiments"]
+    base = list(ex["scenarios"] or config["planning"]["scenarios"])
+    return base + [f"{n['name']}_{n['crease']}" for n in narrow_strips()]
+
+
+def experiment_base_scenarios():
+    """The grid's scenarios that are papers of their own (the execution figures; a strip folds like its paper)."""
+    ex = config["experiments"]
+    return list(ex["scenarios"] or config["planning"]["scenarios"])
+
+
+def experiment_spec(name):
+    return ScenarioSpec.from_config(name, config["papers"], narrow_strips())
+
+
+def experiment_inputs(wildcards):
+    """The trajectory (and sidecar) a job executes, and its method's further inputs."""
+    m = get_method(wildcards.method)
+    plan = experiment_spec(wildcards.scenario).plan
+    traj = str(m.trajectory_path(plan))
+    return {"trajectory": traj, "sidecar": traj[: -len(".csv")] + ".json", **m.input_paths(plan)}
+
+
+def experiment_shards():
+    return [f"results/experiments/shards/{s}/{m}.parquet" for s in experiment_scenarios()
+            for m in config["experiments"]["methods"]]
+
+
+def execution_figure_inputs(wildcards):
+    out = {}
+    for m in config["experiments"]["methods"]:
+        meth = get_method(m)
+        if meth.open_loop:  # a side view is the open-loop execution of a trajectory file
+            out[m] = str(meth.trajectory_path(experiment_spec(wildcards.scenario).plan))
+    return out

@@ -4,46 +4,7 @@
 # method runs its trials (a cluster is not flooded with one job per trial) into a parquet shard; the shards are
 # merged into results/experiments/trials.parquet (one row per trial), then the tables and figures.
 # Not cached in the output store: each row holds its CPU time, so the shards are not byte-reproducible.
-from paperfold.robot.trials import ScenarioSpec, get_method
-
-
-def experiment_scenarios():
-    """The grid's scenarios: the config's (experiments.scenarios, else planning.scenarios), then the strips."""
-    ex = config["experiments"]
-    base = list(ex["scenarios"] or config["planning"]["scenarios"])
-    return base + [f"{n['name']}_{n['crease']}" for n in ex["narrow"]]
-
-
-def experiment_base_scenarios():
-    """The grid's scenarios that are papers of their own (the execution figures; a strip folds like its paper)."""
-    ex = config["experiments"]
-    return list(ex["scenarios"] or config["planning"]["scenarios"])
-
-
-def experiment_spec(name):
-    return ScenarioSpec.from_config(name, config["papers"], config["experiments"]["narrow"])
-
-
-def experiment_inputs(wildcards):
-    """The trajectory (and sidecar) a job executes, and its method's further inputs."""
-    m = get_method(wildcards.method)
-    plan = experiment_spec(wildcards.scenario).plan
-    traj = str(m.trajectory_path(plan))
-    return {"trajectory": traj, "sidecar": traj[: -len(".csv")] + ".json", **m.input_paths(plan)}
-
-
-def experiment_shards():
-    return [f"results/experiments/shards/{s}/{m}.parquet" for s in experiment_scenarios()
-            for m in config["experiments"]["methods"]]
-
-
-def execution_figure_inputs(wildcards):
-    out = {}
-    for m in config["experiments"]["methods"]:
-        meth = get_method(m)
-        if meth.open_loop:  # a side view is the open-loop execution of a trajectory file
-            out[m] = str(meth.trajectory_path(experiment_spec(wildcards.scenario).plan))
-    return out
+# The helpers (experiment_scenarios, experiment_inputs, ...) are in common.smk.
 
 
 rule experiment_trials:

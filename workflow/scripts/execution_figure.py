@@ -1,3 +1,4 @@
+import json
 import sys
 from pathlib import Path
 
@@ -20,7 +21,11 @@ for method, path in dict(snakemake.input).items():
         frames[method] = execution_frames(poses, float(meta["scenario"]["C_m"]), spec.length_m, spec.width_m,
                                           float(meta["scenario"]["lgb_m"]), spec.profile, st.mu_s, st.mu_k,
                                           st.resolution or None, st.simulator or None, method=method)
-    except (TrajectoryError, ExecutionError, ValueError) as e:
+    except TrajectoryError as e:
+        side = Path(path).with_suffix(".json")
+        reason = json.loads(side.read_text()).get("reason") if side.is_file() else None
+        frames[method] = f"no execution: {reason or e}"
+    except (ExecutionError, ValueError) as e:
         frames[method] = f"no execution: {e}"
     print(method, frames[method] if isinstance(frames[method], str) else
           f"{len(frames[method].shapes_m)} shapes, sliding {1e3 * frames[method].sliding_m:.1f} mm")
