@@ -131,7 +131,8 @@ def fold_results(df: pd.DataFrame, scenarios=None) -> tuple[pd.DataFrame, str]:
         "fold length puts the edge at C from where it stopped (counted in the mean).",
         "- Fold error = fold length − C/2; sliding = the far edge's displacement along +x (mean of the two halves); "
         "spin error = atan((fold_left − fold_right) / w), the two halves simulated as two rods with their own "
-        "friction (this project's model of the paper's uneven table).",
+        "friction (this project's model of the paper's uneven table). In an incomplete trial the two halves may "
+        "have stopped at different waypoints; its spin error then compares unlike states and can be large.",
     ]
     bad = summ[summ["failures"] != ""]
     for r in bad.itertuples():

@@ -19,6 +19,8 @@ __all__ = ["ExecutionFrames", "METHOD_COLORS", "METHOD_LABELS", "execution_frame
 
 METHOD_LABELS = {"intuitive": "intuitive", "sota": "SOTA", "nfm_open": "NFM open loop",
                  "closed_loop": "NFM closed loop"}
+#: tick labels of the boxplots (the paper's Table II abbreviations)
+METHOD_SHORT = {"intuitive": "INT", "sota": "SOTA", "nfm_open": "NFM\nopen", "closed_loop": "NFM\nclosed"}
 METHOD_COLORS = {"intuitive": "tab:red", "sota": "tab:orange", "nfm_open": "tab:blue", "closed_loop": "tab:green"}
 
 
@@ -86,7 +88,7 @@ def plot_executions(frames: dict, scenario: str, out_path, instants: int = 5) ->
 
     plt = _mpl()
     methods = list(frames)
-    fig, axes = plt.subplots(len(methods), 1, figsize=(9, 2.4 * len(methods) + 0.6), squeeze=False)
+    fig, axes = plt.subplots(len(methods), 1, figsize=(10.5, 2.4 * len(methods) + 0.6), squeeze=False)
     xs, zs = [0.0], [0.0]
     for fr in frames.values():
         if isinstance(fr, ExecutionFrames):
@@ -115,8 +117,8 @@ def plot_executions(frames: dict, scenario: str, out_path, instants: int = 5) ->
                    f"(C/2 = {1e2 * fr.target_m:.2f} cm)")
             if fr.failure:
                 txt += f"\nstopped after waypoint {fr.completed_waypoints} of {fr.waypoints}"
-            ax.text(0.99, 0.95, txt, transform=ax.transAxes, ha="right", va="top", fontsize=8)
-            ax.legend(loc="upper left", fontsize=7, ncol=2, frameon=False)
+            ax.set_title(txt, loc="right", fontsize=8)
+            ax.legend(loc="upper left", bbox_to_anchor=(1.01, 1.0), fontsize=7, frameon=False)
         ax.set_xlim(*xlim)
         ax.set_ylim(*zlim)
         ax.set_aspect("equal")
@@ -251,7 +253,7 @@ def plot_fold_boxplots(df, out_path, scenarios=None, methods=None) -> None:
             axs[1].plot([0, 1], [1, 1], transform=axs[1].transAxes, **kw)
         _na(axs[0], fold, meth, target)
         axs[0].set_title(s, fontsize=10)
-        axs[-1].set_xticks(range(len(meth)), [METHOD_LABELS.get(m, m).replace(" ", "\n", 1) for m in meth],
+        axs[-1].set_xticks(range(len(meth)), [METHOD_SHORT.get(m, m) for m in meth],
                            fontsize=7)
         if j == 0:
             axs[0].set_ylabel("fold length [cm]")
@@ -260,7 +262,7 @@ def plot_fold_boxplots(df, out_path, scenarios=None, methods=None) -> None:
         _boxes(ax, spin, meth)
         ax.axhline(0.0, color="k", lw=0.8)
         _na(ax, spin, meth, 0.0)
-        ax.set_xticks(range(len(meth)), [METHOD_LABELS.get(m, m).replace(" ", "\n", 1) for m in meth], fontsize=7)
+        ax.set_xticks(range(len(meth)), [METHOD_SHORT.get(m, m) for m in meth], fontsize=7)
         if j == 0:
             ax.set_ylabel("spin error [deg]")
     fig.suptitle("Simulated fold length (target C/2 dashed) and spin error per scenario and method", fontsize=11)

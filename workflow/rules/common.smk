@@ -95,3 +95,16 @@ def execution_figure_inputs(wildcards):
         if meth.open_loop:  # a side view is the open-loop execution of a trajectory file
             out[m] = str(meth.trajectory_path(experiment_spec(wildcards.scenario).plan))
     return out
+
+
+#: the keys of `experiments` that shape a trial's row (not which scenarios or methods the grid lists, nor figures)
+TRIAL_KEYS = ("trials", "seed", "mu_s", "mu_k", "spread", "resolution", "simulator")
+
+
+def trial_settings():
+    return {k: config["experiments"][k] for k in TRIAL_KEYS}
+
+
+def method_config(wildcards):
+    """The config sections a method's runner reads (paperfold.robot.trials.Method.config_sections)."""
+    return {k: config[k] for k in get_method(wildcards.method).config_sections}

@@ -17,8 +17,8 @@ rule experiment_trials:
         method=r"[a-z_]+",
     params:
         spec=lambda wc: vars(experiment_spec(wc.scenario)),
-        experiments=config["experiments"],
-        papers=config["papers"],
+        experiments=trial_settings(),
+        method_config=method_config,
         code=stage_code("experiment_trials"),
     log:
         "results/logs/experiments/{scenario}/{method}.log",
@@ -113,7 +113,7 @@ rule execution_figure:
         scenario=r"[A-Za-z0-9]+_(half|\d*\.?\d+)",
     params:
         spec=lambda wc: vars(experiment_spec(wc.scenario)),
-        experiments=config["experiments"],
+        experiments={k: config["experiments"][k] for k in ("mu_s", "mu_k", "resolution", "simulator", "figure_instants")},
         code=stage_code("execution_figure"),
     log:
         "results/logs/experiments/{scenario}_figure.log",

@@ -11,13 +11,13 @@ redirect(snakemake)
 experiments = dict(snakemake.params.experiments)
 spec = ScenarioSpec(**dict(snakemake.params.spec))
 method = get_method(snakemake.wildcards.method)
-shaping = {"experiments": {k: v for k, v in experiments.items() if k not in ("figure_instants", "trials")},
-           "scenario": vars(spec)}
+shaping = {"experiments": {k: v for k, v in experiments.items() if k != "trials"}, "scenario": vars(spec),
+           **dict(snakemake.params.method_config)}
 digest = config_digest(shaping)
 extra = {k: v for k, v in dict(snakemake.input).items() if k not in ("trajectory", "sidecar")}
 rows = run_trials(spec, method.name, int(experiments["trials"]), TrialSettings.from_config(experiments),
                   trajectory=snakemake.input.trajectory, extra=extra,
-                  config={"papers": dict(snakemake.params.papers), "experiments": experiments},
+                  config={**dict(snakemake.params.method_config), "experiments": experiments},
                   config_digest=digest, code_version=snakemake.params.code, log=print)
 write_shard(rows, snakemake.output.shard, {"code_version": snakemake.params.code, "config": shaping,
                                            "config_digest": digest, "scenario": spec.name, "method": method.name})

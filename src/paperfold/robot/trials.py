@@ -163,7 +163,9 @@ Runner = Callable[[TrialInputs], dict]
 class Method:
     """A method of the grid: its trajectory file (``{scenario}`` is the planned scenario's name) under
     ``results/trajectories/``, further inputs (name -> path, ``{scenario}`` filled in), and its runner.
-    ``open_loop``: the runner executes the trajectory file as it is (the execution figures draw such methods)."""
+    ``open_loop``: the runner executes the trajectory file as it is (the execution figures draw such methods).
+    ``config_sections``: the config sections its runner reads from :attr:`TrialInputs.config` (the rule passes
+    only those, so that another section's edit does not rerun this method's trials)."""
 
     name: str
     trajectory: str
@@ -171,6 +173,7 @@ class Method:
     inputs: dict = field(default_factory=dict)
     description: str = ""
     open_loop: bool = False
+    config_sections: tuple = ()
 
     def trajectory_path(self, plan_scenario: str, root: str | Path = "results/trajectories") -> Path:
         return Path(root) / self.trajectory.format(scenario=plan_scenario)

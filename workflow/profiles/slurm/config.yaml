@@ -27,11 +27,14 @@ set-resources:
     cpus_per_task: 2
 set-threads:
   train_nfm: 4
-# shard jobs last seconds to minutes: four shards per cluster job (the paper profile's 16 shards: 4 jobs), and the
-# baseline trajectories (one per scenario and method) in one job, so a queue is not flooded with tiny jobs
+# shard jobs last seconds to minutes: four shards per cluster job (the paper profile's 16 shards: 4 jobs), the
+# baseline trajectories (one per scenario and method) in one job, and the experiment grid's jobs (one per scenario
+# and method, each running its trials) three to a cluster job, so a queue is not flooded with tiny jobs
 groups:
   simulate_shard: shards
   baseline_trajectory: baselines
+  experiment_trials: experiments
 group-components:
   shards: 4
   baselines: 21
+  experiments: 3
