@@ -65,3 +65,21 @@ def test_band_assembly_matches_dense_for_the_whole_model():
     # banded: nothing beyond 2 nodes apart
     i, j = np.nonzero(H)
     assert np.max(np.abs(i - j)) <= model.bandwidth
+
+
+@pytest.mark.parametrize("varying_kb", [False, True])
+def test_compiled_kernel_equals_the_vectorised_terms(varying_kb):
+    """RodModel.evaluate (the Numba kernel) and evaluate_terms (the NumPy classes) agree to round-off."""
+    rng = np.random.default_rng(3)
+    base = RodModel.uniform(2.5, 60, 4e5, 2.0, 1.0)
+    kb = rng.uniform(0.5, 3.0, 59) if varying_kb else 2.0
+    model = RodModel(60, base.dl, 4e5, kb, base.node_weights * rng.uniform(0.5, 1.5, 61))
+    for _ in range(3):
+        q = model.straight() + 0.02 * rng.standard_normal((61, 2))
+        b1, b2 = BandMatrix(model.n_dof, model.bandwidth), BandMatrix(model.n_dof, model.bandwidth)
+        b1.ab[:] = 7.0  # stale content must be overwritten
+        e1, g1 = model.evaluate(q, b1)
+        e2, g2 = model.evaluate_terms(q, b2)
+        assert abs(e1 - e2) <= 1e-12 * abs(e2)
+        np.testing.assert_allclose(g1, g2, rtol=0, atol=1e-12 * np.abs(g2).max())
+        np.testing.assert_allclose(b1.ab, b2.ab, rtol=0, atol=1e-12 * np.abs(b2.ab).max())

@@ -6,6 +6,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
+from paperfold.rod._kernels import rod_evaluate
 from paperfold.rod.energy import (
     BandMatrix,
     BendingEnergy,
@@ -15,6 +16,9 @@ from paperfold.rod.energy import (
 )
 
 __all__ = ["Constraints", "RodModel", "clamp", "fix", "pin"]
+
+
+_NO_BAND = np.zeros((6, 1))
 
 
 @dataclass(frozen=True)
@@ -32,6 +36,7 @@ class RodModel:
     node_weights: np.ndarray
     extra_terms: tuple[EnergyTerm, ...] = ()
     terms: tuple[EnergyTerm, ...] = field(init=False, repr=False)
+    _kb_nodes: np.ndarray = field(init=False, repr=False, compare=False)
 
     def __post_init__(self) -> None:
         if self.n_edges < 2:
@@ -50,6 +55,8 @@ class RodModel:
             raise ValueError(f"node_weights must have {self.n_edges + 1} entries, got shape {w.shape}")
         object.__setattr__(self, "node_weights", w)
         base = (StretchingEnergy(self.ks, self.dl), BendingEnergy(self.kb, self.dl), GravityEnergy(w))
+        object.__setattr__(self, "_kb_nodes", np.ascontiguousarray(np.broadcast_to(kb, (self.n_edges - 1,)),
+                                                                   dtype=float))
         object.__setattr__(self, "terms", base + tuple(self.extra_terms))
 
     @classmethod
@@ -94,10 +101,26 @@ class RodModel:
 
     def energy(self, q: np.ndarray) -> float:
         """Total potential energy [energy units]."""
-        return sum(t.evaluate(q)[0] for t in self.terms)
+        return self.evaluate(q)[0]
 
     def evaluate(self, q: np.ndarray, band: BandMatrix | None = None) -> tuple[float, np.ndarray]:
-        """Total energy and gradient ``(n_nodes, 2)``; adds the Hessian into ``band`` if given."""
+        """Total energy and gradient ``(n_nodes, 2)``; writes the Hessian into ``band`` if given.
+
+        The paper's three terms go through the compiled kernel (:mod:`paperfold.rod._kernels`, the same
+        sums as the classes in ``terms``, which :meth:`evaluate_terms` runs one by one); ``extra_terms`` add
+        theirs after it.
+        """
+        q = np.ascontiguousarray(q, dtype=float)
+        ab = band.ab if band is not None else _NO_BAND
+        energy, grad = rod_evaluate(q, self.dl, self.ks, self._kb_nodes, self.node_weights, ab, band is not None)
+        for t in self.extra_terms:
+            e, g = t.evaluate(q, band)
+            energy += e
+            grad += g
+        return energy, grad
+
+    def evaluate_terms(self, q: np.ndarray, band: BandMatrix | None = None) -> tuple[float, np.ndarray]:
+        """:meth:`evaluate` term by term with the vectorised NumPy classes (the reference; tests)."""
         if band is not None:
             band.reset()
         energy = 0.0

@@ -5,7 +5,8 @@ from __future__ import annotations
 from dataclasses import dataclass, field
 
 import numpy as np
-from scipy.linalg import LinAlgError, cho_solve_banded, cholesky_banded
+from scipy.linalg import LinAlgError
+from scipy.linalg.lapack import dpbtrf, dpbtrs
 
 from paperfold.rod.energy import BandMatrix
 from paperfold.rod.model import Constraints, RodModel
@@ -103,11 +104,25 @@ class _System:
         self.mask = valid & self.free[np.clip(i, 0, n - 1)] & self.free[j]
 
     def factor(self, shift: float) -> np.ndarray:
+        """Banded Cholesky factor of the free-DOF Hessian (+ ``shift`` on its diagonal); the fixed DOFs get a
+        unit diagonal. LAPACK's ``dpbtrf`` directly: the SciPy wrapper's checks cost more than the factoring
+        of a few hundred DOFs."""
         ab = self.band.ab * self.mask
         ab[-1, self.fixed_dofs] = 1.0
         if shift:
             ab[-1, self.free] += shift
-        return cholesky_banded(ab, lower=False, check_finite=False)
+        chol, info = dpbtrf(ab, lower=0, overwrite_ab=1)
+        if info != 0:
+            raise LinAlgError(f"banded Cholesky failed (LAPACK dpbtrf info {info})")
+        return chol
+
+
+def _cho_solve(chol: np.ndarray, b: np.ndarray) -> np.ndarray:
+    """Solve with a factor of :meth:`_System.factor` (LAPACK ``dpbtrs``)."""
+    x, info = dpbtrs(chol, b, lower=0)
+    if info != 0:
+        raise LinAlgError(f"banded triangular solve failed (LAPACK dpbtrs info {info})")
+    return x
 
 
 def _linear_trial(q: np.ndarray, d: np.ndarray, step: float, c: Constraints) -> np.ndarray:
@@ -230,7 +245,7 @@ def solve_equilibrium(
             message = "Hessian could not be regularised"
             break
         g = grad.ravel() * free
-        d = -cho_solve_banded((chol, False), g, check_finite=False)
+        d = -_cho_solve(chol, g)
         dnorm = float(np.max(np.abs(d)))
         if shift == 0.0 and res <= noise and dnorm <= xtol:
             q = q + d.reshape(q.shape)
@@ -367,7 +382,7 @@ def _predict(system: _System, q: np.ndarray, c: Constraints) -> np.ndarray:
         chol = system.factor(0.0)
     except LinAlgError:
         return c.apply(q)
-    dfree = cho_solve_banded((chol, False), rhs, check_finite=False)
+    dfree = _cho_solve(chol, rhs)
     guess = q + dfree.reshape(q.shape)
     return c.apply(guess)
 
