@@ -122,3 +122,191 @@ def rod_evaluate(q, dl, ks, kb, w, ab, hess):
         energy += w[i] * q[i, 1]
         grad[i, 1] += w[i]
     return energy, grad
+
+
+@numba.njit(cache=True, error_model="numpy")
+def friction_evaluate(q, anchor, weight, sign, smooth, eps, ab, hess):
+    """The step's friction as an energy (:class:`paperfold.rod.contact._FrictionTerm`): ``weight * sign * dx``
+    per node, or its Huber smoothing ``weight * huber_eps(dx)``; adds the Hessian's diagonal into ``ab``."""
+    n = q.shape[0]
+    u = ab.shape[0] - 1
+    grad = np.zeros((n, 2))
+    energy = 0.0
+    for i in range(n):
+        wi = weight[i]
+        if wi == 0.0:
+            continue
+        dx = q[i, 0] - anchor[i]
+        if not smooth:
+            grad[i, 0] = wi * sign[i]
+            energy += wi * sign[i] * dx
+            continue
+        a = abs(dx)
+        if a < eps:
+            energy += wi * 0.5 * dx * dx / eps
+            grad[i, 0] = wi * dx / eps
+            if hess:
+                ab[u, 2 * i] += wi / eps
+        else:
+            energy += wi * (a - 0.5 * eps)
+            grad[i, 0] = wi if dx > 0 else -wi
+    return energy, grad
+
+
+@numba.njit(cache=True, error_model="numpy")
+def _total(q, dl, ks, kb, w, fr_anchor, fr_weight, fr_sign, fr_smooth, fr_eps, ab, hess):
+    e, g = rod_evaluate(q, dl, ks, kb, w, ab, hess)
+    if fr_weight.shape[0]:
+        e2, g2 = friction_evaluate(q, fr_anchor, fr_weight, fr_sign, fr_smooth, fr_eps, ab, hess)
+        e += e2
+        g += g2
+    return e, g
+
+
+@numba.njit(cache=True, error_model="numpy")
+def _band_cholesky(ab, mask, free, shift, out):
+    """Upper banded Cholesky (LAPACK ``dpbtrf`` layout) of ``ab * mask`` with a unit diagonal on the fixed
+    DOFs and ``shift`` added on the free ones; False where the matrix is not positive definite."""
+    u = ab.shape[0] - 1
+    n = ab.shape[1]
+    for j in range(n):
+        for d in range(u + 1):
+            out[d, j] = ab[d, j] if mask[d, j] else 0.0
+        if free[j]:
+            out[u, j] += shift
+        else:
+            out[u, j] = 1.0
+    for j in range(n):
+        # row j of U: U[j, j] and U[j, i] for i = j + 1 .. j + u; U[k, j] stored at out[u + k - j, j]
+        s = out[u, j]
+        for k in range(max(0, j - u), j):
+            v = out[u + k - j, j]
+            s -= v * v
+        if not s > 0.0:
+            return False
+        djj = np.sqrt(s)
+        out[u, j] = djj
+        for i in range(j + 1, min(n, j + u + 1)):
+            s = out[u + j - i, i]
+            for k in range(max(0, i - u), j):
+                s -= out[u + k - j, j] * out[u + k - i, i]
+            out[u + j - i, i] = s / djj
+    return True
+
+
+@numba.njit(cache=True, error_model="numpy")
+def _band_solve(chol, b):
+    """Solve ``U^T U x = b`` with the factor of :func:`_band_cholesky`."""
+    u = chol.shape[0] - 1
+    n = chol.shape[1]
+    y = b.copy()
+    for j in range(n):  # U^T y = b
+        s = y[j]
+        for k in range(max(0, j - u), j):
+            s -= chol[u + k - j, j] * y[k]
+        y[j] = s / chol[u, j]
+    for j in range(n - 1, -1, -1):  # U x = y
+        s = y[j]
+        for i in range(j + 1, min(n, j + u + 1)):
+            s -= chol[u + j - i, i] * y[i]
+        y[j] = s / chol[u, j]
+    return y
+
+
+#: exit states of :func:`newton_linear`
+NEWTON_DONE, NEWTON_MAXITER, NEWTON_HESSIAN, NEWTON_LINESEARCH = 0, 1, 2, 3
+
+
+@numba.njit(cache=True, error_model="numpy")
+def newton_linear(q, dl, ks, kb, w, fr_anchor, fr_weight, fr_sign, fr_smooth, fr_eps, ab, mask, free,
+                  tol, xtol, noise, e_roundoff, shift_floor, max_iter, armijo, min_step):
+    """:func:`paperfold.rod.statics.solve_equilibrium`'s Newton loop with the plain (linear) trial only,
+    compiled: the same Levenberg shift, Armijo test, round-off acceptance and quadratic stopping rule.
+
+    Returns ``(q, energy, grad, residual, converged, iterations, state)``; ``state`` is
+    ``NEWTON_LINESEARCH`` where the plain trial found no descent (the caller goes on with the polar trial).
+    """
+    n = ab.shape[1]
+    chol = np.empty_like(ab)
+    energy, grad = _total(q, dl, ks, kb, w, fr_anchor, fr_weight, fr_sign, fr_smooth, fr_eps, ab, True)
+    gf = grad.ravel()
+    res = 0.0
+    for i in range(n):
+        if free[i] and abs(gf[i]) > res:
+            res = abs(gf[i])
+    converged = res <= tol
+    it = 0
+    prev_dnorm = 0.0
+    state = NEWTON_MAXITER
+    g = np.empty(n)
+    while not converged and it < max_iter:
+        it += 1
+        shift = 0.0
+        ok = False
+        for _ in range(60):
+            if _band_cholesky(ab, mask, free, shift, chol):
+                ok = True
+                break
+            shift = max(10.0 * shift, shift_floor * 1e6)
+        if not ok:
+            state = NEWTON_HESSIAN
+            break
+        gf = grad.ravel()
+        for i in range(n):
+            g[i] = gf[i] if free[i] else 0.0
+        d = -_band_solve(chol, g)
+        dnorm = np.max(np.abs(d))
+        d2 = d.reshape(q.shape)
+        if shift == 0.0 and res <= noise and dnorm <= xtol:
+            q = q + d2
+            energy, grad = _total(q, dl, ks, kb, w, fr_anchor, fr_weight, fr_sign, fr_smooth, fr_eps, ab, True)
+            gf = grad.ravel()
+            res = 0.0
+            for i in range(n):
+                if free[i] and abs(gf[i]) > res:
+                    res = abs(gf[i])
+            converged = True
+            break
+        slope = np.dot(g, d)
+        step = 1.0
+        accepted = False
+        qn = q
+        en = energy
+        gn = grad
+        rn = res
+        while step >= min_step:
+            qn = q + step * d2
+            en, gn = _total(qn, dl, ks, kb, w, fr_anchor, fr_weight, fr_sign, fr_smooth, fr_eps, ab, step == 1.0)
+            if np.isfinite(en):
+                gnf = gn.ravel()
+                rn = 0.0
+                for i in range(n):
+                    if free[i] and abs(gnf[i]) > rn:
+                        rn = abs(gnf[i])
+                if not np.isfinite(rn):
+                    rn = np.inf
+                ok_armijo = en <= energy + armijo * step * slope
+                newton_ok = shift == 0.0 and step == 1.0 and rn < 0.5 * res and en <= energy + e_roundoff
+                if ok_armijo or newton_ok:
+                    accepted = True
+                    break
+            step *= 0.5
+        if not accepted:
+            state = NEWTON_LINESEARCH
+            break
+        if step != 1.0:
+            en, gn = _total(qn, dl, ks, kb, w, fr_anchor, fr_weight, fr_sign, fr_smooth, fr_eps, ab, True)
+        q = qn
+        energy = en
+        grad = gn
+        res = rn
+        converged = res <= tol
+        if shift == 0.0 and step == 1.0:
+            if prev_dnorm > 0.0 and res <= noise and dnorm * dnorm * (dnorm / (prev_dnorm * prev_dnorm)) <= xtol:
+                converged = True
+            prev_dnorm = dnorm
+        else:
+            prev_dnorm = 0.0
+    if converged:
+        state = NEWTON_DONE
+    return q, energy, grad, res, converged, it, state

@@ -46,10 +46,11 @@ the discretisation error of the path itself (tested).
 
 from __future__ import annotations
 
-from dataclasses import dataclass, field, replace
+from dataclasses import dataclass, field
 
 import numpy as np
 
+from paperfold.rod._kernels import friction_evaluate
 from paperfold.rod.energy import BandMatrix
 from paperfold.rod.model import Constraints, RodModel
 from paperfold.rod.statics import Equilibrium, SolverOptions, _predict, _System, solve_equilibrium
@@ -136,21 +137,17 @@ class _FrictionTerm:
     def __init__(self, anchor: np.ndarray, weight: np.ndarray, sign: np.ndarray, smooth: bool, eps: float):
         self.anchor, self.weight, self.sign, self.smooth, self.eps = anchor, weight, sign, smooth, eps
 
+    @property
+    def kernel_args(self) -> tuple:
+        """The term for :func:`paperfold.rod._kernels.newton_linear`."""
+        return (self.anchor, self.weight, self.sign.astype(float), bool(self.smooth), float(self.eps))
+
     def evaluate(self, q: np.ndarray, band: BandMatrix | None = None) -> tuple[float, np.ndarray]:
-        dx = q[:, 0] - self.anchor
-        grad = np.zeros_like(q)
-        if not self.smooth:
-            grad[:, 0] = self.weight * self.sign
-            return float(np.sum(self.weight * self.sign * dx)), grad
-        a = np.abs(dx)
-        inside = a < self.eps
-        energy = np.where(inside, 0.5 * dx * dx / self.eps, a - 0.5 * self.eps) * self.weight
-        grad[:, 0] = self.weight * np.clip(dx / self.eps, -1.0, 1.0)
-        if band is not None:
-            h = np.zeros((len(q), 3))
-            h[:, 0] = np.where(inside, self.weight / self.eps, 0.0)
-            band.add_upper(h, 1, 0)
-        return float(np.sum(energy)), grad
+        ab = band.ab if band is not None else _NO_BAND
+        return friction_evaluate(q, self.anchor, self.weight, self.sign, self.smooth, self.eps, ab, band is not None)
+
+
+_NO_BAND = np.zeros((1, 1))
 
 
 @dataclass
@@ -168,9 +165,10 @@ class TableContact:
     model: RodModel
     friction: Friction
     gripped: tuple[int, ...]
-    # a snap-through (a sheet buckling under the gripper's push) is a long way downhill for Newton
-    options: SolverOptions = SolverOptions(max_iter=150)
-    smoothing: float = 1e-9
+    # a pass whose Newton needs more than 60 iterations has the wrong sets (measured on the baselines:
+    # passes that converge take 2-10); cutting it short hands over to the set identification sooner
+    options: SolverOptions = SolverOptions(max_iter=60)
+    smoothing: float = 1e-7
     max_passes: int = 60
     normal_tol: float = 1e-7
     microslip: float = 1e-8
@@ -203,7 +201,7 @@ class TableContact:
 
     def _solve(self, grip: Constraints, q0, contact, stick, term) -> tuple[Equilibrium, np.ndarray]:
         sys_, extra = self._system(contact, stick)
-        model = replace(self.model, extra_terms=(term,))
+        model = self.model.with_extra_terms((term,))
         eq = solve_equilibrium(model, grip, q0, self.options, sys_)
         forces = np.zeros(2 * self.model.n_nodes)
         forces[extra] = eq.dof_reactions

@@ -69,6 +69,14 @@ class RodModel:
         w[[0, -1]] *= 0.5
         return cls(n_edges=n_edges, dl=dl, ks=ks, kb=kb, node_weights=w, **kw)
 
+    def with_extra_terms(self, extra_terms: tuple[EnergyTerm, ...]) -> RodModel:
+        """The same rod with other ``extra_terms`` (no re-validation: the hot path of table contact)."""
+        other = object.__new__(RodModel)
+        other.__dict__.update(self.__dict__)
+        object.__setattr__(other, "extra_terms", tuple(extra_terms))
+        object.__setattr__(other, "terms", self.terms[:3] + tuple(extra_terms))
+        return other
+
     @property
     def n_nodes(self) -> int:
         return self.n_edges + 1

@@ -8,6 +8,7 @@ import numpy as np
 from scipy.linalg import LinAlgError
 from scipy.linalg.lapack import dpbtrf, dpbtrs
 
+from paperfold.rod import _kernels
 from paperfold.rod.energy import BandMatrix
 from paperfold.rod.model import Constraints, RodModel
 
@@ -191,6 +192,18 @@ def _polar_trial(q: np.ndarray, d: np.ndarray, step: float, c: Constraints) -> n
     return qn
 
 
+def _kernel_terms(model: RodModel) -> tuple | None:
+    """Arguments of the compiled Newton loop for ``model.extra_terms`` (none, or one friction term exposing
+    ``kernel_args``); None where a term has no compiled form."""
+    terms = model.extra_terms
+    if not terms:
+        empty = np.zeros(0)
+        return empty, empty, empty, False, 0.0
+    if len(terms) == 1 and hasattr(terms[0], "kernel_args"):
+        return terms[0].kernel_args
+    return None
+
+
 def _residual(grad: np.ndarray, free: np.ndarray) -> float:
     g = grad.ravel()[free]
     return float(np.max(np.abs(g))) if g.size else 0.0
@@ -232,7 +245,18 @@ def solve_equilibrium(
     message = ""
     e_roundoff = 1e3 * np.finfo(float).eps * (abs(energy) + model.force_scale * model.n_edges * model.dl)
     shift_floor = 1e-12 * float(np.max(np.abs(system.band.ab[-1]))) + 1e-300
-    while not converged and it < options.max_iter:
+    fast = _kernel_terms(model) if extra.size and not converged else None
+    if fast is not None:
+        # the table-contact case, where the plain trial goes first: the same loop compiled; only where it
+        # finds no descent does the loop below go on (with the polar trial as well)
+        q, energy, grad, res, converged, it, state = _kernels.newton_linear(
+            q, model.dl, model.ks, model._kb_nodes, model.node_weights, *fast, system.band.ab, system.mask,
+            free, tol, xtol, noise, e_roundoff, shift_floor, options.max_iter, options.armijo, options.min_step)
+        if state == _kernels.NEWTON_HESSIAN:
+            message = "Hessian could not be regularised"
+        elif state == _kernels.NEWTON_LINESEARCH:
+            it -= 1  # the loop below repeats that iteration with both trials
+    while not converged and not message and it < options.max_iter:
         it += 1
         shift = 0.0
         for _ in range(60):
