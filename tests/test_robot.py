@@ -104,3 +104,37 @@ def test_execute_cli_json_and_refusals(tmp_path, capsys):
     assert main(["execute", "--trajectory", str(good), "--paper", "A4", "--mu-s", "0.1", "--mu-k", "0.2"]) == 2
     assert sorted(p.name for p in tmp_path.iterdir()) == before  # nothing written
     assert "error" in capsys.readouterr().err
+
+
+def test_no_slip_limit_equals_the_dataset_equilibrium():
+    """Very large friction: the suspended region along a path equals simulate-point's (issue 11's limit).
+
+    At each grip position the sheet is clamped with the no-moment angle of the dataset's equilibrium; the
+    flat part must not move, l_s must agree within 0.5 %, lambda within 0.01, and the gripper moment must be
+    near zero, while the same grip turned by 0.2 rad needs a clearly larger moment (the check can fail).
+    """
+    from paperfold.sampling import simulate_point
+
+    points = [(0.3, 0.8), (0.9, 1.0), (1.8, 0.9), (2.8, 0.9)]
+    lgb = 0.048
+    sim = SheetSimulator(SheetSpec(0.297, lgb), Friction(100.0, 100.0))
+    for x, z in points:
+        sp = simulate_point(x, z)
+        alpha = float(sp.alpha)
+        sim.move_to(x, z, alpha)
+        rec = sim.records[-1]
+        assert sim.sliding == 0.0
+        # the flat part is where it was laid down (a node that lifted and landed again, up to 1e-4 L_gb)
+        moved = np.abs(sim.state.q[:, 0] - sim.spec.flat()[:, 0])[sim.state.contact]
+        assert moved.max() < 1e-4
+        ls = rec.liftoff
+        ft = abs(rec.table_force[0])
+        fn = rec.table_force[1] - (sim.spec.length_bar - ls)  # normal force beyond the flat part's weight
+        assert ls == pytest.approx(sp.ls, rel=5e-3)
+        assert ft / fn == pytest.approx(sp.lam, abs=0.01)
+        scale = np.hypot(*rec.force) * ls
+        assert abs(rec.moment) < 0.01 * scale
+        turned = SheetSimulator(SheetSpec(0.297, lgb), Friction(100.0, 100.0))
+        turned.state, turned._grip = sim.state, np.array(sim.grip)
+        turned.move_to(x, z, alpha + 0.2)
+        assert abs(turned.records[-1].moment) > 0.05 * scale

@@ -58,13 +58,18 @@ class SnapEvent:
     energy_released: float
 
 
-def liftoff_length(q: np.ndarray, contact: np.ndarray, dl: float) -> float:
+def liftoff_length(q: np.ndarray, contact: np.ndarray, dl: float, stiffness: float = 2.0,
+                   weight_per_length: float = 1.0) -> float:
     """Suspended length [rod units]: arc from the gripped end ``q_N`` to the lift-off point.
 
-    The lift-off point ends the contact run that starts at the free end ``q_0``. Between nodes it is placed
-    where the first suspended nodes' heights extrapolate to zero as ``z ~ (s - s_c)^3`` (the curvature
-    vanishes at lift-off and grows linearly: the continuous sheet's boundary layer), which puts it within a
-    small fraction of an edge.
+    The lift-off point ends the contact run that starts at the free end ``q_0``. The discrete rod spreads
+    the continuous sheet's concentrated lift-off reaction over the last two contact nodes, so the point is
+    placed between the second-last contact node and the first suspended one, where the first suspended
+    nodes' heights extrapolate to zero. Near lift-off the continuous sheet has zero height, slope and
+    curvature and a constant load, so ``EI z^(4) = -w`` gives ``z = A (s - s_L)^3 - w (s - s_L)^4 / (24 EI)``;
+    ``s_L`` and ``A`` are fitted to four nodes (the cube root of the height with the quartic term removed
+    is linear in ``s``: a few fixed-point passes). Against the suspended-region equilibrium of the dataset
+    (``simulate-point``) this is within 0.5 % (tested); the plain last contact node is off by half an edge.
     """
     n = len(q) - 1
     off = np.flatnonzero(~contact[:n])
@@ -74,13 +79,18 @@ def liftoff_length(q: np.ndarray, contact: np.ndarray, dl: float) -> float:
     if c < 0:
         return n * dl
     s_c = c * dl
-    j = np.arange(c + 1, min(c + 4, n))
+    j = np.arange(c + 1, min(c + 5, n))
     z = q[j, 1]
     if len(j) >= 2 and np.all(z > 0):
-        y = np.cbrt(z)
-        slope, icpt = np.polyfit(j * dl, y, 1)
-        if slope > 0:
-            s_c = float(np.clip(-icpt / slope, c * dl, (c + 1) * dl))
+        s = j * dl
+        s_l = s_c
+        for _ in range(4):
+            corr = z + weight_per_length * np.maximum(s - s_l, 0.0) ** 4 / (24.0 * stiffness)
+            slope, icpt = np.polyfit(s, np.cbrt(corr), 1)
+            if not slope > 0:
+                break
+            s_l = float(np.clip(-icpt / slope, (c - 1) * dl, (c + 1) * dl))
+        s_c = s_l
     return n * dl - s_c
 
 
@@ -101,6 +111,10 @@ class SheetSimulator:
         n = self.model.n_edges
         self._clamped = np.array([n, n - 1])  # the order of grip_constraints' nodes and reactions
         self.contact = TableContact(self.model, self.friction, gripped=(n, n - 1))
+        # bending stiffness and weight per length for the lift-off fit (a sheet of varying width: the
+        # medians; only the fit's small quartic correction uses them)
+        kb = np.broadcast_to(np.asarray(self.model.kb, dtype=float), (n - 1,))
+        self._liftoff_args = (float(np.median(kb)), float(np.median(self.model.node_weights[1:-1])) / self.model.dl)
         self.records: list[StepRecord] = []
         self.snaps: list[SnapEvent] = []
         self.shapes: list[np.ndarray] = []
@@ -179,7 +193,7 @@ class SheetSimulator:
         self.records.append(StepRecord(
             grip=self.grip, force=(float(force[0]), float(force[1])), moment=moment,
             energy=float(self.model.energy(st.q)), work=self._work, dissipation=self._diss,
-            far_x=float(st.q[0, 0]), liftoff=liftoff_length(st.q, st.contact, self.model.dl),
+            far_x=float(st.q[0, 0]), liftoff=liftoff_length(st.q, st.contact, self.model.dl, *self._liftoff_args),
             table_force=(float(st.tangential.sum()), float(st.normal.sum())), passes=res.passes))
         if self.keep_shapes:
             self.shapes.append(st.q.copy())
