@@ -39,7 +39,7 @@ import numpy as np
 from paperfold.online.interfaces import Camera, CameraModel, Robot
 from paperfold.online.perception import Measurement, PerceptionError, PerceptionSettings, measure
 from paperfold.planning import PlanningError, discretise, plan
-from paperfold.planning.manifold import ManifoldFunction
+from paperfold.planning.manifold import Grid, ManifoldFunction
 from paperfold.planning.workspace import Workspace
 
 __all__ = ["MPCSettings", "OnlineManifold", "StepLog", "MPCResult", "ClosedLoop", "nominal_poses", "split_indices",
@@ -87,6 +87,7 @@ class OnlineManifold:
     workspace: Workspace
     lgb: float
     penalty_ls_bar: float = 0.958
+    _cells: dict = field(default_factory=dict, repr=False, compare=False)  # cells(): one grid per (cell size, margin)
 
     @classmethod
     def from_model(cls, model, table, lgb: float, penalty_ls_bar: float = 0.958) -> OnlineManifold:
@@ -103,6 +104,21 @@ class OnlineManifold:
         model = NFM.load(model_path)
         table, _ = load_manifold_grid(model, model_path, grid_path, spacing)
         return cls.from_model(model, table, lgb, penalty_ls_bar)
+
+    def cells(self, delta_bar: float, margin_bar: float) -> Grid:
+        """The planner's cells of size ``delta_bar`` over ``W``'s bounds widened by ``margin_bar`` (and four
+        cells), discretised once per cell size and margin and kept: every replan window inside it is a block of it
+        (:meth:`~paperfold.planning.manifold.Grid.sub`), the same cells, values and costs that discretising
+        the window would give, without evaluating the table again."""
+        key = (float(delta_bar), float(margin_bar))
+        g = self._cells.get(key)
+        if g is None:
+            x0, x1, z0, z1 = self.workspace.bounds
+            pad = key[1] + 4.0 * key[0]
+            g = discretise(self.table, self.workspace, key[0], penalty_ls_bar=self.penalty_ls_bar,
+                           window=(x0 - pad, x1 + pad, max(z0 - pad, 0.0), z1 + pad))
+            self._cells[key] = g
+        return g
 
     def is_valid(self, x_bar: np.ndarray, z_bar: np.ndarray) -> np.ndarray:
         """In ``W``, the manifold defined and outside ``L_s``."""
@@ -233,6 +249,21 @@ class ClosedLoop:
         self.manifold = manifold
         self.settings = settings
         self.perception = perception
+        # before the loop, once: the cells every replan window is cut from, and one network call (the first
+        # call of a torch network pays for its set-up; the loop's first replan should not)
+        self._cells = manifold.cells(settings.delta_m / manifold.lgb, settings.window_margin_m / manifold.lgb)
+        x0, x1, z0, z1 = manifold.workspace.bounds
+        manifold.network(np.array([0.5 * (x0 + x1)]), np.array([0.5 * (z0 + z1)]))
+
+    def _window(self, window: tuple[float, float, float, float] | None) -> Grid:
+        """The cells of a replan window (``None``: the whole workspace), cut from the grid made before the
+        loop; discretised now only where that grid does not cover the window (a start slid far outside)."""
+        mf = self.manifold
+        win = mf.workspace.bounds if window is None else window
+        g = self._cells.sub(win)
+        if g is None:
+            g = discretise(mf.table, mf.workspace, self._cells.delta, penalty_ls_bar=mf.penalty_ls_bar, window=win)
+        return g
 
     # ---------------------------------------------------------------------------------------- replanning
     def replan(self, start_bar, goal_bar, n_points: int, alpha_now: float) -> tuple[np.ndarray | None, dict]:
@@ -251,8 +282,8 @@ class ClosedLoop:
                   max(min(start[1], goal[1]) - m, 0.0), max(start[1], goal[1]) + m)
         info = {"status": "ok", "start_used_bar": (float(start[0]), float(start[1])), "start_shift_m": 0.0,
                 "delta_alpha_rad": None, "message": ""}
+        grid = self._window(window)
         if not bool(mf.is_valid(start[0], start[1])):
-            grid = discretise(mf.table, mf.workspace, d_bar, penalty_ls_bar=mf.penalty_ls_bar, window=window)
             cell = grid.nearest_valid_cell(start[0], start[1])
             shift = np.inf if cell is None else float(np.hypot(*(grid.centre(cell) - start))) * lgb
             if shift > st.max_start_shift_m:
@@ -270,7 +301,8 @@ class ClosedLoop:
         for win in (window, None):  # the window first, the whole workspace if no path lies within it
             try:
                 res = plan(mf.table, mf.workspace, start, goal, delta_bar=d_bar, penalty_ls_bar=mf.penalty_ls_bar,
-                           n_points=max(int(n_points), 2), window=win, search=st.search)
+                           n_points=max(int(n_points), 2), window=win, search=st.search,
+                           grid=grid if win is not None else self._window(None))
                 break
             except PlanningError as e:
                 err = str(e)

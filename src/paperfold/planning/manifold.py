@@ -105,10 +105,12 @@ class GridManifold:
         v = (z.ravel() - self.z0) / self.hz
         eps = 1e-9  # a point on the last node (up to round-off) is inside
         bad = ~((u >= -eps) & (u <= nx - 1 + eps) & (v >= -eps) & (v <= nz - 1 + eps))
-        u = np.where(bad, 0.0, u)
-        v = np.where(bad, 0.0, v)
-        i = np.clip(np.floor(u).astype(np.intp), 0, nx - 2)
-        j = np.clip(np.floor(v).astype(np.intp), 0, nz - 2)
+        u[bad] = 0.0  # u and v are new arrays (made by the arithmetic above)
+        v[bad] = 0.0
+        # np.minimum/np.maximum, not np.clip: the same indices at a fraction of the call overhead (a replan of
+        # the closed loop reads the table ten times on a few points each)
+        i = np.minimum(np.maximum(np.floor(u).astype(np.intp), 0), nx - 2)
+        j = np.minimum(np.maximum(np.floor(v).astype(np.intp), 0), nz - 2)
         tu, tv = u - i, v - j
         w00, w10, w01, w11 = (1 - tu) * (1 - tv), tu * (1 - tv), (1 - tu) * tv, tu * tv
         k00 = i * nz + j
@@ -213,6 +215,33 @@ class Grid:
         """Midpoint(s) of cell(s) ``(ix, iz)``; an (k, 2) array of cells gives (k, 2) points."""
         c = np.asarray(cell)
         return np.stack([(self.ix0 + c[..., 0] + 0.5) * self.delta, (self.iz0 + c[..., 1] + 0.5) * self.delta], -1)
+
+    def sub(self, window: tuple[float, float, float, float]) -> Grid | None:
+        """The grid :func:`discretise` would make over ``window`` with the same function and settings, cut
+        out of this one (``None`` where this grid does not cover every cell of the window).
+
+        The cells are anchored at the origin for every window, so the window's cells are a block of this
+        grid's, with the same midpoints (computed the same way) and so the same values, mask and costs, for a
+        manifold function evaluated point by point (a :class:`GridManifold`). The closed loop cuts its replan
+        windows out of one grid made before the loop instead of discretising every window again.
+        """
+        d = self.delta
+        win = tuple(map(float, window))
+        if len(win) != 4 or not all(np.isfinite(win)) or not (win[1] > win[0] and win[3] > win[2]):
+            raise ValueError(f"window must be (x_min, x_max, z_min, z_max) with x_min < x_max, z_min < z_max; "
+                             f"got {window}")
+        ix0, iz0 = int(np.floor(win[0] / d)), int(np.floor(win[2] / d))
+        nx = max(int(np.ceil(win[1] / d)) - ix0, 1)
+        nz = max(int(np.ceil(win[3] / d)) - iz0, 1)
+        a, c = ix0 - self.ix0, iz0 - self.iz0
+        if a < 0 or c < 0 or a + nx > self.shape[0] or c + nz > self.shape[1]:
+            return None
+        blk = (slice(a, a + nx), slice(c, c + nz))
+        x = (ix0 + np.arange(nx) + 0.5) * d
+        z = (iz0 + np.arange(nz) + 0.5) * d
+        return Grid(d, ix0, iz0, x, z, self.lam[blk].copy(), self.alpha[blk].copy(), self.ls[blk].copy(),
+                    self.inside[blk].copy(), self.valid[blk].copy(), self.cost[blk].copy(), self.penalty_ls_bar, win,
+                    self.height_penalty, self.ls_max_bar)
 
     def nearest_valid_cell(self, x_bar: float, z_bar: float) -> tuple[int, int] | None:
         """The valid cell whose midpoint is nearest to a point (``None`` when no cell is valid)."""

@@ -150,7 +150,10 @@ def _snap(f: ManifoldFunction, workspace: Workspace, grid: Grid, point: np.ndarr
     c = grid.cell_of(point[0], point[1])
     cand = [(c[0] + dx, c[1] + dz) for dx in (-1, 0, 1) for dz in (-1, 0, 1)]
     cand = [n for n in cand if grid.in_range(n) and grid.valid[n]]
-    cand.sort(key=lambda n: (n != c, float(np.sum((grid.centre(n) - point) ** 2))))
+    # the cell containing the point first, then the others nearest first (one vectorised distance)
+    if cand:
+        d2 = ((grid.centre(np.array(cand)) - point) ** 2).sum(axis=1).tolist()
+        cand = [n for _, _, n in sorted(zip((n != c for n in cand), d2, cand), key=lambda t: (t[0], t[1]))]
     for n in cand:
         if _segment_valid(is_valid, point, grid.centre(n)):
             return n
@@ -162,7 +165,7 @@ def plan(f: ManifoldFunction, workspace: Workspace, start_bar, goal_bar, *, delt
          n_points: int = 240, window: tuple[float, float, float, float] | None = None,
          height_penalty: HeightPenalty | None = None, search: str = DEFAULT_SEARCH,
          weight_data: float = WEIGHT_DATA, weight_smooth: float = WEIGHT_SMOOTH,
-         ls_max_bar: float | None = None) -> PlanResult:
+         ls_max_bar: float | None = None, grid: Grid | None = None) -> PlanResult:
     """Plan a folding trajectory from ``start_bar`` to ``goal_bar`` over the force manifold ``f``.
 
     Parameters
@@ -195,6 +198,11 @@ def plan(f: ManifoldFunction, workspace: Workspace, start_bar, goal_bar, *, delt
     ls_max_bar : float, optional
         The largest suspended length the sheet allows (its length over ``L_gb`` less a margin); no limit if
         ``None``.
+    grid : Grid, optional
+        The discretised manifold to search, made beforehand: what :func:`discretise` makes of ``f`` with
+        these ``delta_bar``, ``penalty_ls_bar``, ``window``, ``height_penalty`` and ``ls_max_bar`` (e.g.
+        :meth:`Grid.sub` of a grid made once; the closed loop's replanning). Not checked beyond its cell size,
+        penalty threshold and window; default: discretised now.
 
     Raises
     ------
@@ -226,11 +234,19 @@ def plan(f: ManifoldFunction, workspace: Workspace, start_bar, goal_bar, *, delt
     for what, p in (("start", start), ("goal", goal)):
         if p.shape != (2,) or not np.all(np.isfinite(p)):
             raise PlanningError(f"{what} must be a finite (x_bar, z_bar) pair, got {p!r}")
-    try:
-        grid = discretise(f, workspace, d, penalty_ls_bar=penalty_ls_bar, window=window, height_penalty=height_penalty,
-                          ls_max_bar=ls_max_bar)
-    except ValueError as e:
-        raise PlanningError(str(e)) from None
+    if grid is None:
+        try:
+            grid = discretise(f, workspace, d, penalty_ls_bar=penalty_ls_bar, window=window,
+                              height_penalty=height_penalty, ls_max_bar=ls_max_bar)
+        except ValueError as e:
+            raise PlanningError(str(e)) from None
+    else:
+        want = tuple(map(float, workspace.bounds if window is None else window))
+        if not (abs(grid.delta - d) <= 1e-12 * d and grid.penalty_ls_bar == float(penalty_ls_bar)
+                and np.allclose(grid.window, want, rtol=0, atol=1e-12)):
+            raise PlanningError(f"the grid passed (cells {grid.delta:g}, penalty {grid.penalty_ls_bar:g}, window "
+                                f"{grid.window}) is not the one asked for (cells {d:g}, penalty {penalty_ls_bar:g}, "
+                                f"window {want})")
     t1 = time.perf_counter()
 
     def is_valid(x: np.ndarray, z: np.ndarray) -> np.ndarray:
