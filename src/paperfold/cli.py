@@ -314,19 +314,19 @@ def _cmd_fold(args: argparse.Namespace) -> dict:
 
     import numpy as np
 
-    from paperfold.online.camera import RenderSettings, SimulatedCamera
-    from paperfold.online.interfaces import CameraModel
-    from paperfold.online.mpc import ClosedLoop, MPCSettings, OnlineManifold
-    from paperfold.online.perception import PerceptionSettings
-    from paperfold.online.simulated import SimulatedRobot
-    from paperfold.robot.execute import TrajectoryError, draw_perturbation, fold_length, load_trajectory
+    from paperfold.online.trial import check_output_path, fold_trial
+    from paperfold.robot.execute import Perturbation, TrajectoryError, draw_perturbation, load_trajectory
     from paperfold.robot.sheet import sheet_profile
 
     cfg = _config_sections(args.config)
     papers = cfg.get("papers", {})
     if args.paper not in papers:
         raise CliError(f"unknown paper {args.paper!r}; known papers: {', '.join(sorted(papers))}")
-    entry = papers[args.paper]
+    try:  # before anything runs: a bad output path writes nothing
+        frames = None if args.frames is None else check_output_path(args.frames, "--frames", directory=True)
+        gif = None if args.animation is None else check_output_path(args.animation, "--animation")
+    except ValueError as e:
+        raise CliError(str(e)) from None
     traj = Path(args.trajectory or f"results/trajectories/{args.paper}_{args.crease}.csv")
     try:
         poses, meta = load_trajectory(traj)
@@ -338,49 +338,18 @@ def _cmd_fold(args: argparse.Namespace) -> dict:
         args.mu_k = args.mu_s
     if not (0 <= args.mu_k <= args.mu_s):
         raise CliError(f"need 0 <= --mu-k <= --mu-s, got mu_s = {args.mu_s}, mu_k = {args.mu_k}")
-    sc = meta["scenario"]
-    lgb_plan = float(sc["lgb_m"])
-    profile = sheet_profile(args.paper)
-    pert = (draw_perturbation(np.random.default_rng(args.seed), 1, args.mu_s, args.mu_k)
-            if args.seed is not None else None)
-    lgb_true = lgb_plan * (pert.lgb_scale if pert else 1.0)
-    if pert is not None:  # the gripper's jitter belongs to the trajectory executor, not to the MPC's parts
-        pert = type(pert)(pert.mu_s, pert.mu_k, pert.lgb_scale)
-    robot = SimulatedRobot(float(entry["length"]), float(entry["width"]), lgb_true,
-                           profile, perturbation=pert)
-    online = cfg.get("online") or {}
-    truth: list[float] = []
-
-    class _Logged:  # the camera, plus the simulator's truth at each capture (for the log only)
-        def __init__(self, cam):
-            self.cam = cam
-            self.intrinsics, self.height_m, self.position_m = cam.intrinsics, cam.height_m, cam.position_m
-
-        def capture(self):
-            truth.append(float(np.mean(robot.true_sliding_m())))
-            return self.cam.capture()
-
-    camera = _Logged(SimulatedCamera(robot.halves, CameraModel.from_config(online),
-                                     RenderSettings.from_config(online), seed=args.seed or 0))
-    manifold = OnlineManifold.load(args.model, lgb_plan, float(sc.get("penalty_ls_bar", 0.958)))
-    settings = MPCSettings.from_config(cfg, closed_loop=not args.open_loop)
-    perception = PerceptionSettings.from_config(online, "tip" if profile == "diagonal" else "edge")
-    result = ClosedLoop(manifold, settings, perception).run(poses, robot, camera)
-    log = result.to_dict()
-    steps = []
-    for k, st in enumerate(log["steps"]):
-        steps.append({"step": st["step"], "status": st["status"], "dx_measured_m": st.get("dx_measured_m"),
-                      "dx_true_m": truth[k] if k < len(truth) else None,
-                      "replan_seconds": st.get("replan_seconds"), "delta_alpha_rad": st.get("delta_alpha_rad"),
-                      "message": st.get("message", "")})
-    d = float(np.mean(robot.true_sliding_m()))
-    x_edge = robot.pose()[0] + (float(sc["C_m"]) - poses[-1, 0])
-    folds = [fold_length(x_edge, dh) for dh in robot.true_sliding_m()]
-    return {"paper": args.paper, "crease": args.crease, "closed_loop": not args.open_loop, "status": result.status,
-            "message": result.message, "fold_length_m": float(np.mean(folds)),
-            "target_fold_length_m": 0.5 * float(sc["C_m"]), "sliding_m": d,
-            "spin_error_deg": float(np.degrees(np.arctan((folds[0] - folds[1]) / float(entry["width"])))),
-            "steps": steps, "seed": args.seed, "trajectory": str(traj)}
+    if args.seed is not None:  # a trial's draw, gripper jitter included (as `paperfold execute --seed`)
+        pert = draw_perturbation(np.random.default_rng(args.seed), len(poses), args.mu_s, args.mu_k)
+    else:
+        pert = Perturbation((args.mu_s, args.mu_s), (args.mu_k, args.mu_k))
+    try:
+        out = fold_trial(poses, meta, papers[args.paper], args.model, closed_loop=not args.open_loop,
+                         perturbation=pert, config=cfg, seed=args.seed or 0, frames_dir=frames, animation=gif,
+                         profile=sheet_profile(args.paper))
+    except ValueError as e:
+        raise CliError(str(e)) from None
+    return {"paper": args.paper, "crease": args.crease, **out, "seed": args.seed, "mu_s": args.mu_s,
+            "mu_k": args.mu_k, "trajectory": str(traj)}
 
 
 def _print_human(cmd: str, out: dict) -> None:
@@ -394,6 +363,12 @@ def _print_human(cmd: str, out: dict) -> None:
             dxt = "-" if st["dx_true_m"] is None else f"{1e3 * st['dx_true_m']:.2f}"
             rp = "-" if st["replan_seconds"] is None else f"{1e3 * st['replan_seconds']:.1f} ms"
             print(f"  step {st['step']}: {st['status']}, dx measured {dxm} mm, true {dxt} mm, replan {rp}")
+        if not out["completed"]:
+            print(f"  not completed: {out['failure']}")
+        if out.get("frames"):
+            print(f"  {len(out['frames'])} frames written to {out['frames'][0].rsplit('/', 1)[0]}")
+        if out.get("animation"):
+            print(f"  animation written to {out['animation']}")
         return
     if cmd == "execute":
         print(f"{out['paper']}: fold length {1e3 * out['fold_length_m']:.1f} mm (target "
@@ -580,7 +555,7 @@ def build_parser() -> argparse.ArgumentParser:
         description="Executes a planned trajectory on the simulated sheet in N parts (config online.mpc); after "
         "each part the rendered top-down camera image is measured (perception) and, in closed loop, the next part "
         "is replanned from the shifted start (paper Algorithm 2). Prints the fold length, the sliding measured "
-        "and true per step and the replan times. Writes nothing.",
+        "and true per step and the replan times. Writes nothing unless --frames or --animation.",
     )
     fo.add_argument("--paper", required=True, help="a paper of the config (A4, US, CB, OR, ...)")
     fo.add_argument("--crease", default="half", help="'half' or C in metres, as in the trajectory's name")
@@ -593,6 +568,12 @@ def build_parser() -> argparse.ArgumentParser:
     fo.add_argument("--mu-k", type=float, default=None, help="kinetic friction (default: --mu-s)")
     fo.add_argument("--seed", type=int, default=None, help="draw a trial's friction and L_gb perturbation")
     fo.add_argument("--config", default=None, help="config file (default ./config.yaml)")
+    fo.add_argument("--frames", default=None, metavar="DIR",
+                    help="write each camera frame as DIR/frame_NN.png with the detected far edge, the desired "
+                    "end-effector line (solid green, x = C + measured dx) and the crease line (dashed blue, x = C/2) "
+                    "(the folder's parent must exist)")
+    fo.add_argument("--animation", default=None, metavar="GIF",
+                    help="write the annotated frames as an animated GIF (its folder must exist)")
     fo.add_argument("--json", action="store_true", help="print one JSON object (fold_length_m, sliding_m, steps)")
     fo.set_defaults(func=_cmd_fold)
     li = sub.add_parser(

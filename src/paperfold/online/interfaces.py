@@ -19,7 +19,12 @@ from typing import Protocol, runtime_checkable
 
 import numpy as np
 
-__all__ = ["Robot", "Camera", "Frame", "Intrinsics", "CameraModel"]
+__all__ = ["Robot", "RobotError", "Camera", "Frame", "Intrinsics", "CameraModel"]
+
+
+class RobotError(RuntimeError):
+    """A robot that cannot carry out a motion it was sent (a driver's fault, a sheet with no equilibrium in the
+    simulation): :meth:`Robot.execute` raises it, the controller stops with the message instead of crashing."""
 
 
 @runtime_checkable
@@ -35,7 +40,8 @@ class Robot(Protocol):
     def execute(self, poses: np.ndarray) -> None:
         """Move through ``poses`` (an ``(n, 3)`` array of ``(x, z, alpha)``) in order and return when the
         last one is reached and the arm is at rest. The driver interpolates between the poses as it needs
-        (the first one may lie away from the current pose: a straight approach is the driver's)."""
+        (the first one may lie away from the current pose: a straight approach is the driver's). Raises
+        :class:`RobotError` when it cannot; the poses reached until then stay reached."""
         ...
 
     def pose(self) -> tuple[float, float, float]:

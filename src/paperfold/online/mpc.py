@@ -25,7 +25,8 @@ What happens when a step cannot go as planned (each is in the step's log, never 
   the robot stays where it is);
 - no path within the window: the whole workspace is tried; if there is still none, the run stops;
 - perception refuses a frame mid-run: the last good ``Δx`` is used (status ``perception_failed``); if the
-  first (reference) frame is refused, nothing moves and the run stops.
+  first (reference) frame is refused, nothing moves and the run stops;
+- the robot cannot carry out a part (:class:`~paperfold.online.interfaces.RobotError`): the run stops there.
 """
 
 from __future__ import annotations
@@ -36,7 +37,7 @@ from pathlib import Path
 
 import numpy as np
 
-from paperfold.online.interfaces import Camera, CameraModel, Robot
+from paperfold.online.interfaces import Camera, CameraModel, Robot, RobotError
 from paperfold.online.perception import Measurement, PerceptionError, PerceptionSettings, measure
 from paperfold.planning import PlanningError, discretise, plan
 from paperfold.planning.manifold import Grid, ManifoldFunction
@@ -165,6 +166,7 @@ class MPCResult:
     parts: list[np.ndarray] = field(default_factory=list)  # poses (n, 3) sent to the robot, per part
     reference: Measurement | None = None
     final: Measurement | None = None
+    measurements: list[Measurement | None] = field(default_factory=list)  # per frame, in capture order
 
     @property
     def poses(self) -> np.ndarray:
@@ -338,23 +340,37 @@ class ClosedLoop:
         steps: list[StepLog] = []
         parts: list[np.ndarray] = []
 
+        seen: list[Measurement | None] = []
+
         def look(step: int) -> tuple[Measurement | None, str]:
             frame = camera.capture()
             try:
-                return measure(frame, cam, self.perception, reference=ref), ""
+                m = measure(frame, cam, self.perception, reference=ref)
             except PerceptionError as e:
+                seen.append(None)
                 return None, str(e)
+            seen.append(m)
+            return m, ""
+
+        def move(i: int, part: np.ndarray) -> str:
+            try:
+                robot.execute(part)
+            except RobotError as e:
+                return f"step {i}: the robot could not execute part {i}: {e}"
+            parts.append(part)
+            return ""
 
         ref = None
         ref, err = look(0)
         if ref is None:
             steps.append(StepLog(0, "stopped", message=f"the first frame is not readable: {err}"))
-            return MPCResult("stopped", steps[-1].message, steps)
+            return MPCResult("stopped", steps[-1].message, steps, measurements=seen)
         steps.append(StepLog(0, "reference", 0.0, ref.confidence, ref.timestamp, tuple(map(float, robot.pose())),
                              message=f"far edge at x = {ref.far_edge_x_m:.4f} m"))
-        first = poses[bounds[0]:bounds[1] + 1]
-        robot.execute(first)
-        parts.append(first)
+        failed = move(0, poses[bounds[0]:bounds[1] + 1])
+        if failed:
+            steps[-1].message += f"; {failed}"
+            return MPCResult("stopped", failed, steps, parts, ref, measurements=seen)
         dx = 0.0
         for i in range(1, len(bounds) - 1):
             meas, err = look(i)
@@ -371,8 +387,10 @@ class ClosedLoop:
                 log.status = "open_loop" if meas is not None else log.status
                 log.n_points, log.path_length_m = len(nominal), _length(nominal[:, :2])
                 steps.append(log)
-                robot.execute(nominal)
-                parts.append(nominal)
+                failed = move(i, nominal)
+                if failed:
+                    log.status, log.message = "stopped", f"{log.message}; {failed}" if log.message else failed
+                    return MPCResult("stopped", failed, steps, parts, ref, measurements=seen)
                 continue
             t0 = time.perf_counter()
             start = ((grip[0] - dx) / lgb, grip[1] / lgb)
@@ -387,18 +405,20 @@ class ClosedLoop:
                 log.status = "stopped"
                 log.replan_seconds = time.perf_counter() - t0
                 steps.append(log)
-                return MPCResult("stopped", f"step {i}: {info['message']}", steps, parts, ref)
+                return MPCResult("stopped", f"step {i}: {info['message']}", steps, parts, ref, measurements=seen)
             world = np.column_stack([part[:, 0] * lgb + dx, part[:, 1] * lgb, part[:, 2]])
             log.replan_seconds = time.perf_counter() - t0
             if info["status"] == "start_moved" and log.status == "ok":
                 log.status = "start_moved"
             log.n_points, log.path_length_m = len(world), _length(world[:, :2])
             steps.append(log)
-            robot.execute(world)
-            parts.append(world)
+            failed = move(i, world)
+            if failed:
+                log.status, log.message = "stopped", f"{log.message}; {failed}" if log.message else failed
+                return MPCResult("stopped", failed, steps, parts, ref, measurements=seen)
         final, err = look(len(bounds) - 1)
         steps.append(StepLog(len(bounds) - 1, "final" if final is not None else "perception_failed",
                              None if final is None else final.dx_m, None if final is None else final.confidence,
                              None if final is None else final.timestamp, tuple(map(float, robot.pose())),
                              message=err))
-        return MPCResult("completed", f"{len(parts)} parts executed", steps, parts, ref, final)
+        return MPCResult("completed", f"{len(parts)} parts executed", steps, parts, ref, final, seen)

@@ -11,9 +11,10 @@ from __future__ import annotations
 import numpy as np
 
 from paperfold.online.camera import HalfSheet, diagonal_halves, rectangle_halves
+from paperfold.online.interfaces import RobotError
 from paperfold.robot.execute import Perturbation
 from paperfold.robot.sheet import SheetSpec
-from paperfold.robot.simulator import SheetSimulator
+from paperfold.robot.simulator import ExecutionError, SheetSimulator
 from paperfold.rod.contact import Friction
 
 __all__ = ["SimulatedRobot"]
@@ -35,11 +36,17 @@ class SimulatedRobot:
         self.sims = [SheetSimulator(self.spec, Friction(ms, mk), **(simulator or {})) for ms, mk in pairs]
 
     def execute(self, poses: np.ndarray) -> None:
-        """Move the grip through ``(x [m], z [m], alpha [rad])`` rows in order (straight moves between them)."""
+        """Move the grip through ``(x [m], z [m], alpha [rad])`` rows in order (straight moves between them).
+
+        Raises :class:`~paperfold.online.interfaces.RobotError` where the sheet has no equilibrium even with
+        bisected steps (:class:`~paperfold.robot.simulator.ExecutionError`)."""
         poses = np.asarray(poses, dtype=float).reshape(-1, 3)
         for sim in self.sims:
             for x, z, a in poses:
-                sim.move_to(x / self.lgb_m, max(z, 0.0) / self.lgb_m, a)
+                try:
+                    sim.move_to(x / self.lgb_m, max(z, 0.0) / self.lgb_m, a)
+                except ExecutionError as e:
+                    raise RobotError(f"the simulated sheet cannot follow the gripper: {e}") from e
 
     def pose(self) -> tuple[float, float, float]:
         x, z, a = self.sims[0].grip
