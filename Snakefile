@@ -48,6 +48,7 @@ include: "workflow/rules/train.smk"
 include: "workflow/rules/plan.smk"
 include: "workflow/rules/baselines.smk"
 include: "workflow/rules/verify.smk"
+include: "workflow/rules/online.smk"
 
 
 rule all:

@@ -14,6 +14,8 @@ each. The figures are those of :meth:`paperfold.robot.execute.Execution.summary`
   at ``x_e`` = the half's final grip ``x`` plus the planner's goal offset (``C`` minus the last nominal
   waypoint's ``x``); where the run stops early (the robot could not follow, or the MPC found no replan),
   ``x_e = C``: the crease step puts the edge at ``C`` from wherever the sheet was left (as ``execute``);
+  where it never started (perception refused the first frame, e.g. a strip too narrow for the camera's
+  edge fit), the fold figures are NaN: no fold was made;
 - spin error ``atan((fold_left - fold_right) / w)``; snap events: both halves' (for a sheet whose halves
   are identical and simulated once, that half counts twice, as in ``execute``); the largest gripper force
   over the sheet's weight.
@@ -308,6 +310,10 @@ def fold_trial(poses: np.ndarray, meta: dict, paper_entry: dict, model, *, close
         fold.append(fold_length(x_edge, d))
         snaps += len(sim.snaps)
         fmax = max(fmax, max(float(np.hypot(*r.force)) for r in sim.records) / sim.model.total_weight)
+    if not result.parts and robot.failure is None:
+        # the controller refused to start (no readable first frame): no fold was made, so there is no fold
+        # length to report (C / 2 of an untouched sheet would read as a perfect fold)
+        fold = [float("nan"), float("nan")]
     fold_m = 0.5 * (fold[0] + fold[1])
     out = {
         "fold_length_m": fold_m, "fold_error_m": fold_m - 0.5 * c_m, "target_fold_length_m": 0.5 * c_m,

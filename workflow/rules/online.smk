@@ -1,0 +1,42 @@
+# The closed loop of the online module (src/paperfold/online/, paper Sec. V-C, Algorithm 2) on the simulated
+# robot and camera: open against closed loop per scenario, unperturbed and one seeded trial (the draw of
+# `paperfold fold --seed {seed}`), and the figure of the sliding and the fold error per feedback step.
+# Not part of `all` (the cardboard trials take minutes): `snakemake -j2 closed_loop_figures`.
+
+
+# the table's friction of the experiments (config experiments.mu_s/mu_k once that stage sets them; else 0.12)
+_experiments = config.get("experiments") or {}
+ONLINE_FRICTION = {"mu_s": float(_experiments.get("mu_s", 0.12)),
+                   "mu_k": float(_experiments.get("mu_k", _experiments.get("mu_s", 0.12)))}
+
+
+rule closed_loop_figure:
+    input:
+        model="results/model/nfm.pt",
+        grid="results/model/manifold_grid.npz",
+        trajectory="results/trajectories/{paper}_{crease}.csv",
+    output:
+        figure=report("results/figures/closed_loop/{paper}_{crease}.png", caption="../report/closed_loop_figure.rst", category="Online", subcategory="Closed loop"),
+        trials="results/figures/closed_loop/{paper}_{crease}.json",
+    params:
+        scenario=job_wildcards,
+        papers=config["papers"],
+        planning=config["planning"],
+        online=config["online"],
+        friction=ONLINE_FRICTION,
+        seed=0,
+        model_code=stage_code("train_nfm"),
+        code=stage_code("closed_loop_figure"),
+    log:
+        "results/logs/online/{paper}_{crease}.log",
+    threads: 1
+    resources:
+        mem_mb=2000,
+        runtime=30,
+    script:
+        "../scripts/closed_loop_figure.py"
+
+
+rule closed_loop_figures:
+    input:
+        expand("results/figures/closed_loop/{s}.png", s=config["planning"]["scenarios"]),
