@@ -5,8 +5,11 @@ the nominal trajectory of a scenario (default A4 half) with :func:`paperfold.sce
 splits it into ``online.mpc.n_parts`` parts and replans each part after the first from its shifted start
 ``x̄_c = (x - Δx) / L_gb`` for slidings ``Δx`` of 0-10 mm, ``--repeat`` times, with
 :meth:`paperfold.online.mpc.ClosedLoop.replan` (window, search, smoothing, exact ends, ``α`` from the
-network, angle blend). Prints the median, 90th percentile and worst time per replan for each search, and
-the time of the whole offline plan of the scenario for scale (the machine's load shows in both).
+network, angle blend). Prints the median, 90th percentile and worst wall time per replan for each search,
+the median CPU time of the replanning thread (which a loaded machine inflates less than the wall time), and
+the time of the whole offline plan of the scenario for scale (the machine's load shows in both). The
+controller's set-up (the cells every replan window is cut from, one network call) is made once, before
+the loop, as in ``paperfold fold``.
 
 Run: ``OMP_NUM_THREADS=1 .venv/bin/python benchmarks/bench_replan.py [--scenario A4_half] [--repeat 5]``
 """
@@ -62,25 +65,26 @@ def main() -> None:
     print(f"{sc.name}: L_gb = {sc.lgb} m, {len(poses)} points in {base.n_parts} parts of about "
           f"{int(np.median(np.diff(b))) + 1}, cells of {settings.delta_m * 1e3:g} mm, window margin "
           f"{base.window_margin_m * 1e3:g} mm; slidings {[1e3 * s for s in SLIDES_M]} mm")
-    print(f"{'search':9s} {'replans':>7s} {'median ms':>9s} {'p90 ms':>7s} {'max ms':>7s} {'moved':>5s} "
+    print(f"{'search':9s} {'replans':>7s} {'median ms':>9s} {'p90 ms':>7s} {'max ms':>7s} {'CPU ms':>6s} {'moved':>5s} "
           f"{'stopped':>7s}")
     for search in ("dijkstra", "ucs"):
         loop = ClosedLoop(mf, replace(base, search=search))
-        times, moved, stopped = [], 0, 0
+        times, cpu, moved, stopped = [], [], 0, 0
         for _ in range(args.repeat):
             for i in range(1, len(b) - 1):
                 grip = poses[b[i]]
                 goal = poses[b[i + 1], :2] / sc.lgb
                 for dx in SLIDES_M:
-                    t = time.perf_counter()
+                    t, c = time.perf_counter(), time.thread_time()
                     part, info = loop.replan(((grip[0] - dx) / sc.lgb, grip[1] / sc.lgb), goal, b[i + 1] - b[i] + 1,
                                              grip[2])
                     times.append(time.perf_counter() - t)
+                    cpu.append(time.thread_time() - c)
                     moved += info["status"] == "start_moved"
                     stopped += part is None
         ms = 1e3 * np.array(times)
         print(f"{search:9s} {len(ms):7d} {np.median(ms):9.2f} {np.percentile(ms, 90):7.2f} {ms.max():7.2f} "
-              f"{moved:5d} {stopped:7d}")
+              f"{1e3 * np.median(cpu):6.2f} {moved:5d} {stopped:7d}")
 
 
 if __name__ == "__main__":

@@ -180,7 +180,8 @@ class MPCResult:
 
 def network_alpha(model):
     """``f(x̄, z̄) -> {"alpha"}`` straight from an :class:`~paperfold.nfm.NFM`'s network: the same numbers
-    as ``model.predict(...)["alpha"]`` without the other outputs and the workspace test, for the loop."""
+    as ``model.predict(...)["alpha"]`` without the other outputs and the workspace test, for the loop
+    (evaluated on one thread; torch's thread setting is restored after each call)."""
     import torch
 
     from paperfold.nfm.model import OUTPUTS
@@ -193,8 +194,18 @@ def network_alpha(model):
     def f(x_bar, z_bar) -> dict[str, np.ndarray]:
         x, z = np.broadcast_arrays(np.asarray(x_bar, float), np.asarray(z_bar, float))
         X = (np.column_stack([x.ravel(), z.ravel()]) - x_mean) / x_std
-        with torch.inference_mode():
-            a = net(torch.as_tensor(X, dtype=torch.float32)).double().numpy()[:, k]
+        # one thread for the call: a replan's few dozen points gain nothing from torch's intra-op threads, and
+        # on a busy machine waiting for them made a replan inside `paperfold fold` cost 10-50 ms instead of
+        # about 4 (the bench ran with OMP_NUM_THREADS=1 and never saw it); the numbers are the same
+        threads = torch.get_num_threads()
+        if threads > 1:
+            torch.set_num_threads(1)
+        try:
+            with torch.inference_mode():
+                a = net(torch.as_tensor(X, dtype=torch.float32)).double().numpy()[:, k]
+        finally:
+            if threads > 1:
+                torch.set_num_threads(threads)
         return {"alpha": (a * y_std + y_mean).reshape(x.shape)}
 
     return f
