@@ -190,6 +190,10 @@ def test_the_offline_pipeline_never_imports_the_online_module():
     online = root / "src" / "paperfold" / "online"
     files = [p for p in (root / "src" / "paperfold").rglob("*.py") if online not in p.parents]
     files += list((root / "workflow").rglob("*.py")) + list((root / "workflow").rglob("*.smk")) + [root / "Snakefile"]
+    # the online stage's own rule and script (the closed-loop figures) are front ends of the online module
+    front_ends = {root / "workflow/rules/online.smk", root / "workflow/scripts/closed_loop_figure.py"}
+    assert all(p.is_file() for p in front_ends)
+    files = [p for p in files if p not in front_ends]
     def offline_text(p):
         text = p.read_text()
         if p.name == "cli.py":  # the CLI's `fold` command is the online module's front end (a lazy import there)
