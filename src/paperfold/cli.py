@@ -566,7 +566,8 @@ def build_parser() -> argparse.ArgumentParser:
     fo.add_argument("--model", default="results/model/nfm.pt", help="trained network (default %(default)s)")
     fo.add_argument("--mu-s", type=float, default=0.12, help="static friction (default 0.12)")
     fo.add_argument("--mu-k", type=float, default=None, help="kinetic friction (default: --mu-s)")
-    fo.add_argument("--seed", type=int, default=None, help="draw a trial's friction and L_gb perturbation")
+    fo.add_argument("--seed", type=int, default=None,
+                    help="draw a trial's perturbation: friction per half, true L_gb, gripper jitter")
     fo.add_argument("--config", default=None, help="config file (default ./config.yaml)")
     fo.add_argument("--frames", default=None, metavar="DIR",
                     help="write each camera frame as DIR/frame_NN.png with the detected far edge, the desired "
