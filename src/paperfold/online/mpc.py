@@ -25,7 +25,8 @@ What happens when a step cannot go as planned (each is in the step's log, never 
   the robot stays where it is);
 - no path within the window: the whole workspace is tried; if there is still none, the run stops;
 - perception refuses a frame mid-run: the last good ``Δx`` is used (status ``perception_failed``); if the
-  first (reference) frame is refused, nothing moves and the run stops.
+  first (reference) frame is refused, nothing moves and the run stops;
+- the robot cannot carry out a part (:class:`~paperfold.online.interfaces.RobotError`): the run stops there.
 """
 
 from __future__ import annotations
@@ -36,10 +37,10 @@ from pathlib import Path
 
 import numpy as np
 
-from paperfold.online.interfaces import Camera, CameraModel, Robot
+from paperfold.online.interfaces import Camera, CameraModel, Robot, RobotError
 from paperfold.online.perception import Measurement, PerceptionError, PerceptionSettings, measure
 from paperfold.planning import PlanningError, discretise, plan
-from paperfold.planning.manifold import ManifoldFunction
+from paperfold.planning.manifold import Grid, ManifoldFunction
 from paperfold.planning.workspace import Workspace
 
 __all__ = ["MPCSettings", "OnlineManifold", "StepLog", "MPCResult", "ClosedLoop", "nominal_poses", "split_indices",
@@ -87,6 +88,7 @@ class OnlineManifold:
     workspace: Workspace
     lgb: float
     penalty_ls_bar: float = 0.958
+    _cells: dict = field(default_factory=dict, repr=False, compare=False)  # cells(): one grid per (cell size, margin)
 
     @classmethod
     def from_model(cls, model, table, lgb: float, penalty_ls_bar: float = 0.958) -> OnlineManifold:
@@ -103,6 +105,21 @@ class OnlineManifold:
         model = NFM.load(model_path)
         table, _ = load_manifold_grid(model, model_path, grid_path, spacing)
         return cls.from_model(model, table, lgb, penalty_ls_bar)
+
+    def cells(self, delta_bar: float, margin_bar: float) -> Grid:
+        """The planner's cells of size ``delta_bar`` over ``W``'s bounds widened by ``margin_bar`` (and four
+        cells), discretised once per cell size and margin and kept: every replan window inside it is a block of it
+        (:meth:`~paperfold.planning.manifold.Grid.sub`), the same cells, values and costs that discretising
+        the window would give, without evaluating the table again."""
+        key = (float(delta_bar), float(margin_bar))
+        g = self._cells.get(key)
+        if g is None:
+            x0, x1, z0, z1 = self.workspace.bounds
+            pad = key[1] + 4.0 * key[0]
+            g = discretise(self.table, self.workspace, key[0], penalty_ls_bar=self.penalty_ls_bar,
+                           window=(x0 - pad, x1 + pad, max(z0 - pad, 0.0), z1 + pad))
+            self._cells[key] = g
+        return g
 
     def is_valid(self, x_bar: np.ndarray, z_bar: np.ndarray) -> np.ndarray:
         """In ``W``, the manifold defined and outside ``L_s``."""
@@ -149,6 +166,7 @@ class MPCResult:
     parts: list[np.ndarray] = field(default_factory=list)  # poses (n, 3) sent to the robot, per part
     reference: Measurement | None = None
     final: Measurement | None = None
+    measurements: list[Measurement | None] = field(default_factory=list)  # per frame, in capture order
 
     @property
     def poses(self) -> np.ndarray:
@@ -162,7 +180,8 @@ class MPCResult:
 
 def network_alpha(model):
     """``f(x̄, z̄) -> {"alpha"}`` straight from an :class:`~paperfold.nfm.NFM`'s network: the same numbers
-    as ``model.predict(...)["alpha"]`` without the other outputs and the workspace test, for the loop."""
+    as ``model.predict(...)["alpha"]`` without the other outputs and the workspace test, for the loop
+    (evaluated on one thread; torch's thread setting is restored after each call)."""
     import torch
 
     from paperfold.nfm.model import OUTPUTS
@@ -175,8 +194,18 @@ def network_alpha(model):
     def f(x_bar, z_bar) -> dict[str, np.ndarray]:
         x, z = np.broadcast_arrays(np.asarray(x_bar, float), np.asarray(z_bar, float))
         X = (np.column_stack([x.ravel(), z.ravel()]) - x_mean) / x_std
-        with torch.inference_mode():
-            a = net(torch.as_tensor(X, dtype=torch.float32)).double().numpy()[:, k]
+        # one thread for the call: a replan's few dozen points gain nothing from torch's intra-op threads, and
+        # on a busy machine waiting for them made a replan inside `paperfold fold` cost 10-50 ms instead of
+        # about 4 (the bench ran with OMP_NUM_THREADS=1 and never saw it); the numbers are the same
+        threads = torch.get_num_threads()
+        if threads > 1:
+            torch.set_num_threads(1)
+        try:
+            with torch.inference_mode():
+                a = net(torch.as_tensor(X, dtype=torch.float32)).double().numpy()[:, k]
+        finally:
+            if threads > 1:
+                torch.set_num_threads(threads)
         return {"alpha": (a * y_std + y_mean).reshape(x.shape)}
 
     return f
@@ -233,6 +262,21 @@ class ClosedLoop:
         self.manifold = manifold
         self.settings = settings
         self.perception = perception
+        # before the loop, once: the cells every replan window is cut from, and one network call (the first
+        # call of a torch network pays for its set-up; the loop's first replan should not)
+        self._cells = manifold.cells(settings.delta_m / manifold.lgb, settings.window_margin_m / manifold.lgb)
+        x0, x1, z0, z1 = manifold.workspace.bounds
+        manifold.network(np.array([0.5 * (x0 + x1)]), np.array([0.5 * (z0 + z1)]))
+
+    def _window(self, window: tuple[float, float, float, float] | None) -> Grid:
+        """The cells of a replan window (``None``: the whole workspace), cut from the grid made before the
+        loop; discretised now only where that grid does not cover the window (a start slid far outside)."""
+        mf = self.manifold
+        win = mf.workspace.bounds if window is None else window
+        g = self._cells.sub(win)
+        if g is None:
+            g = discretise(mf.table, mf.workspace, self._cells.delta, penalty_ls_bar=mf.penalty_ls_bar, window=win)
+        return g
 
     # ---------------------------------------------------------------------------------------- replanning
     def replan(self, start_bar, goal_bar, n_points: int, alpha_now: float) -> tuple[np.ndarray | None, dict]:
@@ -251,8 +295,8 @@ class ClosedLoop:
                   max(min(start[1], goal[1]) - m, 0.0), max(start[1], goal[1]) + m)
         info = {"status": "ok", "start_used_bar": (float(start[0]), float(start[1])), "start_shift_m": 0.0,
                 "delta_alpha_rad": None, "message": ""}
+        grid = self._window(window)
         if not bool(mf.is_valid(start[0], start[1])):
-            grid = discretise(mf.table, mf.workspace, d_bar, penalty_ls_bar=mf.penalty_ls_bar, window=window)
             cell = grid.nearest_valid_cell(start[0], start[1])
             shift = np.inf if cell is None else float(np.hypot(*(grid.centre(cell) - start))) * lgb
             if shift > st.max_start_shift_m:
@@ -270,7 +314,8 @@ class ClosedLoop:
         for win in (window, None):  # the window first, the whole workspace if no path lies within it
             try:
                 res = plan(mf.table, mf.workspace, start, goal, delta_bar=d_bar, penalty_ls_bar=mf.penalty_ls_bar,
-                           n_points=max(int(n_points), 2), window=win, search=st.search)
+                           n_points=max(int(n_points), 2), window=win, search=st.search,
+                           grid=grid if win is not None else self._window(None))
                 break
             except PlanningError as e:
                 err = str(e)
@@ -306,23 +351,37 @@ class ClosedLoop:
         steps: list[StepLog] = []
         parts: list[np.ndarray] = []
 
+        seen: list[Measurement | None] = []
+
         def look(step: int) -> tuple[Measurement | None, str]:
             frame = camera.capture()
             try:
-                return measure(frame, cam, self.perception, reference=ref), ""
+                m = measure(frame, cam, self.perception, reference=ref)
             except PerceptionError as e:
+                seen.append(None)
                 return None, str(e)
+            seen.append(m)
+            return m, ""
+
+        def move(i: int, part: np.ndarray) -> str:
+            try:
+                robot.execute(part)
+            except RobotError as e:
+                return f"step {i}: the robot could not execute part {i}: {e}"
+            parts.append(part)
+            return ""
 
         ref = None
         ref, err = look(0)
         if ref is None:
             steps.append(StepLog(0, "stopped", message=f"the first frame is not readable: {err}"))
-            return MPCResult("stopped", steps[-1].message, steps)
+            return MPCResult("stopped", steps[-1].message, steps, measurements=seen)
         steps.append(StepLog(0, "reference", 0.0, ref.confidence, ref.timestamp, tuple(map(float, robot.pose())),
                              message=f"far edge at x = {ref.far_edge_x_m:.4f} m"))
-        first = poses[bounds[0]:bounds[1] + 1]
-        robot.execute(first)
-        parts.append(first)
+        failed = move(0, poses[bounds[0]:bounds[1] + 1])
+        if failed:
+            steps[-1].message += f"; {failed}"
+            return MPCResult("stopped", failed, steps, parts, ref, measurements=seen)
         dx = 0.0
         for i in range(1, len(bounds) - 1):
             meas, err = look(i)
@@ -339,8 +398,10 @@ class ClosedLoop:
                 log.status = "open_loop" if meas is not None else log.status
                 log.n_points, log.path_length_m = len(nominal), _length(nominal[:, :2])
                 steps.append(log)
-                robot.execute(nominal)
-                parts.append(nominal)
+                failed = move(i, nominal)
+                if failed:
+                    log.status, log.message = "stopped", f"{log.message}; {failed}" if log.message else failed
+                    return MPCResult("stopped", failed, steps, parts, ref, measurements=seen)
                 continue
             t0 = time.perf_counter()
             start = ((grip[0] - dx) / lgb, grip[1] / lgb)
@@ -355,18 +416,20 @@ class ClosedLoop:
                 log.status = "stopped"
                 log.replan_seconds = time.perf_counter() - t0
                 steps.append(log)
-                return MPCResult("stopped", f"step {i}: {info['message']}", steps, parts, ref)
+                return MPCResult("stopped", f"step {i}: {info['message']}", steps, parts, ref, measurements=seen)
             world = np.column_stack([part[:, 0] * lgb + dx, part[:, 1] * lgb, part[:, 2]])
             log.replan_seconds = time.perf_counter() - t0
             if info["status"] == "start_moved" and log.status == "ok":
                 log.status = "start_moved"
             log.n_points, log.path_length_m = len(world), _length(world[:, :2])
             steps.append(log)
-            robot.execute(world)
-            parts.append(world)
+            failed = move(i, world)
+            if failed:
+                log.status, log.message = "stopped", f"{log.message}; {failed}" if log.message else failed
+                return MPCResult("stopped", failed, steps, parts, ref, measurements=seen)
         final, err = look(len(bounds) - 1)
         steps.append(StepLog(len(bounds) - 1, "final" if final is not None else "perception_failed",
                              None if final is None else final.dx_m, None if final is None else final.confidence,
                              None if final is None else final.timestamp, tuple(map(float, robot.pose())),
                              message=err))
-        return MPCResult("completed", f"{len(parts)} parts executed", steps, parts, ref, final)
+        return MPCResult("completed", f"{len(parts)} parts executed", steps, parts, ref, final, seen)
