@@ -49,6 +49,7 @@ include: "workflow/rules/plan.smk"
 include: "workflow/rules/baselines.smk"
 include: "workflow/rules/verify.smk"
 include: "workflow/rules/experiments.smk"
+include: "workflow/rules/online.smk"
 
 
 rule all:

@@ -5,8 +5,10 @@ from __future__ import annotations
 from dataclasses import dataclass, field
 
 import numpy as np
-from scipy.linalg import LinAlgError, cho_solve_banded, cholesky_banded
+from scipy.linalg import LinAlgError
+from scipy.linalg.lapack import dpbtrf, dpbtrs
 
+from paperfold.rod import _kernels
 from paperfold.rod.energy import BandMatrix
 from paperfold.rod.model import Constraints, RodModel
 
@@ -103,11 +105,25 @@ class _System:
         self.mask = valid & self.free[np.clip(i, 0, n - 1)] & self.free[j]
 
     def factor(self, shift: float) -> np.ndarray:
+        """Banded Cholesky factor of the free-DOF Hessian (+ ``shift`` on its diagonal); the fixed DOFs get a
+        unit diagonal. LAPACK's ``dpbtrf`` directly: the SciPy wrapper's checks cost more than the factoring
+        of a few hundred DOFs."""
         ab = self.band.ab * self.mask
         ab[-1, self.fixed_dofs] = 1.0
         if shift:
             ab[-1, self.free] += shift
-        return cholesky_banded(ab, lower=False, check_finite=False)
+        chol, info = dpbtrf(ab, lower=0, overwrite_ab=1)
+        if info != 0:
+            raise LinAlgError(f"banded Cholesky failed (LAPACK dpbtrf info {info})")
+        return chol
+
+
+def _cho_solve(chol: np.ndarray, b: np.ndarray) -> np.ndarray:
+    """Solve with a factor of :meth:`_System.factor` (LAPACK ``dpbtrs``)."""
+    x, info = dpbtrs(chol, b, lower=0)
+    if info != 0:
+        raise LinAlgError(f"banded triangular solve failed (LAPACK dpbtrs info {info})")
+    return x
 
 
 def _linear_trial(q: np.ndarray, d: np.ndarray, step: float, c: Constraints) -> np.ndarray:
@@ -176,6 +192,18 @@ def _polar_trial(q: np.ndarray, d: np.ndarray, step: float, c: Constraints) -> n
     return qn
 
 
+def _kernel_terms(model: RodModel) -> tuple | None:
+    """Arguments of the compiled Newton loop for ``model.extra_terms`` (none, or one friction term exposing
+    ``kernel_args``); None where a term has no compiled form."""
+    terms = model.extra_terms
+    if not terms:
+        empty = np.zeros(0)
+        return empty, empty, empty, False, 0.0
+    if len(terms) == 1 and hasattr(terms[0], "kernel_args"):
+        return terms[0].kernel_args
+    return None
+
+
 def _residual(grad: np.ndarray, free: np.ndarray) -> float:
     g = grad.ravel()[free]
     return float(np.max(np.abs(g))) if g.size else 0.0
@@ -217,7 +245,18 @@ def solve_equilibrium(
     message = ""
     e_roundoff = 1e3 * np.finfo(float).eps * (abs(energy) + model.force_scale * model.n_edges * model.dl)
     shift_floor = 1e-12 * float(np.max(np.abs(system.band.ab[-1]))) + 1e-300
-    while not converged and it < options.max_iter:
+    fast = _kernel_terms(model) if extra.size and not converged else None
+    if fast is not None:
+        # the table-contact case, where the plain trial goes first: the same loop compiled; only where it
+        # finds no descent does the loop below go on (with the polar trial as well)
+        q, energy, grad, res, converged, it, state = _kernels.newton_linear(
+            q, model.dl, model.ks, model._kb_nodes, model.node_weights, *fast, system.band.ab, system.mask,
+            free, tol, xtol, noise, e_roundoff, shift_floor, options.max_iter, options.armijo, options.min_step)
+        if state == _kernels.NEWTON_HESSIAN:
+            message = "Hessian could not be regularised"
+        elif state == _kernels.NEWTON_LINESEARCH:
+            it -= 1  # the loop below repeats that iteration with both trials
+    while not converged and not message and it < options.max_iter:
         it += 1
         shift = 0.0
         for _ in range(60):
@@ -230,7 +269,7 @@ def solve_equilibrium(
             message = "Hessian could not be regularised"
             break
         g = grad.ravel() * free
-        d = -cho_solve_banded((chol, False), g, check_finite=False)
+        d = -_cho_solve(chol, g)
         dnorm = float(np.max(np.abs(d)))
         if shift == 0.0 and res <= noise and dnorm <= xtol:
             q = q + d.reshape(q.shape)
@@ -367,7 +406,7 @@ def _predict(system: _System, q: np.ndarray, c: Constraints) -> np.ndarray:
         chol = system.factor(0.0)
     except LinAlgError:
         return c.apply(q)
-    dfree = cho_solve_banded((chol, False), rhs, check_finite=False)
+    dfree = _cho_solve(chol, rhs)
     guess = q + dfree.reshape(q.shape)
     return c.apply(guess)
 
