@@ -138,13 +138,15 @@ online:
 experiments:
   trials: 10            # per scenario and method: the paper ran 10 (7 scenarios x 4 methods x 10 = 280 trials)
   seed: 0               # trial k of a scenario draws its perturbation from (seed, scenario, k): every method meets it
-  methods: [intuitive, sota, nfm_open]   # the baselines and the open-loop plan; closed_loop comes with the online module
+  methods: [intuitive, sota, nfm_open, closed_loop]   # the baselines, the open-loop plan, the MPC (paperfold.online)
   scenarios: null       # null: planning.scenarios (the paper's seven)
   # the narrow strips of Table II (w = 2.5 cm of A4 and cardboard, half fold): {name}_{crease} executes the
-  # trajectories of {paper}_{crease} (a plan depends on L_gb and the length, not the width)
+  # trajectories of {paper}_{crease} (a plan depends on L_gb and the length, not the width); camera_height_m: the
+  # closed loop's camera for the strip (at online.camera's 0.6 m a 2.5 cm strip is 25 px wide, too narrow for
+  # perception's two far corners)
   narrow:
-    - {name: A4n, paper: A4, width: 0.025, crease: half}
-    - {name: CBn, paper: CB, width: 0.025, crease: half}
+    - {name: A4n, paper: A4, width: 0.025, crease: half, camera_height_m: 0.45}
+    - {name: CBn, paper: CB, width: 0.025, crease: half, camera_height_m: 0.45}
   mu_s: 0.12            # the table's friction: the paper measured mu_s = 0.12 (Sec. VI, a slick table)
   mu_k: 0.12            # not measured in the paper: taken equal to mu_s
   # spreads (sigma) of each trial's perturbation, paperfold.robot.execute.PERTURBATION_SPREAD:

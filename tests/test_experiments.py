@@ -111,7 +111,7 @@ def test_trial_seed_is_stable_across_processes_and_depends_on_scenario_and_trial
 def test_config_spreads_are_the_simulators_documented_ones():
     ex = default_config().experiments
     assert ex.spread.model_dump() == PERTURBATION_SPREAD
-    assert ex.trials == 10 and set(ex.methods) == {"intuitive", "sota", "nfm_open"}
+    assert ex.trials == 10 and set(ex.methods) == {"intuitive", "sota", "nfm_open", "closed_loop"}
     assert [(n.name, n.paper, n.width, n.crease) for n in ex.narrow] == [("A4n", "A4", 0.025, "half"),
                                                                          ("CBn", "CB", 0.025, "half")]
     # null resolution / simulator keys are the simulator's own defaults: nothing is passed on
@@ -350,3 +350,19 @@ def test_experiment_rules_end_to_end_on_the_tiny_config(tmp_path):
                         env=env, capture_output=True, text=True)
     assert "Nothing to be done" in r2.stdout + r2.stderr
     print(f"experiment grid at CI size: {seconds:.1f} s")
+
+
+def test_the_closed_loop_registers_on_demand_with_its_strip_camera():
+    from paperfold.robot.trials import ScenarioSpec, get_method
+
+    m = get_method("closed_loop")  # imports paperfold.online.experiment through PLUGIN_MODULES
+    from paperfold.online.experiment import _camera_config, run_closed_loop
+
+    assert m.runner is run_closed_loop and not m.open_loop and m.trajectory == "{scenario}.csv"
+    cfg = default_config().as_dict()
+    spec = ScenarioSpec.from_config("A4n_half", cfg["papers"], cfg["experiments"]["narrow"])
+    assert spec.width_m == 0.025 and spec.camera_height_m == 0.45 and spec.plan == "A4_half"
+    assert ScenarioSpec.from_config("A4_half", cfg["papers"]).camera_height_m is None
+    moved = _camera_config({"online": cfg["online"]}, spec.camera_height_m)
+    assert moved["online"]["camera"]["height_m"] == 0.45 and cfg["online"]["camera"]["height_m"] == 0.6
+    assert moved["online"]["camera"]["fx"] == cfg["online"]["camera"]["fx"]

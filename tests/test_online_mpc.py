@@ -199,6 +199,10 @@ def test_the_offline_pipeline_never_imports_the_online_module():
         if p.name == "cli.py":  # the CLI's `fold` command is the online module's front end (a lazy import there)
             a = text.index("def _cmd_fold(")
             text = text[:a] + text[text.index("\ndef ", a + 1):]
+        if p.name == "trials.py":  # the experiment grid names the closed loop's plug-in module, imported on demand
+            entry = '"closed_loop": "paperfold.online.experiment"'
+            assert text.count(entry) == 1
+            text = text.replace(entry, "")
         return text
 
     offenders = [str(p.relative_to(root)) for p in files if "paperfold.online" in offline_text(p)]

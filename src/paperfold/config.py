@@ -278,6 +278,9 @@ class NarrowStripConfig(Section):
     paper: str = Field(description="the paper of papers: it is cut from")
     width: float = Field(gt=0, description="the strip's width [m]")
     crease: str = Field("half", pattern=r"^(half|[0-9]*\.?[0-9]+)$", description="'half' or C [m]")
+    camera_height_m: float | None = Field(
+        None, gt=0, description="the closed loop's camera height for this strip [m] (null: online.camera's); at "
+                                "0.6 m a 2.5 cm strip is 25 px wide, too narrow for perception's two far corners")
 
 
 class PerturbationSpreadConfig(Section):
@@ -307,8 +310,8 @@ class SimulatorStepConfig(Section):
 
 def _default_narrow() -> tuple[NarrowStripConfig, ...]:
     """The narrow strips of the paper's Table II: w = 2.5 cm of A4 and cardboard, half fold."""
-    return (NarrowStripConfig(name="A4n", paper="A4", width=0.025),
-            NarrowStripConfig(name="CBn", paper="CB", width=0.025))
+    return (NarrowStripConfig(name="A4n", paper="A4", width=0.025, camera_height_m=0.45),
+            NarrowStripConfig(name="CBn", paper="CB", width=0.025, camera_height_m=0.45))
 
 
 class ExperimentsConfig(Section):
@@ -316,7 +319,8 @@ class ExperimentsConfig(Section):
 
     trials: int = Field(10, ge=1, description="trials per scenario and method (the paper: 10)")
     seed: int = Field(0, ge=0, description="trial k of a scenario draws from (seed, scenario, k)")
-    methods: tuple[Literal[EXPERIMENT_METHODS], ...] = Field(("intuitive", "sota", "nfm_open"), min_length=1)
+    methods: tuple[Literal[EXPERIMENT_METHODS], ...] = Field(("intuitive", "sota", "nfm_open", "closed_loop"),
+                                                             min_length=1)
     scenarios: tuple[str, ...] | None = Field(None, description="null: planning.scenarios")
     narrow: tuple[NarrowStripConfig, ...] = Field(default_factory=_default_narrow)
     mu_s: float = Field(0.12, ge=0, description="the table's static friction (the paper's measured value)")

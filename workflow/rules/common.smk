@@ -2,7 +2,7 @@
 from pathlib import Path
 
 from paperfold.provenance import code_version, script_code_version
-from paperfold.robot.trials import ScenarioSpec, get_method
+from paperfold.robot.trials import PLUGIN_MODULES, ScenarioSpec, get_method
 
 #: the whole package's code version (for a rule whose code cannot be told apart; prefer stage_code)
 CODE_VERSION = code_version()
@@ -103,6 +103,13 @@ TRIAL_KEYS = ("trials", "seed", "mu_s", "mu_k", "spread", "resolution", "simulat
 
 def trial_settings():
     return {k: config["experiments"][k] for k in TRIAL_KEYS}
+
+
+def method_code(wildcards):
+    """The code version of a plug-in method's module (the closed loop: paperfold.online.experiment and what it
+    imports), which the trial script imports only by name: without it an edit of the MPC would rerun nothing."""
+    plugin = PLUGIN_MODULES.get(wildcards.method)
+    return code_version(plugin) if plugin else ""
 
 
 def method_config(wildcards):

@@ -20,6 +20,7 @@ rule experiment_trials:
         experiments=trial_settings(),
         method_config=method_config,
         code=stage_code("experiment_trials"),
+        method_code=method_code,
     log:
         "results/logs/experiments/{scenario}/{method}.log",
     threads: 1

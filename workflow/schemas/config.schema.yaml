@@ -61,6 +61,7 @@ $defs:
         - intuitive
         - sota
         - nfm_open
+        - closed_loop
         items:
           enum:
           - intuitive
@@ -197,6 +198,15 @@ $defs:
         pattern: ^(half|[0-9]*\.?[0-9]+)$
         title: Crease
         type: string
+      camera_height_m:
+        anyOf:
+        - exclusiveMinimum: 0
+          type: number
+        - type: 'null'
+        default: null
+        description: 'the closed loop''s camera height for this strip [m] (null: online.camera''s); at 0.6 m a 2.5 cm strip
+          is 25 px wide, too narrow for perception''s two far corners'
+        title: Camera Height M
     required:
     - name
     - paper
@@ -1076,13 +1086,16 @@ properties:
       - intuitive
       - sota
       - nfm_open
+      - closed_loop
       scenarios: null
       narrow:
-      - crease: half
+      - camera_height_m: 0.45
+        crease: half
         name: A4n
         paper: A4
         width: 0.025
-      - crease: half
+      - camera_height_m: 0.45
+        crease: half
         name: CBn
         paper: CB
         width: 0.025

@@ -77,6 +77,8 @@ class ScenarioSpec:
     width_m: float
     lgb_m: float
     plan: str
+    #: the closed loop's camera height for this sheet [m] (a narrow strip's ``camera_height_m``; None: the config's)
+    camera_height_m: float | None = None
 
     @property
     def c_m(self) -> float:
@@ -98,8 +100,9 @@ class ScenarioSpec:
                 if str(n.get("crease", "half")) != crease:
                     raise KeyError(f"{name}: strip {strip!r} is folded at {n.get('crease', 'half')!r}, not {crease!r}")
                 p = dict(papers[n["paper"]])
+                cam = n.get("camera_height_m")
                 return cls(name, n["paper"], crease, float(p["length"]), float(n["width"]), float(p["lgb"]),
-                           f"{n['paper']}_{crease}")
+                           f"{n['paper']}_{crease}", None if cam is None else float(cam))
         if strip not in papers:
             raise KeyError(f"{name}: no paper or narrow strip {strip!r} in the config")
         p = dict(papers[strip])
@@ -186,7 +189,7 @@ class Method:
 METHODS: dict[str, Method] = {}
 #: methods implemented elsewhere: name -> the module whose import registers it (the online module's closed loop
 #: goes here once it registers itself; the offline pipeline never imports it otherwise)
-PLUGIN_MODULES: dict[str, str] = {}
+PLUGIN_MODULES: dict[str, str] = {"closed_loop": "paperfold.online.experiment"}
 
 
 def register_method(method: Method, replace: bool = False) -> Method:
