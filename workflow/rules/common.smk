@@ -106,7 +106,7 @@ def trial_settings():
 
 
 def method_code(wildcards):
-    """The code version of a plug-in method's module (the closed loop: paperfold.online.experiment and what it
+    """The code version of a plug-in method's module (the closed loop's, and what it
     imports), which the trial script imports only by name: without it an edit of the MPC would rerun nothing."""
     plugin = PLUGIN_MODULES.get(wildcards.method)
     return code_version(plugin) if plugin else ""
