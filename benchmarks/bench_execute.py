@@ -16,21 +16,24 @@ from paperfold.robot.execute import execute, load_trajectory
 from paperfold.robot.sheet import sheet_profile
 
 
+def run(path, papers, resolution=None, simulator=None):
+    """Execute the trajectory file ``path`` unperturbed on its paper of ``papers``: (summary, CPU seconds)."""
+    poses, meta = load_trajectory(path)
+    sc = meta["scenario"]
+    entry = papers[sc["paper"]]
+    t0 = time.process_time()
+    ex = execute(poses, sc["C_m"], entry["length"], entry["width"], sc["lgb_m"],
+                 profile=sheet_profile(sc["paper"]), resolution=resolution, simulator=simulator)
+    return ex.summary(), time.process_time() - t0
+
+
 def main(paths):
     papers = yaml.safe_load(open("config.yaml"))["papers"]
     for path in paths:
-        poses, meta = load_trajectory(path)
-        sc = meta["scenario"]
-        entry = papers[sc["paper"]]
-        t0 = time.process_time()
-        ex = execute(poses, sc["C_m"], entry["length"], entry["width"], sc["lgb_m"],
-                     profile=sheet_profile(sc["paper"]))
-        cpu = time.process_time() - t0
-        s = ex.summary()
+        s, cpu = run(path, papers)
         print(f"{path}: {cpu:.2f} CPU-s, {s['completed_waypoints']}/{s['waypoints']} waypoints, sliding "
               f"{1e3 * s['sliding_m']:.1f} mm, fold {1e3 * s['fold_length_m']:.1f} mm (C/2 = "
               f"{1e3 * s['target_fold_length_m']:.1f} mm)" + ("" if s["completed"] else f"; stopped: {s['failure']}"))
-
 
 if __name__ == "__main__":
     main(sys.argv[1:] or ["results/trajectories/A4_half.csv"])

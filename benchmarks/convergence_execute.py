@@ -8,13 +8,13 @@ against the default. The issue's criterion is a change below 0.2 mm.
 """
 
 import sys
-import time
+from pathlib import Path
 
 import numpy as np
 import yaml
 
-from paperfold.robot.execute import execute, load_trajectory
-from paperfold.robot.sheet import sheet_profile
+sys.path.insert(0, str(Path(__file__).resolve().parent))
+from bench_execute import run  # noqa: E402
 
 VARIANTS = {
     "default": ({}, {}),
@@ -26,15 +26,9 @@ VARIANTS = {
 def main(paths):
     papers = yaml.safe_load(open("config.yaml"))["papers"]
     for path in paths:
-        poses, meta = load_trajectory(path)
-        sc = meta["scenario"]
-        entry = papers[sc["paper"]]
         base = None
         for name, (resolution, simulator) in VARIANTS.items():
-            t0 = time.process_time()
-            s = execute(poses, sc["C_m"], entry["length"], entry["width"], sc["lgb_m"],
-                        profile=sheet_profile(sc["paper"]), resolution=resolution, simulator=simulator).summary()
-            cpu = time.process_time() - t0
+            s, cpu = run(path, papers, resolution, simulator)
             base = base or s
             print(f"{path} [{name}]: {s['completed_waypoints']}/{s['waypoints']} waypoints, sliding "
                   f"{1e3 * s['sliding_m']:.2f} mm ({1e3 * (s['sliding_m'] - base['sliding_m']):+.2f}), fold "

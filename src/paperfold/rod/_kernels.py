@@ -213,6 +213,16 @@ def _band_solve(chol, b):
     return y
 
 
+@numba.njit(cache=True, error_model="numpy")
+def _free_max(g, free):
+    """Largest ``|g_i|`` over the free DOFs (the force residual, ``statics._residual``)."""
+    res = 0.0
+    for i in range(g.shape[0]):
+        if free[i] and abs(g[i]) > res:
+            res = abs(g[i])
+    return res
+
+
 #: exit states of :func:`newton_linear`
 NEWTON_DONE, NEWTON_MAXITER, NEWTON_HESSIAN, NEWTON_LINESEARCH = 0, 1, 2, 3
 
@@ -229,11 +239,7 @@ def newton_linear(q, dl, ks, kb, w, fr_anchor, fr_weight, fr_sign, fr_smooth, fr
     n = ab.shape[1]
     chol = np.empty_like(ab)
     energy, grad = _total(q, dl, ks, kb, w, fr_anchor, fr_weight, fr_sign, fr_smooth, fr_eps, ab, True)
-    gf = grad.ravel()
-    res = 0.0
-    for i in range(n):
-        if free[i] and abs(gf[i]) > res:
-            res = abs(gf[i])
+    res = _free_max(grad.ravel(), free)
     converged = res <= tol
     it = 0
     prev_dnorm = 0.0
@@ -260,11 +266,7 @@ def newton_linear(q, dl, ks, kb, w, fr_anchor, fr_weight, fr_sign, fr_smooth, fr
         if shift == 0.0 and res <= noise and dnorm <= xtol:
             q = q + d2
             energy, grad = _total(q, dl, ks, kb, w, fr_anchor, fr_weight, fr_sign, fr_smooth, fr_eps, ab, True)
-            gf = grad.ravel()
-            res = 0.0
-            for i in range(n):
-                if free[i] and abs(gf[i]) > res:
-                    res = abs(gf[i])
+            res = _free_max(grad.ravel(), free)
             converged = True
             break
         slope = np.dot(g, d)
@@ -278,11 +280,7 @@ def newton_linear(q, dl, ks, kb, w, fr_anchor, fr_weight, fr_sign, fr_smooth, fr
             qn = q + step * d2
             en, gn = _total(qn, dl, ks, kb, w, fr_anchor, fr_weight, fr_sign, fr_smooth, fr_eps, ab, step == 1.0)
             if np.isfinite(en):
-                gnf = gn.ravel()
-                rn = 0.0
-                for i in range(n):
-                    if free[i] and abs(gnf[i]) > rn:
-                        rn = abs(gnf[i])
+                rn = _free_max(gn.ravel(), free)
                 if not np.isfinite(rn):
                     rn = np.inf
                 ok_armijo = en <= energy + armijo * step * slope
