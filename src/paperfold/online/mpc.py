@@ -371,6 +371,15 @@ class ClosedLoop:
             parts.append(part)
             return ""
 
+        def execute_part(i: int, log: StepLog, part: np.ndarray) -> str:
+            """Log part ``i`` and move along it; the failure (also written into ``log``), or ''."""
+            log.n_points, log.path_length_m = len(part), _length(part[:, :2])
+            steps.append(log)
+            failed = move(i, part)
+            if failed:
+                log.status, log.message = "stopped", f"{log.message}; {failed}" if log.message else failed
+            return failed
+
         ref = None
         ref, err = look(0)
         if ref is None:
@@ -396,11 +405,8 @@ class ClosedLoop:
             nominal = poses[bounds[i]:bounds[i + 1] + 1]
             if not self.settings.closed_loop:
                 log.status = "open_loop" if meas is not None else log.status
-                log.n_points, log.path_length_m = len(nominal), _length(nominal[:, :2])
-                steps.append(log)
-                failed = move(i, nominal)
+                failed = execute_part(i, log, nominal)
                 if failed:
-                    log.status, log.message = "stopped", f"{log.message}; {failed}" if log.message else failed
                     return MPCResult("stopped", failed, steps, parts, ref, measurements=seen)
                 continue
             t0 = time.perf_counter()
@@ -421,11 +427,8 @@ class ClosedLoop:
             log.replan_seconds = time.perf_counter() - t0
             if info["status"] == "start_moved" and log.status == "ok":
                 log.status = "start_moved"
-            log.n_points, log.path_length_m = len(world), _length(world[:, :2])
-            steps.append(log)
-            failed = move(i, world)
+            failed = execute_part(i, log, world)
             if failed:
-                log.status, log.message = "stopped", f"{log.message}; {failed}" if log.message else failed
                 return MPCResult("stopped", failed, steps, parts, ref, measurements=seen)
         final, err = look(len(bounds) - 1)
         steps.append(StepLog(len(bounds) - 1, "final" if final is not None else "perception_failed",
