@@ -15,6 +15,7 @@ from pathlib import Path
 import numpy as np
 import pandas as pd
 import pytest
+from _clone import clone
 
 from paperfold.config import default_config, load_config
 from paperfold.experiment_tables import fold_results, merge_trials, summarise, width_study
@@ -284,17 +285,6 @@ def test_execute_animation_refusals_and_a_gif(tmp_path, capsys):
 
 # -- the grid's rules end to end ---------------------------------------------------------------------------
 
-def _clone(dest: Path) -> Path:
-    files = subprocess.run(["git", "ls-files", "-co", "--exclude-standard", "-z"], cwd=ROOT, capture_output=True,
-                           check=True).stdout.split(b"\0")
-    for f in filter(None, files):
-        src = ROOT / f.decode()
-        if src.is_file() or src.is_symlink():
-            (dest / f.decode()).parent.mkdir(parents=True, exist_ok=True)
-            shutil.copy2(src, dest / f.decode(), follow_symlinks=False)
-    return dest
-
-
 @pytest.mark.skipif(not SNAKEMAKE.exists() or shutil.which("git") is None, reason="needs snakemake and git")
 def test_experiment_rules_end_to_end_on_the_tiny_config(tmp_path):
     """tests/data/tiny.yaml's grid (TT_0.25 and its strip TTn_0.25, three methods, two trials) on hand-made
@@ -303,7 +293,7 @@ def test_experiment_rules_end_to_end_on_the_tiny_config(tmp_path):
     from paperfold.baselines.run import run_baseline, write_failure
     from paperfold.scenarios import scenario
 
-    repo = _clone(tmp_path / "repo")
+    repo = clone(tmp_path / "repo")
     tt = {"TT": {"length": 1.0, "width": 0.2, "lgb": 0.1}}
     trj = repo / "results/trajectories"
     trj.mkdir(parents=True)

@@ -18,6 +18,7 @@ import time
 from pathlib import Path
 
 import pytest
+from _clone import clone
 
 ROOT = Path(__file__).resolve().parents[1]
 BIN = Path(sys.executable).parent
@@ -33,18 +34,6 @@ HASHED = ["results/dataset/shards/shard_000.parquet", "results/dataset/shards/sh
 
 pytestmark = pytest.mark.skipif(not SNAKEMAKE.exists() or shutil.which("git") is None,
                                 reason="needs snakemake in the venv and git")
-
-
-def clone(dest: Path) -> Path:
-    """A copy of this working tree's tracked and new files (what a clone of this branch would hold)."""
-    files = subprocess.run(["git", "ls-files", "-co", "--exclude-standard", "-z"], cwd=ROOT, capture_output=True,
-                           check=True).stdout.split(b"\0")
-    for f in filter(None, files):
-        src = ROOT / f.decode()
-        if src.is_file() or src.is_symlink():
-            (dest / f.decode()).parent.mkdir(parents=True, exist_ok=True)
-            shutil.copy2(src, dest / f.decode(), follow_symlinks=False)
-    return dest
 
 
 def env_for(repo: Path, store: Path | None = None) -> dict:

@@ -1,0 +1,19 @@
+"""A copy of the working tree for tests that run the pipeline in a folder of their own."""
+
+import shutil
+import subprocess
+from pathlib import Path
+
+ROOT = Path(__file__).resolve().parents[1]
+
+
+def clone(dest: Path) -> Path:
+    """A copy of this working tree's tracked and new files (what a clone of this branch would hold)."""
+    files = subprocess.run(["git", "ls-files", "-co", "--exclude-standard", "-z"], cwd=ROOT, capture_output=True,
+                           check=True).stdout.split(b"\0")
+    for f in filter(None, files):
+        src = ROOT / f.decode()
+        if src.is_file() or src.is_symlink():
+            (dest / f.decode()).parent.mkdir(parents=True, exist_ok=True)
+            shutil.copy2(src, dest / f.decode(), follow_symlinks=False)
+    return dest
