@@ -140,7 +140,7 @@ class _FrictionTerm:
     @property
     def kernel_args(self) -> tuple:
         """The term for :func:`paperfold.rod._kernels.newton_linear`."""
-        return (self.anchor, self.weight, self.sign.astype(float), bool(self.smooth), float(self.eps))
+        return (self.anchor, self.weight, np.asarray(self.sign, dtype=float), bool(self.smooth), float(self.eps))
 
     def evaluate(self, q: np.ndarray, band: BandMatrix | None = None) -> tuple[float, np.ndarray]:
         ab = band.ab if band is not None else _NO_BAND
