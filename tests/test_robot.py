@@ -161,9 +161,9 @@ def test_sliding_does_not_depend_on_the_load_steps():
 
 @pytest.mark.slow
 def test_sliding_converges_with_the_edges():
-    """Halving the edges changes a 60 mm slide by 1.0 % (0.6 mm): first-order convergence of the node-level
-    contact. The issue asks for < 0.2 mm; this asserts what the simulator achieves (< 2 %), see README."""
+    """Halving the edges changes a 60 mm slide by less than 0.2 mm (issue 11; measured 0.03 mm with the ghost-edge
+    clamp of sheet.py; clamping the last edge instead converged to first order: 0.6 mm)."""
     coarse = _slide_mm(SheetSpec(0.297, 0.048))
     fine = _slide_mm(SheetSpec(0.297, 0.048, min_edges=200, max_edge_m=0.001))
     assert coarse > 30.0
-    assert abs(fine - coarse) < 0.02 * abs(fine)
+    assert abs(fine - coarse) < 0.2

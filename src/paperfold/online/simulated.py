@@ -59,7 +59,7 @@ class SimulatedRobot:
 
     def halves(self) -> list[HalfSheet]:
         """Both halves' centrelines [m] for the renderer (node 0 = the far end)."""
-        q = [s.state.q * self.lgb_m for s in self.sims]
+        q = [s.sheet_q * self.lgb_m for s in self.sims]
         ql, qr = q[0], q[-1]
         if self.profile == "diagonal":
             s_m = self.spec.length_m * np.arange(len(ql)) / (len(ql) - 1)

@@ -6,8 +6,15 @@ node 0). Weight per length 1 and ``k_b = 2`` for a uniform strip; a sheet whose 
 (the square folded along its diagonal) has weight and bending stiffness proportional to its local width,
 scaled by its widest section, so that ``L_gb`` keeps its meaning.
 
-The gripper clamps the end edge: ``q_N`` at the grip position and ``q_{N-1}`` one edge away along the
-sheet, so that the last edge's tangent angle is ``pi - alpha`` (``alpha = 0`` flat, ``pi`` folded over).
+The gripper clamps the sheet's end at ``q_N`` with tangent angle ``pi - alpha`` (``alpha = 0`` flat, ``pi``
+folded over). The clamp is a *ghost edge*: the rod has one more node, ``q_{N+1}``, one edge beyond the grip
+along the clamp's tangent, weightless and never on the table; ``q_N`` and ``q_{N+1}`` are held. The bending
+energy at ``q_N`` is that of the half Voronoi cell ``[l - dl/2, l]`` between the last edge's midpoint and
+the clamp: ``EI (theta_g - theta_{N-1})^2 / dl``, twice an interior node's ``k_b`` for the same turning
+angle. So the clamp angle acts at ``q_N`` itself. Clamping the last edge instead (its tangent set to the
+grip's) holds the half edge ``[l - dl/2, l]`` straight: an error of the order of ``dl`` in the shape,
+which made the far edge's sliding converge to first order only (60 mm slide: 59.05, 60.33, 60.96 mm with
+50, 100, 200 edges; with the ghost edge 61.62, 61.65, 61.62 mm; ``benchmarks/convergence_execute.py``).
 """
 
 from __future__ import annotations
@@ -80,43 +87,50 @@ class SheetSpec:
         return self.length_m / self.lgb_m
 
     def model(self) -> RodModel:
-        """The rod in nondimensional units (module docstring)."""
+        """The rod in nondimensional units: the sheet's ``N`` edges and the clamp's ghost edge (module
+        docstring), ``N + 2`` nodes."""
         n = self.n_edges
         length = self.length_bar
         dl = length / n
         s_nodes = dl * np.arange(n + 1)
-        # lumped weights: the width integrated over each node's half edges (exact for piecewise-linear width)
+        # lumped weights: the width integrated over each node's half edges (exact for piecewise-linear width);
+        # the ghost node q_{N+1} weighs nothing
         s_mid = 0.5 * (s_nodes[1:] + s_nodes[:-1])
         w_edge = width_profile(self.profile, s_mid, length) * dl
-        weights = np.zeros(n + 1)
-        weights[:-1] += 0.5 * w_edge
-        weights[1:] += 0.5 * w_edge
-        kb = KB_BAR * width_profile(self.profile, s_nodes[1:-1], length)
+        weights = np.zeros(n + 2)
+        weights[:n] += 0.5 * w_edge
+        weights[1:n + 1] += 0.5 * w_edge
+        # bending stiffness of the interior nodes q_1..q_{N-1}, and of the clamp's half cell at q_N: twice
+        # the stiffness (module docstring) at the half cell's middle, l - dl / 4
+        kb = KB_BAR * width_profile(self.profile, np.append(s_nodes[1:-1], length - 0.25 * dl), length)
+        kb[-1] *= 2.0
         # the axial stiffness only keeps the sheet inextensible (k_s / k_b ~ (L_gb / h)^2); it is kept at
         # the widest section's value along a tapering sheet
         ks = stretch_stiffness_bar(self.lgb_m, self.thickness_m)
-        return RodModel(n_edges=n, dl=dl, ks=ks, kb=KB_BAR if self.profile == "uniform" else kb,
-                        node_weights=weights)
+        return RodModel(n_edges=n + 1, dl=dl, ks=ks, kb=kb, node_weights=weights)
 
     def flat(self) -> np.ndarray:
-        """Node positions of the flat sheet, ``q_0`` at ``x = l`` to ``q_N`` at the origin."""
+        """Node positions of the flat rod: the sheet's ``q_0`` at ``x = l`` to ``q_N`` at the origin, then the
+        ghost node ``q_{N+1}`` one edge beyond it (module docstring)."""
         n = self.n_edges
-        x = self.length_bar * (1.0 - np.arange(n + 1) / n)
-        return np.column_stack([x, np.zeros(n + 1)])
+        x = self.length_bar * (1.0 - np.arange(n + 2) / n)
+        return np.column_stack([x, np.zeros(n + 2)])
 
 
 def grip_constraints(model: RodModel, x_bar: float, z_bar: float, alpha: float) -> Constraints:
-    """The gripper's clamp: ``q_N = (x, z)``, the last edge at tangent angle ``pi - alpha``."""
-    n = model.n_edges
+    """The gripper's clamp of a :meth:`SheetSpec.model` rod: ``q_N = (x, z)`` and the ghost node ``q_{N+1}``
+    one edge beyond it along the tangent angle ``pi - alpha`` (module docstring)."""
+    n = model.n_edges - 1  # q_N: the last node of the sheet; q_{N+1} the ghost
     p = np.array([x_bar, z_bar], dtype=float)
-    into = np.array([np.cos(alpha), -np.sin(alpha)])  # from q_N towards q_{N-1}
-    return Constraints([n, n - 1], [p, p + model.dl * into])
+    into = np.array([np.cos(alpha), -np.sin(alpha)])  # from q_N back into the sheet
+    return Constraints([n, n + 1], [p, p - model.dl * into])
 
 
 def gripper_wrench(q: np.ndarray, reactions: np.ndarray) -> tuple[np.ndarray, float]:
     """Force ``(F_x, F_z)`` and moment about ``q_N`` (counter-clockwise positive) that the gripper exerts on
-    the sheet, from the reactions of :func:`grip_constraints`' two nodes (``q_N`` first)."""
+    the sheet, from the reactions of :func:`grip_constraints`' two nodes (``q_N`` first, then the ghost
+    ``q_{N+1}``, the rod's last node)."""
     force = reactions[0] + reactions[1]
-    arm = q[-2] - q[-1]
+    arm = q[-1] - q[-2]
     moment = float(arm[0] * reactions[1][1] - arm[1] * reactions[1][0])
     return force, moment

@@ -104,16 +104,16 @@ class SheetSimulator:
     max_turn: float = np.deg2rad(3.0)  # [rad] largest grip rotation per step
     snap_jump: float = 0.1  # [L_gb] node displacement in one step that triggers bisection
     max_bisections: int = 6
-    keep_shapes: bool = False  # every accepted shape in .shapes (for side views and animations)
+    keep_shapes: bool = False  # every accepted shape of the sheet (q_0..q_N) in .shapes (side views, animations)
 
     def __post_init__(self) -> None:
         self.model = self.spec.model()
-        n = self.model.n_edges
-        self._clamped = np.array([n, n - 1])  # the order of grip_constraints' nodes and reactions
-        self.contact = TableContact(self.model, self.friction, gripped=(n, n - 1))
+        n = self.spec.n_edges  # the sheet's q_N; the rod's last node q_{N+1} is the clamp's ghost (sheet.py)
+        self._clamped = np.array([n, n + 1])  # the order of grip_constraints' nodes and reactions
+        self.contact = TableContact(self.model, self.friction, gripped=(n, n + 1))
         # bending stiffness and weight per length for the lift-off fit (a sheet of varying width: the
         # medians; only the fit's small quartic correction uses them)
-        kb = np.broadcast_to(np.asarray(self.model.kb, dtype=float), (n - 1,))
+        kb = np.asarray(self.model.kb, dtype=float)[:-1]
         self._liftoff_args = (float(np.median(kb)), float(np.median(self.model.node_weights[1:-1])) / self.model.dl)
         self.records: list[StepRecord] = []
         self.snaps: list[SnapEvent] = []
@@ -132,6 +132,11 @@ class SheetSimulator:
     @property
     def grip(self) -> tuple[float, float, float]:
         return tuple(float(v) for v in self._grip)
+
+    @property
+    def sheet_q(self) -> np.ndarray:
+        """The sheet's nodes ``q_0 .. q_N`` now (the rod's state without the clamp's ghost node)."""
+        return self.state.q[:-1]
 
     @property
     def sliding(self) -> float:
@@ -193,7 +198,8 @@ class SheetSimulator:
         self.records.append(StepRecord(
             grip=self.grip, force=(float(force[0]), float(force[1])), moment=moment,
             energy=float(self.model.energy(st.q)), work=self._work, dissipation=self._diss,
-            far_x=float(st.q[0, 0]), liftoff=liftoff_length(st.q, st.contact, self.model.dl, *self._liftoff_args),
+            far_x=float(st.q[0, 0]),
+            liftoff=liftoff_length(st.q[:-1], st.contact[:-1], self.model.dl, *self._liftoff_args),
             table_force=(float(st.tangential.sum()), float(st.normal.sum())), passes=res.passes))
         if self.keep_shapes:
-            self.shapes.append(st.q.copy())
+            self.shapes.append(st.q[:-1].copy())

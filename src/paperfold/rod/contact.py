@@ -322,8 +322,25 @@ class TableContact:
                 normal = np.where(contact & ~stick, _secant(history, normal, raw), new_normal)
             else:
                 normal = new_normal
-            if not changed and eq.success:
-                return eq, forces, contact, stick, sign, normal, False, k
+            if not changed and eq.converged and not eq.physical:
+                # sets that hold the rod compressed (or stretched) and that no rule above changes: a stick node
+                # the grip pushes into at a shallow angle is pressed on the table by the compression itself
+                # and, with mu_s >= its slope, never slips (a wedge). The physical answer lifts it: release the
+                # contact nodes at the most strained edge
+                e = np.diff(q, axis=0)
+                j = int(np.argmax(np.abs(np.hypot(e[:, 0], e[:, 1]) / self.model.dl - 1.0)))
+                wedge = np.zeros_like(contact)
+                wedge[[j, j + 1]] = True
+                wedge &= contact
+                if wedge.any():
+                    changed = True
+                    contact &= ~wedge
+                    stick &= ~wedge
+                    sign = np.where(contact & ~stick, sign, 0.0)
+                    normal = np.where(contact, new_normal, 0.0)
+            if not changed:
+                # settled, or nothing left to change (passes would repeat the same solve): hand over at once
+                return eq, forces, contact, stick, sign, normal, not eq.success, k
         return eq, forces, contact, stick, sign, normal, True, k
 
     def _identify(self, grip, guess, anchor, contact, normal, mu_thr):
