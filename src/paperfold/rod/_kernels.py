@@ -154,13 +154,35 @@ def friction_evaluate(q, anchor, weight, sign, smooth, eps, ab, hess):
 
 
 @numba.njit(cache=True, error_model="numpy")
-def _total(q, dl, ks, kb, w, fr_anchor, fr_weight, fr_sign, fr_smooth, fr_eps, ab, hess):
+def _total(q, dl, ks, kb, w, fr_anchor, fr_weight, fr_sign, fr_smooth, fr_eps, pr_c, pr_ref, ab, hess):
     e, g = rod_evaluate(q, dl, ks, kb, w, ab, hess)
     if fr_weight.shape[0]:
         e2, g2 = friction_evaluate(q, fr_anchor, fr_weight, fr_sign, fr_smooth, fr_eps, ab, hess)
         e += e2
         g += g2
+    if pr_c > 0.0:
+        e3, g3 = proximal_evaluate(q, pr_c, pr_ref, ab, hess)
+        e += e3
+        g += g3
     return e, g
+
+
+@numba.njit(cache=True, error_model="numpy")
+def proximal_evaluate(q, c, ref, ab, hess):
+    """The viscous term ``c / 2 |q - ref|^2`` (:class:`paperfold.rod.contact.Proximal`): energy, gradient,
+    and ``c`` on the Hessian's diagonal."""
+    n = q.shape[0]
+    grad = np.empty_like(q)
+    energy = 0.0
+    u = ab.shape[0] - 1
+    for i in range(n):
+        for k in range(2):
+            d = q[i, k] - ref[i, k]
+            energy += 0.5 * c * d * d
+            grad[i, k] = c * d
+            if hess:
+                ab[u, 2 * i + k] += c
+    return energy, grad
 
 
 @numba.njit(cache=True, error_model="numpy")
@@ -228,7 +250,7 @@ NEWTON_DONE, NEWTON_MAXITER, NEWTON_HESSIAN, NEWTON_LINESEARCH = 0, 1, 2, 3
 
 
 @numba.njit(cache=True, error_model="numpy")
-def newton_linear(q, dl, ks, kb, w, fr_anchor, fr_weight, fr_sign, fr_smooth, fr_eps, ab, mask, free,
+def newton_linear(q, dl, ks, kb, w, fr_anchor, fr_weight, fr_sign, fr_smooth, fr_eps, pr_c, pr_ref, ab, mask, free,
                   tol, xtol, noise, e_roundoff, shift_floor, max_iter, armijo, min_step):
     """:func:`paperfold.rod.statics.solve_equilibrium`'s Newton loop with the plain (linear) trial only,
     compiled: the same Levenberg shift, Armijo test, round-off acceptance and quadratic stopping rule.
@@ -238,7 +260,7 @@ def newton_linear(q, dl, ks, kb, w, fr_anchor, fr_weight, fr_sign, fr_smooth, fr
     """
     n = ab.shape[1]
     chol = np.empty_like(ab)
-    energy, grad = _total(q, dl, ks, kb, w, fr_anchor, fr_weight, fr_sign, fr_smooth, fr_eps, ab, True)
+    energy, grad = _total(q, dl, ks, kb, w, fr_anchor, fr_weight, fr_sign, fr_smooth, fr_eps, pr_c, pr_ref, ab, True)
     res = _free_max(grad.ravel(), free)
     converged = res <= tol
     it = 0
@@ -265,7 +287,8 @@ def newton_linear(q, dl, ks, kb, w, fr_anchor, fr_weight, fr_sign, fr_smooth, fr
         d2 = d.reshape(q.shape)
         if shift == 0.0 and res <= noise and dnorm <= xtol:
             q = q + d2
-            energy, grad = _total(q, dl, ks, kb, w, fr_anchor, fr_weight, fr_sign, fr_smooth, fr_eps, ab, True)
+            energy, grad = _total(q, dl, ks, kb, w, fr_anchor, fr_weight, fr_sign, fr_smooth, fr_eps, pr_c, pr_ref,
+                                  ab, True)
             res = _free_max(grad.ravel(), free)
             converged = True
             break
@@ -278,7 +301,8 @@ def newton_linear(q, dl, ks, kb, w, fr_anchor, fr_weight, fr_sign, fr_smooth, fr
         rn = res
         while step >= min_step:
             qn = q + step * d2
-            en, gn = _total(qn, dl, ks, kb, w, fr_anchor, fr_weight, fr_sign, fr_smooth, fr_eps, ab, step == 1.0)
+            en, gn = _total(qn, dl, ks, kb, w, fr_anchor, fr_weight, fr_sign, fr_smooth, fr_eps, pr_c, pr_ref, ab,
+                            step == 1.0)
             if np.isfinite(en):
                 rn = _free_max(gn.ravel(), free)
                 if not np.isfinite(rn):
@@ -293,7 +317,7 @@ def newton_linear(q, dl, ks, kb, w, fr_anchor, fr_weight, fr_sign, fr_smooth, fr
             state = NEWTON_LINESEARCH
             break
         if step != 1.0:
-            en, gn = _total(qn, dl, ks, kb, w, fr_anchor, fr_weight, fr_sign, fr_smooth, fr_eps, ab, True)
+            en, gn = _total(qn, dl, ks, kb, w, fr_anchor, fr_weight, fr_sign, fr_smooth, fr_eps, pr_c, pr_ref, ab, True)
         q = qn
         energy = en
         grad = gn

@@ -50,7 +50,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from paperfold.rod._kernels import friction_evaluate
+from paperfold.rod._kernels import friction_evaluate, proximal_evaluate
 from paperfold.rod.energy import BandMatrix
 from paperfold.rod.model import Constraints, RodModel
 from paperfold.rod.statics import Equilibrium, SolverOptions, _predict, _System, solve_equilibrium
@@ -130,24 +130,34 @@ class TableStep:
 
 
 class _FrictionTerm:
-    """Friction of the step as an energy term: linear (slip nodes) or Huber-smoothed (identification)."""
+    """Friction of the step as an energy term: linear (slip nodes) or Huber-smoothed (identification); with
+    ``viscous = (c, q_ref)`` also the viscous term ``c / 2 |q - q_ref|^2`` of a step of a snap
+    (:meth:`TableContact.step`)."""
 
     stencil_nodes = 1
 
-    def __init__(self, anchor: np.ndarray, weight: np.ndarray, sign: np.ndarray, smooth: bool, eps: float):
+    def __init__(self, anchor: np.ndarray, weight: np.ndarray, sign: np.ndarray, smooth: bool, eps: float,
+                 viscous: tuple[float, np.ndarray] | None = None):
         self.anchor, self.weight, self.sign, self.smooth, self.eps = anchor, weight, sign, smooth, eps
+        self.c, self.ref = (0.0, _NO_REF) if viscous is None else (float(viscous[0]), viscous[1])
 
     @property
     def kernel_args(self) -> tuple:
         """The term for :func:`paperfold.rod._kernels.newton_linear`."""
-        return (self.anchor, self.weight, np.asarray(self.sign, dtype=float), bool(self.smooth), float(self.eps))
+        return (self.anchor, self.weight, np.asarray(self.sign, dtype=float), bool(self.smooth), float(self.eps),
+                self.c, self.ref)
 
     def evaluate(self, q: np.ndarray, band: BandMatrix | None = None) -> tuple[float, np.ndarray]:
         ab = band.ab if band is not None else _NO_BAND
-        return friction_evaluate(q, self.anchor, self.weight, self.sign, self.smooth, self.eps, ab, band is not None)
+        e, g = friction_evaluate(q, self.anchor, self.weight, self.sign, self.smooth, self.eps, ab, band is not None)
+        if self.c > 0.0:
+            e2, g2 = proximal_evaluate(q, self.c, self.ref, ab, band is not None)
+            e, g = e + e2, g + g2
+        return e, g
 
 
 _NO_BAND = np.zeros((1, 1))
+_NO_REF = np.zeros((0, 2))
 
 
 @dataclass
@@ -173,6 +183,7 @@ class TableContact:
     normal_tol: float = 1e-7
     microslip: float = 1e-8
     _systems: dict = field(default_factory=dict, init=False, repr=False)
+    _viscous: tuple | None = field(default=None, init=False, repr=False)
     _band: BandMatrix = field(init=False, repr=False)
 
     def __post_init__(self) -> None:
@@ -208,8 +219,24 @@ class TableContact:
         return eq, forces.reshape(-1, 2)
 
     # -- one step -----------------------------------------------------------------------------------------
-    def step(self, state: TableState, grip: Constraints) -> TableStep:
-        """Equilibrium under the gripper constraints ``grip``, starting from ``state``."""
+    def step(self, state: TableState, grip: Constraints, viscosity: float = 0.0) -> TableStep:
+        """Equilibrium under the gripper constraints ``grip``, starting from ``state``.
+
+        ``viscosity`` ``c > 0`` adds ``c / 2 |q - state.q|^2`` to the step's problem: one step of an implicit
+        gradient flow, which exists (a convex problem near ``state.q`` for ``c`` large enough) where the
+        equilibrium the sheet was on has vanished. A sequence of them follows a snap-through to the
+        equilibrium it ends in (:class:`paperfold.robot.simulator.SheetSimulator`); the reported forces then
+        include the viscous force ``c (q - state.q)``.
+        """
+        if not (np.isfinite(viscosity) and viscosity >= 0):
+            raise ValueError(f"viscosity must be finite and >= 0, got {viscosity}")
+        self._viscous = (float(viscosity), np.ascontiguousarray(state.q, dtype=float)) if viscosity > 0 else None
+        try:
+            return self._step(state, grip)
+        finally:
+            self._viscous = None
+
+    def _step(self, state: TableState, grip: Constraints) -> TableStep:
         grip = grip.normalised(self.model.n_nodes)
         if not np.array_equal(np.sort(grip.nodes), np.sort(self._grip_nodes)):
             raise ValueError(f"grip constrains nodes {grip.nodes.tolist()}, the table was set up for "
@@ -221,6 +248,8 @@ class TableContact:
         # nothing but its arguments, so a rejected or bisected step leaves no trace)
         sys0, _ = self._system(contact, stick)
         self.model.evaluate(state.q, self._band)
+        if self._viscous is not None:
+            self._band.ab[-1] += self._viscous[0]
         guess = _predict(sys0, state.q, grip)
         normal = np.where(contact, np.maximum(state.normal, 0.0), 0.0)
         sign = np.where(contact & state.slipping, state.slip_sign, 0.0)
@@ -272,7 +301,7 @@ class TableContact:
             q0[contact, 1] = 0.0
             q0[stick, 0] = anchor[stick]
             slip = contact & ~stick
-            term = _FrictionTerm(anchor, np.where(slip, mu_thr * normal, 0.0), sign, False, 0.0)
+            term = _FrictionTerm(anchor, np.where(slip, mu_thr * normal, 0.0), sign, False, 0.0, self._viscous)
             eq, forces = self._solve(grip, q0, contact, stick, term)
             # a converged but stretched answer (wrong sets holding nodes apart) still tells which to change
             if not eq.converged:
@@ -355,7 +384,7 @@ class TableContact:
             q0 = q.copy()
             q0[contact, 1] = 0.0
             weight = np.where(contact, mu_thr * normal, 0.0)
-            term = _FrictionTerm(anchor, weight, np.zeros(len(q)), True, self.smoothing)
+            term = _FrictionTerm(anchor, weight, np.zeros(len(q)), True, self.smoothing, self._viscous)
             eq, forces = self._solve(grip, q0, contact, no_stick, term)
             if not eq.converged:
                 break

@@ -192,13 +192,16 @@ def _polar_trial(q: np.ndarray, d: np.ndarray, step: float, c: Constraints) -> n
     return qn
 
 
+_NO_REF = np.zeros((0, 2))
+
+
 def _kernel_terms(model: RodModel) -> tuple | None:
-    """Arguments of the compiled Newton loop for ``model.extra_terms`` (none, or one friction term exposing
-    ``kernel_args``); None where a term has no compiled form."""
+    """Arguments of the compiled Newton loop for ``model.extra_terms`` (none, or one friction term, with or
+    without a viscous term, exposing ``kernel_args``); None where a term has no compiled form."""
     terms = model.extra_terms
     if not terms:
         empty = np.zeros(0)
-        return empty, empty, empty, False, 0.0
+        return empty, empty, empty, False, 0.0, 0.0, _NO_REF
     if len(terms) == 1 and hasattr(terms[0], "kernel_args"):
         return terms[0].kernel_args
     return None
