@@ -167,3 +167,40 @@ def test_sliding_converges_with_the_edges():
     fine = _slide_mm(SheetSpec(0.297, 0.048, min_edges=200, max_edge_m=0.001))
     assert coarse > 30.0
     assert abs(fine - coarse) < 0.2
+
+
+def test_a_viscous_step_from_an_equilibrium_stays_there():
+    """The viscous step of a snap (c / 2 |q - q_prev|^2 added) has the equilibrium it starts from as its answer:
+    the viscous force vanishes there, so the term cannot move a sheet that is in equilibrium."""
+    sim = SheetSimulator(SheetSpec(0.297, 0.048), Friction(0.12, 0.12))
+    sim.move_to(0.3, 0.8, 1.0)
+    for c in (1e-3, 1.0, 1e3):
+        res = sim.contact.step(sim.state, sim._constraints(np.array(sim.grip)), viscosity=c)
+        assert res.success
+        assert np.max(np.abs(res.state.q - sim.state.q)) < 1e-9
+    with pytest.raises(ValueError, match="viscosity"):
+        sim.contact.step(sim.state, sim._constraints(np.array(sim.grip)), viscosity=-1.0)
+
+
+@pytest.mark.slow
+def test_cardboard_snaps_open_and_the_energy_it_releases_closes_the_work_balance():
+    """A cardboard sheet (L_gb 13.2 cm) folded over with the grip turned beyond pi: near alpha = 3.48 its loop's
+    equilibrium vanishes, the sheet snaps open into a cantilever on the gripper and leaves the table. The
+    simulator must say so: one snap event that jumps by more than an L_gb, then SheetLost. The snap releases
+    energy (its step's work minus energy gained minus friction is positive: what a real snap turns into motion);
+    the snap's own balance is that definition, so the 1 % check below tests every other step of the path."""
+    from paperfold.robot.simulator import ExecutionError, SheetLost
+
+    sim = SheetSimulator(SheetSpec(0.2794, 0.132), Friction(0.12, 0.12))
+    path = [(0.3, 0.6, 1.3), (0.9, 0.55, 2.8), (1.2, 0.5, 3.15), (1.5, 0.6, 3.2), (1.7, 0.55, 3.5), (1.8, 0.5, 3.8)]
+    with pytest.raises(SheetLost, match="snap-through"):
+        for g in path:
+            sim.move_to(*g)
+    assert issubclass(SheetLost, ExecutionError) and sim.lost
+    assert len(sim.snaps) == 1
+    snap = sim.snaps[0]
+    assert snap.jump > 1.0 and 3.3 < snap.grip[2] < 3.7 and snap.energy_released > 0
+    rec, first = sim.records[-1], sim.records[0]
+    balance = rec.work - (rec.energy - first.energy) - rec.dissipation - snap.energy_released
+    assert abs(balance) < 0.01 * abs(rec.work)
+    assert rec.table_force[1] == 0.0 and rec.force[1] == pytest.approx(sim.model.total_weight, rel=1e-6)

@@ -3,7 +3,8 @@ scenario and method (``results/tables/fold_results.{md,csv}``) and the paper's T
 numbers (``results/tables/width_study.{md,csv}``).
 
 Statistics: mean and *sample* standard deviation (``ddof = 1``; NaN below two values) over the trials that have a
-figure, i.e. every trial except those with no trajectory (a failed plan) or an execution that could not start.
+figure, i.e. every trial except those with no trajectory (a failed plan), an execution that could not start, or
+one that ended without a fold (``no_fold``: the sheet lifted off the table); those count as failed.
 Trials that stopped before the last waypoint (``incomplete``) keep their figure (the edge put at ``C`` from where
 the sheet was left, :mod:`paperfold.robot.execute`) and are counted in their own column.
 """
@@ -21,7 +22,7 @@ __all__ = ["FAILED", "fold_results", "merge_trials", "summarise", "width_study",
            "write_width_study"]
 
 #: statuses without a figure
-FAILED = ("no_trajectory", "error")
+FAILED = ("no_fold", "no_trajectory", "error")
 #: the figures summarised, with their unit scale for the markdown table
 QUANTITIES = {"fold_length": ("fold_length_m", 100.0, "cm"), "fold_error": ("fold_error_m", 1e3, "mm"),
               "sliding": ("sliding_m", 1e3, "mm"), "spin_error": ("spin_error_deg", 1.0, "deg")}
@@ -95,7 +96,8 @@ def summarise(df: pd.DataFrame, scenarios=None) -> pd.DataFrame:
         row = {"scenario": s, "method": m, "paper": g["paper"].iloc[0], "crease": g["crease"].iloc[0],
                "width_m": float(g["width_m"].iloc[0]), "target_fold_length_m": float(g["target_fold_length_m"].iloc[0]),
                "n_trials": len(g), "n_failed": int(g["status"].isin(FAILED).sum()),
-               "n_incomplete": int((g["status"] == "incomplete").sum()), "snap_events": int(ok["snap_events"].sum()),
+               "n_incomplete": int((g["status"] == "incomplete").sum()),
+               "snap_events": int(g["snap_events"].fillna(0).sum()),
                "cpu_seconds_mean": _stats(g["cpu_seconds"])[0]}
         for q, (col, _, _) in QUANTITIES.items():
             row[f"{q}_mean"], row[f"{q}_std"] = _stats(ok[col])
@@ -126,9 +128,10 @@ def fold_results(df: pd.DataFrame, scenarios=None) -> tuple[pd.DataFrame, str]:
             f"{_pm(r.spin_error_mean, r.spin_error_std, 1, 2)} | {r.snap_events} | {r.cpu_seconds_mean:.2f} |")
     notes = [
         "",
-        "- Mean ± sample σ over the trials with a figure; *failed*: no trajectory (a failed plan) or an execution "
-        "that could not start (no figure); *incomplete*: the sheet could not follow the trajectory to its end, the "
-        "fold length puts the edge at C from where it stopped (counted in the mean).",
+        "- Mean ± sample σ over the trials with a figure; *failed*: no trajectory (a failed plan), an execution "
+        "that could not start, or no fold (the sheet lifted off the table, e.g. sprung up after a snap-through); "
+        "*snaps*: snap-through events in all trials; *incomplete*: the sheet could not follow the trajectory to its "
+        "end, the fold length puts the edge at C from where it stopped (counted in the mean).",
         "- Fold error = fold length − C/2; sliding = the far edge's displacement along +x (mean of the two halves); "
         "spin error = atan((fold_left − fold_right) / w), the two halves simulated as two rods with their own "
         "friction (this project's model of the paper's uneven table). In an incomplete trial the two halves may "

@@ -18,6 +18,9 @@ Metrics (one place for each, :func:`fold_length`, :func:`spin_error`):
   the edge at ``C`` it is exactly ``C / 2``; every millimetre of sliding costs half a millimetre of fold.
 - **Spin error**: ``theta_err = atan((fold_left - fold_right) / w)``, ``w`` the sheet's width (for the
   square folded along its diagonal, its widest section).
+
+A half whose sheet left the table (:class:`~paperfold.robot.simulator.SheetLost`: lifted off whole, e.g.
+sprung up after a snap-through) has no fold: its fold length is NaN.
 """
 
 from __future__ import annotations
@@ -98,7 +101,8 @@ class Execution:
 
     @property
     def snap_events(self) -> int:
-        return len(self.left.snaps) + len(self.right.snaps)
+        """Snap events of both halves (once where the halves are one run, an unperturbed execution)."""
+        return len(self.left.snaps) + (0 if self.right is self.left else len(self.right.snaps))
 
     @property
     def completed(self) -> bool:
@@ -113,7 +117,7 @@ class Execution:
             "sliding_m": self.sliding_m,
             "spin_error_deg": self.spin_error_deg,
             "snap_events": self.snap_events,
-            "snaps": [asdict(s) for s in self.left.snaps + self.right.snaps],
+            "snaps": [asdict(s) for s in self.left.snaps + ([] if self.right is self.left else self.right.snaps)],
             "max_gripper_force_over_weight": max(self.left.max_force_over_weight, self.right.max_force_over_weight),
             "completed": self.completed,
             "completed_waypoints": min(self.left.completed_waypoints, self.right.completed_waypoints),
@@ -234,8 +238,9 @@ def execute(poses_m: np.ndarray, c_m: float, length_m: float, width_m: float, lg
         if failure is not None:
             x_edge = c_m  # the crease step puts the edge at C from wherever the sheet was left
         fmax = max(float(np.hypot(*r.force)) for r in sim.records) / sim.model.total_weight
-        results.append(HalfResult(d, fold_length(x_edge, d), list(sim.snaps), fmax, done, failure))
-    left, right = results
+        fold = float("nan") if sim.lost else fold_length(x_edge, d)  # lifted off the table: no fold
+        results.append(HalfResult(d, fold, list(sim.snaps), fmax, done, failure))
+    left, right = results if len(pairs) == 2 else (results[0], results[0])
     fold = 0.5 * (left.fold_length_m + right.fold_length_m)
     return Execution(left, right, fold, 0.5 * (left.sliding_m + right.sliding_m),
                      spin_error(left.fold_length_m, right.fold_length_m, width_m),

@@ -13,6 +13,21 @@ A step whose solve fails is bisected (up to ``max_bisections`` times). A step in
 more than ``snap_jump`` is bisected too: a smooth motion's jumps shrink with the step, an equilibrium that
 jumps discontinuously (snap-through) does not; a jump that survives every bisection is recorded as a
 :class:`SnapEvent` with where it happened and the energy it released.
+
+**Where the equilibrium vanishes.** A step that fails even at the smallest bisection is where the sheet's
+equilibrium branch ends (a fold point: the Newton solves stall as the Hessian turns singular, residuals of
+1e-6 of the weight) or where the solver cannot reach a nearby equilibrium. From there the sheet is carried
+by an implicit gradient flow: viscous steps ``min E + D + c / 2 |q - q_prev|^2``
+(:meth:`TableContact.step`'s ``viscosity``), each a well-posed problem near the last state, ``c`` lowered
+while they succeed and raised where one fails, until the viscous force ``c |q - q_prev|`` is below 1e-8 of
+the weight or a plain step from there converges: the equilibrium the sheet settles in. Friction dissipates
+along the way as in any step (rate independent); the rest of the energy released, the work balance's
+remainder, is what a real snap turns into motion. If the sheet settles more than ``snap_jump`` away it is a
+:class:`SnapEvent`; if it does not settle within ``snap_steps`` viscous steps, the execution stops there.
+
+**The sheet leaving the table.** If after a step the far edge ``q_0`` is no longer on the table, the sheet
+has been lifted off as a whole (cardboard does this after a snap: it springs up into a cantilever on the
+gripper); there is no fold to measure, and :class:`SheetLost` stops the execution.
 """
 
 from __future__ import annotations
@@ -24,11 +39,15 @@ import numpy as np
 from paperfold.robot.sheet import SheetSpec, grip_constraints, gripper_wrench
 from paperfold.rod.contact import Friction, TableContact, TableState
 
-__all__ = ["ExecutionError", "SheetSimulator", "SnapEvent", "StepRecord"]
+__all__ = ["ExecutionError", "SheetLost", "SheetSimulator", "SnapEvent", "StepRecord"]
 
 
 class ExecutionError(RuntimeError):
     """The simulated sheet could not follow the gripper (no equilibrium even after bisection)."""
+
+
+class SheetLost(ExecutionError):
+    """The sheet's far edge has left the table: the gripper holds the whole sheet up, there is no fold."""
 
 
 @dataclass(frozen=True)
@@ -104,6 +123,7 @@ class SheetSimulator:
     max_turn: float = np.deg2rad(3.0)  # [rad] largest grip rotation per step
     snap_jump: float = 0.1  # [L_gb] node displacement in one step that triggers bisection
     max_bisections: int = 6
+    snap_steps: int = 1000  # viscous steps a vanished equilibrium may take to settle (module docstring)
     keep_shapes: bool = False  # every accepted shape of the sheet (q_0..q_N) in .shapes (side views, animations)
 
     def __post_init__(self) -> None:
@@ -132,6 +152,11 @@ class SheetSimulator:
     @property
     def grip(self) -> tuple[float, float, float]:
         return tuple(float(v) for v in self._grip)
+
+    @property
+    def lost(self) -> bool:
+        """The sheet's far edge is off the table (:class:`SheetLost`)."""
+        return not bool(self.state.contact[0])
 
     @property
     def sheet_q(self) -> np.ndarray:
@@ -173,24 +198,62 @@ class SheetSimulator:
             self._advance(mid, depth - 1)
             self._advance(target, depth - 1)
             return
+        extra_dissipation = 0.0
         if not res.success:
-            raise ExecutionError(
-                f"no equilibrium at grip (x_bar, z_bar, alpha) = ({target[0]:.4f}, {target[1]:.4f}, "
-                f"{target[2]:.4f}) even with steps of 1/{2 ** self.max_bisections}: {res.message}")
+            settled = self._settle(target)
+            if settled is None:
+                raise ExecutionError(
+                    f"no equilibrium at grip (x_bar, z_bar, alpha) = ({target[0]:.4f}, {target[1]:.4f}, "
+                    f"{target[2]:.4f}) even with steps of 1/{2 ** self.max_bisections} ({res.message}), and the "
+                    f"sheet did not settle in {self.snap_steps} viscous steps from there")
+            res, extra_dissipation = settled
+            jump = float(np.max(np.hypot(*(res.state.q - self.state.q).T)))
         old_q = self.state.q
         eq = res.equilibrium
         # gripper work over the step by the trapezoidal rule on the two clamped nodes (q_N, q_{N-1})
         work = float(0.5 * np.sum((self._reactions + eq.reactions) * (eq.q[self._clamped] - old_q[self._clamped])))
         energy_old = self.model.energy(old_q)
         self._work += work
-        self._diss += res.dissipation
+        self._diss += res.dissipation + extra_dissipation
         self._grip = target.copy()
         self.state = res.state
         self._reactions = eq.reactions
         self._record(res)
         if jump > self.snap_jump:
-            released = work - (self.records[-1].energy - energy_old) - res.dissipation
+            released = work - (self.records[-1].energy - energy_old) - res.dissipation - extra_dissipation
             self.snaps.append(SnapEvent(len(self.records) - 1, self.grip, jump, float(released)))
+        if self.lost:
+            raise SheetLost(f"the sheet left the table at grip (x_bar, z_bar, alpha) = ({target[0]:.4f}, "
+                            f"{target[1]:.4f}, {target[2]:.4f}): its far edge is off the table"
+                            + (f" after a snap-through (jump {jump:.2f} L_gb)" if jump > self.snap_jump else ""))
+
+    def _settle(self, target: np.ndarray):
+        """Viscous steps from the state at grip ``target`` to the equilibrium the sheet settles in (module
+        docstring): ``(step, dissipation of the steps before it)``, or None."""
+        grip = self._constraints(target)
+        scale = self.model.force_scale
+        c_ref = scale / self.model.dl  # the viscosity that resists a force of the weight over one edge
+        c, c_min, c_max = 0.1 * c_ref, 1e-8 * c_ref, 1e6 * c_ref
+        st = self.state
+        dissipation = 0.0
+        for k in range(self.snap_steps):
+            r = self.contact.step(st, grip, viscosity=c)
+            if not r.success:
+                c *= 4.0
+                if c > c_max:
+                    return None
+                continue
+            moved = float(np.max(np.hypot(*(r.state.q - st.q).T)))
+            dissipation += r.dissipation
+            st = r.state
+            if c * moved <= 1e-8 * scale:  # the viscous force is negligible: an equilibrium
+                return r, dissipation - r.dissipation
+            if k % 4 == 3:
+                plain = self.contact.step(st, grip)
+                if plain.success and np.max(np.hypot(*(plain.state.q - st.q).T)) < 0.5 * self.model.dl:
+                    return plain, dissipation
+            c = max(c / (4.0 if moved < 0.1 * self.model.dl else 1.5), c_min)
+        return None
 
     def _record(self, res) -> None:
         st = self.state

@@ -21,7 +21,9 @@ config's spreads and resolution are the defaults.
 **A failed baseline** (a header-only trajectory whose sidecar says ``"status": "failed"``) is a row with status
 ``no_trajectory``, NaN figures and the planner's reason, not a crash. An execution that stops before the last
 waypoint (no equilibrium even with bisected steps) is a row with status ``incomplete`` and the fold length of
-:func:`paperfold.robot.execute.execute` (the edge put at ``C`` from where the sheet was left); one that cannot
+:func:`paperfold.robot.execute.execute` (the edge put at ``C`` from where the sheet was left); one that ended
+without a fold (the sheet lifted off the table, or a controller that never started) has status ``no_fold`` and
+NaN figures; one that cannot
 start (the flat sheet, a trajectory beyond the sheet's reach) has status ``error`` and NaN figures.
 """
 
@@ -60,9 +62,9 @@ COLUMNS = {
     "cpu_seconds": "float64",
     "trajectory": "string", "trajectory_sha256": "string", "config_digest": "string", "code_version": "string",
 }
-#: a row's status: the whole trajectory followed / stopped before its end / no trajectory (failed plan) /
-#: the execution could not start
-STATUSES = ("ok", "incomplete", "no_trajectory", "error")
+#: a row's status: the whole trajectory followed / stopped before its end / ended without a fold (the sheet
+#: lifted off the table) / no trajectory (failed plan) / the execution could not start
+STATUSES = ("ok", "incomplete", "no_fold", "no_trajectory", "error")
 
 
 @dataclass(frozen=True)
@@ -308,7 +310,10 @@ def run_trial(scenario: ScenarioSpec, method: str | Method, trial: int, settings
             missing = [k for k in RESULT_FIELDS if k not in res]
             if missing:
                 raise KeyError(f"method {m.name!r}'s runner returned no {missing}")
-            status = "ok" if res["completed"] else "incomplete"
+            if res["completed"]:
+                status = "ok"
+            else:
+                status = "no_fold" if np.isnan(res["fold_length_m"]) else "incomplete"
     cpu = time.process_time() - t0
     row |= {"mu_s_left": pert.mu_s[0], "mu_s_right": pert.mu_s[1], "mu_k_left": pert.mu_k[0],
             "mu_k_right": pert.mu_k[1], "lgb_scale": pert.lgb_scale,
