@@ -30,7 +30,11 @@ nodes their ``x`` held at ``x^{k-1}`` (those coordinates' forces are the normal 
 force, read off the equilibrium), slip nodes carry the constant force ``-mu_k N_i s_i`` (a linear energy
 term). After each solve the sets are corrected (a contact node pulled up is released, a node below the
 table is added, a stick node asking for more than ``mu N`` slips, a slip node that moved backwards sticks)
-until none changes and the normal forces agree with the ones the friction forces were built from.
+until none changes and the normal forces agree with the ones the friction forces were built from. Sets that
+hold the rod compressed beyond ``max_strain`` with nothing to correct are a wedge: a stick node that the grip
+pushes into at a shallow angle is pressed on the table by the compression itself, and with ``mu_s`` above the
+edge's slope it never slips; the contact nodes at the most strained edge are then released (if they belong
+on the table, the next pass lands them again).
 
 When the sets are far from right (a whole flat strip breaking loose at once: with a nearly inextensible
 rod, the stick forces pile up at the node nearest the load and the stick zone would shrink one node per
