@@ -75,6 +75,29 @@ def stub_methods():
         METHODS.pop(m.name, None)
 
 
+def _lost(inp) -> dict:
+    """A runner whose sheet left the table after a snap: no fold (what SheetLost gives)."""
+    return _stub(inp) | {"fold_length_m": math.nan, "fold_left_m": math.nan, "fold_right_m": math.nan,
+                         "completed": False, "completed_waypoints": 3, "snap_events": 1,
+                         "failure": "the sheet left the table at grip ...: its far edge is off the table"}
+
+
+def test_a_sheet_that_left_the_table_is_a_no_fold_row_counted_as_failed_with_its_snap(tmp_path):
+    m = register_method(Method("stub_lost", "{scenario}.csv", _lost, open_loop=True))
+    try:
+        traj = _trajectory(tmp_path / "A4_half.csv")
+        sc = ScenarioSpec.from_config("A4_half", PAPERS)
+        r = run_trial(sc, m.name, 0, TrialSettings(), trajectory=traj)
+    finally:
+        METHODS.pop(m.name, None)
+    assert r["status"] == "no_fold" and math.isnan(r["fold_length_m"]) and "left the table" in r["failure"]
+    df = pd.DataFrame([r] + _rows("A4_half", "nfm_open", [0.14, 0.15]))
+    df.loc[0, "method"] = "sota"
+    s = summarise(df).set_index("method")
+    assert (s.loc["sota", "n_trials"], s.loc["sota", "n_failed"], s.loc["sota", "snap_events"]) == (1, 1, 1)
+    assert math.isnan(s.loc["sota", "fold_length_mean"])
+
+
 # -- seeding -----------------------------------------------------------------------------------------------
 
 def test_trial_k_meets_the_same_table_and_paper_in_every_method(tmp_path, stub_methods):
