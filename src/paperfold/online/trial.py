@@ -256,7 +256,7 @@ def fold_trial(poses: np.ndarray, meta: dict, paper_entry: dict, model, *, close
     from paperfold.online.mpc import ClosedLoop, MPCSettings, split_indices
     from paperfold.online.perception import PerceptionSettings
     from paperfold.online.simulated import SimulatedRobot
-    from paperfold.robot.execute import Perturbation, fold_length, spin_error
+    from paperfold.robot.execute import Perturbation, half_fold, spin_error
     from paperfold.robot.sheet import sheet_profile
 
     config = dict(config or {})
@@ -307,7 +307,7 @@ def fold_trial(poses: np.ndarray, meta: dict, paper_entry: dict, model, *, close
         d = sim.sliding * lgb_true
         x_edge = c_m if stopped else sim.grip[0] * lgb_true + offset
         slide.append(d)
-        fold.append(float("nan") if sim.lost else fold_length(x_edge, d))  # lifted off the table: no fold
+        fold.append(half_fold(sim, x_edge, d, length))
         snaps += len(sim.snaps) if len(sim_robot.sims) == 2 else len(sim.snaps) / 2  # one run for both halves
         fmax = max(fmax, max(float(np.hypot(*r.force)) for r in sim.records) / sim.model.total_weight)
     if not result.parts and robot.failure is None:

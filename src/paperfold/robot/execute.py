@@ -19,8 +19,10 @@ Metrics (one place for each, :func:`fold_length`, :func:`spin_error`):
 - **Spin error**: ``theta_err = atan((fold_left - fold_right) / w)``, ``w`` the sheet's width (for the
   square folded along its diagonal, its widest section).
 
-A half whose sheet left the table (:class:`~paperfold.robot.simulator.SheetLost`: lifted off whole, e.g.
-sprung up after a snap-through) has no fold: its fold length is NaN.
+**No fold** (fold length NaN, :func:`half_fold`): a half whose sheet left the table
+(:class:`~paperfold.robot.simulator.SheetLost`: lifted off whole, e.g. sprung up after a snap-through), or one
+whose edge would be put down beyond its far edge (``x_e > x_0``: the top layer longer than the bottom, a sheet
+pushed back under the gripper rather than folded over; the formula would report more than ``l / 2``).
 """
 
 from __future__ import annotations
@@ -35,7 +37,7 @@ from paperfold.robot.simulator import ExecutionError, SheetSimulator
 from paperfold.rod.contact import Friction
 
 __all__ = ["Execution", "HalfResult", "PERTURBATION_SPREAD", "Perturbation", "TrajectoryError", "draw_perturbation",
-           "execute", "fold_length",
+           "execute", "fold_length", "half_fold",
            "load_trajectory", "spin_error"]
 
 
@@ -46,6 +48,15 @@ class TrajectoryError(ValueError):
 def fold_length(x_edge: float, sliding: float) -> float:
     """Top-layer length after the ideal crease [m] (module docstring): ``(x_e - d) / 2``."""
     return 0.5 * (x_edge - sliding)
+
+
+def half_fold(sim: SheetSimulator, x_edge: float, sliding: float, length: float) -> float:
+    """:func:`fold_length` of one simulated half, or NaN where there is no fold (module docstring): the sheet
+    left the table, or the edge put down at ``x_e`` lies beyond the far edge ``x_0 = l + d`` (the top layer
+    would be longer than the bottom one: the sheet has been pushed back under the gripper, not folded over)."""
+    if sim.lost or x_edge > length + sliding:
+        return float("nan")
+    return fold_length(x_edge, sliding)
 
 
 def spin_error(fold_left: float, fold_right: float, width: float) -> float:
@@ -238,7 +249,7 @@ def execute(poses_m: np.ndarray, c_m: float, length_m: float, width_m: float, lg
         if failure is not None:
             x_edge = c_m  # the crease step puts the edge at C from wherever the sheet was left
         fmax = max(float(np.hypot(*r.force)) for r in sim.records) / sim.model.total_weight
-        fold = float("nan") if sim.lost else fold_length(x_edge, d)  # lifted off the table: no fold
+        fold = half_fold(sim, x_edge, d, length_m)
         results.append(HalfResult(d, fold, list(sim.snaps), fmax, done, failure))
     left, right = results if len(pairs) == 2 else (results[0], results[0])
     fold = 0.5 * (left.fold_length_m + right.fold_length_m)

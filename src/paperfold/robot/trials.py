@@ -310,10 +310,13 @@ def run_trial(scenario: ScenarioSpec, method: str | Method, trial: int, settings
             missing = [k for k in RESULT_FIELDS if k not in res]
             if missing:
                 raise KeyError(f"method {m.name!r}'s runner returned no {missing}")
-            if res["completed"]:
-                status = "ok"
+            if np.isnan(res["fold_length_m"]):
+                status = "no_fold"
+                if not res["failure"]:
+                    res = res | {"failure": "no fold: the sheet ended pushed back under the gripper (its far edge "
+                                            "short of where the edge is put down)"}
             else:
-                status = "no_fold" if np.isnan(res["fold_length_m"]) else "incomplete"
+                status = "ok" if res["completed"] else "incomplete"
     cpu = time.process_time() - t0
     row |= {"mu_s_left": pert.mu_s[0], "mu_s_right": pert.mu_s[1], "mu_k_left": pert.mu_k[0],
             "mu_k_right": pert.mu_k[1], "lgb_scale": pert.lgb_scale,
