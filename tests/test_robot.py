@@ -66,18 +66,17 @@ def test_work_balance_over_a_sliding_path():
     assert abs(balance) < 0.01 * abs(rec.work)
 
 
-def test_no_fold_where_the_sheet_left_the_table_or_was_pushed_back_under_the_gripper():
+def test_no_fold_only_where_the_sheet_left_the_table():
     from types import SimpleNamespace
 
     from paperfold.robot.execute import half_fold
 
     on, off = SimpleNamespace(lost=False), SimpleNamespace(lost=True)
     assert half_fold(on, 0.297, 0.02, 0.297) == pytest.approx(0.1385)
-    assert half_fold(on, 0.2, -0.05, 0.297) == pytest.approx(0.125)  # pushed back a little: still folded
+    assert half_fold(on, 0.2, -0.05, 0.297) == pytest.approx(0.125)  # pushed back: the top layer overhangs
+    # a perfect half fold (the edge put down exactly on the far edge, or 0.1 mm beyond it) is a fold
+    assert half_fold(on, 0.297 + 0.006 + 1e-4, 0.006, 0.297) == pytest.approx(0.14855)
     assert np.isnan(half_fold(off, 0.297, 0.02, 0.297))
-    # the edge put down beyond the far edge (x_e > l + d): the formula would give more than l / 2
-    assert fold_length(0.2794, -0.2793) > 0.5 * 0.2794
-    assert np.isnan(half_fold(on, 0.2794, -0.2793, 0.2794))
 
 
 def test_fold_length_and_spin_error():

@@ -20,9 +20,9 @@ Metrics (one place for each, :func:`fold_length`, :func:`spin_error`):
   square folded along its diagonal, its widest section).
 
 **No fold** (fold length NaN, :func:`half_fold`): a half whose sheet left the table
-(:class:`~paperfold.robot.simulator.SheetLost`: lifted off whole, e.g. sprung up after a snap-through), or one
-whose edge would be put down beyond its far edge (``x_e > x_0``: the top layer longer than the bottom, a sheet
-pushed back under the gripper rather than folded over; the formula would report more than ``l / 2``).
+(:class:`~paperfold.robot.simulator.SheetLost`: lifted off whole, e.g. sprung up after a snap-through). A sheet
+pushed back under the gripper (negative sliding) keeps its figure: ``(x_e - d) / 2`` then exceeds ``C / 2``,
+up to ``l`` where nothing of the sheet is folded at all.
 """
 
 from __future__ import annotations
@@ -51,10 +51,11 @@ def fold_length(x_edge: float, sliding: float) -> float:
 
 
 def half_fold(sim: SheetSimulator, x_edge: float, sliding: float, length: float) -> float:
-    """:func:`fold_length` of one simulated half, or NaN where there is no fold (module docstring): the sheet
-    left the table, or the edge put down at ``x_e`` lies beyond the far edge ``x_0 = l + d`` (the top layer
-    would be longer than the bottom one: the sheet has been pushed back under the gripper, not folded over)."""
-    if sim.lost or x_edge > length + sliding:
+    """:func:`fold_length` of one simulated half, or NaN where the sheet left the table (module docstring).
+
+    ``length`` is kept for the caller's record; a top layer longer than the bottom one (``x_e > l + d``) is a
+    fold that overhangs, not a missing one: a perfect half fold has ``x_e = l + d`` exactly."""
+    if sim.lost:
         return float("nan")
     return fold_length(x_edge, sliding)
 

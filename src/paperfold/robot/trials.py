@@ -312,9 +312,6 @@ def run_trial(scenario: ScenarioSpec, method: str | Method, trial: int, settings
                 raise KeyError(f"method {m.name!r}'s runner returned no {missing}")
             if np.isnan(res["fold_length_m"]):
                 status = "no_fold"
-                if not res["failure"]:
-                    res = res | {"failure": "no fold: the sheet ended pushed back under the gripper (its far edge "
-                                            "short of where the edge is put down)"}
             else:
                 status = "ok" if res["completed"] else "incomplete"
     cpu = time.process_time() - t0
