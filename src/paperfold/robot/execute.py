@@ -29,6 +29,7 @@ from __future__ import annotations
 
 import time
 from dataclasses import asdict, dataclass, field
+from pathlib import Path
 
 import numpy as np
 
@@ -192,7 +193,8 @@ def load_trajectory(path) -> tuple[np.ndarray, dict]:
     if not np.all(np.isfinite(poses)):
         raise TrajectoryError(f"{path}: non-finite gripper states")
     if "scenario" not in meta or "C_m" not in meta.get("scenario", {}):
-        raise TrajectoryError(f"{path}: its sidecar {path!s}.json with the crease target C is missing")
+        raise TrajectoryError(f"{path}: its sidecar {Path(path).with_suffix('.json')} with the crease target C is "
+                              "missing")
     return poses, meta
 
 
