@@ -72,11 +72,11 @@ def test_no_fold_only_where_the_sheet_left_the_table():
     from paperfold.robot.execute import half_fold
 
     on, off = SimpleNamespace(lost=False), SimpleNamespace(lost=True)
-    assert half_fold(on, 0.297, 0.02, 0.297) == pytest.approx(0.1385)
-    assert half_fold(on, 0.2, -0.05, 0.297) == pytest.approx(0.125)  # pushed back: the top layer overhangs
+    assert half_fold(on, 0.297, 0.02) == pytest.approx(0.1385)
+    assert half_fold(on, 0.2, -0.05) == pytest.approx(0.125)  # pushed back: the top layer overhangs
     # a perfect half fold (the edge put down exactly on the far edge, or 0.1 mm beyond it) is a fold
-    assert half_fold(on, 0.297 + 0.006 + 1e-4, 0.006, 0.297) == pytest.approx(0.14855)
-    assert np.isnan(half_fold(off, 0.297, 0.02, 0.297))
+    assert half_fold(on, 0.297 + 0.006 + 1e-4, 0.006) == pytest.approx(0.14855)
+    assert np.isnan(half_fold(off, 0.297, 0.02))
 
 
 def test_fold_length_and_spin_error():

@@ -302,13 +302,13 @@ def fold_trial(poses: np.ndarray, meta: dict, paper_entry: dict, model, *, close
     failure = robot.failure or (result.message if result.status != "completed" else None)
     offset = c_m - poses[-1, 0]  # the planner's goal offset
     halves = sim_robot.sims if len(sim_robot.sims) == 2 else sim_robot.sims * 2
-    slide, fold, snaps, fmax = [], [], 0, 0.0
+    slide, fold, fmax = [], [], 0.0
+    snaps = sum(len(sim.snaps) for sim in sim_robot.sims)  # a symmetric trial is one run for both halves
     for sim in halves:
         d = sim.sliding * lgb_true
         x_edge = c_m if stopped else sim.grip[0] * lgb_true + offset
         slide.append(d)
-        fold.append(half_fold(sim, x_edge, d, length))
-        snaps += len(sim.snaps) if len(sim_robot.sims) == 2 else len(sim.snaps) / 2  # one run for both halves
+        fold.append(half_fold(sim, x_edge, d))
         fmax = max(fmax, max(float(np.hypot(*r.force)) for r in sim.records) / sim.model.total_weight)
     if not result.parts and robot.failure is None:
         # the controller refused to start (no readable first frame): no fold was made, so there is no fold
@@ -318,7 +318,7 @@ def fold_trial(poses: np.ndarray, meta: dict, paper_entry: dict, model, *, close
     out = {
         "fold_length_m": fold_m, "fold_error_m": fold_m - 0.5 * c_m, "target_fold_length_m": 0.5 * c_m,
         "sliding_m": 0.5 * (slide[0] + slide[1]), "spin_error_deg": spin_error(fold[0], fold[1], width),
-        "snap_events": int(snaps), "max_gripper_force_over_weight": fmax, "completed": not stopped, "failure": failure,
+        "snap_events": snaps, "max_gripper_force_over_weight": fmax, "completed": not stopped, "failure": failure,
         "status": result.status, "message": result.message, "steps": steps,
         "fold_left_m": fold[0], "fold_right_m": fold[1], "sliding_left_m": slide[0], "sliding_right_m": slide[1],
         "completed_waypoints": int(robot.done), "waypoints": int(len(poses)),

@@ -51,11 +51,11 @@ def fold_length(x_edge: float, sliding: float) -> float:
     return 0.5 * (x_edge - sliding)
 
 
-def half_fold(sim: SheetSimulator, x_edge: float, sliding: float, length: float) -> float:
+def half_fold(sim: SheetSimulator, x_edge: float, sliding: float) -> float:
     """:func:`fold_length` of one simulated half, or NaN where the sheet left the table (module docstring).
 
-    ``length`` is kept for the caller's record; a top layer longer than the bottom one (``x_e > l + d``) is a
-    fold that overhangs, not a missing one: a perfect half fold has ``x_e = l + d`` exactly."""
+    A top layer longer than the bottom one (``x_e > l + d``) is a fold that overhangs, not a missing one: a
+    perfect half fold has ``x_e = l + d`` exactly."""
     if sim.lost:
         return float("nan")
     return fold_length(x_edge, sliding)
@@ -242,8 +242,6 @@ def execute(poses_m: np.ndarray, c_m: float, length_m: float, width_m: float, lg
     pairs = [(p.mu_s[0], p.mu_k[0])] if p.symmetric else [(p.mu_s[0], p.mu_k[0]), (p.mu_s[1], p.mu_k[1])]
     for ms, mk in pairs:
         halves.append(_half(spec, Friction(ms, mk), bar, settings))
-    if len(halves) == 1:
-        halves.append(halves[0])
     results = []
     offset = c_m - poses_m[-1, 0]  # the planner's goal offset (0 for the baselines)
     for sim, failure, done in halves:
@@ -252,11 +250,10 @@ def execute(poses_m: np.ndarray, c_m: float, length_m: float, width_m: float, lg
         if failure is not None:
             x_edge = c_m  # the crease step puts the edge at C from wherever the sheet was left
         fmax = max(float(np.hypot(*r.force)) for r in sim.records) / sim.model.total_weight
-        fold = half_fold(sim, x_edge, d, length_m)
-        results.append(HalfResult(d, fold, list(sim.snaps), fmax, done, failure))
-    left, right = results if len(pairs) == 2 else (results[0], results[0])
+        results.append(HalfResult(d, half_fold(sim, x_edge, d), list(sim.snaps), fmax, done, failure))
+    left, right = results if len(results) == 2 else (results[0], results[0])  # symmetric: one run, both halves
     fold = 0.5 * (left.fold_length_m + right.fold_length_m)
+    sims = [h[0] for h in halves] * (2 // len(halves))
     return Execution(left, right, fold, 0.5 * (left.sliding_m + right.sliding_m),
                      spin_error(left.fold_length_m, right.fold_length_m, width_m),
-                     time.process_time() - t0, len(poses_m), c_m,
-                     [h[0] for h in halves] if keep_simulators else [])
+                     time.process_time() - t0, len(poses_m), c_m, sims if keep_simulators else [])

@@ -57,7 +57,7 @@ import numpy as np
 from paperfold.rod._kernels import friction_evaluate, proximal_evaluate
 from paperfold.rod.energy import BandMatrix
 from paperfold.rod.model import Constraints, RodModel
-from paperfold.rod.statics import Equilibrium, SolverOptions, _predict, _System, solve_equilibrium
+from paperfold.rod.statics import _NO_REF, Equilibrium, SolverOptions, _predict, _System, solve_equilibrium
 
 __all__ = ["Friction", "TableContact", "TableState", "TableStep"]
 
@@ -161,7 +161,6 @@ class _FrictionTerm:
 
 
 _NO_BAND = np.zeros((1, 1))
-_NO_REF = np.zeros((0, 2))
 
 
 @dataclass
