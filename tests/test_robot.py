@@ -37,6 +37,35 @@ def test_strip_holds_until_mu_s_weight_then_slides_at_mu_k():
     assert f[-1] == pytest.approx(0.2, rel=0.01)  # slid far beyond the weakening length
 
 
+def test_block_slip_slips_a_run_that_cannot_hold_as_a_whole():
+    from paperfold.rod.contact import _block_slip
+
+    stick = np.array([0, 1, 1, 1, 1, 0, 1, 1, 0], bool)
+    cap = np.full(9, 1.0)
+    # run 1..4 needs a net -4.2 > its capacity 4: all of it slips, along +x; run 6..7 (net 1.5 < 2) keeps the
+    # per-node rule: only node 7, which asks for more than its own capacity, slips
+    fx = np.array([0.0, -0.3, -0.3, -0.1, -3.5, 0.0, 0.0, 1.5, 0.0])
+    viol = stick & (np.abs(fx) > cap)
+    out, direction = _block_slip(stick, viol, fx, cap, 1e-12)
+    assert out.tolist() == [False, True, True, True, True, False, False, True, False]
+    assert direction[1:5].tolist() == [1.0] * 4 and direction[7] == -1.0
+
+
+def test_block_slip_changes_no_answer_and_saves_passes():
+    """A stick run that cannot hold as a whole slips as a whole (contact._block_slip): the sliding path of the
+    work balance takes fewer active-set passes, with the same answer."""
+    out = {}
+    for block in (True, False):
+        sim = SheetSimulator(SheetSpec(0.297, 0.048), Friction(0.12, 0.12))
+        sim.contact.block_slip = block
+        for g in [(0.2, 1.0, 0.6), (0.6, 2.0, 1.2), (1.5, 2.4, 1.8), (2.5, 2.0, 2.3)]:
+            sim.move_to(*g)
+        out[block] = (sim.state.q, sum(r.passes for r in sim.records), sim.sliding)
+    np.testing.assert_allclose(out[True][0], out[False][0], rtol=0, atol=1e-9)
+    assert out[True][2] > 0.3  # it slides (by 2.5 cm)
+    assert out[True][1] < 0.95 * out[False][1]
+
+
 def test_frictionless_lift_has_no_horizontal_table_force_and_no_gripper_pull():
     sim = SheetSimulator(SheetSpec(0.297, 0.048), Friction(0.0, 0.0))
     sim.move_to(0.3, 1.5, 0.9)

@@ -50,7 +50,7 @@ the discretisation error of the path itself (tested).
 
 from __future__ import annotations
 
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 
 import numpy as np
 
@@ -178,11 +178,20 @@ class TableContact:
     model: RodModel
     friction: Friction
     gripped: tuple[int, ...]
-    # a pass whose Newton needs more than 60 iterations has the wrong sets (measured on the baselines:
-    # passes that converge take 2-10); cutting it short hands over to the set identification sooner
-    options: SolverOptions = SolverOptions(max_iter=60)
+    # The budgets of a step (measured on the 21 trajectories of the grid, benchmarks/bench_execute.py; cutting
+    # them changed no fold length or sliding to the micrometre printed and halved the Newton iterations, most of
+    # which were spent in steps that fail anyway and are bisected or settled by the simulator):
+    # a pass whose Newton needs more than 30 iterations has the wrong sets (passes that converge take 2-10,
+    # p99 46 of all solves); cutting it short hands over to the set identification sooner
+    options: SolverOptions = SolverOptions(max_iter=30)
     smoothing: float = 1e-7
-    max_passes: int = 60
+    max_passes: int = 30  # active-set passes of the exact problem (steps that settle: median 6, p95 16)
+    identify_passes: int = 12  # passes of the smoothed identification (settled ones: median 13; most never do)
+    #: the same three budgets for a viscous step (:meth:`step`'s ``viscosity``): one that fails is retried with
+    #: a larger viscosity, which is cheaper than searching the sets of an ill-posed step
+    viscous_budget: tuple[int, int, int] = (20, 15, 6)
+    #: stick runs that cannot hold as a whole slip as a whole (:func:`_block_slip`)
+    block_slip: bool = True
     normal_tol: float = 1e-7
     microslip: float = 1e-8
     _systems: dict = field(default_factory=dict, init=False, repr=False)
@@ -191,6 +200,7 @@ class TableContact:
 
     def __post_init__(self) -> None:
         self._band = BandMatrix(self.model.n_dof, self.model.bandwidth)
+        self._viscous_options = replace(self.options, max_iter=self.viscous_budget[0])
         n = self.model.n_nodes
         self._grip_nodes = np.mod(np.asarray(self.gripped, dtype=int), n)
         self._eligible = np.ones(n, dtype=bool)
@@ -200,6 +210,10 @@ class TableContact:
         # the lagged normal forces' fixed point: converged when no normal force changes by more than this
         self._ntol = self.normal_tol * self.model.force_scale
         self._ztol = 1e-11 * length
+        # block slip reads the stick forces as the load on a rigid run: only where the rod is not strained by
+        # more than ten times its weight would (wrong sets that hold it compressed give stick forces of
+        # thousands of weights, and a whole run would slip on them)
+        self._block_strain = 10.0 * self.model.force_scale / float(np.max(self.model.ks))
 
     # -- systems (free/fixed DOF bookkeeping), shared Hessian buffer ------------------------------------
     def _system(self, contact: np.ndarray, stick: np.ndarray) -> tuple[_System, np.ndarray]:
@@ -216,7 +230,8 @@ class TableContact:
     def _solve(self, grip: Constraints, q0, contact, stick, term) -> tuple[Equilibrium, np.ndarray]:
         sys_, extra = self._system(contact, stick)
         model = self.model.with_extra_terms((term,))
-        eq = solve_equilibrium(model, grip, q0, self.options, sys_)
+        eq = solve_equilibrium(model, grip, q0, self.options if self._viscous is None else self._viscous_options,
+                               sys_)
         forces = np.zeros(2 * self.model.n_nodes)
         forces[extra] = eq.dof_reactions
         return eq, forces.reshape(-1, 2)
@@ -299,7 +314,7 @@ class TableContact:
         q = guess
         history: list[tuple[np.ndarray, np.ndarray]] = []
         seen: set[bytes] = set()
-        for k in range(1, self.max_passes + 1):
+        for k in range(1, (self.max_passes if self._viscous is None else self.viscous_budget[1]) + 1):
             q0 = q.copy()
             q0[contact, 1] = 0.0
             q0[stick, 0] = anchor[stick]
@@ -331,11 +346,14 @@ class TableContact:
             new_normal = np.maximum(raw, 0.0)
             # stick nodes asking for more than mu N slip, opposite to the force they needed
             viol = stick & ~land & (np.abs(fx) > mu_thr * new_normal + self._ftol)
+            slip_dir = -np.sign(fx)
+            if viol.any() and self.block_slip and eq.max_strain <= self._block_strain:
+                viol, slip_dir = _block_slip(stick & ~land, viol, fx, mu_thr * new_normal, self._ftol)
             # slip nodes that moved against their slip direction stick
             back = contact & ~stick & (sign * dx < -self.microslip)
             if viol.any() or back.any():
                 changed = True
-                sign = np.where(viol, -np.sign(fx), sign)
+                sign = np.where(viol, slip_dir, sign)
                 stick = (stick & ~viol) | back
                 sign = np.where(back, 0.0, sign)
             if changed:
@@ -383,7 +401,7 @@ class TableContact:
         no_stick = np.zeros_like(contact)
         history: list = []
         settled = False
-        for k in range(1, self.max_passes + 1):
+        for k in range(1, (self.identify_passes if self._viscous is None else self.viscous_budget[2]) + 1):
             q0 = q.copy()
             q0[contact, 1] = 0.0
             weight = np.where(contact, mu_thr * normal, 0.0)
@@ -410,6 +428,33 @@ class TableContact:
         stick = contact & (np.abs(dx) <= self.smoothing)
         sign = np.where(contact & ~stick, np.sign(dx), 0.0)
         return contact, stick, sign, normal, q, eq, forces, bool(eq.success and settled), k
+
+
+def _block_slip(stick: np.ndarray, viol: np.ndarray, fx: np.ndarray, capacity: np.ndarray, ftol: float):
+    """Stick runs that cannot hold as a whole slip as a whole: ``(viol, slip direction per node)``.
+
+    A run of contiguous stick nodes lies straight on the table, so (up to the axial strain, ~1e-7) it moves
+    rigidly along ``x``: if the net stick force it needs, ``|sum f_i|``, exceeds its whole friction capacity
+    ``sum mu N_i``, every node of it slips, opposite to the net force. A run that can hold keeps the per-node
+    rule (only the nodes asking for more than ``mu N`` slip). Without this a nearly inextensible strip breaking
+    loose sheds one stick node per active-set pass (the stick forces pile up at the node nearest the load):
+    a third of the passes of the baselines' executions. Only applied where the rod's strain is that of real
+    loads (``TableContact._block_strain``): the stick forces of wrong sets that hold the rod compressed are not
+    a load (on a sticky table, mu = 5, a whole sheet would slip on them; tested).
+    """
+    direction = -np.sign(fx)
+    idx = np.flatnonzero(stick)
+    if not idx.size:
+        return viol, direction
+    viol = viol.copy()
+    for run in np.split(idx, np.flatnonzero(np.diff(idx) != 1) + 1):
+        if not viol[run].any():
+            continue
+        net = float(fx[run].sum())
+        if abs(net) > float(capacity[run].sum()) + ftol:
+            viol[run] = True
+            direction[run] = -np.sign(net)
+    return viol, direction
 
 
 def _secant(history: list, x: np.ndarray, g: np.ndarray) -> np.ndarray:
