@@ -105,7 +105,10 @@ def liftoff_length(q: np.ndarray, contact: np.ndarray, dl: float, stiffness: flo
         s_l = s_c
         for _ in range(4):
             corr = z + weight_per_length * np.maximum(s - s_l, 0.0) ** 4 / (24.0 * stiffness)
-            slope, icpt = np.polyfit(s, np.cbrt(corr), 1)
+            y = np.cbrt(corr)
+            ds = s - s.mean()
+            slope = float(ds @ (y - y.mean()) / (ds @ ds))  # the least-squares line (np.polyfit's, 10x cheaper)
+            icpt = float(y.mean() - slope * s.mean())
             if not slope > 0:
                 break
             s_l = float(np.clip(-icpt / slope, (c - 1) * dl, (c + 1) * dl))

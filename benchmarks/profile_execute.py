@@ -1,0 +1,65 @@
+"""Where an execution's solver effort goes: Newton iterations of the table-contact steps, split into plain and
+viscous steps, steps that succeed and steps that fail (and are then bisected or settled by the simulator).
+
+    OMP_NUM_THREADS=1 .venv/bin/python benchmarks/profile_execute.py [results/trajectories/A4_half_intuitive.csv ...]
+
+Prints, per trajectory: CPU seconds, solves, Newton iterations, and the iterations per kind of step. The
+counts are deterministic (unlike CPU time on a shared machine), so they compare solver changes run to run.
+"""
+
+import sys
+import time
+from collections import Counter
+
+import yaml
+
+from paperfold.robot.execute import execute, load_trajectory
+from paperfold.robot.sheet import sheet_profile
+from paperfold.rod import contact, statics
+
+
+def profile(path, papers):
+    """Execute ``path`` unperturbed with counting hooks: (summary, CPU seconds, Counter of iterations)."""
+    counts = Counter()
+    newton, step = statics._kernels.newton_linear, contact.TableContact._step
+    current = {"iterations": 0}
+
+    def counted_newton(*args):
+        out = newton(*args)
+        current["iterations"] += out[5]
+        counts["solves"] += 1
+        return out
+
+    def counted_step(self, state, grip):
+        current["iterations"] = 0
+        res = step(self, state, grip)
+        kind = ("viscous" if self._viscous is not None else "plain") + (" ok" if res.success else " failed")
+        counts[kind] += current["iterations"]
+        counts[kind + " steps"] += 1
+        counts["newton"] += current["iterations"]
+        return res
+
+    statics._kernels.newton_linear, contact.TableContact._step = counted_newton, counted_step
+    try:
+        poses, meta = load_trajectory(path)
+        sc = meta["scenario"]
+        entry = papers[sc["paper"]]
+        t0 = time.process_time()
+        ex = execute(poses, sc["C_m"], entry["length"], entry["width"], sc["lgb_m"], profile=sheet_profile(sc["paper"]))
+        return ex.summary(), time.process_time() - t0, counts
+    finally:
+        statics._kernels.newton_linear, contact.TableContact._step = newton, step
+
+
+def main(paths):
+    papers = yaml.safe_load(open("config.yaml"))["papers"]
+    for path in paths:
+        s, cpu, c = profile(path, papers)
+        kinds = ", ".join(f"{k} {c[k]} ({c[k + ' steps']} steps)" for k in
+                          ("plain ok", "plain failed", "viscous ok", "viscous failed"))
+        print(f"{path}: {cpu:.2f} CPU-s, {c['solves']} solves, {c['newton']} Newton iterations: {kinds}; "
+              f"sliding {1e3 * s['sliding_m']:.3f} mm, fold {1e3 * s['fold_length_m']:.3f} mm")
+
+
+if __name__ == "__main__":
+    main(sys.argv[1:] or ["results/trajectories/A4_half_intuitive.csv"])
