@@ -379,3 +379,20 @@ def test_the_closed_loop_registers_on_demand_with_its_strip_camera():
     moved = _camera_config({"online": cfg["online"]}, spec.camera_height_m)
     assert moved["online"]["camera"]["height_m"] == 0.45 and cfg["online"]["camera"]["height_m"] == 0.6
     assert moved["online"]["camera"]["fx"] == cfg["online"]["camera"]["fx"]
+
+
+def test_boxplots_with_a_broken_axis_and_a_failed_method_keep_their_size(tmp_path):
+    """A broken axis (the semicircle's 27.9 cm far above the rest) and a method with no fold (N/A): the N/A
+    label stays inside its panel, so the figure keeps its size (it was once written at the target's data height
+    outside the axis part, and the saved figure grew to follow it: 8,886 px tall)."""
+    from PIL import Image
+
+    from paperfold.figures_experiments import plot_fold_boxplots
+
+    df = pd.DataFrame(_rows("CB_half", "intuitive", [0.2794, 0.2795, 0.2793])
+                      + _rows("CB_half", "sota", [math.nan] * 3, status=["no_fold"] * 3)
+                      + _rows("CB_half", "closed_loop", [0.1246, 0.1248, 0.1245]))
+    out = tmp_path / "box.png"
+    plot_fold_boxplots(df, out)
+    width, height = Image.open(out).size
+    assert height < 1000 and width < 1000, (width, height)

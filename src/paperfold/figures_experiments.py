@@ -200,10 +200,13 @@ def _boxes(ax, data: list, methods: list) -> None:
     ax.set_xlim(-0.6, len(methods) - 0.4)
 
 
-def _na(ax, data: list, methods: list, y: float) -> None:
+def _na(ax, data: list, methods: list) -> None:
+    """"N/A" in the middle of the panel where a method has no figure (placed in axes height: a data height
+    outside a broken axis's part would put it far outside the figure, which ``bbox_inches="tight"`` follows)."""
     for k, d in enumerate(data):
         if not len(d):
-            ax.text(k, y, "N/A", ha="center", va="center", fontsize=8, rotation=90, color="0.3")
+            ax.text(k, 0.5, "N/A", ha="center", va="center", fontsize=8, rotation=90, color="0.3",
+                    transform=ax.get_xaxis_transform())
 
 
 def plot_fold_boxplots(df, out_path, scenarios=None, methods=None) -> None:
@@ -251,7 +254,7 @@ def plot_fold_boxplots(df, out_path, scenarios=None, methods=None) -> None:
             kw = dict(marker=[(-1, -0.5), (1, 0.5)], ms=10, ls="none", color="k", mec="k", mew=1, clip_on=False)
             axs[0].plot([0, 1], [0, 0], transform=axs[0].transAxes, **kw)
             axs[1].plot([0, 1], [1, 1], transform=axs[1].transAxes, **kw)
-        _na(axs[0], fold, meth, target)
+        _na(axs[0], fold, meth)
         axs[0].set_title(s, fontsize=10)
         axs[-1].set_xticks(range(len(meth)), [METHOD_SHORT.get(m, m) for m in meth],
                            fontsize=7)
@@ -261,7 +264,7 @@ def plot_fold_boxplots(df, out_path, scenarios=None, methods=None) -> None:
         ax = fig.add_subplot(outer[1, j])
         _boxes(ax, spin, meth)
         ax.axhline(0.0, color="k", lw=0.8)
-        _na(ax, spin, meth, 0.0)
+        _na(ax, spin, meth)
         ax.set_xticks(range(len(meth)), [METHOD_SHORT.get(m, m) for m in meth], fontsize=7)
         if j == 0:
             ax.set_ylabel("spin error [deg]")
