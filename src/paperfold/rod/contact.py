@@ -178,9 +178,10 @@ class TableContact:
     model: RodModel
     friction: Friction
     gripped: tuple[int, ...]
-    # The budgets of a step (measured on the 21 trajectories of the grid, benchmarks/bench_execute.py; cutting
-    # them changed no fold length or sliding to the micrometre printed and halved the Newton iterations, most of
-    # which were spent in steps that fail anyway and are bisected or settled by the simulator):
+    # The budgets of a step (measured on the 21 trajectories of the grid, benchmarks/profile_execute.py; with
+    # block slip they changed no fold length or sliding to the micrometre printed and cut the Newton iterations
+    # to about a third, most of which were spent in steps that fail anyway and are bisected or settled by the
+    # simulator):
     # a pass whose Newton needs more than 30 iterations has the wrong sets (passes that converge take 2-10,
     # p99 46 of all solves); cutting it short hands over to the set identification sooner
     options: SolverOptions = SolverOptions(max_iter=30)
