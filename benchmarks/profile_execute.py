@@ -8,14 +8,15 @@ counts are deterministic (unlike CPU time on a shared machine), so they compare 
 """
 
 import sys
-import time
 from collections import Counter
+from pathlib import Path
 
 import yaml
 
-from paperfold.robot.execute import execute, load_trajectory
-from paperfold.robot.sheet import sheet_profile
 from paperfold.rod import contact, statics
+
+sys.path.insert(0, str(Path(__file__).parent))
+from bench_execute import run  # noqa: E402  (the same execution as the speed benchmark)
 
 
 def profile(path, papers):
@@ -41,12 +42,7 @@ def profile(path, papers):
 
     statics._kernels.newton_linear, contact.TableContact._step = counted_newton, counted_step
     try:
-        poses, meta = load_trajectory(path)
-        sc = meta["scenario"]
-        entry = papers[sc["paper"]]
-        t0 = time.process_time()
-        ex = execute(poses, sc["C_m"], entry["length"], entry["width"], sc["lgb_m"], profile=sheet_profile(sc["paper"]))
-        return ex.summary(), time.process_time() - t0, counts
+        return (*run(path, papers), counts)
     finally:
         statics._kernels.newton_linear, contact.TableContact._step = newton, step
 

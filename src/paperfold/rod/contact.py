@@ -197,11 +197,15 @@ class TableContact:
     microslip: float = 1e-8
     _systems: dict = field(default_factory=dict, init=False, repr=False)
     _viscous: tuple | None = field(default=None, init=False, repr=False)
+    _budget: tuple = field(default=(), init=False, repr=False)  # the current step's (options, passes, identify)
     _band: BandMatrix = field(init=False, repr=False)
 
     def __post_init__(self) -> None:
         self._band = BandMatrix(self.model.n_dof, self.model.bandwidth)
-        self._viscous_options = replace(self.options, max_iter=self.viscous_budget[0])
+        self._budget_plain = (self.options, self.max_passes, self.identify_passes)
+        newton, passes, identify = self.viscous_budget
+        self._budget_viscous = (replace(self.options, max_iter=newton), passes, identify)
+        self._budget = self._budget_plain
         n = self.model.n_nodes
         self._grip_nodes = np.mod(np.asarray(self.gripped, dtype=int), n)
         self._eligible = np.ones(n, dtype=bool)
@@ -231,8 +235,7 @@ class TableContact:
     def _solve(self, grip: Constraints, q0, contact, stick, term) -> tuple[Equilibrium, np.ndarray]:
         sys_, extra = self._system(contact, stick)
         model = self.model.with_extra_terms((term,))
-        eq = solve_equilibrium(model, grip, q0, self.options if self._viscous is None else self._viscous_options,
-                               sys_)
+        eq = solve_equilibrium(model, grip, q0, self._budget[0], sys_)
         forces = np.zeros(2 * self.model.n_nodes)
         forces[extra] = eq.dof_reactions
         return eq, forces.reshape(-1, 2)
@@ -250,10 +253,12 @@ class TableContact:
         if not (np.isfinite(viscosity) and viscosity >= 0):
             raise ValueError(f"viscosity must be finite and >= 0, got {viscosity}")
         self._viscous = (float(viscosity), np.ascontiguousarray(state.q, dtype=float)) if viscosity > 0 else None
+        self._budget = self._budget_plain if self._viscous is None else self._budget_viscous
         try:
             return self._step(state, grip)
         finally:
             self._viscous = None
+            self._budget = self._budget_plain
 
     def _step(self, state: TableState, grip: Constraints) -> TableStep:
         grip = grip.normalised(self.model.n_nodes)
@@ -315,7 +320,7 @@ class TableContact:
         q = guess
         history: list[tuple[np.ndarray, np.ndarray]] = []
         seen: set[bytes] = set()
-        for k in range(1, (self.max_passes if self._viscous is None else self.viscous_budget[1]) + 1):
+        for k in range(1, self._budget[1] + 1):
             q0 = q.copy()
             q0[contact, 1] = 0.0
             q0[stick, 0] = anchor[stick]
@@ -402,7 +407,7 @@ class TableContact:
         no_stick = np.zeros_like(contact)
         history: list = []
         settled = False
-        for k in range(1, (self.identify_passes if self._viscous is None else self.viscous_budget[2]) + 1):
+        for k in range(1, self._budget[2] + 1):
             q0 = q.copy()
             q0[contact, 1] = 0.0
             weight = np.where(contact, mu_thr * normal, 0.0)
