@@ -3,7 +3,8 @@ viscous steps, steps that succeed and steps that fail (and are then bisected or 
 
     OMP_NUM_THREADS=1 .venv/bin/python benchmarks/profile_execute.py [results/trajectories/A4_half_intuitive.csv ...]
 
-Prints, per trajectory: CPU seconds, solves, Newton iterations, and the iterations per kind of step. The
+Prints, per trajectory: CPU seconds, solves, Newton iterations (and the energy evaluations they made), and the
+iterations per kind of step. The
 counts are deterministic (unlike CPU time on a shared machine), so they compare solver changes run to run.
 """
 
@@ -29,6 +30,7 @@ def profile(path, papers):
         out = newton(*args)
         current["iterations"] += out[5]
         counts["solves"] += 1
+        counts["evaluations"] += out[8]
         return out
 
     def counted_step(self, state, grip):
@@ -53,7 +55,8 @@ def main(paths):
         s, cpu, c = profile(path, papers)
         kinds = ", ".join(f"{k} {c[k]} ({c[k + ' steps']} steps)" for k in
                           ("plain ok", "plain failed", "viscous ok", "viscous failed"))
-        print(f"{path}: {cpu:.2f} CPU-s, {c['solves']} solves, {c['newton']} Newton iterations: {kinds}; "
+        print(f"{path}: {cpu:.2f} CPU-s, {c['solves']} solves, {c['newton']} Newton iterations "
+              f"({c['evaluations']} evaluations): {kinds}; "
               f"sliding {1e3 * s['sliding_m']:.3f} mm, fold {1e3 * s['fold_length_m']:.3f} mm")
 
 

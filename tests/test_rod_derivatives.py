@@ -83,3 +83,51 @@ def test_compiled_kernel_equals_the_vectorised_terms(varying_kb):
         assert abs(e1 - e2) <= 1e-12 * abs(e2)
         np.testing.assert_allclose(g1, g2, rtol=0, atol=1e-12 * np.abs(g2).max())
         np.testing.assert_allclose(b1.ab, b2.ab, rtol=0, atol=1e-12 * np.abs(b2.ab).max())
+
+
+def _table_rod():
+    """A rod lying on the table (nodes 0..9) and lifted in an arc from node 9 on: held heights on the table."""
+    s = np.linspace(0.0, 1.0, 12)
+    arc = np.column_stack([0.9 + 0.5 * np.sin(2.0 * s), 0.5 * (1.0 - np.cos(2.0 * s))])
+    q = np.vstack([np.column_stack([np.linspace(0.0, 0.9, 10), np.zeros(10)]), arc[1:]])
+    free = np.ones(2 * len(q), dtype=bool)
+    free[1:20:2] = False  # heights of the table nodes
+    return q, free
+
+
+def test_turned_trial_is_the_newton_step_to_first_order_and_keeps_held_coordinates():
+    """_kernels.table_polar_trial (the line search's second trial on the table): the same step to first order
+    (the Armijo test stays valid), the held coordinates untouched, a gripped end closed onto exactly."""
+    from paperfold.rod._kernels import table_polar_trial
+
+    q, free = _table_rod()
+    free[-4:] = False  # a clamp: the last two nodes held
+    rng = np.random.default_rng(3)
+    d = 0.1 * rng.normal(size=q.shape)  # node moves of the order of the edge length (0.1) at step 1
+    d.ravel()[~free] = 0.0
+    errors = []
+    for step in (1e-2, 5e-3, 2.5e-3):
+        qn = table_polar_trial(q, d, step, free)
+        np.testing.assert_array_equal(qn.ravel()[~free], q.ravel()[~free])
+        np.testing.assert_allclose(qn[:10, 0], q[:10, 0] + step * d[:10, 0], rtol=0, atol=1e-15)
+        errors.append(np.max(np.abs(qn - (q + step * d))))
+    # second order: halving the step quarters the difference from the plain step
+    assert errors[0] < 0.1 * 1e-2 * np.max(np.abs(d))  # far below the step itself
+    assert 3.5 < errors[0] / errors[1] < 4.5 and 3.5 < errors[1] / errors[2] < 4.5
+
+
+def test_turned_trial_turns_a_lifted_run_without_stretching_it():
+    """A rigid turn of the lifted run about its lift-off node: the plain step stretches its edges at second
+    order (what makes Newton crawl on a nearly inextensible rod), the turned trial keeps their lengths."""
+    from paperfold.rod._kernels import table_polar_trial
+
+    q, free = _table_rod()
+    omega = 0.2
+    d = np.zeros_like(q)
+    r = q[10:] - q[9]
+    d[10:, 0], d[10:, 1] = -omega * r[:, 1], omega * r[:, 0]
+    lengths = np.hypot(*np.diff(q, axis=0).T)
+    plain = np.hypot(*np.diff(q + d, axis=0).T)
+    turned = np.hypot(*np.diff(table_polar_trial(q, d, 1.0, free), axis=0).T)
+    assert np.max(np.abs(plain / lengths - 1.0)) > 1e-2  # ~ omega^2 / 2
+    np.testing.assert_allclose(turned, lengths, rtol=1e-12)

@@ -245,23 +245,141 @@ def _free_max(g, free):
     return res
 
 
+@numba.njit(cache=True, error_model="numpy")
+def _polar_chain(q, d, step, qn, a, b, closed):
+    """Rebuild nodes ``a + 1 .. b`` of ``qn`` (``qn[a]`` placed) from ``q``'s edges turned and stretched by the
+    Newton step (:func:`paperfold.rod.statics._polar_trial`'s chain); ``closed``: ``qn[b]`` is placed too, and
+    the chain is closed onto it by the smallest change of its edge angles, the rest spread along it."""
+    m = b - a
+    rn = np.empty(m)
+    th = np.empty(m)
+    sx = np.empty(m)
+    sz = np.empty(m)
+    for k in range(m):
+        j = a + k
+        ex = q[j + 1, 0] - q[j, 0]
+        ez = q[j + 1, 1] - q[j, 1]
+        dex = d[j + 1, 0] - d[j, 0]
+        dez = d[j + 1, 1] - d[j, 1]
+        r2 = ex * ex + ez * ez
+        r = np.sqrt(r2)
+        th[k] = np.arctan2(ez, ex) + step * (ex * dez - ez * dex) / r2
+        rn[k] = r + step * (ex * dex + ez * dez) / r
+        sx[k] = rn[k] * np.cos(th[k])
+        sz[k] = rn[k] * np.sin(th[k])
+    if closed and m >= 2:
+        mx = qn[a, 0] - qn[b, 0]
+        mz = qn[a, 1] - qn[b, 1]
+        a11 = 0.0
+        a12 = 0.0
+        a22 = 0.0
+        for k in range(m):
+            mx += sx[k]
+            mz += sz[k]
+            a11 += sz[k] * sz[k]
+            a12 -= sz[k] * sx[k]
+            a22 += sx[k] * sx[k]
+        det = a11 * a22 - a12 * a12
+        if det > 1e-20 * (a11 + a22) ** 2:
+            y1 = (a22 * mx - a12 * mz) / det
+            y2 = (a11 * mz - a12 * mx) / det
+            for k in range(m):
+                t = th[k] + sz[k] * y1 - sx[k] * y2
+                sx[k] = rn[k] * np.cos(t)
+                sz[k] = rn[k] * np.sin(t)
+    target_x = qn[b, 0]
+    target_z = qn[b, 1]
+    x = qn[a, 0]
+    z = qn[a, 1]
+    for k in range(m):
+        x += sx[k]
+        z += sz[k]
+        qn[a + 1 + k, 0] = x
+        qn[a + 1 + k, 1] = z
+    if closed:
+        missx = qn[b, 0] - target_x
+        missz = qn[b, 1] - target_z
+        for k in range(m):
+            f = (k + 1) / m
+            qn[a + 1 + k, 0] -= f * missx
+            qn[a + 1 + k, 1] -= f * missz
+
+
+@numba.njit(cache=True, error_model="numpy")
+def table_polar_trial(q, d, step, free):
+    """Trial point of a Newton step on a rod with coordinates held (table contact): the plain step ``q + step d``
+    on every node whose height is held (on the table, or gripped: their held coordinates stay where they are),
+    and between them, on the lifted runs, the step applied to edge lengths and angles, each run closed onto
+    the nodes at its ends (:func:`paperfold.rod.statics._polar_trial`). To first order it is the plain step; a
+    lifted run turning stays a turn instead of stretching its edges, which makes the plain step of a nearly
+    inextensible rod crawl (steps of 1/64 for tens of iterations)."""
+    n = q.shape[0]
+    qn = q + step * d
+    prev = -1
+    for i in range(n):
+        if free[2 * i + 1]:
+            continue
+        if prev < 0:
+            if i >= 1:  # lifted nodes before the first held one: built backwards from it
+                _polar_back(q, d, step, qn, i)
+        elif i - prev >= 2:
+            _polar_chain(q, d, step, qn, prev, i, True)
+        prev = i
+    if 0 <= prev < n - 1:
+        _polar_chain(q, d, step, qn, prev, n - 1, False)
+    return qn
+
+
+@numba.njit(cache=True, error_model="numpy")
+def _polar_back(q, d, step, qn, i):
+    """Nodes ``0 .. i - 1`` rebuilt backwards from ``qn[i]`` (the free start of a rod)."""
+    x = qn[i, 0]
+    z = qn[i, 1]
+    for j in range(i - 1, -1, -1):
+        ex = q[j + 1, 0] - q[j, 0]
+        ez = q[j + 1, 1] - q[j, 1]
+        dex = d[j + 1, 0] - d[j, 0]
+        dez = d[j + 1, 1] - d[j, 1]
+        r2 = ex * ex + ez * ez
+        r = np.sqrt(r2)
+        t = np.arctan2(ez, ex) + step * (ex * dez - ez * dex) / r2
+        rr = r + step * (ex * dex + ez * dez) / r
+        x -= rr * np.cos(t)
+        z -= rr * np.sin(t)
+        qn[j, 0] = x
+        qn[j, 1] = z
+
+
 #: exit states of :func:`newton_linear`
 NEWTON_DONE, NEWTON_MAXITER, NEWTON_HESSIAN, NEWTON_LINESEARCH = 0, 1, 2, 3
 
 
 @numba.njit(cache=True, error_model="numpy")
 def newton_linear(q, dl, ks, kb, w, fr_anchor, fr_weight, fr_sign, fr_smooth, fr_eps, pr_c, pr_ref, ab, mask, free,
-                  tol, xtol, noise, e_roundoff, shift_floor, max_iter, armijo, min_step):
-    """:func:`paperfold.rod.statics.solve_equilibrium`'s Newton loop with the plain (linear) trial only,
-    compiled: the same Levenberg shift, Armijo test, round-off acceptance and quadratic stopping rule.
+                  tol, xtol, noise, e_scale, max_iter, armijo, min_step):
+    """:func:`paperfold.rod.statics.solve_equilibrium`'s Newton loop for a rod with coordinates held (table
+    contact), compiled: the same Levenberg shift, Armijo test, round-off acceptance and quadratic stopping rule.
+    Each iteration tries the plain (linear) step in full, then the turned one (:func:`table_polar_trial`) from
+    the full step down: on the 21 trajectories of the experiment grid that takes a third fewer iterations than
+    the plain step alone, with every sliding and fold length the same to the micrometre
+    (``benchmarks/profile_execute.py``).
 
-    Returns ``(q, energy, grad, residual, converged, iterations, state)``; ``state`` is
-    ``NEWTON_LINESEARCH`` where the plain trial found no descent (the caller goes on with the polar trial).
+    Returns ``(q, energy, grad, residual, converged, iterations, state, max_strain, evaluations)``; ``state`` is
+    ``NEWTON_LINESEARCH`` where no trial found descent.
     """
     n = ab.shape[1]
     chol = np.empty_like(ab)
     energy, grad = _total(q, dl, ks, kb, w, fr_anchor, fr_weight, fr_sign, fr_smooth, fr_eps, pr_c, pr_ref, ab, True)
+    evals = 1
     res = _free_max(grad.ravel(), free)
+    # the round-off of the energy and the floor of the Levenberg shift, from the starting point (as the Python loop)
+    e_roundoff = 1e3 * np.finfo(np.float64).eps * (abs(energy) + e_scale)
+    u = ab.shape[0] - 1
+    shift_floor = 0.0
+    for i in range(n):
+        if abs(ab[u, i]) > shift_floor:
+            shift_floor = abs(ab[u, i])
+    shift_floor = 1e-12 * shift_floor + 1e-300
     converged = res <= tol
     it = 0
     prev_dnorm = 0.0
@@ -289,6 +407,7 @@ def newton_linear(q, dl, ks, kb, w, fr_anchor, fr_weight, fr_sign, fr_smooth, fr
             q = q + d2
             energy, grad = _total(q, dl, ks, kb, w, fr_anchor, fr_weight, fr_sign, fr_smooth, fr_eps, pr_c, pr_ref,
                                   ab, True)
+            evals += 1
             res = _free_max(grad.ravel(), free)
             converged = True
             break
@@ -299,10 +418,12 @@ def newton_linear(q, dl, ks, kb, w, fr_anchor, fr_weight, fr_sign, fr_smooth, fr
         en = energy
         gn = grad
         rn = res
+        turn = False
         while step >= min_step:
-            qn = q + step * d2
+            qn = table_polar_trial(q, d2, step, free) if turn else q + step * d2
             en, gn = _total(qn, dl, ks, kb, w, fr_anchor, fr_weight, fr_sign, fr_smooth, fr_eps, pr_c, pr_ref, ab,
                             step == 1.0)
+            evals += 1
             if np.isfinite(en):
                 rn = _free_max(gn.ravel(), free)
                 if not np.isfinite(rn):
@@ -312,12 +433,16 @@ def newton_linear(q, dl, ks, kb, w, fr_anchor, fr_weight, fr_sign, fr_smooth, fr
                 if ok_armijo or newton_ok:
                     accepted = True
                     break
+            if not turn:
+                turn = True  # the full plain step failed: the turned trial from the full step down
+                continue
             step *= 0.5
         if not accepted:
             state = NEWTON_LINESEARCH
             break
         if step != 1.0:
             en, gn = _total(qn, dl, ks, kb, w, fr_anchor, fr_weight, fr_sign, fr_smooth, fr_eps, pr_c, pr_ref, ab, True)
+            evals += 1
         q = qn
         energy = en
         grad = gn
@@ -331,4 +456,11 @@ def newton_linear(q, dl, ks, kb, w, fr_anchor, fr_weight, fr_sign, fr_smooth, fr
             prev_dnorm = 0.0
     if converged:
         state = NEWTON_DONE
-    return q, energy, grad, res, converged, it, state
+    strain = 0.0
+    for j in range(q.shape[0] - 1):
+        x = q[j + 1, 0] - q[j, 0]
+        z = q[j + 1, 1] - q[j, 1]
+        e = abs(np.sqrt(x * x + z * z) / dl - 1.0)
+        if e > strain:
+            strain = e
+    return q, energy, grad, res, converged, it, state, strain, evals

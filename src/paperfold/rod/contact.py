@@ -52,6 +52,7 @@ from __future__ import annotations
 
 from dataclasses import dataclass, field, replace
 
+import numba
 import numpy as np
 
 from paperfold.rod._kernels import friction_evaluate, proximal_evaluate
@@ -178,16 +179,19 @@ class TableContact:
     model: RodModel
     friction: Friction
     gripped: tuple[int, ...]
-    # The budgets of a step (measured on the 21 trajectories of the grid, benchmarks/profile_execute.py; with
-    # block slip they changed no fold length or sliding to the micrometre printed and cut the Newton iterations
-    # to about a third, most of which were spent in steps that fail anyway and are bisected or settled by the
-    # simulator):
-    # a pass whose Newton needs more than 30 iterations has the wrong sets (passes that converge take 2-10,
-    # p99 46 of all solves); cutting it short hands over to the set identification sooner
-    options: SolverOptions = SolverOptions(max_iter=30)
+    # The budgets of a step (measured on the 21 trajectories of the grid, benchmarks/profile_execute.py: each cut
+    # changed no fold length or sliding to the micrometre printed; two thirds of the Newton iterations are spent
+    # in steps that fail anyway and are bisected or settled by the simulator, so a budget decides how soon they
+    # fail):
+    # a pass whose Newton needs more than 15 iterations has the wrong sets (with the turned trial of
+    # _kernels.newton_linear, passes that converge take 2 (median), 7 (p90), 19 (p99) iterations; 30 -> 15 cut
+    # the iterations by a quarter); cutting it short hands over to the set identification sooner
+    options: SolverOptions = SolverOptions(max_iter=15)
     smoothing: float = 1e-7
     max_passes: int = 30  # active-set passes of the exact problem (steps that settle: median 6, p95 16)
-    identify_passes: int = 12  # passes of the smoothed identification (settled ones: median 13; most never do)
+    # passes of the smoothed identification: most never settle (those that do: median 13 passes), and what it
+    # is for, starting sets for the exact passes, it gives in a few (12 -> 4: a tenth fewer iterations)
+    identify_passes: int = 4
     #: the same three budgets for a viscous step (:meth:`step`'s ``viscosity``): one that fails is retried with
     #: a larger viscosity, which is cheaper than searching the sets of an ill-posed step
     viscous_budget: tuple[int, int, int] = (20, 15, 6)
@@ -222,15 +226,15 @@ class TableContact:
 
     # -- systems (free/fixed DOF bookkeeping), shared Hessian buffer ------------------------------------
     def _system(self, contact: np.ndarray, stick: np.ndarray) -> tuple[_System, np.ndarray]:
-        extra = np.sort(np.concatenate([2 * np.flatnonzero(stick), 2 * np.flatnonzero(contact) + 1]))
-        key = extra.tobytes()
+        key = contact.tobytes() + stick.tobytes()
         sys_ = self._systems.get(key)
         if sys_ is None:
             if len(self._systems) > 256:
                 self._systems.clear()
+            extra = np.sort(np.concatenate([2 * np.flatnonzero(stick), 2 * np.flatnonzero(contact) + 1]))
             sys_ = _System(self.model, self._grip_nodes, extra, band=self._band)
             self._systems[key] = sys_
-        return sys_, extra
+        return sys_, sys_.extra_dofs
 
     def _solve(self, grip: Constraints, q0, contact, stick, term) -> tuple[Equilibrium, np.ndarray]:
         sys_, extra = self._system(contact, stick)
@@ -331,37 +335,11 @@ class TableContact:
             if not eq.converged:
                 return eq, forces, contact, stick, sign, normal, True, k
             q = eq.q
-            nz = forces[:, 1]
-            fx = forces[:, 0]
-            dx = q[:, 0] - anchor
-            changed = False
-            # contact: release nodes the table would have to pull down, add nodes below the table. A slip
-            # node whose lagged friction force (from its last normal force) did the pulling first gets
-            # its normal force, and so its friction, set to zero; it is released only if it still pulls
-            carrying = contact & ~stick & (normal > self._ntol)
-            release = contact & ~carrying & (nz < -self._ftol)
-            land = ~contact & self._eligible & (q[:, 1] < -self._ztol)
-            if release.any() or land.any():
-                changed = True
-                contact = (contact & ~release) | land
-                stick &= contact
-                stick |= land
-                sign = np.where(contact & ~stick, sign, 0.0)
-            raw = np.where(contact, nz, 0.0)
-            raw[land] = 0.0
-            new_normal = np.maximum(raw, 0.0)
-            # stick nodes asking for more than mu N slip, opposite to the force they needed
-            viol = stick & ~land & (np.abs(fx) > mu_thr * new_normal + self._ftol)
-            slip_dir = -np.sign(fx)
-            if viol.any() and self.block_slip and eq.max_strain <= self._block_strain:
-                viol, slip_dir = _block_slip(stick & ~land, viol, fx, mu_thr * new_normal, self._ftol)
-            # slip nodes that moved against their slip direction stick
-            back = contact & ~stick & (sign * dx < -self.microslip)
-            if viol.any() or back.any():
-                changed = True
-                sign = np.where(viol, slip_dir, sign)
-                stick = (stick & ~viol) | back
-                sign = np.where(back, 0.0, sign)
+            # the sets' corrections; block slip reads the stick forces as the load on a rigid run only where the
+            # rod is not strained beyond real loads (``_block_strain``)
+            contact, stick, sign, raw, new_normal, changed = _update_sets(
+                q, forces, anchor, contact, stick, sign, normal, mu_thr, self._eligible, self._ntol, self._ftol,
+                self._ztol, self.microslip, self.block_slip and eq.max_strain <= self._block_strain)
             if changed:
                 key = contact.tobytes() + stick.tobytes() + sign.tobytes()
                 if key in seen:  # the sets cycle (a stick front flipping): hand over to the smoothed problem
@@ -436,6 +414,7 @@ class TableContact:
         return contact, stick, sign, normal, q, eq, forces, bool(eq.success and settled), k
 
 
+@numba.njit(cache=True, error_model="numpy")
 def _block_slip(stick: np.ndarray, viol: np.ndarray, fx: np.ndarray, capacity: np.ndarray, ftol: float):
     """Stick runs that cannot hold as a whole slip as a whole: ``(viol, slip direction per node)``.
 
@@ -448,19 +427,80 @@ def _block_slip(stick: np.ndarray, viol: np.ndarray, fx: np.ndarray, capacity: n
     loads (``TableContact._block_strain``): the stick forces of wrong sets that hold the rod compressed are not
     a load (on a sticky table, mu = 5, a whole sheet would slip on them; tested).
     """
+    n = stick.shape[0]
     direction = -np.sign(fx)
-    idx = np.flatnonzero(stick)
-    if not idx.size:
-        return viol, direction
     viol = viol.copy()
-    for run in np.split(idx, np.flatnonzero(np.diff(idx) != 1) + 1):
-        if not viol[run].any():
+    i = 0
+    while i < n:
+        if not stick[i]:
+            i += 1
             continue
-        net = float(fx[run].sum())
-        if abs(net) > float(capacity[run].sum()) + ftol:
-            viol[run] = True
-            direction[run] = -np.sign(net)
+        j = i
+        any_viol = False
+        net = 0.0
+        cap = 0.0
+        while j < n and stick[j]:
+            any_viol |= viol[j]
+            net += fx[j]
+            cap += capacity[j]
+            j += 1
+        if any_viol and abs(net) > cap + ftol:
+            for k in range(i, j):
+                viol[k] = True
+                direction[k] = -np.sign(net)
+        i = j
     return viol, direction
+
+
+@numba.njit(cache=True, error_model="numpy")
+def _update_sets(q, forces, anchor, contact, stick, sign, normal, mu, eligible, ntol, ftol, ztol, microslip, block):
+    """The set corrections of one active-set pass (:meth:`TableContact._exact`, whose comments say why each):
+    ``(contact, stick, sign, raw normal forces, new normal forces, changed)``."""
+    n = q.shape[0]
+    contact = contact.copy()
+    stick = stick.copy()
+    sign = sign.copy()
+    nz = forces[:, 1]
+    fx = forces[:, 0]
+    # contact: release nodes the table would have to pull down, add nodes below the table. A slip node whose
+    # lagged friction force (from its last normal force) did the pulling first gets its normal force, and so
+    # its friction, set to zero; it is released only if it still pulls
+    release = contact & ~(contact & ~stick & (normal > ntol)) & (nz < -ftol)
+    land = ~contact & eligible & (q[:, 1] < -ztol)
+    changed = False
+    if release.any() or land.any():
+        changed = True
+        for i in range(n):
+            contact[i] = (contact[i] and not release[i]) or land[i]
+            stick[i] = (stick[i] and contact[i]) or land[i]
+            if not (contact[i] and not stick[i]):
+                sign[i] = 0.0
+    raw = np.zeros(n)
+    new_normal = np.zeros(n)
+    for i in range(n):
+        if contact[i] and not land[i]:
+            raw[i] = nz[i]
+            new_normal[i] = max(nz[i], 0.0)
+    # stick nodes asking for more than mu N slip, opposite to the force they needed (or their whole run slips)
+    capacity = mu * new_normal
+    holding = stick & ~land
+    viol = holding & (np.abs(fx) > capacity + ftol)
+    slip_dir = -np.sign(fx)
+    if viol.any() and block:
+        viol, slip_dir = _block_slip(holding, viol, fx, capacity, ftol)
+    # slip nodes that moved against their slip direction stick
+    back = np.zeros(n, dtype=np.bool_)
+    for i in range(n):
+        back[i] = contact[i] and not stick[i] and sign[i] * (q[i, 0] - anchor[i]) < -microslip
+    if viol.any() or back.any():
+        changed = True
+        for i in range(n):
+            if viol[i]:
+                sign[i] = slip_dir[i]
+            stick[i] = (stick[i] and not viol[i]) or back[i]
+            if back[i]:
+                sign[i] = 0.0
+    return contact, stick, sign, raw, new_normal, changed
 
 
 def _secant(history: list, x: np.ndarray, g: np.ndarray) -> np.ndarray:

@@ -37,6 +37,7 @@ class RodModel:
     extra_terms: tuple[EnergyTerm, ...] = ()
     terms: tuple[EnergyTerm, ...] = field(init=False, repr=False)
     _kb_nodes: np.ndarray = field(init=False, repr=False, compare=False)
+    _force_scale: float = field(init=False, repr=False, compare=False)
 
     def __post_init__(self) -> None:
         if self.n_edges < 2:
@@ -58,6 +59,8 @@ class RodModel:
         object.__setattr__(self, "_kb_nodes", np.ascontiguousarray(np.broadcast_to(kb, (self.n_edges - 1,)),
                                                                    dtype=float))
         object.__setattr__(self, "terms", base + tuple(self.extra_terms))
+        length = self.n_edges * self.dl
+        object.__setattr__(self, "_force_scale", max(float(w.sum()), float(np.max(self.kb)) / length**2))
 
     @classmethod
     def uniform(
@@ -96,9 +99,9 @@ class RodModel:
 
     @property
     def force_scale(self) -> float:
-        """A force typical of the problem [force]: the rod's weight or its bending force scale."""
-        length = self.n_edges * self.dl
-        return max(self.total_weight, float(np.max(self.kb)) / length**2)
+        """A force typical of the problem [force]: the rod's weight or its bending force scale (computed once:
+        the solvers ask for it every solve)."""
+        return self._force_scale
 
     def straight(self, start=(0.0, 0.0), direction=(1.0, 0.0)) -> np.ndarray:
         """Node positions of the undeformed straight rod."""
@@ -192,6 +195,8 @@ class Constraints:
             raise ValueError(f"constrained node(s) {bad.tolist()} outside a rod of {n_nodes} nodes")
 
     def normalised(self, n_nodes: int) -> Constraints:
+        if self.nodes.size and self.nodes.min() >= 0 and self.nodes.max() < n_nodes:
+            return self  # already normalised (the hot path of table contact)
         self.check(n_nodes)
         return Constraints(np.mod(self.nodes, n_nodes), self.positions)
 

@@ -236,30 +236,35 @@ def solve_equilibrium(
     free = system.free
     extra = system.extra_dofs
     trials = (_linear_trial, _polar_trial) if extra.size else (_polar_trial, _linear_trial)
-    tol = options.rtol * model.force_scale
+    scale = model.force_scale
+    tol = options.rtol * scale
     xtol = options.xtol * model.n_edges * model.dl
     q = constraints.apply(q0)
     noise = 1e3 * np.finfo(float).eps * model.ks * max(float(np.max(np.abs(q))) / model.dl, model.n_edges)
-    energy, grad = model.evaluate(q, system.band)
-    res = _residual(grad, free)
-    converged = res <= tol
+    e_scale = scale * model.n_edges * model.dl
     it = 0
     prev_dnorm = 0.0
     message = ""
-    e_roundoff = 1e3 * np.finfo(float).eps * (abs(energy) + model.force_scale * model.n_edges * model.dl)
-    shift_floor = 1e-12 * float(np.max(np.abs(system.band.ab[-1]))) + 1e-300
-    fast = _kernel_terms(model) if extra.size and not converged else None
+    strain = None
+    fast = _kernel_terms(model) if extra.size else None
     if fast is not None:
-        # the table-contact case, where the plain trial goes first: the same loop compiled; only where it
-        # finds no descent does the loop below go on (with the polar trial as well)
-        q, energy, grad, res, converged, it, state = _kernels.newton_linear(
+        # the table-contact case: the loop compiled, with the plain trial first and the turned one (the polar
+        # trial of the lifted runs, :func:`paperfold.rod._kernels.table_polar_trial`) where the full plain step
+        # fails; it evaluates the start itself
+        q, energy, grad, res, converged, it, state, strain, _ = _kernels.newton_linear(
             q, model.dl, model.ks, model._kb_nodes, model.node_weights, *fast, system.band.ab, system.mask,
-            free, tol, xtol, noise, e_roundoff, shift_floor, options.max_iter, options.armijo, options.min_step)
+            free, tol, xtol, noise, e_scale, options.max_iter, options.armijo, options.min_step)
         if state == _kernels.NEWTON_HESSIAN:
             message = "Hessian could not be regularised"
         elif state == _kernels.NEWTON_LINESEARCH:
-            it -= 1  # the loop below repeats that iteration with both trials
-    while not converged and not message and it < options.max_iter:
+            message = f"line search failed at iteration {it} (residual {res:.3e})"
+    else:
+        energy, grad = model.evaluate(q, system.band)
+        res = _residual(grad, free)
+        converged = res <= tol
+        e_roundoff = 1e3 * np.finfo(float).eps * (abs(energy) + e_scale)
+        shift_floor = 1e-12 * float(np.max(np.abs(system.band.ab[-1]))) + 1e-300
+    while fast is None and not converged and not message and it < options.max_iter:
         it += 1
         shift = 0.0
         for _ in range(60):
@@ -283,8 +288,8 @@ def solve_equilibrium(
         slope = float(g @ d)
         d2 = d.reshape(q.shape)
         accepted = False
-        # with coordinates held on top of the constrained nodes (table contact) the rebuilt chain of the
-        # polar trial would be projected back onto them; there the plain step goes first
+        # with coordinates held on top of the constrained nodes (a compiled term is not at hand) the rebuilt chain
+        # of the polar trial would be projected back onto them; there the plain step goes first
         for trial in trials:
             step = 1.0
             while step >= options.min_step:
@@ -325,7 +330,8 @@ def solve_equilibrium(
             prev_dnorm = 0.0
     if not converged and not message:
         message = f"no convergence in {options.max_iter} Newton iterations (residual {res:.3e}, tol {tol:.3e})"
-    strain = model.max_strain(q)
+    if strain is None:
+        strain = model.max_strain(q)
     physical = bool(np.all(np.isfinite(q))) and strain <= options.max_strain
     if converged and not physical:
         message = (
