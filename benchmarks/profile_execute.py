@@ -14,39 +14,35 @@ from pathlib import Path
 
 import yaml
 
-from paperfold.rod import contact, statics
+from paperfold.rod import contact
 
 sys.path.insert(0, str(Path(__file__).parent))
 from bench_execute import run  # noqa: E402  (the same execution as the speed benchmark)
 
 
 def profile(path, papers):
-    """Execute ``path`` unperturbed with counting hooks: (summary, CPU seconds, Counter of iterations)."""
+    """Execute ``path`` unperturbed, counting per step (``TableContact``'s counters): (summary, CPU seconds,
+    Counter of solves, Newton iterations and energy evaluations)."""
     counts = Counter()
-    newton, step = statics._kernels.newton_linear, contact.TableContact._step
-    current = {"iterations": 0}
-
-    def counted_newton(*args):
-        out = newton(*args)
-        current["iterations"] += out[5]
-        counts["solves"] += 1
-        counts["evaluations"] += out[8]
-        return out
+    step = contact.TableContact._step
 
     def counted_step(self, state, grip):
-        current["iterations"] = 0
+        before = (self.solves, self.iterations, self.evaluations)
         res = step(self, state, grip)
+        solves, its, evals = (a - b for a, b in zip((self.solves, self.iterations, self.evaluations), before))
         kind = ("viscous" if self._viscous is not None else "plain") + (" ok" if res.success else " failed")
-        counts[kind] += current["iterations"]
+        counts[kind] += its
         counts[kind + " steps"] += 1
-        counts["newton"] += current["iterations"]
+        counts["newton"] += its
+        counts["solves"] += solves
+        counts["evaluations"] += evals
         return res
 
-    statics._kernels.newton_linear, contact.TableContact._step = counted_newton, counted_step
+    contact.TableContact._step = counted_step
     try:
         return (*run(path, papers), counts)
     finally:
-        statics._kernels.newton_linear, contact.TableContact._step = newton, step
+        contact.TableContact._step = step
 
 
 def main(paths):

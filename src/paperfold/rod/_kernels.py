@@ -421,8 +421,9 @@ def newton_linear(q, dl, ks, kb, w, fr_anchor, fr_weight, fr_sign, fr_smooth, fr
         turn = False
         while step >= min_step:
             qn = table_polar_trial(q, d2, step, free) if turn else q + step * d2
-            en, gn = _total(qn, dl, ks, kb, w, fr_anchor, fr_weight, fr_sign, fr_smooth, fr_eps, pr_c, pr_ref, ab,
-                            step == 1.0)
+            # the Hessian with the full plain step, the one most often accepted (others: recomputed if accepted)
+            full = step == 1.0 and not turn
+            en, gn = _total(qn, dl, ks, kb, w, fr_anchor, fr_weight, fr_sign, fr_smooth, fr_eps, pr_c, pr_ref, ab, full)
             evals += 1
             if np.isfinite(en):
                 rn = _free_max(gn.ravel(), free)
@@ -440,7 +441,7 @@ def newton_linear(q, dl, ks, kb, w, fr_anchor, fr_weight, fr_sign, fr_smooth, fr
         if not accepted:
             state = NEWTON_LINESEARCH
             break
-        if step != 1.0:
+        if step != 1.0 or turn:
             en, gn = _total(qn, dl, ks, kb, w, fr_anchor, fr_weight, fr_sign, fr_smooth, fr_eps, pr_c, pr_ref, ab, True)
             evals += 1
         q = qn

@@ -55,7 +55,13 @@ from dataclasses import dataclass, field, replace
 import numba
 import numpy as np
 
-from paperfold.rod._kernels import friction_evaluate, proximal_evaluate
+from paperfold.rod._kernels import (
+    NEWTON_HESSIAN,
+    NEWTON_LINESEARCH,
+    friction_evaluate,
+    newton_linear,
+    proximal_evaluate,
+)
 from paperfold.rod.energy import BandMatrix
 from paperfold.rod.model import Constraints, RodModel
 from paperfold.rod.statics import _NO_REF, Equilibrium, SolverOptions, _predict, _System, solve_equilibrium
@@ -190,15 +196,21 @@ class TableContact:
     smoothing: float = 1e-7
     max_passes: int = 30  # active-set passes of the exact problem (steps that settle: median 6, p95 16)
     # passes of the smoothed identification: most never settle (those that do: median 13 passes), and what it
-    # is for, starting sets for the exact passes, it gives in a few (12 -> 4: a tenth fewer iterations)
-    identify_passes: int = 4
+    # is for, starting sets for the exact passes, it gives in a few (12 -> 2: a sixth fewer iterations, a third
+    # fewer energy evaluations: its smoothed solves are the stiffest)
+    identify_passes: int = 2
     #: the same three budgets for a viscous step (:meth:`step`'s ``viscosity``): one that fails is retried with
-    #: a larger viscosity, which is cheaper than searching the sets of an ill-posed step
-    viscous_budget: tuple[int, int, int] = (20, 15, 6)
+    #: a larger viscosity, which is cheaper than searching the sets of an ill-posed step ((20, 15, 6) -> (10, 15, 2):
+    #: a tenth fewer iterations, the same answers)
+    viscous_budget: tuple[int, int, int] = (10, 15, 2)
     #: stick runs that cannot hold as a whole slip as a whole (:func:`_block_slip`)
     block_slip: bool = True
     normal_tol: float = 1e-7
     microslip: float = 1e-8
+    #: Newton iterations, energy evaluations and equilibrium solves so far (benchmarks/profile_execute.py)
+    iterations: int = field(default=0, init=False)
+    evaluations: int = field(default=0, init=False)
+    solves: int = field(default=0, init=False)
     _systems: dict = field(default_factory=dict, init=False, repr=False)
     _viscous: tuple | None = field(default=None, init=False, repr=False)
     _budget: tuple = field(default=(), init=False, repr=False)  # the current step's (options, passes, identify)
@@ -240,6 +252,9 @@ class TableContact:
         sys_, extra = self._system(contact, stick)
         model = self.model.with_extra_terms((term,))
         eq = solve_equilibrium(model, grip, q0, self._budget[0], sys_)
+        self.iterations += eq.iterations
+        self.evaluations += eq.evaluations
+        self.solves += 1
         forces = np.zeros(2 * self.model.n_nodes)
         forces[extra] = eq.dof_reactions
         return eq, forces.reshape(-1, 2)
@@ -319,63 +334,43 @@ class TableContact:
         return TableStep(new, eq, dissipation, converged, passes, message, exact)
 
     def _exact(self, grip, guess, anchor, contact, stick, sign, normal, mu_thr):
-        """Active-set passes on the exact problem from the given sets (at most ``max_passes``)."""
-        contact, stick, sign, normal = contact.copy(), stick.copy(), sign.copy(), normal.copy()
-        q = guess
-        history: list[tuple[np.ndarray, np.ndarray]] = []
-        seen: set[bytes] = set()
-        for k in range(1, self._budget[1] + 1):
-            q0 = q.copy()
-            q0[contact, 1] = 0.0
-            q0[stick, 0] = anchor[stick]
-            slip = contact & ~stick
-            term = _FrictionTerm(anchor, np.where(slip, mu_thr * normal, 0.0), sign, False, 0.0, self._viscous)
-            eq, forces = self._solve(grip, q0, contact, stick, term)
-            # a converged but stretched answer (wrong sets holding nodes apart) still tells which to change
-            if not eq.converged:
-                return eq, forces, contact, stick, sign, normal, True, k
-            q = eq.q
-            # the sets' corrections; block slip reads the stick forces as the load on a rigid run only where the
-            # rod is not strained beyond real loads (``_block_strain``)
-            contact, stick, sign, raw, new_normal, changed = _update_sets(
-                q, forces, anchor, contact, stick, sign, normal, mu_thr, self._eligible, self._ntol, self._ftol,
-                self._ztol, self.microslip, self.block_slip and eq.max_strain <= self._block_strain)
-            if changed:
-                key = contact.tobytes() + stick.tobytes() + sign.tobytes()
-                if key in seen:  # the sets cycle (a stick front flipping): hand over to the smoothed problem
-                    return eq, forces, contact, stick, sign, new_normal, True, k
-                seen.add(key)
-                history.clear()
-                normal = new_normal
-            elif np.max(np.abs(raw - normal)[contact & ~stick], initial=0.0) > self._ntol:
-                # (only slip nodes' friction depends on the lagged normal force; stick nodes take theirs)
-                # the lagged normal forces' fixed point N = G(N): a slip node's friction moves its own
-                # normal force, and plain iteration can oscillate (|dG/dN| > 1 at a lift-off node);
-                # a secant slope per node solves the nearly affine map in a few passes
-                changed = True
-                normal = np.where(contact & ~stick, _secant(history, normal, raw), new_normal)
-            else:
-                normal = new_normal
-            if not changed and eq.converged and not eq.physical:
-                # sets that hold the rod compressed (or stretched) and that no rule above changes: a stick node
-                # the grip pushes into at a shallow angle is pressed on the table by the compression itself
-                # and, with mu_s >= its slope, never slips (a wedge). The physical answer lifts it: release the
-                # contact nodes at the most strained edge
-                e = np.diff(q, axis=0)
-                j = int(np.argmax(np.abs(np.hypot(e[:, 0], e[:, 1]) / self.model.dl - 1.0)))
-                wedge = np.zeros_like(contact)
-                wedge[[j, j + 1]] = True
-                wedge &= contact
-                if wedge.any():
-                    changed = True
-                    contact &= ~wedge
-                    stick &= ~wedge
-                    sign = np.where(contact & ~stick, sign, 0.0)
-                    normal = np.where(contact, new_normal, 0.0)
-            if not changed:
-                # settled, or nothing left to change (passes would repeat the same solve): hand over at once
-                return eq, forces, contact, stick, sign, normal, not eq.success, k
-        return eq, forces, contact, stick, sign, normal, True, k
+        """Active-set passes on the exact problem from the given sets (at most ``max_passes``), compiled
+        (:func:`_exact_passes`). Each pass solves the rod with contact nodes' heights and stick nodes' ``x`` held
+        and the slip nodes' friction from their lagged normal forces, then corrects the sets
+        (:func:`_update_sets`):
+
+        - a converged but stretched answer (wrong sets holding nodes apart) still tells which to change;
+        - sets that come back (a stick front flipping) hand over to the smoothed problem;
+        - with the sets unchanged, the lagged normal forces' fixed point ``N = G(N)``: only slip nodes' friction
+          depends on it (stick nodes take theirs); a slip node's friction moves its own normal force, and plain
+          iteration can oscillate (``|dG/dN| > 1`` at a lift-off node), so a secant slope per node
+          (:func:`_secant`) solves the nearly affine map in a few passes;
+        - sets that hold the rod compressed (or stretched) and that no rule changes: a stick node the grip pushes
+          into at a shallow angle is pressed on the table by the compression itself and, with ``mu_s`` above its
+          slope, never slips (a wedge). The physical answer lifts it: the contact nodes at the most strained edge
+          are released;
+        - settled, or nothing left to change (passes would repeat the same solve): handed over at once.
+
+        Returns ``(equilibrium, table forces (n, 2), contact, stick, sign, normal, changed, passes)``.
+        """
+        opts = self._budget[0]
+        model = self.model
+        scale = model.force_scale
+        c, ref = self._viscous if self._viscous is not None else (0.0, _NO_REF)
+        out = _exact_passes(
+            np.ascontiguousarray(guess, dtype=float), anchor, contact, stick, np.asarray(sign, dtype=float), normal,
+            mu_thr, self._eligible, grip.nodes, grip.positions, model.dl, model.ks, model._kb_nodes,
+            model.node_weights, c, ref, self._band.ab, opts.rtol * scale, opts.xtol * model.n_edges * model.dl,
+            scale * model.n_edges * model.dl, opts.max_iter, opts.armijo, opts.min_step, opts.max_strain,
+            self._budget[1], self._ntol, self._ftol, self._ztol, self.microslip, self.block_slip,
+            self._block_strain)
+        q, energy, grad, res, converged, it, state, strain, forces, contact_n, stick_n, sign_n, normal_n, end, k = (
+            out[:15])
+        self.iterations += out[15]
+        self.evaluations += out[16]
+        self.solves += k
+        eq = _equilibrium(q, grip, converged, strain, opts, res, it, energy, grad, state)
+        return eq, forces, contact_n, stick_n, sign_n, normal_n, end != 0 or not eq.success, k
 
     def _identify(self, grip, guess, anchor, contact, normal, mu_thr):
         """Sets from the Huber-smoothed problem (module docstring): slip where ``|dx| > smoothing``."""
@@ -412,6 +407,24 @@ class TableContact:
         stick = contact & (np.abs(dx) <= self.smoothing)
         sign = np.where(contact & ~stick, np.sign(dx), 0.0)
         return contact, stick, sign, normal, q, eq, forces, bool(eq.success and settled), k
+
+
+def _equilibrium(q, grip, converged, strain, opts, res, it, energy, grad, state) -> Equilibrium:
+    """The :class:`~paperfold.rod.statics.Equilibrium` of a compiled pass (the messages of ``solve_equilibrium``)."""
+    physical = bool(np.all(np.isfinite(q))) and strain <= opts.max_strain
+    if converged and physical:
+        message = "converged"
+    elif converged:
+        message = (f"non-physical equilibrium: axial strain {strain:.3e} exceeds max_strain {opts.max_strain:g}")
+    elif state == NEWTON_HESSIAN:
+        message = "Hessian could not be regularised"
+    elif state == NEWTON_LINESEARCH:
+        message = f"line search failed at iteration {it} (residual {res:.3e})"
+    else:
+        message = f"no convergence in {opts.max_iter} Newton iterations (residual {res:.3e})"
+    return Equilibrium(q=q, constraints=grip, converged=bool(converged), physical=physical, residual_norm=float(res),
+                       iterations=int(it), energy=float(energy), reactions=grad[grip.nodes].copy(),
+                       max_strain=float(strain), message=message)
 
 
 @numba.njit(cache=True, error_model="numpy")
@@ -501,6 +514,167 @@ def _update_sets(q, forces, anchor, contact, stick, sign, normal, mu, eligible, 
             if back[i]:
                 sign[i] = 0.0
     return contact, stick, sign, raw, new_normal, changed
+
+
+@numba.njit(cache=True, error_model="numpy")
+def _secant_step(xp, gp, has_history, x, g):
+    """:func:`_secant`'s update from the last pass's ``(xp, gp)`` (none: plain iteration)."""
+    new = g.copy()
+    if has_history:
+        for i in range(x.shape[0]):
+            dx = x[i] - xp[i]
+            b = 0.0
+            if abs(dx) > 1e-14:
+                b = min(max((g[i] - gp[i]) / dx, -1e3), 0.9)
+            new[i] = (g[i] - b * x[i]) / (1.0 - b)
+    return np.maximum(new, 0.0)
+
+
+#: how :func:`_exact_passes` ended (besides settling)
+PASSES_NEWTON, PASSES_CYCLE, PASSES_BUDGET = 1, 2, 3
+
+
+@numba.njit(cache=True, error_model="numpy")
+def _exact_passes(guess, anchor, contact, stick, sign, normal, mu, eligible, grip_nodes, grip_pos, dl, ks, kb, w,
+                  visc_c, visc_ref, ab, tol, xtol, e_scale, max_iter, armijo, min_step, max_strain, max_passes,
+                  ntol, ftol, ztol, microslip, block_slip, block_strain):
+    """:meth:`TableContact._exact`'s active-set passes compiled, each pass's solve the compiled Newton loop of
+    :func:`paperfold.rod.statics.solve_equilibrium` (:func:`paperfold.rod._kernels.newton_linear`) on the
+    rod with the pass's coordinates held; :meth:`TableContact._exact` says what each rule is for."""
+    n = guess.shape[0]
+    ndof = 2 * n
+    u = ab.shape[0] - 1
+    contact = contact.copy()
+    stick = stick.copy()
+    sign = sign.copy()
+    normal = normal.copy()
+    q = guess.copy()
+    keys = np.zeros((max_passes, 3 * n))
+    n_keys = 0
+    xp = np.zeros(n)
+    gp = np.zeros(n)
+    has_history = False
+    free = np.ones(ndof, dtype=np.bool_)
+    mask = np.zeros(ab.shape, dtype=np.bool_)
+    forces = np.zeros((n, 2))
+    total_its = 0
+    total_evals = 0
+    energy = 0.0
+    grad = np.zeros((n, 2))
+    res = 0.0
+    converged = False
+    it = 0
+    state = 0
+    strain = 0.0
+    end = PASSES_BUDGET
+    k = 0
+    for k in range(1, max_passes + 1):
+        q0 = q.copy()
+        slip = contact & ~stick
+        weight = np.zeros(n)
+        for i in range(n):
+            if contact[i]:
+                q0[i, 1] = 0.0
+            if stick[i]:
+                q0[i, 0] = anchor[i]
+            if slip[i]:
+                weight[i] = mu[i] * normal[i]
+        for m in range(grip_nodes.shape[0]):
+            q0[grip_nodes[m], 0] = grip_pos[m, 0]
+            q0[grip_nodes[m], 1] = grip_pos[m, 1]
+        # the free DOFs and the Hessian's mask of this pass's sets (statics._System)
+        for i in range(n):
+            free[2 * i] = not stick[i]
+            free[2 * i + 1] = not contact[i]
+        for m in range(grip_nodes.shape[0]):
+            free[2 * grip_nodes[m]] = False
+            free[2 * grip_nodes[m] + 1] = False
+        for r in range(u + 1):
+            for j in range(ab.shape[1]):
+                i = j - (u - r)
+                mask[r, j] = i >= 0 and free[i] and free[j]
+        qmax = 0.0
+        for i in range(n):
+            for c in range(2):
+                if abs(q0[i, c]) > qmax:
+                    qmax = abs(q0[i, c])
+        noise = 1e3 * np.finfo(np.float64).eps * ks * max(qmax / dl, n - 1.0)
+        q, energy, grad, res, converged, it, state, strain, evals = newton_linear(
+            q0, dl, ks, kb, w, anchor, weight, sign, False, 0.0, visc_c, visc_ref, ab, mask, free, tol, xtol, noise,
+            e_scale, max_iter, armijo, min_step)
+        total_its += it
+        total_evals += evals
+        forces = np.zeros((n, 2))  # the table's forces: those of the held coordinates
+        for i in range(n):
+            if stick[i]:
+                forces[i, 0] = grad[i, 0]
+            if contact[i]:
+                forces[i, 1] = grad[i, 1]
+        if not converged:
+            end = PASSES_NEWTON
+            break
+        physical = strain <= max_strain
+        contact, stick, sign, raw, new_normal, changed = _update_sets(
+            q, forces, anchor, contact, stick, sign, normal, mu, eligible, ntol, ftol, ztol, microslip,
+            block_slip and strain <= block_strain)
+        if changed:
+            key = np.empty(3 * n)
+            for i in range(n):
+                key[i] = 1.0 if contact[i] else 0.0
+                key[n + i] = 1.0 if stick[i] else 0.0
+                key[2 * n + i] = sign[i]
+            cycle = False
+            for m in range(n_keys):
+                if np.all(keys[m] == key):
+                    cycle = True
+                    break
+            if cycle:
+                normal = new_normal
+                end = PASSES_CYCLE
+                break
+            keys[n_keys] = key
+            n_keys += 1
+            has_history = False
+            normal = new_normal
+        else:
+            gap = 0.0
+            for i in range(n):
+                if contact[i] and not stick[i] and abs(raw[i] - normal[i]) > gap:
+                    gap = abs(raw[i] - normal[i])
+            if gap > ntol:
+                changed = True
+                sec = _secant_step(xp, gp, has_history, normal, raw)
+                xp = normal.copy()
+                gp = raw.copy()
+                has_history = True
+                for i in range(n):
+                    normal[i] = sec[i] if (contact[i] and not stick[i]) else new_normal[i]
+            else:
+                normal = new_normal
+        if not changed and not physical:
+            j = 0
+            worst = -1.0
+            for e in range(n - 1):
+                x = q[e + 1, 0] - q[e, 0]
+                z = q[e + 1, 1] - q[e, 1]
+                v = abs(np.sqrt(x * x + z * z) / dl - 1.0)
+                if v > worst:
+                    worst = v
+                    j = e
+            if contact[j] or contact[j + 1]:
+                changed = True
+                for i in (j, j + 1):
+                    contact[i] = False
+                    stick[i] = False
+                for i in range(n):
+                    if not (contact[i] and not stick[i]):
+                        sign[i] = 0.0
+                    normal[i] = new_normal[i] if contact[i] else 0.0
+        if not changed:
+            end = 0
+            break
+    return (q, energy, grad, res, converged, it, state, strain, forces, contact, stick, sign, normal, end, k,
+            total_its, total_evals)
 
 
 def _secant(history: list, x: np.ndarray, g: np.ndarray) -> np.ndarray:

@@ -61,6 +61,8 @@ class Equilibrium:
     message: str
     #: forces [force units] that ``fixed_dofs`` (single coordinates held at their value) exert on the rod
     dof_reactions: np.ndarray = field(default_factory=lambda: np.zeros(0))
+    #: energy evaluations of the compiled loop (table contact; 0 for the Python loop)
+    evaluations: int = 0
 
     @property
     def success(self) -> bool:
@@ -246,12 +248,13 @@ def solve_equilibrium(
     prev_dnorm = 0.0
     message = ""
     strain = None
+    evaluations = 0
     fast = _kernel_terms(model) if extra.size else None
     if fast is not None:
         # the table-contact case: the loop compiled, with the plain trial first and the turned one (the polar
         # trial of the lifted runs, :func:`paperfold.rod._kernels.table_polar_trial`) where the full plain step
         # fails; it evaluates the start itself
-        q, energy, grad, res, converged, it, state, strain, _ = _kernels.newton_linear(
+        q, energy, grad, res, converged, it, state, strain, evaluations = _kernels.newton_linear(
             q, model.dl, model.ks, model._kb_nodes, model.node_weights, *fast, system.band.ab, system.mask,
             free, tol, xtol, noise, e_scale, options.max_iter, options.armijo, options.min_step)
         if state == _kernels.NEWTON_HESSIAN:
@@ -354,6 +357,7 @@ def solve_equilibrium(
         max_strain=strain,
         message=message,
         dof_reactions=grad.ravel()[extra].copy(),
+        evaluations=int(evaluations),
     )
 
 
