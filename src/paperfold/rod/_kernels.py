@@ -169,8 +169,8 @@ def _total(q, dl, ks, kb, w, fr_anchor, fr_weight, fr_sign, fr_smooth, fr_eps, p
 
 @numba.njit(cache=True, error_model="numpy")
 def proximal_evaluate(q, c, ref, ab, hess):
-    """The viscous term ``c / 2 |q - ref|^2`` (:class:`paperfold.rod.contact.Proximal`): energy, gradient,
-    and ``c`` on the Hessian's diagonal."""
+    """The viscous term ``c / 2 |q - ref|^2`` of a viscous step (:meth:`paperfold.rod.contact.TableContact.step`):
+    energy, gradient, and ``c`` on the Hessian's diagonal."""
     n = q.shape[0]
     grad = np.empty_like(q)
     energy = 0.0
@@ -245,6 +245,18 @@ def _free_max(g, free):
     return res
 
 
+@numba.njit(cache=True, inline="always", error_model="numpy")
+def _turned_edge(q, d, step, j):
+    """Edge ``j``'s length and angle after the step, applied to them to first order (``_polar_trial``'s)."""
+    ex = q[j + 1, 0] - q[j, 0]
+    ez = q[j + 1, 1] - q[j, 1]
+    dex = d[j + 1, 0] - d[j, 0]
+    dez = d[j + 1, 1] - d[j, 1]
+    r2 = ex * ex + ez * ez
+    r = np.sqrt(r2)
+    return r + step * (ex * dex + ez * dez) / r, np.arctan2(ez, ex) + step * (ex * dez - ez * dex) / r2
+
+
 @numba.njit(cache=True, error_model="numpy")
 def _polar_chain(q, d, step, qn, a, b, closed):
     """Rebuild nodes ``a + 1 .. b`` of ``qn`` (``qn[a]`` placed) from ``q``'s edges turned and stretched by the
@@ -256,15 +268,7 @@ def _polar_chain(q, d, step, qn, a, b, closed):
     sx = np.empty(m)
     sz = np.empty(m)
     for k in range(m):
-        j = a + k
-        ex = q[j + 1, 0] - q[j, 0]
-        ez = q[j + 1, 1] - q[j, 1]
-        dex = d[j + 1, 0] - d[j, 0]
-        dez = d[j + 1, 1] - d[j, 1]
-        r2 = ex * ex + ez * ez
-        r = np.sqrt(r2)
-        th[k] = np.arctan2(ez, ex) + step * (ex * dez - ez * dex) / r2
-        rn[k] = r + step * (ex * dex + ez * dez) / r
+        rn[k], th[k] = _turned_edge(q, d, step, a + k)
         sx[k] = rn[k] * np.cos(th[k])
         sz[k] = rn[k] * np.sin(th[k])
     if closed and m >= 2:
@@ -336,14 +340,7 @@ def _polar_back(q, d, step, qn, i):
     x = qn[i, 0]
     z = qn[i, 1]
     for j in range(i - 1, -1, -1):
-        ex = q[j + 1, 0] - q[j, 0]
-        ez = q[j + 1, 1] - q[j, 1]
-        dex = d[j + 1, 0] - d[j, 0]
-        dez = d[j + 1, 1] - d[j, 1]
-        r2 = ex * ex + ez * ez
-        r = np.sqrt(r2)
-        t = np.arctan2(ez, ex) + step * (ex * dez - ez * dex) / r2
-        rr = r + step * (ex * dex + ez * dez) / r
+        rr, t = _turned_edge(q, d, step, j)
         x -= rr * np.cos(t)
         z -= rr * np.sin(t)
         qn[j, 0] = x

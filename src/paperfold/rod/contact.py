@@ -518,7 +518,7 @@ def _update_sets(q, forces, anchor, contact, stick, sign, normal, mu, eligible, 
 
 @numba.njit(cache=True, error_model="numpy")
 def _secant_step(xp, gp, has_history, x, g):
-    """:func:`_secant`'s update from the last pass's ``(xp, gp)`` (none: plain iteration)."""
+    """:func:`_secant`'s update from the last pass's ``(xp, gp)`` (none: plain iteration), compiled."""
     new = g.copy()
     if has_history:
         for i in range(x.shape[0]):
@@ -684,13 +684,7 @@ def _secant(history: list, x: np.ndarray, g: np.ndarray) -> np.ndarray:
     ``b_i = dg_i / dx_i`` from the last pass solves the map ``g_i ~ a_i + b_i x_i`` in about two passes,
     including where plain iteration oscillates (``b_i < -1``). ``history`` holds the last ``(x, g)``.
     """
-    new = g.copy()
-    if history:
-        xp, gp = history[-1]
-        dx = x - xp
-        ok = np.abs(dx) > 1e-14
-        b = np.zeros_like(x)
-        b[ok] = np.clip((g[ok] - gp[ok]) / dx[ok], -1e3, 0.9)
-        new = (g - b * x) / (1.0 - b)
+    xp, gp = history[-1] if history else (x, g)
+    new = _secant_step(xp, gp, bool(history), x, g)
     history[:] = [(x.copy(), g.copy())]
-    return np.maximum(new, 0.0)
+    return new
