@@ -25,8 +25,9 @@ slides at ``mu_k`` times it once it has slid by more than ``weakening`` (tested)
 steps are fine enough to resolve its stretch: a step-size dependence. With ``mu_s = mu_k`` it is moot.
 
 They are solved by an active set on top of the rod's own Newton solver
-(:func:`paperfold.rod.statics.solve_equilibrium`): contact nodes have their height held at 0 and stick
-nodes their ``x`` held at ``x^{k-1}`` (those coordinates' forces are the normal force and the stick
+(:func:`paperfold.rod.statics.solve_equilibrium`'s compiled loop, :func:`paperfold.rod._kernels.newton_linear`;
+the passes of the exact problem are compiled around it, :func:`_exact_passes`): contact nodes have their height
+held at 0 and stick nodes their ``x`` held at ``x^{k-1}`` (those coordinates' forces are the normal force and the stick
 force, read off the equilibrium), slip nodes carry the constant force ``-mu_k N_i s_i`` (a linear energy
 term). After each solve the sets are corrected (a contact node pulled up is released, a node below the
 table is added, a stick node asking for more than ``mu N`` slips, a slip node that moved backwards sticks)
