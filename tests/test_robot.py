@@ -75,8 +75,9 @@ def test_frictionless_lift_has_no_horizontal_table_force_and_no_gripper_pull():
     assert sim.sliding < -0.05  # the sheet was pulled towards the gripper instead
 
 
-@pytest.mark.xfail(strict=True, reason="known defect: with mu >= 1 the active set of the lift-off front does not "
-                   "settle (contact release and stick interleave); see README, simulated robot")
+@pytest.mark.xfail(strict=True, reason="open corner: at mu = 1 this push slides the whole sheet at the friction "
+                   "limit (0.26 L_gb) instead of lifting it; whether it should buckle a hump instead is not "
+                   "established; see README, simulated robot")
 def test_large_friction_sticks_exactly():
     sim = SheetSimulator(SheetSpec(0.297, 0.048), Friction(1.0, 1.0))
     sim.move_to(0.3, 0.3, 0.3)
