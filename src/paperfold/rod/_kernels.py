@@ -347,6 +347,28 @@ def _polar_back(q, d, step, qn, i):
         qn[j, 1] = z
 
 
+@numba.njit(cache=True, error_model="numpy")
+def band_mask(free, mask):
+    """Into ``mask`` (the Hessian's upper band storage): True where both DOFs of an entry are free."""
+    u = mask.shape[0] - 1
+    for r in range(u + 1):
+        for j in range(mask.shape[1]):
+            i = j - (u - r)
+            mask[r, j] = i >= 0 and free[i] and free[j]
+    return mask
+
+
+@numba.njit(cache=True, error_model="numpy")
+def roundoff_noise(q, ks, dl):
+    """The force residual's round-off floor with a stiff stretching term (``SolverOptions``' note)."""
+    qmax = 0.0
+    for i in range(q.shape[0]):
+        for c in range(q.shape[1]):
+            if abs(q[i, c]) > qmax:
+                qmax = abs(q[i, c])
+    return 1e3 * np.finfo(np.float64).eps * ks * max(qmax / dl, q.shape[0] - 1.0)
+
+
 #: exit states of :func:`newton_linear`
 NEWTON_DONE, NEWTON_MAXITER, NEWTON_HESSIAN, NEWTON_LINESEARCH = 0, 1, 2, 3
 

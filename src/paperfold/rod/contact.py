@@ -56,16 +56,19 @@ from dataclasses import dataclass, field, replace
 import numba
 import numpy as np
 
-from paperfold.rod._kernels import (
-    NEWTON_HESSIAN,
-    NEWTON_LINESEARCH,
-    friction_evaluate,
-    newton_linear,
-    proximal_evaluate,
-)
+from paperfold.rod._kernels import band_mask, friction_evaluate, newton_linear, proximal_evaluate, roundoff_noise
 from paperfold.rod.energy import BandMatrix
 from paperfold.rod.model import Constraints, RodModel
-from paperfold.rod.statics import _NO_REF, Equilibrium, SolverOptions, _predict, _System, solve_equilibrium
+from paperfold.rod.statics import (
+    _NO_REF,
+    Equilibrium,
+    SolverOptions,
+    _predict,
+    _System,
+    kernel_equilibrium,
+    solve_equilibrium,
+    tolerances,
+)
 
 __all__ = ["Friction", "TableContact", "TableState", "TableStep"]
 
@@ -356,21 +359,20 @@ class TableContact:
         """
         opts = self._budget[0]
         model = self.model
-        scale = model.force_scale
+        tol, xtol, e_scale = tolerances(model, opts)
         c, ref = self._viscous if self._viscous is not None else (0.0, _NO_REF)
         out = _exact_passes(
             np.ascontiguousarray(guess, dtype=float), anchor, contact, stick, np.asarray(sign, dtype=float), normal,
             mu_thr, self._eligible, grip.nodes, grip.positions, model.dl, model.ks, model._kb_nodes,
-            model.node_weights, c, ref, self._band.ab, opts.rtol * scale, opts.xtol * model.n_edges * model.dl,
-            scale * model.n_edges * model.dl, opts.max_iter, opts.armijo, opts.min_step, opts.max_strain,
-            self._budget[1], self._ntol, self._ftol, self._ztol, self.microslip, self.block_slip,
-            self._block_strain)
+            model.node_weights, c, ref, self._band.ab, tol, xtol, e_scale, opts.max_iter, opts.armijo,
+            opts.min_step, opts.max_strain, self._budget[1], self._ntol, self._ftol, self._ztol, self.microslip,
+            self.block_slip, self._block_strain)
         q, energy, grad, res, converged, it, state, strain, forces, contact_n, stick_n, sign_n, normal_n, end, k = (
             out[:15])
         self.iterations += out[15]
         self.evaluations += out[16]
         self.solves += k
-        eq = _equilibrium(q, grip, converged, strain, opts, res, it, energy, grad, state)
+        eq = kernel_equilibrium(q, grip, converged, it, state, strain, energy, grad, res, opts, tol)
         return eq, forces, contact_n, stick_n, sign_n, normal_n, end != 0 or not eq.success, k
 
     def _identify(self, grip, guess, anchor, contact, normal, mu_thr):
@@ -408,24 +410,6 @@ class TableContact:
         stick = contact & (np.abs(dx) <= self.smoothing)
         sign = np.where(contact & ~stick, np.sign(dx), 0.0)
         return contact, stick, sign, normal, q, eq, forces, bool(eq.success and settled), k
-
-
-def _equilibrium(q, grip, converged, strain, opts, res, it, energy, grad, state) -> Equilibrium:
-    """The :class:`~paperfold.rod.statics.Equilibrium` of a compiled pass (the messages of ``solve_equilibrium``)."""
-    physical = bool(np.all(np.isfinite(q))) and strain <= opts.max_strain
-    if converged and physical:
-        message = "converged"
-    elif converged:
-        message = (f"non-physical equilibrium: axial strain {strain:.3e} exceeds max_strain {opts.max_strain:g}")
-    elif state == NEWTON_HESSIAN:
-        message = "Hessian could not be regularised"
-    elif state == NEWTON_LINESEARCH:
-        message = f"line search failed at iteration {it} (residual {res:.3e})"
-    else:
-        message = f"no convergence in {opts.max_iter} Newton iterations (residual {res:.3e})"
-    return Equilibrium(q=q, constraints=grip, converged=bool(converged), physical=physical, residual_norm=float(res),
-                       iterations=int(it), energy=float(energy), reactions=grad[grip.nodes].copy(),
-                       max_strain=float(strain), message=message)
 
 
 @numba.njit(cache=True, error_model="numpy")
@@ -544,7 +528,6 @@ def _exact_passes(guess, anchor, contact, stick, sign, normal, mu, eligible, gri
     rod with the pass's coordinates held; :meth:`TableContact._exact` says what each rule is for."""
     n = guess.shape[0]
     ndof = 2 * n
-    u = ab.shape[0] - 1
     contact = contact.copy()
     stick = stick.copy()
     sign = sign.copy()
@@ -590,16 +573,8 @@ def _exact_passes(guess, anchor, contact, stick, sign, normal, mu, eligible, gri
         for m in range(grip_nodes.shape[0]):
             free[2 * grip_nodes[m]] = False
             free[2 * grip_nodes[m] + 1] = False
-        for r in range(u + 1):
-            for j in range(ab.shape[1]):
-                i = j - (u - r)
-                mask[r, j] = i >= 0 and free[i] and free[j]
-        qmax = 0.0
-        for i in range(n):
-            for c in range(2):
-                if abs(q0[i, c]) > qmax:
-                    qmax = abs(q0[i, c])
-        noise = 1e3 * np.finfo(np.float64).eps * ks * max(qmax / dl, n - 1.0)
+        band_mask(free, mask)
+        noise = roundoff_noise(q0, ks, dl)
         q, energy, grad, res, converged, it, state, strain, evals = newton_linear(
             q0, dl, ks, kb, w, anchor, weight, sign, False, 0.0, visc_c, visc_ref, ab, mask, free, tol, xtol, noise,
             e_scale, max_iter, armijo, min_step)

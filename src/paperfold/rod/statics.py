@@ -100,11 +100,7 @@ class _System:
         fixed[self.extra_dofs] = True
         self.free = ~fixed
         self.fixed_dofs = np.flatnonzero(fixed)
-        u, n = self.band.u, self.band.n
-        j = np.arange(n)[None, :]
-        i = j - (u - np.arange(u + 1))[:, None]
-        valid = i >= 0
-        self.mask = valid & self.free[np.clip(i, 0, n - 1)] & self.free[j]
+        self.mask = _kernels.band_mask(self.free, np.zeros(self.band.ab.shape, dtype=bool))
 
     def factor(self, shift: float) -> np.ndarray:
         """Banded Cholesky factor of the free-DOF Hessian (+ ``shift`` on its diagonal); the fixed DOFs get a
@@ -195,6 +191,7 @@ def _polar_trial(q: np.ndarray, d: np.ndarray, step: float, c: Constraints) -> n
 
 
 _NO_REF = np.zeros((0, 2))
+_NO_DOFS = np.zeros(0, dtype=int)
 
 
 def _kernel_terms(model: RodModel) -> tuple | None:
@@ -237,18 +234,9 @@ def solve_equilibrium(
     system = _system or _System(model, constraints.nodes)
     free = system.free
     extra = system.extra_dofs
-    trials = (_linear_trial, _polar_trial) if extra.size else (_polar_trial, _linear_trial)
-    scale = model.force_scale
-    tol = options.rtol * scale
-    xtol = options.xtol * model.n_edges * model.dl
+    tol, xtol, e_scale = tolerances(model, options)
     q = constraints.apply(q0)
-    noise = 1e3 * np.finfo(float).eps * model.ks * max(float(np.max(np.abs(q))) / model.dl, model.n_edges)
-    e_scale = scale * model.n_edges * model.dl
-    it = 0
-    prev_dnorm = 0.0
-    message = ""
-    strain = None
-    evaluations = 0
+    noise = _kernels.roundoff_noise(q, model.ks, model.dl)
     fast = _kernel_terms(model) if extra.size else None
     if fast is not None:
         # the table-contact case: the loop compiled, with the plain trial first and the turned one (the polar
@@ -257,17 +245,18 @@ def solve_equilibrium(
         q, energy, grad, res, converged, it, state, strain, evaluations = _kernels.newton_linear(
             q, model.dl, model.ks, model._kb_nodes, model.node_weights, *fast, system.band.ab, system.mask,
             free, tol, xtol, noise, e_scale, options.max_iter, options.armijo, options.min_step)
-        if state == _kernels.NEWTON_HESSIAN:
-            message = "Hessian could not be regularised"
-        elif state == _kernels.NEWTON_LINESEARCH:
-            message = f"line search failed at iteration {it} (residual {res:.3e})"
-    else:
-        energy, grad = model.evaluate(q, system.band)
-        res = _residual(grad, free)
-        converged = res <= tol
-        e_roundoff = 1e3 * np.finfo(float).eps * (abs(energy) + e_scale)
-        shift_floor = 1e-12 * float(np.max(np.abs(system.band.ab[-1]))) + 1e-300
-    while fast is None and not converged and not message and it < options.max_iter:
+        return kernel_equilibrium(q, constraints, converged, it, state, strain, energy, grad, res, options, tol,
+                                  extra, evaluations)
+    trials = (_linear_trial, _polar_trial) if extra.size else (_polar_trial, _linear_trial)
+    it = 0
+    prev_dnorm = 0.0
+    message = ""
+    energy, grad = model.evaluate(q, system.band)
+    res = _residual(grad, free)
+    converged = res <= tol
+    e_roundoff = 1e3 * np.finfo(float).eps * (abs(energy) + e_scale)
+    shift_floor = 1e-12 * float(np.max(np.abs(system.band.ab[-1]))) + 1e-300
+    while not converged and not message and it < options.max_iter:
         it += 1
         shift = 0.0
         for _ in range(60):
@@ -331,10 +320,34 @@ def solve_equilibrium(
             prev_dnorm = dnorm
         else:
             prev_dnorm = 0.0
+    return _finish(q, constraints, converged, message, options, tol, res, it, energy, grad, model.max_strain(q),
+                   extra)
+
+
+def tolerances(model: RodModel, options: SolverOptions) -> tuple[float, float, float]:
+    """The solve's force tolerance, position tolerance and energy scale (of its round-off), from ``options``."""
+    scale = model.force_scale
+    return options.rtol * scale, options.xtol * model.n_edges * model.dl, scale * model.n_edges * model.dl
+
+
+def kernel_equilibrium(q, constraints, converged, it, state, strain, energy, grad, res, options, tol,
+                       extra=_NO_DOFS, evaluations=0) -> Equilibrium:
+    """The :class:`Equilibrium` of a compiled solve (:func:`paperfold.rod._kernels.newton_linear`, or the
+    table contact's compiled passes), with the messages of :func:`solve_equilibrium`."""
+    message = ""
+    if state == _kernels.NEWTON_HESSIAN:
+        message = "Hessian could not be regularised"
+    elif state == _kernels.NEWTON_LINESEARCH:
+        message = f"line search failed at iteration {it} (residual {res:.3e})"
+    return _finish(q, constraints, converged, message, options, tol, res, it, energy, grad, strain, extra,
+                   evaluations)
+
+
+def _finish(q, constraints, converged, message, options, tol, res, it, energy, grad, strain, extra,
+            evaluations=0) -> Equilibrium:
+    """The :class:`Equilibrium` at the end of a solve: physical or not, its message, its reactions."""
     if not converged and not message:
         message = f"no convergence in {options.max_iter} Newton iterations (residual {res:.3e}, tol {tol:.3e})"
-    if strain is None:
-        strain = model.max_strain(q)
     physical = bool(np.all(np.isfinite(q))) and strain <= options.max_strain
     if converged and not physical:
         message = (
@@ -344,17 +357,16 @@ def solve_equilibrium(
         )
     if converged and physical:
         message = "converged"
-    reactions = grad[constraints.nodes].copy()
     return Equilibrium(
         q=q,
         constraints=constraints,
-        converged=converged,
+        converged=bool(converged),
         physical=physical,
-        residual_norm=res,
-        iterations=it,
-        energy=energy,
-        reactions=reactions,
-        max_strain=strain,
+        residual_norm=float(res),
+        iterations=int(it),
+        energy=float(energy),
+        reactions=grad[constraints.nodes].copy(),
+        max_strain=float(strain),
         message=message,
         dof_reactions=grad.ravel()[extra].copy(),
         evaluations=int(evaluations),
