@@ -133,7 +133,7 @@ online:
     max_start_shift_m: 0.005    # a shifted start in L_s or outside W moves to the nearest valid cell within this
     window_margin_m: 0.03       # the replan's window: the part's start and goal box grown by this
 
-# the simulated experiments of paper Sec. VI (workflow/rules/experiments.smk, src/paperfold/robot/trials.py):
+# the simulated experiments of paper Sec. VI (workflow/rules/experiments.smk, src/paperfold/experiments/grid.py):
 # every scenario x method x trial executed on the simulated sheet (src/paperfold/robot/execute.py)
 experiments:
   trials: 10            # per scenario and method: the paper ran 10 (7 scenarios x 4 methods x 10 = 280 trials)

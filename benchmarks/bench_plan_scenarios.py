@@ -2,7 +2,7 @@
 
 Loads ``results/model/nfm.pt`` and its tabulation ``results/model/manifold_grid.npz`` (made and timed here
 when missing or stale: the one-off cost of a new model), then plans each scenario ``--repeat`` times with
-:func:`paperfold.scenarios.plan_scenario` and prints the median time of each phase: discretise (cells of
+:func:`paperfold.planning.scenarios.plan_scenario` and prints the median time of each phase: discretise (cells of
 delta = 2 mm read from the tabulated network), search, smooth, alpha (the network along the smoothed
 path), and the total. The paper reports 1.27-11.73 s per trajectory (4.13 s for A4 half).
 
@@ -19,7 +19,13 @@ import numpy as np
 import yaml
 
 from paperfold.nfm import NFM
-from paperfold.scenarios import PlanningSettings, load_manifold_grid, plan_scenario, scenario, split_scenario_name
+from paperfold.planning.scenarios import (
+    PlanningSettings,
+    load_manifold_grid,
+    plan_scenario,
+    scenario,
+    split_scenario_name,
+)
 
 ROOT = Path(__file__).resolve().parents[1]
 

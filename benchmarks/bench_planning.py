@@ -21,7 +21,7 @@ from pathlib import Path
 import numpy as np
 from scipy.interpolate import LinearNDInterpolator, NearestNDInterpolator
 
-from paperfold.dataset import read_dataset
+from paperfold.manifold.dataset import read_dataset
 from paperfold.planning import DEFAULT_SEARCH, GridManifold, PlanningError, Workspace, discretise, plan
 from paperfold.planning.search import shortest_path, ucs
 

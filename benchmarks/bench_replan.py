@@ -1,7 +1,7 @@
 """Benchmark: the closed loop's replanning time (one part of Algorithm 2) on the trained network.
 
 Loads ``results/model/nfm.pt`` and its tabulation once (as the controller does, outside the loop), plans
-the nominal trajectory of a scenario (default A4 half) with :func:`paperfold.scenarios.plan_scenario`,
+the nominal trajectory of a scenario (default A4 half) with :func:`paperfold.planning.scenarios.plan_scenario`,
 splits it into ``online.mpc.n_parts`` parts and replans each part after the first from its shifted start
 ``x̄_c = (x - Δx) / L_gb`` for slidings ``Δx`` of 0-10 mm, ``--repeat`` times, with
 :meth:`paperfold.online.mpc.ClosedLoop.replan` (window, search, smoothing, exact ends, ``α`` from the
@@ -26,7 +26,7 @@ import numpy as np
 import yaml
 
 from paperfold.online.mpc import ClosedLoop, MPCSettings, OnlineManifold, split_indices
-from paperfold.scenarios import PlanningSettings, plan_scenario, scenario, split_scenario_name
+from paperfold.planning.scenarios import PlanningSettings, plan_scenario, scenario, split_scenario_name
 
 ROOT = Path(__file__).resolve().parents[1]
 SLIDES_M = (0.0, 0.001, 0.002, 0.005, 0.01)

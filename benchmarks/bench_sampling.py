@@ -12,8 +12,8 @@ import time
 import numpy as np
 
 from paperfold.config import default_config
-from paperfold.dataset import load_sample_config
-from paperfold.sampling import sample_shard, seed_state
+from paperfold.manifold.dataset import load_sample_config
+from paperfold.manifold.sampling import sample_shard, seed_state
 
 
 def main() -> None:

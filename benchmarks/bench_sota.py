@@ -11,9 +11,8 @@ from __future__ import annotations
 import time
 
 from paperfold.baselines import BaselineError, scenario_path
-from paperfold.config import default_config
-from paperfold.scenarios import split_scenario_name
-from paperfold.units import paper
+from paperfold.config import default_config, paper
+from paperfold.planning.scenarios import split_scenario_name
 
 
 def main() -> None:

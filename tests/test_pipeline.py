@@ -171,7 +171,7 @@ def test_second_clone_shares_the_first_ones_store(repo_a, tmp_path):
 
 
 def test_editing_a_figure_module_reruns_no_upstream_stage(repo_a):
-    fig = repo_a / "src/paperfold/figures.py"
+    fig = repo_a / "src/paperfold/figures/trajectories.py"
     text = fig.read_text()
     targets = (TARGET, "results/figures/trajectories/TT_0.25.png")
     try:
@@ -181,7 +181,7 @@ def test_editing_a_figure_module_reruns_no_upstream_stage(repo_a):
     finally:
         fig.write_text(text)
     # the same dry run after an edit of the sampling code reruns the shards: the test can tell them apart
-    sampling = repo_a / "src/paperfold/sampling.py"
+    sampling = repo_a / "src/paperfold/manifold/sampling.py"
     text = sampling.read_text()
     try:
         sampling.write_text(text + "\n# an edit of the sampling code\n")

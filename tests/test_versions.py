@@ -28,9 +28,9 @@ def test_stage_closures_hold_what_the_stage_runs_and_not_the_figures():
 
 def test_recorded_code_versions_are_the_rules_stage_versions():
     """What an artifact records is what its rule keys on, so the lineage and the pipeline agree."""
-    from paperfold.dataset import DATASET_CODE
+    from paperfold.manifold.dataset import DATASET_CODE
     from paperfold.nfm.train import TRAIN_CODE
-    from paperfold.scenarios import PLAN_CODE
+    from paperfold.planning.scenarios import PLAN_CODE
 
     assert code_version(*DATASET_CODE) == script_code_version(SCRIPTS / "simulate_shard.py") \
         == script_code_version(SCRIPTS / "merge_dataset.py")
@@ -43,7 +43,7 @@ def test_provenance_record_has_no_time_and_a_version_from_what_made_it(tmp_path)
     f = tmp_path / "in.bin"
     f.write_bytes(b"abc")
     def rec(cfg):
-        return provenance_record(cfg, inputs=[f], code=("paperfold.dataset",), kind="dataset")
+        return provenance_record(cfg, inputs=[f], code=("paperfold.manifold.dataset",), kind="dataset")
 
     a = rec({"x": 1})
     assert a == rec({"x": 1}) and "created_utc" not in a and a["version"].startswith("dataset-")

@@ -7,6 +7,7 @@ import json
 import sys
 
 import paperfold
+from paperfold.units import MU_K, MU_S, PENALTY_LS_BAR
 
 __all__ = ["main"]
 
@@ -62,8 +63,8 @@ def _cmd_measure_lgb(args: argparse.Namespace) -> dict:
 
 
 def _cmd_simulate_point(args: argparse.Namespace) -> dict:
-    from paperfold.dataset import load_sample_config
-    from paperfold.sampling import PointError, simulate_point
+    from paperfold.manifold.dataset import load_sample_config
+    from paperfold.manifold.sampling import PointError, simulate_point
 
     try:
         cfg = load_sample_config(args.config)
@@ -86,9 +87,9 @@ def _cmd_simulate_point(args: argparse.Namespace) -> dict:
 def _cmd_verify(args: argparse.Namespace) -> dict:
     from pathlib import Path
 
-    from paperfold.dataset import load_sample_config
+    from paperfold.manifold.dataset import load_sample_config
+    from paperfold.manifold.verification import verify_trajectory
     from paperfold.provenance import atomic_write_text, dumps
-    from paperfold.verification import verify_trajectory
 
     if not Path(args.trajectory).is_file():
         raise CliError(f"{args.trajectory}: no such trajectory file")
@@ -217,7 +218,7 @@ def _config_sections(path) -> dict:
 
 
 def _scenario_args(args):
-    from paperfold.scenarios import PlanningSettings, ScenarioError, scenario
+    from paperfold.planning.scenarios import PlanningSettings, ScenarioError, scenario
 
     cfg = _config_sections(args.config)
     settings = PlanningSettings.from_dict(cfg["planning"])
@@ -239,7 +240,7 @@ def _plan_json(summary: dict) -> dict:
 def _cmd_plan(args: argparse.Namespace) -> dict:
     from pathlib import Path
 
-    from paperfold.scenarios import ScenarioError, load_manifold_grid, plan_scenario
+    from paperfold.planning.scenarios import ScenarioError, load_manifold_grid, plan_scenario
     from paperfold.trajectory import RobotFrame
 
     sc, settings, cfg = _scenario_args(args)
@@ -317,7 +318,7 @@ def _cmd_execute(args: argparse.Namespace) -> dict:
     out |= {"trajectory": str(args.trajectory), "paper": args.paper, "mu_s": args.mu_s, "mu_k": args.mu_k,
             "seed": args.seed}
     if anim is not None:
-        from paperfold.figures_experiments import ExecutionFrames, write_animation
+        from paperfold.figures.experiments import ExecutionFrames, write_animation
 
         lgb_true = float(sc["lgb_m"]) * (pert.lgb_scale if pert else 1.0)
         sim = ex.simulators[0]  # the left half (both halves are one run when unperturbed)
@@ -444,8 +445,8 @@ def _scenario_options(p: argparse.ArgumentParser) -> None:
     p.add_argument("--lgb", type=float, help="L_gb [m] of a paper not in the config (with --length)")
     p.add_argument("--length", type=float, help="length [m] of a paper not in the config (with --lgb)")
     p.add_argument("--penalty-ls-bar", type=float, default=None,
-                   help="l_s penalty threshold of the paper (default: its config entry's penalty_ls_bar, else 0.958; "
-                        "0: no penalty region)")
+                   help="l_s penalty threshold of the paper (default: its config entry's penalty_ls_bar, "
+                        f"else {PENALTY_LS_BAR}; 0: no penalty region)")
     p.add_argument("--config", default=None, help="config file for papers/planning/robot (default ./config.yaml)")
     p.add_argument("--out", default=None, help="trajectory CSV to write (a sidecar .json goes beside it)")
     p.add_argument("--json", action="store_true",
@@ -564,8 +565,8 @@ def build_parser() -> argparse.ArgumentParser:
     )
     ex.add_argument("--trajectory", required=True, help="trajectory CSV (with its sidecar JSON)")
     ex.add_argument("--paper", required=True, help="a paper of the config (A4, US, CB, OR, ...)")
-    ex.add_argument("--mu-s", type=float, default=0.12, help="static friction coefficient (default 0.12)")
-    ex.add_argument("--mu-k", type=float, default=0.12, help="kinetic friction coefficient (default 0.12)")
+    ex.add_argument("--mu-s", type=float, default=MU_S, help=f"static friction coefficient (default {MU_S})")
+    ex.add_argument("--mu-k", type=float, default=MU_K, help=f"kinetic friction coefficient (default {MU_K})")
     ex.add_argument("--seed", type=int, default=None, help="draw a trial's perturbation with this seed")
     ex.add_argument("--config", default=None, help="config file for the papers (default ./config.yaml)")
     ex.add_argument("--animation", default=None, metavar="FILE.gif",
@@ -589,7 +590,7 @@ def build_parser() -> argparse.ArgumentParser:
     mode.add_argument("--open-loop", action="store_true", help="the same parts and frames, no replanning")
     fo.add_argument("--trajectory", default=None, help="default results/trajectories/{paper}_{crease}.csv")
     fo.add_argument("--model", default="results/model/nfm.pt", help="trained network (default %(default)s)")
-    fo.add_argument("--mu-s", type=float, default=0.12, help="static friction (default 0.12)")
+    fo.add_argument("--mu-s", type=float, default=MU_S, help=f"static friction (default {MU_S})")
     fo.add_argument("--mu-k", type=float, default=None, help="kinetic friction (default: --mu-s)")
     fo.add_argument("--seed", type=int, default=None,
                     help="draw a trial's perturbation: friction per half, true L_gb, gripper jitter")

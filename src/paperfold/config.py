@@ -18,12 +18,13 @@ from typing import Annotated, Any, Literal
 
 from pydantic import BaseModel, ConfigDict, Field, ValidationError, model_validator
 
+from paperfold.units import MU_K, MU_S, PENALTY_LS_BAR, PENALTY_LS_BAR_DIAGONAL, Paper
+
 __all__ = [
     "Config",
     "ConfigError",
     "EXPERIMENT_METHODS",
     "ExperimentsConfig",
-    "PENALTY_LS_BAR",
     "PAPER_HIDDEN",
     "PaperConfig",
     "PlanningConfig",
@@ -31,13 +32,13 @@ __all__ = [
     "SimulationConfig",
     "TrainingConfig",
     "default_config",
+    "paper",
+    "paper_from_entry",
     "load_config",
     "schema",
     "SCHEMA_PATH",
 ]
 
-#: the l_s penalty threshold of Sec. IV-C: below it the suspended part is too short to fold reliably [-]
-PENALTY_LS_BAR = 0.958
 #: the paper's network: 4 hidden layers of 392 ReLU units (Sec. IV-B)
 PAPER_HIDDEN = (392, 392, 392, 392)
 #: a scenario is named {paper}_{crease}: crease ``half`` or C in metres
@@ -234,7 +235,7 @@ class PlanningConfig(Section):
     start_m: tuple[float, float] = Field((0.01, 0.03), description="start (x, z) [m]")
     goal_offset_m: tuple[float, float] = Field((0.01, 0.03), description="goal = (C - [0], [1]) [m]")
     n_points: int = Field(240, ge=2)
-    mu_s: float = Field(0.12, ge=0, description="the table's static friction")
+    mu_s: float = Field(MU_S, ge=0, description="the table's static friction")
     grid_spacing_bar: float = Field(0.01, gt=0, description="tabulation spacing of the network [L_gb]")
     search: Literal["dijkstra", "ucs"] = "dijkstra"
     height_penalty: HeightPenaltyConfig = HeightPenaltyConfig()
@@ -263,7 +264,7 @@ class RobotConfig(Section):
     euler_order: str = Field("xyz", pattern="^[xyzXYZ]{3}$")
 
 
-#: the methods the experiment stage knows (paperfold.robot.trials.METHODS; the online module adds closed_loop)
+#: the methods the experiment stage knows (paperfold.experiments.grid.METHODS; the online module adds closed_loop)
 EXPERIMENT_METHODS = ("intuitive", "sota", "nfm_open", "closed_loop")
 
 
@@ -315,7 +316,7 @@ def _default_narrow() -> tuple[NarrowStripConfig, ...]:
 
 
 class ExperimentsConfig(Section):
-    """The simulated experiments of paper Sec. VI (workflow/rules/experiments.smk, paperfold.robot.trials)."""
+    """The simulated experiments of paper Sec. VI (workflow/rules/experiments.smk, paperfold.experiments.grid)."""
 
     trials: int = Field(10, ge=1, description="trials per scenario and method (the paper: 10)")
     seed: int = Field(0, ge=0, description="trial k of a scenario draws from (seed, scenario, k)")
@@ -323,8 +324,8 @@ class ExperimentsConfig(Section):
                                                              min_length=1)
     scenarios: tuple[str, ...] | None = Field(None, description="null: planning.scenarios")
     narrow: tuple[NarrowStripConfig, ...] = Field(default_factory=_default_narrow)
-    mu_s: float = Field(0.12, ge=0, description="the table's static friction (the paper's measured value)")
-    mu_k: float = Field(0.12, ge=0, description="the table's kinetic friction")
+    mu_s: float = Field(MU_S, ge=0, description="the table's static friction (the paper's measured value)")
+    mu_k: float = Field(MU_K, ge=0, description="the table's kinetic friction")
     spread: PerturbationSpreadConfig = PerturbationSpreadConfig()
     resolution: SheetResolutionConfig = SheetResolutionConfig()
     simulator: SimulatorStepConfig = SimulatorStepConfig()
@@ -352,7 +353,7 @@ def _default_papers() -> dict[str, PaperConfig]:
         "US": PaperConfig(length=0.2794, width=0.2159, lgb=0.060),
         "CB": PaperConfig(length=0.2794, width=0.2159, lgb=0.132),
         # square origami paper folded along its diagonal: ``length`` is the diagonal of a 26 cm square
-        "OR": PaperConfig(length=0.3677, width=0.3677, lgb=0.043, penalty_ls_bar=1.137),
+        "OR": PaperConfig(length=0.3677, width=0.3677, lgb=0.043, penalty_ls_bar=PENALTY_LS_BAR_DIAGONAL),
     }
 
 
@@ -514,6 +515,24 @@ def load_config(source: str | Path | dict | None = None, overlays: tuple = ()) -
 def default_config() -> Config:
     """The config of the defaults above (what ``config.yaml`` states)."""
     return Config()
+
+
+def paper_from_entry(name: str, entry) -> Paper:
+    """The :class:`~paperfold.units.Paper` of a ``papers:`` entry (validated); its planning settings (e.g.
+    ``start_m``) are not the paper's."""
+    e = entry if isinstance(entry, PaperConfig) else PaperConfig.model_validate(dict(entry))
+    return Paper(name, e.length, e.width, e.lgb, e.penalty_ls_bar)
+
+
+def paper(name: str, papers: dict | None = None) -> Paper:
+    """Look a paper up by name in ``papers`` (name -> :class:`~paperfold.units.Paper` or ``papers:`` entry;
+    default: the papers of :func:`default_config`), with an error that lists the known ones."""
+    table = default_config().papers if papers is None else papers
+    try:
+        entry = table[name]
+    except KeyError:
+        raise KeyError(f"unknown paper {name!r}; known papers: {', '.join(sorted(table))}") from None
+    return entry if isinstance(entry, Paper) else paper_from_entry(name, entry)
 
 
 def schema() -> dict:

@@ -55,7 +55,7 @@ def _imported_modules(source: str) -> set[str]:
 def module_closure(*roots: str) -> tuple[Path, ...]:
     """Source files of the ``paperfold`` modules that ``roots`` import, transitively (parents' ``__init__`` too).
 
-    ``roots`` are module names (``paperfold.dataset``) or paths of Python files outside the package (a workflow
+    ``roots`` are module names (``paperfold.manifold.dataset``) or paths of Python files outside the package (a workflow
     script). This is the code a stage runs: an edit outside it cannot change the stage's output.
     """
     todo: list[str] = []

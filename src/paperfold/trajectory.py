@@ -38,7 +38,7 @@ from pathlib import Path
 
 import numpy as np
 
-from paperfold.quantities import share_above
+from paperfold.manifold.quantities import share_above
 
 __all__ = ["COLUMNS", "Trajectory", "RobotFrame", "write_trajectory", "read_trajectory", "path_stats",
            "path_summary"]

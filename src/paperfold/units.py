@@ -11,16 +11,17 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from paperfold.config import PENALTY_LS_BAR, PaperConfig, default_config
-
 __all__ = [
     "KB_BAR",
     "WEIGHT_BAR",
     "G",
+    "MU_K",
+    "MU_S",
+    "PENALTY_LS_BAR",
+    "PENALTY_LS_BAR_DIAGONAL",
     "Material",
     "Paper",
     "gravito_bending_length",
-    "paper",
     "stretch_stiffness_bar",
 ]
 
@@ -30,6 +31,14 @@ G = 9.81
 KB_BAR = 2.0
 #: weight per unit length in nondimensional units
 WEIGHT_BAR = 1.0
+#: the table's static friction coefficient the paper measured (Sec. VI) [-]: the default of every friction setting
+MU_S = 0.12
+#: the table's kinetic friction coefficient [-] (the paper gives one coefficient; kinetic = static by default)
+MU_K = 0.12
+#: the ``l_s`` penalty threshold of Sec. IV-C [-]: below it the suspended part is too short to fold reliably
+PENALTY_LS_BAR = 0.958
+#: the same threshold for the square folded along its diagonal (origami, the released code's value) [-]
+PENALTY_LS_BAR_DIAGONAL = 1.137
 
 
 def gravito_bending_length(E: float, h: float, rho: float, g: float = G) -> float:
@@ -110,12 +119,6 @@ class Paper:
             if not getattr(self, f) > 0:
                 raise ValueError(f"paper {self.name!r}: {f} must be positive, got {getattr(self, f)!r}")
 
-    @classmethod
-    def from_config(cls, name: str, entry: dict) -> Paper:
-        """A ``papers:`` entry of config.yaml; its planning settings (e.g. ``start_m``) are not the paper's."""
-        e = entry if isinstance(entry, PaperConfig) else PaperConfig.model_validate(entry)
-        return cls(name, e.length, e.width, e.lgb, e.penalty_ls_bar)
-
     def to_bar(self, length_m):
         """Lengths [m] -> nondimensional [-]."""
         return np.asarray(length_m) / self.lgb
@@ -123,15 +126,3 @@ class Paper:
     def from_bar(self, length_bar):
         """Nondimensional lengths [-] -> [m]."""
         return np.asarray(length_bar) * self.lgb
-
-
-def paper(name: str, papers: dict[str, Paper] | None = None) -> Paper:
-    """Look a paper up by name (default: the papers of :func:`paperfold.config.default_config`), with an error
-    that lists the known ones."""
-    if papers is None:
-        papers = {k: Paper.from_config(k, v) for k, v in default_config().papers.items()}
-    table = papers
-    try:
-        return table[name]
-    except KeyError:
-        raise KeyError(f"unknown paper {name!r}; known papers: {', '.join(sorted(table))}") from None

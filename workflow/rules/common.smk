@@ -2,7 +2,7 @@
 from pathlib import Path
 
 from paperfold.provenance import code_version, script_code_version
-from paperfold.robot.trials import PLUGIN_MODULES, ScenarioSpec, get_method
+from paperfold.experiments.grid import PLUGIN_MODULES, ScenarioSpec, get_method
 
 #: the whole package's code version (for a rule whose code cannot be told apart; prefer stage_code)
 CODE_VERSION = code_version()
@@ -113,5 +113,5 @@ def method_code(wildcards):
 
 
 def method_config(wildcards):
-    """The config sections a method's runner reads (paperfold.robot.trials.Method.config_sections)."""
+    """The config sections a method's runner reads (paperfold.experiments.grid.Method.config_sections)."""
     return {k: config[k] for k in get_method(wildcards.method).config_sections}

@@ -4,10 +4,8 @@
 # Not part of `all` (the cardboard trials take minutes): `snakemake -j2 closed_loop_figures`.
 
 
-# the table's friction of the experiments (config experiments.mu_s/mu_k once that stage sets them; else 0.12)
-_experiments = config.get("experiments") or {}
-ONLINE_FRICTION = {"mu_s": float(_experiments.get("mu_s", 0.12)),
-                   "mu_k": float(_experiments.get("mu_k", _experiments.get("mu_s", 0.12)))}
+# the table's friction of the experiments (config experiments.mu_s/mu_k; the config model fills in the defaults)
+ONLINE_FRICTION = {"mu_s": float(config["experiments"]["mu_s"]), "mu_k": float(config["experiments"]["mu_k"])}
 
 
 rule closed_loop_figure:

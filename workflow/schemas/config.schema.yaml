@@ -42,7 +42,7 @@ $defs:
     type: object
   ExperimentsConfig:
     additionalProperties: false
-    description: The simulated experiments of paper Sec. VI (workflow/rules/experiments.smk, paperfold.robot.trials).
+    description: The simulated experiments of paper Sec. VI (workflow/rules/experiments.smk, paperfold.experiments.grid).
     properties:
       trials:
         default: 10

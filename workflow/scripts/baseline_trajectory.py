@@ -5,7 +5,7 @@ sys.path.insert(0, str(Path(snakemake.scriptdir)))
 from _log import redirect
 
 from paperfold.baselines import record_baseline
-from paperfold.scenarios import PlanningSettings, scenario
+from paperfold.planning.scenarios import PlanningSettings, scenario
 from paperfold.trajectory import RobotFrame
 
 redirect(snakemake)

@@ -7,11 +7,12 @@ sys.path.insert(0, str(Path(snakemake.scriptdir)))
 import numpy as np
 from _log import redirect
 
-from paperfold.online.figures import plot_closed_loop
+from paperfold.figures.closed_loop import plot_closed_loop
 from paperfold.online.mpc import OnlineManifold
 from paperfold.online.trial import fold_trial
 from paperfold.provenance import atomic_write_text, dumps, provenance_record, write_sidecar
 from paperfold.robot.execute import Perturbation, draw_perturbation, load_trajectory
+from paperfold.units import PENALTY_LS_BAR
 
 redirect(snakemake)
 config = {"papers": dict(snakemake.params.papers), "planning": dict(snakemake.params.planning),
@@ -23,7 +24,7 @@ paper = snakemake.wildcards.paper
 name = f"{paper}_{snakemake.wildcards.crease}"
 entry = config["papers"][paper]
 # the network and its tabulation once, for the four trials
-mf = OnlineManifold.load(snakemake.input.model, float(sc["lgb_m"]), float(sc.get("penalty_ls_bar", 0.958)),
+mf = OnlineManifold.load(snakemake.input.model, float(sc["lgb_m"]), float(sc.get("penalty_ls_bar", PENALTY_LS_BAR)),
                          snakemake.input.grid, float(config["planning"]["grid_spacing_bar"]))
 seed = int(snakemake.params.seed)
 draws = [("unperturbed", Perturbation((fr["mu_s"],) * 2, (fr["mu_k"],) * 2), 0),
@@ -42,7 +43,7 @@ plot_closed_loop(trials, name, snakemake.output.figure,
                       f"parts; mu_s = {fr['mu_s']}, mu_k = {fr['mu_k']}; seed {seed}: paperfold fold --seed {seed}")
 record = provenance_record({"scenario": name, "seed": seed, "friction": fr, **config},
                            inputs=[snakemake.input.model, snakemake.input.grid, snakemake.input.trajectory],
-                           code=("paperfold.online.trial", "paperfold.online.figures"), kind="closed-loop")
+                           code=("paperfold.online.trial", "paperfold.figures.closed_loop"), kind="closed-loop")
 timings = {label: {"cpu_seconds": t["cpu_seconds"],
                    "replan_seconds": [s["replan_seconds"] for s in t["steps"] if s["replan_seconds"] is not None]}
            for label, t in trials}

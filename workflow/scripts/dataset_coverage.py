@@ -4,7 +4,7 @@ from pathlib import Path
 sys.path.insert(0, str(Path(snakemake.scriptdir)))
 from _log import redirect
 
-from paperfold.dataset import plot_coverage
+from paperfold.figures.dataset import plot_coverage
 
 redirect(snakemake)
 plot_coverage(snakemake.input.dataset, snakemake.output.figure)

@@ -5,10 +5,10 @@ from pathlib import Path
 sys.path.insert(0, str(Path(snakemake.scriptdir)))
 from _log import redirect
 
-from paperfold.figures_experiments import execution_frames, plot_executions
+from paperfold.experiments.grid import ScenarioSpec, TrialSettings
+from paperfold.figures.experiments import execution_frames, plot_executions
 from paperfold.robot.execute import TrajectoryError, load_trajectory
 from paperfold.robot.simulator import ExecutionError
-from paperfold.robot.trials import ScenarioSpec, TrialSettings
 
 redirect(snakemake)
 spec = ScenarioSpec(**dict(snakemake.params.spec))

@@ -4,8 +4,8 @@ from pathlib import Path
 sys.path.insert(0, str(Path(snakemake.scriptdir)))
 from _log import redirect
 
+from paperfold.experiments.grid import ScenarioSpec, TrialSettings, get_method, run_trials, write_shard
 from paperfold.provenance import config_digest
-from paperfold.robot.trials import ScenarioSpec, TrialSettings, get_method, run_trials, write_shard
 
 redirect(snakemake)
 experiments = dict(snakemake.params.experiments)

@@ -4,8 +4,8 @@ from pathlib import Path
 sys.path.insert(0, str(Path(snakemake.scriptdir)))
 from _log import redirect
 
-from paperfold.experiment_tables import read_trials
-from paperfold.figures_experiments import plot_fold_boxplots
+from paperfold.experiments.tables import read_trials
+from paperfold.figures.experiments import plot_fold_boxplots
 
 redirect(snakemake)
 plot_fold_boxplots(read_trials(snakemake.input.trials), snakemake.output.figure,

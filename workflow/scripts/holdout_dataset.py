@@ -4,7 +4,7 @@ from pathlib import Path
 sys.path.insert(0, str(Path(snakemake.scriptdir)))
 from _log import redirect
 
-from paperfold.dataset import write_holdout
+from paperfold.manifold.dataset import write_holdout
 
 redirect(snakemake)
 print(write_holdout(snakemake.output.holdout, dict(snakemake.params.sampling), dict(snakemake.params.simulation),

@@ -5,8 +5,8 @@ sys.path.insert(0, str(Path(snakemake.scriptdir)))
 from _log import redirect
 
 from paperfold.nfm import NFM
+from paperfold.planning.scenarios import PLAN_CODE, build_manifold_grid
 from paperfold.provenance import file_sha256, provenance_record, write_sidecar
-from paperfold.scenarios import PLAN_CODE, build_manifold_grid
 
 redirect(snakemake)
 model = NFM.load(snakemake.input.model, code_version=snakemake.params.model_code)

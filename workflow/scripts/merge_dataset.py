@@ -4,7 +4,7 @@ from pathlib import Path
 sys.path.insert(0, str(Path(snakemake.scriptdir)))
 from _log import redirect
 
-from paperfold.dataset import merge_shards
+from paperfold.manifold.dataset import merge_shards
 
 redirect(snakemake)
 version = merge_shards(snakemake.input.shards, snakemake.output.dataset, snakemake.output.summary,

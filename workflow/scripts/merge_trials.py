@@ -4,7 +4,7 @@ from pathlib import Path
 sys.path.insert(0, str(Path(snakemake.scriptdir)))
 from _log import redirect
 
-from paperfold.experiment_tables import merge_trials
+from paperfold.experiments.tables import merge_trials
 
 redirect(snakemake)
 df = merge_trials(snakemake.input.shards, snakemake.output.trials,

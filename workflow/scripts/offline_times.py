@@ -4,9 +4,9 @@ from pathlib import Path
 sys.path.insert(0, str(Path(snakemake.scriptdir)))
 from _log import redirect
 
-from paperfold.baselines.offline_times import measure_offline_times, write_offline_times
+from paperfold.experiments.offline_times import measure_offline_times, write_offline_times
 from paperfold.nfm import NFM
-from paperfold.scenarios import PlanningSettings
+from paperfold.planning.scenarios import PlanningSettings
 
 redirect(snakemake)
 planning = dict(snakemake.params.planning)

@@ -5,7 +5,7 @@ sys.path.insert(0, str(Path(snakemake.scriptdir)))
 from _log import redirect
 
 from paperfold.nfm import NFM
-from paperfold.scenarios import PlanningSettings, load_manifold_grid, plan_scenario, scenario
+from paperfold.planning.scenarios import PlanningSettings, load_manifold_grid, plan_scenario, scenario
 from paperfold.trajectory import RobotFrame
 
 redirect(snakemake)

@@ -4,7 +4,7 @@ from pathlib import Path
 sys.path.insert(0, str(Path(snakemake.scriptdir)))
 from _log import redirect
 
-from paperfold.figures import plot_trajectory
+from paperfold.figures.trajectories import plot_trajectory
 from paperfold.nfm import NFM
 from paperfold.planning.manifold import GridManifold
 from paperfold.trajectory import read_trajectory

@@ -5,11 +5,11 @@ from pathlib import Path
 sys.path.insert(0, str(Path(snakemake.scriptdir)))
 from _log import redirect
 
-from paperfold.figures import plot_half_folds, plot_lgb_sweep
+from paperfold.figures.trajectories import plot_half_folds, plot_lgb_sweep
 from paperfold.nfm import NFM
 from paperfold.planning.manifold import GridManifold
+from paperfold.planning.scenarios import PlanningSettings, plan_lgb_sweep
 from paperfold.provenance import file_sha256
-from paperfold.scenarios import PlanningSettings, plan_lgb_sweep
 from paperfold.trajectory import read_trajectory
 
 redirect(snakemake)

@@ -4,10 +4,10 @@ from pathlib import Path
 sys.path.insert(0, str(Path(snakemake.scriptdir)))
 from _log import redirect
 
-from paperfold.dataset import sample_config
+from paperfold.manifold.dataset import sample_config
+from paperfold.manifold.verification import verify_trajectory
 from paperfold.nfm import NFM
 from paperfold.provenance import atomic_write_text, dumps, file_sha256
-from paperfold.verification import verify_trajectory
 
 redirect(snakemake)
 rep = verify_trajectory(snakemake.input.trajectory, NFM.load(snakemake.input.model), points=snakemake.params.points,

@@ -4,7 +4,8 @@ from pathlib import Path
 sys.path.insert(0, str(Path(snakemake.scriptdir)))
 from _log import redirect
 
-from paperfold.planning.workspace import plot_workspace, write_workspace
+from paperfold.figures.dataset import plot_workspace
+from paperfold.planning.workspace import write_workspace
 
 redirect(snakemake)
 ws = write_workspace(snakemake.input.dataset, snakemake.output.workspace)

@@ -26,6 +26,7 @@ import numpy as np
 
 from paperfold.baselines.intuitive import M_POINTS, intuitive_path
 from paperfold.baselines.sota import BaselineError, sota_path
+from paperfold.units import MU_S
 
 __all__ = ["METHODS", "SOTA_START_M", "SOTA_POINTS", "baseline_trajectory", "run_baseline", "record_baseline",
            "write_failure"]
@@ -60,8 +61,8 @@ def _provenance(method: str, config: dict | None, scenario: str) -> dict:
             "method_reference": _REFERENCES[method], "created_utc": utc_now()}
 
 
-def baseline_trajectory(sc, method: str, *, mu_s: float = 0.12, config: dict | None = None):
-    """``(Trajectory, summary)`` of baseline ``method`` for the :class:`~paperfold.scenarios.Scenario` ``sc``.
+def baseline_trajectory(sc, method: str, *, mu_s: float = MU_S, config: dict | None = None):
+    """``(Trajectory, summary)`` of baseline ``method`` for the :class:`~paperfold.planning.scenarios.Scenario` ``sc``.
 
     ``plan_seconds`` is the wall time of the path computation alone. Raises
     :class:`~paperfold.baselines.sota.BaselineError` where the method cannot fold ``sc`` and
@@ -94,7 +95,7 @@ def baseline_trajectory(sc, method: str, *, mu_s: float = 0.12, config: dict | N
     return traj, summary
 
 
-def run_baseline(sc, method: str, *, mu_s: float = 0.12, out=None, frame=None, config: dict | None = None) -> dict:
+def run_baseline(sc, method: str, *, mu_s: float = MU_S, out=None, frame=None, config: dict | None = None) -> dict:
     """Compute baseline ``method`` for ``sc`` and (with ``out``) write its trajectory CSV + sidecar; the summary.
 
     Raises :class:`~paperfold.baselines.sota.BaselineError` where the method fails; nothing is written then.
@@ -108,7 +109,7 @@ def run_baseline(sc, method: str, *, mu_s: float = 0.12, out=None, frame=None, c
     return summary
 
 
-def write_failure(out, sc, method: str, reason: str, *, mu_s: float = 0.12, seconds: float | None = None,
+def write_failure(out, sc, method: str, reason: str, *, mu_s: float = MU_S, seconds: float | None = None,
                   config: dict | None = None) -> dict:
     """The failure record of ``method`` on ``sc``: ``out`` with the header row only and a sidecar; its summary.
 
@@ -130,7 +131,7 @@ def write_failure(out, sc, method: str, reason: str, *, mu_s: float = 0.12, seco
     return summary
 
 
-def record_baseline(sc, method: str, out, *, mu_s: float = 0.12, frame=None, config: dict | None = None) -> dict:
+def record_baseline(sc, method: str, out, *, mu_s: float = MU_S, frame=None, config: dict | None = None) -> dict:
     """The pipeline's step: :func:`run_baseline`, or :func:`write_failure` where the method fails (no raise)."""
     t0 = time.perf_counter()
     try:

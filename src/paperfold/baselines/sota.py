@@ -7,7 +7,7 @@ Frame: ``x`` along the table, ``z`` up, origin at the initial gripped end; the s
 
 The suspended region of length ``l_s`` runs from the lift-off point ``q_C = (l_s, 0)`` (tangent ``(-1, 0)``,
 zero moment) to the gripped end, where the moment is zero too. ``F_C = (F_x, F_n)`` is the force of the table
-side on the suspended region at ``q_C`` (the sign convention of :func:`paperfold.sampling._shoot`).
+side on the suspended region at ``q_C`` (the sign convention of :func:`paperfold.manifold.sampling._shoot`).
 
 1. **Lift.** For ``l_s`` growing from ``l_start`` to ``l*``: the equilibrium with ``F_x = 0`` (no friction
    demand); ``F_n`` is the unknown fixed by the zero gripper moment.
@@ -30,8 +30,8 @@ from scipy.integrate import solve_bvp
 from scipy.interpolate import PchipInterpolator
 from scipy.optimize import brentq
 
-from paperfold.quantities import friction_demand, grip_angle
-from paperfold.units import KB_BAR, WEIGHT_BAR, paper
+from paperfold.manifold.quantities import friction_demand, grip_angle
+from paperfold.units import KB_BAR, WEIGHT_BAR
 
 __all__ = ["BaselineError", "SotaPath", "scenario_path", "sota_path"]
 
@@ -541,6 +541,8 @@ def scenario_path(paper_name: str, crease, *, start_m: float = 0.01, **kw) -> So
 
     ``start_m`` is the first suspended length [m] (1 cm); other keywords go to :func:`sota_path`.
     """
+    from paperfold.config import paper
+
     pp = paper(paper_name)
     c_m = pp.length if crease == "half" else float(crease)
     return sota_path(c_m / pp.lgb, l_start_bar=start_m / pp.lgb, length_bar=pp.length / pp.lgb, **kw)

@@ -6,7 +6,7 @@ import numpy as np
 
 from paperfold.nfm.model import NFM
 
-__all__ = ["accuracy", "plot_manifolds", "QUANTITIES", "evaluate_files"]
+__all__ = ["accuracy", "QUANTITIES", "evaluate_files"]
 
 #: the predicted quantities that are checked, and their accuracy targets (issue: median where lambda < 1)
 QUANTITIES = {"lambda": 0.003, "alpha": 1e-3, "ls_bar": 0.006}
@@ -32,38 +32,6 @@ def accuracy(model: NFM, cols: dict[str, np.ndarray], lam_max: float = 1.0) -> d
     return out
 
 
-def plot_manifolds(model: NFM, force_png, alpha_png, penalties: dict[str, float], spacing: float = 0.02,
-                   pad: float = 0.3) -> None:
-    """``force_png``: the lambda manifold (power-law colours so both canyons show); ``alpha_png``: alpha.
-
-    Both cover the workspace's bounding box (plus ``pad``), show the workspace outline, grey out what lies
-    outside it, and draw the ``l_s`` penalty boundaries (``penalties`` maps a label to its ``l_s_bar`` threshold).
-    """
-    import matplotlib
-
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
-
-    from paperfold.figures import manifold_panel
-    from paperfold.provenance import atomic_path
-
-    ws = model.workspace_outline()
-    x0, x1, z0, z1 = ws.bounds
-    xlim, zlim = (max(0.0, x0 - pad), x1 + pad), (max(0.0, z0 - pad), z1 + pad)
-    dv = model.meta.get("dataset_version", "?")
-    titles = {"lambda": "neural force manifold", "alpha": r"$\alpha$ manifold (no-moment grip angle)"}
-    for path, key in ((force_png, "lambda"), (alpha_png, "alpha")):
-        fig, ax = plt.subplots(figsize=(9, 4.6), constrained_layout=True)
-        im, label = manifold_panel(ax, model.predict, ws, key, penalties, xlim, zlim, spacing, labels=True)
-        fig.colorbar(im, ax=ax, label=label, shrink=0.9)
-        leg = ax.legend(loc="upper right", fontsize=8, framealpha=0.8)
-        leg.get_frame().set_facecolor("0.6")
-        ax.set_title(f"{titles[key]} (outside $\\mathcal{{W}}$ greyed; trained on {dv})", fontsize=10)
-        with atomic_path(path) as tmp:
-            fig.savefig(tmp, dpi=150, format="png")
-        plt.close(fig)
-
-
 def _train_seconds(model_path):
     """The training time from the model's sidecar (kept out of the checkpoint's bytes), or None."""
     import json
@@ -76,7 +44,7 @@ def _train_seconds(model_path):
 
 def evaluate_files(model_path, holdout_path, out_json) -> dict:
     """:func:`accuracy` of a checkpoint on a held-out file, written as JSON with provenance."""
-    from paperfold.dataset import read_dataset
+    from paperfold.manifold.dataset import read_dataset
     from paperfold.provenance import atomic_write_text, dumps, file_sha256, provenance_record
 
     model = NFM.load(model_path)

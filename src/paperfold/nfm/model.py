@@ -29,7 +29,7 @@ from pathlib import Path
 import numpy as np
 
 from paperfold.config import PAPER_HIDDEN  # the paper's network (Sec. IV-B), declared with the config
-from paperfold.quantities import force_direction, lambda_from_direction
+from paperfold.manifold.quantities import force_direction, lambda_from_direction
 
 __all__ = ["OUTPUTS", "CHECKPOINT_FORMAT", "CheckpointError", "NFM", "build_network", "targets_from_columns"]
 

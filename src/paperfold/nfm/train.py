@@ -22,7 +22,7 @@ import numpy as np
 from paperfold.config import TrainingConfig
 from paperfold.nfm.model import NFM, OUTPUTS, build_network, targets_from_columns
 
-__all__ = ["TrainConfig", "EpochRecord", "train", "write_metrics", "plot_loss_curve", "split_by_family",
+__all__ = ["TrainConfig", "EpochRecord", "train", "write_metrics", "split_by_family",
            "validation_errors"]
 
 
@@ -77,7 +77,7 @@ def split_by_family(ls_bar: np.ndarray, val_fraction: float, seed: int) -> tuple
 def validation_errors(model: NFM, cols: dict[str, np.ndarray], idx: np.ndarray, lam_max: float = 1.0) -> dict:
     """Median, 90th percentile and worst error of ``lambda, alpha, ls_bar`` on the rows ``idx`` where the
     DER's ``lambda < lam_max`` (the same measure as :func:`paperfold.nfm.evaluate.accuracy`)."""
-    from paperfold.quantities import friction_demand
+    from paperfold.manifold.quantities import friction_demand
 
     idx = np.asarray(idx)
     lam = friction_demand(cols["fx_bar"][idx], cols["fn_bar"][idx])
@@ -239,37 +239,6 @@ def write_metrics(history: list[EpochRecord], path) -> None:
             wr.writerow(asdict(r))
 
 
-def plot_loss_curve(metrics_csv, out_path) -> None:
-    """Training and validation loss per epoch, with the optimiser/batch phases marked."""
-    import matplotlib
-
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
-    import pandas as pd
-
-    from paperfold.provenance import atomic_path
-
-    m = pd.read_csv(metrics_csv)
-    fig, ax = plt.subplots(figsize=(8, 4.5), constrained_layout=True)
-    ax.semilogy(m["epoch"], m["train_loss"], lw=1, label="training loss")
-    split = m[m["phase"] == "split"]
-    ax.semilogy(split["epoch"], split["val_loss"], lw=1, label="validation loss (20 % of the families held out)")
-    changes = m.index[(m["optimizer"] != m["optimizer"].shift()) | (m["batch_size"] != m["batch_size"].shift())]
-    for i in changes[1:]:
-        ax.axvline(m.loc[i, "epoch"], color="0.7", lw=0.7, ls="--")
-        ax.text(m.loc[i, "epoch"], ax.get_ylim()[1], f" {m.loc[i, 'optimizer']} {m.loc[i, 'batch_size']}",
-                rotation=90, va="top", fontsize=7, color="0.4")
-    ax.axhline(1.0, color="k", lw=0.6, ls=":", label="accuracy targets")
-    ax.set_xlabel("epoch")
-    ax.set_ylabel("MAE in units of the accuracy targets")
-    ax.legend(loc="upper right", fontsize=8)
-    ax.set_title("neural force manifold training (last phase: whole dataset)")
-    with atomic_path(out_path) as tmp:
-        fig.savefig(tmp, dpi=130, format="png")
-    plt.close(fig)
-
-
-
 def train_from_dataset(dataset_path, model_path, metrics_path, training: dict | None = None, threads: int | None = None,
                        progress: bool = True, workspace_path=None) -> NFM:
     """Train on a merged dataset file and write the checkpoint and the per-epoch metrics.
@@ -279,7 +248,7 @@ def train_from_dataset(dataset_path, model_path, metrics_path, training: dict | 
     ``workspace_path`` (``results/dataset/workspace.json``, :func:`paperfold.planning.workspace.write_workspace`;
     its hash is recorded), or, without one, the same outline built from the dataset here.
     """
-    from paperfold.dataset import read_dataset
+    from paperfold.manifold.dataset import read_dataset
     from paperfold.planning.workspace import Workspace, read_workspace
     from paperfold.provenance import file_sha256, provenance_record, write_sidecar
 

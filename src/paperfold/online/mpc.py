@@ -42,6 +42,7 @@ from paperfold.online.perception import Measurement, PerceptionError, Perception
 from paperfold.planning import PlanningError, discretise, plan
 from paperfold.planning.manifold import Grid, ManifoldFunction
 from paperfold.planning.workspace import Workspace
+from paperfold.units import PENALTY_LS_BAR
 
 __all__ = ["MPCSettings", "OnlineManifold", "StepLog", "MPCResult", "ClosedLoop", "nominal_poses", "split_indices",
            "blend_weights", "network_alpha"]
@@ -87,20 +88,20 @@ class OnlineManifold:
     network: ManifoldFunction
     workspace: Workspace
     lgb: float
-    penalty_ls_bar: float = 0.958
+    penalty_ls_bar: float = PENALTY_LS_BAR
     _cells: dict = field(default_factory=dict, repr=False, compare=False)  # cells(): one grid per (cell size, margin)
 
     @classmethod
-    def from_model(cls, model, table, lgb: float, penalty_ls_bar: float = 0.958) -> OnlineManifold:
+    def from_model(cls, model, table, lgb: float, penalty_ls_bar: float = PENALTY_LS_BAR) -> OnlineManifold:
         """From a loaded :class:`~paperfold.nfm.NFM` and its tabulation."""
         return cls(table, network_alpha(model), model.workspace_outline(), float(lgb), float(penalty_ls_bar))
 
     @classmethod
-    def load(cls, model_path, lgb: float, penalty_ls_bar: float = 0.958, grid_path=None,
+    def load(cls, model_path, lgb: float, penalty_ls_bar: float = PENALTY_LS_BAR, grid_path=None,
              spacing: float = 0.01) -> OnlineManifold:
         """Load the network and its tabulation (``grid_path`` if it was made from this model, else made now)."""
         from paperfold.nfm import NFM
-        from paperfold.scenarios import load_manifold_grid
+        from paperfold.planning.scenarios import load_manifold_grid
 
         model = NFM.load(model_path)
         table, _ = load_manifold_grid(model, model_path, grid_path, spacing)

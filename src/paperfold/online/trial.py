@@ -47,6 +47,7 @@ from pathlib import Path
 import numpy as np
 
 from paperfold.online.interfaces import Frame, RobotError
+from paperfold.units import MU_S, PENALTY_LS_BAR
 
 __all__ = ["fold_trial", "annotate_frame", "write_frames", "write_gif", "check_output_path", "TRIAL_FIELDS"]
 
@@ -193,7 +194,7 @@ def _manifold(model, meta: dict, config: dict):
 
     sc = meta["scenario"]
     lgb = float(sc["lgb_m"])
-    penalty = float(sc.get("penalty_ls_bar", 0.958))
+    penalty = float(sc.get("penalty_ls_bar", PENALTY_LS_BAR))
     if isinstance(model, OnlineManifold):
         if abs(model.lgb - lgb) > 1e-12 * lgb or abs(model.penalty_ls_bar - penalty) > 1e-12:
             raise ValueError(f"the manifold passed is for L_gb = {model.lgb} m, penalty {model.penalty_ls_bar}; the "
@@ -228,7 +229,8 @@ def fold_trial(poses: np.ndarray, meta: dict, paper_entry: dict, model, *, close
         Replan after each part (Algorithm 2); ``False``: the same parts and frames, no replanning.
     perturbation : Perturbation, optional
         The trial's draw (:func:`paperfold.robot.execute.draw_perturbation`); ``None``: nominal, the config's
-        ``experiments`` ``mu_s``/``mu_k`` (default 0.12) on both halves and the planner's ``L_gb``.
+        ``experiments`` ``mu_s``/``mu_k`` (default :data:`paperfold.units.MU_S`) on both halves and the
+        planner's ``L_gb``.
     config : dict, optional
         The config (``online``, ``planning``, ``experiments`` sections are read; defaults without).
     seed : int
@@ -276,7 +278,7 @@ def fold_trial(poses: np.ndarray, meta: dict, paper_entry: dict, model, *, close
     perception = PerceptionSettings.from_config(online, "tip" if profile == "diagonal" else "edge")
     if perturbation is None:
         ex = config.get("experiments") or {}
-        mu_s = float(ex.get("mu_s", 0.12))
+        mu_s = float(ex.get("mu_s", MU_S))
         mu_k = float(ex.get("mu_k", mu_s))
         perturbation = Perturbation((mu_s, mu_s), (mu_k, mu_k))
     pert = perturbation

@@ -29,7 +29,7 @@ import numpy as np
 import shapely
 from scipy.spatial import Delaunay, cKDTree
 
-__all__ = ["Workspace", "alpha_shape", "read_workspace", "write_workspace", "plot_workspace"]
+__all__ = ["Workspace", "alpha_shape", "read_workspace", "write_workspace"]
 
 #: the workspace's format in to_dict / workspace.json
 WORKSPACE_KIND = "paperfold.planning.Workspace"
@@ -190,7 +190,7 @@ class Workspace:
 # ---------------------------------------------------------------------- the dataset artifact
 def write_workspace(dataset_path, out_json, scale: float | None = None) -> Workspace:
     """Build W from a merged dataset's grip positions and write it as JSON with provenance (atomic)."""
-    from paperfold.dataset import read_dataset
+    from paperfold.manifold.dataset import read_dataset
     from paperfold.provenance import atomic_write_text, dumps, file_sha256, provenance_record
 
     cols, prov = read_dataset(dataset_path)
@@ -214,29 +214,3 @@ def read_workspace(path) -> tuple[Workspace, dict]:
     return Workspace.from_dict(d), d
 
 
-def plot_workspace(ws: Workspace, dataset_path, out_png) -> None:
-    """The dataset's grip positions and the workspace outline (holes and notches shown)."""
-    import matplotlib
-
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
-
-    from paperfold.dataset import read_dataset
-    from paperfold.provenance import atomic_path
-
-    cols, prov = read_dataset(dataset_path)
-    fig, ax = plt.subplots(figsize=(9, 4.6), constrained_layout=True)
-    ax.plot(cols["x_bar"], cols["z_bar"], ".", ms=0.8, color="0.55", rasterized=True,
-            label=f"grip positions of the dataset ({len(cols['x_bar'])})")
-    for k, r in enumerate(ws.rings):
-        rr = np.vstack([r, r[:1]])
-        ax.plot(rr[:, 0], rr[:, 1], "-", color="C3", lw=1.1, label=r"outline of $\mathcal{W}$" if k == 0 else None)
-    ax.set_aspect("equal")
-    ax.set_xlabel(r"$\bar x = x / L_{gb}$")
-    ax.set_ylabel(r"$\bar z = z / L_{gb}$")
-    ax.legend(loc="upper right", fontsize=8)
-    ax.set_title(f"workspace W: union of the Delaunay triangles with edges <= {ws.scale:.3f} L_gb "
-                 f"(area {ws.area:.2f} L_gb^2; {prov.get('dataset_version', '?')})", fontsize=9)
-    with atomic_path(out_png) as tmp:
-        fig.savefig(tmp, dpi=140, format="png")
-    plt.close(fig)

@@ -36,6 +36,7 @@ import numpy as np
 from paperfold.robot.sheet import SheetSpec
 from paperfold.robot.simulator import ExecutionError, SheetSimulator
 from paperfold.rod.contact import Friction
+from paperfold.units import MU_K, MU_S
 
 __all__ = ["Execution", "HalfResult", "PERTURBATION_SPREAD", "Perturbation", "TrajectoryError", "draw_perturbation",
            "execute", "fold_length", "half_fold",
@@ -68,14 +69,14 @@ def spin_error(fold_left: float, fold_right: float, width: float) -> float:
 
 @dataclass(frozen=True)
 class Perturbation:
-    """What differs in one trial from the nominal execution (all drawn by :mod:`paperfold.robot.trials`).
+    """What differs in one trial from the nominal execution (all drawn by :mod:`paperfold.experiments.grid`).
 
     ``mu_s``/``mu_k``: per half (left, right); ``lgb_scale``: the paper's true ``L_gb`` over the one the
     planner used; ``jitter_m`` ``(n, 2)`` and ``jitter_rad`` ``(n,)``: gripper errors added per waypoint.
     """
 
-    mu_s: tuple[float, float] = (0.12, 0.12)
-    mu_k: tuple[float, float] = (0.12, 0.12)
+    mu_s: tuple[float, float] = (MU_S, MU_S)
+    mu_k: tuple[float, float] = (MU_K, MU_K)
     lgb_scale: float = 1.0
     jitter_m: np.ndarray | None = None
     jitter_rad: np.ndarray | None = None
@@ -147,14 +148,14 @@ def _half_dict(h: HalfResult) -> dict:
 
 
 #: spreads of a trial's perturbation (defaults of draw_perturbation): the friction of each half varies by
-#: 5 % around the table's (an assumption: the paper measured mu_s = 0.12 once, and blames a table that is not
+#: 5 % around the table's (an assumption: the paper measured mu_s (MU_S) once, and blames a table that is not
 #: flat for the halves sliding differently); the paper's true L_gb differs from the planner's by 3.5 %
 #: (what a 1 mm error in the hanging-test drop does to an A4 sheet, `paperfold measure-lgb`); the gripper
 #: misses each waypoint by 0.1 mm (the Sawyer arm's stated repeatability) and 0.2 deg (an assumption)
 PERTURBATION_SPREAD = {"mu_rel": 0.05, "lgb_rel": 0.035, "jitter_m": 1e-4, "jitter_deg": 0.2}
 
 
-def draw_perturbation(rng: np.random.Generator, n_waypoints: int, mu_s: float = 0.12, mu_k: float = 0.12,
+def draw_perturbation(rng: np.random.Generator, n_waypoints: int, mu_s: float = MU_S, mu_k: float = MU_K,
                       spread: dict | None = None) -> Perturbation:
     """One trial's perturbation, drawn from ``rng`` with the spreads of :data:`PERTURBATION_SPREAD`."""
     sp = PERTURBATION_SPREAD | dict(spread or {})
@@ -212,7 +213,7 @@ def _half(spec: SheetSpec, friction: Friction, poses_bar: np.ndarray,
 
 
 def execute(poses_m: np.ndarray, c_m: float, length_m: float, width_m: float, lgb_m: float,
-            profile: str = "uniform", mu_s: float = 0.12, mu_k: float = 0.12,
+            profile: str = "uniform", mu_s: float = MU_S, mu_k: float = MU_K,
             perturbation: Perturbation | None = None, resolution: dict | None = None,
             simulator: dict | None = None, keep_simulators: bool = False) -> Execution:
     """Execute gripper states ``poses_m`` ``(n, 3)`` [m, m, rad] on the sheet (module docstring).

@@ -69,6 +69,7 @@ from paperfold.rod.statics import (
     solve_equilibrium,
     tolerances,
 )
+from paperfold.units import MU_K, MU_S
 
 __all__ = ["Friction", "TableContact", "TableState", "TableStep"]
 
@@ -77,8 +78,8 @@ __all__ = ["Friction", "TableContact", "TableState", "TableStep"]
 class Friction:
     """Coulomb friction between the rod and the table: static and kinetic coefficients [-]."""
 
-    mu_s: float = 0.12
-    mu_k: float = 0.12
+    mu_s: float = MU_S
+    mu_k: float = MU_K
     #: slip [rod length units] over which the coefficient falls from mu_s to mu_k (module docstring)
     weakening: float = 1e-5
 

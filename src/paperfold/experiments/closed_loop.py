@@ -1,0 +1,62 @@
+"""The closed-loop method of the experiment grid (issue 12): :func:`paperfold.online.trial.fold_trial` as a
+runner of :mod:`paperfold.experiments.grid`.
+
+Importing this module registers ``closed_loop`` (``paperfold.experiments.grid.PLUGIN_MODULES`` names it, so the
+grid imports it only when a config lists the method; the offline pipeline never does). A trial executes the
+planner's trajectory ``{scenario}.csv`` with the MPC of Algorithm 2 on the simulated robot and camera, with
+trial ``k``'s perturbation -- the same friction per half, true ``L_gb`` and gripper jitter that trial ``k`` of
+every other method meets. The network is loaded once per process and ``L_gb`` (one grid job runs one
+scenario's trials).
+
+A narrow strip (``experiments.narrow``) names its own ``camera_height_m`` (0.45 m by default): at the default
+0.6 m a 2.5 cm strip is 25 px wide, below the 32 px perception needs between the two far corners, so the
+camera is brought closer, as one would on the bench.
+"""
+
+from __future__ import annotations
+
+from paperfold.experiments.grid import RESULT_FIELDS, Method, TrialInputs, register_method
+from paperfold.units import PENALTY_LS_BAR
+
+__all__ = ["run_closed_loop"]
+
+_MANIFOLDS: dict = {}
+
+
+def _manifold(model_path: str, lgb: float, penalty: float):
+    from paperfold.online.mpc import OnlineManifold
+
+    key = (str(model_path), float(lgb), float(penalty))
+    if key not in _MANIFOLDS:
+        _MANIFOLDS.clear()
+        _MANIFOLDS[key] = OnlineManifold.load(model_path, lgb, penalty)
+    return _MANIFOLDS[key]
+
+
+def _camera_config(config: dict, height_m: float | None) -> dict:
+    if height_m is None:
+        return config
+    online = dict(config.get("online") or {})
+    online["camera"] = dict(online.get("camera") or {}) | {"height_m": float(height_m)}
+    return dict(config) | {"online": online}
+
+
+def run_closed_loop(inp: TrialInputs) -> dict:
+    """One closed-loop trial (the fields of :data:`paperfold.experiments.grid.RESULT_FIELDS`)."""
+    from paperfold.online.trial import fold_trial
+
+    sc = inp.scenario
+    penalty = float(inp.meta["scenario"].get("penalty_ls_bar", PENALTY_LS_BAR))
+    manifold = _manifold(inp.extra["model"], inp.lgb_plan_m, penalty)
+    config = _camera_config(dict(inp.config), sc.camera_height_m)
+    out = fold_trial(inp.poses, inp.meta, {"length": sc.length_m, "width": sc.width_m}, manifold,
+                     closed_loop=True, perturbation=inp.perturbation, config=config, seed=inp.trial,
+                     profile=sc.profile, resolution=inp.settings.resolution or None,
+                     simulator=inp.settings.simulator or None)
+    return {k: out[k] for k in RESULT_FIELDS}
+
+
+register_method(Method("closed_loop", "{scenario}.csv", run_closed_loop,
+                       inputs={"model": "results/model/nfm.pt", "grid": "results/model/manifold_grid.npz"},
+                       description="the neural-force-manifold plan with the camera in the loop (Algorithm 2)",
+                       open_loop=False, config_sections=("online", "planning")))

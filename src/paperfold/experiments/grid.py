@@ -1,0 +1,383 @@
+"""Trials of the simulated experiments (paper Sec. VI, DESIGN.md section 7): one row per trial.
+
+A **trial** executes one method's trajectory for one scenario on the simulated sheet with one drawn
+perturbation (:func:`paperfold.robot.execute.draw_perturbation`: friction per half, the sheet's true
+``L_gb`` against the planner's, gripper jitter per waypoint).
+
+**Methods** are a registry (:data:`METHODS`): a :class:`Method` names the trajectory file it executes
+(``{scenario}_intuitive.csv``, ``{scenario}_sota.csv``, the planner's ``{scenario}.csv``), any further inputs
+it needs (the closed loop: the network) and a *runner*: a function ``runner(TrialInputs) -> dict`` returning
+the fields of :data:`RESULT_FIELDS`. The three methods here run the trajectory open loop
+(:func:`run_open_loop`). A closed-loop method is one more :func:`register_method` call from the module that
+implements it, with a runner that drives the simulated robot step by step and returns the same fields; list
+its module in :data:`PLUGIN_MODULES` so :func:`get_method` (and the Snakefile) can find it by name.
+
+**Seeding**: trial ``k`` of scenario ``s`` draws from the seed :func:`trial_seed` ``(experiments.seed, s, k)``
+-- not from the method -- so trial ``k`` of every method meets the same table (friction of each half) and the
+same paper (true ``L_gb``); only the jitter's length follows the trajectory's number of waypoints. The seed
+is recorded; ``paperfold execute --trajectory ... --paper ... --seed <seed>`` repeats the trial when the
+config's spreads and resolution are the defaults.
+
+**A failed baseline** (a header-only trajectory whose sidecar says ``"status": "failed"``) is a row with status
+``no_trajectory``, NaN figures and the planner's reason, not a crash. An execution that stops before the last
+waypoint (no equilibrium even with bisected steps) is a row with status ``incomplete`` and the fold length of
+:func:`paperfold.robot.execute.execute` (the edge put at ``C`` from where the sheet was left); one that ended
+without a fold (the sheet lifted off the table, or a controller that never started) has status ``no_fold`` and
+NaN figures; one that cannot
+start (the flat sheet, a trajectory beyond the sheet's reach) has status ``error`` and NaN figures.
+"""
+
+from __future__ import annotations
+
+import hashlib
+import importlib
+import math
+import time
+from collections.abc import Callable
+from dataclasses import dataclass, field
+from pathlib import Path
+
+import numpy as np
+
+from paperfold.units import MU_K, MU_S
+
+__all__ = ["COLUMNS", "METHODS", "Method", "PLUGIN_MODULES", "RESULT_FIELDS", "ScenarioSpec", "TrialInputs",
+           "TrialSettings", "get_method", "register_method", "run_open_loop", "run_trial", "run_trials",
+           "trial_perturbation", "trial_seed", "write_shard"]
+
+#: what a runner returns (the execution's figures; ``run_trial`` adds the rest of the row)
+RESULT_FIELDS = ("fold_length_m", "fold_left_m", "fold_right_m", "sliding_m", "sliding_left_m", "sliding_right_m",
+                 "spin_error_deg", "snap_events", "max_gripper_force_over_weight", "completed",
+                 "completed_waypoints", "waypoints", "failure")
+
+#: the row of one trial, in order, with its arrow type (trials.parquet's schema)
+COLUMNS = {
+    "scenario": "string", "paper": "string", "crease": "string", "C_m": "float64", "width_m": "float64",
+    "method": "string", "trial": "int64", "seed": "int64",
+    "mu_s_left": "float64", "mu_s_right": "float64", "mu_k_left": "float64", "mu_k_right": "float64",
+    "lgb_plan_m": "float64", "lgb_scale": "float64", "jitter_rms_m": "float64", "jitter_rms_deg": "float64",
+    "status": "string", "target_fold_length_m": "float64",
+    "fold_length_m": "float64", "fold_error_m": "float64", "fold_left_m": "float64", "fold_right_m": "float64",
+    "sliding_m": "float64", "sliding_left_m": "float64", "sliding_right_m": "float64",
+    "spin_error_deg": "float64", "snap_events": "int64", "max_gripper_force_over_weight": "float64",
+    "completed": "bool", "completed_waypoints": "int64", "waypoints": "int64", "failure": "string",
+    "cpu_seconds": "float64",
+    "trajectory": "string", "trajectory_sha256": "string", "config_digest": "string", "code_version": "string",
+}
+#: a row's status: the whole trajectory followed / stopped before its end / ended without a fold (the sheet
+#: lifted off the table) / no trajectory (failed plan) / the execution could not start
+STATUSES = ("ok", "incomplete", "no_fold", "no_trajectory", "error")
+
+
+@dataclass(frozen=True)
+class ScenarioSpec:
+    """One scenario of the grid: ``name`` (``A4_half``, ``A4n_half``), the sheet it runs on, and the scenario
+    whose trajectories it executes (``plan``: ``A4_half`` for the narrow strip ``A4n_half``)."""
+
+    name: str
+    paper: str
+    crease: str
+    length_m: float
+    width_m: float
+    lgb_m: float
+    plan: str
+    #: the closed loop's camera height for this sheet [m] (a narrow strip's ``camera_height_m``; None: the config's)
+    camera_height_m: float | None = None
+
+    @property
+    def c_m(self) -> float:
+        return self.length_m if self.crease == "half" else float(self.crease)
+
+    @property
+    def profile(self) -> str:
+        from paperfold.robot.sheet import sheet_profile
+
+        return sheet_profile(self.paper)
+
+    @classmethod
+    def from_config(cls, name: str, papers: dict, narrow=()) -> ScenarioSpec:
+        """``name`` is ``{paper}_{crease}`` of ``papers``, or ``{strip}_{crease}`` of a narrow strip."""
+        strip, _, crease = name.partition("_")
+        for n in narrow:
+            n = dict(n)
+            if n["name"] == strip:
+                if str(n.get("crease", "half")) != crease:
+                    raise KeyError(f"{name}: strip {strip!r} is folded at {n.get('crease', 'half')!r}, not {crease!r}")
+                p = dict(papers[n["paper"]])
+                cam = n.get("camera_height_m")
+                return cls(name, n["paper"], crease, float(p["length"]), float(n["width"]), float(p["lgb"]),
+                           f"{n['paper']}_{crease}", None if cam is None else float(cam))
+        if strip not in papers:
+            raise KeyError(f"{name}: no paper or narrow strip {strip!r} in the config")
+        p = dict(papers[strip])
+        return cls(name, strip, crease, float(p["length"]), float(p["width"]), float(p["lgb"]), name)
+
+
+@dataclass(frozen=True)
+class TrialSettings:
+    """What every trial of the grid shares (config ``experiments:``)."""
+
+    seed: int = 0
+    mu_s: float = MU_S
+    mu_k: float = MU_K
+    spread: dict = field(default_factory=dict)
+    resolution: dict = field(default_factory=dict)
+    simulator: dict = field(default_factory=dict)
+
+    @classmethod
+    def from_config(cls, experiments: dict) -> TrialSettings:
+        """From the ``experiments`` section; a null resolution or simulator key means the simulator's default."""
+        e = dict(experiments)
+
+        def _set(d):
+            return {k: v for k, v in dict(d or {}).items() if v is not None}
+
+        return cls(int(e.get("seed", 0)), float(e.get("mu_s", MU_S)), float(e.get("mu_k", MU_K)),
+                   dict(e.get("spread") or {}), _set(e.get("resolution")), _set(e.get("simulator")))
+
+
+@dataclass
+class TrialInputs:
+    """Everything a runner gets: the scenario, the trajectory (``poses`` ``(n, 3)`` [m, m, rad] and its sidecar
+    ``meta``; ``None`` never reaches a runner), the drawn perturbation, the settings, the method's further input
+    files (``extra``) and the whole config (``config``, for a method with settings of its own)."""
+
+    scenario: ScenarioSpec
+    method: str
+    trial: int
+    poses: np.ndarray
+    meta: dict
+    perturbation: object
+    settings: TrialSettings
+    extra: dict = field(default_factory=dict)
+    config: dict = field(default_factory=dict)
+
+    @property
+    def lgb_plan_m(self) -> float:
+        """The ``L_gb`` the trajectory was made for (its sidecar's; the sheet's true one differs by the
+        perturbation's ``lgb_scale``)."""
+        return float(self.meta["scenario"].get("lgb_m", self.scenario.lgb_m))
+
+    @property
+    def c_m(self) -> float:
+        return float(self.meta["scenario"].get("C_m", self.scenario.c_m))
+
+
+Runner = Callable[[TrialInputs], dict]
+
+
+@dataclass(frozen=True)
+class Method:
+    """A method of the grid: its trajectory file (``{scenario}`` is the planned scenario's name) under
+    ``results/trajectories/``, further inputs (name -> path, ``{scenario}`` filled in), and its runner.
+    ``open_loop``: the runner executes the trajectory file as it is (the execution figures draw such methods).
+    ``config_sections``: the config sections its runner reads from :attr:`TrialInputs.config` (the rule passes
+    only those, so that another section's edit does not rerun this method's trials)."""
+
+    name: str
+    trajectory: str
+    runner: Runner
+    inputs: dict = field(default_factory=dict)
+    description: str = ""
+    open_loop: bool = False
+    config_sections: tuple = ()
+
+    def trajectory_path(self, plan_scenario: str, root: str | Path = "results/trajectories") -> Path:
+        return Path(root) / self.trajectory.format(scenario=plan_scenario)
+
+    def input_paths(self, plan_scenario: str) -> dict:
+        return {k: v.format(scenario=plan_scenario) for k, v in self.inputs.items()}
+
+
+#: the registered methods, by name
+METHODS: dict[str, Method] = {}
+#: methods implemented elsewhere: name -> the module whose import registers it (the online module's closed loop
+#: goes here once it registers itself; the offline pipeline never imports it otherwise)
+PLUGIN_MODULES: dict[str, str] = {"closed_loop": "paperfold.experiments.closed_loop"}
+
+
+def register_method(method: Method, replace: bool = False) -> Method:
+    """Add ``method`` to :data:`METHODS` (a second registration of a name is an error unless ``replace``)."""
+    if method.name in METHODS and not replace and METHODS[method.name] != method:
+        raise ValueError(f"method {method.name!r} is registered already")
+    METHODS[method.name] = method
+    return method
+
+
+def get_method(name: str) -> Method:
+    """The registered method ``name``, importing its plug-in module first if it has one."""
+    if name not in METHODS and name in PLUGIN_MODULES:
+        importlib.import_module(PLUGIN_MODULES[name])
+    try:
+        return METHODS[name]
+    except KeyError:
+        raise KeyError(f"unknown experiment method {name!r}; registered: {', '.join(sorted(METHODS))}"
+                       + (f"; plug-ins: {', '.join(sorted(PLUGIN_MODULES))}" if PLUGIN_MODULES else "")) from None
+
+
+def run_open_loop(inp: TrialInputs) -> dict:
+    """The trajectory executed as it is (paperfold.robot.execute.execute), both halves of the sheet."""
+    from paperfold.robot.execute import execute
+
+    sc = inp.scenario
+    ex = execute(inp.poses, inp.c_m, sc.length_m, sc.width_m, inp.lgb_plan_m, profile=sc.profile,
+                 mu_s=inp.settings.mu_s, mu_k=inp.settings.mu_k, perturbation=inp.perturbation,
+                 resolution=inp.settings.resolution or None, simulator=inp.settings.simulator or None)
+    s = ex.summary()
+    return {
+        "fold_length_m": s["fold_length_m"], "fold_left_m": ex.left.fold_length_m,
+        "fold_right_m": ex.right.fold_length_m, "sliding_m": s["sliding_m"], "sliding_left_m": ex.left.sliding_m,
+        "sliding_right_m": ex.right.sliding_m, "spin_error_deg": s["spin_error_deg"],
+        "snap_events": s["snap_events"], "max_gripper_force_over_weight": s["max_gripper_force_over_weight"],
+        "completed": s["completed"], "completed_waypoints": s["completed_waypoints"], "waypoints": s["waypoints"],
+        "failure": s["failure"],
+    }
+
+
+register_method(Method("intuitive", "{scenario}_intuitive.csv", run_open_loop,
+                       description="the half circle of radius C/2 (paper Sec. VI-B)", open_loop=True))
+register_method(Method("sota", "{scenario}_sota.csv", run_open_loop,
+                       description="Petrik et al.'s static heavy-elastica planner", open_loop=True))
+register_method(Method("nfm_open", "{scenario}.csv", run_open_loop,
+                       description="the neural-force-manifold plan, open loop", open_loop=True))
+
+
+def trial_seed(base_seed: int, scenario: str, trial: int) -> int:
+    """The seed of trial ``trial`` of ``scenario``: from ``(base_seed, scenario, trial)`` only (not the method),
+    stable across machines and Python runs (the scenario enters through SHA-256, not ``hash``); 63 bits."""
+    tag = int.from_bytes(hashlib.sha256(scenario.encode()).digest()[:8], "little")
+    ss = np.random.SeedSequence([int(base_seed), tag, int(trial)])
+    return int(ss.generate_state(1, np.uint64)[0] >> np.uint64(1))
+
+
+def trial_perturbation(seed: int, n_waypoints: int, settings: TrialSettings):
+    """The perturbation of the trial with ``seed`` (the draw ``paperfold execute --seed`` makes)."""
+    from paperfold.robot.execute import draw_perturbation
+
+    return draw_perturbation(np.random.default_rng(seed), n_waypoints, settings.mu_s, settings.mu_k,
+                             settings.spread or None)
+
+
+def _nan_result(n_waypoints: int, failure: str) -> dict:
+    nan = math.nan
+    return {"fold_length_m": nan, "fold_left_m": nan, "fold_right_m": nan, "sliding_m": nan, "sliding_left_m": nan,
+            "sliding_right_m": nan, "spin_error_deg": nan, "snap_events": 0, "max_gripper_force_over_weight": nan,
+            "completed": False, "completed_waypoints": 0, "waypoints": n_waypoints, "failure": failure}
+
+
+def _rms(a) -> float:
+    a = np.asarray(a, dtype=float)
+    return float(np.sqrt(np.mean(a ** 2))) if a.size else 0.0
+
+
+def run_trial(scenario: ScenarioSpec, method: str | Method, trial: int, settings: TrialSettings,
+              trajectory: str | Path | None = None, extra: dict | None = None, config: dict | None = None,
+              config_digest: str = "", code_version: str = "") -> dict:
+    """One trial's row (:data:`COLUMNS`). ``trajectory`` defaults to the method's file under
+    ``results/trajectories``; ``extra`` the method's further inputs; ``config_digest``/``code_version`` are the
+    provenance the row carries."""
+    from paperfold.provenance import file_sha256
+    from paperfold.robot.execute import TrajectoryError, load_trajectory
+    from paperfold.robot.simulator import ExecutionError
+
+    m = method if isinstance(method, Method) else get_method(method)
+    path = Path(trajectory) if trajectory is not None else m.trajectory_path(scenario.plan)
+    seed = trial_seed(settings.seed, scenario.name, trial)
+    row = {"scenario": scenario.name, "paper": scenario.paper, "crease": scenario.crease, "C_m": scenario.c_m,
+           "width_m": scenario.width_m, "method": m.name, "trial": int(trial), "seed": seed,
+           "lgb_plan_m": scenario.lgb_m, "target_fold_length_m": 0.5 * scenario.c_m,
+           "trajectory": str(path), "trajectory_sha256": file_sha256(path) if path.is_file() else "",
+           "config_digest": config_digest, "code_version": code_version}
+    t0 = time.process_time()
+    try:
+        poses, meta = load_trajectory(path)
+    except TrajectoryError as e:
+        meta = _sidecar(path)
+        reason = meta.get("reason") or meta.get("error") or str(e)
+        pert = trial_perturbation(seed, 0, settings)
+        res, status = _nan_result(0, f"no trajectory: {reason}"), "no_trajectory"
+    else:
+        pert = trial_perturbation(seed, len(poses), settings)
+        inp = TrialInputs(scenario, m.name, int(trial), poses, meta, pert, settings, dict(extra or {}),
+                          dict(config or {}))
+        row["lgb_plan_m"] = inp.lgb_plan_m
+        if abs(inp.c_m - scenario.c_m) > 1e-9:
+            raise ValueError(f"{path}: planned for C = {inp.c_m} m, but scenario {scenario.name} folds at "
+                             f"{scenario.c_m} m")
+        try:
+            res = m.runner(inp)
+        except (TrajectoryError, ExecutionError, ValueError) as e:
+            res, status = _nan_result(len(poses), f"{type(e).__name__}: {e}"), "error"
+        else:
+            missing = [k for k in RESULT_FIELDS if k not in res]
+            if missing:
+                raise KeyError(f"method {m.name!r}'s runner returned no {missing}")
+            if np.isnan(res["fold_length_m"]):
+                status = "no_fold"
+            else:
+                status = "ok" if res["completed"] else "incomplete"
+    cpu = time.process_time() - t0
+    row |= {"mu_s_left": pert.mu_s[0], "mu_s_right": pert.mu_s[1], "mu_k_left": pert.mu_k[0],
+            "mu_k_right": pert.mu_k[1], "lgb_scale": pert.lgb_scale,
+            "jitter_rms_m": _rms(pert.jitter_m) if pert.jitter_m is not None and pert.jitter_m.size else 0.0,
+            "jitter_rms_deg": float(np.degrees(_rms(pert.jitter_rad))) if pert.jitter_rad is not None else 0.0}
+    row |= {k: res[k] for k in RESULT_FIELDS}
+    row["status"] = status
+    row["fold_error_m"] = float(res["fold_length_m"]) - row["target_fold_length_m"]
+    row["failure"] = "" if res["failure"] is None else str(res["failure"])
+    row["cpu_seconds"] = cpu
+    return {k: _plain(row[k]) for k in COLUMNS}
+
+
+def _plain(v):
+    if isinstance(v, np.generic):
+        return v.item()
+    return v
+
+
+def _sidecar(path: Path) -> dict:
+    import json
+
+    side = Path(path).with_suffix(".json")
+    try:
+        return json.loads(side.read_text())
+    except (OSError, ValueError):
+        return {}
+
+
+def run_trials(scenario: ScenarioSpec, method: str, trials: int, settings: TrialSettings,
+               trajectory: str | Path | None = None, extra: dict | None = None, config: dict | None = None,
+               config_digest: str = "", code_version: str = "", log=print) -> list[dict]:
+    """Trials ``0 .. trials-1`` of one scenario and method (one job of the grid), a progress line per trial."""
+    rows = []
+    t0 = time.perf_counter()
+    for k in range(trials):
+        r = run_trial(scenario, method, k, settings, trajectory, extra, config, config_digest, code_version)
+        rows.append(r)
+        log(f"[{k + 1}/{trials}] {scenario.name} {method} trial {k}: {r['status']}, fold "
+            f"{1e3 * r['fold_length_m']:.1f} mm (target {1e3 * r['target_fold_length_m']:.1f}), sliding "
+            f"{1e3 * r['sliding_m']:.1f} mm, spin {r['spin_error_deg']:.2f} deg, {r['cpu_seconds']:.1f} CPU-s, "
+            f"{time.perf_counter() - t0:.0f} s so far" + (f"; {r['failure']}" if r["failure"] else ""))
+    return rows
+
+
+def schema():
+    import pyarrow as pa
+
+    return pa.schema([(k, getattr(pa, {"float64": "float64", "int64": "int64", "bool": "bool_",
+                                      "string": "string"}[t])()) for k, t in COLUMNS.items()])
+
+
+def write_shard(rows: list[dict], path: str | Path, provenance: dict) -> None:
+    """The rows as a parquet file of :func:`schema`, its provenance in the key-value metadata, written
+    atomically (nothing half-written on failure)."""
+    import pyarrow as pa
+    import pyarrow.parquet as pq
+
+    from paperfold.provenance import atomic_path, dumps
+
+    sch = schema()
+    table = pa.Table.from_pylist(rows, schema=sch).replace_schema_metadata(
+        {"paperfold.provenance": dumps(provenance)})
+    with atomic_path(path) as tmp:
+        pq.write_table(table, tmp)

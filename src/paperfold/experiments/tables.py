@@ -1,0 +1,235 @@
+"""The experiment grid's tables: trials merged into ``results/experiments/trials.parquet``, the fold results per
+scenario and method (``results/tables/fold_results.{md,csv}``) and the paper's Table II beside the simulated
+numbers (``results/tables/width_study.{md,csv}``).
+
+Statistics: mean and *sample* standard deviation (``ddof = 1``; NaN below two values) over the trials that have a
+figure, i.e. every trial except those with no trajectory (a failed plan), an execution that could not start, or
+one that ended without a fold (``no_fold``: the sheet lifted off the table); those count as failed.
+Trials that stopped before the last waypoint (``incomplete``) keep their figure (the edge put at ``C`` from where
+the sheet was left, :mod:`paperfold.robot.execute`) and are counted in their own column.
+"""
+
+from __future__ import annotations
+
+import json
+import math
+from pathlib import Path
+
+import numpy as np
+import pandas as pd
+
+__all__ = ["FAILED", "fold_results", "merge_trials", "summarise", "width_study", "write_fold_results",
+           "write_width_study"]
+
+#: statuses without a figure
+FAILED = ("no_fold", "no_trajectory", "error")
+#: the figures summarised, with their unit scale for the markdown table
+QUANTITIES = {"fold_length": ("fold_length_m", 100.0, "cm"), "fold_error": ("fold_error_m", 1e3, "mm"),
+              "sliding": ("sliding_m", 1e3, "mm"), "spin_error": ("spin_error_deg", 1.0, "deg")}
+METHOD_ORDER = ("intuitive", "sota", "nfm_open", "closed_loop")
+
+
+class TrialsError(ValueError):
+    """A shard of the grid that does not belong to this merge (schema, code version, duplicate trials)."""
+
+
+def merge_trials(shards, out_path, provenance: dict, code_version: str | None = None) -> pd.DataFrame:
+    """One row per trial from the grid's shards, sorted by scenario, method and trial, written atomically with
+    the shards' hashes in its metadata. A shard of another schema or code version, or a trial twice: an error
+    naming the file, and nothing is written."""
+    import pyarrow as pa
+    import pyarrow.parquet as pq
+
+    from paperfold.experiments.grid import schema
+    from paperfold.provenance import atomic_path, dumps, file_sha256
+
+    sch = schema()
+    tables, hashes = [], {}
+    for p in shards:
+        try:
+            t = pq.read_table(p)
+        except (OSError, pa.ArrowInvalid) as e:
+            raise TrialsError(f"{p}: not a readable trial shard ({e})") from None
+        if t.schema.remove_metadata() != sch:
+            raise TrialsError(f"{p}: a trial shard of another schema (columns {t.column_names})")
+        meta = json.loads((t.schema.metadata or {}).get(b"paperfold.provenance", b"{}"))
+        if code_version is not None and meta.get("code_version") != code_version:
+            raise TrialsError(f"{p}: made by code version {meta.get('code_version')}, not {code_version}; rerun it")
+        tables.append(t.replace_schema_metadata(None))
+        hashes[str(p)] = file_sha256(p)
+    table = pa.concat_tables(tables) if tables else sch.empty_table()
+    df = table.to_pandas()
+    dup = df.duplicated(["scenario", "method", "trial"])
+    if dup.any():
+        r = df[dup].iloc[0]
+        raise TrialsError(f"trial {r['trial']} of {r['scenario']} / {r['method']} is in more than one shard")
+    df = df.sort_values(["scenario", "method", "trial"], kind="stable").reset_index(drop=True)
+    out = pa.Table.from_pandas(df, schema=sch, preserve_index=False).replace_schema_metadata(
+        {"paperfold.provenance": dumps({**provenance, "shards": hashes})})
+    with atomic_path(out_path) as tmp:
+        pq.write_table(out, tmp)
+    return df
+
+
+def _stats(v: pd.Series) -> tuple[float, float]:
+    v = pd.to_numeric(v, errors="coerce").to_numpy(dtype=float)
+    v = v[np.isfinite(v)]
+    mean = float(np.mean(v)) if v.size else math.nan
+    std = float(np.std(v, ddof=1)) if v.size >= 2 else math.nan
+    return mean, std
+
+
+def _order(df: pd.DataFrame, scenarios=None) -> list[tuple[str, str]]:
+    seen = list(dict.fromkeys(df["scenario"])) if scenarios is None else list(scenarios)
+    meth = [m for m in METHOD_ORDER if m in set(df["method"])] + sorted(set(df["method"]) - set(METHOD_ORDER))
+    pairs = set(zip(df["scenario"], df["method"]))
+    return [(s, m) for s in seen for m in meth if (s, m) in pairs]
+
+
+def summarise(df: pd.DataFrame, scenarios=None) -> pd.DataFrame:
+    """Mean and sample sigma of fold length, fold error, sliding and spin error per scenario and method, with the
+    counts of trials, failed trials (no figure) and incomplete ones, the snap events and the CPU time."""
+    rows = []
+    for s, m in _order(df, scenarios):
+        g = df[(df["scenario"] == s) & (df["method"] == m)]
+        ok = g[~g["status"].isin(FAILED)]
+        row = {"scenario": s, "method": m, "paper": g["paper"].iloc[0], "crease": g["crease"].iloc[0],
+               "width_m": float(g["width_m"].iloc[0]), "target_fold_length_m": float(g["target_fold_length_m"].iloc[0]),
+               "n_trials": len(g), "n_failed": int(g["status"].isin(FAILED).sum()),
+               "n_incomplete": int((g["status"] == "incomplete").sum()),
+               "snap_events": int(g["snap_events"].fillna(0).sum()),
+               "cpu_seconds_mean": _stats(g["cpu_seconds"])[0]}
+        for q, (col, _, _) in QUANTITIES.items():
+            row[f"{q}_mean"], row[f"{q}_std"] = _stats(ok[col])
+        reasons = sorted(set(g.loc[g["status"].isin(FAILED) | (g["status"] == "incomplete"), "failure"]) - {""})
+        row["failures"] = " | ".join(r[:160] for r in reasons[:3])
+        rows.append(row)
+    return pd.DataFrame(rows)
+
+
+def _pm(mean: float, std: float, scale: float, digits: int) -> str:
+    if not math.isfinite(mean):
+        return "N/A"
+    s = f"{scale * mean:.{digits}f}"
+    return s + (f" ± {scale * std:.{digits}f}" if math.isfinite(std) else "")
+
+
+def fold_results(df: pd.DataFrame, scenarios=None) -> tuple[pd.DataFrame, str]:
+    """The summary (:func:`summarise`) and its markdown table."""
+    summ = summarise(df, scenarios)
+    head = ("| scenario | method | trials | failed | incomplete | C/2 [cm] | fold length [cm] | fold error [mm] | "
+            "sliding [mm] | spin error [deg] | snaps | CPU-s / trial |")
+    lines = [head, "|" + "---|" * (head.count("|") - 1)]
+    for r in summ.itertuples():
+        lines.append(
+            f"| {r.scenario} | {r.method} | {r.n_trials} | {r.n_failed} | {r.n_incomplete} | "
+            f"{100 * r.target_fold_length_m:.2f} | {_pm(r.fold_length_mean, r.fold_length_std, 100, 2)} | "
+            f"{_pm(r.fold_error_mean, r.fold_error_std, 1e3, 1)} | {_pm(r.sliding_mean, r.sliding_std, 1e3, 1)} | "
+            f"{_pm(r.spin_error_mean, r.spin_error_std, 1, 2)} | {r.snap_events} | {r.cpu_seconds_mean:.2f} |")
+    notes = [
+        "",
+        "- Mean ± sample σ over the trials with a figure; *failed*: no trajectory (a failed plan), an execution "
+        "that could not start, or no fold (the sheet lifted off the table, e.g. sprung up after a snap-through); "
+        "*snaps*: snap-through events in all trials; *incomplete*: the sheet could not follow the trajectory to its "
+        "end, the fold length puts the edge at C from where it stopped (counted in the mean).",
+        "- Fold error = fold length − C/2; sliding = the far edge's displacement along +x (mean of the two halves); "
+        "spin error = atan((fold_left − fold_right) / w), the two halves simulated as two rods with their own "
+        "friction (this project's model of the paper's uneven table). In an incomplete trial the two halves may "
+        "have stopped at different waypoints; its spin error then compares unlike states and can be large.",
+    ]
+    bad = summ[summ["failures"] != ""]
+    for r in bad.itertuples():
+        notes.append(f"- {r.scenario} / {r.method}: {r.failures}")
+    return summ, "\n".join(lines + notes) + "\n"
+
+
+def write_fold_results(df: pd.DataFrame, md_path, csv_path, scenarios=None) -> pd.DataFrame:
+    from paperfold.provenance import atomic_path, atomic_write_text
+
+    summ, md = fold_results(df, scenarios)
+    with atomic_path(csv_path) as tmp:
+        summ.to_csv(tmp, index=False)
+    atomic_write_text(md_path, "# Fold results (simulated robot)\n\n" + md)
+    return summ
+
+
+def _strip_scenario(df: pd.DataFrame, paper: str, width_cm: float) -> str | None:
+    """The grid's half-fold scenario of ``paper`` whose width is that of the reference row: the paper itself
+    (``{paper}_half``) for the full width, else the narrow strip nearest ``width_cm`` (within 0.5 cm)."""
+    half = df[(df["paper"] == paper) & (df["crease"] == "half")]
+    if half.empty:
+        return None
+    own = f"{paper}_half"
+    if width_cm > 10:
+        return own if own in set(half["scenario"]) else None
+    strips = half[half["scenario"] != own].groupby("scenario")["width_m"].first()
+    if strips.empty:
+        return None
+    d = (100 * strips - width_cm).abs()
+    return d.idxmin() if d.min() <= 0.5 else None
+
+
+def width_study(df: pd.DataFrame, reference: dict | None = None) -> tuple[pd.DataFrame, str]:
+    """Table II: per paper, width and method the simulated fold length and spin error beside the paper's."""
+    from paperfold.experiments.reference import TABLE_II, TABLE_II_METHODS
+
+    reference = TABLE_II if reference is None else reference
+    summ = summarise(df)
+    rows = []
+    for (paper, w_cm), by_method in reference.items():
+        sc = _strip_scenario(df, paper, w_cm)
+        for m, ref in by_method.items():
+            got = summ[(summ["scenario"] == sc) & (summ["method"] == m)] if sc else summ.iloc[0:0]
+            r = got.iloc[0] if len(got) else None
+            fold_ref, spin_ref = ref.get("fold_cm"), ref.get("spin_deg")
+            rows.append({
+                "paper": paper, "width_cm": w_cm, "method": m, "label": TABLE_II_METHODS.get(m, m),
+                "scenario": sc or "", "sim_width_cm": 100 * float(r["width_m"]) if r is not None else math.nan,
+                "target_cm": 100 * float(r["target_fold_length_m"]) if r is not None else math.nan,
+                "n_trials": int(r["n_trials"]) if r is not None else 0,
+                "n_failed": int(r["n_failed"]) if r is not None else 0,
+                "sim_fold_mean_cm": 100 * r["fold_length_mean"] if r is not None else math.nan,
+                "sim_fold_std_cm": 100 * r["fold_length_std"] if r is not None else math.nan,
+                "paper_fold_mean_cm": fold_ref[0] if fold_ref else math.nan,
+                "paper_fold_std_cm": fold_ref[1] if fold_ref else math.nan,
+                "sim_spin_mean_deg": r["spin_error_mean"] if r is not None else math.nan,
+                "sim_spin_std_deg": r["spin_error_std"] if r is not None else math.nan,
+                "paper_spin_mean_deg": spin_ref[0] if spin_ref else math.nan,
+                "paper_spin_std_deg": spin_ref[1] if spin_ref else math.nan,
+            })
+    out = pd.DataFrame(rows)
+    head = ("| paper | w [cm] | method | scenario | trials (failed) | fold sim [cm] | fold paper [cm] | "
+            "sim − paper [cm] | spin sim [deg] | spin paper [deg] |")
+    lines = [head, "|" + "---|" * (head.count("|") - 1)]
+    for r in out.itertuples():
+        ran = "not run" if not r.scenario or r.n_trials == 0 else f"{r.n_trials} ({r.n_failed})"
+        diff = r.sim_fold_mean_cm - r.paper_fold_mean_cm
+        diff_s = f"{diff:+.2f}" if math.isfinite(diff) else "-"
+        lines.append(
+            f"| {r.paper} | {r.width_cm:g} | {r.label} | {r.scenario or '-'} | {ran} | "
+            f"{_pm(r.sim_fold_mean_cm, r.sim_fold_std_cm, 1, 2)} | "
+            f"{_pm(r.paper_fold_mean_cm, r.paper_fold_std_cm, 1, 2)} | {diff_s} | "
+            f"{_pm(r.sim_spin_mean_deg, r.sim_spin_std_deg, 1, 2)} | "
+            f"{_pm(r.paper_spin_mean_deg, r.paper_spin_std_deg, 1, 2)} |")
+    notes = ["", "- Paper: Choi, Tong et al., IEEE T-ASE 2024, Table II (real robot, 10 trials each; "
+             "`paperfold.experiments.reference.TABLE_II`). N/A in the paper: the SOTA baseline failed to fold "
+             "cardboard. "
+             "Simulated: mean ± sample σ of this grid's trials (results/experiments/trials.parquet).",
+             "- In this simulation the sheet is width-free in its nondimensional units (the width cancels from "
+             "L_gb), so a narrow strip folds like the wide sheet and only the spin error, "
+             "atan((fold_left − fold_right) / w), grows as 1/w."]
+    return out, "\n".join(lines + notes) + "\n"
+
+
+def write_width_study(df: pd.DataFrame, md_path, csv_path) -> pd.DataFrame:
+    from paperfold.provenance import atomic_path, atomic_write_text
+
+    out, md = width_study(df)
+    with atomic_path(csv_path) as tmp:
+        out.to_csv(tmp, index=False)
+    atomic_write_text(md_path, "# Influence of the paper's width (Table II), simulated beside the paper\n\n" + md)
+    return out
+
+
+def read_trials(path) -> pd.DataFrame:
+    return pd.read_parquet(Path(path))
