@@ -2,7 +2,7 @@
 PYTHON ?= $(shell command -v python3.11 || command -v python3)
 VENV := .venv
 BIN := $(VENV)/bin
-# the main job (DESIGN.md section 3): data, training, planning of the A4 half fold; `make run TARGET=all` for everything
+# the main job (docs/design.md section 3): data, training, planning of the A4 half fold; `make run TARGET=all` for everything
 TARGET ?= results/trajectories/A4_half.csv
 JOBS ?= 2
 # CONFIG=profiles/paper.yaml: a config merged over config.yaml (the paper-scale dataset);

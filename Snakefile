@@ -1,4 +1,4 @@
-# paperfold: neural force manifolds for robotic paper folding. See README.md and ../shared/DESIGN.md.
+# paperfold: neural force manifolds for robotic paper folding. See README.md and docs/design.md.
 import os
 import sys
 from pathlib import Path

@@ -33,7 +33,7 @@ simulation:
   density: 800.0
   width: 0.21
 
-# force-manifold samples (DESIGN.md section 2): one family of equilibria per suspended length on the
+# force-manifold samples (docs/design.md section 2): one family of equilibria per suspended length on the
 # grid ls_min:ls_step:ls_max, traced with spacing `step` in the (x_bar, z_bar) plane; DER edges of about
 # `dl` (at least `min_edges`). Shards are contiguous blocks of the grid.
 # The `paper` profile (profiles/paper.yaml) makes >= 95,796 samples.
@@ -61,7 +61,7 @@ training:
   patience: 10
   threads: 2
 
-# planning over the neural force manifold (DESIGN.md section 4, src/paperfold/planning/): cells of
+# planning over the neural force manifold (docs/design.md section 4, src/paperfold/planning/): cells of
 # delta_m [m] (delta_bar = delta_m / the paper's L_gb), start (x, z) [m], goal (C - goal_offset_m[0],
 # goal_offset_m[1]) [m], a smoothed path of n_points; the network is tabulated once on a grid of
 # grid_spacing_bar (results/model/manifold_grid.npz) and read bilinearly per cell. mu_s: the table's static
@@ -98,7 +98,7 @@ verification:
   points: 16
 
 # the online module (src/paperfold/online/, paper Sec. V-B/C, Algorithm 2): the top-down camera the simulated
-# one renders (and a real driver reports), perception's thresholds and the closed-loop MPC. Frame of DESIGN.md:
+# one renders (and a real driver reports), perception's thresholds and the closed-loop MPC. Frame of docs/design.md:
 # x along the table towards the crease, y = z x x, z up, origin at the initial grip.
 online:
   camera:

@@ -1,5 +1,5 @@
-"""Speed and outcome of one execution on the simulated sheet (issue 11's figure: aim <= 1 CPU-second for the
-A4 half-fold NFM trajectory of 240 waypoints).
+"""Speed and outcome of one execution on the simulated sheet (the aim: at most 1 CPU-second
+for the A4 half-fold NFM trajectory of 240 waypoints).
 
     OMP_NUM_THREADS=1 .venv/bin/python benchmarks/bench_execute.py [results/trajectories/A4_half.csv ...]
 

@@ -1,4 +1,4 @@
-"""Benchmark: planning time of every scenario of config.yaml on the trained network (issue 5's figure).
+"""Benchmark: planning time of every scenario of config.yaml on the trained network.
 
 Loads ``results/model/nfm.pt`` and its tabulation ``results/model/manifold_grid.npz`` (made and timed here
 when missing or stale: the one-off cost of a new model), then plans each scenario ``--repeat`` times with

@@ -1,4 +1,4 @@
-"""Convergence of one execution (issue 11): the far edge's sliding and the fold length at the default
+"""Convergence of one execution: the far edge's sliding and the fold length at the default
 resolution, with the edges halved, and with the load steps halved.
 
     OMP_NUM_THREADS=1 .venv/bin/python benchmarks/convergence_execute.py [results/trajectories/A4_half_sota.csv ...]

@@ -89,7 +89,7 @@ def clamped_pinned(length: float, end: tuple[float, float], kb: float = 2.0, w: 
 
 
 def suspended_region(grip: tuple[float, float], guess_q, kb: float = 2.0, w: float = 1.0, tol: float = 1e-9):
-    """The suspended region of DESIGN.md section 2 as a continuous heavy elastica.
+    """The suspended region of docs/design.md section 2 as a continuous heavy elastica.
 
     Unknown suspended length ``ls`` (a parameter of the BVP); arc length ``s = ls t``, ``t in [0, 1]``.
     At ``t = 0``: ``q_C = (ls, 0)``, tangent ``(-1, 0)`` (theta = pi), zero moment. At ``t = 1``: the grip

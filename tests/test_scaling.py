@@ -1,4 +1,4 @@
-"""Scaling law: the nondimensional answer depends on (E, h, rho) only through L_gb (DESIGN.md section 1)."""
+"""Scaling law: the nondimensional answer depends on (E, h, rho) only through L_gb (docs/design.md section 1)."""
 
 import numpy as np
 import pytest

@@ -486,7 +486,7 @@ def build_parser() -> argparse.ArgumentParser:
     sp = sub.add_parser(
         "simulate-point",
         help="DER equilibrium of the suspended region for one grip position (nondimensional)",
-        description="Solves the suspended region (DESIGN.md section 2) for the grip at (x_bar, z_bar) "
+        description="Solves the suspended region (docs/design.md section 2) for the grip at (x_bar, z_bar) "
         "[units of L_gb], reached by continuation on the primary branch; prints lambda, alpha, ls_bar and "
         "the forces in units of rho g A L_gb. A position with no valid equilibrium exits non-zero.",
     )

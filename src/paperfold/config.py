@@ -229,7 +229,7 @@ class OnlineConfig(Section):
 
 
 class PlanningConfig(Section):
-    """Planning over the neural force manifold (DESIGN.md section 4)."""
+    """Planning over the neural force manifold (docs/design.md section 4)."""
 
     delta_m: float = Field(0.002, gt=0, description="cell size [m]")
     start_m: tuple[float, float] = Field((0.01, 0.03), description="start (x, z) [m]")
@@ -347,7 +347,7 @@ class ExperimentsConfig(Section):
 
 
 def _default_papers() -> dict[str, PaperConfig]:
-    """The four papers of the paper's experiments (Sec. VI-C; DESIGN.md section 1)."""
+    """The four papers of the paper's experiments (Sec. VI-C; docs/design.md section 1)."""
     return {
         "A4": PaperConfig(length=0.297, width=0.210, lgb=0.048),
         "US": PaperConfig(length=0.2794, width=0.2159, lgb=0.060),

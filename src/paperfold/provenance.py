@@ -1,4 +1,4 @@
-"""Provenance: code version, content hashes and the record every artifact carries (DESIGN.md section 6)."""
+"""Provenance: code version, content hashes and the record every artifact carries (docs/design.md section 6)."""
 
 from __future__ import annotations
 

@@ -4,7 +4,7 @@ Columns of ``<name>.csv`` (one row per gripper state, in order):
 
 =========== ===============================================================================================
 ``index``   0, 1, ... along the path
-``x_bar``   grip position along the table / L_gb (frame of DESIGN.md section 1: origin at the initial grip)
+``x_bar``   grip position along the table / L_gb (frame of docs/design.md section 1: origin at the initial grip)
 ``z_bar``   grip height / L_gb
 ``alpha``   grip angle [rad]: pi - tangent angle of the paper at the grip (0 flat, pi folded over)
 ``lambda``  friction demand F_t / F_n *of the model that made the path* (NaN where not known): the neural

@@ -2,7 +2,7 @@
 
 In nondimensional units lengths are in ``L_gb``, forces in ``rho g A L_gb`` and energies in
 ``rho g A L_gb^2``; then the weight per length is 1 and ``k_b = 2`` (since ``L_gb^3 = k_b / (2 rho g A)``),
-so one nondimensional simulation serves every paper (DESIGN.md section 1).
+so one nondimensional simulation serves every paper (docs/design.md section 1).
 """
 
 from __future__ import annotations

@@ -1,4 +1,4 @@
-# The simulated experiments of paper Sec. VI (DESIGN.md section 7, src/paperfold/experiments/grid.py): every scenario
+# The simulated experiments of paper Sec. VI (docs/design.md section 7, src/paperfold/experiments/grid.py): every scenario
 # (planning.scenarios, or experiments.scenarios, plus the narrow strips of experiments.narrow) x method
 # (experiments.methods) x trial (experiments.trials) executed on the simulated sheet. One job per scenario and
 # method runs its trials (a cluster is not flooded with one job per trial) into a parquet shard; the shards are

@@ -1,4 +1,4 @@
-# Trajectories over the neural force manifold, one per {paper}_{crease} (DESIGN.md section 4), and figures.
+# Trajectories over the neural force manifold, one per {paper}_{crease} (docs/design.md section 4), and figures.
 
 
 wildcard_constraints:

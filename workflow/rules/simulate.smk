@@ -1,4 +1,4 @@
-# DER simulations of the suspended region, one job per shard (DESIGN.md sections 2 and 3).
+# DER simulations of the suspended region, one job per shard (docs/design.md sections 2 and 3).
 
 
 rule simulate_shard:

@@ -566,7 +566,7 @@ $defs:
     type: object
   PlanningConfig:
     additionalProperties: false
-    description: Planning over the neural force manifold (DESIGN.md section 4).
+    description: Planning over the neural force manifold (docs/design.md section 4).
     properties:
       delta_m:
         default: 0.002

@@ -4,7 +4,7 @@ Paper Sec. VI-B (eq. of ``tau_B``): with ``d theta = pi / M`` the path is
 ``{(R cos(i d theta), R sin(i d theta), i d theta) : i = 0..M}``, ``M = 250``: the path that would fold the sheet
 if its far end were pinned to the table. It knows nothing of the sheet's mechanics (no forces, no ``L_gb``).
 
-In this project's frame (DESIGN.md section 1: origin at the initial grip, folding towards ``+x``, ``z`` up) the
+In this project's frame (docs/design.md section 1: origin at the initial grip, folding towards ``+x``, ``z`` up) the
 circle's centre is ``(R, 0)`` and the path runs from the grip at the origin over the top to ``(C, 0)``:
 ``x = R - R cos(i d theta)``, ``z = R sin(i d theta)``, ``alpha = i d theta`` (0 flat, ``pi`` folded over).
 """

@@ -2,7 +2,7 @@
 
 A static heavy-elastica model of the lifted part of the sheet, solved one state at a time (a *local*
 method: each state knows only the previous one), with no sliding. All quantities are nondimensional
-(lengths in ``L_gb``, forces in ``rho g A L_gb``, ``k_b = 2``, weight per length 1; DESIGN.md section 1).
+(lengths in ``L_gb``, forces in ``rho g A L_gb``, ``k_b = 2``, weight per length 1; docs/design.md section 1).
 Frame: ``x`` along the table, ``z`` up, origin at the initial gripped end; the sheet lies on ``[0, l]``.
 
 The suspended region of length ``l_s`` runs from the lift-off point ``q_C = (l_s, 0)`` (tangent ``(-1, 0)``,
@@ -323,7 +323,7 @@ def _fold(lift_state: _State) -> _Fold:
 
 @dataclass(frozen=True, eq=False)
 class SotaPath:
-    """A SOTA-baseline gripper path (nondimensional, DESIGN.md frame).
+    """A SOTA-baseline gripper path (nondimensional, docs/design.md frame).
 
     Attributes
     ----------

@@ -1,4 +1,4 @@
-"""The closed-loop method of the experiment grid (issue 12): :func:`paperfold.online.trial.fold_trial` as a
+"""The closed-loop method of the experiment grid: :func:`paperfold.online.trial.fold_trial` as a
 runner of :mod:`paperfold.experiments.grid`.
 
 Importing this module registers ``closed_loop`` (``paperfold.experiments.grid.PLUGIN_MODULES`` names it, so the

@@ -1,4 +1,4 @@
-"""Trials of the simulated experiments (paper Sec. VI, DESIGN.md section 7): one row per trial.
+"""Trials of the simulated experiments (paper Sec. VI, docs/design.md section 7): one row per trial.
 
 A **trial** executes one method's trajectory for one scenario on the simulated sheet with one drawn
 perturbation (:func:`paperfold.robot.execute.draw_perturbation`: friction per half, the sheet's true

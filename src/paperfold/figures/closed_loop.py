@@ -7,7 +7,7 @@ before any motion):
 - the fold error *if the crease were made now, where the controller aims*: the edge put down at
   ``x = C + s_k``, ``s_k`` the shift the controller has applied to the rest of the path after frame ``k``
   (closed loop: the ``Δx`` measured then, the last replan's for the final frame; open loop: 0), so the
-  error is ``(s_k - d_k) / 2`` with ``d_k`` the true sliding (DESIGN.md section 7: every millimetre of
+  error is ``(s_k - d_k) / 2`` with ``d_k`` the true sliding (docs/design.md section 7: every millimetre of
   sliding costs half a millimetre of fold). Its value at the last frame is the trial's fold error (for a
   sheet with jitter, up to the last waypoint's jitter); the trial's own figure is marked beside it.
 

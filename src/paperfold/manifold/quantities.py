@@ -1,5 +1,5 @@
 """The force manifold's quantities, in one place: ``lambda``, ``alpha``, the force direction ``psi`` and the share
-of a path above ``mu_s`` (DESIGN.md section 2).
+of a path above ``mu_s`` (docs/design.md section 2).
 
 Every part of the project that computes one of them imports it from here: the DER samples
 (:mod:`paperfold.manifold.sampling`), the network's outputs (:mod:`paperfold.nfm.model`), the SOTA baseline

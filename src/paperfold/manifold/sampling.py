@@ -1,4 +1,4 @@
-"""Samples of the force manifold: equilibria of the suspended region (DESIGN.md section 2).
+"""Samples of the force manifold: equilibria of the suspended region (docs/design.md section 2).
 
 All quantities are nondimensional (lengths in ``L_gb``, forces in ``rho g A L_gb``, ``k_b = 2``, weight per
 length 1). The suspended region runs from the lift-off point ``q_C = (l_s, 0)`` to the gripped end

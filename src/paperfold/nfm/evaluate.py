@@ -8,7 +8,7 @@ from paperfold.nfm.model import NFM
 
 __all__ = ["accuracy", "QUANTITIES", "evaluate_files"]
 
-#: the predicted quantities that are checked, and their accuracy targets (issue: median where lambda < 1)
+#: the predicted quantities that are checked, and their accuracy targets (the median where lambda < 1)
 QUANTITIES = {"lambda": 0.003, "alpha": 1e-3, "ls_bar": 0.006}
 
 

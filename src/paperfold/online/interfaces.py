@@ -6,7 +6,7 @@ state. The simulated robot and :class:`~paperfold.online.camera.SimulatedCamera`
 protocols; a driver for a real arm and a real camera implements the same few members and plugs in
 unchanged (README, "The online module").
 
-Frame (DESIGN.md section 1): the *paper frame* has its origin at the initial grip (the gripped end
+Frame (docs/design.md section 1): the *paper frame* has its origin at the initial grip (the gripped end
 ``q_N`` of the flat sheet), ``x`` along the table towards the crease, ``z`` up and ``y = z x x``; the
 flat sheet lies on ``x in [0, l]``, ``y in [-w/2, w/2]``. It is fixed to the table: when the paper slides,
 the paper moves in this frame, the frame does not.

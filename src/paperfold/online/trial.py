@@ -5,7 +5,7 @@ for each trial (one call per trial; the network and its tabulation are loaded by
 in as an :class:`~paperfold.online.mpc.OnlineManifold`). The same function runs the open loop
 (``closed_loop=False``): the same parts, frames and log, no replanning.
 
-The protocol is that of :func:`paperfold.robot.execute.execute` (DESIGN.md section 7): the flat sheet
+The protocol is that of :func:`paperfold.robot.execute.execute` (docs/design.md section 7): the flat sheet
 gripped at ``(0, 0)``, a straight approach to the first waypoint (the simulated sheet's own load stepping),
 then the trajectory, here in ``online.mpc.n_parts`` parts with a camera frame before the first and after
 each. The figures are those of :meth:`paperfold.robot.execute.Execution.summary`, computed the same way:

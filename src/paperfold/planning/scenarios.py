@@ -1,4 +1,4 @@
-"""Folding scenarios: a paper, a crease, and the trajectory the planner makes for them (DESIGN.md section 4).
+"""Folding scenarios: a paper, a crease, and the trajectory the planner makes for them (docs/design.md section 4).
 
 A scenario name is ``{paper}_{crease}``: ``crease`` is ``half`` (``C`` = the paper's length) or the crease
 target ``C`` in metres (``A4_0.25``). :func:`plan_scenario` runs the planner of :mod:`paperfold.planning` on
@@ -23,7 +23,7 @@ __all__ = ["ScenarioError", "Scenario", "PlanningSettings", "DEFAULT_PENALTY_LS_
            "split_scenario_name", "scenario", "plan_scenario", "load_manifold_grid", "build_manifold_grid",
            "plan_lgb_sweep"]
 
-#: the paper's l_s penalty threshold (DESIGN.md section 4) where a paper sets none; 0 means no penalty region
+#: the paper's l_s penalty threshold (docs/design.md section 4) where a paper sets none; 0 means no penalty region
 DEFAULT_PENALTY_LS_BAR = PENALTY_LS_BAR
 
 

@@ -1,4 +1,4 @@
-"""Execute a trajectory file on the simulated sheet and measure the fold (paper Sec. VI-D, DESIGN.md sec. 7).
+"""Execute a trajectory file on the simulated sheet and measure the fold (paper Sec. VI-D, docs/design.md sec. 7).
 
 Protocol, the same for every method: the flat sheet gripped at ``(0, 0)`` with ``alpha = 0``; a straight
 approach to the trajectory's first waypoint; then the waypoints in order. The sheet is two rods, its left

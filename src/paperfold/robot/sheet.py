@@ -1,6 +1,6 @@
 """The whole sheet as one planar rod lying on the table, and the gripper that clamps its end.
 
-Frame and units (DESIGN.md section 1): nondimensional, lengths in the paper's true ``L_gb``; the sheet lies
+Frame and units (docs/design.md section 1): nondimensional, lengths in the paper's true ``L_gb``; the sheet lies
 flat from ``x = 0`` (the gripped end ``q_N``, the last node) to ``x = l / L_gb`` (the free end ``q_0``,
 node 0). Weight per length 1 and ``k_b = 2`` for a uniform strip; a sheet whose width varies along the rod
 (the square folded along its diagonal) has weight and bending stiffness proportional to its local width,
