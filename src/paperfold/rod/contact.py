@@ -195,18 +195,16 @@ class TableContact:
     # in steps that fail anyway and are bisected or settled by the simulator, so a budget decides how soon they
     # fail):
     # a pass whose Newton needs more than 15 iterations has the wrong sets (with the turned trial of
-    # _kernels.newton_linear, passes that converge take 2 (median), 7 (p90), 19 (p99) iterations; 30 -> 15 cut
-    # the iterations by a quarter); cutting it short hands over to the set identification sooner
+    # _kernels.newton_linear, passes that converge take 2 (median), 7 (p90), 19 (p99) iterations); cutting it
+    # short hands over to the set identification sooner
     options: SolverOptions = SolverOptions(max_iter=15)
     smoothing: float = 1e-7
     max_passes: int = 30  # active-set passes of the exact problem (steps that settle: median 6, p95 16)
     # passes of the smoothed identification: most never settle (those that do: median 13 passes), and what it
-    # is for, starting sets for the exact passes, it gives in a few (12 -> 2: a sixth fewer iterations, a third
-    # fewer energy evaluations: its smoothed solves are the stiffest)
+    # is for, starting sets for the exact passes, it gives in two (its smoothed solves are the stiffest)
     identify_passes: int = 2
     #: the same three budgets for a viscous step (:meth:`step`'s ``viscosity``): one that fails is retried with
-    #: a larger viscosity, which is cheaper than searching the sets of an ill-posed step ((20, 15, 6) -> (10, 15, 2):
-    #: a tenth fewer iterations, the same answers)
+    #: a larger viscosity, which is cheaper than searching the sets of an ill-posed step
     viscous_budget: tuple[int, int, int] = (10, 15, 2)
     #: stick runs that cannot hold as a whole slip as a whole (:func:`_block_slip`)
     block_slip: bool = True
