@@ -371,10 +371,7 @@ class Config(Section):
     robot: RobotConfig = RobotConfig()
     verification: VerificationConfig = VerificationConfig()
     experiments: ExperimentsConfig = ExperimentsConfig()
-    # sections of stages being built (the camera): accepted as they are until their stage replaces the line with
-    # its own Section class, as above
     online: OnlineConfig = OnlineConfig()
-    camera: dict[str, Any] = Field(default_factory=dict, description="untyped until its stage types it")
 
     @model_validator(mode="after")
     def _scenarios_name_papers(self):

@@ -1166,10 +1166,5 @@ properties:
         max_start_shift_m: 0.005
         n_parts: 5
         window_margin_m: 0.03
-  camera:
-    additionalProperties: true
-    description: untyped until its stage types it
-    title: Camera
-    type: object
 title: Config
 type: object
