@@ -96,9 +96,9 @@ def _table_rod():
 
 
 def test_turned_trial_is_the_newton_step_to_first_order_and_keeps_held_coordinates():
-    """_kernels.table_polar_trial (the line search's second trial on the table): the same step to first order
+    """_kernels.polar_trial (the line search's second trial on the table): the same step to first order
     (the Armijo test stays valid), the held coordinates untouched, a gripped end closed onto exactly."""
-    from paperfold.rod._kernels import table_polar_trial
+    from paperfold.rod._kernels import polar_trial
 
     q, free = _table_rod()
     free[-4:] = False  # a clamp: the last two nodes held
@@ -107,7 +107,7 @@ def test_turned_trial_is_the_newton_step_to_first_order_and_keeps_held_coordinat
     d.ravel()[~free] = 0.0
     errors = []
     for step in (1e-2, 5e-3, 2.5e-3):
-        qn = table_polar_trial(q, d, step, free)
+        qn = polar_trial(q, d, step, free)
         np.testing.assert_array_equal(qn.ravel()[~free], q.ravel()[~free])
         np.testing.assert_allclose(qn[:10, 0], q[:10, 0] + step * d[:10, 0], rtol=0, atol=1e-15)
         errors.append(np.max(np.abs(qn - (q + step * d))))
@@ -119,7 +119,7 @@ def test_turned_trial_is_the_newton_step_to_first_order_and_keeps_held_coordinat
 def test_turned_trial_turns_a_lifted_run_without_stretching_it():
     """A rigid turn of the lifted run about its lift-off node: the plain step stretches its edges at second
     order (what makes Newton crawl on a nearly inextensible rod), the turned trial keeps their lengths."""
-    from paperfold.rod._kernels import table_polar_trial
+    from paperfold.rod._kernels import polar_trial
 
     q, free = _table_rod()
     omega = 0.2
@@ -128,6 +128,6 @@ def test_turned_trial_turns_a_lifted_run_without_stretching_it():
     d[10:, 0], d[10:, 1] = -omega * r[:, 1], omega * r[:, 0]
     lengths = np.hypot(*np.diff(q, axis=0).T)
     plain = np.hypot(*np.diff(q + d, axis=0).T)
-    turned = np.hypot(*np.diff(table_polar_trial(q, d, 1.0, free), axis=0).T)
+    turned = np.hypot(*np.diff(polar_trial(q, d, 1.0, free), axis=0).T)
     assert np.max(np.abs(plain / lengths - 1.0)) > 1e-2  # ~ omega^2 / 2
     np.testing.assert_allclose(turned, lengths, rtol=1e-12)

@@ -16,7 +16,7 @@ from __future__ import annotations
 import numba
 import numpy as np
 
-__all__ = ["rod_evaluate"]
+__all__ = ["NO_REF", "newton_loop", "polar_trial", "rod_evaluate", "roundoff_noise"]
 
 
 @numba.njit(cache=True, inline="always", error_model="numpy")
@@ -237,7 +237,7 @@ def _band_solve(chol, b):
 
 @numba.njit(cache=True, error_model="numpy")
 def _free_max(g, free):
-    """Largest ``|g_i|`` over the free DOFs (the force residual, ``statics._residual``)."""
+    """Largest ``|g_i|`` over the free DOFs (the force residual, ``statics.residual``)."""
     res = 0.0
     for i in range(g.shape[0]):
         if free[i] and abs(g[i]) > res:
@@ -247,7 +247,7 @@ def _free_max(g, free):
 
 @numba.njit(cache=True, inline="always", error_model="numpy")
 def _turned_edge(q, d, step, j):
-    """Edge ``j``'s length and angle after the step, applied to them to first order (``_polar_trial``'s)."""
+    """Edge ``j``'s length and angle after the step, applied to them to first order (:func:`polar_trial`'s)."""
     ex = q[j + 1, 0] - q[j, 0]
     ez = q[j + 1, 1] - q[j, 1]
     dex = d[j + 1, 0] - d[j, 0]
@@ -260,7 +260,7 @@ def _turned_edge(q, d, step, j):
 @numba.njit(cache=True, error_model="numpy")
 def _polar_chain(q, d, step, qn, a, b, closed):
     """Rebuild nodes ``a + 1 .. b`` of ``qn`` (``qn[a]`` placed) from ``q``'s edges turned and stretched by the
-    Newton step (:func:`paperfold.rod.statics._polar_trial`'s chain); ``closed``: ``qn[b]`` is placed too, and
+    Newton step (:func:`polar_trial`'s runs); ``closed``: ``qn[b]`` is placed too, and
     the chain is closed onto it by the smallest change of its edge angles, the rest spread along it."""
     m = b - a
     rn = np.empty(m)
@@ -310,13 +310,17 @@ def _polar_chain(q, d, step, qn, a, b, closed):
 
 
 @numba.njit(cache=True, error_model="numpy")
-def table_polar_trial(q, d, step, free):
-    """Trial point of a Newton step on a rod with coordinates held (table contact): the plain step ``q + step d``
-    on every node whose height is held (on the table, or gripped: their held coordinates stay where they are),
-    and between them, on the lifted runs, the step applied to edge lengths and angles, each run closed onto
-    the nodes at its ends (:func:`paperfold.rod.statics._polar_trial`). To first order it is the plain step; a
-    lifted run turning stays a turn instead of stretching its edges, which makes the plain step of a nearly
-    inextensible rod crawl (steps of 1/64 for tens of iterations)."""
+def polar_trial(q, d, step, free):
+    """Trial point of a Newton step that applies the step to edge lengths and angles instead of node positions.
+
+    Every node whose height is held (a constrained node, one on the table, a gripped one) takes the plain step
+    ``q + step d`` (its held coordinates stay where they are); the runs between them are rebuilt from ``q``'s
+    edges turned and stretched by the step, each closed onto the nodes at its ends by the smallest change of its
+    edge angles (so still no stretching; the error left is fourth order), what remains, or all of it where the
+    run is straight, spread along it. A rod with no height held is rebuilt from its first node. To first order
+    it is the plain step, so the Armijo test is unchanged; but a turning run stays a turn instead of stretching
+    every edge, which is what makes the plain step of a nearly inextensible rod crawl (steps of 1/64 for tens
+    of iterations)."""
     n = q.shape[0]
     qn = q + step * d
     prev = -1
@@ -324,12 +328,14 @@ def table_polar_trial(q, d, step, free):
         if free[2 * i + 1]:
             continue
         if prev < 0:
-            if i >= 1:  # lifted nodes before the first held one: built backwards from it
+            if i >= 1:  # free nodes before the first held one: built backwards from it
                 _polar_back(q, d, step, qn, i)
         elif i - prev >= 2:
             _polar_chain(q, d, step, qn, prev, i, True)
         prev = i
-    if 0 <= prev < n - 1:
+    if prev < 0:
+        _polar_chain(q, d, step, qn, 0, n - 1, False)
+    elif prev < n - 1:
         _polar_chain(q, d, step, qn, prev, n - 1, False)
     return qn
 
@@ -369,29 +375,42 @@ def roundoff_noise(q, ks, dl):
     return 1e3 * np.finfo(np.float64).eps * ks * max(qmax / dl, q.shape[0] - 1.0)
 
 
-#: exit states of :func:`newton_linear`
+#: exit states of :func:`newton_loop`
 NEWTON_DONE, NEWTON_MAXITER, NEWTON_HESSIAN, NEWTON_LINESEARCH = 0, 1, 2, 3
+
+#: the friction and viscous terms' empty reference (no viscous term)
+NO_REF = np.zeros((0, 2))
 
 
 @numba.njit(cache=True, error_model="numpy")
-def newton_linear(q, dl, ks, kb, w, fr_anchor, fr_weight, fr_sign, fr_smooth, fr_eps, pr_c, pr_ref, ab, mask, free,
-                  tol, xtol, noise, e_scale, max_iter, armijo, min_step):
-    """:func:`paperfold.rod.statics.solve_equilibrium`'s Newton loop for a rod with coordinates held (table
-    contact), compiled: the same Levenberg shift, Armijo test, round-off acceptance and quadratic stopping rule.
-    Each iteration tries the plain (linear) step in full, then the turned one (:func:`table_polar_trial`) from
-    the full step down: on the 21 trajectories of the experiment grid that takes a third fewer iterations than
-    the plain step alone, with every sliding and fold length the same to the micrometre
-    (``benchmarks/profile_execute.py``).
+def newton_loop(q, dl, ks, kb, w, fr_anchor, fr_weight, fr_sign, fr_smooth, fr_eps, pr_c, pr_ref, ab, mask, free,
+                tol, xtol, noise, e_scale, max_iter, armijo, min_step, turned_first):
+    """The Newton loop of every equilibrium solve (:func:`paperfold.rod.statics.solve_equilibrium`, the table
+    contact's compiled passes): Newton's method on the free DOFs with a Levenberg shift where the Hessian is not
+    positive definite, a backtracking (Armijo) line search on the energy, a pure Newton step accepted near
+    convergence where it halves the force residual within the energy's round-off, and the stopping rules of
+    :class:`paperfold.rod.statics.SolverOptions` (the force residual below ``tol``; below the round-off floor
+    ``noise``, the Newton correction or its quadratic-convergence forecast below ``xtol``).
+
+    Two trial points per iteration, the plain step ``q + step d`` and the turned one (:func:`polar_trial`):
+
+    - ``turned_first`` (a rod with only whole nodes held): the turned trial from the full step down, then the
+      plain one from the full step down;
+    - otherwise (coordinates held, table contact): the plain step in full, then the turned trial from the full
+      step down: on the 21 trajectories of the experiment grid that takes a third fewer iterations than the
+      plain step alone, with every sliding and fold length the same to the micrometre
+      (``benchmarks/profile_execute.py``).
 
     Returns ``(q, energy, grad, residual, converged, iterations, state, max_strain, evaluations)``; ``state`` is
-    ``NEWTON_LINESEARCH`` where no trial found descent.
+    ``NEWTON_LINESEARCH`` where no trial found descent, ``NEWTON_HESSIAN`` where no shift made the Hessian
+    positive definite.
     """
     n = ab.shape[1]
     chol = np.empty_like(ab)
     energy, grad = _total(q, dl, ks, kb, w, fr_anchor, fr_weight, fr_sign, fr_smooth, fr_eps, pr_c, pr_ref, ab, True)
     evals = 1
     res = _free_max(grad.ravel(), free)
-    # the round-off of the energy and the floor of the Levenberg shift, from the starting point (as the Python loop)
+    # the round-off of the energy and the floor of the Levenberg shift, from the starting point
     e_roundoff = 1e3 * np.finfo(np.float64).eps * (abs(energy) + e_scale)
     u = ab.shape[0] - 1
     shift_floor = 0.0
@@ -437,12 +456,22 @@ def newton_linear(q, dl, ks, kb, w, fr_anchor, fr_weight, fr_sign, fr_smooth, fr
         en = energy
         gn = grad
         rn = res
-        turn = False
-        while step >= min_step:
-            qn = table_polar_trial(q, d2, step, free) if turn else q + step * d2
-            # the Hessian with the full plain step, the one most often accepted (others: recomputed if accepted)
-            full = step == 1.0 and not turn
-            en, gn = _total(qn, dl, ks, kb, w, fr_anchor, fr_weight, fr_sign, fr_smooth, fr_eps, pr_c, pr_ref, ab, full)
+        turn = turned_first
+        second = False  # trying the second kind of trial
+        with_hessian = False
+        while True:
+            if step < min_step:
+                if not turned_first or second:
+                    break
+                second = True  # the turned trial found no descent: the plain one from the full step down
+                turn = False
+                step = 1.0
+            qn = polar_trial(q, d2, step, free) if turn else q + step * d2
+            # the Hessian with the full step of the first trial (the one most often accepted; with the turned
+            # trial first, also the plain one's full step); others recompute it if accepted
+            with_hessian = step == 1.0 and (turned_first or not turn)
+            en, gn = _total(qn, dl, ks, kb, w, fr_anchor, fr_weight, fr_sign, fr_smooth, fr_eps, pr_c, pr_ref, ab,
+                            with_hessian)
             evals += 1
             if np.isfinite(en):
                 rn = _free_max(gn.ravel(), free)
@@ -453,14 +482,15 @@ def newton_linear(q, dl, ks, kb, w, fr_anchor, fr_weight, fr_sign, fr_smooth, fr
                 if ok_armijo or newton_ok:
                     accepted = True
                     break
-            if not turn:
-                turn = True  # the full plain step failed: the turned trial from the full step down
+            if not turned_first and not second:
+                second = True  # the full plain step failed: the turned trial from the full step down
+                turn = True
                 continue
             step *= 0.5
         if not accepted:
             state = NEWTON_LINESEARCH
             break
-        if step != 1.0 or turn:
+        if not with_hessian:
             en, gn = _total(qn, dl, ks, kb, w, fr_anchor, fr_weight, fr_sign, fr_smooth, fr_eps, pr_c, pr_ref, ab, True)
             evals += 1
         q = qn
@@ -469,6 +499,8 @@ def newton_linear(q, dl, ks, kb, w, fr_anchor, fr_weight, fr_sign, fr_smooth, fr
         res = rn
         converged = res <= tol
         if shift == 0.0 and step == 1.0:
+            # quadratic convergence: the next correction is about M |d|^2, with M measured from the last two
+            # full Newton steps; stop when that is below xtol (saves the confirming iteration)
             if prev_dnorm > 0.0 and res <= noise and dnorm * dnorm * (dnorm / (prev_dnorm * prev_dnorm)) <= xtol:
                 converged = True
             prev_dnorm = dnorm

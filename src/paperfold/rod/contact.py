@@ -25,7 +25,7 @@ slides at ``mu_k`` times it once it has slid by more than ``weakening`` (tested)
 steps are fine enough to resolve its stretch: a step-size dependence. With ``mu_s = mu_k`` it is moot.
 
 They are solved by an active set on top of the rod's own Newton solver
-(:func:`paperfold.rod.statics.solve_equilibrium`'s compiled loop, :func:`paperfold.rod._kernels.newton_linear`;
+(:func:`paperfold.rod.statics.solve_equilibrium`'s compiled loop, :func:`paperfold.rod._kernels.newton_loop`;
 the passes of the exact problem are compiled around it, :func:`_exact_passes`): contact nodes have their height
 held at 0 and stick nodes their ``x`` held at ``x^{k-1}`` (those coordinates' forces are the normal force and the stick
 force, read off the equilibrium), slip nodes carry the constant force ``-mu_k N_i s_i`` (a linear energy
@@ -56,7 +56,7 @@ from dataclasses import dataclass, field, replace
 import numba
 import numpy as np
 
-from paperfold.rod._kernels import band_mask, friction_evaluate, newton_linear, proximal_evaluate, roundoff_noise
+from paperfold.rod._kernels import band_mask, friction_evaluate, newton_loop, proximal_evaluate, roundoff_noise
 from paperfold.rod.energy import BandMatrix
 from paperfold.rod.model import Constraints, RodModel
 from paperfold.rod.statics import (
@@ -159,7 +159,7 @@ class _FrictionTerm:
 
     @property
     def kernel_args(self) -> tuple:
-        """The term for :func:`paperfold.rod._kernels.newton_linear`."""
+        """The term for :func:`paperfold.rod._kernels.newton_loop`."""
         return (self.anchor, self.weight, np.asarray(self.sign, dtype=float), bool(self.smooth), float(self.eps),
                 self.c, self.ref)
 
@@ -195,7 +195,7 @@ class TableContact:
     # in steps that fail anyway and are bisected or settled by the simulator, so a budget decides how soon they
     # fail):
     # a pass whose Newton needs more than 15 iterations has the wrong sets (with the turned trial of
-    # _kernels.newton_linear, passes that converge take 2 (median), 7 (p90), 19 (p99) iterations); cutting it
+    # _kernels.newton_loop, passes that converge take 2 (median), 7 (p90), 19 (p99) iterations); cutting it
     # short hands over to the set identification sooner
     options: SolverOptions = SolverOptions(max_iter=15)
     smoothing: float = 1e-7
@@ -523,7 +523,7 @@ def _exact_passes(guess, anchor, contact, stick, sign, normal, mu, eligible, gri
                   visc_c, visc_ref, ab, tol, xtol, e_scale, max_iter, armijo, min_step, max_strain, max_passes,
                   ntol, ftol, ztol, microslip, block_slip, block_strain):
     """:meth:`TableContact._exact`'s active-set passes compiled, each pass's solve the compiled Newton loop of
-    :func:`paperfold.rod.statics.solve_equilibrium` (:func:`paperfold.rod._kernels.newton_linear`) on the
+    :func:`paperfold.rod.statics.solve_equilibrium` (:func:`paperfold.rod._kernels.newton_loop`) on the
     rod with the pass's coordinates held; :meth:`TableContact._exact` says what each rule is for."""
     n = guess.shape[0]
     ndof = 2 * n
@@ -574,9 +574,9 @@ def _exact_passes(guess, anchor, contact, stick, sign, normal, mu, eligible, gri
             free[2 * grip_nodes[m] + 1] = False
         band_mask(free, mask)
         noise = roundoff_noise(q0, ks, dl)
-        q, energy, grad, res, converged, it, state, strain, evals = newton_linear(
+        q, energy, grad, res, converged, it, state, strain, evals = newton_loop(
             q0, dl, ks, kb, w, anchor, weight, sign, False, 0.0, visc_c, visc_ref, ab, mask, free, tol, xtol, noise,
-            e_scale, max_iter, armijo, min_step)
+            e_scale, max_iter, armijo, min_step, False)
         total_its += it
         total_evals += evals
         forces = np.zeros((n, 2))  # the table's forces: those of the held coordinates

@@ -242,9 +242,9 @@ def solve_equilibrium(
         # the table-contact case: the loop compiled, with the plain trial first and the turned one (the polar
         # trial of the lifted runs, :func:`paperfold.rod._kernels.table_polar_trial`) where the full plain step
         # fails; it evaluates the start itself
-        q, energy, grad, res, converged, it, state, strain, evaluations = _kernels.newton_linear(
+        q, energy, grad, res, converged, it, state, strain, evaluations = _kernels.newton_loop(
             q, model.dl, model.ks, model._kb_nodes, model.node_weights, *fast, system.band.ab, system.mask,
-            free, tol, xtol, noise, e_scale, options.max_iter, options.armijo, options.min_step)
+            free, tol, xtol, noise, e_scale, options.max_iter, options.armijo, options.min_step, False)
         return kernel_equilibrium(q, constraints, converged, it, state, strain, energy, grad, res, options, tol,
                                   extra, evaluations)
     trials = (_linear_trial, _polar_trial) if extra.size else (_polar_trial, _linear_trial)
@@ -332,7 +332,7 @@ def tolerances(model: RodModel, options: SolverOptions) -> tuple[float, float, f
 
 def kernel_equilibrium(q, constraints, converged, it, state, strain, energy, grad, res, options, tol,
                        extra=_NO_DOFS, evaluations=0) -> Equilibrium:
-    """The :class:`Equilibrium` of a compiled solve (:func:`paperfold.rod._kernels.newton_linear`, or the
+    """The :class:`Equilibrium` of a compiled solve (:func:`paperfold.rod._kernels.newton_loop`, or the
     table contact's compiled passes), with the messages of :func:`solve_equilibrium`."""
     message = ""
     if state == _kernels.NEWTON_HESSIAN:
