@@ -57,7 +57,7 @@ def main() -> None:
         t = time.perf_counter()
         plan_scenario(sc, model, "", mf.table, settings)
         full.append(time.perf_counter() - t)
-    print(f"for scale, the whole {sc.name} plan (plan_scenario; README: 14.4 ms on an idle machine): "
+    print(f"for scale, the whole {sc.name} plan (plan_scenario; docs/benchmarks.md: 14.4 ms on an idle machine): "
           f"{1e3 * np.median(full):.1f} ms median now")
     poses = np.column_stack([traj.x_bar * sc.lgb, traj.z_bar * sc.lgb, traj.alpha])
     base = MPCSettings.from_config(cfg)

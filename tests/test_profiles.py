@@ -41,7 +41,7 @@ def test_slurm_plugin_is_pinned_and_importable():
     import snakemake_executor_plugin_slurm  # noqa: F401
 
 
-#: the one kind of finding left, explained in the README (Workflow hygiene): the software is the pinned venv of
+#: the one kind of finding left, explained in docs/provenance.md (Workflow hygiene): the software is the pinned venv of
 #: environment.lock, not a conda environment or container per rule
 EXPLAINED = "Specify a conda environment or container for each rule."
 

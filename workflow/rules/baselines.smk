@@ -19,7 +19,7 @@ rule baseline_trajectory:
         planning=config["planning"],
         robot=config["robot"],
         code=stage_code("baseline_trajectory"),
-    # versioned in the output store (SNAKEMAKE_OUTPUT_CACHE, ./store by default): see README, Versions
+    # versioned in the output store (SNAKEMAKE_OUTPUT_CACHE, ./store by default): see docs/provenance.md
     cache: True
     log:
         "results/logs/baselines/{paper}_{crease}_{method}.log",

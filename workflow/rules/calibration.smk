@@ -7,7 +7,7 @@ rule lgb_curve:
     params:
         calibration=config["calibration"],
         code=stage_code("lgb_curve"),
-    # versioned in the output store (SNAKEMAKE_OUTPUT_CACHE, ./store by default): see README, Versions
+    # versioned in the output store (SNAKEMAKE_OUTPUT_CACHE, ./store by default): see docs/provenance.md
     cache: True
     log:
         "results/logs/lgb_curve.log",

@@ -2,7 +2,8 @@
 from pathlib import Path
 
 from paperfold.provenance import code_version, script_code_version
-from paperfold.experiments.grid import PLUGIN_MODULES, ScenarioSpec, get_method
+from paperfold.experiments.grid import PLUGIN_MODULES, get_method
+from paperfold.planning.scenarios import PlanningSettings, experiment_scenario
 
 #: the whole package's code version (for a rule whose code cannot be told apart; prefer stage_code)
 CODE_VERSION = code_version()
@@ -72,7 +73,8 @@ def experiment_base_scenarios():
 
 
 def experiment_spec(name):
-    return ScenarioSpec.from_config(name, config["papers"], narrow_strips())
+    """The grid's scenario ``name`` (a paper's, or a narrow strip's), as the plan stage planned it."""
+    return experiment_scenario(name, config["papers"], narrow_strips(), PlanningSettings.from_dict(config["planning"]))
 
 
 def experiment_inputs(wildcards):

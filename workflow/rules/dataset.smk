@@ -13,7 +13,7 @@ rule merge_dataset:
         sampling=config["sampling"],
         simulation=config["simulation"],
         code=stage_code("merge_dataset"),
-    # versioned in the output store (SNAKEMAKE_OUTPUT_CACHE, ./store by default): see README, Versions
+    # versioned in the output store (SNAKEMAKE_OUTPUT_CACHE, ./store by default): see docs/provenance.md
     cache: True
     log:
         "results/logs/merge_dataset.log",

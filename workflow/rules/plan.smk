@@ -16,7 +16,7 @@ rule manifold_grid:
         spacing=config["planning"]["grid_spacing_bar"],
         model_code=stage_code("train_nfm"),
         code=stage_code("manifold_grid"),
-    # versioned in the output store (SNAKEMAKE_OUTPUT_CACHE, ./store by default): see README, Versions
+    # versioned in the output store (SNAKEMAKE_OUTPUT_CACHE, ./store by default): see docs/provenance.md
     cache: True
     log:
         "results/logs/manifold_grid.log",
@@ -42,7 +42,7 @@ rule plan_trajectory:
         robot=config["robot"],
         model_code=stage_code("train_nfm"),
         code=stage_code("plan_trajectory"),
-    # versioned in the output store (SNAKEMAKE_OUTPUT_CACHE, ./store by default): see README, Versions
+    # versioned in the output store (SNAKEMAKE_OUTPUT_CACHE, ./store by default): see docs/provenance.md
     cache: True
     log:
         "results/logs/plan/{paper}_{crease}.log",

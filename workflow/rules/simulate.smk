@@ -12,7 +12,7 @@ rule simulate_shard:
         code=stage_code("simulate_shard"),
     wildcard_constraints:
         shard=r"shard_\d{3}",
-    # versioned in the output store (SNAKEMAKE_OUTPUT_CACHE, ./store by default): see README, Versions
+    # versioned in the output store (SNAKEMAKE_OUTPUT_CACHE, ./store by default): see docs/provenance.md
     cache: True
     log:
         "results/logs/simulate/{shard}.log",

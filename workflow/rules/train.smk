@@ -9,7 +9,7 @@ rule holdout_dataset:
         simulation=config["simulation"],
         every=config["evaluation"]["holdout_every"],
         code=stage_code("holdout_dataset"),
-    # versioned in the output store (SNAKEMAKE_OUTPUT_CACHE, ./store by default): see README, Versions
+    # versioned in the output store (SNAKEMAKE_OUTPUT_CACHE, ./store by default): see docs/provenance.md
     cache: True
     log:
         "results/logs/holdout_dataset.log",
@@ -32,7 +32,7 @@ rule train_nfm:
     params:
         training=config["training"],
         code=stage_code("train_nfm"),
-    # versioned in the output store (SNAKEMAKE_OUTPUT_CACHE, ./store by default): see README, Versions
+    # versioned in the output store (SNAKEMAKE_OUTPUT_CACHE, ./store by default): see docs/provenance.md
     cache: True
     log:
         "results/logs/train_nfm.log",
