@@ -1,71 +1,143 @@
-"""The compiled Newton loop (:func:`paperfold.rod._kernels.newton_loop`) against the Python loop of
-:func:`paperfold.rod.statics.solve_equilibrium`: every solve of the rod's own cases (paths, clamps, the hanging
+"""The compiled Newton loop of :func:`paperfold.rod.statics.solve_equilibrium`
+(:func:`paperfold.rod._kernels.newton_loop`) against the same loop written in Python and NumPy: every solve of
+the rod's own cases (paths, clamps, the hanging
 strip and its load stepping, failures) run through both from the same start gives the same verdict and the same
 converged state; with the same arithmetic (the compiled Cholesky and turned trial in the Python loop), the same
 iterates to the bit."""
 
 import numpy as np
 import pytest
+from scipy.linalg import LinAlgError
+from scipy.linalg.lapack import dpbtrs
 
-from paperfold.rod import Constraints, RodModel, SolverOptions, _kernels, cantilever, clamp, pin, solve_path, statics
+from paperfold.rod import (
+    Constraints,
+    RodModel,
+    SolverOptions,
+    _kernels,
+    cantilever,
+    clamp,
+    continuation,
+    pin,
+    solve_path,
+    statics,
+)
 from paperfold.rod.cantilever import hanging_strip_model, solve_hanging_strip
 
 #: converged states agree to this (relative to the rod's extent)
 RTOL = 1e-10
 
 
-def _compiled(model, constraints, q0, options=SolverOptions(), _system=None):
-    """One solve through the compiled loop, turned trial first (the free rod's order)."""
+def _lapack_factor(system, shift):
+    """The free-DOF Hessian's banded Cholesky factor with LAPACK (:meth:`paperfold.rod.statics.System.factor`)."""
+    return system.factor(shift), lambda chol, b: dpbtrs(chol, b, lower=0)[0]
+
+
+def _compiled_factor(system, shift):
+    """The same with the compiled loop's banded Cholesky."""
+    out = np.empty_like(system.band.ab)
+    if not _kernels._band_cholesky(system.band.ab, system.mask, system.free, shift, out):
+        raise LinAlgError("not positive definite")
+    return out, _kernels._band_solve
+
+
+def _compiled_polar_trial(q, d, step, c):
+    free = np.ones(q.size, dtype=bool)
+    free[2 * c.nodes] = False
+    free[2 * c.nodes + 1] = False
+    return _kernels.polar_trial(q, d, step, free)
+
+
+def _python_loop(model, constraints, q0, options=SolverOptions(), factor=_lapack_factor,
+                 polar=continuation.polar_predictor):
+    """The free rod's Newton loop written in Python and NumPy (the reference): the turned trial from the full step
+    down, then the plain one, with ``factor``'s Cholesky and ``polar``'s turned trial."""
     constraints = constraints.normalised(model.n_nodes)
-    system = _system or statics._System(model, constraints.nodes)
+    system = statics.System(model, constraints.nodes)
+    free = system.free
     tol, xtol, e_scale = statics.tolerances(model, options)
-    q = constraints.apply(np.asarray(q0, dtype=float))
+    q = constraints.apply(q0)
     noise = _kernels.roundoff_noise(q, model.ks, model.dl)
-    empty = np.zeros(0)
-    q, energy, grad, res, converged, it, state, strain, evals = _kernels.newton_loop(
-        q, model.dl, model.ks, model._kb_nodes, model.node_weights, empty, empty, empty, False, 0.0, 0.0,
-        np.zeros((0, 2)), system.band.ab, system.mask, system.free, tol, xtol, noise, e_scale, options.max_iter,
-        options.armijo, options.min_step, True)
-    return statics.kernel_equilibrium(q, constraints, converged, it, state, strain, energy, grad, res, options,
-                                      tol)
-
-
-def _same_arithmetic(monkeypatch):
-    """The Python loop with the compiled loop's banded Cholesky and turned trial (its arithmetic to the bit)."""
-    from scipy.linalg import LinAlgError
-
-    def factor(self, shift):
-        out = np.empty_like(self.band.ab)
-        if not _kernels._band_cholesky(self.band.ab, self.mask, self.free, shift, out):
-            raise LinAlgError("not positive definite")
-        return out
-
-    def trial(q, d, step, c):
-        free = np.ones(q.size, dtype=bool)
-        free[2 * c.nodes] = False
-        free[2 * c.nodes + 1] = False
-        return _kernels.polar_trial(q, d, step, free)
-
-    monkeypatch.setattr(statics._System, "factor", factor)
-    monkeypatch.setattr(statics, "_cho_solve", lambda chol, b: _kernels._band_solve(chol, b))
-    monkeypatch.setattr(statics, "_polar_trial", trial)
+    it, prev_dnorm, state = 0, 0.0, _kernels.NEWTON_MAXITER
+    energy, grad = model.evaluate(q, system.band)
+    res = statics.residual(grad, free)
+    converged = res <= tol
+    e_roundoff = 1e3 * np.finfo(float).eps * (abs(energy) + e_scale)
+    shift_floor = 1e-12 * float(np.max(np.abs(system.band.ab[-1]))) + 1e-300
+    trials = (polar, lambda q, d, step, c: q + step * d)
+    while not converged and it < options.max_iter:
+        it += 1
+        shift = 0.0
+        for _ in range(60):
+            try:
+                chol, solve = factor(system, shift)
+                break
+            except LinAlgError:
+                shift = max(10.0 * shift, shift_floor * 1e6)
+        else:
+            state = _kernels.NEWTON_HESSIAN
+            break
+        g = grad.ravel() * free
+        d = -solve(chol, g)
+        dnorm = float(np.max(np.abs(d)))
+        if shift == 0.0 and res <= noise and dnorm <= xtol:
+            q = q + d.reshape(q.shape)
+            energy, grad = model.evaluate(q, system.band)
+            res = statics.residual(grad, free)
+            converged = True
+            break
+        slope = float(g @ d)
+        d2 = d.reshape(q.shape)
+        accepted = False
+        for trial in trials:
+            step = 1.0
+            while step >= options.min_step:
+                qn = trial(q, d2, step, constraints)
+                with np.errstate(all="ignore"):
+                    en, gn = model.evaluate(qn, system.band if step == 1.0 else None)
+                if np.isfinite(en):
+                    rn = statics.residual(gn, free)
+                    newton_ok = shift == 0.0 and step == 1.0 and rn < 0.5 * res and en <= energy + e_roundoff
+                    if en <= energy + options.armijo * step * slope or newton_ok:
+                        accepted = True
+                        break
+                step *= 0.5
+            if accepted:
+                break
+        if not accepted:
+            state = _kernels.NEWTON_LINESEARCH
+            break
+        if step != 1.0:
+            en, gn = model.evaluate(qn, system.band)
+            rn = statics.residual(gn, free)
+        q, energy, grad, res = qn, en, gn, rn
+        converged = res <= tol
+        if shift == 0.0 and step == 1.0:
+            if prev_dnorm and res <= noise and dnorm * dnorm * (dnorm / prev_dnorm**2) <= xtol:
+                converged = True
+            prev_dnorm = dnorm
+        else:
+            prev_dnorm = 0.0
+    if converged:
+        state = _kernels.NEWTON_DONE
+    return statics.kernel_equilibrium(q, constraints, converged, it, state, model.max_strain(q), energy, grad, res,
+                                      options, tol)
 
 
 @pytest.fixture
 def compared(monkeypatch):
-    """Every ``solve_equilibrium`` of the case also run, from the same start, through the compiled loop and
-    through the Python loop with the compiled loop's arithmetic: ``(python, compiled, python same arithmetic)``."""
-    python_loop = statics.solve_equilibrium
+    """Every ``solve_equilibrium`` of the case (the compiled loop) also run, from the same start, through the
+    Python loop and through the Python loop with the compiled loop's arithmetic:
+    ``(python, compiled, python with the same arithmetic)``."""
+    compiled_loop = statics.solve_equilibrium
     triples = []
 
     def all_three(model, constraints, q0, options=SolverOptions(), _system=None):
-        ours = _compiled(model, constraints, q0, options)  # its own Hessian buffer: the path's stays as it was
-        with monkeypatch.context() as m:
-            _same_arithmetic(m)
-            same = python_loop(model, constraints, q0, options)
-        ref = python_loop(model, constraints, q0, options, _system)
+        ours = compiled_loop(model, constraints, q0, options, _system)
+        ref = _python_loop(model, constraints, q0, options)
+        same = _python_loop(model, constraints, q0, options, _compiled_factor, _compiled_polar_trial)
         triples.append((ref, ours, same))
-        return ref
+        return ref  # the case goes on from the reference's answer: every start is the Python loop's
 
     monkeypatch.setattr(statics, "solve_equilibrium", all_three)
     monkeypatch.setattr(cantilever, "solve_equilibrium", all_three)

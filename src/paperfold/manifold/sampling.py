@@ -20,24 +20,20 @@ from dataclasses import dataclass
 from functools import cached_property
 
 import numpy as np
-from scipy.linalg import LinAlgError
 
 from paperfold.manifold.quantities import friction_demand, grip_angle_of_edge
 from paperfold.rod import Constraints, RodModel, SolverOptions
-from paperfold.rod.statics import _polar_trial, _residual, _System
+from paperfold.rod import continuation as cont
 from paperfold.units import KB_BAR, WEIGHT_BAR
 
 __all__ = [
     "Family",
     "rescale",
     "seed_state",
-    "GripLine",
-    "FreeLength",
     "SampleConfig",
     "SuspendedState",
     "REJECT_REASONS",
     "suspended_model",
-    "solve_augmented",
     "trace_family",
     "simulate_point",
     "simulate_along",
@@ -164,150 +160,37 @@ class SuspendedState:
         return None
 
 
-def _general_band(system: _System) -> np.ndarray:
-    """The free-DOF Hessian (identity on fixed DOFs) in LAPACK general band storage for ``solve_banded``."""
-    band = system.band
-    u = band.u
-    sym = band.ab * system.mask
-    sym[-1, ~system.free] = 1.0
-    n = band.n
-    ab = np.zeros((2 * u + 1, n))
-    ab[: u + 1] = sym  # upper triangle: ab[u + i - j, j] = H[i, j] for i <= j
-    for k in range(1, u + 1):  # lower triangle from symmetry: ab[u + k, j] = H[j + k, j] = H[j, j + k]
-        ab[u + k, : n - k] = sym[u - k, k:]
-    return ab
+#: the extra equation of the augmented solves: the flat index of ``z`` of node 2 (zero moment at q_C)
+Z2 = 2 * 2 + 1
 
 
-class GripLine:
-    """Extra unknown ``mu`` = offset of the grip along ``direction`` from ``point``, at fixed ``l_s``."""
-
-    def __init__(self, ls: float, cfg: SampleConfig, point, direction, model: RodModel | None = None):
-        self.ls_value = float(ls)
-        self.point = np.asarray(point, dtype=float)
-        self.direction = np.asarray(direction, dtype=float)
-        self._model = model or suspended_model(ls, cfg)
-
-    def model(self, mu: float) -> RodModel:
-        return self._model
-
-    def ls(self, mu: float) -> float:
-        return self.ls_value
-
-    def constraints(self, mu: float) -> Constraints:
-        return _constraints(self.ls_value, self._model.dl, self.point + mu * self.direction)
-
-    def column(self, q, mu, model, band, grad) -> np.ndarray:
-        """``d grad / d mu`` at fixed free nodes: the Hessian's grip columns times the direction (exact)."""
-        from paperfold.rod.statics import _band_matvec
-
-        v = np.zeros(q.size)
-        v[-2:] = self.direction
-        return _band_matvec(band, v)
+def _grip_line(ls: float, cfg: SampleConfig, point, direction, model: RodModel | None = None) -> cont.GripLine:
+    """The augmented unknown ``mu``: the grip's offset along ``direction`` from ``point``, at fixed ``l_s``."""
+    model = model or suspended_model(ls, cfg)
+    return cont.GripLine(model, lambda grip: _constraints(ls, model.dl, grip), point, direction)
 
 
-class FreeLength:
-    """Extra unknown ``mu`` = the suspended length ``l_s`` itself, at a fixed grip position."""
-
-    def __init__(self, grip, cfg: SampleConfig, n_edges: int):
-        self.grip = np.asarray(grip, dtype=float)
-        self.cfg = cfg
-        self.n = int(n_edges)  # fixed while l_s changes: the unknowns keep their size
-
-    def model(self, mu: float) -> RodModel:
-        return suspended_model(mu, self.cfg, self.n)
-
-    def ls(self, mu: float) -> float:
-        return mu
-
-    def constraints(self, mu: float) -> Constraints:
-        return _constraints(mu, mu / self.n, self.grip)
-
-    def column(self, q, mu, model, band, grad) -> np.ndarray:
-        """Central difference in ``l_s`` (the rod's rest length, weights and the clamp all change)."""
-        h = 1e-5 * mu
-        out = []
-        for m in (mu + h, mu - h):
-            out.append(self.model(m).evaluate(self.constraints(m).apply(q))[1].ravel())
-        return (out[0] - out[1]) / (2 * h)
+def _free_length(grip, cfg: SampleConfig, n: int) -> cont.FreeLength:
+    """The augmented unknown ``mu``: ``l_s`` itself at a fixed grip, with ``n`` edges (the unknowns keep their
+    size while ``l_s`` changes)."""
+    grip = np.asarray(grip, dtype=float)
+    return cont.FreeLength(lambda mu: suspended_model(mu, cfg, n), lambda mu: _constraints(mu, mu / n, grip))
 
 
-def solve_augmented(problem, mu0: float, q0: np.ndarray, cfg: SampleConfig) -> tuple[SuspendedState, float]:
-    """Bordered Newton on ``(free nodes, mu)`` with the extra equation ``z_2 = 0`` (zero moment at q_C).
-
-    ``problem`` (:class:`GripLine` or :class:`FreeLength`) says how the rod and its constraints depend on
-    the extra unknown ``mu`` and gives the column ``d grad / d mu``; it must be accurate: the augmented
-    system's condition number is ~1e12 (stiff stretching), which amplifies a forward difference's error
-    into a visibly wrong ``mu`` step. The linear systems are banded LU solves: equilibria along a family
-    need not be energy minima of the clamped problem. Returns the state and the final ``mu``.
-    """
-    from scipy.linalg import solve_banded
-
-    mu = float(mu0)
-    model = problem.model(mu)
-    ls = problem.ls(mu)
-    c = problem.constraints(mu)
-    system = _System(model, c.nodes)
-    free = system.free
-    u = system.band.u
-    z2 = 2 * 2 + 1  # flat index of z of node 2
-    tol = cfg.rtol * model.force_scale
-    noise = 1e-4 * model.force_scale + 1e3 * np.finfo(float).eps * model.ks * (ls + 1.0) / model.dl
-    xtol = 1e-8 * ls
-    prev_step = 0.0
-    q = c.apply(q0)
-    converged = False
-    res = np.inf
-    it = 0
-    for it in range(1, cfg.max_iter + 1):
-        with np.errstate(all="ignore"):
-            _, grad = model.evaluate(q, system.band)
-        res = _residual(grad, free)
-        if res <= tol and abs(q[2, 1]) <= 1e-13 * ls:
-            converged = True
-            it -= 1
-            break
-        g = grad.ravel() * free
-        col = problem.column(q, mu, model, system.band, grad) * free
-        try:
-            sol = solve_banded((u, u), _general_band(system), np.stack([-g, col], axis=1), check_finite=False)
-        except (LinAlgError, ValueError):
-            break
-        a, b = sol[:, 0], sol[:, 1]
-        # H dq + col dmu = -g and z_2 + dq_z2 = 0, with dq = a - b dmu
-        dmu = (q[2, 1] + a[z2]) / b[z2]
-        dq_free = (a - b * dmu).reshape(q.shape)
-        step_norm = max(float(np.max(np.abs(dq_free))), abs(dmu))
-        if not (np.isfinite(dmu) and np.isfinite(step_norm)) or step_norm > 0.5 * ls:
-            break
-        # The force residual of a stiff rod stalls at the round-off of the linear solve long before the
-        # positions stop changing, so convergence is judged on the Newton correction: done once it, or
-        # its quadratic-convergence forecast M |d|^2 (M from the last two corrections), is below xtol.
-        forecast = step_norm**3 / prev_step**2 if prev_step else np.inf
-        done = step_norm <= xtol or forecast <= xtol  # the force residual is checked after the loop
-        prev_step = step_norm
-        mu = mu + dmu
-        new_model = problem.model(mu)
-        c = problem.constraints(mu)
-        # corrections after the shape predictor are small: a plain update, constrained nodes moved
-        q = c.apply(q + dq_free)
-        if new_model is not model:
-            model = new_model
-            system = _System(model, c.nodes)
-        if done:
-            converged = True
-            break
-    ls = problem.ls(mu)
-    with np.errstate(all="ignore"):
-        _, grad = model.evaluate(q)
-    res = _residual(grad, free)
-    converged = converged and bool(np.all(np.isfinite(q))) and res <= noise
-    converged = converged and model.max_strain(q) <= SolverOptions().max_strain
+def _solve(problem, mu0: float, q0: np.ndarray, cfg: SampleConfig, ls: float | None = None
+           ) -> tuple[SuspendedState, float]:
+    """:func:`paperfold.rod.continuation.solve_augmented` with the zero-moment equation ``z_2 = 0``: the state
+    and the final ``mu``; ``ls`` is the suspended length (None: ``mu`` is)."""
+    opts = SolverOptions(rtol=cfg.rtol, xtol=1e-8, max_iter=cfg.max_iter)
+    sol = cont.solve_augmented(problem, mu0, q0, Z2, opts, (lambda mu: mu) if ls is None else (lambda mu: ls))
+    q, grad = sol.q, sol.grad
     fc = grad[1] + grad[0]  # reactions of the ghost node and q_C: the table side's force
     state = SuspendedState(
-        ls=ls, q=q, grip=q[-1].copy(), fc=fc, converged=bool(converged), iterations=it,
-        residual_norm=res, message="converged" if converged else f"no convergence (residual {res:.2e})",
+        ls=sol.mu if ls is None else ls, q=q, grip=q[-1].copy(), fc=fc,
+        converged=sol.converged, iterations=sol.iterations, residual_norm=sol.residual_norm,
+        message="converged" if sol.converged else f"no convergence (residual {sol.residual_norm:.2e})",
     )
-    return state, mu
+    return state, sol.mu
 
 
 def _shoot(ls: float, fx: float, fn: float):
@@ -380,7 +263,7 @@ def trace_family(ls: float, cfg: SampleConfig = SampleConfig(), seed: np.ndarray
     # correct the seed along the direction from q_C to the grip: transverse to the family, which runs
     # around q_C (a horizontal or vertical direction is tangent to it at its top or its sides)
     radial = (p0 - np.array([ls, 0.0])) / np.linalg.norm(p0 - np.array([ls, 0.0]))
-    first, _ = solve_augmented(GripLine(ls, cfg, p0, radial, model), 0.0, q, cfg)
+    first, _ = _solve(_grip_line(ls, cfg, p0, radial, model), 0.0, q, cfg, ls)
     if not first.converged:
         return Family(ls, [first], 0)
     stalled = []
@@ -457,8 +340,8 @@ def _march(state: SuspendedState, direction: float, model: RodModel, cfg: Sample
         # secant predictor of the shape, applied as edge rotations and closed at the predicted grip (a
         # Cartesian extrapolation would stretch the edges and cost Newton iterations to undo)
         d = np.zeros_like(state.q) if prev_q is None else (state.q - prev_q) * (h / h_prev)
-        q_guess = _polar_trial(state.q, d, 1.0, _constraints(state.ls, model.dl, pred))
-        new, mu = solve_augmented(GripLine(state.ls, cfg, pred, nrm, model), 0.0, q_guess, cfg)
+        q_guess = cont.polar_predictor(state.q, d, 1.0, _constraints(state.ls, model.dl, pred))
+        new, mu = _solve(_grip_line(state.ls, cfg, pred, nrm, model), 0.0, q_guess, cfg, state.ls)
         reason = new.reject_reason() if new.converged else "unconverged"
         # the family leaves the valid region: past these it does not come back (towards the barely lifted
         # end it only grows tauter and flatter; towards the other end it dips below the table or loops)
@@ -487,34 +370,13 @@ def _march(state: SuspendedState, direction: float, model: RodModel, cfg: Sample
 
 
 def _family_tangent(state: SuspendedState, model: RodModel, cfg: SampleConfig) -> np.ndarray:
-    """Tangent of the family at ``state`` in the grip plane, oriented towards increasing F_n.
-
-    The family is the kernel of the linearised equations with both grip coordinates free:
-    ``H dq + c_x dx + c_z dz = 0`` and ``dq_z2 = 0``. With ``a = H^-1 c`` the second gives
-    ``a_x,z2 dx + a_z,z2 dz = 0``, so the tangent is ``(a_z,z2, -a_x,z2)``: exact, and free of any choice of
-    a correction direction (which is tangent to the family somewhere).
-    """
-    from scipy.linalg import solve_banded
-
-    from paperfold.rod.statics import _band_matvec
-
-    c = _constraints(state.ls, model.dl, state.grip)
-    system = _System(model, c.nodes)
-    model.evaluate(state.q, system.band)
-    cols = []
-    for k in (0, 1):
-        v = np.zeros(state.q.size)
-        v[-2 + k] = 1.0
-        cols.append(_band_matvec(system.band, v) * system.free)
-    u = system.band.u
-    sol = solve_banded((u, u), _general_band(system), np.stack(cols, axis=1), check_finite=False)
-    z2 = 2 * 2 + 1
-    t = np.array([sol[z2, 1], -sol[z2, 0]])
-    t /= np.linalg.norm(t)
+    """Tangent of the family at ``state`` in the grip plane (:func:`paperfold.rod.continuation.family_tangent`),
+    oriented towards increasing F_n."""
+    t = cont.family_tangent(model, _constraints(state.ls, model.dl, state.grip), state.q, Z2)
     # orientation: the family point a little way along t (corrected along the normal) has the larger F_n?
     eps = 0.2 * cfg.step
-    other, _ = solve_augmented(GripLine(state.ls, cfg, state.grip + eps * t, (-t[1], t[0]), model), 0.0,
-                               state.q, cfg)
+    other, _ = _solve(_grip_line(state.ls, cfg, state.grip + eps * t, (-t[1], t[0]), model), 0.0, state.q, cfg,
+                      state.ls)
     return t if other.fn >= state.fn else -t
 
 
@@ -646,7 +508,7 @@ def _move_grip(start: SuspendedState, p: np.ndarray, cfg: SampleConfig, ls_max: 
     while t < 1.0:
         t_new = min(1.0, t + dt)
         grip = g0 + t_new * (p - g0)
-        new, mu = solve_augmented(FreeLength(grip, cfg, n), ls, state.q, cfg)
+        new, mu = _solve(_free_length(grip, cfg, n), ls, state.q, cfg)
         if not new.converged or abs(mu - ls) > 0.25 * ls:
             dt *= 0.5
             if dt < 1e-4:

@@ -25,7 +25,7 @@ slides at ``mu_k`` times it once it has slid by more than ``weakening`` (tested)
 steps are fine enough to resolve its stretch: a step-size dependence. With ``mu_s = mu_k`` it is moot.
 
 They are solved by an active set on top of the rod's own Newton solver
-(:func:`paperfold.rod.statics.solve_equilibrium`'s compiled loop, :func:`paperfold.rod._kernels.newton_loop`;
+(:func:`paperfold.rod.statics.solve_equilibrium`, the compiled loop :func:`paperfold.rod._kernels.newton_loop`;
 the passes of the exact problem are compiled around it, :func:`_exact_passes`): contact nodes have their height
 held at 0 and stick nodes their ``x`` held at ``x^{k-1}`` (those coordinates' forces are the normal force and the stick
 force, read off the equilibrium), slip nodes carry the constant force ``-mu_k N_i s_i`` (a linear energy
@@ -52,20 +52,27 @@ the discretisation error of the path itself (tested).
 from __future__ import annotations
 
 from dataclasses import dataclass, field, replace
+from typing import NamedTuple
 
 import numba
 import numpy as np
 
-from paperfold.rod._kernels import band_mask, friction_evaluate, newton_loop, proximal_evaluate, roundoff_noise
+from paperfold.rod._kernels import (
+    NO_REF,
+    band_mask,
+    friction_evaluate,
+    newton_loop,
+    proximal_evaluate,
+    roundoff_noise,
+)
 from paperfold.rod.energy import BandMatrix
 from paperfold.rod.model import Constraints, RodModel
 from paperfold.rod.statics import (
-    _NO_REF,
     Equilibrium,
     SolverOptions,
-    _predict,
-    _System,
+    System,
     kernel_equilibrium,
+    predict,
     solve_equilibrium,
     tolerances,
 )
@@ -145,6 +152,60 @@ class TableStep:
         return self.converged and self.equilibrium.success
 
 
+class _Sets(NamedTuple):
+    """What a search for the active sets ends with (:meth:`TableContact._exact`)."""
+
+    equilibrium: Equilibrium
+    #: the table's forces on the nodes ``(n, 2)``: those of the held coordinates
+    forces: np.ndarray
+    contact: np.ndarray
+    stick: np.ndarray
+    sign: np.ndarray
+    normal: np.ndarray
+    #: the last pass changed the sets (or the solve failed): not settled
+    changed: bool
+    passes: int
+
+
+class _Identified(NamedTuple):
+    """The sets of the smoothed problem and its last solve (:meth:`TableContact._identify`)."""
+
+    contact: np.ndarray
+    stick: np.ndarray
+    sign: np.ndarray
+    normal: np.ndarray
+    q: np.ndarray
+    equilibrium: Equilibrium
+    forces: np.ndarray
+    #: the smoothed problem's sets settled with a successful solve
+    settled: bool
+    passes: int
+
+
+class _Passes(NamedTuple):
+    """What :func:`_exact_passes` returns: its last solve (the fields of :func:`paperfold.rod._kernels.newton_loop`),
+    the table's forces, the sets after it, how the passes ended and what they cost in all."""
+
+    q: np.ndarray
+    energy: float
+    grad: np.ndarray
+    residual: float
+    converged: bool
+    iterations: int
+    state: int
+    strain: float
+    forces: np.ndarray
+    contact: np.ndarray
+    stick: np.ndarray
+    sign: np.ndarray
+    normal: np.ndarray
+    #: 0 (settled) or one of ``PASSES_NEWTON``, ``PASSES_CYCLE``, ``PASSES_BUDGET``
+    end: int
+    passes: int
+    total_iterations: int
+    total_evaluations: int
+
+
 class _FrictionTerm:
     """Friction of the step as an energy term: linear (slip nodes) or Huber-smoothed (identification); with
     ``viscous = (c, q_ref)`` also the viscous term ``c / 2 |q - q_ref|^2`` of a step of a snap
@@ -155,7 +216,7 @@ class _FrictionTerm:
     def __init__(self, anchor: np.ndarray, weight: np.ndarray, sign: np.ndarray, smooth: bool, eps: float,
                  viscous: tuple[float, np.ndarray] | None = None):
         self.anchor, self.weight, self.sign, self.smooth, self.eps = anchor, weight, sign, smooth, eps
-        self.c, self.ref = (0.0, _NO_REF) if viscous is None else (float(viscous[0]), viscous[1])
+        self.c, self.ref = (0.0, NO_REF) if viscous is None else (float(viscous[0]), viscous[1])
 
     @property
     def kernel_args(self) -> tuple:
@@ -240,14 +301,14 @@ class TableContact:
         self._block_strain = 10.0 * self.model.force_scale / float(np.max(self.model.ks))
 
     # -- systems (free/fixed DOF bookkeeping), shared Hessian buffer ------------------------------------
-    def _system(self, contact: np.ndarray, stick: np.ndarray) -> tuple[_System, np.ndarray]:
+    def _system(self, contact: np.ndarray, stick: np.ndarray) -> tuple[System, np.ndarray]:
         key = contact.tobytes() + stick.tobytes()
         sys_ = self._systems.get(key)
         if sys_ is None:
             if len(self._systems) > 256:
                 self._systems.clear()
             extra = np.sort(np.concatenate([2 * np.flatnonzero(stick), 2 * np.flatnonzero(contact) + 1]))
-            sys_ = _System(self.model, self._grip_nodes, extra, band=self._band)
+            sys_ = System(self.model, self._grip_nodes, extra, band=self._band)
             self._systems[key] = sys_
         return sys_, sys_.extra_dofs
 
@@ -296,30 +357,31 @@ class TableContact:
         self.model.evaluate(state.q, self._band)
         if self._viscous is not None:
             self._band.ab[-1] += self._viscous[0]
-        guess = _predict(sys0, state.q, grip)
+        guess = predict(sys0, state.q, grip)
         normal = np.where(contact, np.maximum(state.normal, 0.0), 0.0)
         sign = np.where(contact & state.slipping, state.slip_sign, 0.0)
         mu_thr = self.friction.coefficient(state.slid)
         passes = 0
         exact = True
         result = self._exact(grip, guess, anchor, contact, stick, sign, normal, mu_thr)
-        passes += result[-1]
-        if result[-2] or not result[0].success:
+        passes += result.passes
+        if result.changed or not result.equilibrium.success:
             # sets far from right: identify them on the smoothed problem, then solve exactly again
-            smooth = self._identify(grip, result[0].q if result[0].converged else guess, anchor, result[2],
-                                    result[5], mu_thr)
-            passes += smooth[-1]
-            contact, stick, sign, normal, q_s, eq_s, forces_s, ok_s = smooth[:-1]
-            result = self._exact(grip, q_s, anchor, contact, stick, sign, normal, mu_thr)
-            passes += result[-1]
-            if (result[-2] or not result[0].success) and ok_s:
+            smooth = self._identify(grip, result.equilibrium.q if result.equilibrium.converged else guess, anchor,
+                                    result.contact, result.normal, mu_thr)
+            passes += smooth.passes
+            result = self._exact(grip, smooth.q, anchor, smooth.contact, smooth.stick, smooth.sign, smooth.normal,
+                                 mu_thr)
+            passes += result.passes
+            if (result.changed or not result.equilibrium.success) and smooth.settled:
                 # the exact sets did not settle (a stick front flipping): keep the smoothed answer, whose
                 # stick nodes have moved by less than ``smoothing``
                 exact = False
-                slip = contact & ~stick
-                result = (eq_s, forces_s, contact, stick, np.where(slip, np.sign(q_s[:, 0] - anchor), 0.0),
-                          normal, False, 0)
-        eq, forces, contact_n, stick_n, sign_n, normal_n, changed, _ = result
+                slip = smooth.contact & ~smooth.stick
+                result = _Sets(smooth.equilibrium, smooth.forces, smooth.contact, smooth.stick,
+                               np.where(slip, np.sign(smooth.q[:, 0] - anchor), 0.0), smooth.normal, False, 0)
+        eq, forces, changed = result.equilibrium, result.forces, result.changed
+        contact_n, stick_n, sign_n, normal_n = result.contact, result.stick, result.sign, result.normal
         q = eq.q
         slip = contact_n & ~stick_n
         dx = q[:, 0] - anchor
@@ -354,25 +416,25 @@ class TableContact:
           are released;
         - settled, or nothing left to change (passes would repeat the same solve): handed over at once.
 
-        Returns ``(equilibrium, table forces (n, 2), contact, stick, sign, normal, changed, passes)``.
+        Returns the :class:`_Sets` of the last pass.
         """
         opts = self._budget[0]
         model = self.model
         tol, xtol, e_scale = tolerances(model, opts)
-        c, ref = self._viscous if self._viscous is not None else (0.0, _NO_REF)
-        out = _exact_passes(
+        c, ref = self._viscous if self._viscous is not None else (0.0, NO_REF)
+        out = _Passes(*_exact_passes(
             np.ascontiguousarray(guess, dtype=float), anchor, contact, stick, np.asarray(sign, dtype=float), normal,
             mu_thr, self._eligible, grip.nodes, grip.positions, model.dl, model.ks, model._kb_nodes,
             model.node_weights, c, ref, self._band.ab, tol, xtol, e_scale, opts.max_iter, opts.armijo,
             opts.min_step, opts.max_strain, self._budget[1], self._ntol, self._ftol, self._ztol, self.microslip,
-            self.block_slip, self._block_strain)
-        q, energy, grad, res, converged, it, state, strain, forces, contact_n, stick_n, sign_n, normal_n, end, k = (
-            out[:15])
-        self.iterations += out[15]
-        self.evaluations += out[16]
-        self.solves += k
-        eq = kernel_equilibrium(q, grip, converged, it, state, strain, energy, grad, res, opts, tol)
-        return eq, forces, contact_n, stick_n, sign_n, normal_n, end != 0 or not eq.success, k
+            self.block_slip, self._block_strain))
+        self.iterations += out.total_iterations
+        self.evaluations += out.total_evaluations
+        self.solves += out.passes
+        eq = kernel_equilibrium(out.q, grip, out.converged, out.iterations, out.state, out.strain, out.energy,
+                                out.grad, out.residual, opts, tol)
+        return _Sets(eq, out.forces, out.contact, out.stick, out.sign, out.normal, out.end != 0 or not eq.success,
+                     out.passes)
 
     def _identify(self, grip, guess, anchor, contact, normal, mu_thr):
         """Sets from the Huber-smoothed problem (module docstring): slip where ``|dx| > smoothing``."""
@@ -408,7 +470,7 @@ class TableContact:
         dx = q[:, 0] - anchor
         stick = contact & (np.abs(dx) <= self.smoothing)
         sign = np.where(contact & ~stick, np.sign(dx), 0.0)
-        return contact, stick, sign, normal, q, eq, forces, bool(eq.success and settled), k
+        return _Identified(contact, stick, sign, normal, q, eq, forces, bool(eq.success and settled), k)
 
 
 @numba.njit(cache=True, error_model="numpy")
@@ -565,7 +627,7 @@ def _exact_passes(guess, anchor, contact, stick, sign, normal, mu, eligible, gri
         for m in range(grip_nodes.shape[0]):
             q0[grip_nodes[m], 0] = grip_pos[m, 0]
             q0[grip_nodes[m], 1] = grip_pos[m, 1]
-        # the free DOFs and the Hessian's mask of this pass's sets (statics._System)
+        # the free DOFs and the Hessian's mask of this pass's sets (statics.System)
         for i in range(n):
             free[2 * i] = not stick[i]
             free[2 * i + 1] = not contact[i]

@@ -1,4 +1,5 @@
-"""Quasi-static equilibrium of the planar rod: globalised Newton on banded matrices, and load stepping."""
+"""Quasi-static equilibrium of the planar rod: the compiled globalised Newton loop on banded matrices, and load
+stepping."""
 
 from __future__ import annotations
 
@@ -12,7 +13,19 @@ from paperfold.rod import _kernels
 from paperfold.rod.energy import BandMatrix
 from paperfold.rod.model import Constraints, RodModel
 
-__all__ = ["Equilibrium", "SolveError", "SolverOptions", "solve_equilibrium", "solve_path"]
+__all__ = [
+    "Equilibrium",
+    "SolveError",
+    "SolverOptions",
+    "System",
+    "band_matvec",
+    "kernel_equilibrium",
+    "predict",
+    "residual",
+    "solve_equilibrium",
+    "solve_path",
+    "tolerances",
+]
 
 
 class SolveError(RuntimeError):
@@ -61,7 +74,7 @@ class Equilibrium:
     message: str
     #: forces [force units] that ``fixed_dofs`` (single coordinates held at their value) exert on the rod
     dof_reactions: np.ndarray = field(default_factory=lambda: np.zeros(0))
-    #: energy evaluations of the compiled loop (table contact; 0 for the Python loop)
+    #: energy evaluations of the Newton loop
     evaluations: int = 0
 
     @property
@@ -81,7 +94,7 @@ class Equilibrium:
         return self.reactions[idx[0]]
 
 
-class _System:
+class System:
     """Free/fixed DOF bookkeeping for one set of constrained nodes (reused along a path).
 
     ``extra_dofs`` are single coordinates (flat DOF indices) held at their current value on top of the
@@ -117,96 +130,31 @@ class _System:
 
 
 def _cho_solve(chol: np.ndarray, b: np.ndarray) -> np.ndarray:
-    """Solve with a factor of :meth:`_System.factor` (LAPACK ``dpbtrs``)."""
+    """Solve with a factor of :meth:`System.factor` (LAPACK ``dpbtrs``)."""
     x, info = dpbtrs(chol, b, lower=0)
     if info != 0:
         raise LinAlgError(f"banded triangular solve failed (LAPACK dpbtrs info {info})")
     return x
 
 
-def _linear_trial(q: np.ndarray, d: np.ndarray, step: float, c: Constraints) -> np.ndarray:
-    return q + step * d
-
-
-def _polar_trial(q: np.ndarray, d: np.ndarray, step: float, c: Constraints) -> np.ndarray:
-    """Trial point that applies the Newton step to edge lengths and angles instead of node positions.
-
-    To first order it is the same step, so the Armijo test is unchanged; but a rotation of the rod stays
-    a rotation instead of stretching every edge, which is what makes a straight Newton update of a nearly
-    inextensible rod crawl. Between two constrained nodes the rebuilt chain misses its far end by a
-    second-order amount; that closure error is removed by the smallest change of the edge angles that
-    closes the chain (so still no stretching; the error left is fourth order), and what remains, or all
-    of it where the chain is straight, is spread along the chain.
-    """
-    e = np.diff(q, axis=0)
-    de = np.diff(d, axis=0)
-    ex0, ez0 = e[:, 0], e[:, 1]
-    r2 = ex0 * ex0 + ez0 * ez0
-    r = np.sqrt(r2)
-    th = np.arctan2(ez0, ex0) + step * (ex0 * de[:, 1] - ez0 * de[:, 0]) / r2
-    rn = r + step * (ex0 * de[:, 0] + ez0 * de[:, 1]) / r
-    ex, ez = rn * np.cos(th), rn * np.sin(th)
-    qn = np.empty_like(q)
-    nodes = c.nodes
-    if not len(nodes):
-        qn[0] = q[0] + step * d[0]
-        qn[1:, 0] = qn[0, 0] + np.cumsum(ex)
-        qn[1:, 1] = qn[0, 1] + np.cumsum(ez)
-        return qn
-    nodes = np.mod(nodes, len(q))
-    order = np.argsort(nodes)
-    nodes, targets = nodes[order], c.positions[order]
-    first = nodes[0]
-    qn[first] = targets[0]
-    if first > 0:  # free nodes before the first constrained one: build backwards from it
-        qn[:first, 0] = targets[0, 0] - np.cumsum(ex[:first][::-1])[::-1]
-        qn[:first, 1] = targets[0, 1] - np.cumsum(ez[:first][::-1])[::-1]
-    last = len(q) - 1
-    for k in range(len(nodes)):
-        a = nodes[k]
-        closed = k + 1 < len(nodes)
-        b = nodes[k + 1] if closed else last
-        if b == a:
-            continue
-        sx, sz = ex[a:b], ez[a:b]
-        if closed and b - a >= 2:
-            mx = targets[k, 0] + sx.sum() - targets[k + 1, 0]
-            mz = targets[k, 1] + sz.sum() - targets[k + 1, 1]
-            # d(end) / d(theta_j) = (-ez_j, ex_j): minimum-norm angle change through the 2 x 2 normal matrix
-            a11, a12, a22 = sz @ sz, -(sz @ sx), sx @ sx
-            det = a11 * a22 - a12 * a12
-            if det > 1e-20 * (a11 + a22) ** 2:
-                y1 = (a22 * mx - a12 * mz) / det
-                y2 = (a11 * mz - a12 * mx) / det
-                dth = sz * y1 - sx * y2
-                ths = th[a:b] + dth
-                sx, sz = rn[a:b] * np.cos(ths), rn[a:b] * np.sin(ths)
-        qn[a + 1 : b + 1, 0] = targets[k, 0] + np.cumsum(sx)
-        qn[a + 1 : b + 1, 1] = targets[k, 1] + np.cumsum(sz)
-        if closed:
-            miss = qn[b] - targets[k + 1]
-            frac = np.arange(1, b - a + 1) / (b - a)
-            qn[a + 1 : b + 1] -= frac[:, None] * miss[None, :]
-    return qn
-
-
-_NO_REF = np.zeros((0, 2))
 _NO_DOFS = np.zeros(0, dtype=int)
 
 
-def _kernel_terms(model: RodModel) -> tuple | None:
-    """Arguments of the compiled Newton loop for ``model.extra_terms`` (none, or one friction term, with or
-    without a viscous term, exposing ``kernel_args``); None where a term has no compiled form."""
+def _kernel_terms(model: RodModel) -> tuple:
+    """Arguments of the compiled Newton loop for ``model.extra_terms``: none, or one friction term (with or
+    without a viscous term) exposing ``kernel_args``."""
     terms = model.extra_terms
     if not terms:
         empty = np.zeros(0)
-        return empty, empty, empty, False, 0.0, 0.0, _NO_REF
+        return empty, empty, empty, False, 0.0, 0.0, _kernels.NO_REF
     if len(terms) == 1 and hasattr(terms[0], "kernel_args"):
         return terms[0].kernel_args
-    return None
+    raise TypeError(f"extra terms {[type(t).__name__ for t in terms]} have no compiled form (kernel_args): the "
+                    "Newton loop takes none, or one friction term")
 
 
-def _residual(grad: np.ndarray, free: np.ndarray) -> float:
+def residual(grad: np.ndarray, free: np.ndarray) -> float:
+    """The force residual: the largest ``|grad|`` over the free DOFs (0 where none is free)."""
     g = grad.ravel()[free]
     return float(np.max(np.abs(g))) if g.size else 0.0
 
@@ -216,112 +164,35 @@ def solve_equilibrium(
     constraints: Constraints,
     q0: np.ndarray,
     options: SolverOptions = SolverOptions(),
-    _system: _System | None = None,
+    _system: System | None = None,
 ) -> Equilibrium:
     """Static equilibrium (a stable one: a local energy minimum) near ``q0`` under ``constraints``.
 
     A ``_system`` built with ``extra_dofs`` also holds those single coordinates at their values in ``q0``
     (their forces are ``Equilibrium.dof_reactions``): the table contact of :mod:`paperfold.rod.contact`.
 
-    Newton's method on the free DOFs with a Levenberg shift where the Hessian is not positive definite and
-    a backtracking (Armijo) line search on the energy. Never raises for a failed solve: the returned
-    :class:`Equilibrium` says ``converged``/``physical`` and why.
+    The compiled Newton loop (:func:`paperfold.rod._kernels.newton_loop`): Newton's method on the free DOFs
+    with a Levenberg shift where the Hessian is not positive definite and a backtracking (Armijo) line search
+    on the energy, the turned trial (:func:`paperfold.rod._kernels.polar_trial`) first where only whole nodes
+    are held, the plain step first where single coordinates are. ``model.extra_terms`` may be none or one
+    friction term (``kernel_args``). Never raises for a failed solve: the returned :class:`Equilibrium` says
+    ``converged``/``physical`` and why.
     """
     constraints = constraints.normalised(model.n_nodes)
     q0 = np.asarray(q0, dtype=float)
     if q0.shape != (model.n_nodes, 2):
         raise ValueError(f"q0 must have shape {(model.n_nodes, 2)}, got {q0.shape}")
-    system = _system or _System(model, constraints.nodes)
-    free = system.free
+    terms = _kernel_terms(model)
+    system = _system or System(model, constraints.nodes)
     extra = system.extra_dofs
     tol, xtol, e_scale = tolerances(model, options)
-    q = constraints.apply(q0)
+    q = np.ascontiguousarray(constraints.apply(q0))
     noise = _kernels.roundoff_noise(q, model.ks, model.dl)
-    fast = _kernel_terms(model) if extra.size else None
-    if fast is not None:
-        # the table-contact case: the loop compiled, with the plain trial first and the turned one (the polar
-        # trial of the lifted runs, :func:`paperfold.rod._kernels.table_polar_trial`) where the full plain step
-        # fails; it evaluates the start itself
-        q, energy, grad, res, converged, it, state, strain, evaluations = _kernels.newton_loop(
-            q, model.dl, model.ks, model._kb_nodes, model.node_weights, *fast, system.band.ab, system.mask,
-            free, tol, xtol, noise, e_scale, options.max_iter, options.armijo, options.min_step, False)
-        return kernel_equilibrium(q, constraints, converged, it, state, strain, energy, grad, res, options, tol,
-                                  extra, evaluations)
-    trials = (_linear_trial, _polar_trial) if extra.size else (_polar_trial, _linear_trial)
-    it = 0
-    prev_dnorm = 0.0
-    message = ""
-    energy, grad = model.evaluate(q, system.band)
-    res = _residual(grad, free)
-    converged = res <= tol
-    e_roundoff = 1e3 * np.finfo(float).eps * (abs(energy) + e_scale)
-    shift_floor = 1e-12 * float(np.max(np.abs(system.band.ab[-1]))) + 1e-300
-    while not converged and not message and it < options.max_iter:
-        it += 1
-        shift = 0.0
-        for _ in range(60):
-            try:
-                chol = system.factor(shift)
-                break
-            except LinAlgError:
-                shift = max(10.0 * shift, shift_floor * 1e6)
-        else:
-            message = "Hessian could not be regularised"
-            break
-        g = grad.ravel() * free
-        d = -_cho_solve(chol, g)
-        dnorm = float(np.max(np.abs(d)))
-        if shift == 0.0 and res <= noise and dnorm <= xtol:
-            q = q + d.reshape(q.shape)
-            energy, grad = model.evaluate(q, system.band)
-            res = _residual(grad, free)
-            converged = True
-            break
-        slope = float(g @ d)
-        d2 = d.reshape(q.shape)
-        accepted = False
-        # with coordinates held on top of the constrained nodes (a compiled term is not at hand) the rebuilt chain
-        # of the polar trial would be projected back onto them; there the plain step goes first
-        for trial in trials:
-            step = 1.0
-            while step >= options.min_step:
-                qn = trial(q, d2, step, constraints)
-                if extra.size:
-                    qn.ravel()[extra] = q.ravel()[extra]
-                with np.errstate(all="ignore"):
-                    en, gn = model.evaluate(qn, system.band if step == 1.0 else None)
-                if np.isfinite(en):
-                    rn = _residual(gn, free)
-                    armijo = en <= energy + options.armijo * step * slope
-                    # near convergence energy differences drown in round-off: accept a pure Newton step
-                    # that reduces the force residual
-                    newton_ok = (
-                        shift == 0.0 and step == 1.0 and rn < 0.5 * res and en <= energy + e_roundoff
-                    )
-                    if armijo or newton_ok:
-                        accepted = True
-                        break
-                step *= 0.5
-            if accepted:
-                break
-        if not accepted:
-            message = f"line search failed at iteration {it} (residual {res:.3e})"
-            break
-        if step != 1.0:
-            en, gn = model.evaluate(qn, system.band)
-            rn = _residual(gn, free)
-        q, energy, grad, res = qn, en, gn, rn
-        converged = res <= tol
-        if shift == 0.0 and step == 1.0:
-            # quadratic convergence: the next correction is about M |d|^2, with M measured from the last
-            # two full Newton steps; stop when that is below xtol (saves the confirming iteration)
-            if prev_dnorm and res <= noise and dnorm * dnorm * (dnorm / prev_dnorm**2) <= xtol:
-                converged = True
-            prev_dnorm = dnorm
-        else:
-            prev_dnorm = 0.0
-    return _finish(q, constraints, converged, message, options, tol, res, it, energy, grad, model.max_strain(q),
-                   extra)
+    q, energy, grad, res, converged, it, state, strain, evaluations = _kernels.newton_loop(
+        q, model.dl, model.ks, model._kb_nodes, model.node_weights, *terms, system.band.ab, system.mask,
+        system.free, tol, xtol, noise, e_scale, options.max_iter, options.armijo, options.min_step, not extra.size)
+    return kernel_equilibrium(q, constraints, converged, it, state, strain, energy, grad, res, options, tol, extra,
+                              evaluations)
 
 
 def tolerances(model: RodModel, options: SolverOptions) -> tuple[float, float, float]:
@@ -332,8 +203,8 @@ def tolerances(model: RodModel, options: SolverOptions) -> tuple[float, float, f
 
 def kernel_equilibrium(q, constraints, converged, it, state, strain, energy, grad, res, options, tol,
                        extra=_NO_DOFS, evaluations=0) -> Equilibrium:
-    """The :class:`Equilibrium` of a compiled solve (:func:`paperfold.rod._kernels.newton_loop`, or the
-    table contact's compiled passes), with the messages of :func:`solve_equilibrium`."""
+    """The :class:`Equilibrium` of a compiled solve (:func:`paperfold.rod._kernels.newton_loop`, alone or in
+    the table contact's compiled passes): its exit ``state`` said in words."""
     message = ""
     if state == _kernels.NEWTON_HESSIAN:
         message = "Hessian could not be regularised"
@@ -393,7 +264,7 @@ def solve_path(
     for c in path[1:]:
         if not np.array_equal(c.normalised(model.n_nodes).nodes, nodes):
             raise ValueError("all states of a path must constrain the same nodes in the same order")
-    system = _System(model, nodes)
+    system = System(model, nodes)
     results: list[Equilibrium] = []
     q = np.asarray(q0, dtype=float)
     pos = path[0].positions
@@ -413,7 +284,7 @@ def solve_path(
     return results
 
 
-def _predict(system: _System, q: np.ndarray, c: Constraints) -> np.ndarray:
+def predict(system: System, q: np.ndarray, c: Constraints) -> np.ndarray:
     """Tangent predictor: the first-order response of the equilibrium ``q`` to the new prescribed positions.
 
     Solves ``H_ff dq_f = -H_fc dq_c`` with the Hessian at ``q`` (left in ``system.band`` by the solve that
@@ -425,7 +296,7 @@ def _predict(system: _System, q: np.ndarray, c: Constraints) -> np.ndarray:
     dflat = dq.ravel()
     if not np.any(dflat):
         return q.copy()
-    rhs = -_band_matvec(system.band, dflat)
+    rhs = -band_matvec(system.band, dflat)
     rhs[~system.free] = 0.0
     try:
         chol = system.factor(0.0)
@@ -436,7 +307,7 @@ def _predict(system: _System, q: np.ndarray, c: Constraints) -> np.ndarray:
     return c.apply(guess)
 
 
-def _band_matvec(band: BandMatrix, v: np.ndarray) -> np.ndarray:
+def band_matvec(band: BandMatrix, v: np.ndarray) -> np.ndarray:
     """``H v`` for the symmetric banded ``H`` in upper storage."""
     ab, u = band.ab, band.u
     out = ab[u] * v
@@ -448,7 +319,7 @@ def _band_matvec(band: BandMatrix, v: np.ndarray) -> np.ndarray:
 
 
 def _step(model, system, target, q, pos, options, depth) -> Equilibrium:
-    res = solve_equilibrium(model, target, _predict(system, q, target), options, system)
+    res = solve_equilibrium(model, target, predict(system, q, target), options, system)
     if res.success or depth == 0:
         return res
     # the failed solve overwrote the Hessian: restore it at q for the predictor

@@ -1,0 +1,262 @@
+"""Continuation of rod equilibria in one extra unknown: a bordered Newton system.
+
+A rod under constraints that depend on a parameter ``mu`` (the grip moved along a line, the rod's rest length)
+gets one extra equation, ``q[dof] = 0`` for one coordinate ``dof``, and ``mu`` as its extra unknown. Along a
+family of equilibria that makes each point a well-posed solve (pseudo-arclength continuation when ``mu`` moves
+the grip normal to the family's tangent). The equilibria need not be energy minima of the problem with ``mu``
+fixed, so the linear systems are banded LU solves, not the Cholesky factors of the Newton loop; the force and
+position tolerances are the loop's (:func:`paperfold.rod.statics.tolerances`' ``rtol`` and ``xtol``).
+"""
+
+from __future__ import annotations
+
+from collections.abc import Callable
+from typing import NamedTuple, Protocol
+
+import numpy as np
+from scipy.linalg import LinAlgError, solve_banded
+
+from paperfold.rod.model import Constraints, RodModel
+from paperfold.rod.statics import SolverOptions, System, band_matvec, residual, tolerances
+
+__all__ = ["Augmented", "ContinuationProblem", "FreeLength", "GripLine", "family_tangent", "general_band",
+           "polar_predictor", "solve_augmented"]
+
+
+class ContinuationProblem(Protocol):
+    """How the rod and its constraints depend on the extra unknown ``mu``."""
+
+    def model(self, mu: float) -> RodModel: ...
+
+    def constraints(self, mu: float) -> Constraints: ...
+
+    def column(self, q: np.ndarray, mu: float, model: RodModel, band) -> np.ndarray:
+        """``d grad / d mu`` (flat) at ``q`` with the free nodes held; ``band`` holds the Hessian at ``q``."""
+        ...
+
+
+class GripLine:
+    """Extra unknown ``mu`` = offset of the grip (the last node) along ``direction`` from ``point``; the rod and
+    its other constraints fixed (``constraints(grip)`` builds them all)."""
+
+    def __init__(self, model: RodModel, constraints: Callable[[np.ndarray], Constraints], point, direction):
+        self._model = model
+        self._constraints = constraints
+        self.point = np.asarray(point, dtype=float)
+        self.direction = np.asarray(direction, dtype=float)
+
+    def model(self, mu: float) -> RodModel:
+        return self._model
+
+    def constraints(self, mu: float) -> Constraints:
+        return self._constraints(self.point + mu * self.direction)
+
+    def column(self, q, mu, model, band) -> np.ndarray:
+        """The Hessian's grip columns times the direction (exact)."""
+        v = np.zeros(q.size)
+        v[-2:] = self.direction
+        return band_matvec(band, v)
+
+
+class FreeLength:
+    """Extra unknown ``mu`` = a length the rod itself depends on (its rest length, weights, constraints: built
+    by ``model(mu)`` and ``constraints(mu)``, with the same node count for every ``mu``)."""
+
+    def __init__(self, model: Callable[[float], RodModel], constraints: Callable[[float], Constraints]):
+        self._model = model
+        self._constraints = constraints
+
+    def model(self, mu: float) -> RodModel:
+        return self._model(mu)
+
+    def constraints(self, mu: float) -> Constraints:
+        return self._constraints(mu)
+
+    def column(self, q, mu, model, band) -> np.ndarray:
+        """Central difference in ``mu`` (the rod's rest length, weights and constraints all change)."""
+        h = 1e-5 * mu
+        out = []
+        for m in (mu + h, mu - h):
+            out.append(self.model(m).evaluate(self.constraints(m).apply(q))[1].ravel())
+        return (out[0] - out[1]) / (2 * h)
+
+
+class Augmented(NamedTuple):
+    """The answer of :func:`solve_augmented`."""
+
+    q: np.ndarray
+    mu: float
+    #: the energy's gradient at ``q``: the reactions at the constrained nodes
+    grad: np.ndarray
+    converged: bool
+    iterations: int
+    residual_norm: float
+
+
+def general_band(system: System) -> np.ndarray:
+    """The free-DOF Hessian (identity on fixed DOFs) in LAPACK general band storage for ``solve_banded``."""
+    band = system.band
+    u = band.u
+    sym = band.ab * system.mask
+    sym[-1, ~system.free] = 1.0
+    n = band.n
+    ab = np.zeros((2 * u + 1, n))
+    ab[: u + 1] = sym  # upper triangle: ab[u + i - j, j] = H[i, j] for i <= j
+    for k in range(1, u + 1):  # lower triangle from symmetry: ab[u + k, j] = H[j + k, j] = H[j, j + k]
+        ab[u + k, : n - k] = sym[u - k, k:]
+    return ab
+
+
+def solve_augmented(problem: ContinuationProblem, mu0: float, q0: np.ndarray, dof: int,
+                    options: SolverOptions, length: Callable[[float], float] | None = None) -> Augmented:
+    """Bordered Newton on ``(free DOFs, mu)`` with the extra equation ``q.ravel()[dof] = 0``.
+
+    ``problem`` gives the rod and its constraints at ``mu`` and the column ``d grad / d mu``; it must be
+    accurate: the augmented system's condition number is ~1e12 (stiff stretching), which amplifies a forward
+    difference's error into a visibly wrong ``mu`` step. ``options``: ``rtol`` and ``xtol`` as in the Newton
+    loop (:func:`paperfold.rod.statics.tolerances`), ``max_iter``, ``max_strain``; ``length(mu)`` (default: the
+    rod's length) is the length ``xtol`` and the round-off floor of the answer's residual are relative to.
+    """
+    mu = float(mu0)
+    model = problem.model(mu)
+    c = problem.constraints(mu)
+    system = System(model, c.nodes)
+    free = system.free
+    u = system.band.u
+    tol, _, _ = tolerances(model, options)
+    if length is None:
+        def length(m):
+            return problem.model(m).n_edges * problem.model(m).dl
+    size = float(length(mu))
+    xtol = options.xtol * size
+    prev_step = 0.0
+    q = c.apply(q0)
+    converged = False
+    it = 0
+    for it in range(1, options.max_iter + 1):
+        with np.errstate(all="ignore"):
+            _, grad = model.evaluate(q, system.band)
+        res = residual(grad, free)
+        if res <= tol and abs(q.ravel()[dof]) <= 1e-5 * xtol:
+            converged = True
+            it -= 1
+            break
+        g = grad.ravel() * free
+        col = problem.column(q, mu, model, system.band) * free
+        try:
+            sol = solve_banded((u, u), general_band(system), np.stack([-g, col], axis=1), check_finite=False)
+        except (LinAlgError, ValueError):
+            break
+        a, b = sol[:, 0], sol[:, 1]
+        # H dq + col dmu = -g and q_dof + dq_dof = 0, with dq = a - b dmu
+        dmu = (q.ravel()[dof] + a[dof]) / b[dof]
+        dq_free = (a - b * dmu).reshape(q.shape)
+        step_norm = max(float(np.max(np.abs(dq_free))), abs(dmu))
+        if not (np.isfinite(dmu) and np.isfinite(step_norm)) or step_norm > 0.5 * size:
+            break
+        # The force residual of a stiff rod stalls at the round-off of the linear solve long before the
+        # positions stop changing, so convergence is judged on the Newton correction: done once it, or
+        # its quadratic-convergence forecast M |d|^2 (M from the last two corrections), is below xtol.
+        forecast = step_norm**3 / prev_step**2 if prev_step else np.inf
+        done = step_norm <= xtol or forecast <= xtol  # the force residual is checked after the loop
+        prev_step = step_norm
+        mu = mu + dmu
+        new_model = problem.model(mu)
+        c = problem.constraints(mu)
+        # corrections after the shape predictor are small: a plain update, constrained nodes moved
+        q = c.apply(q + dq_free)
+        if new_model is not model:
+            model = new_model
+            system = System(model, c.nodes)
+        if done:
+            converged = True
+            break
+    with np.errstate(all="ignore"):
+        _, grad = model.evaluate(q)
+    res = residual(grad, free)
+    # the residual a converged answer may keep: a margin of the force scale for the round-off of the bordered
+    # LU solve, and the round-off floor of the stiff stretching over the rod's extent (from ``length`` and the
+    # unit of length, not from the node coordinates as in the Newton loop's floor: the answers' residuals lie
+    # between the two)
+    floor = 1e-4 * model.force_scale + 1e3 * np.finfo(float).eps * model.ks * (float(length(mu)) + 1.0) / model.dl
+    converged = converged and bool(np.all(np.isfinite(q))) and res <= floor
+    converged = converged and model.max_strain(q) <= options.max_strain
+    return Augmented(q, mu, grad, bool(converged), it, res)
+
+
+def family_tangent(model: RodModel, constraints: Constraints, q: np.ndarray, dof: int) -> np.ndarray:
+    """Tangent in the grip plane (the last node) of the family of equilibria with ``q.ravel()[dof] = 0``, at
+    the equilibrium ``q`` (unoriented, unit length).
+
+    The family is the kernel of the linearised equations with both grip coordinates free:
+    ``H dq + c_x dx + c_z dz = 0`` and ``dq_dof = 0``. With ``a = H^-1 c`` the second gives
+    ``a_x,dof dx + a_z,dof dz = 0``, so the tangent is ``(a_z,dof, -a_x,dof)``: exact, and free of any choice of
+    a correction direction (which is tangent to the family somewhere).
+    """
+    system = System(model, constraints.nodes)
+    model.evaluate(q, system.band)
+    cols = []
+    for k in (0, 1):
+        v = np.zeros(q.size)
+        v[-2 + k] = 1.0
+        cols.append(band_matvec(system.band, v) * system.free)
+    u = system.band.u
+    sol = solve_banded((u, u), general_band(system), np.stack(cols, axis=1), check_finite=False)
+    t = np.array([sol[dof, 1], -sol[dof, 0]])
+    return t / np.linalg.norm(t)
+
+
+def polar_predictor(q: np.ndarray, d: np.ndarray, step: float, c: Constraints) -> np.ndarray:
+    """The shape ``q`` moved by ``step d`` applied to its edge lengths and angles, each run between constrained
+    nodes closed onto ``c``'s positions (the turned trial of :func:`paperfold.rod._kernels.polar_trial`, with the
+    constrained nodes placed at positions of their own: a secant predictor along a family whose grip moves to
+    a predicted point). In NumPy: the shard data are made with this arithmetic."""
+    e = np.diff(q, axis=0)
+    de = np.diff(d, axis=0)
+    ex0, ez0 = e[:, 0], e[:, 1]
+    r2 = ex0 * ex0 + ez0 * ez0
+    r = np.sqrt(r2)
+    th = np.arctan2(ez0, ex0) + step * (ex0 * de[:, 1] - ez0 * de[:, 0]) / r2
+    rn = r + step * (ex0 * de[:, 0] + ez0 * de[:, 1]) / r
+    ex, ez = rn * np.cos(th), rn * np.sin(th)
+    qn = np.empty_like(q)
+    nodes = c.nodes
+    if not len(nodes):
+        qn[0] = q[0] + step * d[0]
+        qn[1:, 0] = qn[0, 0] + np.cumsum(ex)
+        qn[1:, 1] = qn[0, 1] + np.cumsum(ez)
+        return qn
+    nodes = np.mod(nodes, len(q))
+    order = np.argsort(nodes)
+    nodes, targets = nodes[order], c.positions[order]
+    first = nodes[0]
+    qn[first] = targets[0]
+    if first > 0:
+        qn[:first, 0] = targets[0, 0] - np.cumsum(ex[:first][::-1])[::-1]
+        qn[:first, 1] = targets[0, 1] - np.cumsum(ez[:first][::-1])[::-1]
+    last = len(q) - 1
+    for k in range(len(nodes)):
+        a = nodes[k]
+        closed = k + 1 < len(nodes)
+        b = nodes[k + 1] if closed else last
+        if b == a:
+            continue
+        sx, sz = ex[a:b], ez[a:b]
+        if closed and b - a >= 2:
+            mx = targets[k, 0] + sx.sum() - targets[k + 1, 0]
+            mz = targets[k, 1] + sz.sum() - targets[k + 1, 1]
+            a11, a12, a22 = sz @ sz, -(sz @ sx), sx @ sx
+            det = a11 * a22 - a12 * a12
+            if det > 1e-20 * (a11 + a22) ** 2:
+                y1 = (a22 * mx - a12 * mz) / det
+                y2 = (a11 * mz - a12 * mx) / det
+                dth = sz * y1 - sx * y2
+                ths = th[a:b] + dth
+                sx, sz = rn[a:b] * np.cos(ths), rn[a:b] * np.sin(ths)
+        qn[a + 1 : b + 1, 0] = targets[k, 0] + np.cumsum(sx)
+        qn[a + 1 : b + 1, 1] = targets[k, 1] + np.cumsum(sz)
+        if closed:
+            miss = qn[b] - targets[k + 1]
+            frac = np.arange(1, b - a + 1) / (b - a)
+            qn[a + 1 : b + 1] -= frac[:, None] * miss[None, :]
+    return qn
