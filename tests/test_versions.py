@@ -18,12 +18,15 @@ def names(files):
 
 
 def test_stage_closures_hold_what_the_stage_runs_and_not_the_figures():
+    def drawing(closure):
+        return {n for n in closure if n.startswith("figures/")}
+
     shards = names(module_closure(str(SCRIPTS / "simulate_shard.py")))
-    assert {"dataset.py", "sampling.py", "rod/statics.py", "units.py"} <= shards
-    assert "figures.py" not in shards and "nfm/train.py" not in shards and "config.py" not in shards
+    assert {"manifold/dataset.py", "manifold/sampling.py", "rod/statics.py", "units.py"} <= shards
+    assert not drawing(shards) and "nfm/train.py" not in shards and "config.py" not in shards
     train = names(module_closure(str(SCRIPTS / "train_nfm.py")))
-    assert "nfm/train.py" in train and "figures.py" not in train
-    assert "figures.py" in names(module_closure(str(SCRIPTS / "trajectory_figure.py")))
+    assert "nfm/train.py" in train and not drawing(train)
+    assert "figures/trajectories.py" in names(module_closure(str(SCRIPTS / "trajectory_figure.py")))
 
 
 def test_recorded_code_versions_are_the_rules_stage_versions():

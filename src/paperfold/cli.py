@@ -318,14 +318,9 @@ def _cmd_execute(args: argparse.Namespace) -> dict:
     out |= {"trajectory": str(args.trajectory), "paper": args.paper, "mu_s": args.mu_s, "mu_k": args.mu_k,
             "seed": args.seed}
     if anim is not None:
-        from paperfold.figures.experiments import ExecutionFrames, write_animation
+        from paperfold.figures.experiments import write_animation
 
-        lgb_true = float(sc["lgb_m"]) * (pert.lgb_scale if pert else 1.0)
-        sim = ex.simulators[0]  # the left half (both halves are one run when unperturbed)
-        frames = ExecutionFrames("", float(entry["length"]), 0.5 * float(sc["C_m"]),
-                                 [q * lgb_true for q in sim.shapes], ex.left.sliding_m, ex.left.fold_length_m,
-                                 ex.left.completed_waypoints, len(poses), ex.left.failure)
-        n = write_animation(frames, anim, title=f"{Path(args.trajectory).name} on {args.paper}"
+        n = write_animation(ex.frames(), anim, title=f"{Path(args.trajectory).name} on {args.paper}"
                                                 + ("" if pert is None else f" (seed {args.seed}, left half)"))
         out |= {"animation": str(anim), "animation_frames": n}
     return out

@@ -15,7 +15,8 @@ from typing import Any
 import paperfold
 
 __all__ = ["atomic_path", "atomic_write_text", "code_version", "config_digest", "file_sha256", "module_closure",
-           "provenance_record", "script_code_version", "sidecar_path", "utc_now", "write_npz", "write_sidecar"]
+           "provenance_record", "read_sidecar", "script_code_version", "sidecar_path", "utc_now", "write_npz",
+           "write_sidecar"]
 
 _PACKAGE_DIR = Path(paperfold.__file__).resolve().parent
 
@@ -155,6 +156,16 @@ def provenance_record(config: dict[str, Any] | None = None, inputs: list[str | o
 def sidecar_path(target: str | os.PathLike) -> Path:
     """``results/model/nfm.pt`` -> ``results/model/nfm.prov.json``: an artifact's provenance sidecar."""
     return Path(target).with_suffix(".prov.json")
+
+
+def read_sidecar(target: str | os.PathLike, suffix: str = ".prov.json") -> dict:
+    """The JSON sidecar of ``target`` (``target`` with ``suffix``: an artifact's provenance, :func:`sidecar_path`;
+    a trajectory's ``.json``, :mod:`paperfold.trajectory`); ``{}`` where there is none or it is not JSON."""
+    side = Path(target).with_suffix(suffix)
+    try:
+        return json.loads(side.read_text())
+    except (OSError, ValueError):
+        return {}
 
 
 def write_sidecar(target: str | os.PathLike, record: dict, **volatile: Any) -> Path:

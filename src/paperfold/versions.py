@@ -19,7 +19,7 @@ import os
 from pathlib import Path
 from typing import Any
 
-from paperfold.provenance import file_sha256, sidecar_path
+from paperfold.provenance import file_sha256, read_sidecar
 
 __all__ = ["StoreError", "check_store", "default_store", "lineage", "list_versions", "format_lineage",
            "format_versions", "release_stale_locks"]
@@ -96,14 +96,6 @@ def _cmdline(proc) -> list[str]:
 
 
 # -- reading what an artifact records ---------------------------------------------------------------------------
-def _sidecar(path: Path) -> dict:
-    side = sidecar_path(path)
-    try:
-        return json.loads(side.read_text()) if side.is_file() else {}
-    except (OSError, ValueError):
-        return {}
-
-
 def _parquet_record(path: Path) -> dict:
     import pyarrow.parquet as pq
 
@@ -150,7 +142,7 @@ def _link(kind: str, path: Path, expected_sha: str | None, read) -> tuple[dict, 
     if expected_sha is not None and sha != expected_sha:
         link["ok"] = False
         link["problems"].append(f"content hash {sha[:12]} is not the {expected_sha[:12]} its child was made from")
-    side = _sidecar(path)
+    side = read_sidecar(path)
     if side.get("sha256") and side["sha256"] != sha:
         link["ok"] = False
         link["problems"].append(f"changed after it was written (its sidecar records {side['sha256'][:12]})")

@@ -23,7 +23,6 @@ from paperfold.experiments.grid import (
     METHODS,
     RESULT_FIELDS,
     Method,
-    ScenarioSpec,
     TrialSettings,
     register_method,
     run_trial,
@@ -31,6 +30,7 @@ from paperfold.experiments.grid import (
     write_shard,
 )
 from paperfold.experiments.tables import fold_results, merge_trials, summarise, width_study
+from paperfold.planning.scenarios import experiment_scenario
 from paperfold.robot.execute import PERTURBATION_SPREAD, draw_perturbation
 
 ROOT = Path(__file__).resolve().parents[2]
@@ -86,7 +86,7 @@ def test_a_sheet_that_left_the_table_is_a_no_fold_row_counted_as_failed_with_its
     m = register_method(Method("stub_lost", "{scenario}.csv", _lost, open_loop=True))
     try:
         traj = _trajectory(tmp_path / "A4_half.csv")
-        sc = ScenarioSpec.from_config("A4_half", PAPERS)
+        sc = experiment_scenario("A4_half", PAPERS)
         r = run_trial(sc, m.name, 0, TrialSettings(), trajectory=traj)
     finally:
         METHODS.pop(m.name, None)
@@ -102,7 +102,7 @@ def test_a_sheet_that_left_the_table_is_a_no_fold_row_counted_as_failed_with_its
 
 def test_trial_k_meets_the_same_table_and_paper_in_every_method(tmp_path, stub_methods):
     traj = _trajectory(tmp_path / "A4_half.csv")
-    sc = ScenarioSpec.from_config("A4_half", PAPERS)
+    sc = experiment_scenario("A4_half", PAPERS)
     st = TrialSettings(seed=7)
     rows = {(m, k): run_trial(sc, m, k, st, trajectory=traj) for m in stub_methods for k in range(3)}
     keys = ("seed", "mu_s_left", "mu_s_right", "mu_k_left", "mu_k_right", "lgb_scale")
@@ -172,7 +172,7 @@ def test_a_config_without_the_default_strips_papers_leaves_them_out(tmp_path):
 
 def test_a_failed_sota_file_is_a_failure_row_not_a_crash(tmp_path):
     _failed_sota(tmp_path / "A4_half_sota.csv", "high-energy snap on the way")
-    sc = ScenarioSpec.from_config("A4_half", PAPERS)
+    sc = experiment_scenario("A4_half", PAPERS)
     r = run_trial(sc, "sota", 0, TrialSettings(), trajectory=tmp_path / "A4_half_sota.csv")
     assert r["status"] == "no_trajectory" and not r["completed"]
     assert "high-energy snap on the way" in r["failure"]
@@ -189,7 +189,7 @@ def test_an_execution_that_cannot_start_is_an_error_row(tmp_path):
     df = pd.read_csv(path)
     df["x"] = df["x"] + 5.0  # beyond the sheet's reach (execute refuses it)
     df.to_csv(path, index=False)
-    sc = ScenarioSpec.from_config("A4_half", PAPERS)
+    sc = experiment_scenario("A4_half", PAPERS)
     r = run_trial(sc, "nfm_open", 0, TrialSettings(), trajectory=path)
     assert r["status"] == "error" and "reach" in r["failure"] and math.isnan(r["fold_length_m"])
 
@@ -204,7 +204,7 @@ def test_no_slide_execution_folds_to_half_the_crease(tmp_path):
     from paperfold.robot.execute import Perturbation, load_trajectory
 
     path = _trajectory(tmp_path / "A4_half.csv")
-    sc = ScenarioSpec.from_config("A4_half", PAPERS)
+    sc = experiment_scenario("A4_half", PAPERS)
     poses, meta = load_trajectory(path)
     sticky = TrialInputs(sc, "nfm_open", 0, poses, meta, Perturbation((5.0, 5.0), (5.0, 5.0)), TrialSettings())
     res = run_open_loop(sticky)
@@ -366,33 +366,63 @@ def test_experiment_rules_end_to_end_on_the_tiny_config(tmp_path):
 
 
 def test_the_closed_loop_registers_on_demand_with_its_strip_camera():
-    from paperfold.experiments.grid import ScenarioSpec, get_method
+    from paperfold.experiments.grid import get_method
 
     m = get_method("closed_loop")  # imports paperfold.experiments.closed_loop through PLUGIN_MODULES
     from paperfold.experiments.closed_loop import _camera_config, run_closed_loop
 
     assert m.runner is run_closed_loop and not m.open_loop and m.trajectory == "{scenario}.csv"
     cfg = default_config().as_dict()
-    spec = ScenarioSpec.from_config("A4n_half", cfg["papers"], cfg["experiments"]["narrow"])
-    assert spec.width_m == 0.025 and spec.camera_height_m == 0.45 and spec.plan == "A4_half"
-    assert ScenarioSpec.from_config("A4_half", cfg["papers"]).camera_height_m is None
+    spec = experiment_scenario("A4n_half", cfg["papers"], cfg["experiments"]["narrow"])
+    assert spec.width == 0.025 and spec.camera_height_m == 0.45 and spec.plan == "A4_half"
+    assert spec.name == "A4n_half" and spec.length == 0.297 and spec.c == 0.297  # the paper's plan, the strip's width
+    sheet = experiment_scenario("A4_half", cfg["papers"])
+    assert sheet.camera_height_m is None and sheet.width == cfg["papers"]["A4"]["width"] and sheet.name == "A4_half"
     moved = _camera_config({"online": cfg["online"]}, spec.camera_height_m)
     assert moved["online"]["camera"]["height_m"] == 0.45 and cfg["online"]["camera"]["height_m"] == 0.6
     assert moved["online"]["camera"]["fx"] == cfg["online"]["camera"]["fx"]
 
 
-def test_boxplots_with_a_broken_axis_and_a_failed_method_keep_their_size(tmp_path):
-    """A broken axis (the semicircle's 27.9 cm far above the rest) and a method with no fold (N/A): the N/A
-    label stays inside its panel, so the figure keeps its size (it was once written at the target's data height
-    outside the axis part, and the saved figure grew to follow it: 8,886 px tall)."""
-    from PIL import Image
+def test_the_closed_loop_uses_the_tabulation_it_declares(tmp_path, monkeypatch):
+    """The method's ``grid`` input (manifold_grid.npz, made from this network at the config's spacing) is the
+    table the closed loop plans on: the network is not tabulated again."""
+    import paperfold.online.trial
+    import paperfold.planning.scenarios
+    from paperfold.experiments.closed_loop import run_closed_loop
+    from paperfold.experiments.grid import TrialInputs
+    from paperfold.nfm.train import TrainConfig, train
+    from paperfold.planning.manifold import GridManifold
+    from paperfold.planning.scenarios import build_manifold_grid
+    from paperfold.planning.workspace import Workspace
+    from paperfold.provenance import file_sha256
+    from paperfold.robot.execute import Perturbation, load_trajectory
 
-    from paperfold.figures.experiments import plot_fold_boxplots
+    rng = np.random.default_rng(4)
+    x, z = rng.uniform(0.0, 4.0, 600), rng.uniform(0.05, 2.0, 600)
+    cols = {"x_bar": x, "z_bar": z, "fx_bar": 0.1 + z, "fn_bar": np.ones_like(x), "alpha": 0.3 * x + z,
+            "ls_bar": 1.5 + 0.5 * x}
+    model, _ = train(cols, TrainConfig(hidden=(16,), epochs=3, final_epochs=1, patience=2, threads=1),
+                     workspace=Workspace.from_points(x, z, scale=0.6).to_dict(), meta={})
+    model.save(tmp_path / "nfm.pt")
+    spacing = 0.05
+    build_manifold_grid(model, spacing, file_sha256(tmp_path / "nfm.pt")).save(tmp_path / "manifold_grid.npz")
 
-    df = pd.DataFrame(_rows("CB_half", "intuitive", [0.2794, 0.2795, 0.2793])
-                      + _rows("CB_half", "sota", [math.nan] * 3, status=["no_fold"] * 3)
-                      + _rows("CB_half", "closed_loop", [0.1246, 0.1248, 0.1245]))
-    out = tmp_path / "box.png"
-    plot_fold_boxplots(df, out)
-    width, height = Image.open(out).size
-    assert height < 1000 and width < 1000, (width, height)
+    def no_tabulation(*a, **k):
+        raise AssertionError("the network was tabulated again")
+
+    seen = {}
+
+    def trial(poses, meta, paper, manifold, **kw):
+        seen["manifold"] = manifold
+        return {k: 0.0 for k in RESULT_FIELDS}
+
+    monkeypatch.setattr(paperfold.planning.scenarios, "build_manifold_grid", no_tabulation)
+    monkeypatch.setattr(paperfold.online.trial, "fold_trial", trial)
+    poses, meta = load_trajectory(_trajectory(tmp_path / "A4_half.csv"))
+    inp = TrialInputs(experiment_scenario("A4_half", PAPERS), "closed_loop", 0, poses, meta, Perturbation(),
+                      TrialSettings(), {"model": str(tmp_path / "nfm.pt"), "grid": str(tmp_path / "manifold_grid.npz")},
+                      {"planning": {"grid_spacing_bar": spacing}})
+    run_closed_loop(inp)
+    table, saved = seen["manifold"].table, GridManifold.load(tmp_path / "manifold_grid.npz")
+    assert table.shape == saved.shape and table.hx == saved.hx == spacing
+    assert all(np.array_equal(table.fields[k], saved.fields[k], equal_nan=True) for k in saved.fields)

@@ -190,19 +190,18 @@ def test_the_offline_pipeline_never_imports_the_online_module():
     online = root / "src" / "paperfold" / "online"
     files = [p for p in (root / "src" / "paperfold").rglob("*.py") if online not in p.parents]
     files += list((root / "workflow").rglob("*.py")) + list((root / "workflow").rglob("*.smk")) + [root / "Snakefile"]
-    # the online stage's own rule and script (the closed-loop figures) are front ends of the online module
-    front_ends = {root / "workflow/rules/online.smk", root / "workflow/scripts/closed_loop_figure.py"}
+    # front ends of the online module: the online stage's own rule and script (the closed-loop figures), their
+    # drawing, and the grid's closed-loop method (a plug-in the grid imports only when a config lists it)
+    front_ends = {root / "workflow/rules/online.smk", root / "workflow/scripts/closed_loop_figure.py",
+                  root / "src/paperfold/figures/closed_loop.py", root / "src/paperfold/experiments/closed_loop.py"}
     assert all(p.is_file() for p in front_ends)
     files = [p for p in files if p not in front_ends]
+
     def offline_text(p):
         text = p.read_text()
         if p.name == "cli.py":  # the CLI's `fold` command is the online module's front end (a lazy import there)
             a = text.index("def _cmd_fold(")
             text = text[:a] + text[text.index("\ndef ", a + 1):]
-        if p.name == "trials.py":  # the experiment grid names the closed loop's plug-in module, imported on demand
-            entry = '"closed_loop": "paperfold.experiments.closed_loop"'
-            assert text.count(entry) == 1
-            text = text.replace(entry, "")
         return text
 
     offenders = [str(p.relative_to(root)) for p in files if "paperfold.online" in offline_text(p)]

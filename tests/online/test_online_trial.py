@@ -15,7 +15,7 @@ from _cli import run_cli
 
 from paperfold.online.interfaces import CameraModel, RobotError
 from paperfold.online.mpc import OnlineManifold
-from paperfold.online.trial import _TrialRobot, fold_trial
+from paperfold.online.trial import fold_trial
 from paperfold.planning import plan
 from paperfold.planning.workspace import Workspace
 from paperfold.robot.execute import draw_perturbation, load_trajectory
@@ -158,37 +158,42 @@ def test_a_manifold_for_another_lgb_is_refused(setup):
         fold_trial(poses, meta, {"length": LENGTH, "width": WIDTH}, other, config=setup["config"])
 
 
-class _Recorder:
-    def __init__(self, fail_at=None):
-        self.rows, self.fail_at = [], fail_at
-
-    def execute(self, poses):
-        for row in poses:
-            if self.fail_at is not None and len(self.rows) == self.fail_at:
-                raise RobotError("no equilibrium")
-            self.rows.append(np.array(row))
-
-
-def test_the_jitter_follows_the_nominal_waypoints():
+def test_the_jitter_follows_the_nominal_waypoints(monkeypatch):
     """Part i's point j is missed by nominal waypoint b_i + j's jitter; the pose reported is the commanded one."""
+    from paperfold.online.simulated import SimulatedRobot
+    from paperfold.robot.execute import Perturbation
+    from paperfold.robot.simulator import ExecutionError, SheetSimulator
+
+    sent, fail_at = [], [None]
+
+    def move_to(sim, x_bar, z_bar, alpha):
+        if fail_at[0] is not None and len(sent) == fail_at[0]:
+            raise ExecutionError("no equilibrium")
+        sent.append((x_bar * LGB, z_bar * LGB, alpha))
+
+    monkeypatch.setattr(SheetSimulator, "move_to", move_to)
     bounds = np.array([0, 3, 6])
     jm = np.column_stack([np.arange(7) * 1e-3, -np.arange(7) * 1e-3])
     jr = np.arange(7) * 1e-2
-    rec = _Recorder()
-    robot = _TrialRobot(rec, bounds, jm, jr)
-    part0 = np.zeros((4, 3))
+    res = {"min_edges": 40, "max_edge_m": 0.01}
+    robot = SimulatedRobot(LENGTH, WIDTH, LGB, perturbation=Perturbation(jitter_m=jm, jitter_rad=jr),
+                           resolution=res, part_starts=bounds)
+    part0 = np.zeros((4, 3)) + [0.0, 0.01, 0.0]
     part1 = np.ones((4, 3))
     robot.execute(part0)
     robot.execute(part1)
-    sent = np.array(rec.rows)
+    got = np.array(sent)
     idx = np.array([0, 1, 2, 3, 3, 4, 5, 6])  # the shared point 3 twice, with the same jitter
     base = np.vstack([part0, part1])
-    assert np.allclose(sent[:, :2], base[:, :2] + jm[idx]) and np.allclose(sent[:, 2], base[:, 2] + jr[idx])
-    assert robot.pose() == (1.0, 1.0, 1.0) and robot.done == 7
-    failing = _TrialRobot(_Recorder(fail_at=2), bounds, None, None)
-    with pytest.raises(RobotError):
+    assert np.allclose(got[:, 0], base[:, 0] + jm[idx, 0]) and np.allclose(got[:, 2], base[:, 2] + jr[idx])
+    assert np.allclose(got[:, 1], np.maximum(base[:, 1] + jm[idx, 1], 0.0))  # never below the table
+    assert robot.pose() == (1.0, 1.0, 1.0) and robot.sheet.reached == [7]
+    sent.clear()
+    fail_at[0] = 2
+    failing = SimulatedRobot(LENGTH, WIDTH, LGB, resolution=res, part_starts=bounds)
+    with pytest.raises(RobotError, match="no equilibrium"):
         failing.execute(part0)
-    assert failing.done == 2 and failing.failure == "no equilibrium"
+    assert failing.sheet.reached == [2] and failing.pose() == tuple(part0[1]) and "no equilibrium" in failing.failure
 
 
 @pytest.mark.slow

@@ -247,3 +247,67 @@ def test_cardboard_snaps_open_and_the_energy_it_releases_closes_the_work_balance
     balance = rec.work - (rec.energy - first.energy) - rec.dissipation - snap.energy_released
     assert abs(balance) < 0.01 * abs(rec.work)
     assert rec.table_force[1] == 0.0 and rec.force[1] == pytest.approx(sim.model.total_weight, rel=1e-6)
+
+
+# -- the gripper on the two halves (SheetRobot) ---------------------------------------------------------------
+
+COARSE = {"min_edges": 40, "max_edge_m": 0.01}
+
+
+@pytest.fixture()
+def moves(monkeypatch):
+    """``SheetSimulator.move_to`` recorded per half (by its mu_s), not simulated; ``fail[mu_s] = k`` makes that
+    half's call ``k`` (from 1) raise ExecutionError."""
+    from paperfold.robot.simulator import ExecutionError
+
+    log = {"calls": {}, "fail": {}}
+
+    def move_to(sim, x_bar, z_bar, alpha):
+        calls = log["calls"].setdefault(sim.friction.mu_s, [])
+        if log["fail"].get(sim.friction.mu_s) == len(calls) + 1:
+            raise ExecutionError("no equilibrium (test)")
+        calls.append((x_bar, z_bar, alpha))
+
+    monkeypatch.setattr(SheetSimulator, "move_to", move_to)
+    return log
+
+
+def test_the_perturbation_reaches_the_gripper_per_nominal_waypoint():
+    from paperfold.robot.execute import Perturbation, SheetRobot
+
+    jm = np.column_stack([np.arange(7) * 1e-3, -np.arange(7) * 1e-3])
+    jr = np.arange(7) * 1e-2
+    robot = SheetRobot(0.297, 0.21, 0.048, perturbation=Perturbation(lgb_scale=1.1, jitter_m=jm, jitter_rad=jr),
+                       resolution=COARSE)
+    assert robot.lgb_true_m == pytest.approx(0.048 * 1.1) and len(robot.sims) == 1  # one friction: one run
+    poses = np.column_stack([np.full(3, 0.05), np.full(3, 0.0015), np.zeros(3)])
+    got = robot.actual_poses(poses, index=5)  # waypoints 5, 6 and (beyond the draw) 6 again
+    assert np.allclose(got[:, 0], 0.05 + jm[[5, 6, 6], 0]) and np.allclose(got[:, 2], jr[[5, 6, 6]])
+    assert np.array_equal(got[:, 1], np.maximum(0.0015 + jm[[5, 6, 6], 1], 0.0)) and got[:, 1].min() == 0.0
+
+
+def test_a_half_that_fails_stops_alone_in_execute_and_stops_the_gripper_on_a_robot(moves):
+    from paperfold.robot.execute import Perturbation, SheetRobot
+
+    pert = Perturbation(mu_s=(0.10, 0.14), mu_k=(0.10, 0.14))
+    poses = np.column_stack([np.linspace(0.01, 0.05, 5), np.linspace(0.01, 0.05, 5), np.linspace(0.1, 0.5, 5)])
+    moves["fail"] = {0.14: 3}  # the right half cannot reach waypoint 2
+    free = SheetRobot(0.297, 0.21, 0.048, perturbation=pert, resolution=COARSE)
+    assert free.move(poses) == "no equilibrium (test)"
+    assert (len(moves["calls"][0.10]), len(moves["calls"][0.14])) == (5, 2) and free.reached == [5, 2]
+    ex = free.result(0.297, poses)
+    assert ex.left.failure is None and ex.right.failure == "no equilibrium (test)" and not ex.completed
+    assert ex.summary()["completed_waypoints"] == 2 and ex.waypoints == 5
+    # the failed half's edge goes down at C; the other's at its grip plus the goal offset (C - the last x)
+    assert ex.right.fold_length_m == 0.5 * (0.297 - ex.right.sliding_m)
+    assert ex.left.fold_length_m == pytest.approx(0.5 * (free.sims[0].grip[0] * 0.048 + 0.297 - 0.05))
+
+    moves["calls"].clear()
+    robot = SheetRobot(0.297, 0.21, 0.048, perturbation=pert, resolution=COARSE, halt_on_failure=True)
+    assert robot.move(poses) == "no equilibrium (test)"
+    assert (len(moves["calls"][0.10]), len(moves["calls"][0.14])) == (3, 2) and robot.reached == [3, 2]
+    assert robot.move(poses, 3) == "no equilibrium (test)" and len(moves["calls"][0.10]) == 3  # nothing moves
+    stopped = robot.result(0.297, poses, stopped=True)
+    assert stopped.left.fold_length_m == 0.5 * (0.297 - stopped.left.sliding_m)  # both edges go down at C
+    never = SheetRobot(0.297, 0.21, 0.048, perturbation=pert, resolution=COARSE).result(0.297, poses, stopped=True)
+    assert np.isnan(never.fold_length_m) and never.sliding_m == 0.0  # never moved: no fold

@@ -1,29 +1,29 @@
-import json
 import sys
 from pathlib import Path
 
 sys.path.insert(0, str(Path(snakemake.scriptdir)))
 from _log import redirect
 
-from paperfold.experiments.grid import ScenarioSpec, TrialSettings
-from paperfold.figures.experiments import execution_frames, plot_executions
-from paperfold.robot.execute import TrajectoryError, load_trajectory
+from paperfold.experiments.grid import TrialSettings
+from paperfold.figures.experiments import plot_executions
+from paperfold.planning.scenarios import Scenario
+from paperfold.provenance import read_sidecar
+from paperfold.robot.execute import TrajectoryError, execution_frames, load_trajectory
 from paperfold.robot.simulator import ExecutionError
 
 redirect(snakemake)
-spec = ScenarioSpec(**dict(snakemake.params.spec))
+spec = Scenario(**dict(snakemake.params.spec))
 experiments = dict(snakemake.params.experiments)
 st = TrialSettings.from_config(experiments)
 frames = {}
 for method, path in dict(snakemake.input).items():
     try:
         poses, meta = load_trajectory(path)
-        frames[method] = execution_frames(poses, float(meta["scenario"]["C_m"]), spec.length_m, spec.width_m,
+        frames[method] = execution_frames(poses, float(meta["scenario"]["C_m"]), spec.length, spec.width,
                                           float(meta["scenario"]["lgb_m"]), spec.profile, st.mu_s, st.mu_k,
                                           st.resolution or None, st.simulator or None, method=method)
     except TrajectoryError as e:
-        side = Path(path).with_suffix(".json")
-        reason = json.loads(side.read_text()).get("reason") if side.is_file() else None
+        reason = read_sidecar(path, ".json").get("reason")
         frames[method] = f"no execution: {reason or e}"
     except (ExecutionError, ValueError) as e:
         frames[method] = f"no execution: {e}"

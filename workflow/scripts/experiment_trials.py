@@ -4,12 +4,13 @@ from pathlib import Path
 sys.path.insert(0, str(Path(snakemake.scriptdir)))
 from _log import redirect
 
-from paperfold.experiments.grid import ScenarioSpec, TrialSettings, get_method, run_trials, write_shard
+from paperfold.experiments.grid import TrialSettings, get_method, run_trials, write_shard
+from paperfold.planning.scenarios import Scenario
 from paperfold.provenance import config_digest
 
 redirect(snakemake)
 experiments = dict(snakemake.params.experiments)
-spec = ScenarioSpec(**dict(snakemake.params.spec))
+spec = Scenario(**dict(snakemake.params.spec))
 method = get_method(snakemake.wildcards.method)
 shaping = {"experiments": {k: v for k, v in experiments.items() if k != "trials"}, "scenario": vars(spec),
            **dict(snakemake.params.method_config)}

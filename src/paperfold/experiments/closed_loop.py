@@ -5,8 +5,9 @@ Importing this module registers ``closed_loop`` (``paperfold.experiments.grid.PL
 grid imports it only when a config lists the method; the offline pipeline never does). A trial executes the
 planner's trajectory ``{scenario}.csv`` with the MPC of Algorithm 2 on the simulated robot and camera, with
 trial ``k``'s perturbation -- the same friction per half, true ``L_gb`` and gripper jitter that trial ``k`` of
-every other method meets. The network is loaded once per process and ``L_gb`` (one grid job runs one
-scenario's trials).
+every other method meets. The network and its tabulation (the method's ``grid`` input, at the config's
+``planning.grid_spacing_bar``) are loaded once per process and ``L_gb`` (one grid job runs one scenario's
+trials).
 
 A narrow strip (``experiments.narrow``) names its own ``camera_height_m`` (0.45 m by default): at the default
 0.6 m a 2.5 cm strip is 25 px wide, below the 32 px perception needs between the two far corners, so the
@@ -23,13 +24,15 @@ __all__ = ["run_closed_loop"]
 _MANIFOLDS: dict = {}
 
 
-def _manifold(model_path: str, lgb: float, penalty: float):
+def _manifold(model_path: str, lgb: float, penalty: float, grid_path: str | None, spacing: float):
+    """The network and its tabulation ``grid_path`` (the method's input, used where it was made from this network
+    at this spacing, else tabulated again), loaded once per process for one ``L_gb``."""
     from paperfold.online.mpc import OnlineManifold
 
-    key = (str(model_path), float(lgb), float(penalty))
+    key = (str(model_path), float(lgb), float(penalty), str(grid_path), float(spacing))
     if key not in _MANIFOLDS:
         _MANIFOLDS.clear()
-        _MANIFOLDS[key] = OnlineManifold.load(model_path, lgb, penalty)
+        _MANIFOLDS[key] = OnlineManifold.load(model_path, lgb, penalty, grid_path, spacing)
     return _MANIFOLDS[key]
 
 
@@ -44,12 +47,14 @@ def _camera_config(config: dict, height_m: float | None) -> dict:
 def run_closed_loop(inp: TrialInputs) -> dict:
     """One closed-loop trial (the fields of :data:`paperfold.experiments.grid.RESULT_FIELDS`)."""
     from paperfold.online.trial import fold_trial
+    from paperfold.planning.scenarios import PlanningSettings
 
     sc = inp.scenario
     penalty = float(inp.meta["scenario"].get("penalty_ls_bar", PENALTY_LS_BAR))
-    manifold = _manifold(inp.extra["model"], inp.lgb_plan_m, penalty)
+    spacing = PlanningSettings.from_dict(inp.config.get("planning")).grid_spacing_bar
+    manifold = _manifold(inp.extra["model"], inp.lgb_plan_m, penalty, inp.extra.get("grid"), spacing)
     config = _camera_config(dict(inp.config), sc.camera_height_m)
-    out = fold_trial(inp.poses, inp.meta, {"length": sc.length_m, "width": sc.width_m}, manifold,
+    out = fold_trial(inp.poses, inp.meta, {"length": sc.length, "width": sc.width}, manifold,
                      closed_loop=True, perturbation=inp.perturbation, config=config, seed=inp.trial,
                      profile=sc.profile, resolution=inp.settings.resolution or None,
                      simulator=inp.settings.simulator or None)

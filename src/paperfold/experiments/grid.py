@@ -2,7 +2,9 @@
 
 A **trial** executes one method's trajectory for one scenario on the simulated sheet with one drawn
 perturbation (:func:`paperfold.robot.execute.draw_perturbation`: friction per half, the sheet's true
-``L_gb`` against the planner's, gripper jitter per waypoint).
+``L_gb`` against the planner's, gripper jitter per waypoint). A scenario of the grid is a
+:class:`~paperfold.planning.scenarios.Scenario` (:func:`~paperfold.planning.scenarios.experiment_scenario`:
+a paper's, or a narrow strip's, which executes its paper's trajectories on its own width).
 
 **Methods** are a registry (:data:`METHODS`): a :class:`Method` names the trajectory file it executes
 (``{scenario}_intuitive.csv``, ``{scenario}_sota.csv``, the planner's ``{scenario}.csv``), any further inputs
@@ -39,9 +41,10 @@ from pathlib import Path
 
 import numpy as np
 
+from paperfold.planning.scenarios import Scenario
 from paperfold.units import MU_K, MU_S
 
-__all__ = ["COLUMNS", "METHODS", "Method", "PLUGIN_MODULES", "RESULT_FIELDS", "ScenarioSpec", "TrialInputs",
+__all__ = ["COLUMNS", "METHODS", "Method", "PLUGIN_MODULES", "RESULT_FIELDS", "TrialInputs",
            "TrialSettings", "get_method", "register_method", "run_open_loop", "run_trial", "run_trials",
            "trial_perturbation", "trial_seed", "write_shard"]
 
@@ -67,50 +70,6 @@ COLUMNS = {
 #: a row's status: the whole trajectory followed / stopped before its end / ended without a fold (the sheet
 #: lifted off the table) / no trajectory (failed plan) / the execution could not start
 STATUSES = ("ok", "incomplete", "no_fold", "no_trajectory", "error")
-
-
-@dataclass(frozen=True)
-class ScenarioSpec:
-    """One scenario of the grid: ``name`` (``A4_half``, ``A4n_half``), the sheet it runs on, and the scenario
-    whose trajectories it executes (``plan``: ``A4_half`` for the narrow strip ``A4n_half``)."""
-
-    name: str
-    paper: str
-    crease: str
-    length_m: float
-    width_m: float
-    lgb_m: float
-    plan: str
-    #: the closed loop's camera height for this sheet [m] (a narrow strip's ``camera_height_m``; None: the config's)
-    camera_height_m: float | None = None
-
-    @property
-    def c_m(self) -> float:
-        return self.length_m if self.crease == "half" else float(self.crease)
-
-    @property
-    def profile(self) -> str:
-        from paperfold.robot.sheet import sheet_profile
-
-        return sheet_profile(self.paper)
-
-    @classmethod
-    def from_config(cls, name: str, papers: dict, narrow=()) -> ScenarioSpec:
-        """``name`` is ``{paper}_{crease}`` of ``papers``, or ``{strip}_{crease}`` of a narrow strip."""
-        strip, _, crease = name.partition("_")
-        for n in narrow:
-            n = dict(n)
-            if n["name"] == strip:
-                if str(n.get("crease", "half")) != crease:
-                    raise KeyError(f"{name}: strip {strip!r} is folded at {n.get('crease', 'half')!r}, not {crease!r}")
-                p = dict(papers[n["paper"]])
-                cam = n.get("camera_height_m")
-                return cls(name, n["paper"], crease, float(p["length"]), float(n["width"]), float(p["lgb"]),
-                           f"{n['paper']}_{crease}", None if cam is None else float(cam))
-        if strip not in papers:
-            raise KeyError(f"{name}: no paper or narrow strip {strip!r} in the config")
-        p = dict(papers[strip])
-        return cls(name, strip, crease, float(p["length"]), float(p["width"]), float(p["lgb"]), name)
 
 
 @dataclass(frozen=True)
@@ -142,7 +101,7 @@ class TrialInputs:
     ``meta``; ``None`` never reaches a runner), the drawn perturbation, the settings, the method's further input
     files (``extra``) and the whole config (``config``, for a method with settings of its own)."""
 
-    scenario: ScenarioSpec
+    scenario: Scenario
     method: str
     trial: int
     poses: np.ndarray
@@ -156,11 +115,11 @@ class TrialInputs:
     def lgb_plan_m(self) -> float:
         """The ``L_gb`` the trajectory was made for (its sidecar's; the sheet's true one differs by the
         perturbation's ``lgb_scale``)."""
-        return float(self.meta["scenario"].get("lgb_m", self.scenario.lgb_m))
+        return float(self.meta["scenario"].get("lgb_m", self.scenario.lgb))
 
     @property
     def c_m(self) -> float:
-        return float(self.meta["scenario"].get("C_m", self.scenario.c_m))
+        return float(self.meta["scenario"].get("C_m", self.scenario.c))
 
 
 Runner = Callable[[TrialInputs], dict]
@@ -220,7 +179,7 @@ def run_open_loop(inp: TrialInputs) -> dict:
     from paperfold.robot.execute import execute
 
     sc = inp.scenario
-    ex = execute(inp.poses, inp.c_m, sc.length_m, sc.width_m, inp.lgb_plan_m, profile=sc.profile,
+    ex = execute(inp.poses, inp.c_m, sc.length, sc.width, inp.lgb_plan_m, profile=sc.profile,
                  mu_s=inp.settings.mu_s, mu_k=inp.settings.mu_k, perturbation=inp.perturbation,
                  resolution=inp.settings.resolution or None, simulator=inp.settings.simulator or None)
     s = ex.summary()
@@ -270,29 +229,29 @@ def _rms(a) -> float:
     return float(np.sqrt(np.mean(a ** 2))) if a.size else 0.0
 
 
-def run_trial(scenario: ScenarioSpec, method: str | Method, trial: int, settings: TrialSettings,
+def run_trial(scenario: Scenario, method: str | Method, trial: int, settings: TrialSettings,
               trajectory: str | Path | None = None, extra: dict | None = None, config: dict | None = None,
               config_digest: str = "", code_version: str = "") -> dict:
     """One trial's row (:data:`COLUMNS`). ``trajectory`` defaults to the method's file under
     ``results/trajectories``; ``extra`` the method's further inputs; ``config_digest``/``code_version`` are the
     provenance the row carries."""
-    from paperfold.provenance import file_sha256
+    from paperfold.provenance import file_sha256, read_sidecar
     from paperfold.robot.execute import TrajectoryError, load_trajectory
     from paperfold.robot.simulator import ExecutionError
 
     m = method if isinstance(method, Method) else get_method(method)
     path = Path(trajectory) if trajectory is not None else m.trajectory_path(scenario.plan)
     seed = trial_seed(settings.seed, scenario.name, trial)
-    row = {"scenario": scenario.name, "paper": scenario.paper, "crease": scenario.crease, "C_m": scenario.c_m,
-           "width_m": scenario.width_m, "method": m.name, "trial": int(trial), "seed": seed,
-           "lgb_plan_m": scenario.lgb_m, "target_fold_length_m": 0.5 * scenario.c_m,
+    row = {"scenario": scenario.name, "paper": scenario.paper, "crease": scenario.crease, "C_m": scenario.c,
+           "width_m": scenario.width, "method": m.name, "trial": int(trial), "seed": seed,
+           "lgb_plan_m": scenario.lgb, "target_fold_length_m": 0.5 * scenario.c,
            "trajectory": str(path), "trajectory_sha256": file_sha256(path) if path.is_file() else "",
            "config_digest": config_digest, "code_version": code_version}
     t0 = time.process_time()
     try:
         poses, meta = load_trajectory(path)
     except TrajectoryError as e:
-        meta = _sidecar(path)
+        meta = read_sidecar(path, ".json")
         reason = meta.get("reason") or meta.get("error") or str(e)
         pert = trial_perturbation(seed, 0, settings)
         res, status = _nan_result(0, f"no trajectory: {reason}"), "no_trajectory"
@@ -301,9 +260,9 @@ def run_trial(scenario: ScenarioSpec, method: str | Method, trial: int, settings
         inp = TrialInputs(scenario, m.name, int(trial), poses, meta, pert, settings, dict(extra or {}),
                           dict(config or {}))
         row["lgb_plan_m"] = inp.lgb_plan_m
-        if abs(inp.c_m - scenario.c_m) > 1e-9:
+        if abs(inp.c_m - scenario.c) > 1e-9:
             raise ValueError(f"{path}: planned for C = {inp.c_m} m, but scenario {scenario.name} folds at "
-                             f"{scenario.c_m} m")
+                             f"{scenario.c} m")
         try:
             res = m.runner(inp)
         except (TrajectoryError, ExecutionError, ValueError) as e:
@@ -335,17 +294,7 @@ def _plain(v):
     return v
 
 
-def _sidecar(path: Path) -> dict:
-    import json
-
-    side = Path(path).with_suffix(".json")
-    try:
-        return json.loads(side.read_text())
-    except (OSError, ValueError):
-        return {}
-
-
-def run_trials(scenario: ScenarioSpec, method: str, trials: int, settings: TrialSettings,
+def run_trials(scenario: Scenario, method: str, trials: int, settings: TrialSettings,
                trajectory: str | Path | None = None, extra: dict | None = None, config: dict | None = None,
                config_digest: str = "", code_version: str = "", log=print) -> list[dict]:
     """Trials ``0 .. trials-1`` of one scenario and method (one job of the grid), a progress line per trial."""

@@ -1,63 +1,28 @@
 """Figures of the simulated experiments: the fold boxplots (paper Fig. 9), side views of executions (Fig. 6) and the
 animation of one execution (``paperfold execute --animation``).
 
-The side views and the animation come from an *unperturbed* execution with every accepted shape kept
-(:func:`execution_frames`, ``SheetSimulator(keep_shapes=True)``); the shapes are nondimensional in the sheet's
-``L_gb`` and are drawn in metres, ``x`` along the table and ``z`` up, with equal aspect. The far edge's start
-(``x = l``) and end (``x = l + d``) are marked so the sliding ``d`` shows.
+The side views and the animation draw an *unperturbed* execution with every accepted shape kept, in metres
+(:func:`paperfold.robot.execute.execution_frames` runs it; this module only draws): ``x`` along the table and
+``z`` up, with equal aspect. The far edge's start (``x = l``) and end (``x = l + d``) are marked so the
+sliding ``d`` shows.
 """
 
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass, field
 
 import numpy as np
 
 from paperfold.figures import pyplot
-from paperfold.units import MU_K, MU_S
+from paperfold.robot.execute import ExecutionFrames
 
-__all__ = ["ExecutionFrames", "METHOD_COLORS", "METHOD_LABELS", "execution_frames", "plot_executions",
-           "plot_fold_boxplots", "write_animation"]
+__all__ = ["METHOD_COLORS", "METHOD_LABELS", "plot_executions", "plot_fold_boxplots", "write_animation"]
 
 METHOD_LABELS = {"intuitive": "intuitive", "sota": "SOTA", "nfm_open": "NFM open loop",
                  "closed_loop": "NFM closed loop"}
 #: tick labels of the boxplots (the paper's Table II abbreviations)
 METHOD_SHORT = {"intuitive": "INT", "sota": "SOTA", "nfm_open": "NFM\nopen", "closed_loop": "NFM\nclosed"}
 METHOD_COLORS = {"intuitive": "tab:red", "sota": "tab:orange", "nfm_open": "tab:blue", "closed_loop": "tab:green"}
-
-
-
-@dataclass
-class ExecutionFrames:
-    """Every accepted shape of one execution (``shapes_m``: ``(n_nodes, 2)`` arrays [m], node 0 the free edge,
-    the last node the gripped one) and its figures."""
-
-    method: str
-    length_m: float
-    target_m: float
-    shapes_m: list = field(default_factory=list)
-    sliding_m: float = math.nan
-    fold_length_m: float = math.nan
-    completed_waypoints: int = 0
-    waypoints: int = 0
-    failure: str | None = None
-
-
-def execution_frames(poses_m, c_m: float, length_m: float, width_m: float, lgb_m: float, profile: str = "uniform",
-                     mu_s: float = MU_S, mu_k: float = MU_K, resolution: dict | None = None,
-                     simulator: dict | None = None, method: str = "") -> ExecutionFrames:
-    """Execute the trajectory unperturbed (:func:`paperfold.robot.execute.execute`) keeping every shape."""
-    from paperfold.robot.execute import execute
-
-    sim_settings = dict(simulator or {}) | {"keep_shapes": True}
-    ex = execute(poses_m, c_m, length_m, width_m, lgb_m, profile=profile, mu_s=mu_s, mu_k=mu_k,
-                 resolution=resolution, simulator=sim_settings, keep_simulators=True)
-    sim = ex.simulators[0]
-    lgb_true = lgb_m  # unperturbed: the sheet's L_gb is the planner's
-    s = ex.summary()
-    return ExecutionFrames(method, length_m, 0.5 * c_m, [q * lgb_true for q in sim.shapes], s["sliding_m"],
-                           s["fold_length_m"], s["completed_waypoints"], s["waypoints"], s["failure"])
 
 
 def _instants(n_shapes: int, k: int) -> np.ndarray:

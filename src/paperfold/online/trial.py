@@ -8,17 +8,13 @@ in as an :class:`~paperfold.online.mpc.OnlineManifold`). The same function runs 
 The protocol is that of :func:`paperfold.robot.execute.execute` (docs/design.md section 7): the flat sheet
 gripped at ``(0, 0)``, a straight approach to the first waypoint (the simulated sheet's own load stepping),
 then the trajectory, here in ``online.mpc.n_parts`` parts with a camera frame before the first and after
-each. The figures are those of :meth:`paperfold.robot.execute.Execution.summary`, computed the same way:
-
-- sliding ``d`` per half from the simulator; fold length per half ``(x_e - d) / 2`` with the edge put down
-  at ``x_e`` = the half's final grip ``x`` plus the planner's goal offset (``C`` minus the last nominal
-  waypoint's ``x``); where the run stops early (the robot could not follow, or the MPC found no replan),
-  ``x_e = C``: the crease step puts the edge at ``C`` from wherever the sheet was left (as ``execute``);
-  where it never started (perception refused the first frame, e.g. a strip too narrow for the camera's
-  edge fit), the fold figures are NaN: no fold was made;
-- spin error ``atan((fold_left - fold_right) / w)``; snap events: both halves' (for a sheet whose halves
-  are identical and simulated once, that half counts twice, as in ``execute``); the largest gripper force
-  over the sheet's weight.
+each. The figures are those of :meth:`paperfold.robot.execute.Execution.summary`, from the same
+:class:`~paperfold.robot.execute.SheetRobot` (:meth:`~paperfold.robot.execute.SheetRobot.result`): sliding and
+fold length per half, spin error, snap events (a sheet whose halves are identical and simulated once counts
+them once), the largest gripper force over the sheet's weight. Where the run stops early (the robot could not
+follow, or the MPC found no replan) the edge is put down at ``C`` for both halves, from wherever the sheet was
+left; where it never started (perception refused the first frame, e.g. a strip too narrow for the camera's
+edge fit), the fold figures are NaN: no fold was made.
 
 ``cpu_seconds`` is the process time of the trial itself: simulation, rendering, perception and replanning
 (not the loading of the network, which a grid job does once for all its trials).
@@ -27,9 +23,10 @@ A :class:`~paperfold.robot.execute.Perturbation` applies as in ``execute``: the 
 the sheet's true ``L_gb = lgb_scale * L_gb(plan)``, and the gripper's jitter: waypoint ``k`` of the nominal
 trajectory is missed by ``jitter_m[k]``, ``jitter_rad[k]``. A part of the closed loop has as many points as
 the nominal part it replaces (Algorithm 2), so its point ``j`` of part ``i`` takes the jitter of nominal
-waypoint ``b_i + j``; the point shared by two parts takes the same jitter in both. The robot reports the
-pose it was *commanded* (its controller's view; the jitter is an error it does not observe), so the MPC
-sees the jitter only through the sliding it causes, as a real arm's repeatability error.
+waypoint ``b_i + j`` (:class:`~paperfold.online.simulated.SimulatedRobot`'s ``part_starts``); the point shared
+by two parts takes the same jitter in both. The robot reports the pose it was *commanded* (its controller's
+view; the jitter is an error it does not observe), so the MPC sees the jitter only through the sliding it
+causes, as a real arm's repeatability error.
 
 Frames (``frames_dir``, ``animation``): each camera image with the paper's Fig. 7 overlay
 (:func:`annotate_frame`); written only after the trial, atomically (:func:`write_frames`, :func:`write_gif`).
@@ -46,7 +43,7 @@ from pathlib import Path
 
 import numpy as np
 
-from paperfold.online.interfaces import Frame, RobotError
+from paperfold.online.interfaces import Frame
 from paperfold.units import MU_S, PENALTY_LS_BAR
 
 __all__ = ["fold_trial", "annotate_frame", "write_frames", "write_gif", "check_output_path", "TRIAL_FIELDS"]
@@ -70,42 +67,6 @@ def check_output_path(path, what: str, directory: bool = False) -> Path:
     if not directory and p.is_dir():
         raise ValueError(f"{what} {p}: is a folder, not a file name")
     return p
-
-
-class _TrialRobot:
-    """The simulated robot as the MPC drives it in a trial: the jitter of the nominal waypoint each commanded
-    point stands for, the commanded pose reported, how far along the nominal trajectory it got."""
-
-    def __init__(self, robot, bounds: np.ndarray, jitter_m: np.ndarray | None, jitter_rad: np.ndarray | None):
-        self.robot, self.bounds = robot, np.asarray(bounds)
-        self.jitter_m, self.jitter_rad = jitter_m, jitter_rad
-        self.parts = 0
-        self.done = 0  # nominal waypoints reached
-        self.failure: str | None = None
-        self._pose = (0.0, 0.0, 0.0)
-
-    def execute(self, poses: np.ndarray) -> None:
-        poses = np.asarray(poses, dtype=float).reshape(-1, 3)
-        i = self.parts
-        self.parts += 1
-        start = int(self.bounds[min(i, len(self.bounds) - 1)])
-        cmd = poses.copy()
-        idx = start + np.arange(len(cmd))
-        for jit, cols in ((self.jitter_m, slice(0, 2)), (self.jitter_rad, slice(2, 3))):
-            if jit is not None and len(jit):
-                j = np.asarray(jit, float)[np.minimum(idx, len(jit) - 1)]
-                cmd[:, cols] += j.reshape(len(cmd), -1)
-        for k, row in enumerate(cmd):
-            try:
-                self.robot.execute(row[None, :])
-            except RobotError as e:
-                self.failure = str(e)
-                raise
-            self.done = max(self.done, start + k + 1)
-            self._pose = tuple(float(v) for v in poses[k])
-
-    def pose(self) -> tuple[float, float, float]:
-        return self._pose
 
 
 class _LoggedCamera:
@@ -258,7 +219,7 @@ def fold_trial(poses: np.ndarray, meta: dict, paper_entry: dict, model, *, close
     from paperfold.online.mpc import ClosedLoop, MPCSettings, split_indices
     from paperfold.online.perception import PerceptionSettings
     from paperfold.online.simulated import SimulatedRobot
-    from paperfold.robot.execute import Perturbation, half_fold, spin_error
+    from paperfold.robot.execute import Perturbation
     from paperfold.robot.sheet import sheet_profile
 
     config = dict(config or {})
@@ -283,14 +244,12 @@ def fold_trial(poses: np.ndarray, meta: dict, paper_entry: dict, model, *, close
         perturbation = Perturbation((mu_s, mu_s), (mu_k, mu_k))
     pert = perturbation
     t0 = time.process_time()
-    lgb_true = float(sc["lgb_m"]) * float(pert.lgb_scale)
-    sim_robot = SimulatedRobot(length, width, lgb_true, profile, perturbation=pert, resolution=resolution,
-                               simulator=simulator)
     bounds = split_indices(len(poses), settings.n_parts)
-    robot = _TrialRobot(sim_robot, bounds, pert.jitter_m, pert.jitter_rad)
+    robot = SimulatedRobot(length, width, float(sc["lgb_m"]), profile, perturbation=pert, resolution=resolution,
+                           simulator=simulator, part_starts=bounds)
     want_frames = frames_dir is not None or animation is not None or keep_frames
-    camera = _LoggedCamera(SimulatedCamera(sim_robot.halves, CameraModel.from_config(online),
-                                           RenderSettings.from_config(online), seed=int(seed)), sim_robot, want_frames)
+    camera = _LoggedCamera(SimulatedCamera(robot.halves, CameraModel.from_config(online),
+                                           RenderSettings.from_config(online), seed=int(seed)), robot, want_frames)
     result = ClosedLoop(manifold, settings, perception).run(poses, robot, camera)
 
     steps = []
@@ -302,29 +261,18 @@ def fold_trial(poses: np.ndarray, meta: dict, paper_entry: dict, model, *, close
                       "confidence": d.get("confidence"), "message": d.get("message", "")})
     stopped = result.status != "completed" or robot.failure is not None
     failure = robot.failure or (result.message if result.status != "completed" else None)
-    offset = c_m - poses[-1, 0]  # the planner's goal offset
-    halves = sim_robot.sims if len(sim_robot.sims) == 2 else sim_robot.sims * 2
-    slide, fold, fmax = [], [], 0.0
-    snaps = sum(len(sim.snaps) for sim in sim_robot.sims)  # a symmetric trial is one run for both halves
-    for sim in halves:
-        d = sim.sliding * lgb_true
-        x_edge = c_m if stopped else sim.grip[0] * lgb_true + offset
-        slide.append(d)
-        fold.append(half_fold(sim, x_edge, d))
-        fmax = max(fmax, max(float(np.hypot(*r.force)) for r in sim.records) / sim.model.total_weight)
-    if not result.parts and robot.failure is None:
-        # the controller refused to start (no readable first frame): no fold was made, so there is no fold
-        # length to report (C / 2 of an untouched sheet would read as a perfect fold)
-        fold = [float("nan"), float("nan")]
-    fold_m = 0.5 * (fold[0] + fold[1])
+    ex = robot.sheet.result(c_m, poses, stopped=stopped)
+    s = ex.summary()
     out = {
-        "fold_length_m": fold_m, "fold_error_m": fold_m - 0.5 * c_m, "target_fold_length_m": 0.5 * c_m,
-        "sliding_m": 0.5 * (slide[0] + slide[1]), "spin_error_deg": spin_error(fold[0], fold[1], width),
-        "snap_events": snaps, "max_gripper_force_over_weight": fmax, "completed": not stopped, "failure": failure,
-        "status": result.status, "message": result.message, "steps": steps,
-        "fold_left_m": fold[0], "fold_right_m": fold[1], "sliding_left_m": slide[0], "sliding_right_m": slide[1],
-        "completed_waypoints": int(robot.done), "waypoints": int(len(poses)),
-        "closed_loop": bool(closed_loop), "seed": int(seed), "lgb_true_m": lgb_true,
+        "fold_length_m": s["fold_length_m"], "fold_error_m": s["fold_error_m"],
+        "target_fold_length_m": s["target_fold_length_m"], "sliding_m": s["sliding_m"],
+        "spin_error_deg": s["spin_error_deg"], "snap_events": s["snap_events"],
+        "max_gripper_force_over_weight": s["max_gripper_force_over_weight"], "completed": not stopped,
+        "failure": failure, "status": result.status, "message": result.message, "steps": steps,
+        "fold_left_m": ex.left.fold_length_m, "fold_right_m": ex.right.fold_length_m,
+        "sliding_left_m": ex.left.sliding_m, "sliding_right_m": ex.right.sliding_m,
+        "completed_waypoints": s["completed_waypoints"], "waypoints": s["waypoints"],
+        "closed_loop": bool(closed_loop), "seed": int(seed), "lgb_true_m": robot.sheet.lgb_true_m,
         "perturbation": {"mu_s": list(pert.mu_s), "mu_k": list(pert.mu_k), "lgb_scale": float(pert.lgb_scale),
                          "jitter": pert.jitter_m is not None or pert.jitter_rad is not None},
         "sliding_measured_m": None if result.final is None else result.final.dx_m,

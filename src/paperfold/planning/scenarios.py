@@ -20,8 +20,8 @@ from paperfold.config import PlanningConfig
 from paperfold.units import PENALTY_LS_BAR
 
 __all__ = ["ScenarioError", "Scenario", "PlanningSettings", "DEFAULT_PENALTY_LS_BAR", "parse_crease",
-           "split_scenario_name", "scenario", "plan_scenario", "load_manifold_grid", "build_manifold_grid",
-           "plan_lgb_sweep"]
+           "split_scenario_name", "scenario", "experiment_scenario", "plan_scenario", "load_manifold_grid",
+           "build_manifold_grid", "plan_lgb_sweep"]
 
 #: the paper's l_s penalty threshold (docs/design.md section 4) where a paper sets none; 0 means no penalty region
 DEFAULT_PENALTY_LS_BAR = PENALTY_LS_BAR
@@ -33,10 +33,13 @@ class ScenarioError(ValueError):
 
 @dataclass(frozen=True)
 class Scenario:
-    """A paper (length, ``L_gb``, penalty) and a crease target ``C`` [m], with start and goal [m].
+    """A paper (length, ``L_gb``, penalty) and a crease target ``C`` [m], with start and goal [m], and the sheet
+    it is folded on (``width`` [m]; a narrow strip of the paper: its own width and name).
 
     ``length_margin`` [m]: the flat part the plan keeps on the table; the planner stays where
-    ``l̄_s <= ls_max_bar = (length - length_margin) / L_gb``.
+    ``l̄_s <= ls_max_bar = (length - length_margin) / L_gb``. The plan is the paper's (:attr:`plan`,
+    ``{paper}_{crease}``); the experiment grid executes it on the sheet (:attr:`name`, ``{strip}_{crease}`` for
+    a strip, :func:`experiment_scenario`).
     """
 
     paper: str
@@ -48,6 +51,12 @@ class Scenario:
     start: tuple[float, float]
     goal: tuple[float, float]
     length_margin: float = 0.0
+    #: the sheet's width [m] (None: a paper given by its length and L_gb only)
+    width: float | None = None
+    #: a narrow strip's name (``A4n``, config ``experiments.narrow``): the paper's plan on a sheet that narrow
+    strip: str | None = None
+    #: the closed loop's camera height for this sheet [m] (a narrow strip's ``camera_height_m``; None: the config's)
+    camera_height_m: float | None = None
 
     @property
     def ls_max_bar(self) -> float:
@@ -56,9 +65,23 @@ class Scenario:
 
     @property
     def name(self) -> str:
+        """``{paper}_{crease}``, or ``{strip}_{crease}`` for a narrow strip (``A4n_half``)."""
+        return f"{self.strip or self.paper}_{self.crease}"
+
+    @property
+    def plan(self) -> str:
+        """The scenario whose trajectories are executed: the paper's, ``{paper}_{crease}``."""
         return f"{self.paper}_{self.crease}"
 
+    @property
+    def profile(self) -> str:
+        """The simulated sheet's width profile (:func:`paperfold.robot.sheet.sheet_profile`)."""
+        from paperfold.robot.sheet import sheet_profile
+
+        return sheet_profile(self.paper)
+
     def as_dict(self) -> dict:
+        """The planned scenario (what a trajectory's sidecar records under ``scenario``)."""
         return {"paper": self.paper, "crease": self.crease, "length_m": self.length, "lgb_m": self.lgb,
                 "penalty_ls_bar": self.penalty_ls_bar, "C_m": self.c, "start_m": list(self.start),
                 "goal_m": list(self.goal), "start_bar": [v / self.lgb for v in self.start],
@@ -136,10 +159,12 @@ def scenario(paper: str | None, crease: str | float, papers: dict | None = None,
         if penalty_ls_bar is None:
             penalty_ls_bar = p.get("penalty_ls_bar")
         start = tuple(map(float, p.get("start_m") or settings.start_m))
+        width = p.get("width")
     else:
         if lgb is None or length is None:
             raise ScenarioError("give a paper of the config, or both --lgb and --length")
         start = settings.start_m
+        width = None
     name = paper or "custom"
     for what, v in (("L_gb", lgb), ("length", length)):
         if not (v is not None and np.isfinite(float(v)) and float(v) > 0):
@@ -155,7 +180,26 @@ def scenario(paper: str | None, crease: str | float, papers: dict | None = None,
     margin = settings.length_margin_m
     if not (np.isfinite(margin) and 0 <= margin < float(length)):
         raise ScenarioError(f"planning.length_margin_m must lie in [0, the sheet's length {length} m), got {margin}")
-    return Scenario(name, label, float(length), float(lgb), penalty, c, start, goal, float(margin))
+    return Scenario(name, label, float(length), float(lgb), penalty, c, start, goal, float(margin),
+                    None if width is None else float(width))
+
+
+def experiment_scenario(name: str, papers: dict, narrow=(), settings: PlanningSettings | None = None) -> Scenario:
+    """The scenario ``name`` of the experiment grid: ``{paper}_{crease}`` of ``papers``, or ``{strip}_{crease}``
+    of a narrow strip of ``narrow`` (config ``experiments.narrow``: its paper's plan on its own width, with its
+    camera height)."""
+    strip, _, crease = name.partition("_")
+    for n in narrow:
+        n = dict(n)
+        if n["name"] == strip:
+            if str(n.get("crease", "half")) != crease:
+                raise ScenarioError(f"{name}: strip {strip!r} is folded at {n.get('crease', 'half')!r}, not {crease!r}")
+            cam = n.get("camera_height_m")
+            return replace(scenario(n["paper"], crease, papers, settings), width=float(n["width"]), strip=strip,
+                           camera_height_m=None if cam is None else float(cam))
+    if strip not in papers:
+        raise ScenarioError(f"{name}: no paper or narrow strip {strip!r} in the config")
+    return scenario(strip, crease, papers, settings)
 
 
 def build_manifold_grid(model, spacing: float, model_sha256: str | None = None):

@@ -4,6 +4,8 @@ Protocol, the same for every method: the flat sheet gripped at ``(0, 0)`` with `
 approach to the trajectory's first waypoint; then the waypoints in order. The sheet is two rods, its left
 and right halves, driven by the same gripper, each with its own table friction (the paper's table is not
 flat, so the halves slide differently); without a perturbation the halves are identical and one is run.
+:class:`SheetRobot` is that gripper on those halves, with the perturbation, and computes the figures below:
+:func:`execute` moves it through a trajectory, the online loop's ``SimulatedRobot`` part by part.
 
 Metrics (one place for each, :func:`fold_length`, :func:`spin_error`):
 
@@ -27,6 +29,7 @@ up to ``l`` where nothing of the sheet is folded at all.
 
 from __future__ import annotations
 
+import math
 import time
 from dataclasses import asdict, dataclass, field
 from pathlib import Path
@@ -38,8 +41,8 @@ from paperfold.robot.simulator import ExecutionError, SheetSimulator
 from paperfold.rod.contact import Friction
 from paperfold.units import MU_K, MU_S
 
-__all__ = ["Execution", "HalfResult", "PERTURBATION_SPREAD", "Perturbation", "TrajectoryError", "draw_perturbation",
-           "execute", "fold_length", "half_fold",
+__all__ = ["Execution", "ExecutionFrames", "HalfResult", "PERTURBATION_SPREAD", "Perturbation", "SheetRobot",
+           "TrajectoryError", "draw_perturbation", "execute", "execution_frames", "fold_length", "half_fold",
            "load_trajectory", "spin_error"]
 
 
@@ -89,7 +92,7 @@ class Perturbation:
 @dataclass(frozen=True)
 class HalfResult:
     """One half's execution: sliding [m], fold length [m], snap events, largest gripper force [N/(rho g A)
-    units converted: a fraction of the half's weight], whether the whole path was followed."""
+    units converted: a fraction of the half's weight], the nominal waypoints it reached, its failure."""
 
     sliding_m: float
     fold_length_m: float
@@ -112,6 +115,9 @@ class Execution:
     waypoints: int
     c_m: float
     simulators: list = field(default_factory=list, repr=False)
+    length_m: float = math.nan
+    #: the sheet's true L_gb [m] (the planner's times the perturbation's lgb_scale)
+    lgb_m: float = math.nan
 
     @property
     def snap_events(self) -> int:
@@ -121,6 +127,15 @@ class Execution:
     @property
     def completed(self) -> bool:
         return self.left.failure is None and self.right.failure is None
+
+    def frames(self, method: str = "") -> ExecutionFrames:
+        """The left half's every accepted shape [m] and its figures (an execution kept with its simulators,
+        ``keep_simulators``, whose simulator kept the shapes, ``keep_shapes``)."""
+        if not self.simulators:
+            raise ValueError("the execution kept no simulators (execute(..., keep_simulators=True))")
+        h, shapes = self.left, [q * self.lgb_m for q in self.simulators[0].shapes]
+        return ExecutionFrames(method, self.length_m, 0.5 * self.c_m, shapes, h.sliding_m, h.fold_length_m,
+                               h.completed_waypoints, self.waypoints, h.failure)
 
     def summary(self) -> dict:
         """JSON-ready figures of the execution."""
@@ -140,6 +155,22 @@ class Execution:
             "cpu_seconds": self.cpu_seconds,
             "halves": {"left": _half_dict(self.left), "right": _half_dict(self.right)},
         }
+
+
+@dataclass
+class ExecutionFrames:
+    """Every accepted shape of one execution (``shapes_m``: ``(n_nodes, 2)`` arrays [m], node 0 the free edge,
+    the last node the gripped one) and its figures (one half's: the left one)."""
+
+    method: str
+    length_m: float
+    target_m: float
+    shapes_m: list = field(default_factory=list)
+    sliding_m: float = math.nan
+    fold_length_m: float = math.nan
+    completed_waypoints: int = 0
+    waypoints: int = 0
+    failure: str | None = None
 
 
 def _half_dict(h: HalfResult) -> dict:
@@ -199,17 +230,104 @@ def load_trajectory(path) -> tuple[np.ndarray, dict]:
     return poses, meta
 
 
-def _half(spec: SheetSpec, friction: Friction, poses_bar: np.ndarray,
-          settings: dict) -> tuple[SheetSimulator, str | None, int]:
-    sim = SheetSimulator(spec, friction, **settings)
-    done = 0
-    try:
-        for g in poses_bar:
-            sim.move_to(*g)
-            done += 1
-    except ExecutionError as e:
-        return sim, str(e), done
-    return sim, None, done
+class SheetRobot:
+    """The gripper on the simulated sheet's two halves (module docstring): one :class:`SheetSimulator` per half,
+    one for both where their friction is the same, and the perturbation applied to every commanded pose.
+
+    ``lgb_m`` is the ``L_gb`` the plan was made for; the sheet's own is ``lgb_true_m = lgb_m * lgb_scale`` of the
+    perturbation. A pose commanded for waypoint ``k`` of the nominal trajectory is missed by the perturbation's
+    ``jitter_m[k]`` and ``jitter_rad[k]`` (its last row for ``k`` beyond it), and a height below the table is
+    put on the table (``z = max(z, 0)``).
+
+    ``halt_on_failure``: a half that cannot follow stops the gripper (a robot: both halves are one sheet, and
+    nothing moves after the first failure). Otherwise only that half stops and the other goes on to the end
+    (:func:`execute`: each half folded as far as it can).
+    """
+
+    def __init__(self, length_m: float, width_m: float, lgb_m: float, profile: str = "uniform",
+                 perturbation: Perturbation | None = None, resolution: dict | None = None,
+                 simulator: dict | None = None, halt_on_failure: bool = False):
+        p = perturbation or Perturbation()
+        self.perturbation, self.halt_on_failure = p, halt_on_failure
+        self.length_m, self.width_m, self.profile = length_m, width_m, profile
+        self.lgb_true_m = lgb_m * p.lgb_scale
+        self.spec = SheetSpec(length_m, self.lgb_true_m, profile, **(resolution or {}))
+        pairs = [(p.mu_s[0], p.mu_k[0])] if p.symmetric else list(zip(p.mu_s, p.mu_k))
+        #: the simulated halves: (left, right), or one run for both
+        self.sims = [SheetSimulator(self.spec, Friction(ms, mk), **dict(simulator or {})) for ms, mk in pairs]
+        #: per simulated half: the nominal waypoints it reached (the highest index reached + 1), its failure
+        self.reached = [0] * len(self.sims)
+        self.failures: list[str | None] = [None] * len(self.sims)
+        self.commanded = 0  # poses commanded so far
+
+    @property
+    def failure(self) -> str | None:
+        """The failure of the first half that could not follow (``None`` while every half follows)."""
+        return next((f for f in self.failures if f is not None), None)
+
+    def actual_poses(self, poses_m: np.ndarray, index: int = 0) -> np.ndarray:
+        """The poses ``(n, 3)`` [m, m, rad] the gripper reaches for ``poses_m``, row ``j`` commanded for nominal
+        waypoint ``index + j``: the perturbation's jitter added, the height clamped to the table."""
+        cmd = np.array(poses_m, dtype=float).reshape(-1, 3)
+        idx = int(index) + np.arange(len(cmd))
+        p = self.perturbation
+        for jit, cols in ((p.jitter_m, slice(0, 2)), (p.jitter_rad, slice(2, 3))):
+            if jit is not None and len(jit):
+                j = np.asarray(jit, dtype=float)[np.minimum(idx, len(jit) - 1)]
+                cmd[:, cols] += j.reshape(len(cmd), -1)
+        cmd[:, 1] = np.maximum(cmd[:, 1], 0.0)
+        return cmd
+
+    def move(self, poses_m: np.ndarray, index: int = 0) -> str | None:
+        """Carry the grip through ``poses_m`` ``(n, 3)`` [m, m, rad] in order, row ``j`` commanded for nominal
+        waypoint ``index + j`` (the class docstring). Returns the failure, or ``None`` while every half follows."""
+        cmd = self.actual_poses(poses_m, index)
+        bar = np.column_stack([cmd[:, 0] / self.lgb_true_m, cmd[:, 1] / self.lgb_true_m, cmd[:, 2]])
+        for j, g in enumerate(bar):
+            if self.halt_on_failure and self.failure is not None:
+                break
+            self.commanded += 1
+            for h, sim in enumerate(self.sims):
+                if self.failures[h] is not None:
+                    continue
+                try:
+                    sim.move_to(*g)
+                except ExecutionError as e:
+                    self.failures[h] = str(e)
+                    if self.halt_on_failure:
+                        break
+                    continue
+                self.reached[h] = max(self.reached[h], int(index) + j + 1)
+        return self.failure
+
+    def sliding_m(self) -> tuple[float, float]:
+        """The far edge's sliding of the left and right halves [m] now."""
+        d = [s.sliding * self.lgb_true_m for s in self.sims]
+        return (d[0], d[-1])
+
+    def result(self, c_m: float, nominal_m: np.ndarray, stopped: bool = False, cpu_seconds: float = 0.0,
+               keep_simulators: bool = False) -> Execution:
+        """The figures of the fold (module docstring) for the crease target ``c_m`` and the nominal trajectory
+        ``nominal_m`` ``(n, 3)`` (its last ``x`` gives the planner's goal offset, its rows the waypoints).
+
+        The gripped edge goes down at ``C`` for a half that failed, and for both where ``stopped`` (the run
+        ended early). A sheet the gripper never moved was not folded: its fold lengths are NaN."""
+        nominal_m = np.asarray(nominal_m, dtype=float).reshape(-1, 3)
+        lgb = self.lgb_true_m
+        offset = c_m - nominal_m[-1, 0]  # the planner's goal offset (0 for the baselines)
+        results = []
+        for sim, done, failure in zip(self.sims, self.reached, self.failures):
+            d = sim.sliding * lgb
+            x_edge = c_m if (failure is not None or stopped) else sim.grip[0] * lgb + offset
+            fold = half_fold(sim, x_edge, d) if self.commanded else float("nan")
+            fmax = max(float(np.hypot(*r.force)) for r in sim.records) / sim.model.total_weight
+            results.append(HalfResult(d, fold, list(sim.snaps), fmax, done, failure))
+        left, right = results if len(results) == 2 else (results[0], results[0])  # symmetric: one run, both halves
+        fold = 0.5 * (left.fold_length_m + right.fold_length_m)
+        sims = self.sims * (2 // len(self.sims))
+        return Execution(left, right, fold, 0.5 * (left.sliding_m + right.sliding_m),
+                         spin_error(left.fold_length_m, right.fold_length_m, self.width_m), cpu_seconds,
+                         len(nominal_m), c_m, sims if keep_simulators else [], self.length_m, lgb)
 
 
 def execute(poses_m: np.ndarray, c_m: float, length_m: float, width_m: float, lgb_m: float,
@@ -225,36 +343,20 @@ def execute(poses_m: np.ndarray, c_m: float, length_m: float, width_m: float, lg
     t0 = time.process_time()
     poses_m = np.asarray(poses_m, dtype=float).reshape(-1, 3)
     p = perturbation or Perturbation((mu_s, mu_s), (mu_k, mu_k))
-    lgb_true = lgb_m * p.lgb_scale
-    spec = SheetSpec(length_m, lgb_true, profile, **(resolution or {}))
     reach = float(np.max(np.hypot(poses_m[:, 0], poses_m[:, 1])))
     if reach > 2.0 * length_m:
         raise TrajectoryError(f"the trajectory reaches {reach:.3f} m from the start, beyond the sheet's reach "
                               f"(its length is {length_m:.3f} m)")
-    cmd = poses_m.copy()
-    if p.jitter_m is not None:
-        cmd[:, :2] += p.jitter_m[: len(cmd)]
-    if p.jitter_rad is not None:
-        cmd[:, 2] += p.jitter_rad[: len(cmd)]
-    cmd[:, 1] = np.maximum(cmd[:, 1], 0.0)
-    bar = np.column_stack([cmd[:, 0] / lgb_true, cmd[:, 1] / lgb_true, cmd[:, 2]])
-    settings = dict(simulator or {})
-    halves = []
-    pairs = [(p.mu_s[0], p.mu_k[0])] if p.symmetric else [(p.mu_s[0], p.mu_k[0]), (p.mu_s[1], p.mu_k[1])]
-    for ms, mk in pairs:
-        halves.append(_half(spec, Friction(ms, mk), bar, settings))
-    results = []
-    offset = c_m - poses_m[-1, 0]  # the planner's goal offset (0 for the baselines)
-    for sim, failure, done in halves:
-        d = sim.sliding * lgb_true
-        x_edge = sim.grip[0] * lgb_true + offset
-        if failure is not None:
-            x_edge = c_m  # the crease step puts the edge at C from wherever the sheet was left
-        fmax = max(float(np.hypot(*r.force)) for r in sim.records) / sim.model.total_weight
-        results.append(HalfResult(d, half_fold(sim, x_edge, d), list(sim.snaps), fmax, done, failure))
-    left, right = results if len(results) == 2 else (results[0], results[0])  # symmetric: one run, both halves
-    fold = 0.5 * (left.fold_length_m + right.fold_length_m)
-    sims = [h[0] for h in halves] * (2 // len(halves))
-    return Execution(left, right, fold, 0.5 * (left.sliding_m + right.sliding_m),
-                     spin_error(left.fold_length_m, right.fold_length_m, width_m),
-                     time.process_time() - t0, len(poses_m), c_m, sims if keep_simulators else [])
+    robot = SheetRobot(length_m, width_m, lgb_m, profile, p, resolution, simulator)
+    robot.move(poses_m)
+    return robot.result(c_m, poses_m, cpu_seconds=time.process_time() - t0, keep_simulators=keep_simulators)
+
+
+def execution_frames(poses_m, c_m: float, length_m: float, width_m: float, lgb_m: float, profile: str = "uniform",
+                     mu_s: float = MU_S, mu_k: float = MU_K, resolution: dict | None = None,
+                     simulator: dict | None = None, method: str = "") -> ExecutionFrames:
+    """:func:`execute` unperturbed, keeping every shape of the sheet: the frames of its side views."""
+    sim_settings = dict(simulator or {}) | {"keep_shapes": True}
+    ex = execute(poses_m, c_m, length_m, width_m, lgb_m, profile=profile, mu_s=mu_s, mu_k=mu_k,
+                 resolution=resolution, simulator=sim_settings, keep_simulators=True)
+    return ex.frames(method)
