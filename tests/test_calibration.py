@@ -68,3 +68,64 @@ def test_cli_repeated_drops_and_errors():
     assert np.mean(out["lgb_each"]) == pytest.approx(out["lgb"])
     bad = run_cli("measure-lgb", "--length", "0.297", "--drop", "0.35")
     assert bad.returncode != 0 and "not smaller" in bad.stderr and "Traceback" not in bad.stderr
+
+
+#: OpenBLAS kernels this test forces (those an AVX2 x86-64 machine can run; a kernel the CPU lacks is skipped)
+KERNELS = ("Haswell", "Zen", "Sandybridge")
+
+
+def test_whole_configured_curve_converges_under_each_blas_kernel():
+    """The calibration curve of config.yaml (every strip at its resolution) is solved under each OpenBLAS
+    kernel the test can force, and gives the same curve: no strip's convergence may hang on round-off."""
+    import os
+    import subprocess
+    import sys
+    from pathlib import Path
+
+    import yaml
+
+    root = Path(__file__).resolve().parents[1]
+    cal = yaml.safe_load((root / "config.yaml").read_text())["calibration"]
+    code = ("import json, numpy as np; from paperfold.calibration import calibration_curve; "
+            f"c = calibration_curve(np.linspace({cal['lbar_min']}, {cal['lbar_max']}, {cal['n_points']}), "
+            f"{cal['n_edges']}); print(json.dumps(c['eps'].tolist()))")
+    curves = {}
+    for kernel in KERNELS:
+        env = dict(os.environ, OPENBLAS_CORETYPE=kernel, OMP_NUM_THREADS="1", OPENBLAS_NUM_THREADS="1")
+        r = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, env=env, timeout=600)
+        if r.returncode < 0:  # the CPU cannot run this kernel (illegal instruction)
+            continue
+        assert r.returncode == 0, f"OPENBLAS_CORETYPE={kernel}: {r.stderr[-1500:]}"
+        curves[kernel] = np.array(json.loads(r.stdout))
+    assert len(curves) >= 2, f"no two kernels could run: {sorted(curves)}"
+    ref = next(iter(curves.values()))
+    assert np.all(np.diff(ref) > 0) and 0 < ref[0] < ref[-1] < 1  # the drop ratio grows with the length
+    for kernel, eps in curves.items():
+        np.testing.assert_allclose(eps, ref, rtol=1e-9, atol=1e-12, err_msg=kernel)
+
+
+def test_a_strip_that_fails_from_flat_is_solved_by_continuation(monkeypatch):
+    """Where the solve from the flat strip does not converge, the curve continues from the neighbouring strip
+    and finds the same equilibrium."""
+    from paperfold import calibration
+    from paperfold.rod import SolveError
+
+    lbar = np.array([4.0, 4.1, 4.2])
+    ref = calibration.calibration_curve(lbar, 100)
+    real = calibration.solve_hanging_strip
+    calls = []
+
+    def flaky(length, n_edges, q0=None, **kw):
+        calls.append((length, q0 is None))
+        if length == 4.1 and q0 is None:
+            raise SolveError("no convergence (forced by the test)")
+        return real(length, n_edges, q0=q0, **kw)
+
+    monkeypatch.setattr(calibration, "solve_hanging_strip", flaky)
+    got = calibration.calibration_curve(lbar, 100)
+    assert (4.1, False) in calls  # the continuation ran
+    np.testing.assert_allclose(got["eps"], ref["eps"], rtol=1e-9)
+    monkeypatch.setattr(calibration, "solve_hanging_strip",
+                        lambda length, n_edges, q0=None, **kw: (_ for _ in ()).throw(SolveError("always")))
+    with pytest.raises(SolveError):
+        calibration.calibration_curve(lbar[:1], 100)

@@ -12,7 +12,8 @@ from dataclasses import dataclass, field
 import numpy as np
 from scipy.optimize import brentq
 
-from paperfold.rod.cantilever import solve_hanging_strip
+from paperfold.rod import SolveError
+from paperfold.rod.cantilever import HangingStrip, solve_hanging_strip
 
 __all__ = [
     "CALIBRATION_EDGES",
@@ -44,8 +45,25 @@ def drop_ratio(lbar: float, n_edges: int = CALIBRATION_EDGES) -> float:
 def calibration_curve(lbar: np.ndarray, n_edges: int = CALIBRATION_EDGES) -> dict[str, np.ndarray]:
     """The curve ``eps(lbar)`` and the tip position (``x/l``, ``z/l``) on a grid of ``lbar`` values."""
     lbar = np.asarray(lbar, dtype=float)
-    tips = np.array([solve_hanging_strip(float(lb), n_edges).tip / lb for lb in lbar])
+    tips, prev = [], None
+    for lb in lbar:
+        strip = _solve_strip(float(lb), n_edges, prev)
+        tips.append(strip.tip / lb)
+        prev = strip
+    tips = np.array(tips)
     return {"lbar": lbar, "eps": -tips[:, 1], "tip_x_over_l": tips[:, 0], "tip_z_over_l": tips[:, 1]}
+
+
+def _solve_strip(lbar: float, n_edges: int, neighbour: HangingStrip | None) -> HangingStrip:
+    """One strip of the curve: from the flat strip, and where that does not converge, by continuation from the
+    neighbouring strip's shape stretched to this length (the same nodes at the same fractions of the length)."""
+    try:
+        return solve_hanging_strip(lbar, n_edges)
+    except SolveError:
+        if neighbour is None:
+            raise
+    q0 = neighbour.equilibrium.q * (lbar / neighbour.length)
+    return solve_hanging_strip(lbar, n_edges, q0=q0)
 
 
 class MeasurementError(ValueError):
