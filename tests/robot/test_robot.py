@@ -77,7 +77,7 @@ def test_frictionless_lift_has_no_horizontal_table_force_and_no_gripper_pull():
 
 @pytest.mark.xfail(strict=True, reason="open corner: at mu = 1 this push slides the whole sheet at the friction "
                    "limit (0.26 L_gb) instead of lifting it; whether it should buckle a hump instead is not "
-                   "established; see README, simulated robot")
+                   "established; see docs/experiments.md, the simulated robot")
 def test_large_friction_sticks_exactly():
     sim = SheetSimulator(SheetSpec(0.297, 0.048), Friction(1.0, 1.0))
     sim.move_to(0.3, 0.3, 0.3)

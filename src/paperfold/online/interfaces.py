@@ -4,7 +4,7 @@ The controller (:mod:`paperfold.online.mpc`) talks to a :class:`Robot` and a :cl
 nothing else, the way a ROS controller talks to drivers through messages: it never reads a simulator's
 state. The simulated robot and :class:`~paperfold.online.camera.SimulatedCamera` implement these
 protocols; a driver for a real arm and a real camera implements the same few members and plugs in
-unchanged (README, "The online module").
+unchanged (docs/online.md).
 
 Frame (docs/design.md section 1): the *paper frame* has its origin at the initial grip (the gripped end
 ``q_N`` of the flat sheet), ``x`` along the table towards the crease, ``z`` up and ``y = z x x``; the
