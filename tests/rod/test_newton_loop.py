@@ -49,7 +49,7 @@ def _compiled_polar_trial(q, d, step, c):
 
 
 def _python_loop(model, constraints, q0, options=SolverOptions(), factor=_lapack_factor,
-                 polar=continuation.polar_predictor):
+                 polar=continuation.polar_predictor_numpy):
     """The free rod's Newton loop written in Python and NumPy (the reference): the turned trial from the full step
     down, then the plain one, with ``factor``'s Cholesky and ``polar``'s turned trial."""
     constraints = constraints.normalised(model.n_nodes)

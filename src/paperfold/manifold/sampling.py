@@ -135,6 +135,14 @@ class SuspendedState:
         th = np.unwrap(np.arctan2(e[:, 1], e[:, 0]))
         return th + 2 * np.pi * np.round((np.pi - th[0]) / (2 * np.pi))
 
+    @cached_property
+    def margins(self) -> tuple[float, float, float]:
+        """The shape's validity margins (computed once): the lowest suspended node's height and the range
+        ``(theta_min, theta_max)`` of :meth:`tangent_angles` (compiled, the same arithmetic)."""
+        th0, lo, hi = cont.unwrapped_angle_range(self.q[1:])
+        shift = 2 * np.pi * np.round((np.pi - th0) / (2 * np.pi))
+        return float(self.q[2:, 1].min()), float(lo + shift), float(hi + shift)
+
     def reject_reason(self) -> str | None:
         """``None`` for a valid sample, else one of :data:`REJECT_REASONS` (computed once)."""
         return self._reject_reason
@@ -143,10 +151,10 @@ class SuspendedState:
     def _reject_reason(self) -> str | None:
         if not self.converged:
             return "unconverged"
-        th = self.tangent_angles()
-        if np.min(th) < -0.5 * np.pi - 1e-9 or np.max(th) > np.pi + 1e-9:
+        z_min, th_min, th_max = self.margins
+        if th_min < -0.5 * np.pi - 1e-9 or th_max > np.pi + 1e-9:
             return "loop"
-        if np.min(self.q[2:, 1]) < -1e-9 * self.ls:
+        if z_min < -1e-9 * self.ls:
             return "below_table"
         if self.fn < 0.0:
             return "fn_negative"
@@ -397,9 +405,8 @@ SAMPLE_COLUMNS = ("x_bar", "z_bar", "lambda", "alpha", "ls_bar", "ft_bar", "fn_b
 
 
 def _row(st: SuspendedState) -> tuple[float, ...]:
-    th = st.tangent_angles()
     return (float(st.grip[0]), float(st.grip[1]), st.lam, st.alpha, st.ls, st.ft, st.fn, float(st.fc[0]),
-            float(st.q[2:, 1].min()), float(th.min()), float(th.max()))
+            *st.margins)
 
 
 def sample_shard(ls_values, cfg: SampleConfig = SampleConfig(), progress: bool = False) -> tuple[dict, dict]:

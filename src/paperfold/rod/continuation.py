@@ -6,6 +6,10 @@ family of equilibria that makes each point a well-posed solve (pseudo-arclength 
 the grip normal to the family's tangent). The equilibria need not be energy minima of the problem with ``mu``
 fixed, so the linear systems are banded LU solves, not the Cholesky factors of the Newton loop; the force and
 position tolerances are the loop's (:func:`paperfold.rod.statics.tolerances`' ``rtol`` and ``xtol``).
+
+A :class:`GripLine` on a rod with only its own three energies is solved by the compiled kernel
+(:func:`paperfold.rod._continuation_kernels.grip_line_solve`, the force-manifold sampler's hot loop); every other
+problem by the same iteration in NumPy and LAPACK (:func:`solve_augmented_numpy`, also the kernel's reference).
 """
 
 from __future__ import annotations
@@ -16,11 +20,16 @@ from typing import NamedTuple, Protocol
 import numpy as np
 from scipy.linalg import LinAlgError, solve_banded
 
+from paperfold.rod import _continuation_kernels
 from paperfold.rod.model import Constraints, RodModel
 from paperfold.rod.statics import SolverOptions, System, band_matvec, residual, tolerances
 
+#: ``(theta_0, theta_min, theta_max)`` [rad] of a shape's edge angles unwrapped as ``np.unwrap`` does (compiled)
+unwrapped_angle_range = _continuation_kernels.unwrapped_angle_range
+
 __all__ = ["Augmented", "ContinuationProblem", "FreeLength", "GripLine", "family_tangent", "general_band",
-           "polar_predictor", "solve_augmented"]
+           "polar_predictor", "polar_predictor_numpy", "solve_augmented", "solve_augmented_numpy",
+           "unwrapped_angle_range"]
 
 
 class ContinuationProblem(Protocol):
@@ -116,7 +125,63 @@ def solve_augmented(problem: ContinuationProblem, mu0: float, q0: np.ndarray, do
     difference's error into a visibly wrong ``mu`` step. ``options``: ``rtol`` and ``xtol`` as in the Newton
     loop (:func:`paperfold.rod.statics.tolerances`), ``max_iter``, ``max_strain``; ``length(mu)`` (default: the
     rod's length) is the length ``xtol`` and the round-off floor of the answer's residual are relative to.
+
+    A :class:`GripLine` on a rod without ``extra_terms`` runs compiled
+    (:func:`paperfold.rod._continuation_kernels.grip_line_solve`); any other problem in NumPy
+    (:func:`solve_augmented_numpy`). Both give the same answers to round-off.
     """
+    if (isinstance(problem, GripLine) and not problem.model(mu0).extra_terms
+            and problem.model(mu0).bandwidth == _continuation_kernels.BAND):
+        return _solve_grip_line(problem, mu0, q0, dof, options, length)
+    return solve_augmented_numpy(problem, mu0, q0, dof, options, length)
+
+
+def _rod_length(problem: ContinuationProblem) -> Callable[[float], float]:
+    def length(mu: float) -> float:
+        model = problem.model(mu)
+        return model.n_edges * model.dl
+    return length
+
+
+def _residual_floor(model: RodModel, size: float) -> float:
+    """The residual a converged answer may keep: a margin of the force scale for the round-off of the bordered
+    LU solve, and the round-off floor of the stiff stretching over the rod's extent ``size`` (from the length
+    and the unit of length, not from the node coordinates as in the Newton loop's floor: the answers' residuals
+    lie between the two)."""
+    return 1e-4 * model.force_scale + 1e3 * np.finfo(float).eps * model.ks * (size + 1.0) / model.dl
+
+
+def _solve_grip_line(problem: GripLine, mu0: float, q0: np.ndarray, dof: int, options: SolverOptions,
+                     length: Callable[[float], float] | None) -> Augmented:
+    """:func:`solve_augmented` of a :class:`GripLine` by the compiled kernel."""
+    mu0 = float(mu0)
+    model = problem.model(mu0)
+    c = problem.constraints(mu0)
+    c.check(model.n_nodes)
+    nodes = np.mod(c.nodes, model.n_nodes)
+    last = model.n_nodes - 1
+    grip_k = np.flatnonzero(nodes == last)
+    if not grip_k.size:
+        raise ValueError(f"a GripLine's constraints must hold the last node ({last}), got nodes {c.nodes.tolist()}")
+    tol, _, _ = tolerances(model, options)
+    length = length or _rod_length(problem)
+    size = float(length(mu0))
+    q0 = np.ascontiguousarray(q0, dtype=float)
+    if q0.shape != (model.n_nodes, 2):
+        raise ValueError(f"q0 must have shape {(model.n_nodes, 2)}, got {q0.shape}")
+    q, mu, grad, converged, it, res, strain = _continuation_kernels.grip_line_solve(
+        q0, model.dl, model.ks, model._kb_nodes, model.node_weights, nodes, c.positions,
+        int(grip_k[0]), problem.point, problem.direction, mu0, int(dof), tol, options.xtol * size, size,
+        int(options.max_iter))
+    converged = converged and bool(np.all(np.isfinite(q))) and res <= _residual_floor(model, float(length(mu)))
+    converged = converged and strain <= options.max_strain
+    return Augmented(q, float(mu), grad, bool(converged), int(it), float(res))
+
+
+def solve_augmented_numpy(problem: ContinuationProblem, mu0: float, q0: np.ndarray, dof: int,
+                          options: SolverOptions, length: Callable[[float], float] | None = None) -> Augmented:
+    """:func:`solve_augmented` in NumPy and LAPACK, for any :class:`ContinuationProblem` (the compiled
+    kernel's reference)."""
     mu = float(mu0)
     model = problem.model(mu)
     c = problem.constraints(mu)
@@ -125,8 +190,7 @@ def solve_augmented(problem: ContinuationProblem, mu0: float, q0: np.ndarray, do
     u = system.band.u
     tol, _, _ = tolerances(model, options)
     if length is None:
-        def length(m):
-            return problem.model(m).n_edges * problem.model(m).dl
+        length = _rod_length(problem)
     size = float(length(mu))
     xtol = options.xtol * size
     prev_step = 0.0
@@ -174,11 +238,7 @@ def solve_augmented(problem: ContinuationProblem, mu0: float, q0: np.ndarray, do
     with np.errstate(all="ignore"):
         _, grad = model.evaluate(q)
     res = residual(grad, free)
-    # the residual a converged answer may keep: a margin of the force scale for the round-off of the bordered
-    # LU solve, and the round-off floor of the stiff stretching over the rod's extent (from ``length`` and the
-    # unit of length, not from the node coordinates as in the Newton loop's floor: the answers' residuals lie
-    # between the two)
-    floor = 1e-4 * model.force_scale + 1e3 * np.finfo(float).eps * model.ks * (float(length(mu)) + 1.0) / model.dl
+    floor = _residual_floor(model, float(length(mu)))
     converged = converged and bool(np.all(np.isfinite(q))) and res <= floor
     converged = converged and model.max_strain(q) <= options.max_strain
     return Augmented(q, mu, grad, bool(converged), it, res)
@@ -210,7 +270,17 @@ def polar_predictor(q: np.ndarray, d: np.ndarray, step: float, c: Constraints) -
     """The shape ``q`` moved by ``step d`` applied to its edge lengths and angles, each run between constrained
     nodes closed onto ``c``'s positions (the turned trial of :func:`paperfold.rod._kernels.polar_trial`, with the
     constrained nodes placed at positions of their own: a secant predictor along a family whose grip moves to
-    a predicted point). In NumPy: the shard data are made with this arithmetic."""
+    a predicted point). Compiled (:func:`paperfold.rod._continuation_kernels.polar_predictor`); the same as
+    :func:`polar_predictor_numpy` up to the order of a few sums."""
+    nodes = np.mod(c.nodes, len(q))
+    order = np.argsort(nodes)
+    return _continuation_kernels.polar_predictor(np.ascontiguousarray(q, dtype=float),
+                                                 np.ascontiguousarray(d, dtype=float), float(step), nodes[order],
+                                                 np.ascontiguousarray(c.positions[order]))
+
+
+def polar_predictor_numpy(q: np.ndarray, d: np.ndarray, step: float, c: Constraints) -> np.ndarray:
+    """:func:`polar_predictor` in NumPy (the reference of the compiled one and of the Newton loop's tests)."""
     e = np.diff(q, axis=0)
     de = np.diff(d, axis=0)
     ex0, ez0 = e[:, 0], e[:, 1]
