@@ -6,7 +6,7 @@ from pathlib import Path
 from snakemake.utils import min_version, validate
 
 from paperfold.config import load_config
-from paperfold.versions import check_store, release_stale_locks
+from paperfold.versions import check_store, release_stale_locks, seal_store
 
 min_version("9.0")
 
@@ -30,8 +30,24 @@ envvars:
     "SNAKEMAKE_OUTPUT_CACHE",
 
 
+# a stored version is immutable: the cache files each output with mode 666, so every file in the store is made
+# read-only when a run ends, and when one starts (a run killed with SIGKILL never reaches its end). The readers of
+# the checkpoint, the dataset and the tabulation also check each file's hash against its sidecar (root can write).
 if workflow.enable_cache:
     check_store(os.environ["SNAKEMAKE_OUTPUT_CACHE"])
+    seal_store(os.environ["SNAKEMAKE_OUTPUT_CACHE"])
+
+
+onsuccess:
+    if workflow.enable_cache:
+        seal_store(os.environ["SNAKEMAKE_OUTPUT_CACHE"])
+
+
+onerror:
+    if workflow.enable_cache:
+        seal_store(os.environ["SNAKEMAKE_OUTPUT_CACHE"])
+
+
 # a run killed with SIGKILL leaves its directory locks behind; with no snakemake alive here they are stale
 for lock in release_stale_locks(Path.cwd()):
     print(f"released the stale lock {lock.name} of a run that was killed", file=sys.stderr)

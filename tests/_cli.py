@@ -1,8 +1,28 @@
-"""Run the `paperfold` command line as a user would, in a subprocess."""
+"""Run the `paperfold` command line as a user would, in a subprocess; and the small files its commands read."""
 
 import subprocess
 import sys
+from pathlib import Path
 
 
 def run_cli(*args: str) -> subprocess.CompletedProcess:
     return subprocess.run([sys.executable, "-m", "paperfold.cli", *args], capture_output=True, text=True, check=False)
+
+
+def tiny_checkpoint(path: Path) -> Path:
+    """A small network saved at ``path`` (seeded random weights, no training: a checkpoint the commands read), its
+    workspace a box that holds the A4 half fold's start and goal (0 <= x_bar <= 8, 0 <= z_bar <= 4)."""
+    import numpy as np
+    import torch
+
+    from paperfold.nfm import NFM
+    from paperfold.nfm.model import build_network
+    from paperfold.planning.workspace import Workspace
+
+    torch.manual_seed(0)
+    x, z = (g.ravel() for g in np.meshgrid(np.linspace(0.0, 8.0, 33), np.linspace(0.0, 4.0, 17)))
+    model = NFM(net=build_network((8, 8)), hidden=(8, 8), x_mean=np.array([4.0, 2.0]),
+                x_std=np.array([2.0, 1.0]), y_mean=np.array([0.0, 1.0, 2.0]), y_std=np.array([0.3, 0.3, 1.0]),
+                workspace=Workspace.from_points(x, z, scale=0.6).to_dict(), meta={"dataset_version": "tiny"})
+    model.save(path)
+    return path

@@ -4,7 +4,10 @@ from __future__ import annotations
 
 import argparse
 import json
+import math
+import os
 import sys
+from pathlib import Path
 
 import paperfold
 from paperfold.units import MU_K, MU_S, PENALTY_LS_BAR
@@ -19,14 +22,155 @@ class CliError(Exception):
     """An error the user can act on: printed without a traceback, exit status 2."""
 
 
-def _positive(text: str) -> float:
+# -- option types: a bad value is an argparse error naming the option (exit status 2), before any work starts ----
+def _float(text: str) -> float:
     try:
         v = float(text)
     except ValueError:
         raise argparse.ArgumentTypeError(f"not a number: {text!r}") from None
+    if not math.isfinite(v):
+        raise argparse.ArgumentTypeError(f"must be a finite number, got {text}")
+    return v
+
+
+def _int(text: str) -> int:
+    try:
+        return int(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"not an integer: {text!r}") from None
+
+
+def finite_float(text: str) -> float:
+    """A finite number (no nan, no inf)."""
+    return _float(text)
+
+
+def positive_float(text: str) -> float:
+    """A finite number > 0."""
+    v = _float(text)
     if not v > 0:
         raise argparse.ArgumentTypeError(f"must be positive, got {text}")
     return v
+
+
+def positive_length(what: str):
+    """The type of an option giving a length [m]: a finite number > 0."""
+    def length(text: str) -> float:
+        v = _float(text)
+        if not v > 0:
+            raise argparse.ArgumentTypeError(f"{what} must be a positive length in metres, got {text}")
+        return v
+
+    length.__name__ = "positive_length"
+    return length
+
+
+def non_negative_float(text: str) -> float:
+    """A finite number >= 0."""
+    v = _float(text)
+    if not v >= 0:
+        raise argparse.ArgumentTypeError(f"must be >= 0, got {text}")
+    return v
+
+
+def int_at_least(low: int):
+    """The type of an integer option whose smallest allowed value is ``low``."""
+    def at_least(text: str) -> int:
+        v = _int(text)
+        if v < low:
+            what = {0: "a non-negative integer", 1: "a positive integer"}.get(low, f"an integer >= {low}")
+            raise argparse.ArgumentTypeError(f"must be {what}, got {text}")
+        return v
+
+    at_least.__name__ = f"int_at_least_{low}"
+    return at_least
+
+
+non_negative_int = int_at_least(0)
+positive_int = int_at_least(1)
+
+
+def crease(text: str) -> str:
+    """``half``, or the crease's distance C [m] from the gripped edge: a positive number."""
+    if text != "half":
+        try:
+            positive_float(text)
+        except argparse.ArgumentTypeError:
+            raise argparse.ArgumentTypeError(f"must be 'half' or a positive distance in metres, got {text!r}") from None
+    return text
+
+
+def input_file(what: str, hint: str = ""):
+    """The type of an option naming a file to read: it must exist and be a file."""
+    def existing(text: str) -> str:
+        p = Path(text)
+        if not text or not p.exists():
+            raise argparse.ArgumentTypeError(f"no such {what} {text!r}" + (f" ({hint})" if hint else ""))
+        if not p.is_file():
+            raise argparse.ArgumentTypeError(f"{text!r} is not a file (a {what} is)")
+        return text
+
+    existing.__name__ = "input_file"
+    return existing
+
+
+def input_dir(what: str):
+    """The type of an option naming a folder to read: it must exist and be a folder."""
+    def existing(text: str) -> str:
+        if not text or not Path(text).is_dir():
+            raise argparse.ArgumentTypeError(f"no such {what} {text!r} (a folder that exists)")
+        return text
+
+    existing.__name__ = "input_dir"
+    return existing
+
+
+def output_path(directory: bool = False):
+    """The type of an option naming a file (``directory``: a folder) to write: its parent folder exists, and it
+    is not a folder (a file, for ``directory``). Nothing is created."""
+    def writable(text: str) -> str:
+        if not text:
+            raise argparse.ArgumentTypeError("an empty path")
+        p = Path(text)
+        parent = p.resolve().parent
+        if not parent.is_dir():
+            raise argparse.ArgumentTypeError(f"{text}: no such directory {parent}/ (its folder does not exist; "
+                                             "create it first; nothing was run or written)")
+        if directory and p.exists() and not p.is_dir():
+            raise argparse.ArgumentTypeError(f"{text}: exists and is not a folder")
+        if not directory and p.is_dir():
+            raise argparse.ArgumentTypeError(f"{text}: is a folder, not a file name")
+        if not os.access(parent, os.W_OK):
+            raise argparse.ArgumentTypeError(f"{text}: its folder {parent}/ is not writable")
+        return text
+
+    writable.__name__ = "output_dir" if directory else "output_file"
+    return writable
+
+
+def _lineage_target(text: str) -> str:
+    """A trajectory CSV: a file, or a link into the store whose target is gone (lineage reports that)."""
+    p = Path(text)
+    if not text or not (p.exists() or p.is_symlink()):
+        raise argparse.ArgumentTypeError(f"no such trajectory {text!r}")
+    if p.is_dir():
+        raise argparse.ArgumentTypeError(f"{text!r} is a folder, not a trajectory CSV")
+    return text
+
+
+def _results_folder(text: str) -> str:
+    """The results folder: a folder, or nothing yet (a clone that has run nothing uses no version)."""
+    if not text or (Path(text).exists() and not Path(text).is_dir()):
+        raise argparse.ArgumentTypeError(f"{text!r} is not a folder")
+    return text
+
+
+#: not a string, so that argparse does not check it when the option is not given (the command says what is missing,
+#: after what the user did give: a config error comes first)
+DEFAULT_MODEL = Path("results/model/nfm.pt")
+MODEL_FILE = input_file("model file", "train one: snakemake -j2 results/model/nfm.pt")
+TRAJECTORY_FILE = input_file("trajectory file", "plan one: snakemake -j2 results/trajectories/A4_half.csv")
+CONFIG_FILE = input_file("config file")
 
 
 def _cmd_hang(args: argparse.Namespace) -> dict:
@@ -85,16 +229,10 @@ def _cmd_simulate_point(args: argparse.Namespace) -> dict:
 
 
 def _cmd_verify(args: argparse.Namespace) -> dict:
-    from pathlib import Path
-
     from paperfold.manifold.dataset import load_sample_config
     from paperfold.manifold.verification import verify_trajectory
     from paperfold.provenance import atomic_write_text, dumps
 
-    if not Path(args.trajectory).is_file():
-        raise CliError(f"{args.trajectory}: no such trajectory file")
-    if args.points < 2:
-        raise CliError(f"--points must be >= 2, got {args.points}")
     model = _load_model(args.model)
     try:
         cfg = load_sample_config(args.config)
@@ -156,8 +294,6 @@ def _cmd_query(args: argparse.Namespace) -> dict:
         return _query_file(model, args.input, args.output)
     if args.x_bar is None or args.z_bar is None:
         raise CliError("give --x-bar and --z-bar (or --input points.csv --output preds.csv)")
-    if not (np.isfinite(args.x_bar) and np.isfinite(args.z_bar)):
-        raise CliError(f"the grip position must be finite, got ({args.x_bar}, {args.z_bar})")
     p = model.predict(np.array([args.x_bar]), np.array([args.z_bar]))
     raw = model.raw(np.array([args.x_bar]), np.array([args.z_bar]))[0]
     from paperfold.nfm import OUTPUTS
@@ -180,7 +316,7 @@ def _query_file(model, inp, outp) -> dict:
     try:
         df = pd.read_csv(inp)
     except (OSError, ValueError) as e:
-        raise CliError(f"{inp}: cannot read the CSV ({e})") from None
+        raise CliError(f"--input {inp}: cannot read the CSV ({e})") from None
     missing = {"x_bar", "z_bar"} - set(df.columns)
     if missing:
         raise CliError(f"{inp}: needs columns x_bar,z_bar; missing {sorted(missing)} (has {list(df.columns)})")
@@ -204,8 +340,6 @@ def _query_file(model, inp, outp) -> dict:
 def _config_sections(path) -> dict:
     """papers/planning/robot/online of a config file (default ./config.yaml, else the defaults), validated by
     :func:`paperfold.config.load_config` as the Snakefile validates it."""
-    from pathlib import Path
-
     from paperfold.config import ConfigError, load_config
 
     if path is None and Path("config.yaml").is_file():
@@ -238,8 +372,6 @@ def _plan_json(summary: dict) -> dict:
 
 
 def _cmd_plan(args: argparse.Namespace) -> dict:
-    from pathlib import Path
-
     from paperfold.planning.scenarios import ScenarioError, load_manifold_grid, plan_scenario
     from paperfold.trajectory import RobotFrame
 
@@ -289,21 +421,13 @@ def _cmd_execute(args: argparse.Namespace) -> dict:
     if sc.get("paper") not in (None, args.paper):
         print(f"paperfold execute: warning: {args.trajectory} was planned for paper {sc['paper']!r}, executing on "
               f"{args.paper!r}", file=sys.stderr)
-    for name in ("mu_s", "mu_k"):
-        v = getattr(args, name)
-        if not (v >= 0):
-            raise CliError(f"--{name.replace('_', '-')} must be >= 0, got {v}")
     if args.mu_k > args.mu_s:
         raise CliError(f"--mu-k {args.mu_k} exceeds --mu-s {args.mu_s} (kinetic friction above static)")
     anim = None
-    if args.animation is not None:
-        from pathlib import Path
-
+    if args.animation is not None:  # its folder is checked by the option's type
         anim = Path(args.animation)
         if anim.suffix.lower() != ".gif":
             raise CliError(f"--animation {anim}: the animation is a GIF; give a path ending in .gif")
-        if not anim.parent.is_dir():
-            raise CliError(f"--animation {anim}: no such directory {anim.parent}/ (nothing was run or written)")
     profile = sheet_profile(args.paper)
     pert = None
     if args.seed is not None:
@@ -327,11 +451,9 @@ def _cmd_execute(args: argparse.Namespace) -> dict:
 
 
 def _cmd_fold(args: argparse.Namespace) -> dict:
-    from pathlib import Path
-
     import numpy as np
 
-    from paperfold.online.trial import check_output_path, fold_trial
+    from paperfold.online.trial import fold_trial
     from paperfold.robot.execute import Perturbation, TrajectoryError, draw_perturbation, load_trajectory
     from paperfold.robot.sheet import sheet_profile
 
@@ -339,18 +461,16 @@ def _cmd_fold(args: argparse.Namespace) -> dict:
     papers = cfg.get("papers", {})
     if args.paper not in papers:
         raise CliError(f"unknown paper {args.paper!r}; known papers: {', '.join(sorted(papers))}")
-    try:  # before anything runs: a bad output path writes nothing
-        frames = None if args.frames is None else check_output_path(args.frames, "--frames", directory=True)
-        gif = None if args.animation is None else check_output_path(args.animation, "--animation")
-    except ValueError as e:
-        raise CliError(str(e)) from None
+    # the output paths were checked by the options' types, before anything runs: a bad one writes nothing
+    frames = None if args.frames is None else Path(args.frames)
+    gif = None if args.animation is None else Path(args.animation)
     traj = Path(args.trajectory or f"results/trajectories/{args.paper}_{args.crease}.csv")
+    if not Path(args.model).is_file():  # the default's: a --model given was checked by its type
+        raise CliError(f"{args.model}: no trained network (snakemake -j2 {args.model})")
     try:
         poses, meta = load_trajectory(traj)
     except TrajectoryError as e:
         raise CliError(f"{e} (plan it first: snakemake -j2 {traj})") from None
-    if not Path(args.model).is_file():
-        raise CliError(f"{args.model}: no trained network (snakemake -j2 {args.model})")
     if args.mu_k is None:
         args.mu_k = args.mu_s
     if not (0 <= args.mu_k <= args.mu_s):
@@ -436,14 +556,18 @@ def _print_human(cmd: str, out: dict) -> None:
 
 def _scenario_options(p: argparse.ArgumentParser) -> None:
     p.add_argument("--paper", help="a paper of the config (A4, US, CB, OR, ...)")
-    p.add_argument("--crease", default="half", help="'half' (C = the paper's length) or C in metres (default half)")
-    p.add_argument("--lgb", type=float, help="L_gb [m] of a paper not in the config (with --length)")
-    p.add_argument("--length", type=float, help="length [m] of a paper not in the config (with --lgb)")
-    p.add_argument("--penalty-ls-bar", type=float, default=None,
+    p.add_argument("--crease", default="half", type=crease,
+                   help="'half' (C = the paper's length) or C in metres (default half)")
+    p.add_argument("--lgb", type=positive_length("L_gb"), help="L_gb [m] of a paper not in the config (with --length)")
+    p.add_argument("--length", type=positive_length("length"),
+                   help="length [m] of a paper not in the config (with --lgb)")
+    p.add_argument("--penalty-ls-bar", type=non_negative_float, default=None,
                    help="l_s penalty threshold of the paper (default: its config entry's penalty_ls_bar, "
                         f"else {PENALTY_LS_BAR}; 0: no penalty region)")
-    p.add_argument("--config", default=None, help="config file for papers/planning/robot (default ./config.yaml)")
-    p.add_argument("--out", default=None, help="trajectory CSV to write (a sidecar .json goes beside it)")
+    p.add_argument("--config", default=None, type=CONFIG_FILE,
+                   help="config file for papers/planning/robot (default ./config.yaml)")
+    p.add_argument("--out", default=None, type=output_path(),
+                   help="trajectory CSV to write (a sidecar .json goes beside it)")
     p.add_argument("--json", action="store_true",
                    help="print one JSON object (points, cost, max_lambda, plan_seconds, start, goal, out, ...)")
 
@@ -458,9 +582,9 @@ def build_parser() -> argparse.ArgumentParser:
     sub = p.add_subparsers(dest="command", metavar="COMMAND")
 
     h = sub.add_parser("hang", help="solve the hanging strip (clamped horizontally, own weight) for one lbar")
-    h.add_argument("--lbar", type=_positive, required=True, help="strip length over L_gb [-]")
-    h.add_argument("--n-edges", type=int, default=200, help="DER edges (default 200)")
-    h.add_argument("--max-iter", type=int, default=500,
+    h.add_argument("--lbar", type=positive_float, required=True, help="strip length over L_gb [-]")
+    h.add_argument("--n-edges", type=int_at_least(2), default=200, help="DER edges (default 200)")
+    h.add_argument("--max-iter", type=positive_int, default=500,
                    help="limit on the Newton iterations of all load steps together (default 500)")
     h.add_argument("--json", action="store_true", help="print one JSON object")
     h.set_defaults(func=_cmd_hang)
@@ -471,10 +595,10 @@ def build_parser() -> argparse.ArgumentParser:
         description="Clamp the sheet horizontally along one edge, let the rest hang, measure the vertical "
         "drop l_h of the free edge below the clamp and the hanging length l. Gives L_gb = l / lbar(l_h / l).",
     )
-    m.add_argument("--length", type=float, required=True, help="hanging length l [m]")
-    m.add_argument("--drop", type=float, action="append", required=True,
+    m.add_argument("--length", type=positive_float, required=True, help="hanging length l [m]")
+    m.add_argument("--drop", type=positive_float, action="append", required=True,
                    help="measured drop l_h [m]; repeat for several measurements")
-    m.add_argument("--drop-uncertainty", type=float, default=1e-3,
+    m.add_argument("--drop-uncertainty", type=positive_float, default=1e-3,
                    help="how well a drop is read [m] (default 0.001)")
     m.add_argument("--json", action="store_true", help="print one JSON object (keys lgb, lbar, eps, ...)")
     m.set_defaults(func=_cmd_measure_lgb)
@@ -485,9 +609,9 @@ def build_parser() -> argparse.ArgumentParser:
         "[units of L_gb], reached by continuation on the primary branch; prints lambda, alpha, ls_bar and "
         "the forces in units of rho g A L_gb. A position with no valid equilibrium exits non-zero.",
     )
-    sp.add_argument("--x-bar", type=float, required=True)
-    sp.add_argument("--z-bar", type=float, required=True)
-    sp.add_argument("--config", default=None,
+    sp.add_argument("--x-bar", type=finite_float, required=True)
+    sp.add_argument("--z-bar", type=finite_float, required=True)
+    sp.add_argument("--config", default=None, type=CONFIG_FILE,
                     help="config.yaml whose sampling/simulation sections set the resolution (default: built-in)")
     sp.add_argument("--json", action="store_true", help="print one JSON object")
     sp.set_defaults(func=_cmd_simulate_point)
@@ -500,12 +624,14 @@ def build_parser() -> argparse.ArgumentParser:
         "(lambda, alpha, ls_bar: median and worst, over the points inside W), the error of the trajectory's "
         "own alpha column, the physics' own lambda profile and the points with no valid equilibrium.",
     )
-    vf.add_argument("--trajectory", required=True, help="trajectory CSV (its sidecar .json beside it)")
-    vf.add_argument("--model", default="results/model/nfm.pt", help="trained network (default %(default)s)")
-    vf.add_argument("--points", type=int, default=16, help="DER solves along the path (default 16)")
-    vf.add_argument("--config", default=None,
+    vf.add_argument("--trajectory", required=True, type=TRAJECTORY_FILE,
+                    help="trajectory CSV (its sidecar .json beside it)")
+    vf.add_argument("--model", default=DEFAULT_MODEL, type=MODEL_FILE,
+                    help="trained network (default %(default)s)")
+    vf.add_argument("--points", type=int_at_least(2), default=16, help="DER solves along the path (default 16)")
+    vf.add_argument("--config", default=None, type=CONFIG_FILE,
                     help="config.yaml whose sampling/simulation sections set the DER resolution (default: built-in)")
-    vf.add_argument("--out", default=None, help="write the full report (JSON) here")
+    vf.add_argument("--out", default=None, type=output_path(), help="write the full report (JSON) here")
     vf.add_argument("--json", action="store_true", help="print one JSON object (the full report)")
     vf.set_defaults(func=_cmd_verify)
 
@@ -516,11 +642,12 @@ def build_parser() -> argparse.ArgumentParser:
         "lambda = F_t/F_n, the no-moment grip angle alpha [rad] and the suspended length ls_bar, plus the raw "
         "outputs. A point outside the training data's workspace is answered but flagged in_workspace: false.",
     )
-    q.add_argument("--model", required=True, help="checkpoint written by the training rule")
-    q.add_argument("--x-bar", type=float)
-    q.add_argument("--z-bar", type=float)
+    q.add_argument("--model", required=True, type=MODEL_FILE, help="checkpoint written by the training rule")
+    q.add_argument("--x-bar", type=finite_float)
+    q.add_argument("--z-bar", type=finite_float)
     q.add_argument("--input", help="CSV with columns x_bar,z_bar (other columns are kept)")
-    q.add_argument("--output", help="CSV to write: the input plus lambda,alpha,ls_bar,psi,in_workspace")
+    q.add_argument("--output", type=output_path(),
+                   help="CSV to write: the input plus lambda,alpha,ls_bar,psi,in_workspace")
     q.add_argument("--json", action="store_true", help="print one JSON object")
     q.set_defaults(func=_cmd_query)
 
@@ -532,8 +659,9 @@ def build_parser() -> argparse.ArgumentParser:
         "documented in paperfold.trajectory; a sidecar JSON holds provenance and figures.",
     )
     _scenario_options(pl)
-    pl.add_argument("--model", default="results/model/nfm.pt", help="trained network (default %(default)s)")
-    pl.add_argument("--grid", default=None,
+    pl.add_argument("--model", default=DEFAULT_MODEL, type=MODEL_FILE,
+                    help="trained network (default %(default)s)")
+    pl.add_argument("--grid", default=None, type=output_path(),
                     help="tabulated network (default: manifold_grid.npz beside the model; made if missing or stale)")
     pl.set_defaults(func=_cmd_plan)
 
@@ -558,13 +686,16 @@ def build_parser() -> argparse.ArgumentParser:
         "Prints the fold length after an ideal crease, the sliding of the far edge, the spin error and snap "
         "events. Unperturbed unless --seed draws a trial's perturbation. Writes nothing but the --animation GIF.",
     )
-    ex.add_argument("--trajectory", required=True, help="trajectory CSV (with its sidecar JSON)")
+    ex.add_argument("--trajectory", required=True, type=TRAJECTORY_FILE, help="trajectory CSV (with its sidecar JSON)")
     ex.add_argument("--paper", required=True, help="a paper of the config (A4, US, CB, OR, ...)")
-    ex.add_argument("--mu-s", type=float, default=MU_S, help=f"static friction coefficient (default {MU_S})")
-    ex.add_argument("--mu-k", type=float, default=MU_K, help=f"kinetic friction coefficient (default {MU_K})")
-    ex.add_argument("--seed", type=int, default=None, help="draw a trial's perturbation with this seed")
-    ex.add_argument("--config", default=None, help="config file for the papers (default ./config.yaml)")
-    ex.add_argument("--animation", default=None, metavar="FILE.gif",
+    ex.add_argument("--mu-s", type=non_negative_float, default=MU_S,
+                    help=f"static friction coefficient (default {MU_S})")
+    ex.add_argument("--mu-k", type=non_negative_float, default=MU_K,
+                    help=f"kinetic friction coefficient (default {MU_K})")
+    ex.add_argument("--seed", type=non_negative_int, default=None, help="draw a trial's perturbation with this seed")
+    ex.add_argument("--config", default=None, type=CONFIG_FILE,
+                    help="config file for the papers (default ./config.yaml)")
+    ex.add_argument("--animation", default=None, type=output_path(), metavar="FILE.gif",
                     help="also write a GIF of the side view (its directory must exist)")
     ex.add_argument("--json", action="store_true",
                     help="print one JSON object (fold_length_m, sliding_m, snap_events, cpu_seconds, ...)")
@@ -579,22 +710,24 @@ def build_parser() -> argparse.ArgumentParser:
         "and true per step and the replan times. Writes nothing unless --frames or --animation.",
     )
     fo.add_argument("--paper", required=True, help="a paper of the config (A4, US, CB, OR, ...)")
-    fo.add_argument("--crease", default="half", help="'half' or C in metres, as in the trajectory's name")
+    fo.add_argument("--crease", default="half", type=crease, help="'half' or C in metres, as in the trajectory's name")
     mode = fo.add_mutually_exclusive_group()
     mode.add_argument("--closed-loop", action="store_true", default=True, help="replan after each part (default)")
     mode.add_argument("--open-loop", action="store_true", help="the same parts and frames, no replanning")
-    fo.add_argument("--trajectory", default=None, help="default results/trajectories/{paper}_{crease}.csv")
-    fo.add_argument("--model", default="results/model/nfm.pt", help="trained network (default %(default)s)")
-    fo.add_argument("--mu-s", type=float, default=MU_S, help=f"static friction (default {MU_S})")
-    fo.add_argument("--mu-k", type=float, default=None, help="kinetic friction (default: --mu-s)")
-    fo.add_argument("--seed", type=int, default=None,
+    fo.add_argument("--trajectory", default=None, type=TRAJECTORY_FILE,
+                    help="default results/trajectories/{paper}_{crease}.csv")
+    fo.add_argument("--model", default=DEFAULT_MODEL, type=MODEL_FILE,
+                    help="trained network (default %(default)s)")
+    fo.add_argument("--mu-s", type=non_negative_float, default=MU_S, help=f"static friction (default {MU_S})")
+    fo.add_argument("--mu-k", type=non_negative_float, default=None, help="kinetic friction (default: --mu-s)")
+    fo.add_argument("--seed", type=non_negative_int, default=None,
                     help="draw a trial's perturbation: friction per half, true L_gb, gripper jitter")
-    fo.add_argument("--config", default=None, help="config file (default ./config.yaml)")
-    fo.add_argument("--frames", default=None, metavar="DIR",
+    fo.add_argument("--config", default=None, type=CONFIG_FILE, help="config file (default ./config.yaml)")
+    fo.add_argument("--frames", default=None, type=output_path(directory=True), metavar="DIR",
                     help="write each camera frame as DIR/frame_NN.png with the detected far edge, the desired "
                     "end-effector line (solid green, x = C + measured dx) and the crease line (dashed blue, x = C/2) "
                     "(the folder's parent must exist)")
-    fo.add_argument("--animation", default=None, metavar="GIF",
+    fo.add_argument("--animation", default=None, type=output_path(), metavar="GIF",
                     help="write the annotated frames as an animated GIF (its folder must exist)")
     fo.add_argument("--json", action="store_true", help="print one JSON object (fold_length_m, sliding_m, steps)")
     fo.set_defaults(func=_cmd_fold)
@@ -605,8 +738,9 @@ def build_parser() -> argparse.ArgumentParser:
         "its version, content hash, config digest, code version and creation time, and checks each file on disk "
         "against the hash its child recorded. Exit status 1 when a link is missing or changed.",
     )
-    li.add_argument("trajectory", help="a trajectory CSV, e.g. results/trajectories/A4_half.csv")
-    li.add_argument("--root", default=None, help="folder the recorded relative paths start from (default: the "
+    li.add_argument("trajectory", type=_lineage_target, help="a trajectory CSV, e.g. results/trajectories/A4_half.csv")
+    li.add_argument("--root", default=None, type=input_dir("folder"),
+                    help="folder the recorded relative paths start from (default: the "
                     "one holding the trajectory's results/)")
     li.add_argument("--json", action="store_true", help="print one JSON object")
     li.set_defaults(func=_cmd_lineage)
@@ -617,20 +751,18 @@ def build_parser() -> argparse.ArgumentParser:
         description="Lists the versioned artifacts in the store ($SNAKEMAKE_OUTPUT_CACHE, default ./store) by "
         "kind, marks those results/ links to now, and shows the config values in which versions of a kind differ.",
     )
-    ve.add_argument("--store", default=None, help="the store folder (default $SNAKEMAKE_OUTPUT_CACHE or ./store)")
-    ve.add_argument("--results", default="results", help="the results folder whose links mark versions in use")
+    ve.add_argument("--store", default=None, type=input_dir("store folder"),
+                    help="the store folder (default $SNAKEMAKE_OUTPUT_CACHE or ./store)")
+    ve.add_argument("--results", default="results", type=_results_folder,
+                    help="the results folder whose links mark versions in use")
     ve.add_argument("--json", action="store_true", help="print one JSON object")
     ve.set_defaults(func=_cmd_versions)
     return p
 
 
 def _cmd_lineage(args: argparse.Namespace) -> dict:
-    from pathlib import Path
-
     from paperfold.versions import lineage
 
-    if not Path(args.trajectory).exists() and not Path(args.trajectory).is_symlink():
-        raise CliError(f"{args.trajectory}: no such trajectory")
     return lineage(args.trajectory, args.root)
 
 
@@ -644,14 +776,20 @@ def _cmd_versions(args: argparse.Namespace) -> dict:
 
 
 def main(argv: list[str] | None = None) -> int:
+    """Run one command; returns the exit status (2: a bad argument or an error the user can act on)."""
     parser = build_parser()
-    args = parser.parse_args(argv)
+    try:
+        args = parser.parse_args(argv)
+    except SystemExit as e:  # argparse's message is printed; --help and --version end here too, with 0
+        return int(e.code or 0)
     if not getattr(args, "func", None):
         parser.print_help()
         return 0
+    from paperfold.provenance import ArtifactError
+
     try:
         out = args.func(args)
-    except CliError as e:
+    except (CliError, ArtifactError) as e:  # ArtifactError: a stored file changed since it was written
         print(f"paperfold {args.command}: error: {e}", file=sys.stderr)
         return 2
     if getattr(args, "json", False):

@@ -14,9 +14,9 @@ from typing import Any
 
 import paperfold
 
-__all__ = ["atomic_path", "atomic_write_text", "code_version", "config_digest", "file_sha256", "module_closure",
-           "provenance_record", "read_sidecar", "script_code_version", "sidecar_path", "utc_now", "write_npz",
-           "write_sidecar"]
+__all__ = ["ArtifactError", "atomic_path", "atomic_write_text", "code_version", "config_digest", "file_sha256",
+           "module_closure", "provenance_record", "read_sidecar", "script_code_version", "sidecar_path", "utc_now",
+           "verify_artifact", "write_npz", "write_sidecar"]
 
 _PACKAGE_DIR = Path(paperfold.__file__).resolve().parent
 
@@ -175,6 +175,42 @@ def write_sidecar(target: str | os.PathLike, record: dict, **volatile: Any) -> P
     body = {"file": Path(target).name, "sha256": file_sha256(target), **record, "created_utc": utc_now(), **volatile}
     atomic_write_text(side, dumps(body))
     return side
+
+
+class ArtifactError(RuntimeError):
+    """An artifact's bytes are not the ones its sidecar recorded when it was written (or its sidecar is damaged)."""
+
+
+def verify_artifact(path: str | os.PathLike) -> str | None:
+    """Check a file against the SHA-256 its sidecar (:func:`sidecar_path`) recorded when it was written.
+
+    Returns the file's hash when there was a record to check it against, ``None`` when there was none: no
+    sidecar beside it (a file made outside the pipeline) or no file (the caller says it is missing). Raises
+    :class:`ArtifactError`, naming the file, the recorded and the actual hash, when they differ, and when a
+    sidecar is there but records no hash. Costs one read of the file. ``path`` is taken as given, not resolved:
+    ``results/model/nfm.pt`` is checked against ``results/model/nfm.prov.json``, both links into the store.
+    """
+    path = Path(path)
+    side = sidecar_path(path)
+    if not path.is_file() or not (side.exists() or side.is_symlink()):
+        return None
+    where, fix = str(path), f"rebuild it (snakemake -j2 {path})"
+    if path.is_symlink():  # a version in the output store: say which, and how to drop it
+        real = Path(os.path.realpath(path))
+        key = real.name.split("_")[0].split(".")[0]
+        where, fix = f"{path} (-> {real})", f"delete that version (rm -f {real.parent}/{key}*) and rebuild it " \
+                                             f"(snakemake -j2 {path})"
+    body = read_sidecar(path)
+    recorded = body.get("sha256") if isinstance(body, dict) else None
+    if not isinstance(recorded, str) or not recorded:
+        raise ArtifactError(f"{where}: its sidecar {side} is unreadable or records no content hash, so the file "
+                            f"cannot be checked; {fix}")
+    actual = file_sha256(path)
+    if actual != recorded:
+        raise ArtifactError(f"{where}: content hash {actual[:16]} is not the {recorded[:16]} its sidecar {side} "
+                            "recorded when it was written: it was changed after it was stored and is not used; "
+                            f"{fix}")
+    return actual
 
 
 def write_npz(fh, arrays: dict) -> None:

@@ -5,7 +5,11 @@ every job of a rule marked ``cache: True`` is kept there under its provenance ha
 params -- config values and the stage's code version -- and, recursively, its inputs' provenance), and
 ``results/`` links to the version the current config asks for. Two configs' outputs coexist in the store; going
 back to a config finds its outputs there instead of recomputing them; a second clone pointed at the same folder
-gets them too. This module reads what the store and the artifacts record; it never writes into the store.
+gets them too. This module reads what the store and the artifacts record; it never writes into the store, and
+only changes its files' permissions:
+
+- :func:`seal_store`: every stored file read-only (Snakemake's cache files them with mode 666), so that a write
+  through a link in ``results/`` cannot change a version that every clone sharing the store is served.
 
 - :func:`lineage`: trajectory -> manifold tabulation -> network -> dataset -> shards, each with its version,
   content hash, config digest, code version and creation time, every hash checked against the file on disk.
@@ -22,7 +26,7 @@ from typing import Any
 from paperfold.provenance import file_sha256, read_sidecar
 
 __all__ = ["StoreError", "check_store", "default_store", "lineage", "list_versions", "format_lineage",
-           "format_versions", "release_stale_locks"]
+           "format_versions", "release_stale_locks", "seal_store"]
 
 STORE_ENVVAR = "SNAKEMAKE_OUTPUT_CACHE"
 
@@ -54,6 +58,32 @@ def check_store(path: str | os.PathLike) -> Path:
                          f"and nothing was run. Point {STORE_ENVVAR} at a writable folder (a shared lab store needs "
                          "group write permission), or run without the store: snakemake --workflow-profile none ...")
     return p
+
+
+def seal_store(path: str | os.PathLike) -> list[Path]:
+    """Remove the write bits of every regular file under the store; returns the files it changed.
+
+    Snakemake's cache files each output with mode 666, and ``results/`` links to it: one ``>>`` into
+    ``results/model/nfm.pt`` would change the version every clone sharing the store is served. The folders keep
+    their permissions, so new versions can still be filed (:func:`check_store` accepts a sealed store) and a
+    version can still be deleted (``rm -f store/<key>*``). Files of other users, which only they may chmod, are
+    left as they are. Read-only stops other users, not root: the readers of the expensive artifacts check their
+    bytes against the hash in their sidecar as well (:func:`paperfold.provenance.verify_artifact`).
+    """
+    import stat
+
+    sealed = []
+    for folder, _, files in os.walk(path):
+        for name in files:
+            f = Path(folder) / name
+            try:
+                st = f.lstat()
+                if stat.S_ISREG(st.st_mode) and st.st_mode & 0o222:
+                    os.chmod(f, stat.S_IMODE(st.st_mode) & ~0o222)
+                    sealed.append(f)
+            except OSError:  # not ours to chmod, or gone (another run moved it meanwhile)
+                continue
+    return sealed
 
 
 def release_stale_locks(workdir: str | os.PathLike) -> list[Path]:

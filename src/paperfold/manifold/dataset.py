@@ -184,7 +184,11 @@ def merge_shards(shards, out_path, summary_path=None, config: dict | None = None
 
 
 def read_dataset(path) -> tuple[dict[str, np.ndarray], dict]:
-    """Columns and provenance of a merged dataset; a damaged file is a :class:`ShardError` naming it."""
+    """Columns and provenance of a merged dataset; a damaged file is a :class:`ShardError` naming it, one changed
+    since its sidecar recorded its hash an :class:`~paperfold.provenance.ArtifactError` (no sidecar: not checked)."""
+    from paperfold.provenance import verify_artifact
+
+    verify_artifact(path)
     try:
         table = pq.read_table(path)
     except Exception as e:  # pyarrow raises several types for a damaged file

@@ -172,6 +172,9 @@ class NFM:
         path = Path(path)
         if not path.is_file():
             raise CheckpointError(f"{path}: no such model file (train one: snakemake -j2 results/model/nfm.pt)")
+        from paperfold.provenance import verify_artifact
+
+        verify_artifact(path)  # its bytes are the ones its sidecar recorded (ArtifactError), where it has one
         try:
             blob = torch.load(path, map_location="cpu", weights_only=True)
         except Exception as e:  # torch raises several types for a foreign or damaged file

@@ -215,19 +215,25 @@ def build_manifold_grid(model, spacing: float, model_sha256: str | None = None):
 
 def load_manifold_grid(model, model_path, grid_path=None, spacing: float = 0.01, cache: bool = False):
     """The tabulated network from ``grid_path`` when it was made from this model file, else made now (and,
-    with ``cache``, saved to ``grid_path`` for the next call; a read-only place is no error)."""
+    with ``cache``, saved to ``grid_path`` with its sidecar for the next call; a read-only place is no error).
+
+    A table changed since its sidecar recorded its hash is refused (:class:`~paperfold.provenance.ArtifactError`),
+    not rebuilt over: a stored version that changed is a fault to report; a table without a sidecar is not checked.
+    """
     from paperfold.planning.manifold import GridManifold
-    from paperfold.provenance import file_sha256
+    from paperfold.provenance import file_sha256, verify_artifact, write_sidecar
 
     sha = file_sha256(model_path)
     if grid_path is not None and Path(grid_path).exists():
+        verify_artifact(grid_path)
         g = GridManifold.load(grid_path)
         if g.metadata.get("model_sha256") == sha and abs(g.metadata.get("spacing", -1) - spacing) < 1e-12:
             return g, sha
     g = build_manifold_grid(model, spacing, sha)
     if cache and grid_path is not None:
-        try:
+        try:  # the sidecar too: one left from the table this replaces would record another hash
             g.save(grid_path)
+            write_sidecar(grid_path, {"model_sha256": sha, "spacing": spacing})
         except OSError:
             pass
     return g, sha
