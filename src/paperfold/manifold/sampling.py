@@ -214,6 +214,38 @@ def _shoot(ls: float, fx: float, fn: float):
                      dense_output=True)
 
 
+#: end moments of the vectorised scan smaller than this are shot again one by one (:func:`_end_moments`): the
+#: scan's and the single shots' end moments differ by up to ~2e-6 (their step sizes differ), so a sign closer to
+#: zero than this is taken from the single shot that the root search itself uses
+SCAN_RESHOOT = 1e-4
+
+
+def _end_moments(ls: float, fxs: np.ndarray, fn: float) -> np.ndarray:
+    """End moments of :func:`_shoot` for each ``F_x`` of ``fxs``: all the shots integrated together as one
+    system (vectorised over the shots; its adaptive steps are those of the hardest shot), those within
+    :data:`SCAN_RESHOOT` of zero shot again singly, so that their signs are the root search's."""
+    from scipy.integrate import solve_ivp
+
+    m = len(fxs)
+
+    def rhs(_s, y):
+        y = y.reshape(6, m)
+        c, sn = np.cos(y[2]), np.sin(y[2])
+        out = np.empty_like(y)
+        out[0], out[1], out[2] = c, sn, y[3] / KB_BAR
+        out[3] = -(c * y[5] - sn * y[4])
+        out[4], out[5] = 0.0, WEIGHT_BAR
+        return out.ravel()
+
+    y0 = np.empty((6, m))
+    y0[0], y0[1], y0[2], y0[3], y0[4], y0[5] = ls, 0.0, np.pi, 0.0, -np.asarray(fxs), -fn
+    sol = solve_ivp(rhs, (0.0, ls), y0.ravel(), method="DOP853", rtol=1e-10, atol=1e-12)
+    m_end = sol.y[:, -1].reshape(6, m)[3].copy()
+    for i in np.flatnonzero(~(np.abs(m_end) >= SCAN_RESHOOT)):
+        m_end[i] = _shoot(ls, fxs[i], fn).y[3, -1]
+    return m_end
+
+
 def default_fn_fraction(ls: float) -> float:
     """Where along the family of ``ls`` to seed it, as ``F_n / l_s``: inside the bulk of the family.
 
@@ -227,8 +259,9 @@ def seed_state(ls: float, cfg: SampleConfig, fn_fraction: float | None = None) -
     """Node positions of a primary-branch equilibrium of suspended length ``ls`` (a family's seed).
 
     Shooting on the continuous elastica at ``F_n = fn_fraction * ls`` (the table carrying that share of
-    the weight): scan ``F_x`` for a zero end moment on a valid shape, then sample it at the DER nodes. The
-    DER solve that follows corrects the O(dl^2) difference.
+    the weight): scan ``F_x`` for a zero end moment on a valid shape (:func:`_end_moments`), find it by a
+    root search on single shots, then sample it at the DER nodes. The DER solve that follows corrects the
+    O(dl^2) difference.
     """
     from scipy.optimize import brentq
 
@@ -237,7 +270,7 @@ def seed_state(ls: float, cfg: SampleConfig, fn_fraction: float | None = None) -
     fn = fn_fraction * ls
     span = 4.0 * max(ls, fn) + 2.0
     fxs = np.linspace(-span, span, 121)
-    m_end = np.array([_shoot(ls, fx, fn).y[3, -1] for fx in fxs])
+    m_end = _end_moments(ls, fxs, fn)
     for i in np.flatnonzero(np.sign(m_end[:-1]) != np.sign(m_end[1:])):
         fx = brentq(lambda f: _shoot(ls, f, fn).y[3, -1], fxs[i], fxs[i + 1], xtol=1e-12)
         sol = _shoot(ls, fx, fn)
@@ -348,8 +381,9 @@ def _march(state: SuspendedState, direction: float, model: RodModel, cfg: Sample
         # secant predictor of the shape, applied as edge rotations and closed at the predicted grip (a
         # Cartesian extrapolation would stretch the edges and cost Newton iterations to undo)
         d = np.zeros_like(state.q) if prev_q is None else (state.q - prev_q) * (h / h_prev)
-        q_guess = cont.polar_predictor(state.q, d, 1.0, _constraints(state.ls, model.dl, pred))
-        new, mu = _solve(_grip_line(state.ls, cfg, pred, nrm, model), 0.0, q_guess, cfg, state.ls)
+        line = _grip_line(state.ls, cfg, pred, nrm, model)
+        q_guess = cont.polar_predictor(state.q, d, 1.0, line.constraints(0.0))
+        new, mu = _solve(line, 0.0, q_guess, cfg, state.ls)
         reason = new.reject_reason() if new.converged else "unconverged"
         # the family leaves the valid region: past these it does not come back (towards the barely lifted
         # end it only grows tauter and flatter; towards the other end it dips below the table or loops)

@@ -193,6 +193,7 @@ def grip_line_solve(q0, dl, ks, kb, w, nodes, positions, grip_k, point, directio
     _place(q, nodes, positions, grip_k, point[0] + mu * direction[0], point[1] + mu * direction[1])
     prev_step = 0.0
     converged = False
+    current = False  # grad is the gradient at q
     it = 0
     for it in range(1, max_iter + 1):
         _, grad = rod_evaluate(q, dl, ks, kb, w, ab, True)
@@ -203,6 +204,7 @@ def grip_line_solve(q0, dl, ks, kb, w, nodes, positions, grip_k, point, directio
                 res = abs(gf[i])
         if res <= tol and abs(q.ravel()[dof]) <= 1e-5 * xtol:
             converged = True
+            current = True
             it -= 1
             break
         # the grip column H v, v = direction on the grip's DOFs (statics.band_matvec's sums), free rows only
@@ -241,12 +243,13 @@ def grip_line_solve(q0, dl, ks, kb, w, nodes, positions, grip_k, point, directio
         if done:
             converged = True
             break
-    _, grad = rod_evaluate(q, dl, ks, kb, w, ab, False)
-    gf = grad.ravel()
-    res = 0.0
-    for i in range(n):
-        if free[i] and abs(gf[i]) > res:
-            res = abs(gf[i])
+    if not current:
+        _, grad = rod_evaluate(q, dl, ks, kb, w, ab, False)
+        gf = grad.ravel()
+        res = 0.0
+        for i in range(n):
+            if free[i] and abs(gf[i]) > res:
+                res = abs(gf[i])
     strain = 0.0
     finite = True
     for j in range(n_nodes - 1):

@@ -24,6 +24,8 @@ from paperfold.rod import _continuation_kernels
 from paperfold.rod.model import Constraints, RodModel
 from paperfold.rod.statics import SolverOptions, System, band_matvec, residual, tolerances
 
+_EPS = float(np.finfo(float).eps)
+
 #: ``(theta_0, theta_min, theta_max)`` [rad] of a shape's edge angles unwrapped as ``np.unwrap`` does (compiled)
 unwrapped_angle_range = _continuation_kernels.unwrapped_angle_range
 
@@ -53,12 +55,17 @@ class GripLine:
         self._constraints = constraints
         self.point = np.asarray(point, dtype=float)
         self.direction = np.asarray(direction, dtype=float)
+        self._last: tuple[float, Constraints] | None = None
 
     def model(self, mu: float) -> RodModel:
         return self._model
 
     def constraints(self, mu: float) -> Constraints:
-        return self._constraints(self.point + mu * self.direction)
+        """The constraints with the grip at ``point + mu direction`` (the last ``mu``'s kept: a predictor and
+        the solve after it ask for the same)."""
+        if self._last is None or self._last[0] != mu:
+            self._last = (mu, self._constraints(self.point + mu * self.direction))
+        return self._last[1]
 
     def column(self, q, mu, model, band) -> np.ndarray:
         """The Hessian's grip columns times the direction (exact)."""
@@ -148,7 +155,7 @@ def _residual_floor(model: RodModel, size: float) -> float:
     LU solve, and the round-off floor of the stiff stretching over the rod's extent ``size`` (from the length
     and the unit of length, not from the node coordinates as in the Newton loop's floor: the answers' residuals
     lie between the two)."""
-    return 1e-4 * model.force_scale + 1e3 * np.finfo(float).eps * model.ks * (size + 1.0) / model.dl
+    return 1e-4 * model.force_scale + 1e3 * _EPS * model.ks * (size + 1.0) / model.dl
 
 
 def _solve_grip_line(problem: GripLine, mu0: float, q0: np.ndarray, dof: int, options: SolverOptions,
@@ -173,8 +180,8 @@ def _solve_grip_line(problem: GripLine, mu0: float, q0: np.ndarray, dof: int, op
         q0, model.dl, model.ks, model._kb_nodes, model.node_weights, nodes, c.positions,
         int(grip_k[0]), problem.point, problem.direction, mu0, int(dof), tol, options.xtol * size, size,
         int(options.max_iter))
-    converged = converged and bool(np.all(np.isfinite(q))) and res <= _residual_floor(model, float(length(mu)))
-    converged = converged and strain <= options.max_strain
+    # a non-finite q has an infinite strain
+    converged = converged and res <= _residual_floor(model, float(length(mu))) and strain <= options.max_strain
     return Augmented(q, float(mu), grad, bool(converged), int(it), float(res))
 
 
