@@ -51,14 +51,18 @@ sampling:
 evaluation:
   holdout_every: 4
 
-# neural force manifold training (paper Sec. IV-B; src/paperfold/nfm/train.py): 4 x 392 ReLU, MAE loss,
-# 80/20 split by l_s family (no family on both sides), batch 128 doubling to 4096 at each switch back to Adam,
-# Adam <-> SGD when the validation error stalls for `patience` epochs, then `final_epochs` on the whole dataset. Seeded, deterministic on CPU.
+# neural force manifold training (src/paperfold/nfm/train.py, docs/physics.md): 3 x 128 SiLU, MAE loss in tolerance
+# units; `epochs` of Adam (one-cycle rate, batch 256 doubling to 2048) on an 80/20 split by l_s family (no family on
+# both sides), then `final_epochs` on the whole dataset (Adam at the largest batch, rate annealed; or full-batch
+# L-BFGS with final_optimizer: lbfgs). Seeded; the same bytes for the same config, dataset and thread count.
 training:
   seed: 0
+  hidden: [128, 128, 128]
+  activation: silu
   epochs: 250
   final_epochs: 50
-  patience: 10
+  final_optimizer: adam
+  patience: 250
   threads: 2
 
 # planning over the neural force manifold (docs/design.md section 4, src/paperfold/planning/): cells of

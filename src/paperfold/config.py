@@ -119,20 +119,26 @@ class EvaluationConfig(Section):
 
 
 class TrainingConfig(Section):
-    """The training schedule of the neural force manifold (paper Sec. IV-B; paperfold.nfm.train)."""
+    """The training of the neural force manifold (paperfold.nfm.train; the network of paper Sec. IV-B)."""
 
     seed: int = 0
-    hidden: tuple[int, ...] = Field(PAPER_HIDDEN, min_length=1)
+    hidden: tuple[int, ...] = Field((128, 128, 128), min_length=1, description="hidden layer widths")
+    activation: Literal["relu", "silu", "tanh", "gelu"] = "silu"
+    features: Literal["cartesian", "polar"] = Field(
+        "cartesian", description="inputs: x_bar, z_bar (cartesian), and r_bar, theta about the origin (polar)")
     val_fraction: float = Field(0.2, gt=0, lt=1)
-    batch_start: int = Field(128, ge=1)
-    batch_max: int = Field(4096, ge=1)
-    lr_adam: float = Field(1e-3, gt=0)
-    lr_sgd: float = Field(1e-3, gt=0)
-    momentum: float = Field(0.9, ge=0, le=1)
-    epochs: int = Field(250, ge=1, description="split phases (train on 80 %, validate on 20 %)")
-    patience: int = Field(10, ge=1, description="epochs without a 1 % better validation error = stalled")
-    final_loss: float = Field(1.0, gt=0, description="validation loss (tolerance units) that ends the split phase")
-    final_epochs: int = Field(50, ge=0, description="epochs on the whole dataset at the end")
+    batch_start: int = Field(256, ge=1, description="the split phase's first mini-batch (doubles up to batch_max)")
+    batch_max: int = Field(2048, ge=1)
+    lr_adam: float = Field(3e-3, gt=0, description="Adam's peak rate (one-cycle schedule)")
+    epochs: int = Field(250, ge=1, description="Adam epochs on the split (train on 80 %, validate on 20 %)")
+    patience: int = Field(250, ge=1, description="epochs without a 1 % better validation error end the split phase")
+    final_epochs: int = Field(50, ge=0, description="the phase on the whole dataset: Adam epochs or L-BFGS iterations")
+    final_optimizer: Literal["adam", "lbfgs"] = Field(
+        "adam", description="adam: batch_max, rate final_lr cosine-annealed; lbfgs: full-batch, pseudo-Huber loss")
+    final_lr: float = Field(3e-4, gt=0, description="the Adam full phase's first rate")
+    final_float64: bool = Field(True, description="the L-BFGS phase in float64")
+    lbfgs_history: int = Field(50, ge=1, description="L-BFGS memory (pairs of steps)")
+    huber_delta: float = Field(0.1, gt=0, description="L-BFGS loss: pseudo-Huber scale, in tolerance units")
     threads: int = Field(2, ge=1)
     tolerance: tuple[float, float, float] = Field((0.0015, 0.001, 0.006),
                                                   description="accuracy targets of psi [rad], alpha [rad], ls_bar")

@@ -53,9 +53,14 @@ def test_targets_give_back_lambda():
 def test_training_learns_and_is_deterministic(trained):
     cols, model, history, _ = trained
     assert history[-1].train_loss < 0.2 * history[0].train_loss
-    # the schedule did what the paper describes: batches grew, the optimiser switched, a whole-data phase
-    assert {r.phase for r in history} == {"split", "full"}
-    assert history[-1].batch_size == SMALL.batch_max
+    # the schedule: Adam on the split with batches that grow from batch_start, then Adam on all rows at batch_max
+    split = [r for r in history if r.phase == "split"]
+    full = [r for r in history if r.phase == "full"]
+    assert {r.optimizer for r in split} == {"adam"} and {r.optimizer for r in full} == {"adam"}
+    assert split[0].batch_size == SMALL.batch_start and split[-1].batch_size > SMALL.batch_start
+    assert all(a.batch_size <= b.batch_size <= SMALL.batch_max for a, b in zip(split, split[1:]))
+    assert len(full) == SMALL.final_epochs and all(r.batch_size == SMALL.batch_max for r in full)
+    assert full[-1].lr < 0.2 * full[0].lr  # annealed
     p = model.predict(cols["x_bar"], cols["z_bar"])
     assert np.median(np.abs(p["alpha"] - cols["alpha"])) < 0.05
     assert np.median(np.abs(p["lambda"] - cols["lambda"])) < 0.05
@@ -99,6 +104,38 @@ def test_bad_checkpoints_give_clear_errors(trained, tmp_path):
     torch.save(outputs, tmp_path / "outputs.pt")
     with pytest.raises(CheckpointError, match="architecture"):
         NFM.load(tmp_path / "outputs.pt")
+    for arch in (dict(blob["architecture"], kind="mlp-softplus"), dict(blob["architecture"], inputs=["r_bar"])):
+        torch.save(dict(blob, architecture=arch), tmp_path / "arch.pt")
+        with pytest.raises(CheckpointError, match="does not match this code's"):
+            NFM.load(tmp_path / "arch.pt")
+    # a checkpoint of the earlier format (ReLU only, no activation or feature fields) is refused by its format
+    torch.save(dict(blob, format="paperfold-nfm/1"), tmp_path / "v1.pt")
+    with pytest.raises(CheckpointError, match=r"format 'paperfold-nfm/1', this code reads 'paperfold-nfm/2'"):
+        NFM.load(tmp_path / "v1.pt")
+
+
+def test_lbfgs_full_phase_lowers_its_loss_in_float64():
+    cols = synthetic_columns(600)
+    cfg = TrainConfig(**{**SMALL.model_dump(), "epochs": 10, "final_epochs": 8, "final_optimizer": "lbfgs"})
+    model, history = train(cols, cfg)
+    full = [r for r in history if r.phase == "full"]
+    assert len(full) == 8 and {r.optimizer for r in full} == {"lbfgs"}
+    assert all(r.batch_size == len(cols["x_bar"]) for r in full)  # full batch
+    assert full[-1].train_loss < 0.9 * full[0].train_loss  # the line search found steps (pseudo-Huber loss)
+    assert {p.dtype for p in model.net.parameters()} == {torch.float32}  # stored in float32
+
+
+@pytest.mark.parametrize("activation, features", [("relu", "cartesian"), ("tanh", "polar")])
+def test_architecture_choices_round_trip(tmp_path, activation, features):
+    cols = synthetic_columns(400)
+    cfg = TrainConfig(**{**SMALL.model_dump(), "hidden": (16, 16), "epochs": 4, "final_epochs": 2,
+                         "activation": activation, "features": features})
+    model, _ = train(cols, cfg)
+    model.save(tmp_path / "m.pt")
+    back = NFM.load(tmp_path / "m.pt")
+    assert (back.activation, back.features) == (activation, features)
+    x, z = cols["x_bar"][:20], cols["z_bar"][:20]
+    assert np.array_equal(model.raw(x, z), back.raw(x, z))
 
 
 def test_metrics_and_loss_curve(trained, tmp_path):

@@ -854,7 +854,7 @@ $defs:
     type: object
   TrainingConfig:
     additionalProperties: false
-    description: The training schedule of the neural force manifold (paper Sec. IV-B; paperfold.nfm.train).
+    description: The training of the neural force manifold (paperfold.nfm.train; the network of paper Sec. IV-B).
     properties:
       seed:
         default: 0
@@ -862,15 +862,32 @@ $defs:
         type: integer
       hidden:
         default:
-        - 392
-        - 392
-        - 392
-        - 392
+        - 128
+        - 128
+        - 128
+        description: hidden layer widths
         items:
           type: integer
         minItems: 1
         title: Hidden
         type: array
+      activation:
+        default: silu
+        enum:
+        - relu
+        - silu
+        - tanh
+        - gelu
+        title: Activation
+        type: string
+      features:
+        default: cartesian
+        description: 'inputs: x_bar, z_bar (cartesian), and r_bar, theta about the origin (polar)'
+        enum:
+        - cartesian
+        - polar
+        title: Features
+        type: string
       val_fraction:
         default: 0.2
         exclusiveMaximum: 1
@@ -878,55 +895,71 @@ $defs:
         title: Val Fraction
         type: number
       batch_start:
-        default: 128
+        default: 256
+        description: the split phase's first mini-batch (doubles up to batch_max)
         minimum: 1
         title: Batch Start
         type: integer
       batch_max:
-        default: 4096
+        default: 2048
         minimum: 1
         title: Batch Max
         type: integer
       lr_adam:
-        default: 0.001
+        default: 0.003
+        description: Adam's peak rate (one-cycle schedule)
         exclusiveMinimum: 0
         title: Lr Adam
         type: number
-      lr_sgd:
-        default: 0.001
-        exclusiveMinimum: 0
-        title: Lr Sgd
-        type: number
-      momentum:
-        default: 0.9
-        maximum: 1
-        minimum: 0
-        title: Momentum
-        type: number
       epochs:
         default: 250
-        description: split phases (train on 80 %, validate on 20 %)
+        description: Adam epochs on the split (train on 80 %, validate on 20 %)
         minimum: 1
         title: Epochs
         type: integer
       patience:
-        default: 10
-        description: epochs without a 1 % better validation error = stalled
+        default: 250
+        description: epochs without a 1 % better validation error end the split phase
         minimum: 1
         title: Patience
         type: integer
-      final_loss:
-        default: 1.0
-        description: validation loss (tolerance units) that ends the split phase
-        exclusiveMinimum: 0
-        title: Final Loss
-        type: number
       final_epochs:
         default: 50
-        description: epochs on the whole dataset at the end
+        description: 'the phase on the whole dataset: Adam epochs or L-BFGS iterations'
         minimum: 0
         title: Final Epochs
         type: integer
+      final_optimizer:
+        default: adam
+        description: 'adam: batch_max, rate final_lr cosine-annealed; lbfgs: full-batch, pseudo-Huber loss'
+        enum:
+        - adam
+        - lbfgs
+        title: Final Optimizer
+        type: string
+      final_lr:
+        default: 0.0003
+        description: the Adam full phase's first rate
+        exclusiveMinimum: 0
+        title: Final Lr
+        type: number
+      final_float64:
+        default: true
+        description: the L-BFGS phase in float64
+        title: Final Float64
+        type: boolean
+      lbfgs_history:
+        default: 50
+        description: L-BFGS memory (pairs of steps)
+        minimum: 1
+        title: Lbfgs History
+        type: integer
+      huber_delta:
+        default: 0.1
+        description: 'L-BFGS loss: pseudo-Huber scale, in tolerance units'
+        exclusiveMinimum: 0
+        title: Huber Delta
+        type: number
       threads:
         default: 2
         minimum: 1
@@ -1006,20 +1039,23 @@ properties:
     default:
       seed: 0
       hidden:
-      - 392
-      - 392
-      - 392
-      - 392
+      - 128
+      - 128
+      - 128
+      activation: silu
+      features: cartesian
       val_fraction: 0.2
-      batch_start: 128
-      batch_max: 4096
-      lr_adam: 0.001
-      lr_sgd: 0.001
-      momentum: 0.9
+      batch_start: 256
+      batch_max: 2048
+      lr_adam: 0.003
       epochs: 250
-      patience: 10
-      final_loss: 1.0
+      patience: 250
       final_epochs: 50
+      final_optimizer: adam
+      final_lr: 0.0003
+      final_float64: true
+      lbfgs_history: 50
+      huber_delta: 0.1
       threads: 2
       tolerance:
       - 0.0015

@@ -7,6 +7,7 @@ from _log import redirect
 from paperfold.nfm.train import train_from_dataset
 
 redirect(snakemake)
+# the config's thread count, not the job's allotment (snakemake lowers it to --cores): the sums' order, and
+# so the weights' bytes, follow the thread count, and a shared store files them under the config alone
 train_from_dataset(snakemake.input.dataset, snakemake.output.model, snakemake.output.metrics,
-                   dict(snakemake.params.training), threads=snakemake.threads,
-                   workspace_path=snakemake.input.workspace)
+                   dict(snakemake.params.training), workspace_path=snakemake.input.workspace)

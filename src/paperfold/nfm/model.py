@@ -16,8 +16,10 @@ force on the suspended region, ``psi = atan2(F_x, F_n)`` (signed; ``F_n >= 0`` o
 - unlike the force components, it needs no output scale that changes by orders of magnitude over the
   workspace (``F_n`` runs from 0 to hundreds of ``rho g A L_gb`` at the taut rim).
 
-``alpha`` and ``l_s_bar`` are smooth and bounded and are predicted directly. Inputs are standardised with
-the dataset's mean and standard deviation (eq. 15) and outputs likewise; both travel in the checkpoint.
+``alpha`` and ``l_s_bar`` are smooth and bounded and are predicted directly. The inputs are the grip position
+``(x_bar, z_bar)``, with its polar coordinates ``(r_bar, theta)`` about the table edge (``features:
+polar``) where the config asks for them (:func:`input_features`); inputs and outputs are standardised with
+the dataset's mean and standard deviation (eq. 15), and both travel in the checkpoint.
 """
 
 from __future__ import annotations
@@ -31,12 +33,17 @@ import numpy as np
 from paperfold.config import PAPER_HIDDEN  # the paper's network (Sec. IV-B), declared with the config
 from paperfold.manifold.quantities import force_direction, lambda_from_direction
 
-__all__ = ["OUTPUTS", "CHECKPOINT_FORMAT", "CheckpointError", "NFM", "build_network", "targets_from_columns"]
+__all__ = ["OUTPUTS", "FEATURES", "ACTIVATIONS", "CHECKPOINT_FORMAT", "CheckpointError", "NFM", "build_network",
+           "input_features", "targets_from_columns"]
 
 #: the network's raw outputs, in order
 OUTPUTS = ("psi", "alpha", "ls_bar")
 #: the checkpoint format this code reads and writes
-CHECKPOINT_FORMAT = "paperfold-nfm/1"
+CHECKPOINT_FORMAT = "paperfold-nfm/2"
+#: the network's inputs for each ``features`` choice of the training config, in order
+FEATURES = {"cartesian": ("x_bar", "z_bar"), "polar": ("x_bar", "z_bar", "r_bar", "theta")}
+#: the hidden layers' activation for each ``activation`` choice of the training config
+ACTIVATIONS = ("relu", "silu", "tanh", "gelu")
 
 
 def _plain(obj):
@@ -58,14 +65,28 @@ def targets_from_columns(cols: dict[str, np.ndarray]) -> np.ndarray:
     return np.column_stack([psi, cols["alpha"], cols["ls_bar"]]).astype(np.float64)
 
 
-def build_network(hidden=PAPER_HIDDEN, n_in: int = 2, n_out: int = len(OUTPUTS)):
-    """Fully connected ReLU network (no activation after the last layer)."""
+def input_features(x_bar, z_bar, features: str = "cartesian") -> np.ndarray:
+    """The network's inputs at grip positions, shape ``(n, len(FEATURES[features]))``, float64: ``x_bar,
+    z_bar`` and, for ``polar``, ``r_bar = hypot(x_bar, z_bar)`` and ``theta = atan2(z_bar, x_bar)`` [rad]."""
+    if features not in FEATURES:
+        raise ValueError(f"features {features!r}: allowed are {', '.join(FEATURES)}")
+    x = np.asarray(x_bar, dtype=np.float64).ravel()
+    z = np.asarray(z_bar, dtype=np.float64).ravel()
+    cols = [x, z] if features == "cartesian" else [x, z, np.hypot(x, z), np.arctan2(z, x)]
+    return np.column_stack(cols)
+
+
+def build_network(hidden=PAPER_HIDDEN, activation: str = "relu", n_in: int = 2, n_out: int = len(OUTPUTS)):
+    """Fully connected network with ``activation`` after each hidden layer (none after the last layer)."""
     import torch
 
+    act = {"relu": torch.nn.ReLU, "silu": torch.nn.SiLU, "tanh": torch.nn.Tanh, "gelu": torch.nn.GELU}
+    if activation not in act:
+        raise ValueError(f"activation {activation!r}: allowed are {', '.join(ACTIVATIONS)}")
     layers: list = []
     d = n_in
     for h in hidden:
-        layers += [torch.nn.Linear(d, int(h)), torch.nn.ReLU()]
+        layers += [torch.nn.Linear(d, int(h)), act[activation]()]
         d = int(h)
     layers.append(torch.nn.Linear(d, n_out))
     return torch.nn.Sequential(*layers)
@@ -88,6 +109,8 @@ class NFM:
     y_std: np.ndarray
     workspace: dict | None = None
     meta: dict = field(default_factory=dict)
+    activation: str = "relu"
+    features: str = "cartesian"
 
     # -- evaluation -------------------------------------------------------------------------------------
     def raw(self, x_bar, z_bar, batch: int = 65536) -> np.ndarray:
@@ -96,7 +119,7 @@ class NFM:
 
         x_bar, z_bar = np.broadcast_arrays(np.asarray(x_bar, float), np.asarray(z_bar, float))
         shape = x_bar.shape
-        X = (np.column_stack([x_bar.ravel(), z_bar.ravel()]) - self.x_mean) / self.x_std
+        X = (input_features(x_bar, z_bar, self.features) - self.x_mean) / self.x_std
         out = np.empty((X.shape[0], len(OUTPUTS)))
         self.net.eval()
         with torch.inference_mode():
@@ -146,8 +169,8 @@ class NFM:
 
         blob = {
             "format": CHECKPOINT_FORMAT,
-            "architecture": {"kind": "mlp-relu", "hidden": list(self.hidden), "inputs": ["x_bar", "z_bar"],
-                             "outputs": list(OUTPUTS)},
+            "architecture": {"kind": f"mlp-{self.activation}", "hidden": list(self.hidden),
+                             "inputs": list(FEATURES[self.features]), "outputs": list(OUTPUTS)},
             "state_dict": self.net.state_dict(),
             "standardisation": {"x_mean": self.x_mean.tolist(), "x_std": self.x_std.tolist(),
                                 "y_mean": self.y_mean.tolist(), "y_std": self.y_std.tolist()},
@@ -185,12 +208,14 @@ class NFM:
             raise CheckpointError(f"{path}: checkpoint format {blob['format']!r}, this code reads "
                                   f"{CHECKPOINT_FORMAT!r}; retrain with this version")
         arch = blob.get("architecture", {})
-        if arch.get("kind") != "mlp-relu" or arch.get("outputs") != list(OUTPUTS) or arch.get("inputs") != [
-                "x_bar", "z_bar"]:
-            raise CheckpointError(f"{path}: architecture {arch} does not match this code's "
-                                  f"(mlp-relu, inputs x_bar,z_bar, outputs {','.join(OUTPUTS)})")
+        activation = str(arch.get("kind", "")).removeprefix("mlp-")
+        features = next((f for f, names in FEATURES.items() if list(names) == arch.get("inputs")), None)
+        if activation not in ACTIVATIONS or features is None or arch.get("outputs") != list(OUTPUTS):
+            inputs = " or ".join(",".join(v) for v in FEATURES.values())
+            raise CheckpointError(f"{path}: architecture {arch} does not match this code's (kind mlp-"
+                                  f"{'|'.join(ACTIVATIONS)}, inputs {inputs}, outputs {','.join(OUTPUTS)})")
         hidden = tuple(int(h) for h in arch.get("hidden", ()))
-        net = build_network(hidden)
+        net = build_network(hidden, activation, n_in=len(FEATURES[features]))
         state = blob["state_dict"]
         expected = {k: tuple(v.shape) for k, v in net.state_dict().items()}
         got = {k: tuple(v.shape) for k, v in state.items()}
@@ -205,4 +230,4 @@ class NFM:
         s = blob["standardisation"]
         return cls(net=net, hidden=hidden, x_mean=np.array(s["x_mean"]), x_std=np.array(s["x_std"]),
                    y_mean=np.array(s["y_mean"]), y_std=np.array(s["y_std"]), workspace=blob.get("workspace"),
-                   meta=meta)
+                   meta=meta, activation=activation, features=features)

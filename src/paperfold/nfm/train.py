@@ -1,29 +1,39 @@
-"""Training the neural force manifold as in the paper (Sec. IV-B).
+"""Training the neural force manifold (the network of paper Sec. IV-B; the schedule chosen for this problem).
 
-MAE loss, an 80/20 train/validation split *by family* (:func:`split_by_family`: whole ``l_s`` families are
-held out for validation, so early stopping never sees near-copies of training rows), batch size 128 growing
-to 4,096, switching between Adam and SGD whenever the validation error stalls, and a final phase on the whole
-dataset once the error is low.
-Seeded and deterministic on CPU (fixed thread count, deterministic algorithms).
+Two phases, both seeded and deterministic on CPU for a given thread count:
 
-The loss is the mean absolute error of the three outputs, each measured in units of its accuracy target
-(``TrainConfig.tolerance``): an error of ``tol_k`` in output ``k`` costs 1, so no output's accuracy is
-bought with another's.
+1. **split**: Adam with a one-cycle learning rate (torch's ``OneCycleLR``: up to ``lr_adam``, then a cosine
+   down to nearly zero) on an 80/20 train/validation split *by family* (:func:`split_by_family`: whole
+   ``l_s`` families are held out, so the validation error measures interpolation between families, as the
+   held-out test does). The mini-batch starts at ``batch_start`` and doubles at evenly spaced epochs up to
+   ``batch_max``. The loss is the mean absolute error; the state with the best validation error is kept
+   (and the phase ends early after ``patience`` epochs without a 1 % better one).
+2. **full**: the whole dataset, ``final_epochs`` epochs of Adam at ``batch_max`` with the rate annealed from
+   ``final_lr`` to zero (``final_optimizer: adam``), or ``final_epochs`` iterations of full-batch L-BFGS
+   (strong Wolfe line search), in float64 with ``final_float64``, on a pseudo-Huber loss: MAE-like for
+   errors above ``huber_delta`` (so the few large errors at the workspace's rim do not steer the fit, as
+   they do with a squared error) and smooth below it, as the quasi-Newton model needs. L-BFGS lowers the
+   training loss further but fits the families between the training ones worse (docs/benchmarks.md).
+
+Every loss measures each output in units of its accuracy target (``TrainConfig.tolerance``): an error of
+``tol_k`` in output ``k`` costs 1, so no output's accuracy is bought with another's.
 """
 
 from __future__ import annotations
 
 import csv
+import hashlib
+import math
 import time
-from dataclasses import asdict, dataclass, field
+from dataclasses import asdict, dataclass
 
 import numpy as np
 
 from paperfold.config import TrainingConfig
-from paperfold.nfm.model import NFM, OUTPUTS, build_network, targets_from_columns
+from paperfold.nfm.model import NFM, OUTPUTS, build_network, input_features, targets_from_columns
 
 __all__ = ["TrainConfig", "EpochRecord", "train", "write_metrics", "split_by_family",
-           "validation_errors"]
+           "validation_errors", "pin_threads"]
 
 
 #: the training schedule: config.yaml ``training`` (paperfold.config.TrainingConfig; its defaults live there)
@@ -47,15 +57,25 @@ class EpochRecord:
     seconds: float
 
 
-@dataclass
-class _State:
-    opt_kind: str = "adam"
-    batch: int = 128
-    lr: float = 1e-3
-    decay: float = 1.0  # halved at every switch back to Adam
-    best: float = float("inf")
-    since_best: int = 0
-    history: list = field(default_factory=list)
+def pin_threads(threads: int) -> None:
+    """Run every CPU kernel torch calls on exactly ``threads`` threads.
+
+    torch's own parallel loops split their work by the OpenMP team size, which stays what it was set to
+    while OpenMP's dynamic adjustment is off (its default). MKL, which runs the matrix products, may by
+    itself use fewer threads than it was given (its dynamic adjustment, on by default); a product split
+    over another count of threads sums in another order. So MKL's adjustment is switched off here too.
+    """
+    import ctypes
+    from pathlib import Path
+
+    import torch
+
+    torch.set_num_threads(int(threads))
+    lib = Path(torch.__file__).parent / "lib" / "libtorch_cpu.so"
+    try:  # MKL ships inside libtorch_cpu; a build without it has no adjustment to switch off
+        ctypes.CDLL(str(lib)).MKL_Set_Dynamic(ctypes.c_int(0))  # by value (mkl_set_dynamic is the Fortran one)
+    except (OSError, AttributeError):
+        pass
 
 
 def split_by_family(ls_bar: np.ndarray, val_fraction: float, seed: int) -> tuple[np.ndarray, np.ndarray]:
@@ -94,136 +114,181 @@ def validation_errors(model: NFM, cols: dict[str, np.ndarray], idx: np.ndarray, 
     return out
 
 
-def _make_optimizer(torch, net, kind: str, lr: float, cfg: TrainConfig):
-    if kind == "adam":
-        return torch.optim.Adam(net.parameters(), lr=lr)
-    return torch.optim.SGD(net.parameters(), lr=lr, momentum=cfg.momentum, nesterov=True)
+def batch_schedule(cfg: TrainConfig) -> list[int]:
+    """The split phase's mini-batch per epoch: ``batch_start``, doubled at evenly spaced epochs up to
+    ``batch_max`` (each size runs for the same number of epochs)."""
+    sizes = [cfg.batch_start]
+    while sizes[-1] * 2 <= cfg.batch_max:
+        sizes.append(sizes[-1] * 2)
+    return [sizes[e * len(sizes) // cfg.epochs] for e in range(cfg.epochs)]
+
+
+def pseudo_huber(u, delta: float):
+    """``delta * (sqrt(1 + (u / delta)^2) - 1)``: about ``|u| - delta`` above ``delta``, ``u^2 / (2 delta)``
+    below; smooth everywhere."""
+    return delta * (((u / delta) ** 2 + 1).sqrt() - 1)
+
+
+def _adam_on_all_rows(torch, cfg, net, adam_epoch, evaluate, val_idx, rows, history, bar, t0) -> None:
+    """The full phase with Adam: ``final_epochs`` epochs over all rows at ``batch_max``, the rate falling
+    from ``final_lr`` to zero on a cosine."""
+    all_idx = torch.arange(rows)
+    opt = torch.optim.Adam(net.parameters(), lr=cfg.final_lr)
+    steps = cfg.final_epochs * math.ceil(rows / cfg.batch_max)
+    sched = torch.optim.lr_scheduler.LambdaLR(opt, lambda step: 0.5 * (1.0 + math.cos(math.pi * step / steps)))
+    last = len(history)
+    for k in range(cfg.final_epochs):
+        lr = opt.param_groups[0]["lr"]
+        tr = adam_epoch(opt, sched, all_idx, cfg.batch_max)
+        val, mae = evaluate(val_idx)  # no longer held out: recorded to show the phase's progress
+        history.append(EpochRecord(last + k + 1, "full", "adam", cfg.batch_max, lr, tr, val, *mae,
+                                   time.perf_counter() - t0))
+        bar.update(1)
+        bar.set_postfix(loss=f"{tr:.3f}", phase="full")
+
+
+def _lbfgs_on_all_rows(torch, cfg, net, Xt, Yt, scale, evaluate, val_idx, history, bar, t0) -> None:
+    """The full phase with L-BFGS: ``final_epochs`` full-batch iterations (strong Wolfe line search) on the
+    pseudo-Huber loss, in float64 with ``final_float64``; the weights go back to float32 after it."""
+    dtype = torch.float64 if cfg.final_float64 else torch.float32
+    net.to(dtype)
+    Xa, Ya, sa = Xt.to(dtype), Yt.to(dtype), scale.to(dtype)
+    # one iteration per call (a record each), with up to 25 evaluations for its line search
+    lbfgs = torch.optim.LBFGS(net.parameters(), lr=1.0, max_iter=1, max_eval=25, history_size=cfg.lbfgs_history,
+                              tolerance_grad=0.0, tolerance_change=0.0, line_search_fn="strong_wolfe")
+
+    def closure():
+        lbfgs.zero_grad(set_to_none=True)
+        loss = pseudo_huber((net(Xa) - Ya) * sa, cfg.huber_delta).mean()
+        loss.backward()
+        return loss
+
+    last = len(history)
+    for k in range(cfg.final_epochs):
+        loss = float(lbfgs.step(closure).detach())
+        if not math.isfinite(loss):
+            raise FloatingPointError(f"L-BFGS iteration {k + 1}: loss {loss}; lower final_epochs or check the data")
+        val, mae = evaluate(val_idx)  # no longer held out: recorded to show the phase's progress
+        history.append(EpochRecord(last + k + 1, "full", "lbfgs", len(Xt), 1.0, loss, val, *mae,
+                                   time.perf_counter() - t0))
+        bar.update(1)
+        bar.set_postfix(loss=f"{loss:.4f}", phase="full")
+    net.to(torch.float32)  # stored and evaluated in float32: its rounding is far below the accuracy asked for
 
 
 def train(cols: dict[str, np.ndarray], cfg: TrainConfig = TrainConfig(), *, progress: bool = False,
           meta: dict | None = None, workspace: dict | None = None) -> tuple[NFM, list[EpochRecord]]:
     """Train on dataset columns (``x_bar, z_bar, fx_bar, fn_bar, alpha, ls_bar``); returns the model and
-    the per-epoch records. Same data and config -> the same weights."""
+    the per-epoch records (one per Adam epoch, one per L-BFGS iteration). Same data, config and thread
+    count -> the same weights, bit for bit."""
     import torch
     from tqdm import tqdm
 
-    torch.set_num_threads(cfg.threads)
+    pin_threads(cfg.threads)
     torch.use_deterministic_algorithms(True)
     torch.manual_seed(cfg.seed)
     gen = torch.Generator().manual_seed(cfg.seed)
 
-    X = np.column_stack([cols["x_bar"], cols["z_bar"]]).astype(np.float64)
+    X = input_features(cols["x_bar"], cols["z_bar"], cfg.features)
     Y = targets_from_columns(cols)
     if len(X) < 10 or not np.all(np.isfinite(X)) or not np.all(np.isfinite(Y)):
         raise ValueError(f"training needs >= 10 finite rows, got {len(X)} (finite: {np.isfinite(Y).all()})")
     x_mean, x_std = X.mean(0), X.std(0)
     y_mean, y_std = Y.mean(0), Y.std(0)
-    weight = y_std / np.asarray(cfg.tolerance)  # standardised error * weight = error in tolerance units
     Xt = torch.as_tensor((X - x_mean) / x_std, dtype=torch.float32)
     Yt = torch.as_tensor((Y - y_mean) / y_std, dtype=torch.float32)
-    w = torch.as_tensor(weight / weight.mean(), dtype=torch.float32)
-    tol_scale = float(weight.mean())  # loss in tolerance units = weighted standardised MAE * tol_scale
+    # standardised error * scale = error in tolerance units
+    scale = torch.as_tensor(y_std / np.asarray(cfg.tolerance), dtype=torch.float32)
 
     tr_np, val_np = split_by_family(cols["ls_bar"], cfg.val_fraction, cfg.seed)
     tr_idx, val_idx = torch.as_tensor(tr_np), torch.as_tensor(val_np)
-    net = build_network(cfg.hidden)
+    net = build_network(cfg.hidden, cfg.activation, n_in=X.shape[1])
+
+    def model_of(net) -> NFM:
+        return NFM(net=net, hidden=tuple(cfg.hidden), x_mean=x_mean, x_std=x_std, y_mean=y_mean, y_std=y_std,
+                   activation=cfg.activation, features=cfg.features)
 
     def evaluate(idx):
+        dtype = next(net.parameters()).dtype
         net.eval()
         with torch.inference_mode():
-            err = (net(Xt[idx]) - Yt[idx]).abs()
+            err = (net(Xt[idx].to(dtype)) - Yt[idx].to(dtype)).abs().float()
         net.train()
-        loss = float((err * w).mean()) * tol_scale
-        mae = err.mean(0).double().numpy() * y_std
-        return loss, mae
+        return float((err * scale).mean()), err.mean(0).double().numpy() * y_std
 
-    def run_epoch(opt, idx, batch):
-        net.train()
+    t0 = time.perf_counter()
+    history: list[EpochRecord] = []
+    bar = tqdm(total=cfg.epochs + cfg.final_epochs, desc="train NFM", unit="epoch", disable=not progress,
+               mininterval=2.0)
+
+    # -- split phase: Adam, one-cycle rate, growing batches, on the training families ----------------------
+    batches = batch_schedule(cfg)
+    opt = torch.optim.Adam(net.parameters(), lr=cfg.lr_adam)
+    steps = sum(math.ceil(len(tr_idx) / b) for b in batches)
+    if steps >= 20:  # torch's one-cycle: rate lr_adam / 25 rising to lr_adam over 10 % of the steps, then cosine
+        sched = torch.optim.lr_scheduler.OneCycleLR(opt, max_lr=cfg.lr_adam, total_steps=steps, pct_start=0.1)
+    else:  # too few steps for a cycle (a test's toy schedule): a constant rate
+        sched = torch.optim.lr_scheduler.LambdaLR(opt, lambda step: 1.0)
+    best, since_best, best_state = float("inf"), 0, None
+    def adam_epoch(opt, sched, idx, batch) -> float:
+        """One epoch of MAE steps in a seeded order; the mean training loss (tolerance units)."""
         order = idx[torch.randperm(len(idx), generator=gen)]
         total = 0.0
         for i in range(0, len(order), batch):
             b = order[i:i + batch]
             opt.zero_grad(set_to_none=True)
-            loss = ((net(Xt[b]) - Yt[b]).abs() * w).mean()
+            loss = ((net(Xt[b]) - Yt[b]).abs() * scale).mean()
             loss.backward()
             opt.step()
+            sched.step()
             total += float(loss.detach()) * len(b)
-        return total / len(order) * tol_scale
+        return total / len(order)
 
-    st = _State(batch=cfg.batch_start, lr=cfg.lr_adam)
-    opt = _make_optimizer(torch, net, st.opt_kind, st.lr, cfg)
-    best_state = None
-    t0 = time.perf_counter()
-    bar = tqdm(total=cfg.epochs + cfg.final_epochs, desc="train NFM", unit="epoch", disable=not progress,
-               mininterval=2.0)
-    epoch = 0
-    for epoch in range(1, cfg.epochs + 1):
-        tr = run_epoch(opt, tr_idx, st.batch)
+    for epoch, batch in enumerate(batches, start=1):
+        lr = opt.param_groups[0]["lr"]
+        tr = adam_epoch(opt, sched, tr_idx, batch)
         val, mae = evaluate(val_idx)
-        st.history.append(EpochRecord(epoch, "split", st.opt_kind, st.batch, st.lr, tr, val, *mae,
-                                      time.perf_counter() - t0))
+        history.append(EpochRecord(epoch, "split", "adam", batch, lr, tr, val, *mae, time.perf_counter() - t0))
         bar.update(1)
-        bar.set_postfix(val=f"{val:.3f}", opt=st.opt_kind, bs=st.batch)
-        if val < 0.99 * st.best:
-            st.best, st.since_best = val, 0
+        bar.set_postfix(val=f"{val:.3f}", bs=batch)
+        if val < 0.99 * best:
+            best, since_best = val, 0
             best_state = {k: v.clone() for k, v in net.state_dict().items()}
         else:
-            st.since_best += 1
-        if st.best < cfg.final_loss:
-            break
-        if st.since_best >= cfg.patience:  # stalled: switch optimiser; back on Adam, a larger batch
-            net.load_state_dict(best_state)
-            if st.opt_kind == "adam":
-                st.opt_kind, st.lr = "sgd", cfg.lr_sgd * st.decay
-            else:
-                st.decay *= 0.5
-                st.opt_kind, st.lr = "adam", cfg.lr_adam * st.decay
-                st.batch = min(cfg.batch_max, st.batch * 2)
-            opt = _make_optimizer(torch, net, st.opt_kind, st.lr, cfg)
-            st.since_best = 0
-    if best_state is not None:
-        net.load_state_dict(best_state)
+            since_best += 1
+            if since_best >= cfg.patience:
+                break
+    net.load_state_dict(best_state)
     # the split phase's model on its validation families (before the whole-dataset phase sees them)
-    val_acc = validation_errors(NFM(net=net, hidden=tuple(cfg.hidden), x_mean=x_mean, x_std=x_std, y_mean=y_mean,
-                                    y_std=y_std), cols, val_np)
+    val_acc = validation_errors(model_of(net), cols, val_np)
     val_fams = sorted({round(float(v), 9) for v in np.asarray(cols["ls_bar"])[val_np]})
     val_acc.update(families=len(val_fams), rows=int(len(val_np)))
 
-    # final phase: the whole dataset, Adam at the largest batch, learning rate annealed to zero
-    all_idx = torch.arange(len(X))
-    lr0 = 0.5 * cfg.lr_adam * st.decay  # a fresh Adam takes lr-sized first steps: start below the last rate
-    opt = _make_optimizer(torch, net, "adam", lr0, cfg)
-    sched = torch.optim.lr_scheduler.CosineAnnealingLR(opt, T_max=max(1, cfg.final_epochs))
-    batch = cfg.batch_max
-    for k in range(cfg.final_epochs):
-        lr = opt.param_groups[0]["lr"]
-        tr = run_epoch(opt, all_idx, batch)
-        sched.step()
-        val, mae = evaluate(val_idx)  # no longer held out: recorded to show the phase's progress
-        st.history.append(EpochRecord(epoch + k + 1, "full", "adam", batch, lr, tr, val, *mae,
-                                      time.perf_counter() - t0))
-        bar.update(1)
-        bar.set_postfix(loss=f"{tr:.3f}", phase="full")
+    # -- full phase: the whole dataset, Adam (batch_max, rate cosine-annealed) or full-batch L-BFGS --------
+    if cfg.final_optimizer == "adam":
+        _adam_on_all_rows(torch, cfg, net, adam_epoch, evaluate, val_idx, len(X), history, bar, t0)
+    else:
+        _lbfgs_on_all_rows(torch, cfg, net, Xt, Yt, scale, evaluate, val_idx, history, bar, t0)
     bar.close()
 
-    split_records = [r for r in st.history if r.phase == "split"]
+    split_records = [r for r in history if r.phase == "split"]
     best_split = min(split_records, key=lambda r: r.val_loss)
     info = dict(meta or {})
     info.update(
         train_config=cfg.model_dump(mode="json"),
         rows=int(len(X)),
-        epochs=len(st.history),
+        epochs=len(history),
         best_validation={"epoch": best_split.epoch, "loss": best_split.val_loss,
                          **{f"mae_{k}": getattr(best_split, f"val_mae_{k}") for k in OUTPUTS}},
-        final_train_loss=st.history[-1].train_loss,
+        final_train_loss=history[-1].train_loss,
         validation_split={"kind": "by l_s family", "train_rows": int(len(tr_np)), "validation_rows": int(len(val_np)),
                           "validation_families": val_acc["families"],
                           "validation_ls_bar": val_fams if len(val_fams) <= 200 else None},
         validation_accuracy=val_acc,
     )
-    model = NFM(net=net, hidden=tuple(cfg.hidden), x_mean=x_mean, x_std=x_std, y_mean=y_mean, y_std=y_std,
-                workspace=workspace, meta=info)
-    return model, st.history
+    model = model_of(net)
+    model.workspace, model.meta = workspace, info
+    return model, history
 
 
 def write_metrics(history: list[EpochRecord], path) -> None:
@@ -245,12 +310,15 @@ def train_from_dataset(dataset_path, model_path, metrics_path, training: dict | 
 
     The checkpoint records the dataset version id and file hash, the training config, the code version and
     a copy of the dataset's workspace outline (for ``in_workspace`` and the planner): the dataset artifact
-    ``workspace_path`` (``results/dataset/workspace.json``, :func:`paperfold.planning.workspace.write_workspace`;
-    its hash is recorded), or, without one, the same outline built from the dataset here.
+    ``workspace_path`` (``results/dataset/workspace.json``, :func:`paperfold.planning.workspace.write_workspace`),
+    or, without one, the same outline built from the dataset here. What is recorded of the outline is its
+    geometry and the hash of that geometry, not the file's hash: the file also carries its own provenance
+    (the code version of the whole package), and the checkpoint's bytes must depend on the config, the
+    dataset and the training code only.
     """
     from paperfold.manifold.dataset import read_dataset
     from paperfold.planning.workspace import Workspace, read_workspace
-    from paperfold.provenance import file_sha256, provenance_record, write_sidecar
+    from paperfold.provenance import dumps, file_sha256, provenance_record, write_sidecar
 
     training = dict(training or {})
     if threads is not None:
@@ -269,7 +337,7 @@ def train_from_dataset(dataset_path, model_path, metrics_path, training: dict | 
                              kind="model")
     meta.update(dataset_version=prov.get("dataset_version"), dataset_sha256=file_sha256(dataset_path),
                 simulation=prov.get("config", {}).get("simulation"),
-                workspace_sha256=None if workspace_path is None else file_sha256(workspace_path))
+                workspace_outline_sha256=hashlib.sha256(dumps(ws.to_dict()).encode()).hexdigest())
     model, history = train(cols, cfg, progress=progress, meta=meta, workspace=ws.to_dict())
     write_metrics(history, metrics_path)
     model.save(model_path)
