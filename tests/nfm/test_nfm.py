@@ -15,7 +15,7 @@ from _cli import run_cli
 from paperfold.figures.nfm import plot_loss_curve
 from paperfold.nfm import NFM, CheckpointError
 from paperfold.nfm.model import targets_from_columns
-from paperfold.nfm.train import TrainConfig, split_by_family, train, write_metrics
+from paperfold.nfm.train import TrainConfig, largest_batch, split_by_family, train, write_metrics
 from paperfold.planning.workspace import Workspace
 
 SMALL = TrainConfig(hidden=(48, 48), epochs=40, final_epochs=10, patience=5, threads=1, batch_start=64)
@@ -58,8 +58,10 @@ def test_training_learns_and_is_deterministic(trained):
     full = [r for r in history if r.phase == "full"]
     assert {r.optimizer for r in split} == {"adam"} and {r.optimizer for r in full} == {"adam"}
     assert split[0].batch_size == SMALL.batch_start and split[-1].batch_size > SMALL.batch_start
-    assert all(a.batch_size <= b.batch_size <= SMALL.batch_max for a, b in zip(split, split[1:]))
-    assert len(full) == SMALL.final_epochs and all(r.batch_size == SMALL.batch_max for r in full)
+    top = largest_batch(SMALL, len(cols["x_bar"]))  # a quarter of the 1,500 rows: below batch_max
+    assert top == 375 < SMALL.batch_max
+    assert all(a.batch_size <= b.batch_size <= top for a, b in zip(split, split[1:]))
+    assert len(full) == SMALL.final_epochs and all(r.batch_size == top for r in full)
     assert full[-1].lr < 0.2 * full[0].lr  # annealed
     p = model.predict(cols["x_bar"], cols["z_bar"])
     assert np.median(np.abs(p["alpha"] - cols["alpha"])) < 0.05
@@ -121,7 +123,8 @@ def test_lbfgs_full_phase_lowers_its_loss_in_float64():
     full = [r for r in history if r.phase == "full"]
     assert len(full) == 8 and {r.optimizer for r in full} == {"lbfgs"}
     assert all(r.batch_size == len(cols["x_bar"]) for r in full)  # full batch
-    assert full[-1].train_loss < 0.9 * full[0].train_loss  # the line search found steps (pseudo-Huber loss)
+    # the Wolfe line search takes a step that lowers the (pseudo-Huber) loss at every iteration
+    assert all(b.train_loss < a.train_loss for a, b in zip(full, full[1:]))
     assert {p.dtype for p in model.net.parameters()} == {torch.float32}  # stored in float32
 
 

@@ -114,11 +114,21 @@ def validation_errors(model: NFM, cols: dict[str, np.ndarray], idx: np.ndarray, 
     return out
 
 
-def batch_schedule(cfg: TrainConfig) -> list[int]:
-    """The split phase's mini-batch per epoch: ``batch_start``, doubled at evenly spaced epochs up to
-    ``batch_max`` (each size runs for the same number of epochs)."""
+#: a mini-batch is at most this share of the rows, so that a small dataset still takes several steps an epoch
+MAX_BATCH_SHARE = 0.25
+
+
+def largest_batch(cfg: TrainConfig, rows: int) -> int:
+    """``batch_max``, or ``MAX_BATCH_SHARE`` of ``rows`` where that is smaller (never below ``batch_start``)."""
+    return max(cfg.batch_start, min(cfg.batch_max, int(MAX_BATCH_SHARE * rows)))
+
+
+def batch_schedule(cfg: TrainConfig, rows: int) -> list[int]:
+    """The split phase's mini-batch per epoch on ``rows`` training rows: ``batch_start``, doubled at evenly
+    spaced epochs up to :func:`largest_batch` (each size runs for the same number of epochs)."""
+    top = largest_batch(cfg, rows)
     sizes = [cfg.batch_start]
-    while sizes[-1] * 2 <= cfg.batch_max:
+    while sizes[-1] * 2 <= top:
         sizes.append(sizes[-1] * 2)
     return [sizes[e * len(sizes) // cfg.epochs] for e in range(cfg.epochs)]
 
@@ -130,18 +140,19 @@ def pseudo_huber(u, delta: float):
 
 
 def _adam_on_all_rows(torch, cfg, net, adam_epoch, evaluate, val_idx, rows, history, bar, t0) -> None:
-    """The full phase with Adam: ``final_epochs`` epochs over all rows at ``batch_max``, the rate falling
-    from ``final_lr`` to zero on a cosine."""
+    """The full phase with Adam: ``final_epochs`` epochs over all rows at :func:`largest_batch`
+    (``batch_max`` on a large dataset), the rate falling from ``final_lr`` to zero on a cosine."""
     all_idx = torch.arange(rows)
+    batch = largest_batch(cfg, rows)
     opt = torch.optim.Adam(net.parameters(), lr=cfg.final_lr)
-    steps = cfg.final_epochs * math.ceil(rows / cfg.batch_max)
+    steps = cfg.final_epochs * math.ceil(rows / batch)
     sched = torch.optim.lr_scheduler.LambdaLR(opt, lambda step: 0.5 * (1.0 + math.cos(math.pi * step / steps)))
     last = len(history)
     for k in range(cfg.final_epochs):
         lr = opt.param_groups[0]["lr"]
-        tr = adam_epoch(opt, sched, all_idx, cfg.batch_max)
+        tr = adam_epoch(opt, sched, all_idx, batch)
         val, mae = evaluate(val_idx)  # no longer held out: recorded to show the phase's progress
-        history.append(EpochRecord(last + k + 1, "full", "adam", cfg.batch_max, lr, tr, val, *mae,
+        history.append(EpochRecord(last + k + 1, "full", "adam", batch, lr, tr, val, *mae,
                                    time.perf_counter() - t0))
         bar.update(1)
         bar.set_postfix(loss=f"{tr:.3f}", phase="full")
@@ -222,7 +233,7 @@ def train(cols: dict[str, np.ndarray], cfg: TrainConfig = TrainConfig(), *, prog
                mininterval=2.0)
 
     # -- split phase: Adam, one-cycle rate, growing batches, on the training families ----------------------
-    batches = batch_schedule(cfg)
+    batches = batch_schedule(cfg, len(tr_idx))
     opt = torch.optim.Adam(net.parameters(), lr=cfg.lr_adam)
     steps = sum(math.ceil(len(tr_idx) / b) for b in batches)
     if steps >= 20:  # torch's one-cycle: rate lr_adam / 25 rising to lr_adam over 10 % of the steps, then cosine
