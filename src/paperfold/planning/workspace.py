@@ -196,7 +196,7 @@ def write_workspace(dataset_path, out_json, scale: float | None = None) -> Works
     cols, prov = read_dataset(dataset_path)
     ws = Workspace.from_points(cols["x_bar"], cols["z_bar"], scale=scale)
     d = ws.to_dict()
-    d["provenance"] = provenance_record(inputs=[dataset_path])
+    d["provenance"] = provenance_record(inputs=[dataset_path], code=("paperfold.planning.workspace",))
     d["provenance"].update(dataset_version=prov.get("dataset_version"), dataset_sha256=file_sha256(dataset_path),
                            samples=int(len(cols["x_bar"])))
     d["area_bar"] = ws.area

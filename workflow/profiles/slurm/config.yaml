@@ -25,6 +25,7 @@ set-resources:
     runtime: 60
   offline_times:
     cpus_per_task: 2
+# the job's cores; training itself runs on the config's `training: threads` (the weights depend on it)
 set-threads:
   train_nfm: 4
 # shard jobs last seconds to minutes: four shards per cluster job (the paper profile's 16 shards: 4 jobs), the
