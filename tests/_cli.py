@@ -26,3 +26,20 @@ def tiny_checkpoint(path: Path) -> Path:
                 workspace=Workspace.from_points(x, z, scale=0.6).to_dict(), meta={"dataset_version": "tiny"})
     model.save(path)
     return path
+
+
+def toy_model():
+    """A small network trained for a few epochs on a made-up smooth manifold (``x_bar`` in [0, 4], ``z_bar`` in
+    [0.05, 2]; seeded): a trained checkpoint for tests that need one quickly."""
+    import numpy as np
+
+    from paperfold.nfm.train import TrainConfig, train
+    from paperfold.planning.workspace import Workspace
+
+    rng = np.random.default_rng(4)
+    x, z = rng.uniform(0.0, 4.0, 600), rng.uniform(0.05, 2.0, 600)
+    cols = {"x_bar": x, "z_bar": z, "fx_bar": 0.1 + z, "fn_bar": np.ones_like(x), "alpha": 0.3 * x + z,
+            "ls_bar": 1.5 + 0.5 * x}
+    model, _ = train(cols, TrainConfig(hidden=(16,), epochs=3, final_epochs=1, patience=2, threads=1),
+                     workspace=Workspace.from_points(x, z, scale=0.6).to_dict(), meta={})
+    return model

@@ -15,6 +15,7 @@ from pathlib import Path
 import numpy as np
 import pandas as pd
 import pytest
+from _cli import toy_model
 from _clone import clone
 
 from paperfold.config import default_config, load_config
@@ -390,19 +391,12 @@ def test_the_closed_loop_uses_the_tabulation_it_declares(tmp_path, monkeypatch):
     import paperfold.planning.scenarios
     from paperfold.experiments.closed_loop import run_closed_loop
     from paperfold.experiments.grid import TrialInputs
-    from paperfold.nfm.train import TrainConfig, train
     from paperfold.planning.manifold import GridManifold
     from paperfold.planning.scenarios import build_manifold_grid
-    from paperfold.planning.workspace import Workspace
     from paperfold.provenance import file_sha256
     from paperfold.robot.execute import Perturbation, load_trajectory
 
-    rng = np.random.default_rng(4)
-    x, z = rng.uniform(0.0, 4.0, 600), rng.uniform(0.05, 2.0, 600)
-    cols = {"x_bar": x, "z_bar": z, "fx_bar": 0.1 + z, "fn_bar": np.ones_like(x), "alpha": 0.3 * x + z,
-            "ls_bar": 1.5 + 0.5 * x}
-    model, _ = train(cols, TrainConfig(hidden=(16,), epochs=3, final_epochs=1, patience=2, threads=1),
-                     workspace=Workspace.from_points(x, z, scale=0.6).to_dict(), meta={})
+    model = toy_model()
     model.save(tmp_path / "nfm.pt")
     spacing = 0.05
     build_manifold_grid(model, spacing, file_sha256(tmp_path / "nfm.pt")).save(tmp_path / "manifold_grid.npz")

@@ -9,6 +9,7 @@ and the stop.
 
 import numpy as np
 import pytest
+from _cli import toy_model
 
 from paperfold.online.camera import SimulatedCamera, lifted_centreline, rectangle_halves
 from paperfold.online.interfaces import CameraModel, Robot
@@ -240,15 +241,9 @@ def test_a_trained_network_loads_once_and_closes_the_loop(tmp_path):
 
 
 def test_network_alpha_is_the_networks(tmp_path):
-    from paperfold.nfm.train import TrainConfig, train
     from paperfold.online.mpc import network_alpha
 
-    rng = np.random.default_rng(4)
-    x, z = rng.uniform(0.0, 4.0, 600), rng.uniform(0.05, 2.0, 600)
-    cols = {"x_bar": x, "z_bar": z, "fx_bar": 0.1 + z, "fn_bar": np.ones_like(x), "alpha": 0.3 * x + z,
-            "ls_bar": 1.5 + 0.5 * x}
-    model, _ = train(cols, TrainConfig(hidden=(16,), epochs=3, final_epochs=1, patience=2, threads=1),
-                     workspace=Workspace.from_points(x, z, scale=0.6).to_dict(), meta={})
+    model = toy_model()
     f = network_alpha(model)
     xq, zq = np.linspace(0.1, 3.9, 7).reshape(7, 1), np.linspace(0.1, 1.9, 3).reshape(1, 3)
     assert np.array_equal(f(xq, zq)["alpha"], model.predict(xq, zq)["alpha"])

@@ -18,7 +18,7 @@ import math
 import numba
 import numpy as np
 
-from paperfold.rod._kernels import _polar_back, _polar_chain, band_mask, rod_evaluate
+from paperfold.rod._kernels import _free_max, _polar_back, _polar_chain, band_mask, rod_evaluate
 
 __all__ = ["BAND", "band_lu_factor", "band_lu_solve", "general_band", "grip_line_solve", "polar_predictor",
            "unwrapped_angle_range"]
@@ -198,10 +198,7 @@ def grip_line_solve(q0, dl, ks, kb, w, nodes, positions, grip_k, point, directio
     for it in range(1, max_iter + 1):
         _, grad = rod_evaluate(q, dl, ks, kb, w, ab, True)
         gf = grad.ravel()
-        res = 0.0
-        for i in range(n):
-            if free[i] and abs(gf[i]) > res:
-                res = abs(gf[i])
+        res = _free_max(gf, free)
         if res <= tol and abs(q.ravel()[dof]) <= 1e-5 * xtol:
             converged = True
             current = True
@@ -246,10 +243,7 @@ def grip_line_solve(q0, dl, ks, kb, w, nodes, positions, grip_k, point, directio
     if not current:
         _, grad = rod_evaluate(q, dl, ks, kb, w, ab, False)
         gf = grad.ravel()
-        res = 0.0
-        for i in range(n):
-            if free[i] and abs(gf[i]) > res:
-                res = abs(gf[i])
+        res = _free_max(gf, free)
     strain = 0.0
     finite = True
     for j in range(n_nodes - 1):
