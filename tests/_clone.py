@@ -16,4 +16,11 @@ def clone(dest: Path) -> Path:
         if src.is_file() or src.is_symlink():
             (dest / f.decode()).parent.mkdir(parents=True, exist_ok=True)
             shutil.copy2(src, dest / f.decode(), follow_symlinks=False)
+    # Numba's compiled kernels (cache=True) beside their sources: numba reuses an entry only while its source's
+    # modification time and size match, which copy2 keeps, so a copy does not compile the kernels again in every
+    # process it starts (tens of CPU-seconds each); a stale entry is recompiled as in any checkout
+    for cached in (ROOT / "src").rglob("__pycache__/*.nb[ic]"):
+        target = dest / cached.relative_to(ROOT)
+        target.parent.mkdir(parents=True, exist_ok=True)
+        shutil.copy2(cached, target)
     return dest
