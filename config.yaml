@@ -92,6 +92,11 @@ planning:
 # where the paper frame (origin at the initial grip, x towards the crease, z up) sits in the robot's base
 # frame: p_base = R p_paper + base_position, R from extrinsic Euler angles [deg]
 robot:
+  # the gripper's jaw (paperfold.config.JawConfig, where the defaults come from): the segment of depth_m beyond the
+  # grip along the sheet's tangent; its tip stays above the table, clearance_m where it points down
+  jaw:
+    depth_m: 0.02
+    clearance_m: 0.002
   base_position: [0.45, 0.0, 0.0]
   base_rotation_deg: [0.0, 0.0, 0.0]
   euler_order: xyz

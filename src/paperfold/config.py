@@ -262,9 +262,22 @@ class PlanningConfig(Section):
         return self
 
 
-class RobotConfig(Section):
-    """Where the paper frame sits in the robot's base frame: ``p_base = R p_paper + base_position``."""
+class JawConfig(Section):
+    """The gripper's jaw as a body: a rigid segment of ``depth_m`` continuing the sheet's tangent beyond the grip,
+    along ``(-cos alpha, sin alpha)`` (the simulated clamp's ghost edge); its thickness is neglected, like the
+    sheet's. Its tip stays on or above the table (``z + depth_m sin alpha >= 0``), and ``clearance_m`` above it
+    where the jaw points down (``alpha > pi``). The defaults are an assumption, not a measurement of the paper's
+    robot: 20 mm is the length of sheet a parallel gripper's finger pad holds, 2 mm a margin of the arm's
+    repeatability and the table's flatness."""
 
+    depth_m: float = Field(0.02, ge=0, description="[m] length of the jaw beyond the grip")
+    clearance_m: float = Field(0.002, ge=0, description="[m] the jaw tip's margin above the table where alpha > pi")
+
+
+class RobotConfig(Section):
+    """Where the paper frame sits in the robot's base frame: ``p_base = R p_paper + base_position``; the jaw."""
+
+    jaw: JawConfig = JawConfig()
     base_position: tuple[float, float, float] = Field((0.45, 0.0, 0.0), description="[m]")
     base_rotation_deg: tuple[float, float, float] = Field((0.0, 0.0, 0.0), description="extrinsic Euler [deg]")
     euler_order: str = Field("xyz", pattern="^[xyzXYZ]{3}$")

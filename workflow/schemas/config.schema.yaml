@@ -143,6 +143,35 @@ $defs:
         type: number
     title: HeightPenaltyConfig
     type: object
+  JawConfig:
+    additionalProperties: false
+    description: 'The gripper''s jaw as a body: a rigid segment of ``depth_m`` continuing the sheet''s tangent beyond the
+      grip,
+
+      along ``(-cos alpha, sin alpha)`` (the simulated clamp''s ghost edge); its thickness is neglected, like the
+
+      sheet''s. Its tip stays on or above the table (``z + depth_m sin alpha >= 0``), and ``clearance_m`` above it
+
+      where the jaw points down (``alpha > pi``). The defaults are an assumption, not a measurement of the paper''s
+
+      robot: 20 mm is the length of sheet a parallel gripper''s finger pad holds, 2 mm a margin of the arm''s
+
+      repeatability and the table''s flatness.'
+    properties:
+      depth_m:
+        default: 0.02
+        description: '[m] length of the jaw beyond the grip'
+        minimum: 0
+        title: Depth M
+        type: number
+      clearance_m:
+        default: 0.002
+        description: '[m] the jaw tip''s margin above the table where alpha > pi'
+        minimum: 0
+        title: Clearance M
+        type: number
+    title: JawConfig
+    type: object
   LgbSweepConfig:
     additionalProperties: false
     description: 'Paper Fig. 5(d): one paper and crease planned with each of several L_gb between the same start and goal.'
@@ -668,8 +697,13 @@ $defs:
     type: object
   RobotConfig:
     additionalProperties: false
-    description: 'Where the paper frame sits in the robot''s base frame: ``p_base = R p_paper + base_position``.'
+    description: 'Where the paper frame sits in the robot''s base frame: ``p_base = R p_paper + base_position``; the jaw.'
     properties:
+      jaw:
+        $ref: '#/$defs/JawConfig'
+        default:
+          depth_m: 0.02
+          clearance_m: 0.002
       base_position:
         default:
         - 0.45
@@ -1100,6 +1134,9 @@ properties:
   robot:
     $ref: '#/$defs/RobotConfig'
     default:
+      jaw:
+        clearance_m: 0.002
+        depth_m: 0.02
       base_position:
       - 0.45
       - 0.0
