@@ -57,13 +57,17 @@ evaluation:
 # L-BFGS with final_optimizer: lbfgs). Seeded; the same bytes for the same config, dataset and thread count.
 training:
   seed: 0
-  hidden: [128, 128, 128]
+  hidden: [192, 192, 192]
   activation: silu
   epochs: 250
   final_epochs: 50
   final_optimizer: adam
   patience: 250
-  threads: 2
+  # each output's error is measured in units of its tolerance (psi [rad], alpha [rad], l_s / L_gb) in the loss
+  tolerance: [0.0015, 0.001, 0.005]
+  # one thread: within about 10 % of two threads on an idle machine (these matrices are small), far faster
+  # when other jobs share the cores, and it leaves the other core to them
+  threads: 1
 
 # planning over the neural force manifold (docs/design.md section 4, src/paperfold/planning/): cells of
 # delta_m [m] (delta_bar = delta_m / the paper's L_gb), start (x, z) [m], goal (C - goal_offset_m[0],

@@ -122,7 +122,7 @@ class TrainingConfig(Section):
     """The training of the neural force manifold (paperfold.nfm.train; the network of paper Sec. IV-B)."""
 
     seed: int = 0
-    hidden: tuple[int, ...] = Field((128, 128, 128), min_length=1, description="hidden layer widths")
+    hidden: tuple[int, ...] = Field((192, 192, 192), min_length=1, description="hidden layer widths")
     activation: Literal["relu", "silu", "tanh", "gelu"] = "silu"
     features: Literal["cartesian", "polar"] = Field(
         "cartesian", description="inputs: x_bar, z_bar (cartesian), and r_bar, theta about the origin (polar)")
@@ -139,8 +139,8 @@ class TrainingConfig(Section):
     final_float64: bool = Field(True, description="the L-BFGS phase in float64")
     lbfgs_history: int = Field(50, ge=1, description="L-BFGS memory (pairs of steps)")
     huber_delta: float = Field(0.1, gt=0, description="L-BFGS loss: pseudo-Huber scale, in tolerance units")
-    threads: int = Field(2, ge=1)
-    tolerance: tuple[float, float, float] = Field((0.0015, 0.001, 0.006),
+    threads: int = Field(1, ge=1, description="torch threads (the weights depend on the count)")
+    tolerance: tuple[float, float, float] = Field((0.0015, 0.001, 0.005),
                                                   description="accuracy targets of psi [rad], alpha [rad], ls_bar")
 
     @model_validator(mode="after")

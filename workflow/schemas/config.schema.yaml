@@ -896,9 +896,9 @@ $defs:
         type: integer
       hidden:
         default:
-        - 128
-        - 128
-        - 128
+        - 192
+        - 192
+        - 192
         description: hidden layer widths
         items:
           type: integer
@@ -995,7 +995,8 @@ $defs:
         title: Huber Delta
         type: number
       threads:
-        default: 2
+        default: 1
+        description: torch threads (the weights depend on the count)
         minimum: 1
         title: Threads
         type: integer
@@ -1003,7 +1004,7 @@ $defs:
         default:
         - 0.0015
         - 0.001
-        - 0.006
+        - 0.005
         description: accuracy targets of psi [rad], alpha [rad], ls_bar
         maxItems: 3
         minItems: 3
@@ -1073,9 +1074,9 @@ properties:
     default:
       seed: 0
       hidden:
-      - 128
-      - 128
-      - 128
+      - 192
+      - 192
+      - 192
       activation: silu
       features: cartesian
       val_fraction: 0.2
@@ -1090,11 +1091,11 @@ properties:
       final_float64: true
       lbfgs_history: 50
       huber_delta: 0.1
-      threads: 2
+      threads: 1
       tolerance:
       - 0.0015
       - 0.001
-      - 0.006
+      - 0.005
   planning:
     $ref: '#/$defs/PlanningConfig'
     default:
