@@ -17,9 +17,19 @@ $(BIN)/python:
 
 $(VENV)/.installed: environment.lock pyproject.toml | $(BIN)/python
 	$(BIN)/pip install --quiet --upgrade "pip>=24"
-	$(BIN)/pip install --quiet -r environment.lock
-	$(BIN)/pip install --quiet --no-deps -e .
+	$(BIN)/pip install --quiet --no-compile -r environment.lock
+	$(BIN)/pip install --quiet --no-compile --no-deps -e .
+	$(PRECOMPILE)
 	touch $@
+
+# pip's byte-compilation of every installed file (torch's thousands) is most of a venv's time, so the install
+# skips it; then every paperfold module and the libraries it loads are imported once, which writes their
+# bytecode, and Snakemake's packages (its jobs load other parts of it) are compiled whole
+PRECOMPILE = env -u PYTHONDONTWRITEBYTECODE $(BIN)/python -c "import importlib, pkgutil, paperfold; \
+	[importlib.import_module(m.name) for m in pkgutil.walk_packages(paperfold.__path__, 'paperfold.')]; \
+	import torch, numba, scipy.integrate, scipy.optimize, scipy.sparse.csgraph, pandas, pyarrow.parquet, \
+	matplotlib.pyplot, shapely, cv2, pytest" && env -u PYTHONDONTWRITEBYTECODE $(BIN)/python -m compileall -q \
+	$$($(BIN)/python -c "import snakemake, os; print(os.path.dirname(os.path.dirname(snakemake.__file__)))")/snakemake* >/dev/null
 
 venv: $(VENV)/.installed
 
@@ -35,8 +45,9 @@ run: check-args venv
 	$(BIN)/snakemake -j$(JOBS) $(if $(PROFILE),--profile workflow/profiles/$(PROFILE)) $(TARGET) \
 	  $(if $(CONFIG),--configfile $(CONFIG))
 
+# the default tests on two pytest workers; a test file stays on one worker (its module fixtures are built once)
 test: venv
-	$(BIN)/python -m pytest
+	$(BIN)/python -m pytest -n 2 --dist loadfile
 
 test-slow: venv
 	$(BIN)/python -m pytest -m slow
