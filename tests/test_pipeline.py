@@ -166,8 +166,10 @@ def test_second_clone_shares_the_first_ones_store(repo_a, tmp_path):
     assert r.returncode == 0, (r.stdout + r.stderr)[-3000:]
     assert "Moving output file" not in r.stdout + r.stderr and "from cache" in r.stdout + r.stderr
     assert digests(b) == digests(repo_a)
-    assert took < 30, took
-    print(f"second clone: {took:.1f} s (first run: {(repo_a / 'run_seconds').read_text()} s)")
+    first = float((repo_a / "run_seconds").read_text())
+    # against the first clone's run on the same machine, so that load from other work scales both
+    assert took < 0.5 * first, (took, first)
+    print(f"second clone: {took:.1f} s (first run: {first:.1f} s)")
 
 
 def test_editing_a_figure_module_reruns_no_upstream_stage(repo_a):
