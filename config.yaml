@@ -124,6 +124,9 @@ online:
     # of table, about 1 mm per pixel, the whole sheet (origami diagonal + 50 mm of sliding included) in view
     height_m: 0.6
     position_m: [0.2, 0.0]
+    # a camera file written by `paperfold calibrate-camera` (a camera at any pose, calibrated from a ChArUco
+    # board; docs/online.md): when set it replaces the keys above and is an input of every rule using the camera
+    calibration: null
   render:
     supersample: 4          # the outline is drawn at 4 x 4 sub-pixels per pixel and averaged (anti-aliasing)
     noise_sigma: 2.0        # Gaussian sensor noise [grey levels]

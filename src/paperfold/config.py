@@ -189,7 +189,8 @@ Byte = Annotated[int, Field(ge=0, le=255)]
 
 
 class OnlineCameraConfig(Section):
-    """The top-down camera (RealSense D435 colour stream): pinhole intrinsics [px], distortion, pose [m]."""
+    """The camera: a calibrated camera file (``calibration``, any pose), else the inline straight-down one
+    (RealSense D435 colour stream): pinhole intrinsics [px], distortion, pose [m]."""
 
     resolution: tuple[int, int] = (640, 480)
     fx: float = Field(615.0, gt=0)
@@ -200,6 +201,8 @@ class OnlineCameraConfig(Section):
     distort: bool = False
     height_m: float = Field(0.6, gt=0)
     position_m: tuple[float, float] = (0.2, 0.0)
+    calibration: str | None = Field(None, description="a camera file of `paperfold calibrate-camera` (any pose); "
+                                                      "when set it replaces the inline keys above")
 
 
 class OnlineRenderConfig(Section):

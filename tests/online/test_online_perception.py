@@ -1,6 +1,6 @@
 """The simulated camera and perception, tested against each other with the renderer's truth.
 
-The renderer draws the sheet's vertical projection; perception must give the far edge's sliding to
+The renderer draws the sheet's 3D shape as the camera sees it; perception must give the far edge's sliding to
 the issue's figures (median |dx error| <= 0.3 mm, worst <= 1 mm at 640 x 480) over 0-50 mm of sliding, the
 four papers' sizes and lifted shapes, with noise, uneven light and (where asked) lens distortion, and must
 refuse a frame it cannot read.
@@ -46,7 +46,24 @@ def true_dx(halves, paper: str) -> float:
 
 
 # ---------------------------------------------------------------------------------------------- renderer
-def test_coverage_is_the_vertical_projection():
+def _projected_area_px(halves, m: CameraModel) -> float:
+    """Area [px] of the union of the sheet's quads projected by the pinhole formula (shapely's union)."""
+    from shapely.geometry import Polygon
+    from shapely.ops import unary_union
+
+    polys = []
+    for h in halves:
+        for i in range(len(h.x_m) - 1):
+            corners = [(h.x_m[i], 0.0, h.z_m[i]), (h.x_m[i + 1], 0.0, h.z_m[i + 1]),
+                       (h.x_m[i + 1], h.side * h.half_width_m[i + 1], h.z_m[i + 1]),
+                       (h.x_m[i], h.side * h.half_width_m[i], h.z_m[i])]
+            pc = m.camera_coordinates(np.array(corners))
+            k = m.intrinsics
+            polys.append(Polygon(np.column_stack([k.fx * pc[:, 0] / pc[:, 2], k.fy * pc[:, 1] / pc[:, 2]])))
+    return unary_union(polys).area
+
+
+def test_coverage_is_the_perspective_view_of_the_sheet():
     m = model()
     mpp = m.metres_per_pixel
     length, width, _ = PAPERS["A4"]
@@ -57,17 +74,33 @@ def test_coverage_is_the_vertical_projection():
     u_start = m.table_to_pixel(np.array([0.0]), np.array([0.05]))[0]
     row = int(round(u_edge[1]))
     assert abs(flat[row].sum() - (u_edge[0] - u_start[0])) < 0.3
-    # a semicircle lifted off the table: its projection is the band behind the lift-off point
+    # a semicircle lifted off the table, seen from 0.6 m: larger than its vertical footprint (it is nearer the
+    # camera), the area of its perspective outline
     lifted = 0.12
     x, z, _ = lifted_centreline(length, lifted, 0.0, np.pi)
-    cov = coverage(rectangle_halves(x, z, width), m)
+    halves = rectangle_halves(x, z, width)
+    cov = coverage(halves, m)
     r = lifted / np.pi
-    assert cov.sum() * mpp ** 2 == pytest.approx((length - lifted + r) * width, rel=0.01)
-    # a part folded over beyond the lift-off point lies over the flat part: the outline does not change
-    x, z, _ = lifted_centreline(length, 0.1, 0.0, 1.5 * np.pi)
-    assert x.max() > length - 0.1  # it does reach over the flat part
-    assert coverage(rectangle_halves(x, z, width), m).sum() * mpp ** 2 == pytest.approx(
-        (length - 0.1 + 0.1 / (1.5 * np.pi)) * width, rel=0.01)
+    assert cov.sum() * mpp ** 2 > (length - lifted + r) * width * 1.01
+    assert cov.sum() == pytest.approx(_projected_area_px(halves, m), rel=0.005)
+    # a tilted camera (30 deg about the table's y axis, behind the grip): the same sheet's outline, lifted part
+    # included, through the same model
+    tilted = tilted_model(30.0, 0.7)
+    assert coverage(halves, tilted).sum() == pytest.approx(_projected_area_px(halves, tilted), rel=0.005)
+    # a flat sheet seen tilted: its outline's area is the table area times the local pixel density
+    flat_t = coverage(sheet("A4", 0.0), tilted)
+    assert flat_t.sum() == pytest.approx(_projected_area_px(sheet("A4", 0.0), tilted), rel=0.005)
+
+
+def tilted_model(tilt_deg: float, height_m: float, distort: bool = False) -> CameraModel:
+    """A camera ``height_m`` above the table, on the ``-x`` side, tilted ``tilt_deg`` towards ``+x`` so that its
+    optical axis meets the table at ``x = 0.2`` m (image columns still along ``+x``)."""
+    t = np.radians(tilt_deg)
+    # camera axes in the paper frame: x_c along (cos t, 0, sin t), y_c = -y, z_c (optical axis) (sin t, 0, -cos t)
+    r = np.array([[np.cos(t), 0.0, np.sin(t)], [0.0, -1.0, 0.0], [np.sin(t), 0.0, -np.cos(t)]])
+    xc = 0.2 - height_m * np.tan(t)
+    return CameraModel(Intrinsics(distortion=DISTORTION if distort else (0.0,) * 5), height_m, (xc, 0.0),
+                       tuple(map(tuple, r)))
 
 
 def test_render_is_seeded_and_noisy_as_set():

@@ -82,7 +82,15 @@ def experiment_inputs(wildcards):
     m = get_method(wildcards.method)
     plan = experiment_spec(wildcards.scenario).plan
     traj = str(m.trajectory_path(plan))
-    return {"trajectory": traj, "sidecar": traj[: -len(".csv")] + ".json", **m.input_paths(plan)}
+    cam = camera_inputs(wildcards) if "online" in m.config_sections else {}
+    return {"trajectory": traj, "sidecar": traj[: -len(".csv")] + ".json", **m.input_paths(plan), **cam}
+
+
+def camera_inputs(wildcards=None):
+    """The calibrated camera file (online.camera.calibration) of a rule that uses the camera: an input, so a new
+    calibration reruns it; none for the inline straight-down camera."""
+    path = (config["online"].get("camera") or {}).get("calibration")
+    return {"camera": str(path)} if path else {}
 
 
 def experiment_shards():

@@ -10,6 +10,7 @@ ONLINE_FRICTION = {"mu_s": float(config["experiments"]["mu_s"]), "mu_k": float(c
 
 rule closed_loop_figure:
     input:
+        unpack(camera_inputs),  # online.camera.calibration's file, where one is set
         model="results/model/nfm.pt",
         grid="results/model/manifold_grid.npz",
         trajectory="results/trajectories/{paper}_{crease}.csv",

@@ -244,7 +244,9 @@ $defs:
     type: object
   OnlineCameraConfig:
     additionalProperties: false
-    description: 'The top-down camera (RealSense D435 colour stream): pinhole intrinsics [px], distortion, pose [m].'
+    description: 'The camera: a calibrated camera file (``calibration``, any pose), else the inline straight-down one
+
+      (RealSense D435 colour stream): pinhole intrinsics [px], distortion, pose [m].'
     properties:
       resolution:
         default:
@@ -312,6 +314,13 @@ $defs:
         - type: number
         title: Position M
         type: array
+      calibration:
+        anyOf:
+        - type: string
+        - type: 'null'
+        default: null
+        description: a camera file of `paperfold calibrate-camera` (any pose); when set it replaces the inline keys above
+        title: Calibration
     title: OnlineCameraConfig
     type: object
   OnlineConfig:
@@ -339,6 +348,7 @@ $defs:
           position_m:
           - 0.2
           - 0.0
+          calibration: null
       render:
         $ref: '#/$defs/OnlineRenderConfig'
         default:
@@ -1192,6 +1202,7 @@ properties:
     $ref: '#/$defs/OnlineConfig'
     default:
       camera:
+        calibration: null
         cx: 319.5
         cy: 239.5
         distort: false

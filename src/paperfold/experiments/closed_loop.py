@@ -11,7 +11,8 @@ trials).
 
 A narrow strip (``experiments.narrow``) names its own ``camera_height_m`` (0.45 m by default): at the default
 0.6 m a 2.5 cm strip is 25 px wide, below the 32 px perception needs between the two far corners, so the
-camera is brought closer, as one would on the bench.
+camera is brought closer, as one would on the bench. A calibrated camera (``online.camera.calibration``) is
+used as calibrated for every scenario.
 """
 
 from __future__ import annotations
@@ -37,9 +38,11 @@ def _manifold(model_path: str, lgb: float, penalty: float, grid_path: str | None
 
 
 def _camera_config(config: dict, height_m: float | None) -> dict:
-    if height_m is None:
-        return config
+    """The strip's ``camera_height_m`` on the inline straight-down camera; a calibrated camera file
+    (``online.camera.calibration``) is used as it was calibrated."""
     online = dict(config.get("online") or {})
+    if height_m is None or (online.get("camera") or {}).get("calibration"):
+        return config
     online["camera"] = dict(online.get("camera") or {}) | {"height_m": float(height_m)}
     return dict(config) | {"online": online}
 

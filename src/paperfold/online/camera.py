@@ -23,7 +23,7 @@ import numpy as np
 
 from paperfold.online.interfaces import CameraModel, Frame
 
-__all__ = ["HalfSheet", "RenderSettings", "render", "coverage", "SimulatedCamera", "rectangle_halves",
+__all__ = ["HalfSheet", "RenderSettings", "render", "render_plane", "coverage", "SimulatedCamera", "rectangle_halves",
            "diagonal_halves", "lifted_centreline"]
 
 _SHIFT = 8  # fixed-point fraction bits of the polygon vertices (1/256 sub-pixel)
@@ -171,24 +171,24 @@ def _distortion_maps(model: CameraModel) -> tuple[np.ndarray, np.ndarray]:
 
 
 def coverage(halves: Sequence[HalfSheet], model: CameraModel, supersample: int = 4) -> np.ndarray:
-    """Share of each pixel of the ideal pinhole image covered by the sheet's vertical projection (H, W)."""
+    """Share of each pixel of the ideal pinhole image covered by the sheet (H, W): its 3D shape, flat and lifted
+    parts alike, seen through ``model`` (:meth:`~paperfold.online.interfaces.CameraModel.project`)."""
     k = model.intrinsics
     s = int(supersample)
     hi = np.zeros((k.height * s, k.width * s), dtype=np.uint8)
     scale = float(1 << _SHIFT)
-    h, (xc, yc) = model.height_m, model.position_m
     for half in halves:
         y_out = half.side * half.half_width_m
         y_in = np.full_like(y_out, -half.side * 0.25 * model.metres_per_pixel / s)  # overlap the seam
-        # ideal pinhole pixels, then sub-pixel canvas: pixel centre u -> (u + 1/2) s - 1/2
-        u = k.fx * (half.x_m - xc) / h + k.cx
-        v_out = k.fy * (-(y_out - yc)) / h + k.cy
-        v_in = k.fy * (-(y_in - yc)) / h + k.cy
-        U = ((u + 0.5) * s - 0.5) * scale
-        Vo = ((v_out + 0.5) * s - 0.5) * scale
-        Vi = ((v_in + 0.5) * s - 0.5) * scale
-        quads = np.stack([np.column_stack([U[:-1], Vi[:-1]]), np.column_stack([U[1:], Vi[1:]]),
-                          np.column_stack([U[1:], Vo[1:]]), np.column_stack([U[:-1], Vo[:-1]])], axis=1)
+        n = len(half.x_m)
+        pts = np.concatenate([np.column_stack([half.x_m, y_in, half.z_m]), np.column_stack([half.x_m, y_out, half.z_m])])
+        uv = model.project(pts, distort=False)
+        # sub-pixel canvas: pixel centre u -> (u + 1/2) s - 1/2
+        U = ((uv[:, 0] + 0.5) * s - 0.5) * scale
+        V = ((uv[:, 1] + 0.5) * s - 0.5) * scale
+        Ui, Vi, Uo, Vo = U[:n], V[:n], U[n:], V[n:]
+        quads = np.stack([np.column_stack([Ui[:-1], Vi[:-1]]), np.column_stack([Ui[1:], Vi[1:]]),
+                          np.column_stack([Uo[1:], Vo[1:]]), np.column_stack([Uo[:-1], Vo[:-1]])], axis=1)
         quads = np.round(quads).astype(np.int32)
         for q in quads:
             cv2.fillConvexPoly(hi, q, 255, lineType=cv2.LINE_8, shift=_SHIFT)
@@ -271,7 +271,43 @@ class SimulatedCamera:
     def position_m(self) -> tuple[float, float]:
         return self.model.position_m
 
+    @property
+    def rotation(self):
+        return self.model.rotation
+
     def capture(self) -> Frame:
         halves = list(self.state_source())
         self.last_halves = halves
         return Frame(render(halves, self.model, self.rng, self.settings), float(self.clock()))
+
+
+def render_plane(texture: np.ndarray, texture_px_m: float, rotation: np.ndarray, origin_m: np.ndarray,
+                 camera_model: CameraModel, rng: np.random.Generator | None = None, supersample: int = 4,
+                 background: int = 90, noise_sigma: float = 0.0) -> np.ndarray:
+    """The camera's image (uint8 H x W x 3, BGR) of a flat picture, e.g. a calibration board from
+    ``cv2.aruco.CharucoBoard.generateImage``, lying anywhere in front of it.
+
+    ``texture`` (grey, uint8) has square pixels of ``texture_px_m`` [m]; its pixel ``(row i, column j)`` is the
+    picture's point ``((j + 1/2) texture_px_m, (i + 1/2) texture_px_m, 0)`` (OpenCV's board frame: ``x`` along
+    the columns, ``y`` along the rows, ``z`` into the picture), which lies at ``rotation @ p + origin_m`` in the
+    paper frame. Drawn by the plane's homography (``cv2.warpPerspective``) onto a canvas ``supersample`` times
+    finer and averaged down (``cv2.INTER_AREA``), then the camera's distortion (``cv2.remap``) and noise.
+    """
+    k = camera_model.intrinsics
+    s = int(supersample)
+    r_cp = camera_model.matrix_r.T
+    r_cb = r_cp @ np.asarray(rotation, float)
+    t_cb = r_cp @ (np.asarray(origin_m, float) - camera_model.centre_m)
+    a = np.array([[texture_px_m, 0.0, 0.5 * texture_px_m], [0.0, texture_px_m, 0.5 * texture_px_m], [0, 0, 1.0]])
+    sup = np.array([[s, 0.0, 0.5 * s - 0.5], [0.0, s, 0.5 * s - 0.5], [0, 0, 1.0]])
+    hom = sup @ k.matrix @ np.column_stack([r_cb[:, 0], r_cb[:, 1], t_cb]) @ a
+    hi = cv2.warpPerspective(texture, hom, (k.width * s, k.height * s), flags=cv2.INTER_LINEAR,
+                             borderMode=cv2.BORDER_CONSTANT, borderValue=int(background))
+    img = cv2.resize(hi, (k.width, k.height), interpolation=cv2.INTER_AREA).astype(np.float32)
+    if k.distorted:
+        mx, my = _distortion_maps(camera_model)
+        img = cv2.remap(img, mx, my, interpolation=cv2.INTER_LINEAR, borderMode=cv2.BORDER_REPLICATE)
+    if rng is not None and noise_sigma > 0:
+        img = img + rng.normal(0.0, noise_sigma, img.shape).astype(np.float32)
+    grey = np.clip(np.rint(img), 0, 255).astype(np.uint8)
+    return cv2.cvtColor(grey, cv2.COLOR_GRAY2BGR)

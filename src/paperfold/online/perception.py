@@ -31,11 +31,13 @@ from dataclasses import dataclass, replace
 import cv2
 import numpy as np
 
-from paperfold.online.interfaces import CameraModel, Frame
+from paperfold.online.interfaces import CameraModel, Frame, Intrinsics
 
 __all__ = ["PerceptionError", "PerceptionSettings", "Measurement", "measure", "draw_measurement", "FAR_ENDS"]
 
 FAR_ENDS = ("edge", "tip")
+#: columns per camera pixel of the table's view of a camera that does not look straight down
+VIEW_OVERSAMPLING = 4
 
 
 class PerceptionError(RuntimeError):
@@ -171,7 +173,18 @@ def measure(image: np.ndarray | Frame, camera_model: CameraModel, settings: Perc
         raise PerceptionError(f"expected a uint8 {k.height} x {k.width} x 3 BGR image (the camera's resolution), "
                               f"got {got}")
     s = settings
-    H, W = k.height, k.width
+    mask, contour = _segment(image, s)
+    if camera_model.straight_down:
+        view_image, view_mask, view_contour, view = image, mask, contour, camera_model
+    else:
+        view_image, view_mask, view_contour, view = _table_view(image, mask, contour, camera_model, s)
+    m = _far_edge(view_image, view_mask, view_contour, view, s, timestamp)
+    return m.relative_to(reference) if reference is not None else m
+
+
+def _segment(image: np.ndarray, s: PerceptionSettings) -> tuple[np.ndarray, np.ndarray]:
+    """Step 1 in the camera's image: the paper's mask (HSV threshold, opening, closing) and its largest outer
+    contour (``(n, 1, 2)`` pixels)."""
     hsv = cv2.cvtColor(image, cv2.COLOR_BGR2HSV)
     v_mean = cv2.mean(hsv)[2]
     if v_mean < s.dark_value:
@@ -187,7 +200,68 @@ def measure(image: np.ndarray | Frame, camera_model: CameraModel, settings: Perc
         biggest = max(areas) if areas else 0.0
         raise PerceptionError(f"no paper in the frame: the largest paper-coloured region (HSV {s.hsv_lower}.."
                               f"{s.hsv_upper}) has {biggest:.0f} px, at least {s.min_area_px} needed")
-    contour = contours[int(np.argmax(areas))]
+    return mask, contours[int(np.argmax(areas))]
+
+
+def _table_view(image: np.ndarray, mask: np.ndarray, contour: np.ndarray, model: CameraModel,
+                s: PerceptionSettings) -> tuple[np.ndarray, np.ndarray, np.ndarray, CameraModel]:
+    """The far end of the paper seen from any pose, resampled onto a grid of the table: the image and the mask
+    of the paper (found in the camera's image) at the table points of a virtual straight-down camera (columns
+    along ``+x``, rows along ``-y``) whose rows are the camera's own footprint at the far end apart and whose
+    columns :data:`VIEW_OVERSAMPLING` times closer (so the sum of the paper's shares across the edge, step 3,
+    integrates the resampled profile instead of sampling it at a phase that changes with the sliding). Each grid
+    point is looked up in the camera's image through the model (``table_to_pixel``: the plane's homography and
+    the lens distortion; ``cv2.remap``), so the far edge's rows, corners and lines of step 2-5 are table
+    coordinates. Returns that view's image, mask, the mask's largest contour and the virtual camera."""
+    k = model.intrinsics
+    H, W = k.height, k.width
+    pts = contour.reshape(-1, 2).astype(float)
+    xy = model.pixel_to_table(pts[:, 0], pts[:, 1])
+    ok = np.all(np.isfinite(xy), axis=1)
+    if not ok.any():
+        raise PerceptionError("the paper-coloured region lies above the table's horizon in this camera's view")
+    x_far = float(xy[ok, 0].max())
+    y_at = float(xy[ok, 1][np.argmax(xy[ok, 0])])
+    step = model.footprint_m(x_far, y_at)
+    depth = (s.roi_px + 30) * step
+    on_border = (pts[:, 0] <= 0) | (pts[:, 0] >= W - 1) | (pts[:, 1] <= 0) | (pts[:, 1] >= H - 1)
+    if np.any(on_border & ok & (xy[:, 0] > x_far - depth)) or np.any(on_border & ~ok):
+        raise PerceptionError(f"the paper is cut off by the image border near its far end (x = {x_far:.3f} m on "
+                              "the table); move the camera or widen its view so the far edge is inside the image")
+    near = ok & (xy[:, 0] >= x_far - depth)
+    y_lo, y_hi = float(xy[near, 1].min()) - 12 * step, float(xy[near, 1].max()) + 12 * step
+    x0 = x_far - depth
+    q = VIEW_OVERSAMPLING
+    cols = q * (int(np.ceil(depth / step)) + s.window_px + s.level_px + 20)
+    rows = int(np.ceil((y_hi - y_lo) / step)) + 1
+    f = 1000.0  # the virtual camera: pixel (j, i) sees the table point (x0 + j step / q, y_hi - i step)
+    view = CameraModel(Intrinsics(max(cols, 16), max(rows, 16), q * f, f, 0.0, 0.0), step * f, (x0, y_hi))
+    J, I = np.meshgrid(np.arange(view.intrinsics.width, dtype=float), np.arange(view.intrinsics.height, dtype=float))
+    uv = model.table_to_pixel(x0 + J.ravel() * (step / q), y_hi - I.ravel() * step)
+    mx = uv[:, 0].reshape(J.shape).astype(np.float32)
+    my = uv[:, 1].reshape(J.shape).astype(np.float32)
+    view_image = cv2.remap(image, mx, my, interpolation=cv2.INTER_LINEAR, borderMode=cv2.BORDER_REPLICATE)
+    view_mask = cv2.remap(mask, mx, my, interpolation=cv2.INTER_LINEAR, borderMode=cv2.BORDER_CONSTANT,
+                          borderValue=0)
+    view_mask = np.where(view_mask >= 128, 255, 0).astype(np.uint8)
+    contours, _ = cv2.findContours(view_mask, cv2.RETR_EXTERNAL, cv2.CHAIN_APPROX_NONE)
+    if not contours:
+        raise PerceptionError("no paper at the far end in the table's view of the frame")
+    areas = [cv2.contourArea(c) for c in contours]
+    return view_image, view_mask, contours[int(np.argmax(areas))], view
+
+
+def _far_edge(image: np.ndarray, mask: np.ndarray, contour: np.ndarray, camera_model: CameraModel,
+              s: PerceptionSettings, timestamp: float | None) -> Measurement:
+    """Steps 2-5 on an image whose columns run along the table's ``+x`` (a straight-down camera's own, or the
+    table's view of any other pose, :func:`_table_view`, whose columns are ``fx / fy`` times finer than its rows:
+    the settings across the edge, in pixels, scale by that)."""
+    k = camera_model.intrinsics
+    q = int(round(k.fx / k.fy))
+    if q > 1:
+        s = replace(s, roi_px=s.roi_px * q, far_corner_px=s.far_corner_px * q, window_px=s.window_px * q,
+                    level_px=s.level_px * q)
+    H, W = k.height, k.width
     pts = contour.reshape(-1, 2)
     u_far = int(pts[:, 0].max())
     on_border = (pts[:, 0] <= 0) | (pts[:, 0] >= W - 1) | (pts[:, 1] <= 0) | (pts[:, 1] >= H - 1)
@@ -235,7 +309,7 @@ def measure(image: np.ndarray | Frame, camera_model: CameraModel, settings: Perc
     g32 = gray.astype(np.float32)
     cols = region.shape[1]
     lines, n_pts, res2, n_rows = [], 0, 0.0, 0
-    scale = camera_model.metres_per_pixel
+    scale = camera_model.height_m / camera_model.intrinsics.fy  # a row's pitch: the camera's pixel on the table
     for rows in groups:
         sub = region[rows] > 0
         has = sub.any(axis=1)
@@ -282,9 +356,8 @@ def measure(image: np.ndarray | Frame, camera_model: CameraModel, settings: Perc
         half_x = (float(x), float(x))
     if len(corners_m) == 2 and corners_m[1, 1] > corners_m[0, 1]:
         corners_m, half_x = corners_m[::-1], half_x[::-1]
-    m = Measurement(float(np.mean(corners_m[:, 0])), corners_m, half_x, 0.0, float(confidence), rms, n_pts,
-                    s.far_end, timestamp)
-    return m.relative_to(reference) if reference is not None else m
+    return Measurement(float(np.mean(corners_m[:, 0])), corners_m, half_x, 0.0, float(confidence), rms, n_pts,
+                       s.far_end, timestamp)
 
 
 def _vertical_line(camera_model: CameraModel, x_m: float, n: int = 48) -> np.ndarray:
