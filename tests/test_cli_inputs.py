@@ -24,6 +24,8 @@ BASE = {
     "fold": ["--paper", "A4", "--trajectory", "{traj}", "--model", "{model}", "--open-loop"],
     "lineage": ["{traj}"],
     "versions": ["--store", "{tmp}"],
+    "calibrate-camera": ["--images", "{file}", "--board-origin-m", "0.25", "0.08", "--out", "{case}/camera.yaml"],
+    "measure": ["--image", "{file}", "--camera", "{file}"],
 }
 MISSING = "{case}/missing.file"
 NO_DIR = "{case}/no/such/folder/out"
@@ -73,10 +75,22 @@ CASES = [
     ("lineage", "--root", MISSING, None),
     ("versions", "--store", MISSING, []),
     ("versions", "--results", "{file}", None),
+    ("calibrate-camera", "--images", MISSING, ["--board-origin-m", "0.25", "0.08", "--out", "{case}/camera.yaml"]),
+    ("calibrate-camera", "--square-m", "0", None),
+    ("calibrate-camera", "--marker-m", "-0.02", None),
+    ("calibrate-camera", "--board-origin-m", "nan", ["--images", "{file}", "--out", "{case}/camera.yaml"]),
+    ("calibrate-camera", "--intrinsics", MISSING, None),
+    ("calibrate-camera", "--max-error-px", "0", None),
+    ("calibrate-camera", "--out", NO_DIR + ".yaml", ["--images", "{file}", "--board-origin-m", "0.25", "0.08"]),
+    ("measure", "--image", MISSING, ["--camera", "{file}"]),
+    ("measure", "--camera", MISSING, ["--image", "{file}"]),
+    ("measure", "--reference", MISSING, None),
+    ("measure", "--config", MISSING, None),
 ]
 #: the options that name files or folders (argparse cannot tell them from other text)
 PATH_OPTIONS = {"--config", "--trajectory", "--model", "--out", "--input", "--output", "--grid", "--animation",
-                "--frames", "--root", "--store", "--results", "trajectory"}
+                "--frames", "--root", "--store", "--results", "trajectory", "--images", "--intrinsics", "--image",
+                "--camera", "--reference"}
 
 
 @pytest.fixture(scope="module")

@@ -129,9 +129,8 @@ def detect_corners(board: Board, image: np.ndarray, name: str = "image") -> tupl
     obj, img = obj.reshape(-1, 3).astype(np.float64), img.reshape(-1, 2).astype(np.float64)
     spread = np.linalg.svd(obj[:, :2] - obj[:, :2].mean(axis=0), compute_uv=False) if len(obj) > 1 else [0, 0]
     if len(obj) < MIN_CORNERS or spread[1] < 1e-3 * board.square_m:
-        raise CalibrationError(f"{name}: only {len(obj)} board corner(s) found, at least {MIN_CORNERS} needed "
-                               "(not all on one line; is the whole board in view, sharp and "
-                               "evenly lit?)")
+        raise CalibrationError(f"{name}: only {len(obj)} board corner(s) found ({MIN_CORNERS} not all on one line "
+                               "needed); is the whole board in view, sharp and evenly lit?")
     return obj, img
 
 

@@ -23,7 +23,7 @@ import numpy as np
 
 from paperfold.online.interfaces import CameraModel, Frame
 
-__all__ = ["HalfSheet", "RenderSettings", "render", "render_plane", "coverage", "SimulatedCamera", "rectangle_halves",
+__all__ = ["HalfSheet", "RenderSettings", "render", "render_plane", "board_views", "look_at", "tilted_camera", "coverage", "SimulatedCamera", "rectangle_halves",
            "diagonal_halves", "lifted_centreline"]
 
 _SHIFT = 8  # fixed-point fraction bits of the polygon vertices (1/256 sub-pixel)
@@ -311,3 +311,48 @@ def render_plane(texture: np.ndarray, texture_px_m: float, rotation: np.ndarray,
         img = img + rng.normal(0.0, noise_sigma, img.shape).astype(np.float32)
     grey = np.clip(np.rint(img), 0, 255).astype(np.uint8)
     return cv2.cvtColor(grey, cv2.COLOR_GRAY2BGR)
+
+
+def look_at(intrinsics, centre_m, target_m) -> CameraModel:
+    """A camera at ``centre_m`` [m] whose optical axis points at ``target_m`` (paper frame), its image columns
+    as near the table's ``+x`` as the axis allows."""
+    from paperfold.online.interfaces import CameraModel as _Model
+
+    c = np.asarray(centre_m, float)
+    z = np.asarray(target_m, float) - c
+    z /= np.linalg.norm(z)
+    x = np.array([1.0, 0.0, 0.0]) - z * z[0]
+    x /= np.linalg.norm(x)
+    return _Model(intrinsics, float(c[2]), (float(c[0]), float(c[1])), tuple(map(tuple, np.column_stack([x, np.cross(z, x), z]))))
+
+
+def tilted_camera(intrinsics, tilt_deg: float, height_m: float, target_m=(0.2, 0.0)) -> CameraModel:
+    """A camera ``height_m`` above the table beyond the far edge (on the ``+x`` side), tilted ``tilt_deg`` from
+    straight down back towards the grip, its optical axis through the table point ``target_m``. (From the grip's
+    side the lifted part of the sheet, nearer the camera, is seen over the far end of the flat part.)"""
+    t = np.radians(tilt_deg)
+    return look_at(intrinsics, (target_m[0] + height_m * np.tan(t), target_m[1], height_m),
+                   (target_m[0], target_m[1], 0.0))
+
+
+def board_views(board, camera_model: CameraModel, origin_m: tuple[float, float], n_views: int = 10,
+                rng: np.random.Generator | None = None, distance_m: float = 0.4, noise_sigma: float = 2.0,
+                px_per_square: int = 40, supersample: int = 4) -> list[np.ndarray]:
+    """Rendered calibration images (:func:`render_plane`) of a ChArUco ``board``
+    (:class:`paperfold.online.calibrate.Board`) lying on the table with its origin at ``origin_m``: ``n_views``
+    views from ``distance_m`` at 20-40 deg from straight down, all round it and with the board off the image
+    centre, seen with ``camera_model``'s intrinsics, then the last one from ``camera_model`` itself (the pose view)."""
+    from paperfold.online.calibrate import BOARD_TO_TABLE
+
+    tex = board.image(px_per_square)
+    origin = np.array([origin_m[0], origin_m[1], 0.0])
+    mid = origin + np.array([0.5 * board.squares[0], -0.5 * board.squares[1], 0.0]) * board.square_m
+    views = []
+    for i in range(n_views):
+        t, a = np.radians(20.0 + 20.0 * ((7 * i) % 9) / 8.0), np.radians(45.0 * i)
+        c = mid + distance_m * np.array([-np.sin(t) * np.cos(a), -np.sin(t) * np.sin(a), np.cos(t)])
+        off = 0.12 * distance_m * np.array([np.cos(2.3 * i), np.sin(2.3 * i), 0.0])
+        views.append(look_at(camera_model.intrinsics, c, mid + off))
+    views.append(camera_model)
+    return [render_plane(tex, board.square_m / px_per_square, BOARD_TO_TABLE, origin, v, rng,
+                         supersample=supersample, noise_sigma=noise_sigma) for v in views]
