@@ -209,3 +209,30 @@ def test_closed_loop_lands_nearer_the_target_on_the_trained_network():
     out = {cl: fold_trial(poses, meta, cfg["papers"]["A4"], mf, closed_loop=cl, config=cfg) for cl in (False, True)}
     assert abs(out[True]["fold_error_m"]) < 1e-3 < abs(out[False]["fold_error_m"])
     assert all(s["replan_seconds"] is None for s in out[False]["steps"])
+
+
+def test_the_closed_loop_with_a_tilted_calibrated_camera(setup, cli_run, tmp_path):
+    """online.camera.calibration names a camera 30 deg from straight down: the trial renders and measures through
+    it (not the inline straight-down keys) and folds the seeded trial as the straight-down camera does."""
+    from paperfold.online.calibrate import Calibration, read_camera, write_camera
+    from paperfold.online.camera import tilted_camera
+    from paperfold.online.interfaces import Intrinsics
+
+    cam = tilted_camera(Intrinsics(), 30.0, 0.6, target_m=(0.15, 0.0))
+    path = tmp_path / "camera.yaml"
+    write_camera(path, Calibration(cam, 0.0, 0.0, ()), {"made": "by the test, not calibrated"}, [])
+    cfg = {k: setup["config"][k] for k in ("papers", "planning", "robot", "online")}
+    cfg["online"] = dict(cfg["online"]) | {"camera": dict(cfg["online"]["camera"]) | {"calibration": str(path)}}
+    poses, meta = load_trajectory(setup["traj"])
+    pert = draw_perturbation(np.random.default_rng(SEED), len(poses), 0.12, 0.12)
+    out = fold_trial(poses, meta, cfg["papers"]["TS"], setup["manifold"], closed_loop=True, perturbation=pert,
+                     config=cfg, seed=SEED, keep_frames=True)
+    assert out["status"] == "completed", out["message"]
+    assert abs(out["fold_length_m"] - cli_run["fold_length_m"]) < 1e-3, (out["fold_length_m"], cli_run["fold_length_m"])
+    for st in out["steps"][1:]:
+        assert st["dx_measured_m"] == pytest.approx(st["dx_true_m"], abs=1e-3)
+    # the frames are the tilted camera's: the flat sheet's far corner where its model puts it
+    (u, v), = read_camera(path).table_to_pixel([LENGTH], [WIDTH / 2])
+    img = out["images"][0]
+    assert img[int(round(v)) + 8, int(round(u)) - 8].mean() > 150  # paper inside the corner (beyond its red circle)
+    assert img[int(round(v)) - 8, int(round(u)) + 8].mean() < 110  # table outside it

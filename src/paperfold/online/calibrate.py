@@ -17,6 +17,7 @@ provenance. :func:`read_camera` turns it into a :class:`~paperfold.online.interf
 
 from __future__ import annotations
 
+import json
 import re
 from collections.abc import Sequence
 from dataclasses import dataclass
@@ -227,6 +228,7 @@ def write_camera(path: str | Path, cal: Calibration, settings: dict, inputs: Seq
     body["calibration"] = dict(settings) | {"corners_per_view": list(cal.corners)}
     body["provenance"] = provenance_record(config=settings, inputs=list(inputs), code=("paperfold.online.calibrate",),
                                            kind="camera")
+    body = json.loads(json.dumps(body))  # no shared objects: plain YAML, no anchors
     atomic_write_text(path, HEADER + yaml.safe_dump(body, sort_keys=False, default_flow_style=None, width=110))
     return body
 

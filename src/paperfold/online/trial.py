@@ -75,6 +75,7 @@ class _LoggedCamera:
     def __init__(self, cam, robot, keep_frames: bool):
         self.cam, self.robot, self.keep = cam, robot, keep_frames
         self.intrinsics, self.height_m, self.position_m = cam.intrinsics, cam.height_m, cam.position_m
+        self.model = cam.model  # the whole geometry: a tilted camera's rotation included
         self.truth: list[float] = []
         self.frames: list[Frame] = []
 
