@@ -200,9 +200,10 @@ def test_the_offline_pipeline_never_imports_the_online_module():
 
     def offline_text(p):
         text = p.read_text()
-        if p.name == "cli.py":  # the CLI's `fold` command is the online module's front end (a lazy import there)
-            a = text.index("def _cmd_fold(")
-            text = text[:a] + text[text.index("\ndef ", a + 1):]
+        if p.name == "cli.py":  # the CLI's `fold`, `calibrate-camera` and `measure` commands are the online
+            for name in ("_cmd_fold", "_cmd_calibrate_camera", "_cmd_measure"):  # module's front ends (lazy imports)
+                a = text.index(f"def {name}(")
+                text = text[:a] + text[text.index("\ndef ", a + 1):]
         return text
 
     offenders = [str(p.relative_to(root)) for p in files if "paperfold.online" in offline_text(p)]

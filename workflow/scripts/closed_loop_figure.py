@@ -42,7 +42,8 @@ plot_closed_loop(trials, name, snakemake.output.figure,
                  note=f"simulated sheet and camera; {len(poses)} waypoints in {config['online']['mpc']['n_parts']} "
                       f"parts; mu_s = {fr['mu_s']}, mu_k = {fr['mu_k']}; seed {seed}: paperfold fold --seed {seed}")
 record = provenance_record({"scenario": name, "seed": seed, "friction": fr, **config},
-                           inputs=[snakemake.input.model, snakemake.input.grid, snakemake.input.trajectory],
+                           inputs=[snakemake.input.model, snakemake.input.grid, snakemake.input.trajectory,
+                                   *([snakemake.input.camera] if "camera" in snakemake.input.keys() else [])],
                            code=("paperfold.online.trial", "paperfold.figures.closed_loop"), kind="closed-loop")
 timings = {label: {"cpu_seconds": t["cpu_seconds"],
                    "replan_seconds": [s["replan_seconds"] for s in t["steps"] if s["replan_seconds"] is not None]}
