@@ -7,8 +7,9 @@ folded over), the two halves 0 or +-3 mm apart, noise 2 grey levels, uneven ligh
 the median / 90th-percentile time of :func:`paperfold.online.perception.measure` per frame (rendering not
 included), then the same figures over all frames.
 
-Then the same frames from a camera tilted 30 deg from straight down (beyond the far edge, looking back at
-the sheet, its axis through x = 0.2 m: :func:`paperfold.online.camera.tilted_camera`) at 0.6, 0.7 and 0.8 m, rendered through the true camera and measured through the camera
+Then the same frames from a camera tilted 30 deg from straight down, its axis through x = 0.2 m
+(:func:`paperfold.online.camera.tilted_camera`), beyond the far edge looking back and on the grip's side looking
+towards +x, at 0.6, 0.7 and 0.8 m, rendered through the true camera and measured through the camera
 :func:`paperfold.online.calibrate.calibrate` recovered from rendered views of a 7 x 5 ChArUco board (40 mm
 squares, 30 mm markers; 10 views at 20-40 deg, then the board on the table), so the calibration's own error is
 in the figures: per camera its height and tilt error, then per paper the worst absolute error of the far edge's
@@ -94,13 +95,14 @@ def tilted(online: dict, settings: RenderSettings, supersample: int) -> None:
     board, origin = Board((7, 5), 0.040, 0.030), (0.25, 0.08)
     rs = replace(settings, supersample=supersample)
     print(f"\ntilted 30 deg, lens distortion on, calibrated (board 7x5, 40 mm), frames at supersample {supersample}")
-    print(f"{'height':6s} {'paper':5s} {'frames':>6s} {'worst |x err| mm':>16s} {'median |dx err| mm':>18s} "
-          f"{'worst mm':>9s} {'median ms':>9s}")
+    print(f"{'side':5s} {'height':6s} {'paper':5s} {'frames':>6s} {'worst |x err| mm':>16s} "
+          f"{'median |dx err| mm':>18s} {'worst mm':>9s} {'median ms':>9s}")
     all_x, all_dx = [], []
-    for h in (0.6, 0.7, 0.8):
-        true = tilted_camera(intr, 30.0, h)
+    for side, h in [(side, h) for side in (1, -1) for h in (0.6, 0.7, 0.8)]:
+        name = "far" if side == 1 else "grip"
+        true = tilted_camera(intr, 30.0, h, side=side)
         cal = calibrate(board_views(board, true, origin, 10, np.random.default_rng(int(100 * h))), board, origin)
-        print(f"  camera {h:.1f} m: calibrated height error {1e3 * (cal.height_m - h):+.2f} mm, tilt error "
+        print(f"  camera {name} side, {h:.1f} m: calibrated height error {1e3 * (cal.height_m - h):+.2f} mm, tilt error "
               f"{cal.tilt_deg - true.tilt_deg:+.3f} deg, reprojection {cal.reprojection_error_px:.3f} px")
         model = cal.model
         for i, paper in enumerate(PAPERS):
@@ -121,7 +123,7 @@ def tilted(online: dict, settings: RenderSettings, supersample: int) -> None:
             e_x, e_dx = 1e3 * np.array(ex), 1e3 * np.array(edx)
             all_x += list(e_x)
             all_dx += list(e_dx)
-            print(f"{h:6.1f} {paper:5s} {len(e_x):6d} {e_x.max():16.3f} {np.median(e_dx):18.3f} {e_dx.max():9.3f} "
+            print(f"{name:5s} {h:6.1f} {paper:5s} {len(e_x):6d} {e_x.max():16.3f} {np.median(e_dx):18.3f} {e_dx.max():9.3f} "
                   f"{1e3 * np.median(times):9.2f}")
     e_x, e_dx = np.array(all_x), np.array(all_dx)
     print(f"tilted all: {len(e_x)} frames, worst |x error| {e_x.max():.3f} mm, median |dx error| {np.median(e_dx):.3f} "

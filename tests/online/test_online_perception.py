@@ -244,3 +244,24 @@ def test_a_sheet_cut_off_at_its_gripped_end_is_still_measured():
     ref = measure(render(sheet("A4", 0.0), m, rng), m)
     got = measure(render(sheet("A4", 0.03, 0.12), m, rng), m, reference=ref)
     assert got.dx_m == pytest.approx(0.03, abs=3e-4)
+
+
+def test_a_tilted_camera_on_the_grip_side_sees_the_lifted_part_over_the_far_end():
+    """From the grip's side a standing semicircle (18 cm of US Letter lifted, 11 cm tall) maps onto the table
+    wider than the sheet, close behind its far edge, with corners of its own within reach of the far end:
+    perception keeps to the far edge's own rows and measures it as from any other pose."""
+    from paperfold.online.camera import tilted_camera
+
+    cam = tilted_camera(Intrinsics(distortion=DISTORTION), 30.0, 0.6, side=-1)
+    rs = RenderSettings(supersample=8)
+    rng = np.random.default_rng(2)
+    ref = measure(render(sheet("US", 0.0), cam, rng, rs), cam)
+    for slide in (0.03, 0.05):
+        halves = sheet("US", slide, 0.18, np.pi, 0.002)
+        img = render(halves, cam, rng, rs)
+        cov = coverage(halves, cam, 4)
+        (u_c, v_c), = cam.table_to_pixel([0.2794 + slide], [0.2159 / 2])
+        assert cov[int(v_c) - 12:int(v_c) - 3, int(u_c) - 30:int(u_c) - 8].max() > 0.5  # the lifted part is there
+        m = measure(img, cam, reference=ref)
+        assert abs(m.dx_m - true_dx(halves, "US")) < 3e-4
+        assert abs(m.far_edge_x_m - np.mean([h.far_end_x_m for h in halves])) < 5e-4

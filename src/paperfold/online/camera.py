@@ -326,12 +326,14 @@ def look_at(intrinsics, centre_m, target_m) -> CameraModel:
     return _Model(intrinsics, float(c[2]), (float(c[0]), float(c[1])), tuple(map(tuple, np.column_stack([x, np.cross(z, x), z]))))
 
 
-def tilted_camera(intrinsics, tilt_deg: float, height_m: float, target_m=(0.2, 0.0)) -> CameraModel:
-    """A camera ``height_m`` above the table beyond the far edge (on the ``+x`` side), tilted ``tilt_deg`` from
-    straight down back towards the grip, its optical axis through the table point ``target_m``. (From the grip's
-    side the lifted part of the sheet, nearer the camera, is seen over the far end of the flat part.)"""
+def tilted_camera(intrinsics, tilt_deg: float, height_m: float, target_m=(0.2, 0.0), side: int = 1) -> CameraModel:
+    """A camera ``height_m`` above the table, tilted ``tilt_deg`` from straight down, its optical axis through the
+    table point ``target_m``: beyond the far edge (``side=+1``, on the ``+x`` side, looking back towards the
+    grip) or on the grip's side (``side=-1``, looking towards ``+x``)."""
+    if side not in (1, -1):
+        raise ValueError(f"side must be +1 (beyond the far edge) or -1 (the grip's side), got {side!r}")
     t = np.radians(tilt_deg)
-    return look_at(intrinsics, (target_m[0] + height_m * np.tan(t), target_m[1], height_m),
+    return look_at(intrinsics, (target_m[0] + side * height_m * np.tan(t), target_m[1], height_m),
                    (target_m[0], target_m[1], 0.0))
 
 

@@ -251,6 +251,22 @@ def _table_view(image: np.ndarray, mask: np.ndarray, contour: np.ndarray, model:
     return view_image, view_mask, contours[int(np.argmax(areas))], view
 
 
+def _on_far_edge(region: np.ndarray, corners: np.ndarray, jump: float) -> np.ndarray:
+    """The corners on the rows of the far edge: from the row that reaches furthest, the rows on either side whose
+    last paper column moves by at most ``jump`` from row to row (a straight or gently skewed edge, the step where
+    the two halves slid apart), up to where the paper ends or its last column jumps back. From a tilted camera a
+    lifted part of the sheet, nearer the camera, maps onto the table wider than the sheet and close behind the far
+    edge; its outline's corners are then off these rows."""
+    has = region.any(axis=1)
+    last = np.where(has, region.shape[1] - 1 - np.argmax(region[:, ::-1] > 0, axis=1), -(10 ** 6))
+    lo = hi = int(np.argmax(last))
+    while lo > 0 and has[lo - 1] and abs(int(last[lo - 1]) - int(last[lo])) <= jump:
+        lo -= 1
+    while hi < len(last) - 1 and has[hi + 1] and abs(int(last[hi + 1]) - int(last[hi])) <= jump:
+        hi += 1
+    return corners[(corners[:, 1] >= lo - 3) & (corners[:, 1] <= hi + 3)]
+
+
 def _far_edge(image: np.ndarray, mask: np.ndarray, contour: np.ndarray, camera_model: CameraModel,
               s: PerceptionSettings, timestamp: float | None) -> Measurement:
     """Steps 2-5 on an image whose columns run along the table's ``+x`` (a straight-down camera's own, or the
@@ -285,6 +301,8 @@ def _far_edge(image: np.ndarray, mask: np.ndarray, contour: np.ndarray, camera_m
     corners = cv2.cornerSubPix(gray, corners.astype(np.float32), (4, 4), (-1, -1),
                                (cv2.TERM_CRITERIA_EPS | cv2.TERM_CRITERIA_COUNT, 30, 0.01)).reshape(-1, 2)
     far = corners[corners[:, 0] >= (u_far - u0) - s.far_corner_px]
+    if q > 1 and len(far):  # a tilted camera's view: drop corners off the far edge's own run of rows
+        far = _on_far_edge(region, far, 4 * q)
     if s.far_end == "edge":
         if len(far) < 2 or far[:, 1].max() - far[:, 1].min() < 4 * s.margin_px + 2 * s.min_rows:
             raise PerceptionError(f"expected the two corners of the far edge, found {len(far)} corner(s) within "
