@@ -171,6 +171,8 @@ def test_calibrate_camera_and_measure_commands(calibrated, tmp_path, capsys):
     assert main(["calibrate-camera", "--images", *names, *board[:-3], "--board-origin-m", "0.25", "0.08",
                  "--marker-m", "0.05", "--out", str(bad)]) == 2
     assert "smaller than its square" in capsys.readouterr().err
+    assert main(["calibrate-camera", "--images", *names, *board, "--max-error-px", "0.01", "--out", str(bad)]) == 2
+    assert "above the limit of 0.01 px" in capsys.readouterr().err
     assert not bad.exists() and sorted(p.name for p in tmp_path.glob("*.yaml")) == ["again.yaml", "camera.yaml",
                                                                                    "no_pose.yaml"]
 
