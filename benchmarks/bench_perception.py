@@ -24,12 +24,11 @@ from __future__ import annotations
 
 import argparse
 import time
+from dataclasses import replace
 from pathlib import Path
 
 import numpy as np
 import yaml
-
-from dataclasses import replace
 
 from paperfold.online.calibrate import Board, calibrate
 from paperfold.online.camera import RenderSettings, board_views, lifted_halves, render, tilted_camera
@@ -102,7 +101,8 @@ def tilted(online: dict, settings: RenderSettings, supersample: int) -> None:
         name = "far" if side == 1 else "grip"
         true = tilted_camera(intr, 30.0, h, side=side)
         cal = calibrate(board_views(board, true, origin, 10, np.random.default_rng(int(100 * h))), board, origin)
-        print(f"  camera {name} side, {h:.1f} m: calibrated height error {1e3 * (cal.height_m - h):+.2f} mm, tilt error "
+        print(f"  camera {name} side, {h:.1f} m: calibrated height error {1e3 * (cal.height_m - h):+.2f} mm, "
+              f"tilt error "
               f"{cal.tilt_deg - true.tilt_deg:+.3f} deg, reprojection {cal.reprojection_error_px:.3f} px")
         model = cal.model
         for i, paper in enumerate(PAPERS):
@@ -123,7 +123,8 @@ def tilted(online: dict, settings: RenderSettings, supersample: int) -> None:
             e_x, e_dx = 1e3 * np.array(ex), 1e3 * np.array(edx)
             all_x += list(e_x)
             all_dx += list(e_dx)
-            print(f"{name:5s} {h:6.1f} {paper:5s} {len(e_x):6d} {e_x.max():16.3f} {np.median(e_dx):18.3f} {e_dx.max():9.3f} "
+            print(f"{name:5s} {h:6.1f} {paper:5s} {len(e_x):6d} {e_x.max():16.3f} {np.median(e_dx):18.3f} "
+                  f"{e_dx.max():9.3f} "
                   f"{1e3 * np.median(times):9.2f}")
     e_x, e_dx = np.array(all_x), np.array(all_dx)
     print(f"tilted all: {len(e_x)} frames, worst |x error| {e_x.max():.3f} mm, median |dx error| {np.median(e_dx):.3f} "

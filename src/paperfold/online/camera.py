@@ -1,14 +1,18 @@
-"""The simulated top-down camera: a pure renderer ``sheet state -> image`` and a :class:`Camera` around it.
+"""The simulated camera at any pose: a pure renderer ``sheet state -> image`` and a :class:`Camera` around it.
 
 The sheet is two halves (:class:`HalfSheet`), each a planar centreline with a lateral half width per
 node, as the simulated robot models it (two rods, one per half, for the spin error). The camera sees the
-*vertical projection* of the sheet on the table: the union over both halves of the quadrilaterals between
-consecutive nodes at ``(x_i, 0..±half_width_i)``, flat part and lifted part alike, in the paper's colour
-on a table of another colour. The outline is drawn at ``supersample x supersample`` sub-pixels per pixel
+sheet's 3D shape through its :class:`~paperfold.online.interfaces.CameraModel`: the union over both halves of
+the quadrilaterals between consecutive nodes at ``(x_i, 0..±half_width_i, z_i)``, flat part and lifted part
+alike (all of one colour, so what hides what does not matter), projected to the ideal pinhole image, in the
+paper's colour on a table of another colour. The outline is drawn at ``supersample x supersample`` sub-pixels per pixel
 with fixed-point sub-pixel vertices (``cv2.fillConvexPoly`` with ``shift``) and averaged, so an edge's
 position is resolved to a small fraction of a pixel (``1 / (2 supersample)`` at worst); then a smooth
 illumination (linear gradient times a vignette), optional lens distortion (``cv2.remap`` through the
 camera's own distortion model) and Gaussian sensor noise. Seeded through the ``rng`` argument.
+
+For calibration: :func:`render_plane` draws a flat picture (a ChArUco board) through the same model,
+:func:`board_views` a set of calibration images, :func:`tilted_camera` and :func:`look_at` place a camera.
 """
 
 from __future__ import annotations
@@ -23,8 +27,8 @@ import numpy as np
 
 from paperfold.online.interfaces import CameraModel, Frame
 
-__all__ = ["HalfSheet", "RenderSettings", "render", "render_plane", "board_views", "look_at", "tilted_camera", "coverage", "SimulatedCamera", "rectangle_halves",
-           "diagonal_halves", "lifted_centreline"]
+__all__ = ["HalfSheet", "RenderSettings", "render", "render_plane", "board_views", "look_at", "tilted_camera",
+           "coverage", "SimulatedCamera", "rectangle_halves", "diagonal_halves", "lifted_centreline"]
 
 _SHIFT = 8  # fixed-point fraction bits of the polygon vertices (1/256 sub-pixel)
 
@@ -181,7 +185,8 @@ def coverage(halves: Sequence[HalfSheet], model: CameraModel, supersample: int =
         y_out = half.side * half.half_width_m
         y_in = np.full_like(y_out, -half.side * 0.25 * model.metres_per_pixel / s)  # overlap the seam
         n = len(half.x_m)
-        pts = np.concatenate([np.column_stack([half.x_m, y_in, half.z_m]), np.column_stack([half.x_m, y_out, half.z_m])])
+        pts = np.concatenate([np.column_stack([half.x_m, y_in, half.z_m]),
+                              np.column_stack([half.x_m, y_out, half.z_m])])
         uv = model.project(pts, distort=False)
         # sub-pixel canvas: pixel centre u -> (u + 1/2) s - 1/2
         U = ((uv[:, 0] + 0.5) * s - 0.5) * scale
@@ -323,7 +328,8 @@ def look_at(intrinsics, centre_m, target_m) -> CameraModel:
     z /= np.linalg.norm(z)
     x = np.array([1.0, 0.0, 0.0]) - z * z[0]
     x /= np.linalg.norm(x)
-    return _Model(intrinsics, float(c[2]), (float(c[0]), float(c[1])), tuple(map(tuple, np.column_stack([x, np.cross(z, x), z]))))
+    rotation = tuple(map(tuple, np.column_stack([x, np.cross(z, x), z])))
+    return _Model(intrinsics, float(c[2]), (float(c[0]), float(c[1])), rotation)
 
 
 def tilted_camera(intrinsics, tilt_deg: float, height_m: float, target_m=(0.2, 0.0), side: int = 1) -> CameraModel:

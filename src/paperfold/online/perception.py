@@ -1,4 +1,4 @@
-"""Perception: the far edge of the paper on the table from one top-down image (paper Sec. V-B).
+"""Perception: the far edge of the paper on the table from one camera image, at any pose (paper Sec. V-B).
 
 A pure function, :func:`measure`: ``image -> Measurement`` (far-edge position [m], sliding ``dx`` since a
 reference frame, a confidence), or a :class:`PerceptionError` that says what is wrong: never a guess.
@@ -14,14 +14,16 @@ The paper's method, with OpenCV:
    between the two halves) the edge lies where the paper's share of the pixels across it adds up to:
    ``u = u_first - 1/2 + sum_j c_j`` with ``c_j = (I_j - I_table) / (I_paper - I_table)`` clipped to
    ``[0, 1]``, the two levels read just beside the window (so a smooth illumination cancels);
-4. pixels -> table: the camera looks straight down from a known height, so a pixel is a table point
-   through the intrinsics (``cv2.undistortPoints`` when the camera has distortion);
+4. pixels -> table through the camera's model (:class:`~paperfold.online.interfaces.CameraModel`:
+   ``cv2.undistortPoints`` when the camera has distortion, then the table plane);
 5. one robust straight line per half of the far edge through those points (the halves may slide apart);
    a rectangle's corner = its half's line at the corner; the tip = the intersection of its two edges.
 
 The far edge's position is the mean ``x`` of its corners (the tip's ``x``); ``dx`` is that minus the
-reference frame's. The camera's image columns run along the table's ``+x``
-(:class:`~paperfold.online.interfaces.CameraModel`), so the far edge is the region's largest column.
+reference frame's. Steps 2-5 need image columns along the table's ``+x``, so the far edge is the region's
+largest column: a straight-down camera's own image has them; from any other pose the far end of the region
+segmented in the camera's image (step 1) is resampled onto a grid of the table through the model first
+(:func:`_table_view`), and the corners are taken on the far edge's own rows (:func:`_on_far_edge`).
 """
 
 from __future__ import annotations
@@ -145,7 +147,7 @@ def _robust_line(y: np.ndarray, x: np.ndarray, scale: float) -> tuple[float, flo
 
 def measure(image: np.ndarray | Frame, camera_model: CameraModel, settings: PerceptionSettings = PerceptionSettings(),
             reference: Measurement | None = None) -> Measurement:
-    """The far edge of the paper in one top-down image (see the module docstring for the method).
+    """The far edge of the paper in one camera image (see the module docstring for the method).
 
     Parameters
     ----------
@@ -236,10 +238,10 @@ def _table_view(image: np.ndarray, mask: np.ndarray, contour: np.ndarray, model:
     rows = int(np.ceil((y_hi - y_lo) / step)) + 1
     f = 1000.0  # the virtual camera: pixel (j, i) sees the table point (x0 + j step / q, y_hi - i step)
     view = CameraModel(Intrinsics(max(cols, 16), max(rows, 16), q * f, f, 0.0, 0.0), step * f, (x0, y_hi))
-    J, I = np.meshgrid(np.arange(view.intrinsics.width, dtype=float), np.arange(view.intrinsics.height, dtype=float))
-    uv = model.table_to_pixel(x0 + J.ravel() * (step / q), y_hi - I.ravel() * step)
-    mx = uv[:, 0].reshape(J.shape).astype(np.float32)
-    my = uv[:, 1].reshape(J.shape).astype(np.float32)
+    jj, ii = np.meshgrid(np.arange(view.intrinsics.width, dtype=float), np.arange(view.intrinsics.height, dtype=float))
+    uv = model.table_to_pixel(x0 + jj.ravel() * (step / q), y_hi - ii.ravel() * step)
+    mx = uv[:, 0].reshape(jj.shape).astype(np.float32)
+    my = uv[:, 1].reshape(jj.shape).astype(np.float32)
     view_image = cv2.remap(image, mx, my, interpolation=cv2.INTER_LINEAR, borderMode=cv2.BORDER_REPLICATE)
     view_mask = cv2.remap(mask, mx, my, interpolation=cv2.INTER_LINEAR, borderMode=cv2.BORDER_CONSTANT,
                           borderValue=0)
