@@ -87,8 +87,8 @@ def experiment_inputs(wildcards):
 
 
 def camera_inputs(wildcards=None):
-    """The calibrated camera file (online.camera.calibration) of a rule that uses the camera: an input, so a new
-    calibration reruns it; none for the inline straight-down camera."""
+    """The calibrated camera file (online.camera.calibration), an input of the jobs that use the camera, so a new
+    calibration reruns them; none for the inline straight-down camera."""
     path = (config["online"].get("camera") or {}).get("calibration")
     return {"camera": str(path)} if path else {}
 
