@@ -1,14 +1,18 @@
-"""The simulated top-down camera: a pure renderer ``sheet state -> image`` and a :class:`Camera` around it.
+"""The simulated camera at any pose: a pure renderer ``sheet state -> image`` and a :class:`Camera` around it.
 
 The sheet is two halves (:class:`HalfSheet`), each a planar centreline with a lateral half width per
 node, as the simulated robot models it (two rods, one per half, for the spin error). The camera sees the
-*vertical projection* of the sheet on the table: the union over both halves of the quadrilaterals between
-consecutive nodes at ``(x_i, 0..±half_width_i)``, flat part and lifted part alike, in the paper's colour
-on a table of another colour. The outline is drawn at ``supersample x supersample`` sub-pixels per pixel
+sheet's 3D shape through its :class:`~paperfold.online.interfaces.CameraModel`: the union over both halves of
+the quadrilaterals between consecutive nodes at ``(x_i, 0..±half_width_i, z_i)``, flat part and lifted part
+alike (all of one colour, so what hides what does not matter), projected to the ideal pinhole image, in the
+paper's colour on a table of another colour. The outline is drawn at ``supersample x supersample`` sub-pixels per pixel
 with fixed-point sub-pixel vertices (``cv2.fillConvexPoly`` with ``shift``) and averaged, so an edge's
 position is resolved to a small fraction of a pixel (``1 / (2 supersample)`` at worst); then a smooth
 illumination (linear gradient times a vignette), optional lens distortion (``cv2.remap`` through the
 camera's own distortion model) and Gaussian sensor noise. Seeded through the ``rng`` argument.
+
+For calibration: :func:`render_plane` draws a flat picture (a ChArUco board) through the same model,
+:func:`board_views` a set of calibration images, :func:`tilted_camera` and :func:`look_at` place a camera.
 """
 
 from __future__ import annotations
@@ -23,8 +27,8 @@ import numpy as np
 
 from paperfold.online.interfaces import CameraModel, Frame
 
-__all__ = ["HalfSheet", "RenderSettings", "render", "coverage", "SimulatedCamera", "rectangle_halves",
-           "diagonal_halves", "lifted_centreline"]
+__all__ = ["HalfSheet", "RenderSettings", "render", "render_plane", "board_views", "look_at", "tilted_camera",
+           "coverage", "SimulatedCamera", "rectangle_halves", "diagonal_halves", "lifted_centreline"]
 
 _SHIFT = 8  # fixed-point fraction bits of the polygon vertices (1/256 sub-pixel)
 
@@ -171,24 +175,25 @@ def _distortion_maps(model: CameraModel) -> tuple[np.ndarray, np.ndarray]:
 
 
 def coverage(halves: Sequence[HalfSheet], model: CameraModel, supersample: int = 4) -> np.ndarray:
-    """Share of each pixel of the ideal pinhole image covered by the sheet's vertical projection (H, W)."""
+    """Share of each pixel of the ideal pinhole image covered by the sheet (H, W): its 3D shape, flat and lifted
+    parts alike, seen through ``model`` (:meth:`~paperfold.online.interfaces.CameraModel.project`)."""
     k = model.intrinsics
     s = int(supersample)
     hi = np.zeros((k.height * s, k.width * s), dtype=np.uint8)
     scale = float(1 << _SHIFT)
-    h, (xc, yc) = model.height_m, model.position_m
     for half in halves:
         y_out = half.side * half.half_width_m
         y_in = np.full_like(y_out, -half.side * 0.25 * model.metres_per_pixel / s)  # overlap the seam
-        # ideal pinhole pixels, then sub-pixel canvas: pixel centre u -> (u + 1/2) s - 1/2
-        u = k.fx * (half.x_m - xc) / h + k.cx
-        v_out = k.fy * (-(y_out - yc)) / h + k.cy
-        v_in = k.fy * (-(y_in - yc)) / h + k.cy
-        U = ((u + 0.5) * s - 0.5) * scale
-        Vo = ((v_out + 0.5) * s - 0.5) * scale
-        Vi = ((v_in + 0.5) * s - 0.5) * scale
-        quads = np.stack([np.column_stack([U[:-1], Vi[:-1]]), np.column_stack([U[1:], Vi[1:]]),
-                          np.column_stack([U[1:], Vo[1:]]), np.column_stack([U[:-1], Vo[:-1]])], axis=1)
+        n = len(half.x_m)
+        pts = np.concatenate([np.column_stack([half.x_m, y_in, half.z_m]),
+                              np.column_stack([half.x_m, y_out, half.z_m])])
+        uv = model.project(pts, distort=False)
+        # sub-pixel canvas: pixel centre u -> (u + 1/2) s - 1/2
+        U = ((uv[:, 0] + 0.5) * s - 0.5) * scale
+        V = ((uv[:, 1] + 0.5) * s - 0.5) * scale
+        Ui, Vi, Uo, Vo = U[:n], V[:n], U[n:], V[n:]
+        quads = np.stack([np.column_stack([Ui[:-1], Vi[:-1]]), np.column_stack([Ui[1:], Vi[1:]]),
+                          np.column_stack([Uo[1:], Vo[1:]]), np.column_stack([Uo[:-1], Vo[:-1]])], axis=1)
         quads = np.round(quads).astype(np.int32)
         for q in quads:
             cv2.fillConvexPoly(hi, q, 255, lineType=cv2.LINE_8, shift=_SHIFT)
@@ -271,7 +276,91 @@ class SimulatedCamera:
     def position_m(self) -> tuple[float, float]:
         return self.model.position_m
 
+    @property
+    def rotation(self):
+        return self.model.rotation
+
     def capture(self) -> Frame:
         halves = list(self.state_source())
         self.last_halves = halves
         return Frame(render(halves, self.model, self.rng, self.settings), float(self.clock()))
+
+
+def render_plane(texture: np.ndarray, texture_px_m: float, rotation: np.ndarray, origin_m: np.ndarray,
+                 camera_model: CameraModel, rng: np.random.Generator | None = None, supersample: int = 4,
+                 background: int = 90, noise_sigma: float = 0.0) -> np.ndarray:
+    """The camera's image (uint8 H x W x 3, BGR) of a flat picture, e.g. a calibration board from
+    ``cv2.aruco.CharucoBoard.generateImage``, lying anywhere in front of it.
+
+    ``texture`` (grey, uint8) has square pixels of ``texture_px_m`` [m]; its pixel ``(row i, column j)`` is the
+    picture's point ``((j + 1/2) texture_px_m, (i + 1/2) texture_px_m, 0)`` (OpenCV's board frame: ``x`` along
+    the columns, ``y`` along the rows, ``z`` into the picture), which lies at ``rotation @ p + origin_m`` in the
+    paper frame. Drawn by the plane's homography (``cv2.warpPerspective``) onto a canvas ``supersample`` times
+    finer and averaged down (``cv2.INTER_AREA``), then the camera's distortion (``cv2.remap``) and noise.
+    """
+    k = camera_model.intrinsics
+    s = int(supersample)
+    r_cp = camera_model.matrix_r.T
+    r_cb = r_cp @ np.asarray(rotation, float)
+    t_cb = r_cp @ (np.asarray(origin_m, float) - camera_model.centre_m)
+    a = np.array([[texture_px_m, 0.0, 0.5 * texture_px_m], [0.0, texture_px_m, 0.5 * texture_px_m], [0, 0, 1.0]])
+    sup = np.array([[s, 0.0, 0.5 * s - 0.5], [0.0, s, 0.5 * s - 0.5], [0, 0, 1.0]])
+    hom = sup @ k.matrix @ np.column_stack([r_cb[:, 0], r_cb[:, 1], t_cb]) @ a
+    hi = cv2.warpPerspective(texture, hom, (k.width * s, k.height * s), flags=cv2.INTER_LINEAR,
+                             borderMode=cv2.BORDER_CONSTANT, borderValue=int(background))
+    img = cv2.resize(hi, (k.width, k.height), interpolation=cv2.INTER_AREA).astype(np.float32)
+    if k.distorted:
+        mx, my = _distortion_maps(camera_model)
+        img = cv2.remap(img, mx, my, interpolation=cv2.INTER_LINEAR, borderMode=cv2.BORDER_REPLICATE)
+    if rng is not None and noise_sigma > 0:
+        img = img + rng.normal(0.0, noise_sigma, img.shape).astype(np.float32)
+    grey = np.clip(np.rint(img), 0, 255).astype(np.uint8)
+    return cv2.cvtColor(grey, cv2.COLOR_GRAY2BGR)
+
+
+def look_at(intrinsics, centre_m, target_m) -> CameraModel:
+    """A camera at ``centre_m`` [m] whose optical axis points at ``target_m`` (paper frame), its image columns
+    as near the table's ``+x`` as the axis allows."""
+    from paperfold.online.interfaces import CameraModel as _Model
+
+    c = np.asarray(centre_m, float)
+    z = np.asarray(target_m, float) - c
+    z /= np.linalg.norm(z)
+    x = np.array([1.0, 0.0, 0.0]) - z * z[0]
+    x /= np.linalg.norm(x)
+    rotation = tuple(map(tuple, np.column_stack([x, np.cross(z, x), z])))
+    return _Model(intrinsics, float(c[2]), (float(c[0]), float(c[1])), rotation)
+
+
+def tilted_camera(intrinsics, tilt_deg: float, height_m: float, target_m=(0.2, 0.0), side: int = 1) -> CameraModel:
+    """A camera ``height_m`` above the table, tilted ``tilt_deg`` from straight down, its optical axis through the
+    table point ``target_m``: beyond the far edge (``side=+1``, on the ``+x`` side, looking back towards the
+    grip) or on the grip's side (``side=-1``, looking towards ``+x``)."""
+    if side not in (1, -1):
+        raise ValueError(f"side must be +1 (beyond the far edge) or -1 (the grip's side), got {side!r}")
+    t = np.radians(tilt_deg)
+    return look_at(intrinsics, (target_m[0] + side * height_m * np.tan(t), target_m[1], height_m),
+                   (target_m[0], target_m[1], 0.0))
+
+
+def board_views(board, camera_model: CameraModel, origin_m: tuple[float, float], n_views: int = 10,
+                rng: np.random.Generator | None = None, distance_m: float = 0.4, noise_sigma: float = 2.0,
+                px_per_square: int = 40, supersample: int = 4) -> list[np.ndarray]:
+    """Rendered calibration images (:func:`render_plane`) of a ChArUco ``board``
+    (:class:`paperfold.online.calibrate.Board`) lying on the table with its origin at ``origin_m``: ``n_views``
+    views from ``distance_m`` at 20-40 deg from straight down, all round it and with the board off the image
+    centre, seen with ``camera_model``'s intrinsics, then the last one from ``camera_model`` itself (the pose view)."""
+    from paperfold.online.calibrate import BOARD_TO_TABLE
+
+    tex = board.image(px_per_square)
+    origin = np.array([origin_m[0], origin_m[1], 0.0])
+    mid = origin + np.array([0.5 * board.squares[0], -0.5 * board.squares[1], 0.0]) * board.square_m
+    views = []
+    for i in range(n_views):
+        t, a = np.radians(20.0 + 20.0 * ((7 * i) % 9) / 8.0), np.radians(45.0 * i)
+        c = mid + distance_m * np.array([-np.sin(t) * np.cos(a), -np.sin(t) * np.sin(a), np.cos(t)])
+        off = 0.12 * distance_m * np.array([np.cos(2.3 * i), np.sin(2.3 * i), 0.0])
+        views.append(look_at(camera_model.intrinsics, c, mid + off))
+    views.append(camera_model)
+    return [render_plane(tex, board.square_m / px_per_square, BOARD_TO_TABLE, origin, v, rng,
+                         supersample=supersample, noise_sigma=noise_sigma) for v in views]
