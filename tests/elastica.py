@@ -126,4 +126,4 @@ def suspended_region(grip: tuple[float, float], guess_q, kb: float = 2.0, w: flo
     fx, fn = -nx0, -nz0  # the table side's force on the suspended region is -n(0)
     th_end = sol.y[2, -1]
     return {"ls": ls, "ft": abs(fx), "fn": fn, "lambda": abs(fx) / fn, "alpha": float(np.pi - th_end),
-            "theta": sol.y[2]}
+            "theta": sol.y[2], "kappa_max": float(np.max(np.abs(sol.sol(np.linspace(0.0, 1.0, 4001))[3]))) / kb}

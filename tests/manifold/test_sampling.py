@@ -42,6 +42,18 @@ def test_rows_match_continuous_elastica(families, ls):
         _check(st, ref)
 
 
+@pytest.mark.parametrize("ls", [1.0, 4.0, 6.8])
+def test_largest_curvature_matches_the_continuous_elastica(families, ls):
+    """kappa_bar_max (the dataset's bending column) is the largest |m| / k_b of the continuous heavy elastica through
+    the same grip, to 1 % (the DER's turning angles over its edges, O(dl^2) from the continuous curvature)."""
+    valid = [st for st in families[ls].states if st.reject_reason() is None]
+    for st in valid[:: max(1, len(valid) // 6)]:
+        ref = suspended_region(tuple(st.grip), st.q[1:])
+        assert st.kappa_max == pytest.approx(ref["kappa_max"], rel=1e-2)
+    row = sm._row(valid[0])
+    assert row[sm.SAMPLE_COLUMNS.index("kappa_bar_max")] == valid[0].kappa_max > 0
+
+
 def test_family_runs_from_barely_lifted_to_folded_over(families):
     fam = [st for st in families[4.0].states if st.reject_reason() is None]
     lam = np.array([st.lam for st in fam])

@@ -50,6 +50,7 @@ _NONDIM_UNITS = {
     "min_node_z_bar": "lowest suspended node height / L_gb [-]",
     "theta_min": "smallest tangent angle of the suspended region [rad]",
     "theta_max": "largest tangent angle of the suspended region [rad]",
+    "kappa_bar_max": "largest curvature of the suspended region x L_gb [-]",
 }
 _DIM_UNITS = {"x": "m", "z": "m", "ls": "m", "ft": "N", "fn": "N", "fx": "N"}
 

@@ -135,6 +135,15 @@ class SuspendedState:
         th = np.unwrap(np.arctan2(e[:, 1], e[:, 0]))
         return th + 2 * np.pi * np.round((np.pi - th[0]) / (2 * np.pi))
 
+    @property
+    def kappa_max(self) -> float:
+        """The largest curvature of the suspended region [1/L_gb]: the largest turning angle between two
+        consecutive edges (ghost edge -> q_C included) over the edge length, ``max |phi_i| / dl``."""
+        e = np.diff(self.q, axis=0)
+        cross = e[:-1, 0] * e[1:, 1] - e[:-1, 1] * e[1:, 0]
+        dot = e[:-1, 0] * e[1:, 0] + e[:-1, 1] * e[1:, 1]
+        return float(np.max(np.abs(np.arctan2(cross, dot)))) / (self.ls / (len(self.q) - 2))
+
     @cached_property
     def margins(self) -> tuple[float, float, float]:
         """The shape's validity margins (computed once): the lowest suspended node's height and the range
@@ -433,14 +442,16 @@ def _fresh_family(ls: float, cfg: SampleConfig) -> Family | None:
 #: columns of a shard, nondimensional (forces in rho g A L_gb); ``fx_bar`` is the signed horizontal component
 #: of F_C (``ft_bar = |fx_bar|``: the sign tells the two sides of a low-lambda canyon apart, which the neural
 #: force manifold needs to fit the canyon's V without rounding it off); the last three record the shape's
-#: validity margins (lowest suspended node, range of the tangent angle) so rows can be checked later
+#: validity margins (lowest suspended node, range of the tangent angle) so rows can be checked later;
+#: ``kappa_bar_max`` is the largest curvature of the suspended region, ``kappa_max L_gb`` (the bending limit of the
+#: sheet planner, :mod:`paperfold.planning.sheet`)
 SAMPLE_COLUMNS = ("x_bar", "z_bar", "lambda", "alpha", "ls_bar", "ft_bar", "fn_bar", "fx_bar",
-                  "min_node_z_bar", "theta_min", "theta_max")
+                  "min_node_z_bar", "theta_min", "theta_max", "kappa_bar_max")
 
 
 def _row(st: SuspendedState) -> tuple[float, ...]:
     return (float(st.grip[0]), float(st.grip[1]), st.lam, st.alpha, st.ls, st.ft, st.fn, float(st.fc[0]),
-            *st.margins)
+            *st.margins, st.kappa_max)
 
 
 def sample_shard(ls_values, cfg: SampleConfig = SampleConfig(), progress: bool = False) -> tuple[dict, dict]:
