@@ -2,15 +2,18 @@
 # src/paperfold/config.py (the schema workflow/schemas/config.schema.yaml is generated from it); a key left out
 # takes its default there. Lengths in metres. Add a paper by its L_gb (from `paperfold measure-lgb`) and its size.
 
+# thickness [m]: the sheet planner's bending limit r_min = thickness / (2 planning.sheet.yield_strain) (or r_min_m).
+# Not measured by the paper: typical calipers of 80 g/m^2 copy paper and 20 lb bond (0.1 mm), of 250-300 g/m^2
+# cardstock (0.3 mm) and of kami origami paper (0.07 mm)
 papers:
-  A4: {length: 0.297, width: 0.210, lgb: 0.048}
-  US: {length: 0.2794, width: 0.2159, lgb: 0.060}
+  A4: {length: 0.297, width: 0.210, lgb: 0.048, thickness: 1.0e-4}
+  US: {length: 0.2794, width: 0.2159, lgb: 0.060, thickness: 1.0e-4}
   # cardboard, US Letter size. The common start (0.01, 0.03) m lies in its l_s penalty region (l_s_bar = 0.58 <
   # 0.958 at L_gb = 0.132 m); planning.snap_start moves it to the nearest valid cell of the trained network
   # at run time (logged, and recorded in the trajectory's sidecar as start_snapped)
-  CB: {length: 0.2794, width: 0.2159, lgb: 0.132}
+  CB: {length: 0.2794, width: 0.2159, lgb: 0.132, thickness: 3.0e-4}
   # square origami paper folded along its diagonal; `length` is the diagonal of a 26 cm square
-  OR: {length: 0.3677, width: 0.3677, lgb: 0.043, penalty_ls_bar: 1.137}
+  OR: {length: 0.3677, width: 0.3677, lgb: 0.043, penalty_ls_bar: 1.137, thickness: 7.0e-5}
   # penalty_ls_bar: a paper's own l_s penalty threshold (default 0.958; 0: no penalty region)
 
 # planar DER resolution for the simulations
@@ -88,6 +91,19 @@ planning:
   # paper Fig. 5(d) (results/figures/trajectories_lgb_sweep.png): one paper of `papers` and crease, planned with
   # each of these L_gb [m] between the same real start and goal
   lgb_sweep: {paper: A4, crease: "0.25", lgb_m: [0.03, 0.04, 0.048, 0.06, 0.075]}
+  # the sheet planner (paperfold plan --objective sheet, results/trajectories/{scenario}_sheet.csv): the whole
+  # sheet's friction demand D = |F_x| / (F_n + weight on the table), from the flat grasp, peak D first
+  sheet:
+    margin: 0.02          # the peak D should stay this far below mu_s (a plan above it is written with a warning)
+    yield_strain: 0.005   # paper's tensile curve leaves its linear part at about 0.3-0.5 % strain: r_min = h / (2 eps)
+    goal_z_m: [0.01, 0.15]   # the goal: the line x = C - goal_offset_m[0], height chosen in this range [m]
+    step_weight: 0.01     # the sum stage: cost of a cell entered = its D + this (a shorter path among equal peaks)
+    spacing_bar: 0.01     # the dataset's fields tabulated on this grid [L_gb] (results/dataset/sheet_manifold.npz)
+    # a flip: up the lift curve to l_s = a share flip_ls_fraction of the sheet's limit (l - length_margin_m), then a
+    # straight move (grip angle turned with it) to an entry cell within flip_radius_bar [L_gb] of the grasp; the DER
+    # of the whole sheet checks each flip (its demand and curvature), the plan keeps the best if it beats the lift curve
+    flip_radius_bar: 1.5
+    flip_ls_fraction: [0.5, 0.6, 0.7, 0.8, 0.9]
 
 # where the paper frame (origin at the initial grip, x towards the crease, z up) sits in the robot's base
 # frame: p_base = R p_paper + base_position, R from extrinsic Euler angles [deg]

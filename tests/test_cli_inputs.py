@@ -53,6 +53,8 @@ CASES = [
     *[("plan", o, v, None) for o, v in SCENARIO],
     ("plan", "--model", MISSING, ["--paper", "A4"]),
     ("plan", "--grid", NO_DIR + ".npz", None),
+    ("plan", "--sheet-manifold", MISSING, ["--paper", "A4", "--objective", "sheet"]),
+    ("plan", "--objective", "lambda", None),
     *[("baseline", o, v, None) for o, v in SCENARIO],
     ("execute", "--trajectory", MISSING, ["--paper", "A4"]),
     ("execute", "--mu-s", "-0.1", None),
@@ -75,7 +77,8 @@ CASES = [
     ("versions", "--results", "{file}", None),
 ]
 #: the options that name files or folders (argparse cannot tell them from other text)
-PATH_OPTIONS = {"--config", "--trajectory", "--model", "--out", "--input", "--output", "--grid", "--animation",
+PATH_OPTIONS = {"--config", "--trajectory", "--model", "--out", "--input", "--output", "--grid", "--sheet-manifold",
+                "--animation",
                 "--frames", "--root", "--store", "--results", "trajectory"}
 
 

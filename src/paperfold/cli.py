@@ -170,6 +170,8 @@ def _results_folder(text: str) -> str:
 DEFAULT_MODEL = Path("results/model/nfm.pt")
 MODEL_FILE = input_file("model file", "train one: snakemake -j2 results/model/nfm.pt")
 TRAJECTORY_FILE = input_file("trajectory file", "plan one: snakemake -j2 results/trajectories/A4_half.csv")
+DEFAULT_SHEET_MANIFOLD = Path("results/dataset/sheet_manifold.npz")
+SHEET_MANIFOLD_FILE = input_file("sheet manifold", "make one: snakemake -j2 results/dataset/sheet_manifold.npz")
 CONFIG_FILE = input_file("config file")
 
 
@@ -371,11 +373,37 @@ def _plan_json(summary: dict) -> dict:
     return {k: summary.get(k) for k in keys} | {k: v for k, v in summary.items() if k not in keys}
 
 
+def _cmd_plan_sheet(args: argparse.Namespace, sc, settings, cfg) -> dict:
+    from paperfold.planning.scenarios import ScenarioError
+    from paperfold.planning.sheet import SheetManifold, plan_sheet_scenario
+    from paperfold.trajectory import RobotFrame
+
+    path = Path(args.sheet_manifold if args.sheet_manifold is not None else DEFAULT_SHEET_MANIFOLD)
+    if not path.is_file():
+        raise CliError(f"no sheet manifold {str(path)!r} (make one: snakemake -j2 {DEFAULT_SHEET_MANIFOLD})")
+    try:
+        sm = SheetManifold.load(path)
+    except (OSError, ValueError, KeyError) as e:
+        raise CliError(f"{path}: not a sheet manifold ({e})") from None
+    paper = cfg["papers"].get(args.paper) if args.paper is not None and args.lgb is None else None
+    try:
+        _, summary = plan_sheet_scenario(sc, sm, settings, cfg["planning"]["sheet"], paper, cfg["robot"]["jaw"],
+                                         out=args.out, frame=RobotFrame.from_dict(cfg["robot"]), config=cfg,
+                                         inputs=(str(path),))
+    except ScenarioError as e:
+        raise CliError(str(e)) from None
+    summary.setdefault("out", None)
+    summary.pop("demand", None)  # per point: in the sidecar
+    return _plan_json(summary)
+
+
 def _cmd_plan(args: argparse.Namespace) -> dict:
     from paperfold.planning.scenarios import ScenarioError, load_manifold_grid, plan_scenario
     from paperfold.trajectory import RobotFrame
 
     sc, settings, cfg = _scenario_args(args)
+    if args.objective == "sheet":
+        return _cmd_plan_sheet(args, sc, settings, cfg)
     model = _load_model(args.model)
     grid_path = args.grid if args.grid is not None else Path(args.model).with_name("manifold_grid.npz")
     grid, sha = load_manifold_grid(model, args.model, grid_path, settings.grid_spacing_bar, cache=True)
@@ -535,6 +563,11 @@ def _print_human(cmd: str, out: dict) -> None:
             what = "lambda over the grid path" if meth == "nfm" else f"the {meth} model's own lambda along its path"
             print(f"  cost (sum of {what}) {out['cost']:.4f}, max lambda {out['max_lambda']:.4f}, "
                   f"share above mu_s = {out['mu_s']}: {100 * out['share_above_mu_s']:.1f} %")
+        if out.get("objective") == "sheet":
+            print(f"  peak whole-sheet demand D = {out['peak_demand']:.4f} at point {out['peak_index']} (limit "
+                  f"mu_s - margin = {out['demand_limit']:.4f}); departure: {out['lift']['departure']['kind']}; goal "
+                  f"height {1e3 * out['goal_choice']['z_m']:.1f} mm; max kappa_bar {out['max_kappa_bar']:.3f}, "
+                  f"lowest jaw tip {1e3 * out['min_jaw_tip_m']:.2f} mm")
         print(f"  computed in {1e3 * out['plan_seconds']:.1f} ms" + (f"; written to {out['out']}" if out.get("out")
                                                                       else " (no --out: nothing written)"))
         return
@@ -663,6 +696,11 @@ def build_parser() -> argparse.ArgumentParser:
                     help="trained network (default %(default)s)")
     pl.add_argument("--grid", default=None, type=output_path(),
                     help="tabulated network (default: manifold_grid.npz beside the model; made if missing or stale)")
+    pl.add_argument("--objective", default="paper", choices=("paper", "sheet"),
+                    help="paper: the paper's sum of lambda (default); sheet: the whole sheet's friction demand from the "
+                         "flat grasp, its peak minimised first (docs/planning.md)")
+    pl.add_argument("--sheet-manifold", default=None, type=SHEET_MANIFOLD_FILE,
+                    help=f"the sheet objective's tabulated dataset (default {DEFAULT_SHEET_MANIFOLD})")
     pl.set_defaults(func=_cmd_plan)
 
     bl = sub.add_parser(

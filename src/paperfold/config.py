@@ -66,6 +66,10 @@ class PaperConfig(Section):
     lgb: float = Field(gt=0, description="gravito-bending length L_gb [m] (paperfold measure-lgb)")
     penalty_ls_bar: float = Field(PENALTY_LS_BAR, ge=0, description="l_s/L_gb below which cells are penalised [-]")
     start_m: tuple[float, float] | None = Field(None, description="this paper's own start (x, z) [m]")
+    thickness: float | None = Field(None, gt=0, description="[m] the sheet's thickness (the sheet planner's bending "
+                                                            "limit r_min = thickness / (2 yield strain))")
+    r_min_m: float | None = Field(None, gt=0, description="[m] the sheet planner's smallest bending radius "
+                                                          "(null: from thickness and planning.sheet.yield_strain)")
 
 
 class RodConfig(Section):
@@ -234,6 +238,29 @@ class OnlineConfig(Section):
     mpc: OnlineMPCConfig = OnlineMPCConfig()
 
 
+class SheetPlanningConfig(Section):
+    """The sheet planner (``paperfold plan --objective sheet``, docs/planning.md): the whole sheet's friction demand,
+    from the flat grasp, the peak demand minimised first."""
+
+    margin: float = Field(0.02, ge=0, description="the plan's peak demand should stay this far below planning.mu_s")
+    yield_strain: float = Field(0.005, gt=0, lt=1, description="surface strain of the sheet's elastic limit: "
+                                                                "r_min = thickness / (2 yield_strain)")
+    goal_z_m: tuple[float, float] = Field((0.01, 0.15), description="[m] the goal height range above the crease line")
+    step_weight: float = Field(0.01, ge=0, description="the sum stage's cost of a cell entered, beside its demand")
+    spacing_bar: float = Field(0.01, gt=0, description="tabulation spacing of the dataset's fields [L_gb]")
+    flip_radius_bar: float = Field(1.5, ge=0, description="[L_gb] a flip's entry cell lies this near the grasp (0: "
+                                                          "no flip, the lift curve only)")
+    flip_ls_fraction: tuple[float, ...] = Field((0.5, 0.6, 0.7, 0.8, 0.9), description="where on the lift curve a flip "
+                                                "may start: l_s as a share of the sheet's limit (each checked by the DER)")
+
+    @model_validator(mode="after")
+    def _range(self):
+        lo, hi = self.goal_z_m
+        if not 0 < lo <= hi:
+            raise ValueError(f"goal_z_m = {self.goal_z_m}: need 0 < z_min <= z_max")
+        return self
+
+
 class PlanningConfig(Section):
     """Planning over the neural force manifold (docs/design.md section 4)."""
 
@@ -252,6 +279,7 @@ class PlanningConfig(Section):
     scenarios: tuple[str, ...] = Field(("A4_0.25", "A4_half", "US_0.20", "US_half", "CB_0.20", "CB_half", "OR_0.30"),
                                        description="the trajectories `rule all` builds")
     lgb_sweep: LgbSweepConfig = LgbSweepConfig()
+    sheet: SheetPlanningConfig = SheetPlanningConfig()
 
     @model_validator(mode="after")
     def _names(self):
@@ -368,11 +396,12 @@ class ExperimentsConfig(Section):
 def _default_papers() -> dict[str, PaperConfig]:
     """The four papers of the paper's experiments (Sec. VI-C; docs/design.md section 1)."""
     return {
-        "A4": PaperConfig(length=0.297, width=0.210, lgb=0.048),
-        "US": PaperConfig(length=0.2794, width=0.2159, lgb=0.060),
-        "CB": PaperConfig(length=0.2794, width=0.2159, lgb=0.132),
+        "A4": PaperConfig(length=0.297, width=0.210, lgb=0.048, thickness=1.0e-4),
+        "US": PaperConfig(length=0.2794, width=0.2159, lgb=0.060, thickness=1.0e-4),
+        "CB": PaperConfig(length=0.2794, width=0.2159, lgb=0.132, thickness=3.0e-4),
         # square origami paper folded along its diagonal: ``length`` is the diagonal of a 26 cm square
-        "OR": PaperConfig(length=0.3677, width=0.3677, lgb=0.043, penalty_ls_bar=PENALTY_LS_BAR_DIAGONAL),
+        "OR": PaperConfig(length=0.3677, width=0.3677, lgb=0.043, penalty_ls_bar=PENALTY_LS_BAR_DIAGONAL,
+                          thickness=7.0e-5),
     }
 
 

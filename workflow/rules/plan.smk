@@ -95,3 +95,46 @@ rule trajectory_overview:
         runtime=10,
     script:
         "../scripts/trajectory_overview.py"
+
+
+# The sheet planner (docs/planning.md): the dataset's fields tabulated for the whole sheet's friction demand, the lift
+# curve from the flat grasp, and one trajectory per scenario, results/trajectories/{paper}_{crease}_sheet.csv.
+rule sheet_manifold:
+    input:
+        dataset="results/dataset/nfm_dataset.parquet",
+        workspace="results/dataset/workspace.json",
+    output:
+        manifold="results/dataset/sheet_manifold.npz",
+    params:
+        spacing=config["planning"]["sheet"]["spacing_bar"],
+        code=stage_code("sheet_manifold"),
+    log:
+        "results/logs/sheet_manifold.log",
+    threads: 1
+    resources:
+        mem_mb=3000,
+        runtime=10,
+    script:
+        "../scripts/sheet_manifold.py"
+
+
+rule plan_sheet_trajectory:
+    input:
+        manifold="results/dataset/sheet_manifold.npz",
+    output:
+        trajectory="results/trajectories/{paper}_{crease}_sheet.csv",
+        sidecar="results/trajectories/{paper}_{crease}_sheet.json",
+    params:
+        wildcards=job_wildcards,
+        papers=config["papers"],
+        planning=config["planning"],
+        robot=config["robot"],
+        code=stage_code("plan_sheet_trajectory"),
+    log:
+        "results/logs/plan/{paper}_{crease}_sheet.log",
+    threads: 1
+    resources:
+        mem_mb=2000,
+        runtime=5,
+    script:
+        "../scripts/plan_sheet_trajectory.py"

@@ -555,6 +555,22 @@ $defs:
         default: null
         description: this paper's own start (x, z) [m]
         title: Start M
+      thickness:
+        anyOf:
+        - exclusiveMinimum: 0
+          type: number
+        - type: 'null'
+        default: null
+        description: '[m] the sheet''s thickness (the sheet planner''s bending limit r_min = thickness / (2 yield strain))'
+        title: Thickness
+      r_min_m:
+        anyOf:
+        - exclusiveMinimum: 0
+          type: number
+        - type: 'null'
+        default: null
+        description: '[m] the sheet planner''s smallest bending radius (null: from thickness and planning.sheet.yield_strain)'
+        title: R Min M
     required:
     - length
     - width
@@ -693,6 +709,23 @@ $defs:
           - 0.048
           - 0.06
           - 0.075
+      sheet:
+        $ref: '#/$defs/SheetPlanningConfig'
+        default:
+          margin: 0.02
+          yield_strain: 0.005
+          goal_z_m:
+          - 0.01
+          - 0.15
+          step_weight: 0.01
+          spacing_bar: 0.01
+          flip_radius_bar: 1.5
+          flip_ls_fraction:
+          - 0.5
+          - 0.6
+          - 0.7
+          - 0.8
+          - 0.9
     title: PlanningConfig
     type: object
   RobotConfig:
@@ -795,6 +828,71 @@ $defs:
         title: N Shards
         type: integer
     title: SamplingConfig
+    type: object
+  SheetPlanningConfig:
+    additionalProperties: false
+    description: 'The sheet planner (``paperfold plan --objective sheet``, docs/planning.md): the whole sheet''s friction
+      demand,
+
+      from the flat grasp, the peak demand minimised first.'
+    properties:
+      margin:
+        default: 0.02
+        description: the plan's peak demand should stay this far below planning.mu_s
+        minimum: 0
+        title: Margin
+        type: number
+      yield_strain:
+        default: 0.005
+        description: 'surface strain of the sheet''s elastic limit: r_min = thickness / (2 yield_strain)'
+        exclusiveMaximum: 1
+        exclusiveMinimum: 0
+        title: Yield Strain
+        type: number
+      goal_z_m:
+        default:
+        - 0.01
+        - 0.15
+        description: '[m] the goal height range above the crease line'
+        maxItems: 2
+        minItems: 2
+        prefixItems:
+        - type: number
+        - type: number
+        title: Goal Z M
+        type: array
+      step_weight:
+        default: 0.01
+        description: the sum stage's cost of a cell entered, beside its demand
+        minimum: 0
+        title: Step Weight
+        type: number
+      spacing_bar:
+        default: 0.01
+        description: tabulation spacing of the dataset's fields [L_gb]
+        exclusiveMinimum: 0
+        title: Spacing Bar
+        type: number
+      flip_radius_bar:
+        default: 1.5
+        description: '[L_gb] a flip''s entry cell lies this near the grasp (0: no flip, the lift curve only)'
+        minimum: 0
+        title: Flip Radius Bar
+        type: number
+      flip_ls_fraction:
+        default:
+        - 0.5
+        - 0.6
+        - 0.7
+        - 0.8
+        - 0.9
+        description: 'where on the lift curve a flip may start: l_s as a share of the sheet''s limit (each checked by the
+          DER)'
+        items:
+          type: number
+        title: Flip Ls Fraction
+        type: array
+    title: SheetPlanningConfig
     type: object
   SheetResolutionConfig:
     additionalProperties: false
@@ -1131,6 +1229,21 @@ properties:
         - 0.06
         - 0.075
         paper: A4
+      sheet:
+        flip_ls_fraction:
+        - 0.5
+        - 0.6
+        - 0.7
+        - 0.8
+        - 0.9
+        flip_radius_bar: 1.5
+        goal_z_m:
+        - 0.01
+        - 0.15
+        margin: 0.02
+        spacing_bar: 0.01
+        step_weight: 0.01
+        yield_strain: 0.005
   robot:
     $ref: '#/$defs/RobotConfig'
     default:

@@ -1,0 +1,626 @@
+"""The sheet planner: a fold planned on the whole sheet's friction demand, from the flat grasp (docs/planning.md).
+
+Beside the paper's objective (the sum of ``lambda = |F_x| / F_n`` over the cells, :mod:`paperfold.planning.planner`)
+this planner looks at what decides whether the sheet slides: the part still lying on the table is one
+inextensible block, pressed down by the suspended region's ``F_n`` and by its own weight, and pulled by ``F_x``.
+Its friction demand, nondimensional (forces in ``rho g A L_gb``, lengths in ``L_gb``), is
+
+    D = |F_x| / (F_n + l - l_s)
+
+with ``l`` the sheet's length. The fields come from the DER dataset itself, nothing trained
+(:class:`SheetManifold`: ``fx_bar, fn_bar, ls_bar, alpha, kappa_bar_max`` tabulated from the dataset's rows by
+linear interpolation on their Delaunay triangulation), so ``D`` is computed for any sheet at plan time.
+
+The plan (:func:`plan_sheet`):
+
+1. **Lift-off.** It starts at the flat grasp ``(0, 0)``, ``alpha = 0``, and lifts along the zero-horizontal-force
+   lift curve (the heavy elastica with ``F_x = 0`` and no moment at either end, solved by the DER's continuous
+   twin, :mod:`paperfold.baselines.sota`): ``D = 0`` there. Where it leaves the curve is the planner's choice:
+   every valid cell the curve passes through is a departure.
+2. **Limits** in place of the paper's ``l_s`` penalty: the largest curvature ``kappa_bar_max <= L_gb / r_min``,
+   the jaw's tip ``z + d sin(alpha) >= 0`` (and ``>= clearance`` where ``alpha > pi``), ``l_s <= l - margin``.
+3. **Goal.** Any valid cell on the line ``x = C - goal offset`` with a height in ``[z_min, z_max]``.
+4. **Search.** The path's largest ``D`` first: the bottleneck value between the departures and the goal line is
+   the largest edge on the path between them in the minimum spanning tree of the cell graph with edge weights
+   ``max(D_u, D_v)`` (:func:`scipy.sparse.csgraph.minimum_spanning_tree`); then, among the cells with ``D`` at most
+   that value, the least ``sum (D + step_weight)`` (:func:`scipy.sparse.csgraph.dijkstra`).
+5. **Smooth.** The grid part is smoothed as the paper's plans are (:func:`~paperfold.planning.smooth.smooth_within`),
+   with every point kept valid and its ``D`` no larger than the unsmoothed path's peak; the peak reported is the
+   one of the points actually sent.
+"""
+
+from __future__ import annotations
+
+import json
+import time
+from dataclasses import dataclass, field
+from pathlib import Path
+
+import numpy as np
+import scipy.sparse as sp
+from scipy.sparse.csgraph import breadth_first_order, dijkstra, minimum_spanning_tree
+
+from paperfold.planning.manifold import GridManifold
+from paperfold.planning.search import PlanningError
+from paperfold.planning.smooth import resample, smooth_within
+from paperfold.planning.workspace import Workspace
+
+__all__ = ["SHEET_FIELDS", "SheetManifold", "SheetLimits", "SheetPlan", "sheet_demand", "jaw_tip_height",
+           "jaw_ok", "build_sheet_manifold", "plan_sheet", "bottleneck_path", "lift_curve"]
+
+#: the dataset's fields the sheet planner reads (nondimensional; ``fx_bar`` signed, ``fn_bar`` the table's upward
+#: force on the suspended region at the lift-off point)
+SHEET_FIELDS = ("fx_bar", "fn_bar", "ls_bar", "alpha", "kappa_bar_max")
+_GUARD = np.finfo(float).tiny  # a sparse graph drops exact zeros: a zero weight is stored as this
+
+
+def sheet_demand(fx, fn, ls, length_bar: float):
+    """``D = |F_x| / (F_n + l - l_s)`` [-]: the whole sheet's friction demand; ``inf`` where the normal force on
+    the lying part is not positive (the sheet lifted off whole), NaN where an input is."""
+    fx, fn, ls = (np.asarray(a, dtype=float) for a in (fx, fn, ls))
+    normal = fn + float(length_bar) - ls
+    with np.errstate(divide="ignore", invalid="ignore"):
+        d = np.where(normal > 0, np.abs(fx) / np.where(normal > 0, normal, 1.0), np.inf)
+    d = np.where(np.isnan(normal) | np.isnan(fx), np.nan, d)
+    return float(d) if d.ndim == 0 else d
+
+
+def jaw_tip_height(z, alpha, depth):
+    """Height of the jaw's tip, ``z + d sin(alpha)`` (same unit as ``z`` and ``depth``): the jaw continues the
+    sheet's tangent beyond the grip along ``(-cos alpha, sin alpha)``."""
+    return np.asarray(z, dtype=float) + float(depth) * np.sin(np.asarray(alpha, dtype=float))
+
+
+def jaw_ok(z, alpha, depth: float, clearance: float, tol: float = 1e-12):
+    """The jaw's tip on or above the table, and ``clearance`` above it where the jaw points down (``alpha > pi``).
+    The flat grasp and a landing at ``alpha = pi`` touch the table, which is allowed."""
+    tip = jaw_tip_height(z, alpha, depth)
+    a = np.asarray(alpha, dtype=float)
+    with np.errstate(invalid="ignore"):
+        return (tip >= -tol) & ((a <= np.pi) | (tip >= clearance - tol))
+
+
+@dataclass(frozen=True)
+class SheetLimits:
+    """One sheet's limits, nondimensional (lengths in its ``L_gb``).
+
+    ``length_bar``: ``l / L_gb``; ``ls_max_bar``: the suspended length allowed (``(l - margin) / L_gb``);
+    ``kappa_max_bar``: ``L_gb / r_min`` (``inf``: no bending limit); ``jaw_depth_bar``, ``jaw_clearance_bar``.
+    """
+
+    length_bar: float
+    ls_max_bar: float
+    kappa_max_bar: float
+    jaw_depth_bar: float
+    jaw_clearance_bar: float
+
+    def valid(self, fields: dict, z_bar) -> np.ndarray:
+        """Where the fields at grip heights ``z_bar`` satisfy every limit (NaN -> False)."""
+        ls, kap, a = (np.asarray(fields[k], dtype=float) for k in ("ls_bar", "kappa_bar_max", "alpha"))
+        d = sheet_demand(fields["fx_bar"], fields["fn_bar"], ls, self.length_bar)
+        with np.errstate(invalid="ignore"):
+            return (np.isfinite(d) & (ls <= self.ls_max_bar) & (kap <= self.kappa_max_bar)
+                    & jaw_ok(z_bar, a, self.jaw_depth_bar, self.jaw_clearance_bar))
+
+
+def lift_curve(ls_max: float = 6.84, ls_step: float = 0.01, ls_start: float = 0.02) -> dict[str, np.ndarray]:
+    """The zero-horizontal-force lift curve from the flat grasp: one heavy-elastica state per ``l_s`` of
+    ``ls_start:ls_step:`` up to ``ls_max`` or where it leaves the primary branch (``F_x = 0``, no moment at the
+    lift-off point nor at the grip). Columns ``ls_bar, x_bar, z_bar, alpha, fx_bar, fn_bar, kappa_bar_max``."""
+    from paperfold.baselines.sota import BaselineError, _Lift
+    from paperfold.units import KB_BAR
+
+    lift = _Lift(ls_start, ls_max)
+    rows = []
+    for ls in np.arange(ls_start, lift.l_max + 1e-9, ls_step):
+        try:
+            st = lift.at(float(ls))
+        except BaselineError:
+            break
+        y = st.dense(401)
+        rows.append((st.ls, *st.grip, st.alpha, 0.0, st.fn, float(np.max(np.abs(y[3]))) / KB_BAR))
+    a = np.array(rows, dtype=float)
+    keys = ("ls_bar", "x_bar", "z_bar", "alpha", "fx_bar", "fn_bar", "kappa_bar_max")
+    return {k: a[:, i].copy() for i, k in enumerate(keys)}
+
+
+class SheetManifold:
+    """The dataset's fields on a regular grid (:class:`~paperfold.planning.manifold.GridManifold`, bilinear), the
+    lift curve from the flat grasp, and the workspace ``W``; callable like a manifold function."""
+
+    def __init__(self, table: GridManifold, lift: dict[str, np.ndarray], workspace: Workspace,
+                 metadata: dict | None = None):
+        self.table, self.lift, self.workspace = table, {k: np.asarray(v, float) for k, v in lift.items()}, workspace
+        self.metadata = dict(metadata or {})
+
+    def __call__(self, x_bar, z_bar) -> dict[str, np.ndarray]:
+        out = self.table(x_bar, z_bar)
+        out["lambda"] = np.abs(out["fx_bar"]) / np.where(out["fn_bar"] > 0, out["fn_bar"], np.nan)
+        return out
+
+    def save(self, path) -> None:
+        from paperfold.provenance import atomic_path, write_npz
+
+        t = self.table
+        with atomic_path(path) as tmp, open(tmp, "wb") as fh:
+            write_npz(fh, {"_grid": np.array([t.x0, t.z0, t.hx, t.hz]), "_keys": np.array(list(t.fields), dtype=str),
+                           "_lift_keys": np.array(list(self.lift), dtype=str),
+                           "_metadata": np.array(json.dumps(self.metadata, sort_keys=True, default=str)),
+                           "_workspace": np.array(json.dumps(self.workspace.to_dict())),
+                           **{f"field_{i}": v for i, v in enumerate(t.fields.values())},
+                           **{f"lift_{i}": v for i, v in enumerate(self.lift.values())}})
+
+    @classmethod
+    def load(cls, path) -> SheetManifold:
+        with np.load(path, allow_pickle=False) as d:
+            x0, z0, hx, hz = d["_grid"].tolist()
+            fields = {str(k): d[f"field_{i}"] for i, k in enumerate(d["_keys"])}
+            lift = {str(k): d[f"lift_{i}"] for i, k in enumerate(d["_lift_keys"])}
+            meta = json.loads(str(d["_metadata"]))
+            ws = Workspace.from_dict(json.loads(str(d["_workspace"])))
+        return cls(GridManifold(x0, z0, hx, hz, fields), lift, ws, meta)
+
+
+def build_sheet_manifold(cols: dict, workspace: Workspace, spacing: float = 0.01, lift: dict | None = None,
+                         metadata: dict | None = None) -> SheetManifold:
+    """Tabulate the dataset's :data:`SHEET_FIELDS` on a grid of ``spacing`` over ``W``'s bounds: linear on the
+    Delaunay triangles of its grip positions (:class:`scipy.interpolate.LinearNDInterpolator`), NaN outside their
+    hull; with the :func:`lift_curve` (computed now unless given)."""
+    from scipy.interpolate import LinearNDInterpolator
+
+    missing = [k for k in SHEET_FIELDS if k not in cols]
+    if missing:
+        raise KeyError(f"the dataset has no {missing} (rebuild it: the sheet planner needs {list(SHEET_FIELDS)})")
+    pts = np.column_stack([cols["x_bar"], cols["z_bar"]])
+    interp = LinearNDInterpolator(pts, np.column_stack([cols[k] for k in SHEET_FIELDS]))
+    x0, x1, z0, z1 = workspace.bounds
+    h = float(spacing)
+    xs = np.arange(max(0.0, x0 - 2 * h), x1 + 2 * h, h)
+    zs = np.arange(max(0.0, z0 - 2 * h), z1 + 2 * h, h)
+    X, Z = np.meshgrid(xs, zs, indexing="ij")
+    vals = interp(X.ravel(), Z.ravel()).reshape(len(xs), len(zs), len(SHEET_FIELDS))
+    table = GridManifold(xs[0], zs[0], h, h, {k: vals[..., i] for i, k in enumerate(SHEET_FIELDS)})
+    return SheetManifold(table, lift_curve() if lift is None else lift, workspace,
+                         {"spacing": h, "rows": int(len(pts)), **(metadata or {})})
+
+
+def bottleneck_path(weights: sp.csr_matrix, source: int, target: int) -> float:
+    """The smallest possible largest edge weight over the paths between two nodes of an undirected graph
+    (symmetric ``weights``, no zero weights): the largest edge on their path in the minimum spanning tree.
+    ``inf`` when they are not connected."""
+    tree = minimum_spanning_tree(weights)
+    tree = (tree + tree.T).tocsr()
+    _, pred = breadth_first_order(tree, source, directed=False, return_predecessors=True)
+    if target != source and pred[target] < 0:
+        return float("inf")
+    path = [target]
+    while path[-1] != source:
+        path.append(int(pred[path[-1]]))
+    if len(path) < 2:
+        return 0.0
+    return float(np.max(np.asarray(tree[path[1:], path[:-1]]).ravel()))
+
+
+@dataclass(eq=False)
+class SheetPlan:
+    """A sheet plan (nondimensional): the points sent (the grasp first), their fields, the peak ``D``."""
+
+    x_bar: np.ndarray
+    z_bar: np.ndarray
+    alpha: np.ndarray
+    demand: np.ndarray
+    lam: np.ndarray
+    ls_bar: np.ndarray
+    kappa_bar_max: np.ndarray
+    jaw_tip_bar: np.ndarray
+    lift_points: int  # points 0..lift_points-1 are the grasp and the lift curve
+    departure: dict
+    goal: dict
+    grid_bottleneck: float
+    peak_demand: float
+    peak_index: int
+    cost: float
+    cells: np.ndarray
+    timings: dict
+    smoothing: dict = field(default_factory=dict)
+    valid_cells: int = 0
+    grid_cells: int = 0
+
+
+def _cell_graph(valid: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """The 8-connected neighbour pairs ``(u, v)`` of the ``valid`` cells (node ``k`` = the ``k``-th valid cell in
+    row-major order), each pair once, and the node number of each cell (-1 where not valid)."""
+    nx, nz = valid.shape
+    node = np.full((nx, nz), -1, dtype=np.int64)
+    node[valid] = np.arange(int(valid.sum()))
+    us, vs = [], []
+    for dx, dz in ((1, -1), (1, 0), (1, 1), (0, 1)):
+        a = node[0:nx - dx, max(0, -dz):nz - max(0, dz)]
+        b = node[dx:nx, max(0, dz):nz - max(0, -dz)]
+        ok = (a >= 0) & (b >= 0)
+        us.append(a[ok])
+        vs.append(b[ok])
+    return np.concatenate(us), np.concatenate(vs), node
+
+
+def plan_sheet(sm: SheetManifold, limits: SheetLimits, goal_x_bar: float, goal_z_bar: tuple[float, float], *,
+               delta_bar: float, n_points: int = 240, step_weight: float = 0.01,
+               departure_radius_bar: float = 0.0, flip_from_ls_bar: float | None = None) -> SheetPlan:
+    """Plan from the flat grasp to the goal line ``x = goal_x_bar``, ``z`` in ``goal_z_bar`` (module docstring).
+
+    Raises :class:`~paperfold.planning.search.PlanningError` where no valid cell of the goal line is reachable
+    from the lift curve (the message says which limits leave it out)."""
+    t0 = time.perf_counter()
+    d = float(delta_bar)
+    if not (np.isfinite(d) and d > 0):
+        raise PlanningError(f"delta_bar must be a positive number, got {delta_bar!r}")
+    if int(n_points) < 8:
+        raise PlanningError(f"n_points must be >= 8, got {n_points}")
+    z_lo, z_hi = map(float, goal_z_bar)
+    ws = sm.workspace
+    wx0, wx1, wz0, wz1 = ws.bounds
+    win = (max(wx0, 0.0), min(wx1, 2.0 * limits.ls_max_bar, goal_x_bar + 0.5 * limits.ls_max_bar),
+           max(wz0, 0.0), min(wz1, limits.ls_max_bar))
+    ix0, iz0 = int(np.floor(win[0] / d)), int(np.floor(win[2] / d))
+    nx, nz = max(int(np.ceil(win[1] / d)) - ix0, 1), max(int(np.ceil(win[3] / d)) - iz0, 1)
+    x = (ix0 + np.arange(nx) + 0.5) * d
+    z = (iz0 + np.arange(nz) + 0.5) * d
+    X, Z = np.meshgrid(x, z, indexing="ij")
+    inside = ws.contains(X, Z)
+    f = {k: np.full((nx, nz), np.nan) for k in SHEET_FIELDS}
+    out = sm.table(X[inside], Z[inside])
+    for k in SHEET_FIELDS:
+        f[k][inside] = out[k]
+    D = sheet_demand(f["fx_bar"], f["fn_bar"], f["ls_bar"], limits.length_bar)
+    valid = inside & limits.valid(f, Z)
+    t1 = time.perf_counter()
+
+    # departures: the valid cells the lift curve passes through (a prefix of it that keeps every limit), and with
+    # ``departure_radius_bar`` the valid cells that near the grasp, reached by a straight move from it
+    L = sm.lift
+    lz_ok = limits.valid(L, L["z_bar"]) & (L["ls_bar"] <= limits.ls_max_bar)
+    n_ok = int(np.argmin(lz_ok)) if not lz_ok.all() else len(lz_ok)
+    lcx = np.floor(L["x_bar"][:n_ok] / d).astype(int) - ix0
+    lcz = np.floor(L["z_bar"][:n_ok] / d).astype(int) - iz0
+    inr = (lcx >= 0) & (lcx < nx) & (lcz >= 0) & (lcz < nz)
+    lift_idx = np.flatnonzero(inr)
+    lift_idx = lift_idx[valid[lcx[lift_idx], lcz[lift_idx]]]
+    _, first = np.unique(lcx[lift_idx] * nz + lcz[lift_idx], return_index=True)  # the earliest lift point per cell
+    lift_idx = lift_idx[np.sort(first)]
+    larc = np.concatenate([[0.0], np.cumsum(np.hypot(np.diff(L["x_bar"]), np.diff(L["z_bar"])))])
+    dep_cell = [np.column_stack([lcx[lift_idx], lcz[lift_idx]])]
+    dep_len = [larc[lift_idx]]
+    dep_ref = [lift_idx]
+    dep_kind = [np.zeros(len(lift_idx), dtype=int)]
+    if departure_radius_bar > 0:
+        near = valid & (np.hypot(X, Z) <= float(departure_radius_bar))
+        cx, cz = np.nonzero(near)
+        dep_cell.append(np.column_stack([cx, cz]))
+        dep_len.append(np.hypot(x[cx], z[cz]))
+        dep_ref.append(np.arange(len(cx)))
+        dep_kind.append(np.ones(len(cx), dtype=int))
+    dep_cell, dep_len = np.vstack(dep_cell), np.concatenate(dep_len)
+    dep_ref, dep_kind = np.concatenate(dep_ref), np.concatenate(dep_kind)
+    # goal cells: the column of the goal line, heights in range, the goal point itself valid
+    gix = int(np.floor(goal_x_bar / d)) - ix0
+    if not 0 <= gix < nx:
+        raise PlanningError(f"the goal line x_bar = {goal_x_bar:.4f} lies outside the planning window {win}")
+    gz = np.flatnonzero((z >= z_lo) & (z <= z_hi) & valid[gix])
+    if len(gz):
+        gp = sm.table(np.full(len(gz), goal_x_bar), z[gz])
+        gz = gz[limits.valid(gp, z[gz])]
+    if len(dep_cell) == 0:
+        raise PlanningError(f"no departure: no valid cell on the lift curve (valid cells: {int(valid.sum())} of "
+                            f"{valid.size}; {limits})")
+    if len(gz) == 0:
+        raise PlanningError(f"no goal: no valid cell on the line x_bar = {goal_x_bar:.4f} with z_bar in "
+                            f"[{z_lo:.4f}, {z_hi:.4f}] (valid cells: {int(valid.sum())} of {valid.size}; {limits})")
+
+    # stage 1: the bottleneck between the virtual source S (the lift) and the virtual goal G (the goal line)
+    u, v, node = _cell_graph(valid)
+    n = int(valid.sum())
+    S, G = n, n + 1
+    Dn = D[valid]
+    src_nodes = node[dep_cell[:, 0], dep_cell[:, 1]]
+    goal_nodes = node[gix, gz]
+    w_edge = np.maximum(np.maximum(Dn[u], Dn[v]), _GUARD)
+    rows = np.concatenate([u, np.full(len(src_nodes), S), goal_nodes])
+    cols_ = np.concatenate([v, src_nodes, np.full(len(goal_nodes), G)])
+    w = np.concatenate([w_edge, np.maximum(Dn[src_nodes], _GUARD), np.maximum(Dn[goal_nodes], _GUARD)])
+    sym = sp.coo_matrix((w, (rows, cols_)), shape=(n + 2, n + 2)).tocsr()
+    sym = sym.maximum(sym.T).tocsr()
+    B = bottleneck_path(sym, S, G)
+    if not np.isfinite(B):
+        raise PlanningError(f"no path from the lift curve to the goal line x_bar = {goal_x_bar:.4f} (z_bar "
+                            f"{z_lo:.4f}..{z_hi:.4f}) within the limits (valid cells: {n})")
+    t2 = time.perf_counter()
+
+    # stage 2: the least sum of (D + step_weight) over the cells with D <= B (a directed graph: entering v costs)
+    keep = np.concatenate([Dn <= B, [True, True]])
+    ok = keep[u] & keep[v]
+    cu, cv = u[ok], v[ok]
+    cost_n = Dn + float(step_weight)
+    lift_cost = float(step_weight) * dep_len / d  # the way from the grasp, at the sum stage's cost per cell
+    sok = keep[src_nodes]
+    gok = keep[goal_nodes]
+    rows = np.concatenate([cu, cv, np.full(int(sok.sum()), S), goal_nodes[gok]])
+    cols_ = np.concatenate([cv, cu, src_nodes[sok], np.full(int(gok.sum()), G)])
+    w = np.concatenate([cost_n[cv], cost_n[cu], lift_cost[sok] + cost_n[src_nodes[sok]],
+                        np.zeros(int(gok.sum()))])
+    graph = sp.csr_matrix((np.maximum(w, _GUARD), (rows, cols_)), shape=(n + 2, n + 2))
+    dist, pred = dijkstra(graph, directed=True, indices=S, return_predecessors=True)
+    if not np.isfinite(dist[G]):  # cannot happen: stage 1 found a path within B
+        raise PlanningError("no path within the bottleneck (internal error)")
+    path = [int(pred[G])]
+    while pred[path[-1]] != S:
+        path.append(int(pred[path[-1]]))
+    path = np.array(path[::-1])
+    vix, viz = np.nonzero(valid)
+    cells = np.column_stack([vix[path], viz[path]])
+    j_dep = int(np.flatnonzero(src_nodes == path[0])[0])
+    kind, k_dep = int(dep_kind[j_dep]), int(dep_ref[j_dep])
+    g_cell = cells[-1]
+    goal_pt = np.array([goal_x_bar, z[g_cell[1]]])
+    t3 = time.perf_counter()
+
+    # the points sent: the grasp, the way to the departure (the lift curve, or a straight move), the smoothed grid part
+    centres = np.column_stack([x[cells[:, 0]], z[cells[:, 1]]])
+    if kind == 0:
+        dep_pt = np.array([L["x_bar"][k_dep], L["z_bar"][k_dep]])
+        poly = np.vstack([dep_pt, centres, goal_pt])
+    else:
+        dep_pt = centres[0]
+        poly = np.vstack([centres, goal_pt])
+    l_grid = float(np.sum(np.linalg.norm(np.diff(poly, axis=0), axis=1)))
+    l_lift = float(dep_len[j_dep])
+    n_lift = int(np.clip(round((n_points - 1) * l_lift / max(l_lift + l_grid, 1e-12)), 4, n_points - 5))
+    s_l = np.linspace(0.0, l_lift, n_lift)
+    move_from = None
+    if kind == 0:
+        lift_pts = np.column_stack([np.interp(s_l, larc[:k_dep + 1], L["x_bar"][:k_dep + 1]),
+                                    np.interp(s_l, larc[:k_dep + 1], L["z_bar"][:k_dep + 1])])
+        lift_fields = {k: np.interp(s_l, larc[:k_dep + 1], L[k][:k_dep + 1]) for k in L}
+    else:  # a straight move in (x, z, alpha) to the entry: from the grasp, or from the lift curve at flip_from_ls_bar
+        kf = 0 if flip_from_ls_bar is None else int(min(np.searchsorted(L["ls_bar"], flip_from_ls_bar), n_ok - 1))
+        a0 = np.array([0.0, 0.0, 0.0]) if kf == 0 else np.array([L["x_bar"][kf], L["z_bar"][kf], L["alpha"][kf]])
+        dv = sm.table(np.array([dep_pt[0]]), np.array([dep_pt[1]]))
+        a1 = np.array([dep_pt[0], dep_pt[1], float(dv["alpha"][0])])
+        l_up, l_mv = float(larc[kf]), float(np.hypot(*(a1[:2] - a0[:2])))
+        l_lift = l_up + l_mv
+        n_lift = int(np.clip(round((n_points - 1) * l_lift / max(l_lift + l_grid, 1e-12)), 8, n_points - 5))
+        n_up = int(round(n_lift * l_up / max(l_lift, 1e-12))) if kf else 0
+        s_u = np.linspace(0.0, l_up, n_up, endpoint=False)
+        up = {k: np.interp(s_u, larc[:kf + 1], L[k][:kf + 1]) for k in L}
+        t = np.linspace(0.0, 1.0, n_lift - n_up + 1)[:-1]  # the move's last point is the entry (the grid part's first)
+        mv = a0[None, :] + t[:, None] * (a1 - a0)[None, :]
+        if kf == 0:
+            mv = mv[1:]  # from the grasp itself: its first point is the grasp, already waypoint 0
+        lift_pts = np.vstack([np.column_stack([up["x_bar"], up["z_bar"]]), mv[:, :2]])
+        lift_fields = {k: np.concatenate([up[k], np.full(len(mv), np.nan)]) for k in L}
+        lift_fields["alpha"] = np.concatenate([up["alpha"], mv[:, 2]])
+        n_lift = len(lift_pts)
+        move_from = 1 + len(s_u)  # the first pose of the straight move (waypoint 0 is the grasp)
+    lift_alpha = lift_fields["alpha"]
+    raw = resample(poly, n_points - n_lift)
+    raw_vals = sm.table(raw[:, 0], raw[:, 1])
+    cap = max(B, float(np.nanmax(sheet_demand(raw_vals["fx_bar"], raw_vals["fn_bar"], raw_vals["ls_bar"],
+                                              limits.length_bar)[1:])))
+
+    def is_valid(px, pz):
+        vals = sm.table(px, pz)
+        dd = sheet_demand(vals["fx_bar"], vals["fn_bar"], vals["ls_bar"], limits.length_bar)
+        with np.errstate(invalid="ignore"):
+            return ws.contains(px, pz) & limits.valid(vals, pz) & (dd <= cap)
+
+    y, info = smooth_within(raw, is_valid, fallback=poly)
+    y[0], y[-1] = dep_pt, goal_pt
+    gv = sm.table(y[:, 0], y[:, 1])
+    if kind == 0:  # the departure point is on the lift curve: its values are the lift's (the table's interpolate)
+        for k in SHEET_FIELDS:
+            gv[k][0] = L[k][k_dep]
+    xs = np.concatenate([[0.0], lift_pts[:, 0], y[1:, 0]])
+    zs = np.concatenate([[0.0], lift_pts[:, 1], y[1:, 1]])
+    al = np.concatenate([[0.0], lift_alpha, gv["alpha"][1:]])
+    fx = np.concatenate([[0.0], lift_fields["fx_bar"], gv["fx_bar"][1:]])
+    fn = np.concatenate([[0.0], lift_fields["fn_bar"], gv["fn_bar"][1:]])
+    ls = np.concatenate([[0.0], lift_fields["ls_bar"], gv["ls_bar"][1:]])
+    kap = np.concatenate([[0.0], lift_fields["kappa_bar_max"], gv["kappa_bar_max"][1:]])
+    dem = sheet_demand(fx, fn, ls, limits.length_bar)
+    dem[0] = 0.0  # the flat grasp: nothing lifted, no force
+    with np.errstate(divide="ignore", invalid="ignore"):
+        lam = np.where(fn > 0, np.abs(fx) / np.where(fn > 0, fn, 1.0), np.nan)
+    lam[0] = np.nan
+    k_peak = int(np.nanargmax(dem))
+    t4 = time.perf_counter()
+    return SheetPlan(
+        x_bar=xs, z_bar=zs, alpha=al, demand=dem, lam=lam, ls_bar=ls, kappa_bar_max=kap,
+        jaw_tip_bar=jaw_tip_height(zs, al, limits.jaw_depth_bar), lift_points=1 + n_lift,
+        departure={"kind": "lift curve" if kind == 0 else "straight move", "lift_index": k_dep if kind == 0 else None,
+                   "ls_bar": float(gv["ls_bar"][0]), "x_bar": float(dep_pt[0]), "z_bar": float(dep_pt[1]),
+                   "candidates": int(len(dep_cell)), "move_from_index": move_from},
+        goal={"x_bar": float(goal_pt[0]), "z_bar": float(goal_pt[1]), "candidates": int(len(gz)),
+              "range_bar": [z_lo, z_hi]},
+        grid_bottleneck=float(B), peak_demand=float(dem[k_peak]), peak_index=k_peak, cost=float(dist[G]),
+        cells=cells, timings={"discretise": t1 - t0, "bottleneck": t2 - t1, "sum": t3 - t2, "smooth": t4 - t3,
+                              "total": t4 - t0},
+        smoothing=info, valid_cells=n, grid_cells=int(valid.size))
+
+
+def der_demand(poses_bar: np.ndarray, length_m: float, lgb_m: float, profile: str = "uniform",
+               start: int = 0) -> tuple[np.ndarray, np.ndarray]:
+    """The whole sheet's friction demand at each gripper pose ``(x_bar, z_bar, alpha)`` of ``poses_bar``, by the DER
+    of the whole sheet on the table (:class:`paperfold.robot.simulator.SheetSimulator`) with friction high enough that
+    nothing slides: ``|F_x| / F_n`` of the table's total force on the sheet, the largest over the steps to each pose,
+    and the sheet's largest curvature at each pose [1/L_gb] (turning angle over edge length).
+    It covers the poses the zero-moment manifold does not (a grip turned against its moment). Poses before
+    ``start`` are driven through but not measured (NaN): the lift from the flat sheet, whose first step makes the
+    discretised sheet leave the table at once (a transient of the step, not of the lift)."""
+    from paperfold.robot.sheet import SheetSpec
+    from paperfold.robot.simulator import SheetSimulator
+    from paperfold.rod.contact import Friction
+
+    sim = SheetSimulator(SheetSpec(length_m, lgb_m, profile), Friction(STICK_MU, STICK_MU))
+    out = np.full(len(poses_bar), np.nan)
+    kap = np.full(len(poses_bar), np.nan)
+    for i, g in enumerate(np.asarray(poses_bar, dtype=float).reshape(-1, 3)):
+        n0 = len(sim.records)
+        sim.move_to(*g)
+        if i < start:
+            continue
+        tf = np.array([r.table_force for r in sim.records[n0:]]).reshape(-1, 2)
+        out[i] = float(np.max(np.abs(tf[:, 0]) / np.maximum(tf[:, 1], 1e-300))) if len(tf) else 0.0
+        e = np.diff(sim.sheet_q, axis=0)
+        phi = np.arctan2(e[:-1, 0] * e[1:, 1] - e[:-1, 1] * e[1:, 0], np.einsum("ij,ij->i", e[:-1], e[1:]))
+        kap[i] = float(np.max(np.abs(phi))) / sim.model.dl
+    return out, kap
+
+
+#: the friction coefficient of :func:`der_demand`'s table: high enough that no node slides (demands stay below ~1)
+STICK_MU = 10.0
+
+
+def plan_sheet_flip(sm: SheetManifold, limits: SheetLimits, goal_x_bar: float, goal_z_bar: tuple[float, float], *,
+                    delta_bar: float, n_points: int = 240, step_weight: float = 0.01, flip_radius_bar: float = 0.0,
+                    flip_ls_bar=(), demand_check=None) -> tuple[SheetPlan, dict]:
+    """:func:`plan_sheet` from the lift curve, and, where it helps, with a *flip*: up the lift curve to one of
+    ``flip_ls_bar``, then a straight move (position and grip angle) down to an entry cell within ``flip_radius_bar``
+    of the grasp, where the grid part begins. The flip's poses lie off the zero-moment manifold, so
+    ``demand_check(poses_bar) -> D per pose`` (:func:`der_demand`) solves them; the flip with the smallest peak
+    is kept if the whole plan's peak (the flip's checked demand and the grid part's) is below the lift-curve plan's.
+    Returns the plan and a record of what was tried."""
+    kw = dict(delta_bar=delta_bar, n_points=n_points, step_weight=step_weight)
+    base = plan_sheet(sm, limits, goal_x_bar, goal_z_bar, **kw)
+    tried = {"lift_curve_peak": base.peak_demand, "flips": [], "chosen": "lift curve"}
+    if not (flip_radius_bar > 0 and len(flip_ls_bar) and demand_check is not None):
+        return base, tried
+    best = None
+    for ls_f in flip_ls_bar:
+        if ls_f > min(limits.ls_max_bar, float(sm.lift["ls_bar"][-1])):
+            continue
+        p = plan_sheet(sm, limits, goal_x_bar, goal_z_bar, departure_radius_bar=flip_radius_bar,
+                       flip_from_ls_bar=float(ls_f), **kw)
+        if p.departure["kind"] == "lift curve":
+            break  # the flip's entry is no better than the lift curve's departure: nothing to check
+        k = p.lift_points
+        m0 = int(p.departure["move_from_index"])
+        d_flip, k_flip = (a[m0:] for a in demand_check(np.column_stack([p.x_bar[:k + 1], p.z_bar[:k + 1],
+                                                                         p.alpha[:k + 1]]), m0))
+        p.demand[m0:k + 1] = d_flip
+        p.kappa_bar_max[m0:k + 1] = k_flip
+        within = bool(np.all(k_flip <= limits.kappa_max_bar)
+                      and np.all(jaw_ok(p.z_bar, p.alpha, limits.jaw_depth_bar, limits.jaw_clearance_bar)))
+        p.peak_index = int(np.nanargmax(p.demand))
+        p.peak_demand = float(p.demand[p.peak_index])
+        p.departure |= {"flip_from_ls_bar": float(ls_f), "flip_peak_demand_der": float(np.max(d_flip))}
+        tried["flips"].append({"ls_bar": float(ls_f), "flip_peak_der": float(np.max(d_flip)),
+                               "flip_kappa_bar_max_der": float(np.max(k_flip)), "within_limits": within,
+                               "plan_peak": p.peak_demand})
+        if within and (best is None or p.peak_demand < best.peak_demand):
+            best = p
+    if best is not None and best.peak_demand < base.peak_demand:
+        tried["chosen"] = f"flip from l_s_bar = {best.departure['flip_from_ls_bar']:g}"
+        return best, tried
+    return base, tried
+
+
+#: the code that plans a sheet scenario (its code version, recorded in the sidecar)
+SHEET_CODE = ("paperfold.planning.sheet", "paperfold.planning.scenarios", "paperfold.trajectory")
+
+
+def sheet_limits(sc, paper: dict | None, sheet_cfg: dict, jaw: dict) -> tuple[SheetLimits, dict]:
+    """The limits of scenario ``sc`` (:class:`~paperfold.planning.scenarios.Scenario`) and where each comes from:
+    the bending radius from the paper's ``r_min_m`` or ``thickness / (2 yield_strain)`` (none where the paper gives
+    neither), the jaw from ``robot.jaw``, the suspended length from the sheet's length less its margin."""
+    paper = dict(paper or {})
+    eps = float(sheet_cfg["yield_strain"])
+    if paper.get("r_min_m") is not None:
+        r_min, source = float(paper["r_min_m"]), "papers.r_min_m"
+    elif paper.get("thickness") is not None:
+        r_min = float(paper["thickness"]) / (2.0 * eps)
+        source = f"thickness {paper['thickness']} m / (2 x yield strain {eps})"
+    else:
+        r_min, source = None, "no thickness or r_min_m for this paper: no bending limit"
+    lim = SheetLimits(length_bar=sc.length / sc.lgb, ls_max_bar=sc.ls_max_bar,
+                      kappa_max_bar=float("inf") if r_min is None else sc.lgb / r_min,
+                      jaw_depth_bar=float(jaw["depth_m"]) / sc.lgb, jaw_clearance_bar=float(jaw["clearance_m"]) / sc.lgb)
+    info = {"r_min_m": r_min, "r_min_source": source, "kappa_bar_limit": lim.kappa_max_bar if r_min else None,
+            "jaw_depth_m": float(jaw["depth_m"]), "jaw_clearance_m": float(jaw["clearance_m"]),
+            "ls_max_bar": sc.ls_max_bar, "length_bar": lim.length_bar}
+    return lim, info
+
+
+def plan_sheet_scenario(sc, sm: SheetManifold, settings, sheet_cfg: dict, paper: dict | None, jaw: dict, out=None,
+                        frame=None, config: dict | None = None, inputs: tuple = ()):
+    """Plan ``sc`` with the sheet objective and (with ``out``) write its trajectory; returns ``(Trajectory,
+    summary)``. A plan whose peak demand exceeds ``mu_s - margin`` is written all the same, with a warning on
+    stderr naming the waypoint and the value (the sidecar's ``peak_warning``)."""
+    import sys
+
+    from paperfold.planning.scenarios import ScenarioError
+    from paperfold.provenance import provenance_record, utc_now
+    from paperfold.trajectory import RobotFrame, Trajectory, path_summary, write_trajectory
+
+    lgb = sc.lgb
+    lim, lim_info = sheet_limits(sc, paper, sheet_cfg, jaw)
+    z_lo, z_hi = (float(v) / lgb for v in sheet_cfg["goal_z_m"])
+    goal_x = sc.goal[0] / lgb
+    t0 = time.perf_counter()
+    from paperfold.robot.sheet import sheet_profile
+
+    width = paper.get("width") if paper else None
+
+    def check(poses_bar, start):
+        return der_demand(poses_bar, sc.length, lgb, sheet_profile(sc.paper) if width is not None else "uniform",
+                          start)
+
+    try:
+        res, tried = plan_sheet_flip(sm, lim, goal_x, (z_lo, z_hi), delta_bar=settings.delta_m / lgb,
+                                     n_points=settings.n_points, step_weight=float(sheet_cfg["step_weight"]),
+                                     flip_radius_bar=float(sheet_cfg["flip_radius_bar"]),
+                                     flip_ls_bar=tuple(float(f) * lim.ls_max_bar for f in sheet_cfg["flip_ls_fraction"]),
+                                     demand_check=check)
+    except PlanningError as e:
+        raise ScenarioError(f"{sc.name} (L_gb = {lgb} m), sheet objective: {e}") from None
+    t1 = time.perf_counter()
+    mu_s, margin = float(settings.mu_s), float(sheet_cfg["margin"])
+    goal_m = [float(res.goal["x_bar"] * lgb), float(res.goal["z_bar"] * lgb)]
+    scd = sc.as_dict() | {"start_m": [0.0, 0.0], "start_bar": [0.0, 0.0], "goal_m": goal_m,
+                          "goal_bar": [res.goal["x_bar"], res.goal["z_bar"]]}
+    traj = Trajectory(res.x_bar, res.z_bar, res.alpha, lgb, lam=res.lam, ls_bar=res.ls_bar)
+    summary = path_summary(traj, scd, "sheet", mu_s, t1 - t0)
+    k = res.peak_index
+    warning = None
+    if res.peak_demand > mu_s - margin:
+        warning = (f"{sc.name}: the plan's peak demand D = {res.peak_demand:.4f} at waypoint {k} (x = "
+                   f"{res.x_bar[k] * lgb:.4f} m, z = {res.z_bar[k] * lgb:.4f} m) exceeds mu_s - margin = "
+                   f"{mu_s - margin:.4f}: the sheet may slide there")
+        print(f"paperfold plan: warning: {warning}", file=sys.stderr)
+    tip = res.jaw_tip_bar * lgb
+    summary.update(
+        objective="sheet",
+        peak_demand=res.peak_demand, peak_index=k, margin=margin, demand_limit=mu_s - margin, peak_warning=warning,
+        grid_bottleneck=res.grid_bottleneck, sum_demand=float(np.nansum(res.demand)), cost=res.cost,
+        demand=[float(v) for v in res.demand],
+        max_kappa_bar=float(np.nanmax(res.kappa_bar_max)), min_jaw_tip_m=float(np.min(tip)),
+        limits=lim_info,
+        lift={"points": res.lift_points, "departure": res.departure, "tried": tried,
+              "note": "points 0..lift_points-1: the flat grasp, then the zero-horizontal-force lift curve (heavy "
+                      "elastica, F_x = 0, no moment at either end) up to the departure the planner chose; the DER's "
+                      "simulate-point cannot re-solve those within 0.1 L_gb of the flat state: their figures are "
+                      "the lift curve's own"},
+        goal_choice={"z_m": goal_m[1], "x_m": goal_m[0], "range_m": list(map(float, sheet_cfg["goal_z_m"])),
+                     "candidates": res.goal["candidates"],
+                     "reason": "of the valid heights on the line x = C - goal offset within range_m, the one whose "
+                               "path has the smallest peak demand, then the smallest sum of (D + step_weight)"},
+        timings=res.timings, delta_bar=settings.delta_m / lgb, grid_cells=res.grid_cells, valid_cells=res.valid_cells,
+        smoothing=res.smoothing,
+        provenance={"sheet_manifold": sm.metadata,
+                    **provenance_record({"scenario": sc.name, "objective": "sheet", **(config or {})}, inputs=inputs,
+                                        code=SHEET_CODE, kind="trajectory"),
+                    "created_utc": utc_now()},
+    )
+    traj.meta = summary
+    if out is not None:
+        write_trajectory(out, traj, frame or RobotFrame())
+        summary["out"] = str(out)
+    return traj, summary

@@ -1,0 +1,148 @@
+"""The sheet planner (paperfold.planning.sheet): the whole sheet's friction demand, the start at the flat grasp, the
+peak demand minimised first, the jaw and curvature limits, on hand-made manifolds whose answers are known."""
+
+import numpy as np
+import pytest
+import scipy.sparse as sp
+from scipy.sparse.csgraph import connected_components
+
+from paperfold.planning import plan
+from paperfold.planning.manifold import GridManifold
+from paperfold.planning.sheet import (SheetLimits, SheetManifold, bottleneck_path, jaw_ok, jaw_tip_height,
+                                      plan_sheet, sheet_demand)
+from paperfold.planning.workspace import Workspace
+
+H = 0.02  # tabulation spacing of the hand-made manifolds [L_gb]
+LENGTH = 10.0  # the sheet [L_gb]; F_n = 1 and l_s = 1 everywhere, so D = |F_x| / 10
+
+
+def _lift(ls_max=3.0):
+    """A made-up lift curve from the grasp: nearly straight up, F_x = 0."""
+    ls = np.arange(0.02, ls_max + 1e-9, 0.01)
+    return {"ls_bar": ls, "x_bar": 0.05 * ls, "z_bar": 0.5 * ls, "alpha": 0.3 * ls, "fx_bar": 0 * ls,
+            "fn_bar": 0.5 * ls, "kappa_bar_max": 0.1 + 0 * ls}
+
+
+def _manifold(demand, alpha=None, kappa=None, box=(0.0, 5.0, 0.0, 3.0), lift_ls_max=3.0):
+    """A SheetManifold on ``box`` whose whole-sheet demand is ``demand(x, z)`` (F_n = 1, l_s = 1, l = 10)."""
+    x0, x1, z0, z1 = box
+    xs, zs = np.arange(x0, x1 + 1e-9, H), np.arange(z0, z1 + 1e-9, H)
+    X, Z = np.meshgrid(xs, zs, indexing="ij")
+    fields = {"fx_bar": (LENGTH - 1.0 + 1.0) * demand(X, Z), "fn_bar": np.ones_like(X), "ls_bar": np.ones_like(X),
+              "alpha": np.full_like(X, 1.0) if alpha is None else alpha(X, Z),
+              "kappa_bar_max": np.full_like(X, 0.5) if kappa is None else kappa(X, Z)}
+    ws = Workspace.from_rings([[[x0, z0], [x1, z0], [x1, z1], [x0, z1]]])
+    return SheetManifold(GridManifold(xs[0], zs[0], H, H, fields), _lift(lift_ls_max), ws)
+
+
+def _limits(kappa=np.inf, depth=0.0, clearance=0.0):
+    return SheetLimits(length_bar=LENGTH, ls_max_bar=LENGTH - 0.5, kappa_max_bar=kappa, jaw_depth_bar=depth,
+                       jaw_clearance_bar=clearance)
+
+
+def test_demand_is_the_horizontal_force_over_all_the_normal_force_on_the_lying_part():
+    # F_x = 0.3, F_n = 0.5 pressing down, 6.19 - 2.19 = 4 of sheet lying: 0.3 / 4.5
+    assert sheet_demand(0.3, 0.5, 2.19, 6.19) == pytest.approx(0.3 / 4.5, rel=1e-12)
+    assert sheet_demand(-0.3, 0.5, 2.19, 6.19) == sheet_demand(0.3, 0.5, 2.19, 6.19)
+    assert sheet_demand(0.1, 0.0, 3.0, 3.0) == np.inf  # nothing presses the lying part: it cannot hold any force
+    assert np.isnan(sheet_demand(np.nan, 0.5, 1.0, 6.0))
+
+
+def test_the_jaw_touches_at_the_grasp_and_the_landing_and_keeps_clear_pointing_down():
+    d, c = 0.4, 0.05
+    assert jaw_ok(0.0, 0.0, d, c) and jaw_ok(0.0, np.pi, d, c)  # flat grasp, landing at alpha = pi: touching
+    assert jaw_tip_height(0.3, 0.5 * np.pi, d) == pytest.approx(0.7)
+    assert not jaw_ok(0.3, 1.5 * np.pi, d, c)  # pointing straight down from 0.3: tip 0.1 below the table
+    assert not jaw_ok(0.42, 1.5 * np.pi, d, c)  # tip 0.02 above, less than the clearance
+    assert jaw_ok(0.46, 1.5 * np.pi, d, c)
+    assert not jaw_ok(0.0, -0.1, d, c)  # a grip turned below the flat state digs the jaw in
+
+
+def test_the_bottleneck_is_the_smallest_largest_edge_of_any_path():
+    rng = np.random.default_rng(3)
+    n = 40
+    dense = np.triu(rng.random((n, n)) * (rng.random((n, n)) < 0.12), 1) + 1e-6 * np.triu(np.ones((n, n)), 1) * 0
+    w = sp.csr_matrix(dense + dense.T)
+    for s, t in [(0, 1), (5, 17), (2, 39)]:
+        vals = np.unique(dense[dense > 0])
+        # brute force: the smallest threshold whose subgraph joins s and t
+        best = np.inf
+        for v in vals:
+            sub = sp.csr_matrix(np.where((dense + dense.T) <= v, dense + dense.T, 0))
+            _, lab = connected_components(sub, directed=False)
+            if lab[s] == lab[t]:
+                best = v
+                break
+        assert bottleneck_path(w, s, t) == pytest.approx(best, rel=0, abs=0)
+
+
+def test_the_plan_starts_at_the_flat_grasp_and_lifts_along_the_lift_curve():
+    sm = _manifold(lambda x, z: 0.01 + 0.0 * x)
+    p = plan_sheet(sm, _limits(), 4.0, (0.5, 2.5), delta_bar=0.05, n_points=120)
+    assert (p.x_bar[0], p.z_bar[0], p.alpha[0]) == (0.0, 0.0, 0.0)
+    assert p.demand[0] == 0.0
+    lift = sm.lift
+    k = p.lift_points
+    # the points after the grasp lie on the lift curve (interpolated along it) up to the departure
+    for xi, zi in zip(p.x_bar[1:k], p.z_bar[1:k]):
+        assert np.min(np.hypot(lift["x_bar"] - xi, lift["z_bar"] - zi)) < 0.01
+    assert np.all(p.demand[1:k] == 0.0)  # F_x = 0 on the lift curve
+    assert p.x_bar[-1] == pytest.approx(4.0, abs=1e-12) and 0.5 <= p.z_bar[-1] <= 2.5
+    assert len(p.x_bar) == 120
+
+
+def _ridge(x, z):
+    """Demand 0.02 everywhere, a narrow ridge of 0.3 across the direct way (x in [2.0, 2.1], z < 2.4) and a pass
+    of 0.08 over its top; the goal lies behind the ridge."""
+    d = np.full(np.shape(x), 0.02)
+    band = (x >= 2.0) & (x <= 2.1)
+    d = np.where(band & (z < 2.4), 0.3, d)
+    return np.where(band & (z >= 2.4), 0.08, d)
+
+
+def test_the_peak_demand_path_goes_round_a_narrow_ridge_the_sum_of_lambda_path_crosses():
+    sm = _manifold(_ridge, lift_ls_max=1.0)  # the lift ends low, at z = 0.5: the ridge stands between it and the goal
+    lim = _limits()
+    p = plan_sheet(sm, lim, 4.0, (0.5, 0.8), delta_bar=0.05, n_points=240)
+    # the paper's objective on the same manifold (lambda = D) between the same two points
+    def f(x, z):
+        return {"lambda": _ridge(x, z), "alpha": np.ones_like(np.asarray(x, float)),
+                "ls_bar": np.ones_like(np.asarray(x, float))}
+    start = np.array([p.x_bar[p.lift_points], p.z_bar[p.lift_points]])
+    goal = np.array([p.x_bar[-1], p.z_bar[-1]])
+    q = plan(f, sm.workspace, start, goal, delta_bar=0.05, penalty_ls_bar=0.0, n_points=240)
+    peak_sum = float(np.max(_ridge(q.x_bar, q.z_bar)))
+    assert peak_sum == pytest.approx(0.3)  # the sum of lambda crosses the ridge: 2 cells at 0.3 < the detour
+    assert p.grid_bottleneck == pytest.approx(0.08)
+    # the points sent read the bilinear table between its nodes, which blends the pass's 0.08 with the ridge's 0.3
+    # within a node spacing of the ridge's edge: above the grid's bottleneck, far below the crossing
+    assert p.peak_demand < 0.5 * peak_sum
+    assert np.max(p.z_bar[p.lift_points:][(p.x_bar[p.lift_points:] >= 2.0) & (p.x_bar[p.lift_points:] <= 2.1)]) \
+        >= 2.4 - 1e-9
+
+
+def test_jaw_and_curvature_limits_hold_at_every_waypoint():
+    # the cheapest way runs low, where the grip points down (alpha = 4) and the sheet is sharply bent (kappa 6)
+    def demand(x, z):
+        return np.where(z < 0.6, 0.001, 0.05)
+
+    def alpha(x, z):
+        return np.where(z < 0.6, 4.0, 2.0)
+
+    def kappa(x, z):
+        return np.where((z > 0.9) & (z < 1.3), 6.0, 1.0)
+
+    sm = _manifold(demand, alpha, kappa)
+    depth, clear, kmax = 0.5, 0.05, 4.0
+    free = plan_sheet(sm, _limits(), 4.0, (0.2, 2.5), delta_bar=0.05, n_points=200)
+    # without the limits the plan takes the low way, where the jaw would dig into the table
+    assert not np.all(jaw_ok(free.z_bar, free.alpha, depth, clear))
+    p = plan_sheet(sm, _limits(kmax, depth, clear), 4.0, (0.2, 2.5), delta_bar=0.05, n_points=200)
+    assert np.all(jaw_ok(p.z_bar, p.alpha, depth, clear))
+    assert np.all(p.jaw_tip_bar >= -1e-12)
+    assert np.all(p.kappa_bar_max <= kmax)
+    zg = p.z_bar[p.lift_points:]  # the grid part: where z < 0.6, alpha = 4 puts the jaw's tip 0.378 below the grip
+    assert np.all((zg >= 0.6) | (zg + depth * np.sin(4.0) >= clear - 1e-12))
+    # and the curvature limit bites: a departure from the lift curve inside the bent band (0.9 < z < 1.3) is refused
+    bent = (p.z_bar > 0.9 + H) & (p.z_bar < 1.3 - H)
+    assert not np.any(bent[p.lift_points:])
