@@ -6,7 +6,13 @@ when missing or stale: the one-off cost of a new model), then plans each scenari
 delta = 2 mm read from the tabulated network), search, smooth, alpha (the network along the smoothed
 path), and the total. The paper reports 1.27-11.73 s per trajectory (4.13 s for A4 half).
 
-Run: ``.venv/bin/python benchmarks/bench_plan_scenarios.py [--repeat 7] [--model results/model/nfm.pt]``
+With ``--objective sheet`` it times the sheet planner instead (:func:`paperfold.planning.sheet.plan_sheet_scenario`
+on ``results/dataset/sheet_manifold.npz``): the phases of the chosen plan's grid search (discretise, bottleneck,
+sum, smooth), the searches of all the plans it compares (the lift curve's and one per flip), the DER check of the
+flips, and the total.
+
+Run: ``.venv/bin/python benchmarks/bench_plan_scenarios.py [--repeat 7] [--model results/model/nfm.pt]
+[--objective sheet]``
 """
 
 from __future__ import annotations
@@ -35,9 +41,13 @@ def main() -> None:
     ap.add_argument("--model", type=Path, default=ROOT / "results/model/nfm.pt")
     ap.add_argument("--config", type=Path, default=ROOT / "config.yaml")
     ap.add_argument("--repeat", type=int, default=7)
+    ap.add_argument("--objective", choices=("paper", "sheet"), default="paper")
+    ap.add_argument("--sheet-manifold", type=Path, default=ROOT / "results/dataset/sheet_manifold.npz")
     args = ap.parse_args()
     cfg = yaml.safe_load(args.config.read_text())
     settings = PlanningSettings.from_dict(cfg["planning"])
+    if args.objective == "sheet":
+        return sheet(args, cfg, settings)
     model = NFM.load(args.model)
     t = time.perf_counter()
     grid, sha = load_manifold_grid(model, args.model, args.model.with_name("manifold_grid.npz"),
@@ -59,6 +69,48 @@ def main() -> None:
         print(f"{name:10s} {r['delta_bar']:9.4f} {r['grid_cells']:8d} {r['valid_cells']:8d} {med['discretise']:7.1f} "
               f"{med['search']:7.1f} {med['smooth']:7.1f} {alpha:7.1f} {total:9.1f} {r['cost']:8.3f} "
               f"{r['max_lambda']:8.3f}")
+
+
+def sheet(args, cfg, settings) -> None:
+    from paperfold.config import load_config
+    from paperfold.planning import sheet as sheet_mod
+
+    full = load_config(args.config).as_dict()
+    sm = sheet_mod.SheetManifold.load(args.sheet_manifold)
+    searches, checks = [], []
+    plan_sheet, der_demand = sheet_mod.plan_sheet, sheet_mod.der_demand
+
+    def timed(store, f):
+        def g(*a, **k):
+            t = time.perf_counter()
+            out = f(*a, **k)
+            store.append(time.perf_counter() - t)
+            return out
+        return g
+
+    sheet_mod.plan_sheet, sheet_mod.der_demand = timed(searches, plan_sheet), timed(checks, der_demand)
+    print(f"{'scenario':10s} {'discr':>7s} {'bneck':>7s} {'sum':>7s} {'smooth':>7s} {'one ms':>7s} {'searches':>9s} "
+          f"{'DER chk':>8s} {'total ms':>9s} {'peak D':>8s} {'departure':>14s}")
+    for name in full["planning"]["scenarios"]:
+        paper, crease = split_scenario_name(name)
+        sc = scenario(paper, crease, full["papers"], settings)
+        runs, s_tot, c_tot = [], [], []
+        for _ in range(args.repeat):
+            searches.clear()
+            checks.clear()
+            _, s = sheet_mod.plan_sheet_scenario(sc, sm, settings, full["planning"]["sheet"], full["papers"][paper],
+                                                 full["robot"]["jaw"])
+            runs.append(s)
+            s_tot.append(sum(searches))
+            c_tot.append(sum(checks))
+        med = {k: 1e3 * np.median([r["timings"][k] for r in runs]) for k in ("discretise", "bottleneck", "sum",
+                                                                             "smooth", "total")}
+        total = 1e3 * np.median([r["plan_seconds"] for r in runs])
+        r = runs[0]
+        print(f"{name:10s} {med['discretise']:7.1f} {med['bottleneck']:7.1f} {med['sum']:7.1f} {med['smooth']:7.1f} "
+              f"{med['total']:7.1f} {1e3 * np.median(s_tot):9.1f} {1e3 * np.median(c_tot):8.1f} {total:9.1f} "
+              f"{r['peak_demand']:8.4f} {r['lift']['departure']['kind']:>14s}")
+    sheet_mod.plan_sheet, sheet_mod.der_demand = plan_sheet, der_demand
 
 
 if __name__ == "__main__":

@@ -238,7 +238,9 @@ def _cmd_verify(args: argparse.Namespace) -> dict:
     model = _load_model(args.model)
     try:
         cfg = load_sample_config(args.config)
-        rep = verify_trajectory(args.trajectory, model, points=args.points, sample_config=cfg)
+        jaw = _config_sections(args.config)["robot"]["jaw"]
+        rep = verify_trajectory(args.trajectory, model, points=args.points, sample_config=cfg,
+                                jaw=(float(jaw["depth_m"]), float(jaw["clearance_m"])))
     except (ValueError, KeyError) as e:
         raise CliError(f"{args.trajectory}: {e}") from None
     if args.out:
@@ -267,6 +269,18 @@ def _print_verify(out: dict) -> None:
     if out["sheet_length_bar"] is not None and out["der_ls_bar_max"] is not None:
         print(f"  DER l_s_bar max {out['der_ls_bar_max']:.3f} against the sheet's {out['sheet_length_bar']:.3f}"
               f" ({out['beyond_sheet']} points beyond it)")
+    dd = out.get("der_demand") or {}
+    if dd.get("max") is not None:
+        print(f"  DER whole-sheet demand D: max {dd['max']:.3g}; profile (row: D): " + ", ".join(
+            f"{i}: {'-' if v is None else f'{v:.3g}'}" for i, v in dd["profile"]))
+    if out.get("der_kappa_bar_max") is not None:
+        lim = out.get("kappa_bar_limit")
+        print(f"  DER kappa_bar max {out['der_kappa_bar_max']:.3f}"
+              + (f" against the bending limit {lim:.3f}" if lim is not None else " (no bending limit in the plan)"))
+    if out.get("jaw"):
+        j = out["jaw"]
+        print(f"  jaw tip (depth {1e3 * j['depth_m']:g} mm): lowest {1e3 * j['min_tip_m']:.2f} mm above the table at "
+              f"row {j['min_tip_index']}; {j['violations']} rows below it or within the clearance pointing down")
     for r in out["no_equilibrium"]:
         print(f"  row {r['index']}: no DER equilibrium: {r['reason']}")
 
@@ -697,8 +711,8 @@ def build_parser() -> argparse.ArgumentParser:
     pl.add_argument("--grid", default=None, type=output_path(),
                     help="tabulated network (default: manifold_grid.npz beside the model; made if missing or stale)")
     pl.add_argument("--objective", default="paper", choices=("paper", "sheet"),
-                    help="paper: the paper's sum of lambda (default); sheet: the whole sheet's friction demand from the "
-                         "flat grasp, its peak minimised first (docs/planning.md)")
+                    help="paper: the paper's sum of lambda (default); sheet: the whole sheet's friction demand from "
+                         "the flat grasp, its peak minimised first (docs/planning.md)")
     pl.add_argument("--sheet-manifold", default=None, type=SHEET_MANIFOLD_FILE,
                     help=f"the sheet objective's tabulated dataset (default {DEFAULT_SHEET_MANIFOLD})")
     pl.set_defaults(func=_cmd_plan)

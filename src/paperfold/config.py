@@ -250,8 +250,10 @@ class SheetPlanningConfig(Section):
     spacing_bar: float = Field(0.01, gt=0, description="tabulation spacing of the dataset's fields [L_gb]")
     flip_radius_bar: float = Field(1.5, ge=0, description="[L_gb] a flip's entry cell lies this near the grasp (0: "
                                                           "no flip, the lift curve only)")
-    flip_ls_fraction: tuple[float, ...] = Field((0.5, 0.6, 0.7, 0.8, 0.9), description="where on the lift curve a flip "
-                                                "may start: l_s as a share of the sheet's limit (each checked by the DER)")
+    flip_ls_fraction: tuple[float, ...] = Field(
+        (0.5, 0.6, 0.7, 0.8, 0.9),
+        description="where on the lift curve a flip may start: l_s as a share of the sheet's limit (each one "
+                    "checked by the DER)")
 
     @model_validator(mode="after")
     def _range(self):

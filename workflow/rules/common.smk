@@ -51,8 +51,9 @@ def half_fold_scenarios():
 
 
 def verification_reports():
-    """One physics re-check per trajectory: every scenario, the planner and both baselines."""
-    return [f"results/verification/{s}{m}.json" for s in scenario_names() for m in ("", "_intuitive", "_sota")]
+    """One physics re-check per trajectory: every scenario, the planner, both baselines and the sheet planner."""
+    return [f"results/verification/{s}{m}.json" for s in scenario_names()
+            for m in ("", "_intuitive", "_sota", "_sheet")]
 
 def narrow_strips():
     """The config's narrow strips (a default strip whose paper the config does not have is left out)."""

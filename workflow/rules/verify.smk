@@ -9,9 +9,10 @@ rule verify_trajectory:
     output:
         report="results/verification/{name}.json",
     wildcard_constraints:
-        name=r"[A-Za-z0-9]+_(half|\d*\.?\d+)(_intuitive|_sota)?",
+        name=r"[A-Za-z0-9]+_(half|\d*\.?\d+)(_intuitive|_sota|_sheet)?",
     params:
         points=config["verification"]["points"],
+        jaw=config["robot"]["jaw"],
         sampling=config["sampling"],
         simulation=config["simulation"],
         code=stage_code("verify_trajectory"),

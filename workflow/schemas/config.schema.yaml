@@ -886,8 +886,8 @@ $defs:
         - 0.7
         - 0.8
         - 0.9
-        description: 'where on the lift curve a flip may start: l_s as a share of the sheet''s limit (each checked by the
-          DER)'
+        description: 'where on the lift curve a flip may start: l_s as a share of the sheet''s limit (each one checked by
+          the DER)'
         items:
           type: number
         title: Flip Ls Fraction

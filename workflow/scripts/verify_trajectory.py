@@ -10,8 +10,10 @@ from paperfold.nfm import NFM
 from paperfold.provenance import atomic_write_text, dumps, file_sha256
 
 redirect(snakemake)
+jaw = dict(snakemake.params.jaw)
 rep = verify_trajectory(snakemake.input.trajectory, NFM.load(snakemake.input.model), points=snakemake.params.points,
-                        sample_config=sample_config(dict(snakemake.params.sampling), dict(snakemake.params.simulation)))
+                        sample_config=sample_config(dict(snakemake.params.sampling), dict(snakemake.params.simulation)),
+                        jaw=(float(jaw["depth_m"]), float(jaw["clearance_m"])))
 rep["provenance"] = {"model_sha256": file_sha256(snakemake.input.model), "code_version": snakemake.params.code,
                      "trajectory_sha256": file_sha256(snakemake.input.trajectory)}
 atomic_write_text(snakemake.output.report, dumps(rep))

@@ -44,14 +44,20 @@ def _stats(err: np.ndarray) -> dict:
 
 
 def verify_trajectory(trajectory_path, model, *, points: int = 16, sample_config=None, mu_s: float | None = None,
-                      progress: bool = False) -> dict:
+                      progress: bool = False, jaw: tuple[float, float] | None = None) -> dict:
     """Re-solve the DER at ``points`` rows spread evenly along a trajectory; the report (a JSON-able dict).
 
     ``model`` is an :class:`~paperfold.nfm.NFM`; ``sample_config`` the DER resolution
     (:class:`~paperfold.manifold.sampling.SampleConfig`, default the dataset's); ``mu_s`` defaults to the sidecar's.
     A trajectory with no rows (a baseline that failed) gives ``status: "no path"``.
+
+    Beside the paper's figures it reports what the sheet planner limits: the whole sheet's friction demand
+    ``D = |F_x| / (F_n + l - l_s)`` and the largest curvature ``kappa_bar_max`` of each DER solution, and the jaw's
+    tip ``z + d sin(alpha)`` [m] at every row (``jaw = (depth_m, clearance_m)``, default the sidecar's limits; no jaw
+    figures without either).
     """
     from paperfold.manifold.sampling import PointError, SampleConfig, simulate_along
+    from paperfold.planning.sheet import jaw_ok, jaw_tip_height, sheet_demand
     from paperfold.trajectory import read_trajectory
 
     t0 = time.perf_counter()
@@ -82,7 +88,10 @@ def verify_trajectory(trajectory_path, model, *, points: int = 16, sample_config
         if isinstance(r, PointError):
             row.update(der=None, reason=str(r))
         else:
-            row["der"] = {"lambda": float(r.lam), "alpha": float(r.alpha), "ls_bar": float(r.ls)}
+            row["der"] = {"lambda": float(r.lam), "alpha": float(r.alpha), "ls_bar": float(r.ls),
+                          "kappa_bar_max": float(r.kappa_max),
+                          "demand": None if length_bar is None else float(
+                              sheet_demand(r.fc[0], r.fc[1], r.ls, length_bar))}
         rows.append(row)
     solved = [r for r in rows if r["der"] is not None]
     judged = [r for r in solved if r["in_workspace"] and r["in_model"]]
@@ -95,6 +104,18 @@ def verify_trajectory(trajectory_path, model, *, points: int = 16, sample_config
     if path_alpha["worst_index"] is not None:
         path_alpha["worst_index"] = [r for r in solved if r["in_model"]][path_alpha["worst_index"]]["index"]
     der_ls = np.array([r["der"]["ls_bar"] for r in solved]) if solved else np.zeros(0)
+    der_d = np.array([r["der"]["demand"] for r in solved if r["der"]["demand"] is not None], dtype=float)
+    der_k = np.array([r["der"]["kappa_bar_max"] for r in solved], dtype=float)
+    lim = meta.get("limits") or {}
+    if jaw is None and "jaw_depth_m" in lim:
+        jaw = (float(lim["jaw_depth_m"]), float(lim["jaw_clearance_m"]))
+    jaw_rep = None
+    if jaw is not None:
+        zs, al = df["z"].to_numpy(float), df["alpha"].to_numpy(float)
+        tip = jaw_tip_height(zs, al, jaw[0])
+        ok = jaw_ok(zs, al, jaw[0], jaw[1])
+        jaw_rep = {"depth_m": jaw[0], "clearance_m": jaw[1], "min_tip_m": float(np.min(tip)),
+                   "min_tip_index": int(np.argmin(tip)), "violations": int(np.count_nonzero(~ok))}
     report.update(
         status="ok",
         points=len(rows),
@@ -109,6 +130,11 @@ def verify_trajectory(trajectory_path, model, *, points: int = 16, sample_config
                     "share_above_mu_s": share_above(der_lam, mu),
                     "profile": [[r["index"], None if r["der"] is None else r["der"]["lambda"]] for r in rows]},
         der_ls_bar_max=None if der_ls.size == 0 else float(der_ls.max()),
+        der_demand={"max": None if not np.isfinite(der_d).any() else float(np.nanmax(der_d)),
+                    "profile": [[r["index"], None if r["der"] is None else r["der"]["demand"]] for r in rows]},
+        der_kappa_bar_max=None if der_k.size == 0 else float(der_k.max()),
+        kappa_bar_limit=lim.get("kappa_bar_limit"),
+        jaw=jaw_rep,
         sheet_length_bar=length_bar,
         beyond_sheet=None if length_bar is None else int(np.count_nonzero(der_ls > length_bar)),
         rows=rows,
@@ -121,7 +147,8 @@ def verify_trajectory(trajectory_path, model, *, points: int = 16, sample_config
 TABLE_COLUMNS = ("scenario", "method", "status", "points", "solved", "judged", "outside_workspace",
                  "lambda_median", "lambda_worst", "alpha_median", "alpha_worst", "ls_bar_median", "ls_bar_worst",
                  "path_alpha_median", "path_alpha_worst", "der_lambda_max", "der_share_above_mu_s",
-                 "der_ls_bar_max", "sheet_length_bar", "beyond_sheet", "valid_until", "trajectory_points")
+                 "der_ls_bar_max", "sheet_length_bar", "beyond_sheet", "valid_until", "trajectory_points",
+                 "der_demand_max", "der_kappa_bar_max", "kappa_bar_limit", "jaw_min_tip_m", "jaw_violations")
 
 
 def _table_row(rep: dict, trajectory_points: int | None = None) -> dict:
@@ -134,7 +161,11 @@ def _table_row(rep: dict, trajectory_points: int | None = None) -> dict:
                der_share_above_mu_s=rep["der_lambda"]["share_above_mu_s"], der_ls_bar_max=rep["der_ls_bar_max"],
                sheet_length_bar=rep["sheet_length_bar"], beyond_sheet=rep["beyond_sheet"],
                valid_until=rep["valid_until"], trajectory_points=trajectory_points,
-               path_alpha_median=rep["path_alpha_error"]["median"], path_alpha_worst=rep["path_alpha_error"]["worst"])
+               path_alpha_median=rep["path_alpha_error"]["median"], path_alpha_worst=rep["path_alpha_error"]["worst"],
+               der_demand_max=(rep.get("der_demand") or {}).get("max"), der_kappa_bar_max=rep.get("der_kappa_bar_max"),
+               kappa_bar_limit=rep.get("kappa_bar_limit"),
+               jaw_min_tip_m=(rep.get("jaw") or {}).get("min_tip_m"),
+               jaw_violations=(rep.get("jaw") or {}).get("violations"))
     for q in QUANTITIES:
         row[f"{q}_median"] = rep["network_error"][q]["median"]
         row[f"{q}_worst"] = rep["network_error"][q]["worst"]
@@ -154,6 +185,10 @@ def verification_table(reports: list[dict]):
     return pd.DataFrame(rows, columns=list(TABLE_COLUMNS))
 
 
+def _mm(v) -> str:
+    return "N/A" if v is None or (isinstance(v, float) and not np.isfinite(v)) else f"{1e3 * v:.1f}"
+
+
 def _f(v, fmt="{:.3g}") -> str:
     return "N/A" if v is None or (isinstance(v, float) and not np.isfinite(v)) else fmt.format(v)
 
@@ -162,12 +197,12 @@ def render_verification_markdown(df, accuracy: dict | None = None, note: str = "
     """``path_verification.md``: the table, what each column is, and the held-out accuracy beside it."""
     head = ("| scenario | method | DER solved | in W | λ err median | λ err worst | α err median [rad] "
             "| α err worst [rad] | l̄_s err median | l̄_s err worst | path α err worst [rad] | DER max λ "
-            "| DER λ > μ_s | DER max l̄_s / sheet |")
+            "| DER λ > μ_s | DER max l̄_s / sheet | DER max D | DER max κ̄ / limit | jaw tip min [mm] |")
     lines = ["# Path verification: the DER re-solved along every trajectory", "", head,
              "|" + "---|" * (head.count("|") - 1)]
     for r in df.to_dict("records"):
         if r["status"] != "ok":
-            lines.append(f"| {r['scenario']} | {r['method']} | {r['status']} |" + " |" * 11)
+            lines.append(f"| {r['scenario']} | {r['method']} | {r['status']} |" + " |" * 14)
             continue
         pct = "N/A" if r["der_share_above_mu_s"] is None or r["der_share_above_mu_s"] != r["der_share_above_mu_s"] \
             else f"{100 * r['der_share_above_mu_s']:.0f} %"
@@ -176,7 +211,9 @@ def render_verification_markdown(df, accuracy: dict | None = None, note: str = "
             f"| {_f(r['lambda_median'])} | {_f(r['lambda_worst'])} | {_f(r['alpha_median'])} | {_f(r['alpha_worst'])} "
             f"| {_f(r['ls_bar_median'])} | {_f(r['ls_bar_worst'])} | {_f(r['path_alpha_worst'])} "
             f"| {_f(r['der_lambda_max'])} | {pct} "
-            f"| {_f(r['der_ls_bar_max'], '{:.2f}')} / {_f(r['sheet_length_bar'], '{:.2f}')} |")
+            f"| {_f(r['der_ls_bar_max'], '{:.2f}')} / {_f(r['sheet_length_bar'], '{:.2f}')} "
+            f"| {_f(r.get('der_demand_max'))} | {_f(r.get('der_kappa_bar_max'), '{:.2f}')} / "
+            f"{_f(r.get('kappa_bar_limit'), '{:.2f}')} | {_mm(r.get('jaw_min_tip_m'))} |")
     lines += ["",
               "- *DER solved*: the points (evenly spread over the path's rows) with a valid DER equilibrium on the "
               "primary branch (`paperfold.manifold.sampling.simulate_along`: `simulate_point`, warm-started along the "
@@ -189,6 +226,10 @@ def render_verification_markdown(df, accuracy: dict | None = None, note: str = "
               "- *DER max λ*, *DER λ > μ_s*: the physics' own friction demand along the path (share of the solved "
               "points). *DER max l̄_s / sheet*: the largest suspended length the DER needs, against the sheet's "
               "`l / L_gb` (above it the path needs more paper than there is).",
+              "- *DER max D*: the whole sheet's friction demand `|F_x| / (F_n + l̄ - l̄_s)` of the solved points. "
+              "*DER max κ̄ / limit*: their largest curvature `κ_max L_gb`, against the sheet planner's bending limit "
+              "`L_gb / r_min` (N/A: a plan that sets none). *jaw tip min*: the lowest height of the gripper jaw's tip "
+              "`z + d_jaw sin α` over every row of the path (`robot.jaw`).",
               ]
     if accuracy:
         lines.append(f"- For comparison, the network on held-out DER families (results/model/accuracy.json, "

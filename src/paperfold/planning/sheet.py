@@ -34,7 +34,6 @@ from __future__ import annotations
 import json
 import time
 from dataclasses import dataclass, field
-from pathlib import Path
 
 import numpy as np
 import scipy.sparse as sp
@@ -435,7 +434,8 @@ def plan_sheet(sm: SheetManifold, limits: SheetLimits, goal_x_bar: float, goal_z
     return SheetPlan(
         x_bar=xs, z_bar=zs, alpha=al, demand=dem, lam=lam, ls_bar=ls, kappa_bar_max=kap,
         jaw_tip_bar=jaw_tip_height(zs, al, limits.jaw_depth_bar), lift_points=1 + n_lift,
-        departure={"kind": "lift curve" if kind == 0 else "straight move", "lift_index": k_dep if kind == 0 else None,
+        departure={"kind": "lift curve" if kind == 0 else ("straight move" if flip_from_ls_bar is None else "flip"),
+                   "lift_index": k_dep if kind == 0 else None,
                    "ls_bar": float(gv["ls_bar"][0]), "x_bar": float(dep_pt[0]), "z_bar": float(dep_pt[1]),
                    "candidates": int(len(dep_cell)), "move_from_index": move_from},
         goal={"x_bar": float(goal_pt[0]), "z_bar": float(goal_pt[1]), "candidates": int(len(gz)),
@@ -542,7 +542,8 @@ def sheet_limits(sc, paper: dict | None, sheet_cfg: dict, jaw: dict) -> tuple[Sh
         r_min, source = None, "no thickness or r_min_m for this paper: no bending limit"
     lim = SheetLimits(length_bar=sc.length / sc.lgb, ls_max_bar=sc.ls_max_bar,
                       kappa_max_bar=float("inf") if r_min is None else sc.lgb / r_min,
-                      jaw_depth_bar=float(jaw["depth_m"]) / sc.lgb, jaw_clearance_bar=float(jaw["clearance_m"]) / sc.lgb)
+                      jaw_depth_bar=float(jaw["depth_m"]) / sc.lgb,
+                      jaw_clearance_bar=float(jaw["clearance_m"]) / sc.lgb)
     info = {"r_min_m": r_min, "r_min_source": source, "kappa_bar_limit": lim.kappa_max_bar if r_min else None,
             "jaw_depth_m": float(jaw["depth_m"]), "jaw_clearance_m": float(jaw["clearance_m"]),
             "ls_max_bar": sc.ls_max_bar, "length_bar": lim.length_bar}
@@ -577,7 +578,8 @@ def plan_sheet_scenario(sc, sm: SheetManifold, settings, sheet_cfg: dict, paper:
         res, tried = plan_sheet_flip(sm, lim, goal_x, (z_lo, z_hi), delta_bar=settings.delta_m / lgb,
                                      n_points=settings.n_points, step_weight=float(sheet_cfg["step_weight"]),
                                      flip_radius_bar=float(sheet_cfg["flip_radius_bar"]),
-                                     flip_ls_bar=tuple(float(f) * lim.ls_max_bar for f in sheet_cfg["flip_ls_fraction"]),
+                                     flip_ls_bar=tuple(float(f) * lim.ls_max_bar
+                                                       for f in sheet_cfg["flip_ls_fraction"]),
                                      demand_check=check)
     except PlanningError as e:
         raise ScenarioError(f"{sc.name} (L_gb = {lgb} m), sheet objective: {e}") from None
