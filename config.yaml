@@ -163,7 +163,9 @@ online:
 experiments:
   trials: 10            # per scenario and method: the paper ran 10 (7 scenarios x 4 methods x 10 = 280 trials)
   seed: 0               # trial k of a scenario draws its perturbation from (seed, scenario, k): every method meets it
-  methods: [intuitive, sota, nfm_open, closed_loop]   # the baselines, the open-loop plan, the MPC (paperfold.online)
+  # the baselines, the open-loop plan, the MPC (paperfold.online); the sheet planner's plan, open loop and with the MPC,
+  # are the methods sheet_open and sheet_closed (docs/planning.md)
+  methods: [intuitive, sota, nfm_open, closed_loop]
   scenarios: null       # null: planning.scenarios (the paper's seven)
   # the narrow strips of Table II (w = 2.5 cm of A4 and cardboard, half fold): {name}_{crease} executes the
   # trajectories of {paper}_{crease} (a plan depends on L_gb and the length, not the width); camera_height_m: the

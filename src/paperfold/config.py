@@ -314,7 +314,7 @@ class RobotConfig(Section):
 
 
 #: the methods the experiment stage knows (paperfold.experiments.grid.METHODS; the online module adds closed_loop)
-EXPERIMENT_METHODS = ("intuitive", "sota", "nfm_open", "closed_loop")
+EXPERIMENT_METHODS = ("intuitive", "sota", "nfm_open", "closed_loop", "sheet_open", "sheet_closed")
 
 
 class NarrowStripConfig(Section):

@@ -8,8 +8,15 @@ from scipy.sparse.csgraph import connected_components
 
 from paperfold.planning import plan
 from paperfold.planning.manifold import GridManifold
-from paperfold.planning.sheet import (SheetLimits, SheetManifold, bottleneck_path, jaw_ok, jaw_tip_height,
-                                      plan_sheet, sheet_demand)
+from paperfold.planning.sheet import (
+    SheetLimits,
+    SheetManifold,
+    bottleneck_path,
+    jaw_ok,
+    jaw_tip_height,
+    plan_sheet,
+    sheet_demand,
+)
 from paperfold.planning.workspace import Workspace
 
 H = 0.02  # tabulation spacing of the hand-made manifolds [L_gb]
@@ -146,3 +153,35 @@ def test_jaw_and_curvature_limits_hold_at_every_waypoint():
     # and the curvature limit bites: a departure from the lift curve inside the bent band (0.9 < z < 1.3) is refused
     bent = (p.z_bar > 0.9 + H) & (p.z_bar < 1.3 - H)
     assert not np.any(bent[p.lift_points:])
+
+
+def test_plan_objective_sheet_writes_the_plan_and_warns_above_the_margin(tmp_path, capsys):
+    """`paperfold plan --objective sheet` on a hand-made manifold whose demand is 0.5 everywhere off the lift curve:
+    the plan is written from the grasp, and stderr names the waypoint and the value above mu_s - margin."""
+    import json
+
+    from paperfold.cli import main
+
+    sm = _manifold(lambda x, z: 0.5 + 0.0 * x, box=(0.0, 7.0, 0.0, 3.5))
+    path = tmp_path / "sheet_manifold.npz"
+    sm.save(path)
+    assert SheetManifold.load(path).lift["ls_bar"].shape == sm.lift["ls_bar"].shape
+    cfg = tmp_path / "cfg.yaml"
+    cfg.write_text("planning: {sheet: {flip_radius_bar: 0.0}}\n")
+    out = tmp_path / "custom_sheet.csv"
+    code = main(["plan", "--objective", "sheet", "--lgb", "0.05", "--length", "0.5", "--crease", "0.3",
+                 "--sheet-manifold", str(path), "--config", str(cfg), "--out", str(out), "--json"])
+    assert code == 0
+    err = capsys.readouterr().err
+    side = json.loads(out.with_suffix(".json").read_text())
+    assert side["objective"] == "sheet" and side["margin"] == 0.02 and side["start"] == [0.0, 0.0]
+    assert side["peak_demand"] == pytest.approx(0.5) and f"waypoint {side['peak_index']}" in err
+    assert side["limits"]["kappa_bar_limit"] is None  # a paper given by L_gb and length: no thickness
+    assert side["goal"][0] == pytest.approx(0.29, abs=1e-9)
+
+
+def test_the_grid_knows_the_sheet_plan_open_and_closed_loop():
+    from paperfold.experiments.grid import get_method
+
+    assert get_method("sheet_open").trajectory == get_method("sheet_closed").trajectory == "{scenario}_sheet.csv"
+    assert get_method("sheet_open").open_loop and not get_method("sheet_closed").open_loop

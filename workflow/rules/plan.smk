@@ -138,3 +138,32 @@ rule plan_sheet_trajectory:
         runtime=5,
     script:
         "../scripts/plan_sheet_trajectory.py"
+
+
+# Each plan's predicted peak whole-sheet demand beside the sliding the simulated robot measures (docs/planning.md):
+# the paper's objective and the sheet objective on every scenario, executed unperturbed.
+def _prediction_plans():
+    return [(s, f"results/trajectories/{s}{m}.csv") for s in config["planning"]["scenarios"] for m in ("", "_sheet")]
+
+
+rule sliding_prediction:
+    input:
+        manifold="results/dataset/sheet_manifold.npz",
+        trajectories=[p for _, p in _prediction_plans()],
+    output:
+        table="results/tables/sliding_prediction.md",
+        csv="results/tables/sliding_prediction.csv",
+    params:
+        scenarios=[s for s, _ in _prediction_plans()],
+        papers=config["papers"],
+        mu_s=config["experiments"]["mu_s"],
+        mu_k=config["experiments"]["mu_k"],
+        code=stage_code("sliding_prediction"),
+    log:
+        "results/logs/tables/sliding_prediction.log",
+    threads: 1
+    resources:
+        mem_mb=2000,
+        runtime=60,
+    script:
+        "../scripts/sliding_prediction.py"

@@ -68,6 +68,8 @@ $defs:
           - sota
           - nfm_open
           - closed_loop
+          - sheet_open
+          - sheet_closed
           type: string
         minItems: 1
         title: Methods

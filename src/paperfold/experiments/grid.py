@@ -199,6 +199,21 @@ register_method(Method("sota", "{scenario}_sota.csv", run_open_loop,
                        description="Petrik et al.'s static heavy-elastica planner", open_loop=True))
 register_method(Method("nfm_open", "{scenario}.csv", run_open_loop,
                        description="the neural-force-manifold plan, open loop", open_loop=True))
+register_method(Method("sheet_open", "{scenario}_sheet.csv", run_open_loop,
+                       description="the sheet planner's plan (paperfold.planning.sheet), open loop", open_loop=True))
+
+
+def run_sheet_closed(inp: TrialInputs) -> dict:
+    """The sheet planner's plan with the camera in the loop: Algorithm 2's runner on ``{scenario}_sheet.csv``."""
+    from paperfold.experiments.closed_loop import run_closed_loop
+
+    return run_closed_loop(inp)
+
+
+register_method(Method("sheet_closed", "{scenario}_sheet.csv", run_sheet_closed,
+                       inputs={"model": "results/model/nfm.pt", "grid": "results/model/manifold_grid.npz"},
+                       description="the sheet planner's plan with the camera in the loop (Algorithm 2, N = 5)",
+                       open_loop=False, config_sections=("online", "planning")))
 
 
 def trial_seed(base_seed: int, scenario: str, trial: int) -> int:
