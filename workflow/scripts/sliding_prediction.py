@@ -2,9 +2,8 @@ import sys
 from pathlib import Path
 
 sys.path.insert(0, str(Path(snakemake.scriptdir)))
-from _log import redirect
-
 import pandas as pd
+from _log import redirect
 
 from paperfold.planning.prediction import COLUMNS, prediction_row, render_markdown
 from paperfold.planning.sheet import SheetManifold
