@@ -16,7 +16,9 @@ The plan (:func:`plan_sheet`):
 1. **Lift-off.** It starts at the flat grasp ``(0, 0)``, ``alpha = 0``, and lifts along the zero-horizontal-force
    lift curve (the heavy elastica with ``F_x = 0`` and no moment at either end, solved by the DER's continuous
    twin, :mod:`paperfold.baselines.sota`): ``D = 0`` there. Where it leaves the curve is the planner's choice:
-   every valid cell the curve passes through is a departure.
+   every valid cell the curve passes through is a departure. :func:`plan_sheet_flip` also tries *flips*: up the lift
+   curve, then a straight move of position and grip angle down to a loop's entry cell near the grasp, each one solved
+   by the DER of the whole sheet (:func:`der_demand`), kept where it lowers the plan's peak.
 2. **Limits** in place of the paper's ``l_s`` penalty: the largest curvature ``kappa_bar_max <= L_gb / r_min``,
    the jaw's tip ``z + d sin(alpha) >= 0`` (and ``>= clearance`` where ``alpha > pi``), ``l_s <= l - margin``.
 3. **Goal.** Any valid cell on the line ``x = C - goal offset`` with a height in ``[z_min, z_max]``.
@@ -164,7 +166,7 @@ def build_sheet_manifold(cols: dict, workspace: Workspace, spacing: float = 0.01
                          metadata: dict | None = None) -> SheetManifold:
     """Tabulate the dataset's :data:`SHEET_FIELDS` on a grid of ``spacing`` over ``W``'s bounds: linear on the
     Delaunay triangles of its grip positions (:class:`scipy.interpolate.LinearNDInterpolator`), NaN outside their
-    hull; with the :func:`lift_curve` (computed now unless given)."""
+    hull; with the :func:`lift_curve` (computed here unless given)."""
     from scipy.interpolate import LinearNDInterpolator
 
     missing = [k for k in SHEET_FIELDS if k not in cols]
