@@ -55,6 +55,11 @@ def verification_reports():
     return [f"results/verification/{s}{m}.json" for s in scenario_names()
             for m in ("", "_intuitive", "_sota", "_sheet")]
 
+def prediction_plans():
+    """(scenario, trajectory) of the sliding prediction table: the paper's plan and the sheet plan of every scenario."""
+    return [(s, f"results/trajectories/{s}{m}.csv") for s in config["planning"]["scenarios"] for m in ("", "_sheet")]
+
+
 def narrow_strips():
     """The config's narrow strips (a default strip whose paper the config does not have is left out)."""
     return [n for n in config["experiments"]["narrow"] if n["paper"] in config["papers"]]

@@ -142,19 +142,15 @@ rule plan_sheet_trajectory:
 
 # Each plan's predicted peak whole-sheet demand beside the sliding the simulated robot measures (docs/planning.md):
 # the paper's objective and the sheet objective on every scenario, executed unperturbed.
-def _prediction_plans():
-    return [(s, f"results/trajectories/{s}{m}.csv") for s in config["planning"]["scenarios"] for m in ("", "_sheet")]
-
-
 rule sliding_prediction:
     input:
         manifold="results/dataset/sheet_manifold.npz",
-        trajectories=[p for _, p in _prediction_plans()],
+        trajectories=[p for _, p in prediction_plans()],
     output:
         table="results/tables/sliding_prediction.md",
         csv="results/tables/sliding_prediction.csv",
     params:
-        scenarios=[s for s, _ in _prediction_plans()],
+        scenarios=[s for s, _ in prediction_plans()],
         papers=config["papers"],
         mu_s=config["experiments"]["mu_s"],
         mu_k=config["experiments"]["mu_k"],
