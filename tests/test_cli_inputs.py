@@ -55,6 +55,8 @@ CASES = [
     *[("plan", o, v, None) for o, v in SCENARIO],
     ("plan", "--model", MISSING, ["--paper", "A4"]),
     ("plan", "--grid", NO_DIR + ".npz", None),
+    ("plan", "--sheet-manifold", MISSING, ["--paper", "A4", "--objective", "sheet"]),
+    ("plan", "--objective", "lambda", None),
     *[("baseline", o, v, None) for o, v in SCENARIO],
     ("execute", "--trajectory", MISSING, ["--paper", "A4"]),
     ("execute", "--mu-s", "-0.1", None),
@@ -88,9 +90,9 @@ CASES = [
     ("measure", "--config", MISSING, None),
 ]
 #: the options that name files or folders (argparse cannot tell them from other text)
-PATH_OPTIONS = {"--config", "--trajectory", "--model", "--out", "--input", "--output", "--grid", "--animation",
-                "--frames", "--root", "--store", "--results", "trajectory", "--images", "--intrinsics", "--image",
-                "--camera", "--reference"}
+PATH_OPTIONS = {"--config", "--trajectory", "--model", "--out", "--input", "--output", "--grid", "--sheet-manifold",
+                "--animation", "--frames", "--root", "--store", "--results", "trajectory", "--images", "--intrinsics",
+                "--image", "--camera", "--reference"}
 
 
 @pytest.fixture(scope="module")

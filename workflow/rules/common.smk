@@ -51,8 +51,14 @@ def half_fold_scenarios():
 
 
 def verification_reports():
-    """One physics re-check per trajectory: every scenario, the planner and both baselines."""
-    return [f"results/verification/{s}{m}.json" for s in scenario_names() for m in ("", "_intuitive", "_sota")]
+    """One physics re-check per trajectory: every scenario, the planner, both baselines and the sheet planner."""
+    return [f"results/verification/{s}{m}.json" for s in scenario_names()
+            for m in ("", "_intuitive", "_sota", "_sheet")]
+
+def prediction_plans():
+    """(scenario, trajectory) of the sliding prediction table: the paper's plan and the sheet plan of every scenario."""
+    return [(s, f"results/trajectories/{s}{m}.csv") for s in config["planning"]["scenarios"] for m in ("", "_sheet")]
+
 
 def narrow_strips():
     """The config's narrow strips (a default strip whose paper the config does not have is left out)."""

@@ -95,3 +95,71 @@ rule trajectory_overview:
         runtime=10,
     script:
         "../scripts/trajectory_overview.py"
+
+
+# The sheet planner (docs/planning.md): the dataset's fields tabulated for the whole sheet's friction demand, the lift
+# curve from the flat grasp, and one trajectory per scenario, results/trajectories/{paper}_{crease}_sheet.csv.
+rule sheet_manifold:
+    input:
+        dataset="results/dataset/nfm_dataset.parquet",
+        workspace="results/dataset/workspace.json",
+    output:
+        manifold="results/dataset/sheet_manifold.npz",
+    params:
+        spacing=config["planning"]["sheet"]["spacing_bar"],
+        code=stage_code("sheet_manifold"),
+    log:
+        "results/logs/sheet_manifold.log",
+    threads: 1
+    resources:
+        mem_mb=3000,
+        runtime=10,
+    script:
+        "../scripts/sheet_manifold.py"
+
+
+rule plan_sheet_trajectory:
+    input:
+        manifold="results/dataset/sheet_manifold.npz",
+    output:
+        trajectory="results/trajectories/{paper}_{crease}_sheet.csv",
+        sidecar="results/trajectories/{paper}_{crease}_sheet.json",
+    params:
+        wildcards=job_wildcards,
+        papers=config["papers"],
+        planning=config["planning"],
+        robot=config["robot"],
+        code=stage_code("plan_sheet_trajectory"),
+    log:
+        "results/logs/plan/{paper}_{crease}_sheet.log",
+    threads: 1
+    resources:
+        mem_mb=2000,
+        runtime=5,
+    script:
+        "../scripts/plan_sheet_trajectory.py"
+
+
+# Each plan's predicted peak whole-sheet demand beside the sliding the simulated robot measures (docs/planning.md):
+# the paper's objective and the sheet objective on every scenario, executed unperturbed.
+rule sliding_prediction:
+    input:
+        manifold="results/dataset/sheet_manifold.npz",
+        trajectories=[p for _, p in prediction_plans()],
+    output:
+        table="results/tables/sliding_prediction.md",
+        csv="results/tables/sliding_prediction.csv",
+    params:
+        scenarios=[s for s, _ in prediction_plans()],
+        papers=config["papers"],
+        mu_s=config["experiments"]["mu_s"],
+        mu_k=config["experiments"]["mu_k"],
+        code=stage_code("sliding_prediction"),
+    log:
+        "results/logs/tables/sliding_prediction.log",
+    threads: 1
+    resources:
+        mem_mb=2000,
+        runtime=60,
+    script:
+        "../scripts/sliding_prediction.py"
