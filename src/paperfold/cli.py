@@ -19,7 +19,12 @@ BASELINE_METHODS = ("intuitive", "sota")
 
 
 class CliError(Exception):
-    """An error the user can act on: printed without a traceback, exit status 2."""
+    """An error the user can act on: printed without a traceback, exit status 2. ``payload``: what ``--json``
+    prints on stdout beside the message (a refused execution's status)."""
+
+    def __init__(self, message: str, payload: dict | None = None):
+        super().__init__(message)
+        self.payload = payload
 
 
 # -- option types: a bad value is an argparse error naming the option (exit status 2), before any work starts ----
@@ -406,10 +411,12 @@ def _cmd_execute(args: argparse.Namespace) -> dict:
     import numpy as np
 
     from paperfold.robot import ExecutionError
-    from paperfold.robot.execute import TrajectoryError, draw_perturbation, execute, load_trajectory
+    from paperfold.robot.execute import (InfeasibleTrajectory, TrajectoryError, draw_perturbation, execute,
+                                         load_trajectory)
     from paperfold.robot.sheet import sheet_profile
 
     cfg = _config_sections(args.config)
+    jaw_depth = float(cfg["robot"]["jaw"]["depth_m"])
     if args.paper not in cfg["papers"]:
         raise CliError(f"unknown paper {args.paper!r}; known papers: {', '.join(sorted(cfg['papers']))}")
     entry = cfg["papers"][args.paper]
@@ -435,12 +442,19 @@ def _cmd_execute(args: argparse.Namespace) -> dict:
     try:
         ex = execute(poses, float(sc["C_m"]), float(entry["length"]), float(entry["width"]), float(sc["lgb_m"]),
                      profile=profile, mu_s=args.mu_s, mu_k=args.mu_k, perturbation=pert,
-                     simulator={"keep_shapes": True} if anim else None, keep_simulators=anim is not None)
+                     simulator={"keep_shapes": True} if anim else None, keep_simulators=anim is not None,
+                     jaw_depth_m=jaw_depth)
+    except InfeasibleTrajectory as e:  # refused before anything moved: exit 2, with the status for --json
+        raise CliError(str(e), {"status": "infeasible", "failure": str(e), "waypoint": e.waypoint,
+                                "pose": list(e.pose), "jaw_tip_below_table_m": e.depth_m,
+                                "jaw_depth_m": jaw_depth, "trajectory": str(args.trajectory),
+                                "paper": args.paper}) from None
     except (TrajectoryError, ExecutionError, ValueError) as e:
-        raise CliError(str(e)) from None
+        raise CliError(str(e), {"status": "error", "failure": str(e), "trajectory": str(args.trajectory),
+                                "paper": args.paper}) from None
     out = ex.summary()
     out |= {"trajectory": str(args.trajectory), "paper": args.paper, "mu_s": args.mu_s, "mu_k": args.mu_k,
-            "seed": args.seed}
+            "seed": args.seed, "jaw_depth_m": jaw_depth}
     if anim is not None:
         from paperfold.figures.experiments import write_animation
 
@@ -508,9 +522,14 @@ def _print_human(cmd: str, out: dict) -> None:
             print(f"  animation written to {out['animation']}")
         return
     if cmd == "execute":
-        print(f"{out['paper']}: fold length {1e3 * out['fold_length_m']:.1f} mm (target "
+        print(f"{out['paper']}: {out['status']}, fold length {1e3 * out['fold_length_m']:.1f} mm (target "
               f"{1e3 * out['target_fold_length_m']:.1f} mm), sliding {1e3 * out['sliding_m']:.1f} mm, spin "
               f"{out['spin_error_deg']:.2f} deg, {out['snap_events']} snap event(s), {out['cpu_seconds']:.2f} CPU-s")
+        if out["snap_events"]:
+            print(f"  largest snap: energy released {1e3 * out['snap_energy_max_m']:.2f} mm of the sheet's weight, "
+                  f"jump {1e3 * out['snap_jump_max_m']:.1f} mm")
+        if out["no_fold_reason"]:
+            print(f"  no fold: {out['no_fold_reason']}")
         if not out["completed"]:
             print(f"  stopped after {out['completed_waypoints']} of {out['waypoints']} waypoints: {out['failure']}")
         if out.get("animation"):
@@ -684,7 +703,9 @@ def build_parser() -> argparse.ArgumentParser:
         description="Runs any trajectory file of the project's format (planner or baseline) on the simulated "
         "robot: the flat sheet gripped at (0, 0), a straight approach to the first waypoint, then the waypoints. "
         "Prints the fold length after an ideal crease, the sliding of the far edge, the spin error and snap "
-        "events. Unperturbed unless --seed draws a trial's perturbation. Writes nothing but the --animation GIF.",
+        "events, and the status (completed, incomplete, no_fold; infeasible: a waypoint puts the gripper's jaw, "
+        "robot.jaw.depth_m of the config, below the table, refused with exit status 2). Unperturbed unless --seed "
+        "draws a trial's perturbation. Writes nothing but the --animation GIF.",
     )
     ex.add_argument("--trajectory", required=True, type=TRAJECTORY_FILE, help="trajectory CSV (with its sidecar JSON)")
     ex.add_argument("--paper", required=True, help="a paper of the config (A4, US, CB, OR, ...)")
@@ -790,6 +811,8 @@ def main(argv: list[str] | None = None) -> int:
     try:
         out = args.func(args)
     except (CliError, ArtifactError) as e:  # ArtifactError: a stored file changed since it was written
+        if getattr(args, "json", False) and getattr(e, "payload", None):
+            print(json.dumps(e.payload))
         print(f"paperfold {args.command}: error: {e}", file=sys.stderr)
         return 2
     if getattr(args, "json", False):

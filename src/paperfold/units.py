@@ -15,6 +15,7 @@ __all__ = [
     "KB_BAR",
     "WEIGHT_BAR",
     "G",
+    "JAW_DEPTH_M",
     "MU_K",
     "MU_S",
     "PENALTY_LS_BAR",
@@ -35,6 +36,9 @@ WEIGHT_BAR = 1.0
 MU_S = 0.12
 #: the table's kinetic friction coefficient [-] (the paper gives one coefficient; kinetic = static by default)
 MU_K = 0.12
+#: the gripper jaw's depth beyond the grip [m]: the default of ``robot.jaw.depth_m`` (paperfold.config.JawConfig,
+#: where its source is stated), for the simulated robot's callers that pass no config
+JAW_DEPTH_M = 0.02
 #: the ``l_s`` penalty threshold of Sec. IV-C [-]: below it the suspended part is too short to fold reliably
 PENALTY_LS_BAR = 0.958
 #: the same threshold for the square folded along its diagonal (origami, the released code's value) [-]

@@ -222,20 +222,21 @@ def test_no_slide_execution_folds_to_half_the_crease(tmp_path):
 def _rows(scenario, method, folds, status=None, width=0.21, paper="A4", spins=None):
     out = []
     for k, f in enumerate(folds):
-        st = (status or ["ok"] * len(folds))[k]
+        st = (status or ["completed"] * len(folds))[k]
         out.append({c: None for c in COLUMNS} | {
             "scenario": scenario, "paper": paper, "crease": "half", "C_m": 0.297, "width_m": width, "method": method,
             "trial": k, "status": st, "target_fold_length_m": 0.1485, "fold_length_m": f,
             "fold_error_m": f - 0.1485, "sliding_m": 0.297 - 2 * f, "spin_error_deg": (spins or [0.0] * 9)[k],
-            "snap_events": 0, "cpu_seconds": 1.0, "failure": "" if st == "ok" else f"{st} reason"})
+            "snap_events": 0, "cpu_seconds": 1.0, "failure": "" if st == "completed" else f"{st} reason"})
     return out
 
 
 def test_table_maths_on_a_hand_made_frame():
     df = pd.DataFrame(_rows("A4_half", "nfm_open", [0.14, 0.15, 0.16], spins=[1.0, 2.0, 6.0])
                       + _rows("A4_half", "sota", [math.nan, 0.12, 0.13, 0.11],
-                              status=["no_trajectory", "ok", "incomplete", "ok"])
-                      + _rows("A4_half", "intuitive", [0.05]))
+                              status=["no_trajectory", "completed", "incomplete", "completed"])
+                      + _rows("A4_half", "intuitive", [0.05, 0.30, 0.40, math.nan],
+                              status=["completed", "no_fold", "infeasible", "no_fold"]))
     s = summarise(df).set_index("method")
     assert s.loc["nfm_open", "fold_length_mean"] == pytest.approx(0.15, abs=1e-12)
     assert s.loc["nfm_open", "fold_length_std"] == pytest.approx(0.01, abs=1e-12)  # sample sigma (ddof = 1)
@@ -246,10 +247,15 @@ def test_table_maths_on_a_hand_made_frame():
     assert (s.loc["sota", "n_trials"], s.loc["sota", "n_failed"], s.loc["sota", "n_incomplete"]) == (4, 1, 1)
     assert s.loc["sota", "fold_length_mean"] == pytest.approx(0.12, abs=1e-12)
     assert s.loc["sota", "fold_length_std"] == pytest.approx(0.01, abs=1e-12)
+    # no fold and infeasible trials are counted in their own columns and never averaged, whatever figure they carry
     assert math.isnan(s.loc["intuitive", "fold_length_std"])  # one value: no sigma
+    assert s.loc["intuitive", "fold_length_mean"] == pytest.approx(0.05, abs=1e-12)
+    assert (s.loc["intuitive", "n_failed"], s.loc["intuitive", "n_no_fold"], s.loc["intuitive", "n_infeasible"]) \
+        == (3, 2, 1)
     _, md = fold_results(df)
-    assert "| A4_half | nfm_open | 3 | 0 | 0 | 14.85 | 15.00 ± 1.00 | 1.5 ± 10.0 |" in md
-    assert "| A4_half | sota | 4 | 1 | 1 |" in md and "no_trajectory reason" in md
+    assert "| A4_half | nfm_open | 3 | 0 | 0 | 0 | 0 | 14.85 | 15.00 ± 1.00 | 1.5 ± 10.0 |" in md
+    assert "| A4_half | sota | 4 | 1 | 0 | 0 | 1 |" in md and "no_trajectory reason" in md
+    assert "| A4_half | intuitive | 4 | 3 | 2 | 1 | 0 | 14.85 | 5.00 |" in md
     assert list(s.index) == ["intuitive", "sota", "nfm_open"]  # the methods in their fixed order
 
 
@@ -343,7 +349,7 @@ def test_experiment_rules_end_to_end_on_the_tiny_config(tmp_path):
     sota = df[df["method"] == "sota"]
     assert (sota["status"] == "no_trajectory").all() and sota["fold_length_m"].isna().all()
     plan = df[df["method"] == "nfm_open"]
-    assert (plan["status"] == "ok").all() and np.isfinite(plan["fold_length_m"]).all()
+    assert (plan["status"] == "completed").all() and np.isfinite(plan["fold_length_m"]).all()
     # trial k of every method met the same draw
     for (s, k), g in df.groupby(["scenario", "trial"]):
         assert g["mu_s_left"].nunique() == 1 and g["lgb_scale"].nunique() == 1, (s, k)
@@ -358,7 +364,7 @@ def test_experiment_rules_end_to_end_on_the_tiny_config(tmp_path):
         assert (repo / f).stat().st_size > 10_000
     assert not list((repo / "results").rglob(".*.parquet"))  # no temporary left
     log = (repo / "results/logs/experiments/TT_0.25/nfm_open.log").read_text()
-    assert "[2/2] TT_0.25 nfm_open trial 1: ok" in log
+    assert "[2/2] TT_0.25 nfm_open trial 1: completed" in log
     # a rerun does nothing
     r2 = subprocess.run([str(SNAKEMAKE), "-j2", "-n", *targets, "--configfile", "tests/data/tiny.yaml"], cwd=repo,
                         env=env, capture_output=True, text=True)

@@ -13,12 +13,12 @@ def _rows(scenario, method, folds, status=None):
     """Trial rows of the grid's schema with these fold lengths [m] (an A4 half fold, C / 2 = 14.85 cm)."""
     out = []
     for k, f in enumerate(folds):
-        st = (status or ["ok"] * len(folds))[k]
+        st = (status or ["completed"] * len(folds))[k]
         out.append({c: None for c in COLUMNS} | {
             "scenario": scenario, "paper": "A4", "crease": "half", "C_m": 0.297, "width_m": 0.21, "method": method,
             "trial": k, "status": st, "target_fold_length_m": 0.1485, "fold_length_m": f,
             "fold_error_m": f - 0.1485, "sliding_m": 0.297 - 2 * f, "spin_error_deg": 0.0,
-            "snap_events": 0, "cpu_seconds": 1.0, "failure": "" if st == "ok" else f"{st} reason"})
+            "snap_events": 0, "cpu_seconds": 1.0, "failure": "" if st == "completed" else f"{st} reason"})
     return out
 
 

@@ -96,17 +96,17 @@ def test_work_balance_over_a_sliding_path():
     assert abs(balance) < 0.01 * abs(rec.work)
 
 
-def test_no_fold_only_where_the_sheet_left_the_table():
+def test_no_fold_where_the_sheet_left_the_table_and_a_fold_otherwise():
     from types import SimpleNamespace
 
     from paperfold.robot.execute import half_fold
 
-    on, off = SimpleNamespace(lost=False), SimpleNamespace(lost=True)
-    assert half_fold(on, 0.297, 0.02) == pytest.approx(0.1385)
-    assert half_fold(on, 0.2, -0.05) == pytest.approx(0.125)  # pushed back: the top layer overhangs
+    on, off = SimpleNamespace(lost=False, grip=(0.2 / 0.05, 0, 3.1)), SimpleNamespace(lost=True, grip=(0, 0, 0))
+    assert half_fold(on, 0.297, 0.02, 0.297, 0.05, 2e-3)[0] == pytest.approx(0.1385)
+    assert half_fold(on, 0.2, -0.05, 0.297, 0.05, 2e-3)[0] == pytest.approx(0.125)  # pushed back, still a fold
     # a perfect half fold (the edge put down exactly on the far edge, or 0.1 mm beyond it) is a fold
-    assert half_fold(on, 0.297 + 0.006 + 1e-4, 0.006) == pytest.approx(0.14855)
-    assert np.isnan(half_fold(off, 0.297, 0.02))
+    assert half_fold(on, 0.297 + 0.006 + 1e-4, 0.006, 0.297, 0.05, 2e-3)[0] == pytest.approx(0.14855)
+    assert np.isnan(half_fold(off, 0.297, 0.02, 0.297, 0.05, 2e-3)[0])
 
 
 def test_fold_length_and_spin_error():
@@ -136,7 +136,7 @@ def test_execute_cli_json_and_refusals(tmp_path, capsys):
     out = json.loads(capsys.readouterr().out)
     for key in ("fold_length_m", "sliding_m", "snap_events", "cpu_seconds"):
         assert key in out
-    assert out["completed"] and out["snap_events"] == 0
+    assert out["completed"] and out["snap_events"] == 0 and out["status"] == "completed"
     # the fold length is (x_e - d) / 2 with the edge put down at C: the formula, on the simulator's own sliding
     assert out["fold_length_m"] == pytest.approx(0.5 * (0.297 - out["sliding_m"]), abs=1e-12)
     bad = tmp_path / "bad.csv"

@@ -21,12 +21,14 @@ is recorded; ``paperfold execute --trajectory ... --paper ... --seed <seed>`` re
 config's spreads and resolution are the defaults.
 
 **A failed baseline** (a header-only trajectory whose sidecar says ``"status": "failed"``) is a row with status
-``no_trajectory``, NaN figures and the planner's reason, not a crash. An execution that stops before the last
-waypoint (no equilibrium even with bisected steps) is a row with status ``incomplete`` and the fold length of
-:func:`paperfold.robot.execute.execute` (the edge put at ``C`` from where the sheet was left); one that ended
-without a fold (the sheet lifted off the table, or a controller that never started) has status ``no_fold`` and
-NaN figures; one that cannot
-start (the flat sheet, a trajectory beyond the sheet's reach) has status ``error`` and NaN figures.
+``no_trajectory``, NaN figures and the planner's reason, not a crash. An execution that follows every waypoint
+to a fold is ``completed``; one that stops before the last waypoint (no equilibrium even with bisected steps) is a
+row with status ``incomplete`` and the fold length of :func:`paperfold.robot.execute.execute` (the edge put at
+``C`` from where the sheet was left); one that ended without a fold (the sheet lifted off the table, its far edge
+behind the grip, a top layer longer than the bottom one, or a controller that never started) has status
+``no_fold``, NaN figures and the reason; a trajectory that puts the gripper's jaw below the table
+(:func:`paperfold.robot.execute.check_jaw`) has status ``infeasible`` and NaN figures; one that cannot start (the
+flat sheet, a trajectory beyond the sheet's reach) has status ``error`` and NaN figures.
 """
 
 from __future__ import annotations
@@ -42,9 +44,10 @@ from pathlib import Path
 import numpy as np
 
 from paperfold.planning.scenarios import Scenario
-from paperfold.units import MU_K, MU_S
+from paperfold.units import JAW_DEPTH_M, MU_K, MU_S
 
-__all__ = ["COLUMNS", "METHODS", "Method", "PLUGIN_MODULES", "RESULT_FIELDS", "TrialInputs",
+__all__ = ["COLUMNS", "METHODS", "Method", "OPTIONAL_FIELDS", "PLUGIN_MODULES", "RESULT_FIELDS", "STATUSES",
+           "TrialInputs",
            "TrialSettings", "get_method", "register_method", "run_open_loop", "run_trial", "run_trials",
            "trial_perturbation", "trial_seed", "write_shard"]
 
@@ -52,6 +55,11 @@ __all__ = ["COLUMNS", "METHODS", "Method", "PLUGIN_MODULES", "RESULT_FIELDS", "T
 RESULT_FIELDS = ("fold_length_m", "fold_left_m", "fold_right_m", "sliding_m", "sliding_left_m", "sliding_right_m",
                  "spin_error_deg", "snap_events", "max_gripper_force_over_weight", "completed",
                  "completed_waypoints", "waypoints", "failure")
+#: what a runner may add (a runner without them leaves the row's defaults): the execution's own status
+#: (:attr:`paperfold.robot.execute.Execution.status`), why there is no fold, and the snaps' largest and total
+#: released energy over the sheet's weight [m] and largest jump [m]
+OPTIONAL_FIELDS = {"status": None, "no_fold_reason": "", "snap_energy_max_m": math.nan,
+                   "snap_energy_total_m": math.nan, "snap_jump_max_m": math.nan}
 
 #: the row of one trial, in order, with its arrow type (trials.parquet's schema)
 COLUMNS = {
@@ -62,14 +70,17 @@ COLUMNS = {
     "status": "string", "target_fold_length_m": "float64",
     "fold_length_m": "float64", "fold_error_m": "float64", "fold_left_m": "float64", "fold_right_m": "float64",
     "sliding_m": "float64", "sliding_left_m": "float64", "sliding_right_m": "float64",
-    "spin_error_deg": "float64", "snap_events": "int64", "max_gripper_force_over_weight": "float64",
+    "spin_error_deg": "float64", "snap_events": "int64", "snap_energy_max_m": "float64",
+    "snap_energy_total_m": "float64", "snap_jump_max_m": "float64", "max_gripper_force_over_weight": "float64",
     "completed": "bool", "completed_waypoints": "int64", "waypoints": "int64", "failure": "string",
+    "no_fold_reason": "string",
     "cpu_seconds": "float64",
     "trajectory": "string", "trajectory_sha256": "string", "config_digest": "string", "code_version": "string",
 }
 #: a row's status: the whole trajectory followed / stopped before its end / ended without a fold (the sheet
-#: lifted off the table) / no trajectory (failed plan) / the execution could not start
-STATUSES = ("ok", "incomplete", "no_fold", "no_trajectory", "error")
+#: lifted off the table, not a fold) / the jaw below the table / no trajectory (failed plan) / the execution
+#: could not start (the words of paperfold.robot.execute.EXECUTION_STATUSES and ``no_trajectory``)
+STATUSES = ("completed", "incomplete", "no_fold", "infeasible", "no_trajectory", "error")
 
 
 @dataclass(frozen=True)
@@ -82,6 +93,8 @@ class TrialSettings:
     spread: dict = field(default_factory=dict)
     resolution: dict = field(default_factory=dict)
     simulator: dict = field(default_factory=dict)
+    #: the gripper jaw's depth [m] (config robot.jaw.depth_m)
+    jaw_depth_m: float = JAW_DEPTH_M
 
     @classmethod
     def from_config(cls, experiments: dict) -> TrialSettings:
@@ -92,7 +105,8 @@ class TrialSettings:
             return {k: v for k, v in dict(d or {}).items() if v is not None}
 
         return cls(int(e.get("seed", 0)), float(e.get("mu_s", MU_S)), float(e.get("mu_k", MU_K)),
-                   dict(e.get("spread") or {}), _set(e.get("resolution")), _set(e.get("simulator")))
+                   dict(e.get("spread") or {}), _set(e.get("resolution")), _set(e.get("simulator")),
+                   float(e.get("jaw_depth_m", JAW_DEPTH_M)))
 
 
 @dataclass
@@ -181,7 +195,8 @@ def run_open_loop(inp: TrialInputs) -> dict:
     sc = inp.scenario
     ex = execute(inp.poses, inp.c_m, sc.length, sc.width, inp.lgb_plan_m, profile=sc.profile,
                  mu_s=inp.settings.mu_s, mu_k=inp.settings.mu_k, perturbation=inp.perturbation,
-                 resolution=inp.settings.resolution or None, simulator=inp.settings.simulator or None)
+                 resolution=inp.settings.resolution or None, simulator=inp.settings.simulator or None,
+                 jaw_depth_m=inp.settings.jaw_depth_m)
     s = ex.summary()
     return {
         "fold_length_m": s["fold_length_m"], "fold_left_m": ex.left.fold_length_m,
@@ -189,7 +204,9 @@ def run_open_loop(inp: TrialInputs) -> dict:
         "sliding_right_m": ex.right.sliding_m, "spin_error_deg": s["spin_error_deg"],
         "snap_events": s["snap_events"], "max_gripper_force_over_weight": s["max_gripper_force_over_weight"],
         "completed": s["completed"], "completed_waypoints": s["completed_waypoints"], "waypoints": s["waypoints"],
-        "failure": s["failure"],
+        "failure": s["failure"], "status": s["status"], "no_fold_reason": s["no_fold_reason"] or "",
+        "snap_energy_max_m": s["snap_energy_max_m"], "snap_energy_total_m": s["snap_energy_total_m"],
+        "snap_jump_max_m": s["snap_jump_max_m"],
     }
 
 
@@ -221,7 +238,8 @@ def _nan_result(n_waypoints: int, failure: str) -> dict:
     nan = math.nan
     return {"fold_length_m": nan, "fold_left_m": nan, "fold_right_m": nan, "sliding_m": nan, "sliding_left_m": nan,
             "sliding_right_m": nan, "spin_error_deg": nan, "snap_events": 0, "max_gripper_force_over_weight": nan,
-            "completed": False, "completed_waypoints": 0, "waypoints": n_waypoints, "failure": failure}
+            "completed": False, "completed_waypoints": 0, "waypoints": n_waypoints, "failure": failure,
+            "snap_energy_max_m": nan, "snap_energy_total_m": nan, "snap_jump_max_m": nan, "no_fold_reason": ""}
 
 
 def _rms(a) -> float:
@@ -236,7 +254,7 @@ def run_trial(scenario: Scenario, method: str | Method, trial: int, settings: Tr
     ``results/trajectories``; ``extra`` the method's further inputs; ``config_digest``/``code_version`` are the
     provenance the row carries."""
     from paperfold.provenance import file_sha256, read_sidecar
-    from paperfold.robot.execute import TrajectoryError, load_trajectory
+    from paperfold.robot.execute import InfeasibleTrajectory, TrajectoryError, load_trajectory
     from paperfold.robot.simulator import ExecutionError
 
     m = method if isinstance(method, Method) else get_method(method)
@@ -265,22 +283,30 @@ def run_trial(scenario: Scenario, method: str | Method, trial: int, settings: Tr
                              f"{scenario.c} m")
         try:
             res = m.runner(inp)
+        except InfeasibleTrajectory as e:  # refused before anything moved
+            res, status = _nan_result(len(poses), str(e)), "infeasible"
         except (TrajectoryError, ExecutionError, ValueError) as e:
             res, status = _nan_result(len(poses), f"{type(e).__name__}: {e}"), "error"
         else:
             missing = [k for k in RESULT_FIELDS if k not in res]
             if missing:
                 raise KeyError(f"method {m.name!r}'s runner returned no {missing}")
-            if np.isnan(res["fold_length_m"]):
+            if res.get("status") in STATUSES:
+                status = res["status"]
+            elif np.isnan(res["fold_length_m"]):
                 status = "no_fold"
             else:
-                status = "ok" if res["completed"] else "incomplete"
+                status = "completed" if res["completed"] else "incomplete"
+            if status == "no_fold" and not res.get("no_fold_reason") and res.get("failure"):
+                res = dict(res) | {"no_fold_reason": str(res["failure"])}
     cpu = time.process_time() - t0
     row |= {"mu_s_left": pert.mu_s[0], "mu_s_right": pert.mu_s[1], "mu_k_left": pert.mu_k[0],
             "mu_k_right": pert.mu_k[1], "lgb_scale": pert.lgb_scale,
             "jitter_rms_m": _rms(pert.jitter_m) if pert.jitter_m is not None and pert.jitter_m.size else 0.0,
             "jitter_rms_deg": float(np.degrees(_rms(pert.jitter_rad))) if pert.jitter_rad is not None else 0.0}
     row |= {k: res[k] for k in RESULT_FIELDS}
+    row |= {k: res.get(k, v) for k, v in OPTIONAL_FIELDS.items() if k != "status"}
+    row["no_fold_reason"] = str(row["no_fold_reason"] or "")
     row["status"] = status
     row["fold_error_m"] = float(res["fold_length_m"]) - row["target_fold_length_m"]
     row["failure"] = "" if res["failure"] is None else str(res["failure"])

@@ -3,10 +3,14 @@ scenario and method (``results/tables/fold_results.{md,csv}``) and the paper's T
 numbers (``results/tables/width_study.{md,csv}``).
 
 Statistics: mean and *sample* standard deviation (``ddof = 1``; NaN below two values) over the trials that have a
-figure, i.e. every trial except those with no trajectory (a failed plan), an execution that could not start, or
-one that ended without a fold (``no_fold``: the sheet lifted off the table); those count as failed.
-Trials that stopped before the last waypoint (``incomplete``) keep their figure (the edge put at ``C`` from where
-the sheet was left, :mod:`paperfold.robot.execute`) and are counted in their own column.
+figure, i.e. every trial except those with no trajectory (a failed plan), an execution that could not start, one
+that ended without a fold (``no_fold``: the sheet lifted off the table, its far edge behind the grip, a top layer
+longer than the bottom one) and one refused because a waypoint puts the gripper's jaw below the table
+(``infeasible``); those count as failed, ``no_fold`` and ``infeasible`` each in a column of its own as well, and
+never enter a fold length. Trials that stopped before the last waypoint (``incomplete``) keep their figure (the
+edge put at ``C`` from where the sheet was left, :mod:`paperfold.robot.execute`) and are counted in their own
+column. Snaps: their count over all trials, and the largest energy one released (over the sheet's weight: the
+drop of the sheet's weight that releases as much) and the largest jump of any trial.
 """
 
 from __future__ import annotations
@@ -22,7 +26,7 @@ __all__ = ["FAILED", "fold_results", "merge_trials", "summarise", "width_study",
            "write_width_study"]
 
 #: statuses without a figure
-FAILED = ("no_fold", "no_trajectory", "error")
+FAILED = ("no_fold", "infeasible", "no_trajectory", "error")
 #: the figures summarised, with their unit scale for the markdown table
 QUANTITIES = {"fold_length": ("fold_length_m", 100.0, "cm"), "fold_error": ("fold_error_m", 1e3, "mm"),
               "sliding": ("sliding_m", 1e3, "mm"), "spin_error": ("spin_error_deg", 1.0, "deg")}
@@ -97,14 +101,37 @@ def summarise(df: pd.DataFrame, scenarios=None) -> pd.DataFrame:
                "width_m": float(g["width_m"].iloc[0]), "target_fold_length_m": float(g["target_fold_length_m"].iloc[0]),
                "n_trials": len(g), "n_failed": int(g["status"].isin(FAILED).sum()),
                "n_incomplete": int((g["status"] == "incomplete").sum()),
+               "n_no_fold": int((g["status"] == "no_fold").sum()),
+               "n_infeasible": int((g["status"] == "infeasible").sum()),
                "snap_events": int(g["snap_events"].fillna(0).sum()),
+               "snap_energy_max_m": _max(g, "snap_energy_max_m"), "snap_jump_max_m": _max(g, "snap_jump_max_m"),
                "cpu_seconds_mean": _stats(g["cpu_seconds"])[0]}
         for q, (col, _, _) in QUANTITIES.items():
             row[f"{q}_mean"], row[f"{q}_std"] = _stats(ok[col])
-        reasons = sorted(set(g.loc[g["status"].isin(FAILED) | (g["status"] == "incomplete"), "failure"]) - {""})
+        bad = g[g["status"].isin(FAILED) | (g["status"] == "incomplete")]
+        why = bad["no_fold_reason"] if "no_fold_reason" in bad else pd.Series("", index=bad.index)
+        reasons = sorted(set(np.where(why.fillna("") != "", "no fold: " + why.fillna(""), bad["failure"].fillna("")))
+                         - {""})
         row["failures"] = " | ".join(r[:160] for r in reasons[:3])
         rows.append(row)
     return pd.DataFrame(rows)
+
+
+def _max(g: pd.DataFrame, col: str) -> float:
+    """The largest finite value of a column of the trials (NaN where none has one, or the column is absent)."""
+    if col not in g:
+        return math.nan
+    v = pd.to_numeric(g[col], errors="coerce").to_numpy(dtype=float)
+    v = v[np.isfinite(v)]
+    return float(v.max()) if v.size else math.nan
+
+
+def _snaps(n: int, energy_m: float, jump_m: float) -> str:
+    if not n:
+        return "0"
+    if not (math.isfinite(energy_m) and math.isfinite(jump_m)):
+        return str(n)
+    return f"{n} (≤ {1e3 * energy_m:.2f} / {1e3 * jump_m:.0f})"
 
 
 def _pm(mean: float, std: float, scale: float, digits: int) -> str:
@@ -117,21 +144,30 @@ def _pm(mean: float, std: float, scale: float, digits: int) -> str:
 def fold_results(df: pd.DataFrame, scenarios=None) -> tuple[pd.DataFrame, str]:
     """The summary (:func:`summarise`) and its markdown table."""
     summ = summarise(df, scenarios)
-    head = ("| scenario | method | trials | failed | incomplete | C/2 [cm] | fold length [cm] | fold error [mm] | "
-            "sliding [mm] | spin error [deg] | snaps | CPU-s / trial |")
+    head = ("| scenario | method | trials | failed | no fold | infeasible | incomplete | C/2 [cm] | fold length [cm] | "
+            "fold error [mm] | sliding [mm] | spin error [deg] | snaps (largest energy [mm] / jump [mm]) | "
+            "CPU-s / trial |")
     lines = [head, "|" + "---|" * (head.count("|") - 1)]
     for r in summ.itertuples():
         lines.append(
-            f"| {r.scenario} | {r.method} | {r.n_trials} | {r.n_failed} | {r.n_incomplete} | "
+            f"| {r.scenario} | {r.method} | {r.n_trials} | {r.n_failed} | {r.n_no_fold} | {r.n_infeasible} | "
+            f"{r.n_incomplete} | "
             f"{100 * r.target_fold_length_m:.2f} | {_pm(r.fold_length_mean, r.fold_length_std, 100, 2)} | "
             f"{_pm(r.fold_error_mean, r.fold_error_std, 1e3, 1)} | {_pm(r.sliding_mean, r.sliding_std, 1e3, 1)} | "
-            f"{_pm(r.spin_error_mean, r.spin_error_std, 1, 2)} | {r.snap_events} | {r.cpu_seconds_mean:.2f} |")
+            f"{_pm(r.spin_error_mean, r.spin_error_std, 1, 2)} | "
+            f"{_snaps(r.snap_events, r.snap_energy_max_m, r.snap_jump_max_m)} | {r.cpu_seconds_mean:.2f} |")
     notes = [
         "",
-        "- Mean ± sample σ over the trials with a figure; *failed*: no trajectory (a failed plan), an execution "
-        "that could not start, or no fold (the sheet lifted off the table, e.g. sprung up after a snap-through); "
-        "*snaps*: snap-through events in all trials; *incomplete*: the sheet could not follow the trajectory to its "
-        "end, the fold length puts the edge at C from where it stopped (counted in the mean).",
+        "- Mean ± sample σ over the trials with a figure; *failed*: every trial without one: no trajectory (a "
+        "failed plan), an execution that could not start, *no fold* (the sheet lifted off the table, e.g. sprung "
+        "up after a snap-through; its far edge ended behind the grip; or the top layer would be longer than the "
+        "bottom one) and *infeasible* (a waypoint puts the gripper's jaw, robot.jaw.depth_m, below the table: "
+        "refused, not executed), these two also counted in their own columns and never averaged into a fold "
+        "length; *incomplete*: the sheet could not follow the trajectory to its end, the fold length puts the edge "
+        "at C from where it stopped (counted in the mean).",
+        "- *Snaps*: snap-through events in all trials; in brackets the largest energy one released, as the drop "
+        "of the sheet's weight that releases as much [mm], and the largest node jump [mm] (a tiny jump of the "
+        "lift-off front releases far less than a snap-through).",
         "- Fold error = fold length − C/2; sliding = the far edge's displacement along +x (mean of the two halves); "
         "spin error = atan((fold_left − fold_right) / w), the two halves simulated as two rods with their own "
         "friction (this project's model of the paper's uneven table). In an incomplete trial the two halves may "
@@ -188,6 +224,8 @@ def width_study(df: pd.DataFrame, reference: dict | None = None) -> tuple[pd.Dat
                 "target_cm": 100 * float(r["target_fold_length_m"]) if r is not None else math.nan,
                 "n_trials": int(r["n_trials"]) if r is not None else 0,
                 "n_failed": int(r["n_failed"]) if r is not None else 0,
+                "n_no_fold": int(r["n_no_fold"]) if r is not None else 0,
+                "n_infeasible": int(r["n_infeasible"]) if r is not None else 0,
                 "sim_fold_mean_cm": 100 * r["fold_length_mean"] if r is not None else math.nan,
                 "sim_fold_std_cm": 100 * r["fold_length_std"] if r is not None else math.nan,
                 "paper_fold_mean_cm": fold_ref[0] if fold_ref else math.nan,
@@ -203,6 +241,8 @@ def width_study(df: pd.DataFrame, reference: dict | None = None) -> tuple[pd.Dat
     lines = [head, "|" + "---|" * (head.count("|") - 1)]
     for r in out.itertuples():
         ran = "not run" if not r.scenario or r.n_trials == 0 else f"{r.n_trials} ({r.n_failed})"
+        if r.n_no_fold or r.n_infeasible:
+            ran += f": {r.n_no_fold} no fold, {r.n_infeasible} infeasible"
         diff = r.sim_fold_mean_cm - r.paper_fold_mean_cm
         diff_s = f"{diff:+.2f}" if math.isfinite(diff) else "-"
         lines.append(

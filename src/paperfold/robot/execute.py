@@ -21,10 +21,25 @@ Metrics (one place for each, :func:`fold_length`, :func:`spin_error`):
 - **Spin error**: ``theta_err = atan((fold_left - fold_right) / w)``, ``w`` the sheet's width (for the
   square folded along its diagonal, its widest section).
 
-**No fold** (fold length NaN, :func:`half_fold`): a half whose sheet left the table
-(:class:`~paperfold.robot.simulator.SheetLost`: lifted off whole, e.g. sprung up after a snap-through). A sheet
-pushed back under the gripper (negative sliding) keeps its figure: ``(x_e - d) / 2`` then exceeds ``C / 2``,
-up to ``l`` where nothing of the sheet is folded at all.
+**The gripper's jaw** (:func:`check_jaw`): a rigid segment of depth ``d_jaw`` (config ``robot.jaw.depth_m``,
+default :data:`~paperfold.units.JAW_DEPTH_M`) continuing the sheet's tangent beyond the grip, along
+``(-cos alpha, sin alpha)``; its thickness is neglected, like the sheet's. A waypoint whose jaw tip is below the
+table, ``z + d_jaw sin alpha < -tol`` with ``tol`` one edge of the sheet's rod (its resolution), is refused:
+:func:`execute` raises :class:`InfeasibleTrajectory` naming the waypoint and the depth before anything moves,
+and :class:`SheetRobot` stops the gripper there (status ``infeasible``). The flat grasp (``alpha = 0``) and a
+landing at ``alpha = pi`` put the jaw on the table and are allowed.
+
+**No fold** (fold length NaN, :func:`half_fold`, status ``no_fold`` with the reason): a half whose sheet left
+the table (:class:`~paperfold.robot.simulator.SheetLost`: lifted off whole, e.g. sprung up after a snap-through);
+a far edge that ends behind the grip (``l + d < x_grip - tol``: the loop was pushed back under the gripper); a
+top layer longer than the bottom one by more than ``tol`` (``x_e - x_k > l - (x_e - x_k) + tol``: the ideal
+crease would lay the gripped edge beyond the far one). ``(x_e - d) / 2`` means a fold length only where none of
+these holds.
+
+**Statuses** (:attr:`Execution.status`, the words of the experiment grid's rows): ``completed`` (every
+waypoint followed, a fold), ``incomplete`` (stopped before the last waypoint, the edge put at ``C``),
+``no_fold``, ``infeasible`` (the jaw below the table); ``error`` (the execution could not start) is the grid's
+and the CLI's for a :class:`TrajectoryError`.
 """
 
 from __future__ import annotations
@@ -39,15 +54,50 @@ import numpy as np
 from paperfold.robot.sheet import SheetSpec
 from paperfold.robot.simulator import ExecutionError, SheetSimulator
 from paperfold.rod.contact import Friction
-from paperfold.units import MU_K, MU_S
+from paperfold.units import JAW_DEPTH_M, MU_K, MU_S
 
-__all__ = ["Execution", "ExecutionFrames", "HalfResult", "PERTURBATION_SPREAD", "Perturbation", "SheetRobot",
-           "TrajectoryError", "draw_perturbation", "execute", "execution_frames", "fold_length", "half_fold",
-           "load_trajectory", "spin_error"]
+__all__ = ["EXECUTION_STATUSES", "Execution", "ExecutionFrames", "HalfResult", "InfeasibleTrajectory",
+           "PERTURBATION_SPREAD", "Perturbation", "SheetRobot", "TrajectoryError", "check_jaw", "draw_perturbation",
+           "execute", "execution_frames", "fold_length", "half_fold", "jaw_tip_heights", "load_trajectory",
+           "spin_error"]
+
+#: an execution's status (module docstring), the words of the grid's trial rows
+EXECUTION_STATUSES = ("completed", "incomplete", "no_fold", "infeasible", "error")
 
 
 class TrajectoryError(ValueError):
     """A file that is not a trajectory of the project's format, or one the sheet cannot follow."""
+
+
+class InfeasibleTrajectory(TrajectoryError):
+    """A waypoint puts the gripper's jaw below the table (:func:`check_jaw`): ``waypoint`` its index, ``pose``
+    ``(x [m], z [m], alpha [rad])``, ``depth_m`` how far the jaw's tip is below the table [m]."""
+
+    def __init__(self, message: str, waypoint: int, pose: tuple, depth_m: float):
+        super().__init__(message)
+        self.waypoint, self.pose, self.depth_m = int(waypoint), tuple(float(v) for v in pose), float(depth_m)
+
+
+def jaw_tip_heights(poses_m: np.ndarray, jaw_depth_m: float) -> np.ndarray:
+    """Height [m] of the jaw's tip, ``z + d_jaw sin alpha``, for each gripper state ``(x, z, alpha)`` (module
+    docstring)."""
+    p = np.asarray(poses_m, dtype=float).reshape(-1, 3)
+    return p[:, 1] + float(jaw_depth_m) * np.sin(p[:, 2])
+
+
+def check_jaw(poses_m: np.ndarray, jaw_depth_m: float, tolerance_m: float, index: int = 0) -> None:
+    """Raise :class:`InfeasibleTrajectory` for the first gripper state whose jaw tip lies more than
+    ``tolerance_m`` below the table (row ``j`` is waypoint ``index + j``)."""
+    tip = jaw_tip_heights(poses_m, jaw_depth_m)
+    bad = np.flatnonzero(tip < -float(tolerance_m))
+    if bad.size:
+        j = int(bad[0])
+        x, z, a = (float(v) for v in np.asarray(poses_m, dtype=float).reshape(-1, 3)[j])
+        k = int(index) + j
+        raise InfeasibleTrajectory(
+            f"infeasible: waypoint {k} (x, z, alpha) = ({1e3 * x:.1f} mm, {1e3 * z:.1f} mm, {a:.3f} rad) puts the "
+            f"gripper's jaw (depth {1e3 * jaw_depth_m:.1f} mm) {-1e3 * tip[j]:.1f} mm below the table (tolerance "
+            f"{1e3 * tolerance_m:.2f} mm, one edge of the sheet's rod)", k, (x, z, a), -float(tip[j]))
 
 
 def fold_length(x_edge: float, sliding: float) -> float:
@@ -55,14 +105,24 @@ def fold_length(x_edge: float, sliding: float) -> float:
     return 0.5 * (x_edge - sliding)
 
 
-def half_fold(sim: SheetSimulator, x_edge: float, sliding: float) -> float:
-    """:func:`fold_length` of one simulated half, or NaN where the sheet left the table (module docstring).
-
-    A top layer longer than the bottom one (``x_e > l + d``) is a fold that overhangs, not a missing one: a
-    perfect half fold has ``x_e = l + d`` exactly."""
+def half_fold(sim: SheetSimulator, x_edge: float, sliding: float, length_m: float, lgb_m: float,
+              tolerance_m: float) -> tuple[float, str | None]:
+    """:func:`fold_length` of one simulated half and ``None``, or NaN and why there is no fold (module
+    docstring: the sheet left the table, the far edge ends behind the grip, the top layer is longer than the
+    bottom one by more than ``tolerance_m``). ``x_edge``, ``sliding``, ``length_m`` [m]; the simulator's grip
+    is in units of ``lgb_m``. A perfect half fold has ``x_e = l + d`` exactly: top and bottom equal."""
     if sim.lost:
-        return float("nan")
-    return fold_length(x_edge, sliding)
+        return float("nan"), "the sheet left the table (its far edge is off the table)"
+    x_far, x_grip = length_m + sliding, float(sim.grip[0]) * lgb_m
+    if x_far < x_grip - tolerance_m:
+        return float("nan"), (f"the far edge ends at x = {1e3 * x_far:.1f} mm, behind the grip at "
+                              f"{1e3 * x_grip:.1f} mm")
+    fold = fold_length(x_edge, sliding)
+    bottom = length_m - fold
+    if fold - bottom > tolerance_m:
+        return float("nan"), (f"the top layer ({1e3 * fold:.1f} mm) is longer than the bottom one "
+                              f"({1e3 * bottom:.1f} mm) by {1e3 * (fold - bottom):.1f} mm")
+    return fold, None
 
 
 def spin_error(fold_left: float, fold_right: float, width: float) -> float:
@@ -92,7 +152,8 @@ class Perturbation:
 @dataclass(frozen=True)
 class HalfResult:
     """One half's execution: sliding [m], fold length [m], snap events, largest gripper force [N/(rho g A)
-    units converted: a fraction of the half's weight], the nominal waypoints it reached, its failure."""
+    units converted: a fraction of the half's weight], the nominal waypoints it reached, its failure, why it
+    is no fold (:func:`half_fold`; ``None`` for a fold)."""
 
     sliding_m: float
     fold_length_m: float
@@ -100,6 +161,7 @@ class HalfResult:
     max_force_over_weight: float
     completed_waypoints: int
     failure: str | None
+    no_fold: str | None = None
 
 
 @dataclass
@@ -118,15 +180,49 @@ class Execution:
     length_m: float = math.nan
     #: the sheet's true L_gb [m] (the planner's times the perturbation's lgb_scale)
     lgb_m: float = math.nan
+    #: the refusal where the gripper's jaw would have gone below the table (module docstring), else None
+    infeasible: str | None = None
+    #: the sheet's weight in the rod's units (rho g A L_gb: its length over L_gb for a uniform strip)
+    weight_bar: float = math.nan
+
+    @property
+    def all_snaps(self) -> list:
+        """Snap events of both halves (once where the halves are one run, an unperturbed execution)."""
+        return list(self.left.snaps) + ([] if self.right is self.left else list(self.right.snaps))
 
     @property
     def snap_events(self) -> int:
-        """Snap events of both halves (once where the halves are one run, an unperturbed execution)."""
-        return len(self.left.snaps) + (0 if self.right is self.left else len(self.right.snaps))
+        return len(self.all_snaps)
+
+    @property
+    def snap_energy_m(self) -> tuple[float, float]:
+        """Largest and total energy the snaps released, over the sheet's weight [m]: the drop of the whole
+        sheet's weight that releases as much (0 without a snap)."""
+        e = [s.energy_released / self.weight_bar * self.lgb_m for s in self.all_snaps]
+        return (max(e), float(sum(e))) if e else (0.0, 0.0)
+
+    @property
+    def snap_jump_max_m(self) -> float:
+        """The largest node displacement of a snap [m] (0 without a snap)."""
+        return max((s.jump * self.lgb_m for s in self.all_snaps), default=0.0)
 
     @property
     def completed(self) -> bool:
         return self.left.failure is None and self.right.failure is None
+
+    @property
+    def no_fold_reason(self) -> str | None:
+        """Why a half has no fold (:func:`half_fold`), the left half's first."""
+        return self.left.no_fold or self.right.no_fold
+
+    @property
+    def status(self) -> str:
+        """``infeasible``, ``no_fold``, ``incomplete`` or ``completed`` (module docstring)."""
+        if self.infeasible is not None:
+            return "infeasible"
+        if not np.isfinite(self.fold_length_m):
+            return "no_fold"
+        return "completed" if self.completed else "incomplete"
 
     def frames(self, method: str = "") -> ExecutionFrames:
         """The left half's every accepted shape [m] and its figures (an execution kept with its simulators,
@@ -139,14 +235,20 @@ class Execution:
 
     def summary(self) -> dict:
         """JSON-ready figures of the execution."""
+        e_max, e_total = self.snap_energy_m
         return {
+            "status": self.status,
+            "no_fold_reason": self.no_fold_reason,
             "fold_length_m": self.fold_length_m,
             "fold_error_m": self.fold_length_m - 0.5 * self.c_m,
             "target_fold_length_m": 0.5 * self.c_m,
             "sliding_m": self.sliding_m,
             "spin_error_deg": self.spin_error_deg,
             "snap_events": self.snap_events,
-            "snaps": [asdict(s) for s in self.left.snaps + ([] if self.right is self.left else self.right.snaps)],
+            "snaps": [asdict(s) for s in self.all_snaps],
+            "snap_energy_max_m": e_max,
+            "snap_energy_total_m": e_total,
+            "snap_jump_max_m": self.snap_jump_max_m,
             "max_gripper_force_over_weight": max(self.left.max_force_over_weight, self.right.max_force_over_weight),
             "completed": self.completed,
             "completed_waypoints": min(self.left.completed_waypoints, self.right.completed_waypoints),
@@ -175,7 +277,7 @@ class ExecutionFrames:
 
 def _half_dict(h: HalfResult) -> dict:
     return {"sliding_m": h.sliding_m, "fold_length_m": h.fold_length_m, "snap_events": len(h.snaps),
-            "completed_waypoints": h.completed_waypoints, "failure": h.failure}
+            "completed_waypoints": h.completed_waypoints, "failure": h.failure, "no_fold": h.no_fold}
 
 
 #: spreads of a trial's perturbation (defaults of draw_perturbation): the friction of each half varies by
@@ -237,7 +339,8 @@ class SheetRobot:
     ``lgb_m`` is the ``L_gb`` the plan was made for; the sheet's own is ``lgb_true_m = lgb_m * lgb_scale`` of the
     perturbation. A pose commanded for waypoint ``k`` of the nominal trajectory is missed by the perturbation's
     ``jitter_m[k]`` and ``jitter_rad[k]`` (its last row for ``k`` beyond it), and a height below the table is
-    put on the table (``z = max(z, 0)``).
+    put on the table (``z = max(z, 0)``). A pose whose jaw tip (depth ``jaw_depth_m``) lies more than one edge of
+    the rod below the table stops the gripper before it moves there (:func:`check_jaw`; :attr:`infeasible`).
 
     ``halt_on_failure``: a half that cannot follow stops the gripper (a robot: both halves are one sheet, and
     nothing moves after the first failure). Otherwise only that half stops and the other goes on to the end
@@ -246,12 +349,19 @@ class SheetRobot:
 
     def __init__(self, length_m: float, width_m: float, lgb_m: float, profile: str = "uniform",
                  perturbation: Perturbation | None = None, resolution: dict | None = None,
-                 simulator: dict | None = None, halt_on_failure: bool = False):
+                 simulator: dict | None = None, halt_on_failure: bool = False, jaw_depth_m: float = JAW_DEPTH_M):
         p = perturbation or Perturbation()
+        if not (np.isfinite(jaw_depth_m) and jaw_depth_m >= 0):
+            raise ValueError(f"the jaw's depth must be >= 0, got {jaw_depth_m!r}")
+        self.jaw_depth_m = float(jaw_depth_m)
         self.perturbation, self.halt_on_failure = p, halt_on_failure
         self.length_m, self.width_m, self.profile = length_m, width_m, profile
         self.lgb_true_m = lgb_m * p.lgb_scale
         self.spec = SheetSpec(length_m, self.lgb_true_m, profile, **(resolution or {}))
+        #: the rod's resolution [m], one edge: the tolerance of the jaw's and the fold's checks
+        self.tolerance_m = self.spec.length_m / self.spec.n_edges
+        #: the refusal of a pose that puts the jaw below the table (:func:`check_jaw`), else None
+        self.infeasible: str | None = None
         pairs = [(p.mu_s[0], p.mu_k[0])] if p.symmetric else list(zip(p.mu_s, p.mu_k))
         #: the simulated halves: (left, right), or one run for both
         self.sims = [SheetSimulator(self.spec, Friction(ms, mk), **dict(simulator or {})) for ms, mk in pairs]
@@ -284,7 +394,13 @@ class SheetRobot:
         cmd = self.actual_poses(poses_m, index)
         bar = np.column_stack([cmd[:, 0] / self.lgb_true_m, cmd[:, 1] / self.lgb_true_m, cmd[:, 2]])
         for j, g in enumerate(bar):
-            if self.halt_on_failure and self.failure is not None:
+            if (self.halt_on_failure and self.failure is not None) or self.infeasible is not None:
+                break
+            try:
+                check_jaw(cmd[j], self.jaw_depth_m, self.tolerance_m, int(index) + j)
+            except InfeasibleTrajectory as e:  # the jaw would enter the table: nothing moves from here on
+                self.infeasible = str(e)
+                self.failures = [f or str(e) for f in self.failures]
                 break
             self.commanded += 1
             for h, sim in enumerate(self.sims):
@@ -319,22 +435,30 @@ class SheetRobot:
         for sim, done, failure in zip(self.sims, self.reached, self.failures):
             d = sim.sliding * lgb
             x_edge = c_m if (failure is not None or stopped) else sim.grip[0] * lgb + offset
-            fold = half_fold(sim, x_edge, d) if self.commanded else float("nan")
+            if self.commanded:
+                fold, no_fold = half_fold(sim, x_edge, d, self.length_m, lgb, self.tolerance_m)
+            else:
+                fold, no_fold = float("nan"), "the gripper never moved"
             fmax = max(float(np.hypot(*r.force)) for r in sim.records) / sim.model.total_weight
-            results.append(HalfResult(d, fold, list(sim.snaps), fmax, done, failure))
+            results.append(HalfResult(d, fold, list(sim.snaps), fmax, done, failure, no_fold))
         left, right = results if len(results) == 2 else (results[0], results[0])  # symmetric: one run, both halves
         fold = 0.5 * (left.fold_length_m + right.fold_length_m)
         sims = self.sims * (2 // len(self.sims))
         return Execution(left, right, fold, 0.5 * (left.sliding_m + right.sliding_m),
                          spin_error(left.fold_length_m, right.fold_length_m, self.width_m), cpu_seconds,
-                         len(nominal_m), c_m, sims if keep_simulators else [], self.length_m, lgb)
+                         len(nominal_m), c_m, sims if keep_simulators else [], self.length_m, lgb,
+                         self.infeasible, float(self.sims[0].model.total_weight))
 
 
 def execute(poses_m: np.ndarray, c_m: float, length_m: float, width_m: float, lgb_m: float,
             profile: str = "uniform", mu_s: float = MU_S, mu_k: float = MU_K,
             perturbation: Perturbation | None = None, resolution: dict | None = None,
-            simulator: dict | None = None, keep_simulators: bool = False) -> Execution:
+            simulator: dict | None = None, keep_simulators: bool = False,
+            jaw_depth_m: float = JAW_DEPTH_M) -> Execution:
     """Execute gripper states ``poses_m`` ``(n, 3)`` [m, m, rad] on the sheet (module docstring).
+
+    Raises :class:`InfeasibleTrajectory` before anything moves where a waypoint puts the jaw of depth
+    ``jaw_depth_m`` below the table (:func:`check_jaw`).
 
     ``lgb_m`` is the ``L_gb`` the plan was made for; the sheet's true one is ``lgb_m * lgb_scale`` of the
     perturbation. ``resolution``: :class:`SheetSpec` fields (``min_edges``, ``max_edge_m``,
@@ -347,16 +471,18 @@ def execute(poses_m: np.ndarray, c_m: float, length_m: float, width_m: float, lg
     if reach > 2.0 * length_m:
         raise TrajectoryError(f"the trajectory reaches {reach:.3f} m from the start, beyond the sheet's reach "
                               f"(its length is {length_m:.3f} m)")
-    robot = SheetRobot(length_m, width_m, lgb_m, profile, p, resolution, simulator)
+    robot = SheetRobot(length_m, width_m, lgb_m, profile, p, resolution, simulator, jaw_depth_m=jaw_depth_m)
+    check_jaw(poses_m, robot.jaw_depth_m, robot.tolerance_m)
     robot.move(poses_m)
     return robot.result(c_m, poses_m, cpu_seconds=time.process_time() - t0, keep_simulators=keep_simulators)
 
 
 def execution_frames(poses_m, c_m: float, length_m: float, width_m: float, lgb_m: float, profile: str = "uniform",
                      mu_s: float = MU_S, mu_k: float = MU_K, resolution: dict | None = None,
-                     simulator: dict | None = None, method: str = "") -> ExecutionFrames:
+                     simulator: dict | None = None, method: str = "",
+                     jaw_depth_m: float = JAW_DEPTH_M) -> ExecutionFrames:
     """:func:`execute` unperturbed, keeping every shape of the sheet: the frames of its side views."""
     sim_settings = dict(simulator or {}) | {"keep_shapes": True}
     ex = execute(poses_m, c_m, length_m, width_m, lgb_m, profile=profile, mu_s=mu_s, mu_k=mu_k,
-                 resolution=resolution, simulator=sim_settings, keep_simulators=True)
+                 resolution=resolution, simulator=sim_settings, keep_simulators=True, jaw_depth_m=jaw_depth_m)
     return ex.frames(method)
