@@ -65,6 +65,7 @@ include: "workflow/rules/plan.smk"
 include: "workflow/rules/baselines.smk"
 include: "workflow/rules/verify.smk"
 include: "workflow/rules/experiments.smk"
+include: "workflow/rules/friction.smk"
 include: "workflow/rules/online.smk"
 
 
@@ -98,3 +99,4 @@ rule all:
         "results/tables/width_study.csv",
         "results/figures/fold_boxplots.png",
         expand("results/figures/executions/{s}.png", s=experiment_base_scenarios()),
+        "results/tables/friction_sensitivity.md",

@@ -170,3 +170,6 @@ experiments:
   resolution: {min_edges: null, max_edge_m: null}
   simulator: {max_step: null, max_turn: null, snap_jump: null, max_bisections: null}
   figure_instants: 5    # side views per method in results/figures/executions/{scenario}.png
+  # the friction-sensitivity report (results/tables/friction_sensitivity.md, docs/experiments.md): one unperturbed
+  # execution per scenario, open-loop method and table friction mu (mu_k = mu_s); the grid above keeps mu_s
+  friction_sweep: [0.08, 0.12, 0.18, 0.25, 0.35]

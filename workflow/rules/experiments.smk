@@ -133,3 +133,4 @@ rule experiments:
         "results/tables/width_study.md",
         "results/figures/fold_boxplots.png",
         expand("results/figures/executions/{s}.png", s=experiment_base_scenarios()),
+        "results/tables/friction_sensitivity.md",

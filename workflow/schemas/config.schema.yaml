@@ -124,6 +124,20 @@ $defs:
         minimum: 2
         title: Figure Instants
         type: integer
+      friction_sweep:
+        default:
+        - 0.08
+        - 0.12
+        - 0.18
+        - 0.25
+        - 0.35
+        description: 'table friction coefficients (mu_k = mu_s) of the friction-sensitivity report: one unperturbed execution
+          per scenario, open-loop method and coefficient (a report, not a fit: the grid keeps mu_s)'
+        items:
+          type: number
+        minItems: 1
+        title: Friction Sweep
+        type: array
     title: ExperimentsConfig
     type: object
   HeightPenaltyConfig:
@@ -1188,6 +1202,12 @@ properties:
         max_turn: null
         snap_jump: null
       figure_instants: 5
+      friction_sweep:
+      - 0.08
+      - 0.12
+      - 0.18
+      - 0.25
+      - 0.35
   online:
     $ref: '#/$defs/OnlineConfig'
     default:

@@ -16,7 +16,8 @@ import numpy as np
 from paperfold.figures import pyplot
 from paperfold.robot.execute import ExecutionFrames
 
-__all__ = ["METHOD_COLORS", "METHOD_LABELS", "plot_executions", "plot_fold_boxplots", "write_animation"]
+__all__ = ["METHOD_COLORS", "METHOD_LABELS", "plot_executions", "plot_fold_boxplots", "plot_friction_sensitivity",
+           "write_animation"]
 
 METHOD_LABELS = {"intuitive": "intuitive", "sota": "SOTA", "nfm_open": "NFM open loop",
                  "closed_loop": "NFM closed loop"}
@@ -229,6 +230,67 @@ def plot_fold_boxplots(df, out_path, scenarios=None, methods=None) -> None:
         if j == 0:
             ax.set_ylabel("spin error [deg]")
     fig.suptitle("Simulated fold length (target C/2 dashed) and spin error per scenario and method", fontsize=11)
+    with atomic_path(out_path) as tmp:
+        fig.savefig(tmp, dpi=110, format="png", bbox_inches="tight")
+    plt.close(fig)
+
+
+def plot_friction_sensitivity(df, out_path, scenarios=None) -> None:
+    """Fold length [cm] against the table's friction ``mu`` (:mod:`paperfold.experiments.friction`'s long table),
+    one panel per scenario, the methods as lines (a cell without a fold is left out of its line and marked with
+    its status at the panel's foot), the paper's Table II values as markers with their sigma at the measured
+    ``mu_s``, ``C/2`` dashed and ``mu_s`` (the paper's measured friction) as a vertical line."""
+    from paperfold.experiments.tables import METHOD_ORDER
+    from paperfold.provenance import atomic_path
+    from paperfold.units import MU_S
+
+    plt = pyplot()
+    scen = list(dict.fromkeys(df["scenario"])) if scenarios is None else [s for s in scenarios
+                                                                          if s in set(df["scenario"])]
+    present = set(df["method"])
+    meth = [m for m in METHOD_ORDER if m in present] + sorted(present - set(METHOD_ORDER))
+    ncol = min(4, max(1, len(scen)))
+    nrow = int(math.ceil(len(scen) / ncol))
+    fig, axes = plt.subplots(nrow, ncol, figsize=(3.6 * ncol, 3.1 * nrow), squeeze=False)
+    marks = {"no_fold": "x", "infeasible": "v", "no_trajectory": "_", "error": "1"}
+    for ax, s in zip(axes.flat, scen):
+        g = df[df["scenario"] == s]
+        ax.axhline(100 * float(g["target_fold_length_m"].iloc[0]), ls="--", color="k", lw=1, label="C/2")
+        ax.axvline(MU_S, color="0.5", lw=1, ls=":", label=f"mu_s = {MU_S} (paper)")
+        for k, m in enumerate(meth):
+            h = g[g["method"] == m].sort_values("mu")
+            if h.empty:
+                continue
+            c = METHOD_COLORS.get(m)
+            fold = 100 * h["fold_length_m"].where(h["status"].isin(("completed", "incomplete")))
+            ax.plot(h["mu"], fold, "o-", color=c, ms=4, lw=1.4, label=METHOD_LABELS.get(m, m))
+            for st, mk in marks.items():
+                bad = h[h["status"] == st]
+                if len(bad):
+                    ax.plot(bad["mu"], np.zeros(len(bad)) + 0.02 + 0.05 * k, mk, color=c, ms=7,
+                            transform=ax.get_xaxis_transform(), clip_on=False,
+                            label=f"{METHOD_LABELS.get(m, m)}: {st.replace('_', ' ')}")
+            ref = h["paper_fold_cm"].iloc[0] if "paper_fold_cm" in h else math.nan
+            if math.isfinite(ref):
+                ax.errorbar([MU_S], [ref], yerr=[h["paper_sigma_cm"].iloc[0]], fmt="*", color=c, ms=11, mec="k",
+                            mew=0.6, capsize=3, label=f"{METHOD_LABELS.get(m, m)}: paper (Table II)")
+        ax.set_title(s, fontsize=10)
+        ax.set_xlabel("table friction mu (mu_k = mu_s)", fontsize=8)
+        ax.set_ylabel("fold length [cm]", fontsize=8)
+        ax.tick_params(labelsize=7)
+    for ax in list(axes.flat)[len(scen):]:
+        ax.set_visible(False)
+    handles, labels = {}, []
+    for ax in axes.flat:
+        for hd, lb in zip(*ax.get_legend_handles_labels()):
+            if lb not in handles:
+                handles[lb] = hd
+                labels.append(lb)
+    fig.legend([handles[lb] for lb in labels], labels, loc="lower center", ncol=4, fontsize=7, frameon=False,
+               bbox_to_anchor=(0.5, -0.02 - 0.025 * (len(labels) // 4)))
+    fig.suptitle("Open-loop fold length against the table's friction (one unperturbed execution per point; "
+                 "markers at the foot: no fold x, infeasible v)", fontsize=10)
+    fig.tight_layout(rect=(0, 0.04, 1, 0.96))
     with atomic_path(out_path) as tmp:
         fig.savefig(tmp, dpi=110, format="png", bbox_inches="tight")
     plt.close(fig)
