@@ -75,14 +75,23 @@ def test_frictionless_lift_has_no_horizontal_table_force_and_no_gripper_pull():
     assert sim.sliding < -0.05  # the sheet was pulled towards the gripper instead
 
 
-@pytest.mark.xfail(strict=True, reason="open corner: at mu = 1 this push slides the whole sheet at the friction "
-                   "limit (0.26 L_gb) instead of lifting it; whether it should buckle a hump instead is not "
-                   "established; see docs/experiments.md, the simulated robot")
-def test_large_friction_sticks_exactly():
-    sim = SheetSimulator(SheetSpec(0.297, 0.048), Friction(1.0, 1.0))
-    sim.move_to(0.3, 0.3, 0.3)
-    assert sim.sliding == 0.0
-    assert sim.state.q[0, 0] == sim.spec.length_bar
+def test_the_push_at_mu_1_slides_because_no_slip_would_need_more_friction():
+    """The grip moved in a straight line to (0.3, 0.3, alpha = 0.3) on a table with mu = 1 slides the whole sheet
+    (0.26 L_gb). The no-slip decision (paperfold.robot.noslip) says it must: before each of 15 parts of the push,
+    from the simulator's state, holding the lying sheet where it lies needs a friction ratio above mu (1.9-5.3,
+    or no no-slip state at all in the first 0.1 L_gb) -- the lifted region of a sheet that slid with the grip
+    stays short, and a short lifted region takes up little of a push."""
+    from paperfold.robot.noslip import no_slip_demand
+
+    spec = SheetSpec(0.297, 0.048)
+    sim = SheetSimulator(spec, Friction(1.0, 1.0))
+    for s in np.linspace(0, 0.3, 16)[1:]:
+        need = min(no_slip_demand(spec, [(s, s, s)], start=sim).demand)
+        before = sim.sliding
+        sim.move_to(s, s, s)
+        assert sim.sliding - before > 0.01  # it slides in every part ...
+        assert need > 1.0  # ... where holding the lying sheet would need more than the table's friction
+    assert sim.sliding == pytest.approx(0.26, abs=0.01)
 
 
 def test_work_balance_over_a_sliding_path():

@@ -59,7 +59,7 @@ class NoSlipPath:
 
 
 def _solve(model, flat, j, grip, q0):
-    """The equilibrium with nodes ``0..j`` held flat, and whether every edge (held ones too, which the solve's own
+    """The equilibrium with nodes ``0..j`` held where they lie (``flat``), and whether every edge (held ones too, which the solve's own
     strain check skips) is within the solver's strain limit."""
     c = fix(np.arange(j + 1), flat[: j + 1]) + grip_constraints(model, *grip)
     eq = solve_equilibrium(model, c, q0)
@@ -68,17 +68,25 @@ def _solve(model, flat, j, grip, q0):
 
 
 def no_slip_demand(spec: SheetSpec, grips, max_step: float = 0.02, max_turn: float = np.deg2rad(1.0),
-                   max_passes: int = 60) -> NoSlipPath:
+                   max_passes: int = 60, start=None) -> NoSlipPath:
     """The no-slip solution (module docstring) along straight moves from the flat grasp ``(0, 0, 0)`` through
     ``grips`` ``(n, 3)`` (nondimensional, like :meth:`SheetSimulator.move_to`), split into steps of at most
-    ``max_step`` [L_gb] and ``max_turn`` [rad]."""
+    ``max_step`` [L_gb] and ``max_turn`` [rad].
+
+    ``start``: a :class:`~paperfold.robot.simulator.SheetSimulator` whose state the path starts from instead (its
+    grip, its shape, its lying run from ``q_0`` held where it lies): the decision from a state the sheet slid to.
+    """
     model = spec.model()
-    flat = spec.flat()
     n = spec.n_edges  # the gripped node q_N; q_{N+1} the clamp's ghost
-    j = n - 1  # the last held node: all of the sheet lies flat at the start
+    if start is None:
+        flat, prev = spec.flat(), np.zeros(3)
+        j = n - 1  # the last held node: all of the sheet lies flat at the start
+    else:
+        flat, prev = np.array(start.state.q, dtype=float), np.array(start.grip, dtype=float)
+        off = np.flatnonzero(~start.state.contact[:n])
+        j = (int(off[0]) if off.size else n) - 1  # the run in contact from q_0
     q = flat.copy()
     out = NoSlipPath()
-    prev = np.zeros(3)
     for w, target in enumerate(np.asarray(grips, dtype=float).reshape(-1, 3)):
         delta = target - prev
         k_steps = int(max(1, np.ceil(max(np.hypot(*delta[:2]) / max_step, abs(delta[2]) / max_turn) - 1e-12)))
