@@ -24,6 +24,7 @@ BAD = [
      "greater than or equal to 0"),
     ("planning:\n  delta_mm: 0.002\n", "planning.delta_mm", "did you mean 'delta_m'"),
     ("trainig:\n  epochs: 3\n", "trainig", "did you mean 'training'"),
+    ("experiments:\n  friction_sweep: [0.1, -0.2]\n", "experiments.friction_sweep[1]", "greater than or equal to 0"),
 ]
 
 
@@ -73,6 +74,13 @@ def test_snakemake_gives_the_same_message(tmp_path):
     r = subprocess.run([str(SNAKEMAKE), "-n", "--configfile", str(cfg)], capture_output=True, text=True, cwd=ROOT)
     out = r.stdout + r.stderr
     assert r.returncode != 0 and f"config key {key}:" in out and phrase in out, out[-2000:]
+
+
+def test_the_simulated_robots_jaw_default_is_the_configs():
+    """Callers of paperfold.robot that pass no config (units.JAW_DEPTH_M) get the config's default jaw."""
+    from paperfold.units import JAW_DEPTH_M
+
+    assert default_config().robot.jaw.depth_m == JAW_DEPTH_M
 
 
 def test_snap_start_is_derived_not_frozen():

@@ -411,8 +411,13 @@ def _cmd_execute(args: argparse.Namespace) -> dict:
     import numpy as np
 
     from paperfold.robot import ExecutionError
-    from paperfold.robot.execute import (InfeasibleTrajectory, TrajectoryError, draw_perturbation, execute,
-                                         load_trajectory)
+    from paperfold.robot.execute import (
+        InfeasibleTrajectory,
+        TrajectoryError,
+        draw_perturbation,
+        execute,
+        load_trajectory,
+    )
     from paperfold.robot.sheet import sheet_profile
 
     cfg = _config_sections(args.config)

@@ -12,7 +12,6 @@ A new section is one small class (deriving from :class:`Section`) and one field 
 from __future__ import annotations
 
 import difflib
-import math
 import re
 from pathlib import Path
 from typing import Annotated, Any, Literal
@@ -350,7 +349,7 @@ class ExperimentsConfig(Section):
     resolution: SheetResolutionConfig = SheetResolutionConfig()
     simulator: SimulatorStepConfig = SimulatorStepConfig()
     figure_instants: int = Field(5, ge=2, le=12, description="side views per method in the execution figures")
-    friction_sweep: tuple[float, ...] = Field(
+    friction_sweep: tuple[Annotated[float, Field(ge=0, allow_inf_nan=False)], ...] = Field(
         (0.08, 0.12, 0.18, 0.25, 0.35), min_length=1,
         description="table friction coefficients (mu_k = mu_s) of the friction-sensitivity report: one unperturbed "
         "execution per scenario, open-loop method and coefficient (a report, not a fit: the grid keeps mu_s)")
@@ -359,9 +358,6 @@ class ExperimentsConfig(Section):
     def _checks(self):
         if self.mu_k > self.mu_s:
             raise ValueError(f"mu_k ({self.mu_k}) exceeds mu_s ({self.mu_s})")
-        bad = [m for m in self.friction_sweep if not (math.isfinite(m) and m >= 0)]
-        if bad:
-            raise ValueError(f"friction_sweep: a friction coefficient is finite and >= 0, got {bad}")
         if len(set(self.methods)) != len(self.methods):
             raise ValueError(f"methods are listed twice: {list(self.methods)}")
         for i, s in enumerate(self.scenarios or ()):

@@ -9,8 +9,14 @@ import numpy as np
 import pandas as pd
 import pytest
 
-from paperfold.experiments.friction import (COLUMNS, friction_table, paper_fold, reproduced_at, sweep_scenario,
-                                            write_friction_report)
+from paperfold.experiments.friction import (
+    COLUMNS,
+    friction_table,
+    paper_fold,
+    reproduced_at,
+    sweep_scenario,
+    write_friction_report,
+)
 from paperfold.planning.scenarios import experiment_scenario
 
 PAPERS = {"A4": {"length": 0.297, "width": 0.21, "lgb": 0.048}}

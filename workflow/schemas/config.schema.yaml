@@ -134,6 +134,7 @@ $defs:
         description: 'table friction coefficients (mu_k = mu_s) of the friction-sensitivity report: one unperturbed execution
           per scenario, open-loop method and coefficient (a report, not a fit: the grid keeps mu_s)'
         items:
+          minimum: 0
           type: number
         minItems: 1
         title: Friction Sweep

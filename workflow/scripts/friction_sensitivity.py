@@ -3,10 +3,9 @@ import sys
 from pathlib import Path
 
 sys.path.insert(0, str(Path(snakemake.scriptdir)))
-from _log import redirect
-
 import pandas as pd
 import pyarrow.parquet as pq
+from _log import redirect
 
 from paperfold.experiments.friction import write_friction_report
 from paperfold.provenance import config_digest, file_sha256

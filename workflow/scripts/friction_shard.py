@@ -2,10 +2,9 @@ import sys
 from pathlib import Path
 
 sys.path.insert(0, str(Path(snakemake.scriptdir)))
-from _log import redirect
-
 import pyarrow as pa
 import pyarrow.parquet as pq
+from _log import redirect
 
 from paperfold.experiments.friction import COLUMNS, sweep_scenario
 from paperfold.planning.scenarios import Scenario

@@ -1,8 +1,8 @@
 """How every open-loop result moves with the table's friction: the friction-sensitivity report.
 
-The paper measured the table's static friction once (``mu_s = 0.12``, "using an empirical method") and the
-experiment grid uses that value. This report executes each scenario's open-loop trajectories (the methods of
-:data:`paperfold.experiments.grid.METHODS` with ``open_loop``) unperturbed at each coefficient of
+The paper measured the table's static friction once (:data:`~paperfold.units.MU_S`, "using an empirical
+method") and the experiment grid uses that value. This report executes each scenario's open-loop trajectories
+(the methods of :data:`paperfold.experiments.grid.METHODS` with ``open_loop``) unperturbed at each coefficient of
 ``experiments.friction_sweep`` (``mu_k = mu_s = mu``), one execution per scenario, method and coefficient, and
 puts the paper's Table II (the A4 and cardboard half folds, 21 cm wide) beside the half folds. It is a report,
 not a fit: the grid keeps the paper's coefficient.
@@ -199,7 +199,8 @@ def write_friction_report(rows, md_path, csv_path, figure_path, scenarios=None,
     plot_friction_sensitivity(df, figure_path, scenarios=scenarios)
     text = "# Friction sensitivity of the open-loop methods (simulated robot)\n\n" + md
     if provenance:
-        text += f"\n<!-- provenance: {dumps({k: provenance[k] for k in ('code_version', 'config_digest', 'version') if k in provenance})} -->\n"
+        keep = {k: provenance[k] for k in ("code_version", "config_digest", "version") if k in provenance}
+        text += f"\n<!-- provenance: {dumps(keep)} -->\n"
     atomic_write_text(md_path, text)
     if provenance:  # the markdown and the csv share a stem: one sidecar, the csv's (the markdown says it inline)
         for p in (csv_path, figure_path):

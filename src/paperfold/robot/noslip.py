@@ -59,8 +59,8 @@ class NoSlipPath:
 
 
 def _solve(model, flat, j, grip, q0):
-    """The equilibrium with nodes ``0..j`` held where they lie (``flat``), and whether every edge (held ones too, which the solve's own
-    strain check skips) is within the solver's strain limit."""
+    """The equilibrium with nodes ``0..j`` held where they lie (``flat``), and whether every edge (held ones too,
+    which the solve's own strain check skips) is within the solver's strain limit."""
     c = fix(np.arange(j + 1), flat[: j + 1]) + grip_constraints(model, *grip)
     eq = solve_equilibrium(model, c, q0)
     strain = np.abs(np.hypot(*np.diff(eq.q, axis=0).T) / model.dl - 1.0).max()
