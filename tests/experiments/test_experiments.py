@@ -99,6 +99,33 @@ def test_a_sheet_that_left_the_table_is_a_no_fold_row_counted_as_failed_with_its
     assert math.isnan(s.loc["sota", "fold_length_mean"])
 
 
+def _refused(inp) -> dict:
+    """A controller stopped by the jaw's refusal of its third pose (as the closed loop reports it: text)."""
+    from paperfold.robot.execute import INFEASIBLE_PREFIX
+
+    return _stub(inp) | {"completed": False, "completed_waypoints": 2,
+                         "failure": f"the simulated sheet cannot follow the gripper: {INFEASIBLE_PREFIX} 2 ..."}
+
+
+def test_the_jaws_refusal_is_an_infeasible_row_from_any_runner(tmp_path):
+    """The open loop refuses before anything moves (no figures); a controller stopped part way keeps the text."""
+    traj = _trajectory(tmp_path / "A4_half.csv", n=6)
+    df = pd.read_csv(traj)
+    df.loc[5, ["z_bar", "z", "alpha"]] = [0.1, 0.0048, 4.0]  # the last waypoint: the jaw 10 mm into the table
+    df.to_csv(traj, index=False)
+    sc = experiment_scenario("A4_half", PAPERS)
+    r = run_trial(sc, "nfm_open", 0, TrialSettings(), trajectory=traj)
+    assert r["status"] == "infeasible" and "waypoint 5" in r["failure"] and math.isnan(r["fold_length_m"])
+    m = register_method(Method("stub_refused", "{scenario}.csv", _refused, open_loop=False))
+    try:
+        r = run_trial(sc, m.name, 0, TrialSettings(), trajectory=_trajectory(tmp_path / "ok.csv"))
+    finally:
+        METHODS.pop(m.name, None)
+    assert r["status"] == "infeasible" and np.isfinite(r["fold_length_m"])
+    s = summarise(pd.DataFrame([r])).set_index("method")
+    assert s.loc["stub_refused", "n_infeasible"] == 1 and math.isnan(s.loc["stub_refused", "fold_length_mean"])
+
+
 # -- seeding -----------------------------------------------------------------------------------------------
 
 def test_trial_k_meets_the_same_table_and_paper_in_every_method(tmp_path, stub_methods):

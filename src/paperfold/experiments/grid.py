@@ -254,7 +254,7 @@ def run_trial(scenario: Scenario, method: str | Method, trial: int, settings: Tr
     ``results/trajectories``; ``extra`` the method's further inputs; ``config_digest``/``code_version`` are the
     provenance the row carries."""
     from paperfold.provenance import file_sha256, read_sidecar
-    from paperfold.robot.execute import InfeasibleTrajectory, TrajectoryError, load_trajectory
+    from paperfold.robot.execute import INFEASIBLE_PREFIX, InfeasibleTrajectory, TrajectoryError, load_trajectory
     from paperfold.robot.simulator import ExecutionError
 
     m = method if isinstance(method, Method) else get_method(method)
@@ -293,6 +293,8 @@ def run_trial(scenario: Scenario, method: str | Method, trial: int, settings: Tr
                 raise KeyError(f"method {m.name!r}'s runner returned no {missing}")
             if res.get("status") in STATUSES:
                 status = res["status"]
+            elif INFEASIBLE_PREFIX in str(res.get("failure") or ""):  # a controller stopped by the jaw's refusal
+                status = "infeasible"
             elif np.isnan(res["fold_length_m"]):
                 status = "no_fold"
             else:

@@ -56,13 +56,16 @@ from paperfold.robot.simulator import ExecutionError, SheetSimulator
 from paperfold.rod.contact import Friction
 from paperfold.units import JAW_DEPTH_M, MU_K, MU_S
 
-__all__ = ["EXECUTION_STATUSES", "Execution", "ExecutionFrames", "HalfResult", "InfeasibleTrajectory",
-           "PERTURBATION_SPREAD", "Perturbation", "SheetRobot", "TrajectoryError", "check_jaw", "draw_perturbation",
-           "execute", "execution_frames", "fold_length", "half_fold", "jaw_tip_heights", "load_trajectory",
-           "spin_error"]
+__all__ = ["EXECUTION_STATUSES", "INFEASIBLE_PREFIX", "Execution", "ExecutionFrames", "HalfResult",
+           "InfeasibleTrajectory", "PERTURBATION_SPREAD", "Perturbation", "SheetRobot", "TrajectoryError", "check_jaw",
+           "draw_perturbation", "execute", "execution_frames", "fold_length", "half_fold", "jaw_tip_heights",
+           "load_trajectory", "spin_error"]
 
 #: an execution's status (module docstring), the words of the grid's trial rows
 EXECUTION_STATUSES = ("completed", "incomplete", "no_fold", "infeasible", "error")
+#: how the refusal of a pose that puts the jaw below the table begins (a controller that reports the robot's
+#: failure as text keeps it, so a trial's row can say ``infeasible``)
+INFEASIBLE_PREFIX = "infeasible: waypoint"
 
 
 class TrajectoryError(ValueError):
@@ -95,7 +98,7 @@ def check_jaw(poses_m: np.ndarray, jaw_depth_m: float, tolerance_m: float, index
         x, z, a = (float(v) for v in np.asarray(poses_m, dtype=float).reshape(-1, 3)[j])
         k = int(index) + j
         raise InfeasibleTrajectory(
-            f"infeasible: waypoint {k} (x, z, alpha) = ({1e3 * x:.1f} mm, {1e3 * z:.1f} mm, {a:.3f} rad) puts the "
+            f"{INFEASIBLE_PREFIX} {k} (x, z, alpha) = ({1e3 * x:.1f} mm, {1e3 * z:.1f} mm, {a:.3f} rad) puts the "
             f"gripper's jaw (depth {1e3 * jaw_depth_m:.1f} mm) {-1e3 * tip[j]:.1f} mm below the table (tolerance "
             f"{1e3 * tolerance_m:.2f} mm, one edge of the sheet's rod)", k, (x, z, a), -float(tip[j]))
 
