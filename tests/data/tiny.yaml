@@ -16,3 +16,4 @@ experiments:
   narrow: [{name: TTn, paper: TT, width: 0.05, crease: "0.25"}]
   resolution: {min_edges: 30, max_edge_m: 0.05}
   figure_instants: 3
+  friction_sweep: [0.12, 0.5]

@@ -363,7 +363,8 @@ def test_experiment_rules_end_to_end_on_the_tiny_config(tmp_path):
     env = {**os.environ, "PYTHONPATH": str(repo / "src"), "OMP_NUM_THREADS": "1",
            "SNAKEMAKE_OUTPUT_CACHE": str(repo / "store"), "PATH": f"{BIN}{os.pathsep}{os.environ.get('PATH', '')}"}
     targets = ["results/tables/fold_results.md", "results/tables/width_study.md", "results/figures/fold_boxplots.png",
-               "results/figures/executions/TT_0.25.png"]
+               "results/figures/executions/TT_0.25.png", "results/figures/friction_sensitivity.png",
+               "results/tables/friction_sensitivity.md"]
     t0 = time.perf_counter()
     r = subprocess.run([str(SNAKEMAKE), "-j2", *targets, "--configfile", "tests/data/tiny.yaml"], cwd=repo, env=env,
                        capture_output=True, text=True)
@@ -387,8 +388,15 @@ def test_experiment_rules_end_to_end_on_the_tiny_config(tmp_path):
     assert "| TT_0.25 | sota | 2 | 2 | 0 |" in md and "made to fail by the test" in md
     summ = pd.read_csv(repo / "results/tables/fold_results.csv")
     assert len(summ) == 6
-    for f in targets[2:]:
+    for f in targets[2:5]:
         assert (repo / f).stat().st_size > 10_000
+    # the friction report: every open-loop method at each coefficient of the sweep, the failed plan as such
+    fr = pd.read_csv(repo / "results/tables/friction_sensitivity.csv")
+    assert len(fr) == 3 * 2 and set(fr["mu"]) == {0.12, 0.5}
+    assert (fr.loc[fr["method"] == "sota", "status"] == "no_trajectory").all()
+    plan_fr = fr[fr["method"] == "nfm_open"].set_index("mu")
+    assert plan_fr.loc[0.12, "sliding_m"] > plan_fr.loc[0.5, "sliding_m"]
+    assert (repo / "results/tables/friction_sensitivity.prov.json").is_file()
     assert not list((repo / "results").rglob(".*.parquet"))  # no temporary left
     log = (repo / "results/logs/experiments/TT_0.25/nfm_open.log").read_text()
     assert "[2/2] TT_0.25 nfm_open trial 1: completed" in log

@@ -15,7 +15,6 @@ from paperfold.experiments.friction import (
     paper_fold,
     reproduced_at,
     sweep_scenario,
-    write_friction_report,
 )
 from paperfold.planning.scenarios import experiment_scenario
 
@@ -51,7 +50,7 @@ def _row(scenario, method, mu, status, fold=math.nan, sliding=math.nan, crease="
         "snap_events": 0, "failure": "" if status == "completed" else status}
 
 
-def test_table_cells_statuses_and_reproduction_on_hand_made_rows(tmp_path):
+def test_table_cells_statuses_and_reproduction_on_hand_made_rows():
     rows = [_row("A4_half", "sota", 0.12, "completed", 0.1010, 0.094),
             _row("A4_half", "sota", 0.25, "completed", 0.1375, 0.022),
             _row("A4_half", "intuitive", 0.12, "no_fold"),
@@ -69,10 +68,7 @@ def test_table_cells_statuses_and_reproduction_on_hand_made_rows(tmp_path):
     assert "| A4_half (14.85 cm) | sota | 10.10 / 94 | 13.75 / 22 | 13.51 ± 0.13 (SOTA) | 0.25 |" in md
     assert "| A4_0.25 (12.50 cm) | sota | infeasible | infeasible | - | - |" in md
     assert "mu = 0.12 (paper's)" in md
-    write_friction_report(pd.DataFrame(rows), tmp_path / "f.md", tmp_path / "f.csv", tmp_path / "f.png",
-                          provenance={"code_version": "test", "config": {}, "config_digest": "x", "inputs": {}})
-    assert (tmp_path / "f.png").stat().st_size > 10_000 and (tmp_path / "f.prov.json").is_file()
-    assert len(pd.read_csv(tmp_path / "f.csv")) == 6 and "provenance" in (tmp_path / "f.md").read_text()
+    # the files and the figure: the rules end to end (tests/experiments/test_experiments.py, tiny config)
 
 
 def test_sweep_executes_each_method_at_each_coefficient(tmp_path):

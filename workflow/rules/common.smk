@@ -118,3 +118,18 @@ def method_code(wildcards):
 def method_config(wildcards):
     """The config sections a method's runner reads (paperfold.experiments.grid.Method.config_sections)."""
     return {k: config[k] for k in get_method(wildcards.method).config_sections}
+
+
+def friction_methods():
+    """The grid's open-loop methods (a trajectory file executed as it is)."""
+    return [m for m in config["experiments"]["methods"] if get_method(m).open_loop]
+
+
+def friction_inputs(wildcards):
+    plan = experiment_spec(wildcards.scenario).plan
+    out = {}
+    for m in friction_methods():
+        traj = str(get_method(m).trajectory_path(plan))
+        out[m] = traj
+        out[f"{m}_sidecar"] = traj[: -len(".csv")] + ".json"
+    return out

@@ -1,21 +1,7 @@
 # The friction-sensitivity report (docs/experiments.md, src/paperfold/experiments/friction.py): each base scenario's
 # open-loop trajectories executed unperturbed at every coefficient of experiments.friction_sweep (mu_k = mu_s),
 # one job per scenario, then one table (md, csv) and one figure. A report, not a fit: the grid keeps mu_s.
-
-
-def friction_methods():
-    """The grid's open-loop methods (a trajectory file executed as it is)."""
-    return [m for m in config["experiments"]["methods"] if get_method(m).open_loop]
-
-
-def friction_inputs(wildcards):
-    plan = experiment_spec(wildcards.scenario).plan
-    out = {}
-    for m in friction_methods():
-        traj = str(get_method(m).trajectory_path(plan))
-        out[m] = traj
-        out[f"{m}_sidecar"] = traj[: -len(".csv")] + ".json"
-    return out
+# The helpers (friction_methods, friction_inputs) are in common.smk.
 
 
 rule friction_shard:
