@@ -382,6 +382,10 @@ class ExperimentsConfig(Section):
     resolution: SheetResolutionConfig = SheetResolutionConfig()
     simulator: SimulatorStepConfig = SimulatorStepConfig()
     figure_instants: int = Field(5, ge=2, le=12, description="side views per method in the execution figures")
+    friction_sweep: tuple[Annotated[float, Field(ge=0, allow_inf_nan=False)], ...] = Field(
+        (0.08, 0.12, 0.18, 0.25, 0.35), min_length=1,
+        description="table friction coefficients (mu_k = mu_s) of the friction-sensitivity report: one unperturbed "
+        "execution per scenario, open-loop method and coefficient (a report, not a fit: the grid keeps mu_s)")
 
     @model_validator(mode="after")
     def _checks(self):

@@ -99,6 +99,33 @@ def test_a_sheet_that_left_the_table_is_a_no_fold_row_counted_as_failed_with_its
     assert math.isnan(s.loc["sota", "fold_length_mean"])
 
 
+def _refused(inp) -> dict:
+    """A controller stopped by the jaw's refusal of its third pose (as the closed loop reports it: text)."""
+    from paperfold.robot.execute import INFEASIBLE_PREFIX
+
+    return _stub(inp) | {"completed": False, "completed_waypoints": 2,
+                         "failure": f"the simulated sheet cannot follow the gripper: {INFEASIBLE_PREFIX} 2 ..."}
+
+
+def test_the_jaws_refusal_is_an_infeasible_row_from_any_runner(tmp_path):
+    """The open loop refuses before anything moves (no figures); a controller stopped part way keeps the text."""
+    traj = _trajectory(tmp_path / "A4_half.csv", n=6)
+    df = pd.read_csv(traj)
+    df.loc[5, ["z_bar", "z", "alpha"]] = [0.1, 0.0048, 4.0]  # the last waypoint: the jaw 10 mm into the table
+    df.to_csv(traj, index=False)
+    sc = experiment_scenario("A4_half", PAPERS)
+    r = run_trial(sc, "nfm_open", 0, TrialSettings(), trajectory=traj)
+    assert r["status"] == "infeasible" and "waypoint 5" in r["failure"] and math.isnan(r["fold_length_m"])
+    m = register_method(Method("stub_refused", "{scenario}.csv", _refused, open_loop=False))
+    try:
+        r = run_trial(sc, m.name, 0, TrialSettings(), trajectory=_trajectory(tmp_path / "ok.csv"))
+    finally:
+        METHODS.pop(m.name, None)
+    assert r["status"] == "infeasible" and np.isfinite(r["fold_length_m"])
+    s = summarise(pd.DataFrame([r])).set_index("method")
+    assert s.loc["stub_refused", "n_infeasible"] == 1 and math.isnan(s.loc["stub_refused", "fold_length_mean"])
+
+
 # -- seeding -----------------------------------------------------------------------------------------------
 
 def test_trial_k_meets_the_same_table_and_paper_in_every_method(tmp_path, stub_methods):
@@ -222,20 +249,21 @@ def test_no_slide_execution_folds_to_half_the_crease(tmp_path):
 def _rows(scenario, method, folds, status=None, width=0.21, paper="A4", spins=None):
     out = []
     for k, f in enumerate(folds):
-        st = (status or ["ok"] * len(folds))[k]
+        st = (status or ["completed"] * len(folds))[k]
         out.append({c: None for c in COLUMNS} | {
             "scenario": scenario, "paper": paper, "crease": "half", "C_m": 0.297, "width_m": width, "method": method,
             "trial": k, "status": st, "target_fold_length_m": 0.1485, "fold_length_m": f,
             "fold_error_m": f - 0.1485, "sliding_m": 0.297 - 2 * f, "spin_error_deg": (spins or [0.0] * 9)[k],
-            "snap_events": 0, "cpu_seconds": 1.0, "failure": "" if st == "ok" else f"{st} reason"})
+            "snap_events": 0, "cpu_seconds": 1.0, "failure": "" if st == "completed" else f"{st} reason"})
     return out
 
 
 def test_table_maths_on_a_hand_made_frame():
     df = pd.DataFrame(_rows("A4_half", "nfm_open", [0.14, 0.15, 0.16], spins=[1.0, 2.0, 6.0])
                       + _rows("A4_half", "sota", [math.nan, 0.12, 0.13, 0.11],
-                              status=["no_trajectory", "ok", "incomplete", "ok"])
-                      + _rows("A4_half", "intuitive", [0.05]))
+                              status=["no_trajectory", "completed", "incomplete", "completed"])
+                      + _rows("A4_half", "intuitive", [0.05, 0.30, 0.40, math.nan],
+                              status=["completed", "no_fold", "infeasible", "no_fold"]))
     s = summarise(df).set_index("method")
     assert s.loc["nfm_open", "fold_length_mean"] == pytest.approx(0.15, abs=1e-12)
     assert s.loc["nfm_open", "fold_length_std"] == pytest.approx(0.01, abs=1e-12)  # sample sigma (ddof = 1)
@@ -246,10 +274,15 @@ def test_table_maths_on_a_hand_made_frame():
     assert (s.loc["sota", "n_trials"], s.loc["sota", "n_failed"], s.loc["sota", "n_incomplete"]) == (4, 1, 1)
     assert s.loc["sota", "fold_length_mean"] == pytest.approx(0.12, abs=1e-12)
     assert s.loc["sota", "fold_length_std"] == pytest.approx(0.01, abs=1e-12)
+    # no fold and infeasible trials are counted in their own columns and never averaged, whatever figure they carry
     assert math.isnan(s.loc["intuitive", "fold_length_std"])  # one value: no sigma
+    assert s.loc["intuitive", "fold_length_mean"] == pytest.approx(0.05, abs=1e-12)
+    assert (s.loc["intuitive", "n_failed"], s.loc["intuitive", "n_no_fold"], s.loc["intuitive", "n_infeasible"]) \
+        == (3, 2, 1)
     _, md = fold_results(df)
-    assert "| A4_half | nfm_open | 3 | 0 | 0 | 14.85 | 15.00 ± 1.00 | 1.5 ± 10.0 |" in md
-    assert "| A4_half | sota | 4 | 1 | 1 |" in md and "no_trajectory reason" in md
+    assert "| A4_half | nfm_open | 3 | 0 | 0 | 0 | 0 | 14.85 | 15.00 ± 1.00 | 1.5 ± 10.0 |" in md
+    assert "| A4_half | sota | 4 | 1 | 0 | 0 | 1 |" in md and "no_trajectory reason" in md
+    assert "| A4_half | intuitive | 4 | 3 | 2 | 1 | 0 | 14.85 | 5.00 |" in md
     assert list(s.index) == ["intuitive", "sota", "nfm_open"]  # the methods in their fixed order
 
 
@@ -330,7 +363,8 @@ def test_experiment_rules_end_to_end_on_the_tiny_config(tmp_path):
     env = {**os.environ, "PYTHONPATH": str(repo / "src"), "OMP_NUM_THREADS": "1",
            "SNAKEMAKE_OUTPUT_CACHE": str(repo / "store"), "PATH": f"{BIN}{os.pathsep}{os.environ.get('PATH', '')}"}
     targets = ["results/tables/fold_results.md", "results/tables/width_study.md", "results/figures/fold_boxplots.png",
-               "results/figures/executions/TT_0.25.png"]
+               "results/figures/executions/TT_0.25.png", "results/figures/friction_sensitivity.png",
+               "results/tables/friction_sensitivity.md"]
     t0 = time.perf_counter()
     r = subprocess.run([str(SNAKEMAKE), "-j2", *targets, "--configfile", "tests/data/tiny.yaml"], cwd=repo, env=env,
                        capture_output=True, text=True)
@@ -343,7 +377,7 @@ def test_experiment_rules_end_to_end_on_the_tiny_config(tmp_path):
     sota = df[df["method"] == "sota"]
     assert (sota["status"] == "no_trajectory").all() and sota["fold_length_m"].isna().all()
     plan = df[df["method"] == "nfm_open"]
-    assert (plan["status"] == "ok").all() and np.isfinite(plan["fold_length_m"]).all()
+    assert (plan["status"] == "completed").all() and np.isfinite(plan["fold_length_m"]).all()
     # trial k of every method met the same draw
     for (s, k), g in df.groupby(["scenario", "trial"]):
         assert g["mu_s_left"].nunique() == 1 and g["lgb_scale"].nunique() == 1, (s, k)
@@ -354,11 +388,18 @@ def test_experiment_rules_end_to_end_on_the_tiny_config(tmp_path):
     assert "| TT_0.25 | sota | 2 | 2 | 0 |" in md and "made to fail by the test" in md
     summ = pd.read_csv(repo / "results/tables/fold_results.csv")
     assert len(summ) == 6
-    for f in targets[2:]:
+    for f in targets[2:5]:
         assert (repo / f).stat().st_size > 10_000
+    # the friction report: every open-loop method at each coefficient of the sweep, the failed plan as such
+    fr = pd.read_csv(repo / "results/tables/friction_sensitivity.csv")
+    assert len(fr) == 3 * 2 and set(fr["mu"]) == {0.12, 0.5}
+    assert (fr.loc[fr["method"] == "sota", "status"] == "no_trajectory").all()
+    plan_fr = fr[fr["method"] == "nfm_open"].set_index("mu")
+    assert plan_fr.loc[0.12, "sliding_m"] > plan_fr.loc[0.5, "sliding_m"]
+    assert (repo / "results/tables/friction_sensitivity.prov.json").is_file()
     assert not list((repo / "results").rglob(".*.parquet"))  # no temporary left
     log = (repo / "results/logs/experiments/TT_0.25/nfm_open.log").read_text()
-    assert "[2/2] TT_0.25 nfm_open trial 1: ok" in log
+    assert "[2/2] TT_0.25 nfm_open trial 1: completed" in log
     # a rerun does nothing
     r2 = subprocess.run([str(SNAKEMAKE), "-j2", "-n", *targets, "--configfile", "tests/data/tiny.yaml"], cwd=repo,
                         env=env, capture_output=True, text=True)

@@ -75,14 +75,23 @@ def test_frictionless_lift_has_no_horizontal_table_force_and_no_gripper_pull():
     assert sim.sliding < -0.05  # the sheet was pulled towards the gripper instead
 
 
-@pytest.mark.xfail(strict=True, reason="open corner: at mu = 1 this push slides the whole sheet at the friction "
-                   "limit (0.26 L_gb) instead of lifting it; whether it should buckle a hump instead is not "
-                   "established; see docs/experiments.md, the simulated robot")
-def test_large_friction_sticks_exactly():
-    sim = SheetSimulator(SheetSpec(0.297, 0.048), Friction(1.0, 1.0))
-    sim.move_to(0.3, 0.3, 0.3)
-    assert sim.sliding == 0.0
-    assert sim.state.q[0, 0] == sim.spec.length_bar
+def test_the_push_at_mu_1_slides_because_no_slip_would_need_more_friction():
+    """The grip moved in a straight line to (0.3, 0.3, alpha = 0.3) on a table with mu = 1 slides the whole sheet
+    (0.26 L_gb). The no-slip decision (paperfold.robot.noslip) says it must: before each of 15 parts of the push,
+    from the simulator's state, holding the lying sheet where it lies needs a friction ratio above mu (1.9-5.3,
+    or no no-slip state at all in the first 0.1 L_gb) -- the lifted region of a sheet that slid with the grip
+    stays short, and a short lifted region takes up little of a push."""
+    from paperfold.robot.noslip import no_slip_demand
+
+    spec = SheetSpec(0.297, 0.048)
+    sim = SheetSimulator(spec, Friction(1.0, 1.0))
+    for s in np.linspace(0, 0.3, 16)[1:]:
+        need = min(no_slip_demand(spec, [(s, s, s)], start=sim).demand)
+        before = sim.sliding
+        sim.move_to(s, s, s)
+        assert sim.sliding - before > 0.01  # it slides in every part ...
+        assert need > 1.0  # ... where holding the lying sheet would need more than the table's friction
+    assert sim.sliding == pytest.approx(0.26, abs=0.01)
 
 
 def test_work_balance_over_a_sliding_path():
@@ -96,17 +105,17 @@ def test_work_balance_over_a_sliding_path():
     assert abs(balance) < 0.01 * abs(rec.work)
 
 
-def test_no_fold_only_where_the_sheet_left_the_table():
+def test_no_fold_where_the_sheet_left_the_table_and_a_fold_otherwise():
     from types import SimpleNamespace
 
     from paperfold.robot.execute import half_fold
 
-    on, off = SimpleNamespace(lost=False), SimpleNamespace(lost=True)
-    assert half_fold(on, 0.297, 0.02) == pytest.approx(0.1385)
-    assert half_fold(on, 0.2, -0.05) == pytest.approx(0.125)  # pushed back: the top layer overhangs
+    on, off = SimpleNamespace(lost=False, grip=(0.2 / 0.05, 0, 3.1)), SimpleNamespace(lost=True, grip=(0, 0, 0))
+    assert half_fold(on, 0.297, 0.02, 0.297, 0.05, 2e-3)[0] == pytest.approx(0.1385)
+    assert half_fold(on, 0.2, -0.05, 0.297, 0.05, 2e-3)[0] == pytest.approx(0.125)  # pushed back, still a fold
     # a perfect half fold (the edge put down exactly on the far edge, or 0.1 mm beyond it) is a fold
-    assert half_fold(on, 0.297 + 0.006 + 1e-4, 0.006) == pytest.approx(0.14855)
-    assert np.isnan(half_fold(off, 0.297, 0.02))
+    assert half_fold(on, 0.297 + 0.006 + 1e-4, 0.006, 0.297, 0.05, 2e-3)[0] == pytest.approx(0.14855)
+    assert np.isnan(half_fold(off, 0.297, 0.02, 0.297, 0.05, 2e-3)[0])
 
 
 def test_fold_length_and_spin_error():
@@ -136,7 +145,7 @@ def test_execute_cli_json_and_refusals(tmp_path, capsys):
     out = json.loads(capsys.readouterr().out)
     for key in ("fold_length_m", "sliding_m", "snap_events", "cpu_seconds"):
         assert key in out
-    assert out["completed"] and out["snap_events"] == 0
+    assert out["completed"] and out["snap_events"] == 0 and out["status"] == "completed"
     # the fold length is (x_e - d) / 2 with the edge put down at C: the formula, on the simulator's own sliding
     assert out["fold_length_m"] == pytest.approx(0.5 * (0.297 - out["sliding_m"]), abs=1e-12)
     bad = tmp_path / "bad.csv"
