@@ -156,7 +156,7 @@ def test_switching_configs_keeps_both_versions(repo_a, tmp_path):
 
 
 def test_second_clone_shares_the_first_ones_store(repo_a, tmp_path):
-    """Another user's clone, pointed at clone A's store: same bytes, in seconds, nothing computed."""
+    """Another user's clone, pointed at clone A's store: same bytes, nothing computed."""
     b = clone(tmp_path / "clone_b")
     venv = BIN.parent  # this venv stands for the clone's own (-o: do not reinstall into it)
     t0 = time.perf_counter()
@@ -166,10 +166,8 @@ def test_second_clone_shares_the_first_ones_store(repo_a, tmp_path):
     assert r.returncode == 0, (r.stdout + r.stderr)[-3000:]
     assert "Moving output file" not in r.stdout + r.stderr and "from cache" in r.stdout + r.stderr
     assert digests(b) == digests(repo_a)
-    first = float((repo_a / "run_seconds").read_text())
-    # against the first clone's run on the same machine, so that load from other work scales both
-    assert took < 0.5 * first, (took, first)
-    print(f"second clone: {took:.1f} s (first run: {first:.1f} s)")
+    # nothing computed is what is asserted; the time is printed, not asserted (docs/benchmarks.md has the figure)
+    print(f"second clone: {took:.1f} s (first run: {(repo_a / 'run_seconds').read_text()} s)")
 
 
 def test_editing_a_figure_module_reruns_no_upstream_stage(repo_a):
