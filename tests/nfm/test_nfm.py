@@ -224,10 +224,10 @@ def test_default_model_accuracy_on_held_out_families(tmp_path):
     model = train_from_dataset(dataset, tmp_path / "m.pt", tmp_path / "m.csv", cfg["training"], progress=False)
     cols, _ = read_dataset(tmp_path / "h.parquet")
     acc = accuracy(model, cols)
-    # the accuracy targets, and below them the 4 x 392 ReLU network's held-out medians, which the default beats
-    assert acc["lambda"]["median"] <= min(0.003, 0.00068)
-    assert acc["alpha"]["median"] <= min(1e-3, 0.00084)
-    assert acc["ls_bar"]["median"] <= min(0.006, 0.0019)
+    # the 4 x 392 ReLU network's held-out medians (well inside evaluate.QUANTITIES' targets 0.003 / 0.001 / 0.006)
+    assert acc["lambda"]["median"] <= 0.00068
+    assert acc["alpha"]["median"] <= 0.00084
+    assert acc["ls_bar"]["median"] <= 0.0019
 
 
 def test_family_wise_split_has_no_family_on_both_sides():
