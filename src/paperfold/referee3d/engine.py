@@ -1,0 +1,246 @@
+"""Execute a trajectory on the MuJoCo shell sheet: the 3D referee (docs/referee3d.md).
+
+The same protocol and figures as the planar simulated robot (:mod:`paperfold.robot.execute`): the flat sheet
+gripped at ``(0, 0)`` with ``alpha = 0``, a straight move to the first waypoint, then the waypoints; the fold
+length after the ideal crease ``(x_e - d) / 2``, the far edge's sliding ``d`` along ``+x``, the spin error
+``atan((fold_left - fold_right) / w)`` from the sheet's two side edges, the status words of the grid.
+
+The jaw (rigid, carrying the sheet's two clamped columns: their vertices follow it) is moved kinematically between waypoints at
+no more than ``speed_m_s`` and ``turn_rad_s`` (linear interpolation of ``x``, ``z`` and ``alpha``), then held
+for ``settle_s``: quasi-static where the sheet's lowest bending mode, period ``~ 2 pi sqrt(L_gb / g)`` (0.44 s for
+A4), is far faster than the jaw's moves (docs/referee3d.md gives the check).
+"""
+
+from __future__ import annotations
+
+import math
+import time
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from paperfold.referee3d.model import MeshSpec, SheetMesh, modulus_from_lgb, sheet_xml, strip_mesh
+from paperfold.units import JAW_DEPTH_M, MU_S
+
+__all__ = ["STRIP_WIDTH_M", "MujocoExecution", "MujocoSettings", "MujocoSheet", "execute_mujoco"]
+
+
+#: the width of the strip that referees a rectangle [m]: four triangles of 2.5 mm (the width cancels for Poisson 0)
+STRIP_WIDTH_M = 0.01
+
+
+@dataclass(frozen=True)
+class MujocoSettings:
+    """The 3D referee's numerical settings (docs/referee3d.md says why each)."""
+
+    edge_m: float = 0.0025        # the triangles' side
+    across: int = 4               # triangle rows across the strip
+    clamped_columns: int = 5      # vertex columns held by the jaw: the clamp line and 4 behind it (8.7 mm)
+    timestep: float = 0.005       # [s]
+    damping_s: float = 0.02       # Rayleigh (stiffness-proportional) damping of the shell [s]
+    drag_per_s: float = 1.0       # mass-proportional damping of each vertex against the world [1/s]
+    radius_m: float = 5e-4        # the sheet's collision radius (its mid-surface that far above the table)
+    impratio: float = 100.0       # frictional-to-normal impedance ratio: keeps the stick regime's creep small
+    speed_m_s: float = 0.02       # the jaw's largest speed
+    turn_rad_s: float = 0.25      # the jaw's largest turn rate
+    settle_s: float = 1.0         # held still after the last waypoint (and before the first move)
+
+
+class MujocoSheet:
+    """The sheet of ``length_m`` x ``width_m`` (a strip for a rectangle: the mesh's width, which cancels for
+    Poisson 0) of ``L_gb = lgb_m``, thickness and density, clamped in the jaw at the origin, on a table of
+    friction ``mu`` (``mu_right`` for the half ``y > w/2``, the left one's by default)."""
+
+    def __init__(self, length_m: float, width_m: float, lgb_m: float, mu: float = MU_S, mu_right: float | None = None,
+                 thickness_m: float = 1e-4, density: float = 800.0, settings: MujocoSettings = MujocoSettings(),
+                 jaw_fixed: bool = False, table: bool = True, jaw_pose=(0.0, 0.0, 0.0)):
+        import mujoco
+
+        self.mujoco = mujoco
+        self.settings = settings
+        self.length_m, self.width_m, self.lgb_m = float(length_m), float(width_m), float(lgb_m)
+        self.young = modulus_from_lgb(lgb_m, thickness_m, density)
+        self.mesh: SheetMesh = strip_mesh(length_m, width_m, MeshSpec(settings.edge_m, settings.across, settings.clamped_columns))
+        split = None if (mu_right is None or mu_right == mu) else 0.5 * width_m
+        xml = sheet_xml(self.mesh, young=self.young, thickness_m=thickness_m, density=density, mu_table=mu,
+                        jaw_pos=(jaw_pose[0], 0.0, jaw_pose[1]), jaw_angle=jaw_pose[2], timestep=settings.timestep,
+                        damping_s=settings.damping_s, radius_m=settings.radius_m, impratio=settings.impratio,
+                        jaw_fixed=jaw_fixed, table=table, friction_split_y=split, mu_table_right=mu_right)
+        self.model = mujoco.MjModel.from_xml_string(xml)
+        m = self.model
+        self.origin = np.array(jaw_pose, dtype=float)
+        clamped = np.flatnonzero(self.mesh.clamped)
+        #: the clamped vertices' rest positions in the jaw's frame and their joints' addresses (x, y, z each)
+        self.clamp_local = self.mesh.vertices[clamped]
+        self.clamp_q = np.array([] if jaw_fixed else [m.jnt_qposadr[m.body_jntadr[m.body(f"v{i}").id]] + np.arange(3)
+                                                       for i in clamped], dtype=int).reshape(-1, 3)
+        self.clamp_v = np.array([] if jaw_fixed else [m.jnt_dofadr[m.body_jntadr[m.body(f"v{i}").id]] + np.arange(3)
+                                                       for i in clamped], dtype=int).reshape(-1, 3)
+        self.clamp_body0 = np.array([m.body_pos[m.body(f"v{i}").id] for i in clamped]).reshape(-1, 3)
+        # mass-proportional damping: each vertex's slide joints get damping m * drag
+        for j in range(self.model.njnt):
+            b = self.model.jnt_bodyid[j]
+            self.model.dof_damping[self.model.jnt_dofadr[j]] = self.model.body_mass[b] * settings.drag_per_s
+        self.data = mujoco.MjData(self.model)
+        mujoco.mj_forward(self.model, self.data)
+        self.pose = np.array(jaw_pose, dtype=float)
+        self.time_steps = 0
+        far = self.mesh.free_edge
+        ys = self.mesh.vertices[:, 1]
+        self.far = np.flatnonzero(far)
+        self.far_left = self.far[np.argmin(ys[self.far])]
+        self.far_right = self.far[np.argmax(ys[self.far])]
+        self.frames: list[np.ndarray] = []
+
+    # -- state
+    def vertices(self) -> np.ndarray:
+        """Vertex positions ``(n, 3)`` [m], the mid-surface (the collision radius taken off ``z``)."""
+        v = np.array(self.data.flexvert_xpos, dtype=float)
+        v[:, 2] -= self.settings.radius_m
+        return v
+
+    def far_edge_x(self) -> tuple[float, float, float]:
+        """The far edge's ``x`` [m]: its mean, the left side edge's corner, the right's."""
+        v = self.vertices()
+        return float(v[self.far, 0].mean()), float(v[self.far_left, 0]), float(v[self.far_right, 0])
+
+    def step(self, seconds: float) -> None:
+        """Hold the jaw still for ``seconds``."""
+        n = max(1, int(round(seconds / self.settings.timestep)))
+        for _ in range(n):
+            self.set_jaw(self.pose)
+            self.mujoco.mj_step(self.model, self.data)
+        self.time_steps += n
+
+    def set_jaw(self, pose, velocity=(0.0, 0.0, 0.0)) -> None:
+        """Put the jaw (a mocap body) at ``pose`` ``(x, z, alpha)``; the clamped vertices follow through their
+        equality constraints."""
+        p = np.asarray(pose, dtype=float)
+        self.pose = p.copy()
+        if not len(self.clamp_q):
+            return
+        x, z, a = p
+        self.data.mocap_pos[0] = (x, 0.0, z + self.settings.radius_m)
+        self.data.mocap_quat[0] = (math.cos(a / 2), 0.0, math.sin(a / 2), 0.0)
+
+    def move_to(self, pose, keep_frames: bool = False) -> None:
+        """Carry the jaw from its pose to ``pose`` ``(x, z, alpha)`` [m, m, rad] quasi-statically."""
+        s = self.settings
+        target = np.asarray(pose, dtype=float)
+        d = target - self.pose
+        duration = max(float(np.hypot(d[0], d[1])) / s.speed_m_s, abs(float(d[2])) / s.turn_rad_s, s.timestep)
+        n = max(1, int(math.ceil(duration / s.timestep)))
+        start = self.pose.copy()
+        vel = d / (n * s.timestep)
+        for k in range(1, n + 1):
+            self.set_jaw(start + d * ((k - 1) / n), vel)
+            self.mujoco.mj_step(self.model, self.data)
+        self.set_jaw(target)
+        self.time_steps += n
+        if keep_frames:
+            self.frames.append(self.vertices())
+
+    @property
+    def simulated_s(self) -> float:
+        return float(self.data.time)
+
+    def unstable(self) -> bool:
+        return not bool(np.all(np.isfinite(self.data.qpos)))
+
+
+@dataclass
+class MujocoExecution:
+    """The figures of one 3D execution (the planar engine's keys, :meth:`summary`)."""
+
+    status: str
+    fold_length_m: float
+    sliding_m: float
+    spin_error_deg: float
+    cpu_seconds: float
+    fold_left_m: float
+    fold_right_m: float
+    sliding_left_m: float
+    sliding_right_m: float
+    simulated_s: float
+    waypoints: int
+    c_m: float
+    no_fold_reason: str | None = None
+    failure: str | None = None
+    mesh: dict = field(default_factory=dict)
+    frames: list = field(default_factory=list, repr=False)
+
+    def summary(self) -> dict:
+        return {"engine": "mujoco", "status": self.status, "no_fold_reason": self.no_fold_reason,
+                "fold_length_m": self.fold_length_m, "fold_error_m": self.fold_length_m - 0.5 * self.c_m,
+                "target_fold_length_m": 0.5 * self.c_m, "sliding_m": self.sliding_m,
+                "spin_error_deg": self.spin_error_deg, "cpu_seconds": self.cpu_seconds,
+                "fold_left_m": self.fold_left_m, "fold_right_m": self.fold_right_m,
+                "sliding_left_m": self.sliding_left_m, "sliding_right_m": self.sliding_right_m,
+                "simulated_seconds": self.simulated_s, "waypoints": self.waypoints, "failure": self.failure,
+                "completed": self.status == "completed", "mesh": self.mesh}
+
+
+def execute_mujoco(poses_m, c_m: float, length_m: float, width_m: float, lgb_m: float, mu_s: float = MU_S,
+                   mu_right: float | None = None, jaw_depth_m: float = JAW_DEPTH_M,
+                   settings: MujocoSettings = MujocoSettings(), keep_frames: bool = False,
+                   thickness_m: float = 1e-4, density: float = 800.0) -> MujocoExecution:
+    """Execute gripper states ``poses_m`` ``(n, 3)`` [m, m, rad] on the 3D sheet (module docstring).
+
+    ``width_m`` is the simulated sheet's width (a strip's for the rectangles' referee). MuJoCo's contact has one
+    friction coefficient: ``mu_s`` (``mu_right`` for the right half). Raises
+    :class:`~paperfold.robot.execute.InfeasibleTrajectory` where a waypoint puts the jaw below the table (the
+    planar engine's check, its tolerance one triangle's column spacing)."""
+    from paperfold.robot.execute import TrajectoryError, check_jaw
+
+    t0 = time.process_time()
+    poses = np.asarray(poses_m, dtype=float).reshape(-1, 3)
+    reach = float(np.max(np.hypot(poses[:, 0], poses[:, 1])))
+    if reach > 2.0 * length_m:
+        raise TrajectoryError(f"the trajectory reaches {reach:.3f} m from the start, beyond the sheet's reach "
+                              f"(its length is {length_m:.3f} m)")
+    sheet = MujocoSheet(length_m, width_m, lgb_m, mu=mu_s, mu_right=mu_right, thickness_m=thickness_m,
+                        density=density, settings=settings)
+    tol = sheet.mesh.dx
+    check_jaw(poses, jaw_depth_m, tol)
+    sheet.step(settings.settle_s)  # the sheet settles on the table under its weight
+    x0, x0l, x0r = sheet.far_edge_x()
+    failure = None
+    done = 0
+    for k, p in enumerate(poses):
+        sheet.move_to(p, keep_frames)
+        if sheet.unstable():
+            failure = f"the MuJoCo simulation diverged at waypoint {k}"
+            break
+        done = k + 1
+    if failure is None:
+        sheet.step(settings.settle_s)
+    status, reason = "completed", None
+    if failure is not None or sheet.unstable():
+        status = "error"
+        fold = d = dl = dr = fl = fr = spin = float("nan")
+    else:
+        xm, xl, xr = sheet.far_edge_x()
+        # sliding from the settled start: the free edge at length_m (+ the settling's micro-shift)
+        d, dl, dr = xm - x0, xl - x0l, xr - x0r
+        offset = c_m - poses[-1, 0]  # the planner's goal offset (0 for the baselines)
+        x_edge = float(sheet.pose[0]) + offset
+        fl, fr = 0.5 * (x_edge - dl), 0.5 * (x_edge - dr)
+        fold = 0.5 * (fl + fr)
+        v = sheet.vertices()
+        if float(v[sheet.far, 2].max()) > 0.1 * lgb_m:
+            status, reason = "no_fold", "the sheet left the table (its far edge is off the table)"
+        elif length_m + d < float(sheet.pose[0]) - tol:
+            status, reason = "no_fold", (f"the far edge ends at x = {1e3 * (length_m + d):.1f} mm, behind the grip "
+                                         f"at {1e3 * sheet.pose[0]:.1f} mm")
+        elif fold - (length_m - fold) > tol:
+            status, reason = "no_fold", (f"the top layer ({1e3 * fold:.1f} mm) is longer than the bottom one "
+                                         f"({1e3 * (length_m - fold):.1f} mm)")
+        spin = float(np.degrees(np.arctan((fl - fr) / width_m)))
+        if status == "no_fold":
+            fold = float("nan")
+    m = sheet.mesh
+    return MujocoExecution(status, fold, d, spin, time.process_time() - t0, fl, fr, dl, dr, sheet.simulated_s,
+                           len(poses), float(c_m), reason, failure,
+                           {"edge_m": settings.edge_m, "across": settings.across, "columns": int(m.column.max()),
+                            "vertices": len(m.vertices), "triangles": len(m.triangles), "width_m": width_m},
+                           sheet.frames)

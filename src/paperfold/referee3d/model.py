@@ -1,0 +1,197 @@
+"""The MuJoCo model of the sheet on the table: an equilateral-triangle flex shell, the jaw, the table.
+
+The sheet is a 2D flex (``<flex dim="2">``) of triangles, one body with three slide joints per free vertex
+(what ``flexcomp`` builds, written out so that the clamped vertices can belong to the jaw). Its shell elasticity
+is MuJoCo's bending and stretching model (``elastic2d="both"``) with Young's modulus derived from the paper's
+``L_gb`` and thickness, ``E = 24 rho g L_gb^3 / h^2`` (``L_gb = (E h^2 / (24 rho g))^(1/3)``), Poisson 0 (the
+planar rod's inextensible, width-free bending). Each vertex carries a third of its triangles' mass, so the
+areal weight ``rho g h`` is exact on the mesh. See docs/referee3d.md for the settings and why.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import numpy as np
+
+from paperfold.units import G
+
+__all__ = ["MeshSpec", "SheetMesh", "modulus_from_lgb", "strip_mesh", "sheet_xml"]
+
+
+def modulus_from_lgb(lgb_m: float, thickness_m: float, density: float, g: float = G) -> float:
+    """Young's modulus [Pa] of a sheet of gravito-bending length ``lgb_m``: ``E = 24 rho g L_gb^3 / h^2``."""
+    if not (lgb_m > 0 and thickness_m > 0 and density > 0):
+        raise ValueError(f"L_gb, thickness and density must be positive, got {lgb_m!r}, {thickness_m!r}, {density!r}")
+    return 24.0 * density * g * lgb_m**3 / thickness_m**2
+
+
+@dataclass(frozen=True)
+class MeshSpec:
+    """How to mesh a sheet: the triangle's side ``edge_m`` (the target; the columns are fitted to the length)
+    and the number of triangle rows across the strip's width ``across``."""
+
+    edge_m: float = 0.0025
+    across: int = 4
+    clamped_columns: int = 2
+
+
+@dataclass
+class SheetMesh:
+    """Vertices ``(n, 3)`` [m] in the sheet's rest frame (x along the sheet from the clamp line, y across,
+    z = 0), triangles ``(m, 3)``, the column of each vertex, the column spacing ``dx`` [m], the number of
+    clamped columns (the edge column at ``x = -dx`` and the clamp line at ``x = 0``) and the width [m]."""
+
+    vertices: np.ndarray
+    triangles: np.ndarray
+    column: np.ndarray
+    dx: float
+    clamped_columns: int
+    width_m: float
+
+    @property
+    def clamped(self) -> np.ndarray:
+        return self.column < self.clamped_columns
+
+    @property
+    def free_edge(self) -> np.ndarray:
+        """Vertices of the far edge (the last column)."""
+        return self.column == self.column.max()
+
+    def vertex_areas(self) -> np.ndarray:
+        """Each vertex's share (a third of each of its triangles) of the sheet's area [m^2]."""
+        p = self.vertices[self.triangles]
+        a = 0.5 * np.linalg.norm(np.cross(p[:, 1] - p[:, 0], p[:, 2] - p[:, 0]), axis=1)
+        out = np.zeros(len(self.vertices))
+        np.add.at(out, self.triangles.ravel(), np.repeat(a / 3.0, 3))
+        return out
+
+
+def strip_mesh(length_m: float, width_m: float, spec: MeshSpec = MeshSpec()) -> SheetMesh:
+    """A strip of (nearly) equilateral triangles: columns of vertices across the width every
+    ``dx = edge sqrt(3)/2`` along ``x`` (fitted so that a whole number of columns spans ``length_m`` from the
+    clamp line), every other column shifted by half a triangle, the shifted columns' outer vertices on the
+    side edges. ``clamped_columns - 1`` extra columns behind ``x = 0`` are the sheet inside the jaw, held with the
+    clamp line ``x = 0``: the free length from the clamp line is ``length_m`` exactly, as the planar rod's ghost
+    edge. The triangles' side across is ``width / across``;
+    the mesh is equilateral where that equals ``edge_m``."""
+    if not (length_m > 0 and width_m > 0 and spec.edge_m > 0 and spec.across >= 1):
+        raise ValueError(f"bad sheet or mesh: length {length_m!r}, width {width_m!r}, {spec!r}")
+    nx = max(2, int(round(length_m / (spec.edge_m * math.sqrt(3) / 2))))
+    dx = length_m / nx
+    ny = int(spec.across)
+    ay = width_m / ny
+    verts, cols, index = [], [], {}
+    nc = int(spec.clamped_columns)
+    for c in range(nx + nc):  # columns 0 .. nc - 1 in the jaw (nc - 1 the clamp line at x = 0), the last the free edge
+        x = (c - nc + 1) * dx
+        if (c - nc) % 2 == 0:
+            ys = [k * ay for k in range(ny + 1)]
+            keys = [2 * k for k in range(ny + 1)]
+        else:
+            ys = [0.0] + [(k + 0.5) * ay for k in range(ny)] + [width_m]
+            keys = [0] + [2 * k + 1 for k in range(ny)] + [2 * ny]
+        for y, k in zip(ys, keys):
+            index[(c, k)] = len(verts)
+            verts.append((x, y, 0.0))
+            cols.append(c)
+    tris = []
+    for c in range(nx + nc - 1):
+        a, b = (c, c + 1)
+        ka = sorted(k for (cc, k) in index if cc == a)
+        kb = sorted(k for (cc, k) in index if cc == b)
+        # merge the two columns' vertices by y (key) and fan triangles between them
+        i = j = 0
+        while i < len(ka) - 1 or j < len(kb) - 1:
+            if j >= len(kb) - 1 or (i < len(ka) - 1 and ka[i + 1] <= kb[j + 1]):
+                tris.append((index[(a, ka[i])], index[(a, ka[i + 1])], index[(b, kb[j])]))
+                i += 1
+            else:
+                tris.append((index[(a, ka[i])], index[(b, kb[j + 1])], index[(b, kb[j])]))
+                j += 1
+    v = np.asarray(verts, dtype=float)
+    t = np.asarray(tris, dtype=int)
+    # orient every triangle counter-clockwise seen from +z (the shell's normal up)
+    p = v[t]
+    flip = np.cross(p[:, 1] - p[:, 0], p[:, 2] - p[:, 0])[:, 2] < 0
+    t[flip] = t[flip][:, [0, 2, 1]]
+    return SheetMesh(v, t, np.asarray(cols), dx, nc, width_m)
+
+
+def _fmt(a) -> str:
+    return " ".join(f"{float(x):.9g}" for x in np.ravel(a))
+
+
+def sheet_xml(mesh: SheetMesh, *, young: float, thickness_m: float, density: float, mu_table: float,
+              jaw_pos=(0.0, 0.0, 0.0), jaw_angle: float = 0.0, timestep: float = 0.005, damping_s: float = 0.02,
+              radius_m: float = 5e-4, impratio: float = 100.0, jaw_fixed: bool = False, table: bool = True,
+              gravity: float = G, friction_split_y: float | None = None, mu_table_right: float | None = None) -> str:
+    """The MJCF of the sheet clamped in the jaw above the table (module docstring).
+
+    Every vertex is a body with three slide joints; the sheet starts in the jaw's frame at ``jaw_pos`` rotated by
+    ``jaw_angle`` about ``+y`` (the sheet's tangent at the clamp line is ``(cos a, 0, -sin a)``). The jaw is
+    rigid and kinematic: the engine sets the clamped vertices' joints to the jaw's motion before every step
+    (:class:`~paperfold.referee3d.engine.MujocoSheet`). MuJoCo 4.1 refuses flex elasticity on vertices of a mocap
+    body, and on vertices of one body with a hinge (a jaw body with two slides and a hinge) the shell's forces
+    are not applied correctly (the first free column falls through), hence the vertices' own joints.
+    ``jaw_fixed`` makes the clamped vertices static bodies (a clamp that never moves). The sheet's collision radius ``radius_m`` lifts its mid-surface that far above the
+    table: the sheet's initial height. ``mu_table`` is the table's friction (the sheet's own is 0, MuJoCo takes
+    the larger of the two); with ``friction_split_y`` the table is two half-planes, ``y`` below it at
+    ``mu_table`` and above it at ``mu_table_right`` (the two halves' frictions)."""
+    areas = mesh.vertex_areas()
+    mass = areas * density * thickness_m
+    ca, sa = math.cos(jaw_angle), math.sin(jaw_angle)
+    jx, jy, jz = jaw_pos
+    bodies, names = [], []
+    for i, (p, m) in enumerate(zip(mesh.vertices, mass)):
+        # the vertex's world position: the jaw's frame applied to its rest position
+        wx, wz = jx + ca * p[0] + sa * p[2], jz - sa * p[0] + ca * p[2]
+        pos = f'pos="{wx:.9g} {jy + p[1]:.9g} {wz + radius_m:.9g}"'
+        names.append(f"v{i}")
+        if mesh.clamped[i] and jaw_fixed:  # held by a fixed clamp: a static body
+            bodies.append(f'<body name="v{i}" {pos}/>')
+            continue
+        bodies.append(f'<body name="v{i}" {pos}>'
+                      f'<inertial pos="0 0 0" mass="{m:.9g}" diaginertia="1e-12 1e-12 1e-12"/>'
+                      '<joint type="slide" axis="1 0 0"/><joint type="slide" axis="0 1 0"/>'
+                      '<joint type="slide" axis="0 0 1"/></body>')
+    tables = ""
+    if table:
+        if friction_split_y is None:
+            tables = f'<geom name="table" type="plane" size="2 2 0.01" friction="{mu_table:.9g} 0 0" condim="3"/>'
+        else:
+            right = mu_table if mu_table_right is None else mu_table_right
+            tables = (f'<geom name="table_left" type="box" size="2 1 0.01" pos="0 {friction_split_y - 1:.9g} -0.01" '
+                      f'friction="{mu_table:.9g} 0 0" condim="3"/>'
+                      f'<geom name="table_right" type="box" size="2 1 0.01" pos="0 {friction_split_y + 1:.9g} -0.01" '
+                      f'friction="{right:.9g} 0 0" condim="3"/>')
+    jaw, welds = "", ""
+    if not jaw_fixed:
+        quat = (math.cos(jaw_angle / 2), 0.0, math.sin(jaw_angle / 2), 0.0)
+        jaw = f'<body name="jaw" mocap="true" pos="{jx:.9g} {jy:.9g} {jz + radius_m:.9g}" quat="{_fmt(quat)}"/>'
+        welds = "".join(f'<connect body1="v{i}" body2="jaw" anchor="0 0 0" solref="{0.02 * timestep:.9g} 1" '
+                        'solimp="0.9999 0.9999 0.001"/>' for i in np.flatnonzero(mesh.clamped))
+        welds = f"<equality>{welds}</equality>"
+    return f"""<mujoco model="sheet">
+  <compiler autolimits="true"/>
+  <option timestep="{timestep:.9g}" integrator="discrete" solver="Newton" cone="elliptic" impratio="{impratio:.9g}"
+          gravity="0 0 {-gravity:.9g}" iterations="100" tolerance="1e-10">
+    <flag refsafe="disable"/>
+  </option>
+  <worldbody>
+    {tables}
+    {jaw}
+    {"".join(bodies)}
+  </worldbody>
+  {welds}
+  <deformable>
+    <flex name="sheet" dim="2" radius="{radius_m:.9g}" body="{' '.join(names)}"
+          element="{_fmt(mesh.triangles.astype(float))}">
+      <contact condim="3" friction="0 0 0" selfcollide="none"/>
+      <elasticity young="{young:.9g}" poisson="0" thickness="{thickness_m:.9g}" damping="{damping_s:.9g}"
+                  elastic2d="both"/>
+    </flex>
+  </deformable>
+</mujoco>
+"""

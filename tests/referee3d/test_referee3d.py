@@ -1,0 +1,83 @@
+"""The 3D referee (paperfold.referee3d) against independent solutions: the exact heavy elastica (tests/elastica.py)
+for the hanging strip, and the planar engine on a frictionless lift (whose slide the planar engine gets from an
+exact oracle to 0.002 mm). docs/referee3d.md gives the measured figures."""
+
+import math
+
+import numpy as np
+import pytest
+from elastica import hanging_cantilever
+
+from paperfold.referee3d import MeshSpec, MujocoSettings, MujocoSheet, execute_mujoco, modulus_from_lgb, strip_mesh
+from paperfold.units import G, gravito_bending_length
+
+LGB = 0.048  # A4
+
+
+def test_modulus_round_trips_through_lgb():
+    e = modulus_from_lgb(LGB, 1e-4, 800.0)
+    assert e == pytest.approx(2.08e9, rel=2e-3)  # the issue's feasibility setting for A4
+    assert gravito_bending_length(e, 1e-4, 800.0, G) == pytest.approx(LGB, rel=1e-12)
+
+
+def test_strip_mesh_is_equilateral_and_weighs_the_sheet():
+    m = strip_mesh(0.297, 0.01, MeshSpec(0.0025, 4))
+    p = m.vertices[m.triangles]
+    sides = np.linalg.norm(p - np.roll(p, 1, axis=1), axis=2)
+    inner = (m.vertices[m.triangles][:, :, 1].min(1) > 0) & (m.vertices[m.triangles][:, :, 1].max(1) < 0.01)
+    ratio = sides[inner].max(1) / sides[inner].min(1)
+    assert ratio.max() < 1.02  # interior triangles: equilateral to 2 %
+    assert m.vertex_areas().sum() == pytest.approx((0.297 + m.dx) * 0.01, rel=1e-12)
+    assert m.vertices[m.free_edge, 0] == pytest.approx(0.297)
+    assert set(np.unique(m.vertices[m.clamped, 0]).round(9)) == {round(-m.dx, 9), 0.0}
+
+
+def _drop_ratio(lbar: float, settings: MujocoSettings, seconds: float = 3.0) -> float:
+    s = MujocoSheet(lbar * LGB, settings.across * settings.edge_m, LGB, table=False, settings=settings)
+    s.step(seconds)
+    return float(-s.vertices()[s.far, 2].mean() / (lbar * LGB))
+
+
+def _exact_drop(lbar: float) -> float:
+    return -hanging_cantilever(lbar)[1] / lbar  # kb = 2 w: lengths in units of L_gb
+
+
+ENGINE_MESH_GAPS = "measured at the engine's mesh: 0.0848 / 0.495 / 0.807 against 0.0700 / 0.462 / 0.789"
+
+
+SOFT = pytest.mark.xfail(strict=True, reason="MuJoCo's shell is softer than the elastica at the engine's mesh; "
+                         + ENGINE_MESH_GAPS + " (docs/referee3d.md)")
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize("lbar", [pytest.param(1.04, marks=SOFT), pytest.param(2.08, marks=SOFT), 3.125])
+def test_hanging_strip_at_the_engine_mesh_within_3_percent(lbar):
+    assert _drop_ratio(lbar, MujocoSettings()) == pytest.approx(_exact_drop(lbar), rel=0.03)
+
+
+def test_hanging_strip_coarse_mesh_deflects_like_the_elastica_within_15_percent():
+    """The small-mesh version for the default run (5 mm triangles, 2 across): the long strip, l = 3.125 L_gb,
+    the case least sensitive to the clamp's compliance."""
+    r = _drop_ratio(3.125, MujocoSettings(edge_m=0.005, across=2), seconds=2.0)
+    assert r == pytest.approx(_exact_drop(3.125), rel=0.15)
+
+
+def _lift_slides(settings: MujocoSettings) -> tuple[float, float]:
+    from paperfold.robot.execute import execute
+
+    poses = np.array([[0.01, 0.03, 0.862828122]])  # the A4 plan's first waypoint, at rest
+    ex3 = execute_mujoco(poses, 0.297, 0.297, settings.across * settings.edge_m, LGB, mu_s=0.0, settings=settings)
+    ex2 = execute(poses, 0.297, 0.297, 0.21, LGB, mu_s=0.0, mu_k=0.0)
+    return ex3.sliding_m, ex2.sliding_m
+
+
+@pytest.mark.slow
+def test_frictionless_lift_slides_like_the_planar_engine():
+    d3, d2 = _lift_slides(MujocoSettings(settle_s=3.0))
+    assert d2 > 1e-3  # a real slide (1.49 mm)
+    assert abs(d3 - d2) < 0.5e-3
+
+
+def test_frictionless_lift_coarse_mesh():
+    d3, d2 = _lift_slides(MujocoSettings(edge_m=0.005, across=2, settle_s=2.0))
+    assert abs(d3 - d2) < 0.5e-3
