@@ -58,6 +58,7 @@ CASES = [
     ("execute", "--mu-s", "-0.1", None),
     ("execute", "--mu-k", "nan", None),
     ("execute", "--seed", "-1", None),
+    ("execute", "--engine", "bullet", None),
     ("execute", "--config", MISSING, None),
     ("execute", "--animation", NO_DIR + ".gif", None),
     ("fold", "--crease", "abc", None),

@@ -436,6 +436,8 @@ def _cmd_execute(args: argparse.Namespace) -> dict:
         if anim.suffix.lower() != ".gif":
             raise CliError(f"--animation {anim}: the animation is a GIF; give a path ending in .gif")
     profile = sheet_profile(args.paper)
+    if args.engine == "mujoco":
+        return _execute_mujoco(args, poses, sc, entry, jaw_depth, anim, profile)
     pert = None
     if args.seed is not None:
         pert = draw_perturbation(np.random.default_rng(args.seed), len(poses), args.mu_s, args.mu_k)
@@ -462,6 +464,34 @@ def _cmd_execute(args: argparse.Namespace) -> dict:
                                                 + ("" if pert is None else f" (seed {args.seed}, left half)"))
         out |= {"animation": str(anim), "animation_frames": n}
     return out
+
+
+def _execute_mujoco(args: argparse.Namespace, poses, sc: dict, entry: dict, jaw_depth: float, anim,
+                    profile: str) -> dict:
+    """``paperfold execute --engine mujoco``: the trajectory on the 3D shell sheet (docs/referee3d.md), a strip of
+    the referee's mesh for a rectangle (its width cancels), one friction coefficient (``--mu-s``)."""
+    from paperfold.referee3d import STRIP_WIDTH_M, execute_mujoco
+    from paperfold.robot.execute import InfeasibleTrajectory, TrajectoryError
+
+    if args.seed is not None:
+        raise CliError("--seed: the perturbed trials run on the planar engine only (--engine planar)")
+    if anim is not None:
+        raise CliError("--animation: the 3D engine writes no animation (--engine planar)")
+    if profile != "uniform":
+        raise CliError(f"paper {args.paper!r}: the 3D engine meshes rectangles only (its strip referee)")
+    try:
+        ex = execute_mujoco(poses, float(sc["C_m"]), float(entry["length"]), STRIP_WIDTH_M, float(sc["lgb_m"]),
+                            mu_s=args.mu_s, jaw_depth_m=jaw_depth)
+    except InfeasibleTrajectory as e:
+        raise CliError(str(e), {"status": "infeasible", "failure": str(e), "waypoint": e.waypoint,
+                                "pose": list(e.pose), "jaw_tip_below_table_m": e.depth_m, "engine": "mujoco",
+                                "jaw_depth_m": jaw_depth, "trajectory": str(args.trajectory),
+                                "paper": args.paper}) from None
+    except (TrajectoryError, ValueError) as e:
+        raise CliError(str(e), {"status": "error", "failure": str(e), "trajectory": str(args.trajectory),
+                                "paper": args.paper, "engine": "mujoco"}) from None
+    return ex.summary() | {"trajectory": str(args.trajectory), "paper": args.paper, "mu_s": args.mu_s,
+                           "jaw_depth_m": jaw_depth}
 
 
 def _cmd_fold(args: argparse.Namespace) -> dict:
@@ -714,6 +744,9 @@ def build_parser() -> argparse.ArgumentParser:
     ex.add_argument("--mu-k", type=non_negative_float, default=MU_K,
                     help=f"kinetic friction coefficient (default {MU_K})")
     ex.add_argument("--seed", type=non_negative_int, default=None, help="draw a trial's perturbation with this seed")
+    ex.add_argument("--engine", choices=("planar", "mujoco"), default="planar",
+                    help="planar: the planar rod (default); mujoco: the 3D shell sheet of docs/referee3d.md (a strip "
+                    "of a rectangle, friction --mu-s only, no --seed or --animation)")
     ex.add_argument("--config", default=None, type=CONFIG_FILE,
                     help="config file for the papers (default ./config.yaml)")
     ex.add_argument("--animation", default=None, type=output_path(), metavar="FILE.gif",

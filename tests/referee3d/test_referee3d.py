@@ -81,3 +81,33 @@ def test_frictionless_lift_slides_like_the_planar_engine():
 def test_frictionless_lift_coarse_mesh():
     d3, d2 = _lift_slides(MujocoSettings(edge_m=0.005, across=2, settle_s=2.0))
     assert abs(d3 - d2) < 0.5e-3
+
+
+def _drag(ratio: float, seconds: float, settings: MujocoSettings, length: float, mu: float = 0.12) -> float:
+    """The mean displacement [m] along ``x`` of a flat sheet on the table pulled at its clamp line with
+    ``ratio mu W`` for ``seconds`` (the jaw let go: its constraints off, the pull spread on the clamp line)."""
+    s = MujocoSheet(length, settings.across * settings.edge_m, LGB, mu=mu, settings=settings)
+    s.data.eq_active[:] = 0
+    s.step(0.5)
+    weight = float(s.model.body_mass.sum() * G)
+    line = [s.model.body(f"v{i}").id for i in np.flatnonzero(s.mesh.column == s.mesh.clamped_columns - 1)]
+    x0 = s.vertices()[:, 0].mean()
+    s.data.xfrc_applied[line, 0] = ratio * mu * weight / len(line)
+    s.step(seconds)
+    return float(s.vertices()[:, 0].mean() - x0)
+
+
+def _check_friction(settings: MujocoSettings, length: float) -> None:
+    assert abs(_drag(0.5, 20.0, settings, length)) < 0.2e-3  # creep at half the threshold, 20 s
+    assert abs(_drag(0.9, 5.0, settings, length)) < 0.2e-3  # stays put below 0.9 mu W
+    # above mu W it slides: 0.1 mu g of net acceleration against the vertices' drag would carry it ~0.1 m in 2 s
+    assert _drag(1.1, 2.0, settings, length) > 0.02
+
+
+@pytest.mark.slow
+def test_friction_holds_below_and_slides_above_mu_w():
+    _check_friction(MujocoSettings(), 0.297)
+
+
+def test_friction_coarse_mesh():
+    _check_friction(MujocoSettings(edge_m=0.005, across=2), 0.1)

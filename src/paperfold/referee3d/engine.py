@@ -5,7 +5,7 @@ gripped at ``(0, 0)`` with ``alpha = 0``, a straight move to the first waypoint,
 length after the ideal crease ``(x_e - d) / 2``, the far edge's sliding ``d`` along ``+x``, the spin error
 ``atan((fold_left - fold_right) / w)`` from the sheet's two side edges, the status words of the grid.
 
-The jaw (rigid, carrying the sheet's two clamped columns: their vertices follow it) is moved kinematically between waypoints at
+The jaw (a rigid mocap body holding the sheet's clamped columns through equality constraints) is moved kinematically between waypoints at
 no more than ``speed_m_s`` and ``turn_rad_s`` (linear interpolation of ``x``, ``z`` and ``alpha``), then held
 for ``settle_s``: quasi-static where the sheet's lowest bending mode, period ``~ 2 pi sqrt(L_gb / g)`` (0.44 s for
 A4), is far faster than the jaw's moves (docs/referee3d.md gives the check).
@@ -67,16 +67,10 @@ class MujocoSheet:
                         damping_s=settings.damping_s, radius_m=settings.radius_m, impratio=settings.impratio,
                         jaw_fixed=jaw_fixed, table=table, friction_split_y=split, mu_table_right=mu_right)
         self.model = mujoco.MjModel.from_xml_string(xml)
-        m = self.model
-        self.origin = np.array(jaw_pose, dtype=float)
         clamped = np.flatnonzero(self.mesh.clamped)
-        #: the clamped vertices' rest positions in the jaw's frame and their joints' addresses (x, y, z each)
-        self.clamp_local = self.mesh.vertices[clamped]
-        self.clamp_q = np.array([] if jaw_fixed else [m.jnt_qposadr[m.body_jntadr[m.body(f"v{i}").id]] + np.arange(3)
-                                                       for i in clamped], dtype=int).reshape(-1, 3)
-        self.clamp_v = np.array([] if jaw_fixed else [m.jnt_dofadr[m.body_jntadr[m.body(f"v{i}").id]] + np.arange(3)
-                                                       for i in clamped], dtype=int).reshape(-1, 3)
-        self.clamp_body0 = np.array([m.body_pos[m.body(f"v{i}").id] for i in clamped]).reshape(-1, 3)
+        #: the clamped vertices (held to the jaw; static where the jaw is fixed)
+        self.clamped = clamped
+        self.jaw_fixed = bool(jaw_fixed)
         # mass-proportional damping: each vertex's slide joints get damping m * drag
         for j in range(self.model.njnt):
             b = self.model.jnt_bodyid[j]
@@ -117,7 +111,7 @@ class MujocoSheet:
         equality constraints."""
         p = np.asarray(pose, dtype=float)
         self.pose = p.copy()
-        if not len(self.clamp_q):
+        if self.jaw_fixed:
             return
         x, z, a = p
         self.data.mocap_pos[0] = (x, 0.0, z + self.settings.radius_m)

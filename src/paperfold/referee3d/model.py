@@ -130,11 +130,12 @@ def sheet_xml(mesh: SheetMesh, *, young: float, thickness_m: float, density: flo
     """The MJCF of the sheet clamped in the jaw above the table (module docstring).
 
     Every vertex is a body with three slide joints; the sheet starts in the jaw's frame at ``jaw_pos`` rotated by
-    ``jaw_angle`` about ``+y`` (the sheet's tangent at the clamp line is ``(cos a, 0, -sin a)``). The jaw is
-    rigid and kinematic: the engine sets the clamped vertices' joints to the jaw's motion before every step
-    (:class:`~paperfold.referee3d.engine.MujocoSheet`). MuJoCo 4.1 refuses flex elasticity on vertices of a mocap
-    body, and on vertices of one body with a hinge (a jaw body with two slides and a hinge) the shell's forces
-    are not applied correctly (the first free column falls through), hence the vertices' own joints.
+    ``jaw_angle`` about ``+y`` (the sheet's tangent at the clamp line is ``(cos a, 0, -sin a)``). The jaw is a
+    rigid mocap body the engine moves (:class:`~paperfold.referee3d.engine.MujocoSheet`); each clamped vertex is
+    held to it by a ``connect`` equality (time constant ``timestep / 50``, ``refsafe`` off, impedance 0.9999).
+    MuJoCo 4.1 refuses flex elasticity on vertices that belong to a mocap body, and on vertices of one body with
+    joints (a jaw body with two slides and a hinge, the clamped vertices on it) the shell's forces reach the free
+    vertices wrongly (the first free column falls through the table), hence the constraints.
     ``jaw_fixed`` makes the clamped vertices static bodies (a clamp that never moves). The sheet's collision radius ``radius_m`` lifts its mid-surface that far above the
     table: the sheet's initial height. ``mu_table`` is the table's friction (the sheet's own is 0, MuJoCo takes
     the larger of the two); with ``friction_split_y`` the table is two half-planes, ``y`` below it at
