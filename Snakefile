@@ -66,6 +66,7 @@ include: "workflow/rules/baselines.smk"
 include: "workflow/rules/verify.smk"
 include: "workflow/rules/experiments.smk"
 include: "workflow/rules/friction.smk"
+include: "workflow/rules/referee3d.smk"
 include: "workflow/rules/online.smk"
 
 
