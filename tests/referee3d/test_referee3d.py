@@ -42,7 +42,7 @@ def _exact_drop(lbar: float) -> float:
     return -hanging_cantilever(lbar)[1] / lbar  # kb = 2 w: lengths in units of L_gb
 
 
-ENGINE_MESH_GAPS = "measured at the engine's mesh: 0.0848 / 0.495 / 0.807 against 0.0700 / 0.462 / 0.789"
+ENGINE_MESH_GAPS = "measured at the engine's mesh: 0.0824 / 0.490 / 0.804 against 0.0700 / 0.462 / 0.789"
 
 
 SOFT = pytest.mark.xfail(strict=True, reason="MuJoCo's shell is softer than the elastica at the engine's mesh; "
