@@ -2,7 +2,6 @@
 for the hanging strip, and the planar engine on a frictionless lift (whose slide the planar engine gets from an
 exact oracle to 0.002 mm). docs/referee3d.md gives the measured figures."""
 
-import math
 
 import numpy as np
 import pytest

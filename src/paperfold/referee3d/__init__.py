@@ -3,5 +3,6 @@
 from paperfold.referee3d.engine import STRIP_WIDTH_M, MujocoExecution, MujocoSettings, MujocoSheet, execute_mujoco
 from paperfold.referee3d.model import MeshSpec, SheetMesh, modulus_from_lgb, sheet_xml, strip_mesh
 
-__all__ = ["STRIP_WIDTH_M", "MeshSpec", "MujocoExecution", "MujocoSettings", "MujocoSheet", "SheetMesh", "execute_mujoco",
+__all__ = ["STRIP_WIDTH_M", "MeshSpec", "MujocoExecution", "MujocoSettings", "MujocoSheet", "SheetMesh",
+           "execute_mujoco",
            "modulus_from_lgb", "sheet_xml", "strip_mesh"]

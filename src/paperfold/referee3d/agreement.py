@@ -84,7 +84,8 @@ def _mm(v) -> str:
 def agreement_markdown(rows: list[dict], threshold_m: float = 2e-3) -> str:
     """The agreement table: per cell the sliding and fold of both engines [mm], the differences, the statuses;
     a difference above ``threshold_m`` is marked for its explanation (docs/referee3d.md)."""
-    lines = ["| scenario | method | planar d | 3D d | diff d | planar fold | 3D fold | diff fold | statuses | 3D CPU-s |",
+    lines = ["| scenario | method | planar d | 3D d | diff d | planar fold | 3D fold | diff fold | statuses "
+             "| 3D CPU-s |",
              "|---|---|---|---|---|---|---|---|---|---|"]
     for r in rows:
         diff = r.get("sliding_diff_m", math.nan)

@@ -5,10 +5,11 @@ gripped at ``(0, 0)`` with ``alpha = 0``, a straight move to the first waypoint,
 length after the ideal crease ``(x_e - d) / 2``, the far edge's sliding ``d`` along ``+x``, the spin error
 ``atan((fold_left - fold_right) / w)`` from the sheet's two side edges, the status words of the grid.
 
-The jaw (a rigid mocap body holding the sheet's clamped columns through equality constraints) is moved kinematically between waypoints at
-no more than ``speed_m_s`` and ``turn_rad_s`` (linear interpolation of ``x``, ``z`` and ``alpha``), then held
-for ``settle_s``: quasi-static where the sheet's lowest bending mode, period ``~ 2 pi sqrt(L_gb / g)`` (0.44 s for
-A4), is far faster than the jaw's moves (docs/referee3d.md gives the check).
+The jaw (a rigid mocap body holding the sheet's clamped columns through equality constraints) is moved
+kinematically between waypoints at no more than ``speed_m_s`` and ``turn_rad_s`` (linear interpolation of ``x``,
+``z`` and ``alpha``), then held for ``settle_s``: quasi-static where the sheet's own time scale
+``sqrt(L_gb / g)`` (0.07 s for A4) is far shorter than the jaw's moves (docs/referee3d.md gives the check: half
+the speed moves the A4 sliding by 0.06 mm).
 """
 
 from __future__ import annotations
@@ -60,7 +61,8 @@ class MujocoSheet:
         self.settings = settings
         self.length_m, self.width_m, self.lgb_m = float(length_m), float(width_m), float(lgb_m)
         self.young = modulus_from_lgb(lgb_m, thickness_m, density)
-        self.mesh: SheetMesh = strip_mesh(length_m, width_m, MeshSpec(settings.edge_m, settings.across, settings.clamped_columns))
+        spec = MeshSpec(settings.edge_m, settings.across, settings.clamped_columns)
+        self.mesh: SheetMesh = strip_mesh(length_m, width_m, spec)
         split = None if (mu_right is None or mu_right == mu) else 0.5 * width_m
         xml = sheet_xml(self.mesh, young=self.young, thickness_m=thickness_m, density=density, mu_table=mu,
                         jaw_pos=(jaw_pose[0], 0.0, jaw_pose[1]), jaw_angle=jaw_pose[2], timestep=settings.timestep,
@@ -199,13 +201,11 @@ def execute_mujoco(poses_m, c_m: float, length_m: float, width_m: float, lgb_m: 
     sheet.step(settings.settle_s)  # the sheet settles on the table under its weight
     x0, x0l, x0r = sheet.far_edge_x()
     failure = None
-    done = 0
     for k, p in enumerate(poses):
         sheet.move_to(p, keep_frames)
         if sheet.unstable():
             failure = f"the MuJoCo simulation diverged at waypoint {k}"
             break
-        done = k + 1
     if failure is None:
         sheet.step(settings.settle_s)
     status, reason = "completed", None

@@ -136,10 +136,11 @@ def sheet_xml(mesh: SheetMesh, *, young: float, thickness_m: float, density: flo
     MuJoCo 4.1 refuses flex elasticity on vertices that belong to a mocap body, and on vertices of one body with
     joints (a jaw body with two slides and a hinge, the clamped vertices on it) the shell's forces reach the free
     vertices wrongly (the first free column falls through the table), hence the constraints.
-    ``jaw_fixed`` makes the clamped vertices static bodies (a clamp that never moves). The sheet's collision radius ``radius_m`` lifts its mid-surface that far above the
-    table: the sheet's initial height. ``mu_table`` is the table's friction (the sheet's own is 0, MuJoCo takes
-    the larger of the two); with ``friction_split_y`` the table is two half-planes, ``y`` below it at
-    ``mu_table`` and above it at ``mu_table_right`` (the two halves' frictions)."""
+    ``jaw_fixed`` makes the clamped vertices static bodies (a clamp that never moves). The sheet's collision
+    radius ``radius_m`` lifts its mid-surface that far above the table: the sheet's initial height.
+    ``mu_table`` is the table's friction (the sheet's own is 0, MuJoCo takes the larger of the two); with
+    ``friction_split_y`` the table is two half-planes, ``y`` below it at ``mu_table`` and above it at
+    ``mu_table_right`` (the two halves' frictions)."""
     areas = mesh.vertex_areas()
     mass = areas * density * thickness_m
     ca, sa = math.cos(jaw_angle), math.sin(jaw_angle)
