@@ -57,7 +57,7 @@ def test_hanging_strip_at_the_engine_mesh_within_3_percent(lbar):
 def test_hanging_strip_coarse_mesh_deflects_like_the_elastica_within_15_percent():
     """The small-mesh version for the default run (5 mm triangles, 2 across): the long strip, l = 3.125 L_gb,
     the case least sensitive to the clamp's compliance."""
-    r = _drop_ratio(3.125, MujocoSettings(edge_m=0.005, across=2), seconds=2.0)
+    r = _drop_ratio(3.125, MujocoSettings(edge_m=0.005, across=2, timestep=0.005), seconds=2.0)
     assert r == pytest.approx(_exact_drop(3.125), rel=0.15)
 
 
@@ -78,7 +78,7 @@ def test_frictionless_lift_slides_like_the_planar_engine():
 
 
 def test_frictionless_lift_coarse_mesh():
-    d3, d2 = _lift_slides(MujocoSettings(edge_m=0.005, across=2, settle_s=2.0))
+    d3, d2 = _lift_slides(MujocoSettings(edge_m=0.005, across=2, timestep=0.005, settle_s=2.0))
     assert abs(d3 - d2) < 0.5e-3
 
 
@@ -109,4 +109,4 @@ def test_friction_holds_below_and_slides_above_mu_w():
 
 
 def test_friction_coarse_mesh():
-    _check_friction(MujocoSettings(edge_m=0.005, across=2), 0.1)
+    _check_friction(MujocoSettings(edge_m=0.005, across=2, timestep=0.005), 0.1)
