@@ -235,6 +235,6 @@ def execute_mujoco(poses_m, c_m: float, length_m: float, width_m: float, lgb_m: 
     m = sheet.mesh
     return MujocoExecution(status, fold, d, spin, time.process_time() - t0, fl, fr, dl, dr, sheet.simulated_s,
                            len(poses), float(c_m), reason, failure,
-                           {"edge_m": settings.edge_m, "across": settings.across, "columns": int(m.column.max()),
+                           {"edge_m": settings.edge_m, "across": settings.across, "columns": int(m.column.max()) + 1,
                             "vertices": len(m.vertices), "triangles": len(m.triangles), "width_m": width_m},
                            sheet.frames)
