@@ -118,3 +118,8 @@ def method_code(wildcards):
 def method_config(wildcards):
     """The config sections a method's runner reads (paperfold.experiments.grid.Method.config_sections)."""
     return {k: config[k] for k in get_method(wildcards.method).config_sections}
+
+
+def referee_scenarios():
+    """The grid's base scenarios of rectangles (the 3D strip meshes no diagonal square)."""
+    return [s for s in experiment_base_scenarios() if experiment_spec(s).profile == "uniform"]

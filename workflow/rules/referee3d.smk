@@ -4,11 +4,6 @@
 # snakemake -j2 results/tables/referee_agreement.md
 
 
-def referee_scenarios():
-    """The grid's base scenarios of rectangles (the 3D strip meshes no diagonal square)."""
-    return [s for s in experiment_base_scenarios() if experiment_spec(s).profile == "uniform"]
-
-
 rule referee_shard:
     input:
         unpack(friction_inputs),
