@@ -147,3 +147,8 @@ def friction_inputs(wildcards):
         out[m] = traj
         out[f"{m}_sidecar"] = traj[: -len(".csv")] + ".json"
     return out
+
+
+def referee_scenarios():
+    """The grid's base scenarios of rectangles (the 3D strip meshes no diagonal square)."""
+    return [s for s in experiment_base_scenarios() if experiment_spec(s).profile == "uniform"]
