@@ -185,3 +185,37 @@ def test_the_grid_knows_the_sheet_plan_open_and_closed_loop():
 
     assert get_method("sheet_open").trajectory == get_method("sheet_closed").trajectory == "{scenario}_sheet.csv"
     assert get_method("sheet_open").open_loop and not get_method("sheet_closed").open_loop
+
+
+def test_a_plan_the_jaw_refuses_is_an_infeasible_row_of_the_prediction_table(tmp_path):
+    """The referee refuses a plan whose jaw goes into the table before anything moves: the row says so and
+    measures nothing (it does not stop the table)."""
+    from paperfold.planning.prediction import prediction_row, render_markdown
+    from paperfold.trajectory import Trajectory, write_trajectory
+
+    lgb = 0.048
+    t = np.linspace(0, 1, 6)
+    z_bar = 0.6 + 0.9 * t
+    alpha = 0.4 + 0.6 * t
+    z_bar[-1], alpha[-1] = 0.1, 4.0  # z = 4.8 mm at alpha 4: a 20 mm jaw's tip 10 mm into the table
+    path = tmp_path / "A4_half.csv"
+    write_trajectory(path, Trajectory(x_bar=0.2 + 0.6 * t, z_bar=z_bar, alpha=alpha, lgb=lgb,
+                                      meta={"scenario": {"paper": "A4", "C_m": 0.297, "lgb_m": lgb,
+                                                         "length_m": 0.297}}))
+
+    class Fields:  # the dataset's fields, a constant demand 0.5 everywhere inside W
+        class workspace:
+            @staticmethod
+            def contains(x, z):
+                return np.ones_like(x, dtype=bool)
+
+        @staticmethod
+        def table(x, z):
+            one = np.ones_like(x)
+            return {"fx_bar": 0.5 * (1.0 + 6.1875 - 1.0) * one, "fn_bar": one, "ls_bar": one}
+
+    row = prediction_row("A4_half", path, Fields, {"length": 0.297, "width": 0.21}, 0.12, 0.12)
+    assert row["status"] == "infeasible" and "waypoint 5" in row["failure"] and not row["completed"]
+    assert np.isnan(row["sliding_mm"]) and row["predicted_peak_demand"] == pytest.approx(0.5)
+    md = render_markdown([row])
+    assert "| infeasible |" in md and "| N/A |" in md

@@ -14,7 +14,7 @@ import numpy as np
 __all__ = ["COLUMNS", "predicted_peak", "prediction_row", "render_markdown"]
 
 COLUMNS = ("scenario", "method", "predicted_peak_demand", "peak_index", "points_outside_w", "mu_s",
-           "predicted_to_slide", "sliding_mm", "fold_error_mm", "completed", "sheet_lost", "failure")
+           "predicted_to_slide", "status", "sliding_mm", "fold_error_mm", "completed", "sheet_lost", "failure")
 
 
 def predicted_peak(traj_path, sm, length_m: float) -> tuple[float, int, int, str]:
@@ -39,20 +39,25 @@ def predicted_peak(traj_path, sm, length_m: float) -> tuple[float, int, int, str
 
 def prediction_row(scenario: str, traj_path, sm, paper: dict, mu_s: float, mu_k: float) -> dict:
     """One row of the table: the prediction and the unperturbed execution of ``traj_path`` on ``paper``."""
-    from paperfold.robot.execute import execute, load_trajectory
+    from paperfold.robot.execute import InfeasibleTrajectory, execute, load_trajectory
     from paperfold.robot.sheet import sheet_profile
 
     peak, k, outside, method = predicted_peak(traj_path, sm, float(paper["length"]))
     poses, meta = load_trajectory(traj_path)
     sc = meta["scenario"]
-    ex = execute(poses, float(sc["C_m"]), float(paper["length"]), float(paper["width"]), float(sc["lgb_m"]),
-                 profile=sheet_profile(sc["paper"]), mu_s=mu_s, mu_k=mu_k)
+    row = {"scenario": scenario, "method": method, "predicted_peak_demand": peak, "peak_index": k,
+           "points_outside_w": outside, "mu_s": mu_s,
+           "predicted_to_slide": bool(peak > mu_s) if np.isfinite(peak) else None}
+    try:
+        ex = execute(poses, float(sc["C_m"]), float(paper["length"]), float(paper["width"]), float(sc["lgb_m"]),
+                     profile=sheet_profile(sc["paper"]), mu_s=mu_s, mu_k=mu_k)
+    except InfeasibleTrajectory as e:  # the jaw refuses the plan before anything moves: nothing is measured
+        return row | {"status": "infeasible", "sliding_mm": float("nan"), "fold_error_mm": float("nan"),
+                      "completed": False, "sheet_lost": False, "failure": str(e)}
     s = ex.summary()
     lost = not np.isfinite(s["fold_length_m"])
-    return {"scenario": scenario, "method": method, "predicted_peak_demand": peak, "peak_index": k,
-            "points_outside_w": outside, "mu_s": mu_s, "predicted_to_slide": bool(peak > mu_s) if np.isfinite(peak)
-            else None, "sliding_mm": 1e3 * s["sliding_m"], "fold_error_mm": 1e3 * s["fold_error_m"],
-            "completed": bool(s["completed"]), "sheet_lost": bool(lost), "failure": s["failure"]}
+    return row | {"status": s["status"], "sliding_mm": 1e3 * s["sliding_m"], "fold_error_mm": 1e3 * s["fold_error_m"],
+                  "completed": bool(s["completed"]), "sheet_lost": bool(lost), "failure": s["failure"]}
 
 
 def _f(v, fmt="{:.3g}") -> str:
@@ -62,7 +67,7 @@ def _f(v, fmt="{:.3g}") -> str:
 def render_markdown(rows: list[dict], note: str = "") -> str:
     """``sliding_prediction.md``: the table and what each column is."""
     head = ("| scenario | method | predicted peak D | at row | points outside W | predicted to slide (D > μ_s) "
-            "| measured sliding [mm] | fold - C/2 [mm] | sheet on the table |")
+            "| status | measured sliding [mm] | fold - C/2 [mm] | sheet on the table |")
     lines = ["# Sliding: predicted peak whole-sheet demand against the simulated robot", "", head,
              "|" + "---|" * (head.count("|") - 1)]
     for r in rows:
@@ -70,14 +75,16 @@ def render_markdown(rows: list[dict], note: str = "") -> str:
         flag = " **(predicted below μ_s, slid more than 0.5 mm)**" if (
             r["predicted_to_slide"] is False and abs(r["sliding_mm"]) > 0.5) else ""
         lines.append(f"| {r['scenario']} | {r['method']} | {_f(r['predicted_peak_demand'], '{:.4f}')} "
-                     f"| {r['peak_index']} | {r['points_outside_w']} | {pred} | {_f(r['sliding_mm'], '{:.3f}')}{flag} "
-                     f"| {_f(r['fold_error_mm'], '{:.3f}')} | {'no' if r['sheet_lost'] else 'yes'} |")
+                     f"| {r['peak_index']} | {r['points_outside_w']} | {pred} | {r['status']} "
+                     f"| {_f(r['sliding_mm'], '{:.3f}')}{flag} | {_f(r['fold_error_mm'], '{:.3f}')} "
+                     f"| {'N/A' if r['status'] == 'infeasible' else ('no' if r['sheet_lost'] else 'yes')} |")
     lines += ["",
               "- *predicted peak D*: the largest whole-sheet friction demand `|F_x| / (F_n + l̄ - l̄_s)` along the "
               "plan: the sheet plans' own (`peak_demand` of the sidecar), the other plans' read from the DER "
               "dataset's fields at their points inside `W` (*points outside W*: not predicted).",
               "- *measured*: `paperfold.robot.execute.execute` unperturbed, μ_s = μ_k as in the column; sliding of "
-              "the far edge, fold length after the ideal crease minus C/2.",
+              "the far edge, fold length after the ideal crease minus C/2; *status* `infeasible`: the gripper's "
+              "jaw refuses the plan before anything moves, so nothing is measured.",
               ]
     if note:
         lines.append(f"- {note}")
