@@ -1,12 +1,36 @@
-"""Run the `paperfold` command line as a user would, in a subprocess; and the small files its commands read."""
+"""Run the `paperfold` command line as a user would; and the small files its commands read.
 
+:func:`run_cli` calls the console script's own ``paperfold.cli.main`` in this process, with stdout and stderr
+captured and an uncaught exception printed as its traceback with exit status 1, as the interpreter would: each
+command's behaviour is the same, without a new interpreter loading torch and compiling kernels for every call.
+:func:`run_cli_process` runs ``python -m paperfold.cli`` in a subprocess (the entry point itself; tests/test_project.py).
+"""
+
+import contextlib
+import io
 import subprocess
 import sys
+import traceback
 from pathlib import Path
 
 
-def run_cli(*args: str) -> subprocess.CompletedProcess:
+def run_cli_process(*args: str) -> subprocess.CompletedProcess:
     return subprocess.run([sys.executable, "-m", "paperfold.cli", *args], capture_output=True, text=True, check=False)
+
+
+def run_cli(*args: str) -> subprocess.CompletedProcess:
+    from paperfold.cli import main
+
+    out, err = io.StringIO(), io.StringIO()
+    with contextlib.redirect_stdout(out), contextlib.redirect_stderr(err):
+        try:
+            code = main(list(args))
+        except SystemExit as e:
+            code = e.code if isinstance(e.code, int) else (0 if e.code is None else 1)
+        except Exception:  # what the interpreter prints for an uncaught exception, and its status
+            traceback.print_exc()
+            code = 1
+    return subprocess.CompletedProcess(["paperfold", *args], code, out.getvalue(), err.getvalue())
 
 
 def tiny_checkpoint(path: Path) -> Path:

@@ -8,7 +8,7 @@ from pathlib import Path
 import jsonschema
 import pytest
 import yaml
-from _cli import run_cli
+from _cli import run_cli, run_cli_process
 
 import paperfold
 
@@ -16,14 +16,14 @@ ROOT = Path(__file__).resolve().parents[1]
 
 
 def test_cli_help_and_version():
-    r = run_cli("--help")
+    r = run_cli_process("--help")
     assert r.returncode == 0 and "measure-lgb" in r.stdout
     r = run_cli("--version")
     assert r.returncode == 0 and paperfold.__version__ in r.stdout
 
 
 def test_cli_unconverged_solve_exits_nonzero():
-    r = run_cli("hang", "--lbar", "3", "--max-iter", "2")
+    r = run_cli_process("hang", "--lbar", "3", "--max-iter", "2")
     assert r.returncode != 0
     assert "no convergence" in r.stderr and "Traceback" not in r.stderr
     ok = run_cli("hang", "--lbar", "3", "--json")
