@@ -19,6 +19,7 @@ def run(*args, store):
     return subprocess.run([str(SNAKEMAKE), *args], cwd=ROOT, capture_output=True, text=True, env=env)
 
 
+@pytest.mark.slow  # the paper profile's whole DAG (about 10 s); the default profile's DAG is built by test_project
 def test_slurm_profile_dry_run(tmp_path):
     r = run("-n", "--profile", "workflow/profiles/slurm", "all", "--configfile", "profiles/paper.yaml",
             store=tmp_path / "store")
