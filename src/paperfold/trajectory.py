@@ -40,8 +40,8 @@ import numpy as np
 
 from paperfold.manifold.quantities import share_above
 
-__all__ = ["COLUMNS", "Trajectory", "RobotFrame", "write_trajectory", "read_trajectory", "path_stats",
-           "path_summary"]
+__all__ = ["COLUMNS", "Trajectory", "RobotFrame", "write_trajectory", "finish_plan", "read_trajectory",
+           "path_stats", "path_summary"]
 
 COLUMNS = ("index", "x_bar", "z_bar", "alpha", "lambda", "ls_bar", "x", "z",
            "px", "py", "pz", "qx", "qy", "qz", "qw")
@@ -166,6 +166,16 @@ def write_trajectory(path, traj: Trajectory, frame: RobotFrame = RobotFrame()) -
     meta["columns"] = list(COLUMNS)
     atomic_write_text(side, dumps(meta))
     return side
+
+
+def finish_plan(traj: Trajectory, summary: dict, out=None, frame: RobotFrame | None = None) -> tuple[Trajectory, dict]:
+    """A planner's last step: ``summary`` becomes the trajectory's sidecar, written with the CSV to ``out`` when
+    given (its path then in ``summary["out"]``); returns ``(traj, summary)``."""
+    traj.meta = summary
+    if out is not None:
+        write_trajectory(out, traj, frame or RobotFrame())
+        summary["out"] = str(out)
+    return traj, summary
 
 
 def read_trajectory(path) -> tuple:

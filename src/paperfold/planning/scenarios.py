@@ -262,7 +262,7 @@ def plan_scenario(sc: Scenario, model, model_sha256: str, grid, settings: Planni
     from paperfold.planning import PlanningError, plan
     from paperfold.planning.manifold import HeightPenalty
     from paperfold.provenance import provenance_record, utc_now
-    from paperfold.trajectory import RobotFrame, Trajectory, path_summary, write_trajectory
+    from paperfold.trajectory import Trajectory, finish_plan, path_summary
 
     ws = model.workspace_outline()
     lgb = sc.lgb
@@ -327,11 +327,7 @@ def plan_scenario(sc: Scenario, model, model_sha256: str, grid, settings: Planni
                                         kind="trajectory"),
                     "created_utc": utc_now()},
     )
-    traj.meta = summary
-    if out is not None:
-        write_trajectory(out, traj, frame or RobotFrame())
-        summary["out"] = str(out)
-    return traj, summary
+    return finish_plan(traj, summary, out, frame)
 
 
 

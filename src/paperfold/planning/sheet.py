@@ -561,7 +561,7 @@ def plan_sheet_scenario(sc, sm: SheetManifold, settings, sheet_cfg: dict, paper:
 
     from paperfold.planning.scenarios import ScenarioError
     from paperfold.provenance import provenance_record, utc_now
-    from paperfold.trajectory import RobotFrame, Trajectory, path_summary, write_trajectory
+    from paperfold.trajectory import Trajectory, finish_plan, path_summary
 
     lgb = sc.lgb
     lim, lim_info = sheet_limits(sc, paper, sheet_cfg, jaw)
@@ -623,8 +623,4 @@ def plan_sheet_scenario(sc, sm: SheetManifold, settings, sheet_cfg: dict, paper:
                                         code=SHEET_CODE, kind="trajectory"),
                     "created_utc": utc_now()},
     )
-    traj.meta = summary
-    if out is not None:
-        write_trajectory(out, traj, frame or RobotFrame())
-        summary["out"] = str(out)
-    return traj, summary
+    return finish_plan(traj, summary, out, frame)
