@@ -38,6 +38,7 @@ import numpy as np
 
 from paperfold.robot.sheet import SheetSpec, grip_constraints, gripper_wrench
 from paperfold.rod.contact import Friction, TableContact, TableState
+from paperfold.rod.selfcontact import SelfContact
 
 __all__ = ["ExecutionError", "SheetLost", "SheetSimulator", "SnapEvent", "StepRecord"]
 
@@ -128,12 +129,16 @@ class SheetSimulator:
     max_bisections: int = 6
     snap_steps: int = 1000  # viscous steps a vanished equilibrium may take to settle (module docstring)
     keep_shapes: bool = False  # every accepted shape of the sheet (q_0..q_N) in .shapes (side views, animations)
+    #: paper-on-paper friction of the sheet on itself (paperfold.rod.selfcontact); None: no self-contact
+    mu_pp: float | None = None
 
     def __post_init__(self) -> None:
         self.model = self.spec.model()
         n = self.spec.n_edges  # the sheet's q_N; the rod's last node q_{N+1} is the clamp's ghost (sheet.py)
         self._clamped = np.array([n, n + 1])  # the order of grip_constraints' nodes and reactions
         self.contact = TableContact(self.model, self.friction, gripped=(n, n + 1))
+        if self.mu_pp is not None:  # the sheet's nodes below the gripped one can rest on its lower layers
+            self.contact.self_contact = SelfContact(float(self.mu_pp), last=n - 1)
         # bending stiffness and weight per length for the lift-off fit (a sheet of varying width: the
         # medians; only the fit's small quartic correction uses them)
         kb = np.asarray(self.model.kb, dtype=float)[:-1]

@@ -76,6 +76,7 @@ from paperfold.rod.statics import (
     solve_equilibrium,
     tolerances,
 )
+from paperfold.rod.selfcontact import Pairs, SelfContact, folded
 from paperfold.units import MU_K, MU_S
 
 __all__ = ["Friction", "TableContact", "TableState", "TableStep"]
@@ -122,6 +123,8 @@ class TableState:
     slipping: np.ndarray
     slip_sign: np.ndarray
     slid: np.ndarray
+    #: the rod's layer-on-layer contacts (:class:`paperfold.rod.selfcontact.Pairs`), with self-contact
+    pairs: Pairs | None = None
 
     @classmethod
     def resting(cls, q: np.ndarray, tol: float = 1e-12) -> TableState:
@@ -271,6 +274,8 @@ class TableContact:
     block_slip: bool = True
     normal_tol: float = 1e-7
     microslip: float = 1e-8
+    #: the rod on itself (:mod:`paperfold.rod.selfcontact`); None: layers pass through each other
+    self_contact: SelfContact | None = None
     #: Newton iterations, energy evaluations and equilibrium solves so far (benchmarks/profile_execute.py)
     iterations: int = field(default=0, init=False)
     evaluations: int = field(default=0, init=False)
@@ -361,6 +366,9 @@ class TableContact:
         normal = np.where(contact, np.maximum(state.normal, 0.0), 0.0)
         sign = np.where(contact & state.slipping, state.slip_sign, 0.0)
         mu_thr = self.friction.coefficient(state.slid)
+        sc = self.self_contact
+        if sc is not None and state.pairs is not None and len(state.pairs):
+            return self._pair_step(state, grip, guess, anchor, contact, stick, sign, normal, mu_thr, state.pairs)
         passes = 0
         exact = True
         result = self._exact(grip, guess, anchor, contact, stick, sign, normal, mu_thr)
@@ -396,7 +404,37 @@ class TableContact:
         converged = not changed and eq.success
         message = "converged" if converged else (
             f"active set did not settle in {passes} passes" if eq.success else f"solve failed: {eq.message}")
+        if sc is not None and eq.converged and folded(q[:sc.last + 1]):
+            # layers that touch or went through each other: the step again with them as pairs
+            slave, sigma, side, start = sc.candidates(state.q, q, self._ztol, self.model.dl)
+            if len(slave):
+                z = np.zeros(len(slave))
+                pairs = Pairs(slave, sigma, sigma, np.zeros(len(slave), bool), z, side, z, z)  # landing (selfcontact)
+                return self._pair_step(state, grip, q, anchor, contact_n, stick_n, sign_n, normal_n, mu_thr, pairs)
         return TableStep(new, eq, dissipation, converged, passes, message, exact)
+
+    def _pair_step(self, state, grip, guess, anchor, contact, stick, sign, normal, mu_thr, pairs) -> TableStep:
+        """The step with the rod's layer-on-layer pairs (:meth:`paperfold.rod.selfcontact.SelfContact.solve`)."""
+        sc = self.self_contact
+        opts = self._budget[0]
+        q, grad, ok, message, sets, p, its, strain, passes, res, energy = sc.solve(
+            self, state, grip, guess, anchor, contact, stick, sign, normal, mu_thr, pairs)
+        self.iterations += its
+        self.solves += passes
+        contact_n, stick_n, sign_n, normal_n = sets
+        tol = opts.rtol * self.model.force_scale
+        eq = kernel_equilibrium(q, grip, ok, its, 0 if ok else 1, strain, energy, grad, res, opts, tol)
+        slip = contact_n & ~stick_n
+        dx = q[:, 0] - anchor
+        tangential = np.where(stick_n, grad[:, 0], 0.0) - np.where(slip, mu_thr * normal_n * sign_n, 0.0)
+        moving = slip & (np.abs(dx) > 0)
+        dissipation = float(np.sum(mu_thr[contact_n] * normal_n[contact_n] * np.abs(dx[contact_n])))
+        dissipation += sc.dissipation(q, p)
+        done = Pairs(p.slave, p.sigma.copy(), p.sigma, p.stick, p.sign, p.side, p.normal, p.tangential)
+        new = TableState(q, contact_n, np.where(contact_n, normal_n, 0.0), tangential, moving,
+                         np.where(slip, sign_n, 0.0), np.where(moving, state.slid + np.abs(dx), 0.0), done)
+        converged = ok and eq.success
+        return TableStep(new, eq, dissipation, converged, passes, message if not converged else "converged")
 
     def _exact(self, grip, guess, anchor, contact, stick, sign, normal, mu_thr):
         """Active-set passes on the exact problem from the given sets (at most ``max_passes``), compiled
