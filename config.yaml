@@ -117,6 +117,9 @@ robot:
   jaw:
     depth_m: 0.02
     clearance_m: 0.002
+  # paper-on-paper friction of the simulated sheet resting on itself (paperfold.rod.selfcontact; where 0.5 comes
+  # from: paperfold.config.RobotConfig); null: the sheet's layers pass through each other
+  mu_pp: 0.5
   base_position: [0.45, 0.0, 0.0]
   base_rotation_deg: [0.0, 0.0, 0.0]
   euler_order: xyz

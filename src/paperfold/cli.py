@@ -464,6 +464,7 @@ def _cmd_execute(args: argparse.Namespace) -> dict:
 
     cfg = _config_sections(args.config)
     jaw_depth = float(cfg["robot"]["jaw"]["depth_m"])
+    mu_pp = cfg["robot"].get("mu_pp")  # the sheet on itself (None: no self-contact)
     if args.paper not in cfg["papers"]:
         raise CliError(f"unknown paper {args.paper!r}; known papers: {', '.join(sorted(cfg['papers']))}")
     entry = cfg["papers"][args.paper]
@@ -491,8 +492,9 @@ def _cmd_execute(args: argparse.Namespace) -> dict:
     try:
         ex = execute(poses, float(sc["C_m"]), float(entry["length"]), float(entry["width"]), float(sc["lgb_m"]),
                      profile=profile, mu_s=args.mu_s, mu_k=args.mu_k, perturbation=pert,
-                     simulator={"keep_shapes": True} if anim else None, keep_simulators=anim is not None,
-                     jaw_depth_m=jaw_depth)
+                     simulator=({"keep_shapes": True} if anim else {}) | ({"mu_pp": float(mu_pp)} if mu_pp is not None
+                                                                          else {}),
+                     keep_simulators=anim is not None, jaw_depth_m=jaw_depth)
     except InfeasibleTrajectory as e:  # refused before anything moved: exit 2, with the status for --json
         raise CliError(str(e), {"status": "infeasible", "failure": str(e), "waypoint": e.waypoint,
                                 "pose": list(e.pose), "jaw_tip_below_table_m": e.depth_m,
@@ -503,7 +505,7 @@ def _cmd_execute(args: argparse.Namespace) -> dict:
                                 "paper": args.paper}) from None
     out = ex.summary()
     out |= {"trajectory": str(args.trajectory), "paper": args.paper, "mu_s": args.mu_s, "mu_k": args.mu_k,
-            "seed": args.seed, "jaw_depth_m": jaw_depth}
+            "seed": args.seed, "jaw_depth_m": jaw_depth, "mu_pp": mu_pp}
     if anim is not None:
         from paperfold.figures.experiments import write_animation
 

@@ -308,9 +308,18 @@ class JawConfig(Section):
 
 
 class RobotConfig(Section):
-    """Where the paper frame sits in the robot's base frame: ``p_base = R p_paper + base_position``; the jaw."""
+    """Where the paper frame sits in the robot's base frame: ``p_base = R p_paper + base_position``; the jaw; the
+    sheet's friction on itself.
+
+    ``mu_pp`` is the paper-on-paper friction coefficient of the simulated sheet's self-contact (one layer resting on
+    another, paperfold.rod.selfcontact; null: the layers pass through each other). Paper-on-paper static friction is
+    measured by the inclined-plane and horizontal-plane methods of TAPPI T 815 and ISO 15359; office and copy
+    papers typically give 0.4-0.7. The default 0.5 is such a typical value, assumed, not measured for the papers of
+    the experiments (the paper reports none)."""
 
     jaw: JawConfig = JawConfig()
+    mu_pp: float | None = Field(0.5, ge=0, allow_inf_nan=False,
+                                description="paper-on-paper friction of the sheet's self-contact (null: none)")
     base_position: tuple[float, float, float] = Field((0.45, 0.0, 0.0), description="[m]")
     base_rotation_deg: tuple[float, float, float] = Field((0.0, 0.0, 0.0), description="extrinsic Euler [deg]")
     euler_order: str = Field("xyz", pattern="^[xyzXYZ]{3}$")

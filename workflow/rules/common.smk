@@ -119,7 +119,8 @@ TRIAL_KEYS = ("trials", "seed", "mu_s", "mu_k", "spread", "resolution", "simulat
 
 def trial_settings():
     """The trial-shaping keys of `experiments`, and the gripper jaw's depth (robot.jaw) every execution checks."""
-    return {k: config["experiments"][k] for k in TRIAL_KEYS} | {"jaw_depth_m": config["robot"]["jaw"]["depth_m"]}
+    return {k: config["experiments"][k] for k in TRIAL_KEYS} | {"jaw_depth_m": config["robot"]["jaw"]["depth_m"],
+                                                                "mu_pp": config["robot"]["mu_pp"]}
 
 
 def method_code(wildcards):

@@ -17,6 +17,7 @@ rule friction_shard:
         sweep=list(config["experiments"]["friction_sweep"]),
         experiments={k: config["experiments"][k] for k in ("resolution", "simulator")},
         jaw_depth_m=config["robot"]["jaw"]["depth_m"],
+        mu_pp=config["robot"]["mu_pp"],
         code=stage_code("friction_shard"),
     log:
         "results/logs/experiments/friction/{scenario}.log",

@@ -757,13 +757,35 @@ $defs:
     type: object
   RobotConfig:
     additionalProperties: false
-    description: 'Where the paper frame sits in the robot''s base frame: ``p_base = R p_paper + base_position``; the jaw.'
+    description: 'Where the paper frame sits in the robot''s base frame: ``p_base = R p_paper + base_position``; the jaw;
+      the
+
+      sheet''s friction on itself.
+
+
+      ``mu_pp`` is the paper-on-paper friction coefficient of the simulated sheet''s self-contact (one layer resting on
+
+      another, paperfold.rod.selfcontact; null: the layers pass through each other). Paper-on-paper static friction is
+
+      measured by the inclined-plane and horizontal-plane methods of TAPPI T 815 and ISO 15359; office and copy
+
+      papers typically give 0.4-0.7. The default 0.5 is such a typical value, assumed, not measured for the papers of
+
+      the experiments (the paper reports none).'
     properties:
       jaw:
         $ref: '#/$defs/JawConfig'
         default:
           depth_m: 0.02
           clearance_m: 0.002
+      mu_pp:
+        anyOf:
+        - minimum: 0
+          type: number
+        - type: 'null'
+        default: 0.5
+        description: 'paper-on-paper friction of the sheet''s self-contact (null: none)'
+        title: Mu Pp
       base_position:
         default:
         - 0.45
@@ -1278,6 +1300,7 @@ properties:
       jaw:
         clearance_m: 0.002
         depth_m: 0.02
+      mu_pp: 0.5
       base_position:
       - 0.45
       - 0.0

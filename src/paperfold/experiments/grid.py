@@ -104,8 +104,10 @@ class TrialSettings:
         def _set(d):
             return {k: v for k, v in dict(d or {}).items() if v is not None}
 
+        # the sheet's friction on itself (config robot.mu_pp) is a simulator setting
+        simulator = _set(e.get("simulator")) | _set({"mu_pp": e.get("mu_pp")})
         return cls(int(e.get("seed", 0)), float(e.get("mu_s", MU_S)), float(e.get("mu_k", MU_K)),
-                   dict(e.get("spread") or {}), _set(e.get("resolution")), _set(e.get("simulator")),
+                   dict(e.get("spread") or {}), _set(e.get("resolution")), simulator,
                    float(e.get("jaw_depth_m", JAW_DEPTH_M)))
 
 
