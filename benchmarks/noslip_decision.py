@@ -24,13 +24,13 @@ from paperfold.robot.sheet import sheet_profile
 from paperfold.rod.contact import Friction
 
 
-def decide(path, papers, mu: float):
+def decide(path, papers, mu: float, mu_pp: float | None = None):
     poses, meta = load_trajectory(path)
     sc = meta["scenario"]
     entry = papers[sc["paper"]]
     lgb = float(sc["lgb_m"])
     spec = SheetSpec(float(entry["length"]), lgb, sheet_profile(sc["paper"]))
-    sim = SheetSimulator(spec, Friction(mu, mu))
+    sim = SheetSimulator(spec, Friction(mu, mu), mu_pp=mu_pp)
     grips = np.column_stack([poses[:, 0] / lgb, np.maximum(poses[:, 1], 0.0) / lgb, poses[:, 2]])
     ok_slide, hot_slide, hot, stopped = 0.0, 0.0, [], None
     for k, g in enumerate(grips):
@@ -69,14 +69,15 @@ def main():
     ap.add_argument("--mu", type=float, default=10.0)
     ap.add_argument("paths", nargs="+")
     a = ap.parse_args()
-    papers = yaml.safe_load(open("config.yaml"))["papers"]
+    cfg = yaml.safe_load(open("config.yaml"))
+    papers, mu_pp = cfg["papers"], (cfg.get("robot") or {}).get("mu_pp")  # the sheet on itself, as executions
     print(f"| trajectory | sliding at mu = {a.mu:g} [mm] | of it where no-slip holds [mm] | where it needs more "
           f"[mm] | waypoints needing more | CPU-s |")
     print("|---|---|---|---|---|---|")
     for p in a.paths:
         t0 = time.process_time()
         try:
-            r = decide(p, papers, a.mu)
+            r = decide(p, papers, a.mu, mu_pp)
         except Exception as e:  # a failed plan's file: say so and go on
             print(f"| {p} | {type(e).__name__}: {str(e)[:80]} | | | | |")
             continue

@@ -166,3 +166,18 @@ def test_self_contact_changes_nothing_where_no_layers_touch():
             sim.move_to(*g)
         out.append((sim.state.q, [r.force for r in sim.records]))
     assert np.array_equal(out[0][0], out[1][0]) and out[0][1] == out[1][1]
+
+
+def test_robot_mu_pp_reaches_the_grid_s_executions():
+    from paperfold.config import default_config
+    from paperfold.experiments.grid import TrialSettings
+    from paperfold.robot.execute import SheetRobot
+
+    cfg = default_config().as_dict()
+    assert cfg["robot"]["mu_pp"] == 0.5
+    on = TrialSettings.from_config({"mu_pp": cfg["robot"]["mu_pp"], "simulator": {"max_step": None}})
+    off = TrialSettings.from_config({"mu_pp": None})
+    assert on.simulator == {"mu_pp": 0.5} and off.simulator == {}
+    robot = SheetRobot(0.297, 0.21, 0.048, simulator=on.simulator)
+    assert robot.sims[0].contact.self_contact.mu == 0.5
+    assert SheetRobot(0.297, 0.21, 0.048).sims[0].contact.self_contact is None
