@@ -147,9 +147,13 @@ def _press(mu_pp, steps=60, z_end=1.0):
     return most, gap, normal, pairs
 
 
-def test_a_strip_pressed_onto_another_does_not_pass_through_it():
-    assert _press(None)[0] > 0  # without self-contact the upper strip sags through the hammock
-    most, gap, normal, pairs = _press(0.0)
+def test_without_self_contact_the_pressed_strip_passes_through_the_other():
+    assert _press(None)[0] > 0  # the upper strip sags through the hammock
+
+
+@pytest.mark.parametrize("mu_pp", [0.0, 0.3])
+def test_a_strip_pressed_onto_another_does_not_pass_through_it(mu_pp):
+    most, gap, normal, pairs = _press(mu_pp)
     assert pairs >= 5  # it rests on the hammock over several nodes
     assert most == 0
     assert gap >= -1e-12
