@@ -7,7 +7,8 @@ import numpy as np
 import pytest
 from elastica import hanging_cantilever
 
-from paperfold.referee3d import MeshSpec, MujocoSettings, MujocoSheet, execute_mujoco, modulus_from_lgb, strip_mesh
+from paperfold.referee3d import (MeshSpec, MujocoSettings, MujocoSheet, execute_mujoco, modulus_from_lgb, ribbon_mesh,
+                                 strip_mesh)
 from paperfold.units import G, gravito_bending_length
 
 LGB = 0.048  # A4
@@ -31,8 +32,24 @@ def test_strip_mesh_is_equilateral_and_weighs_the_sheet():
     assert set(np.unique(m.vertices[m.clamped, 0]).round(9)) == {round(-m.dx, 9), 0.0}
 
 
+def test_ribbon_mesh_is_equilateral_weighs_the_sheet_and_is_clamped_up_to_half_a_triangle():
+    m = ribbon_mesh(0.297, 0.0025, 0.01)
+    p = m.vertices[m.triangles]
+    sides = np.linalg.norm(p - np.roll(p, 1, axis=1), axis=2)
+    x = m.vertices[:, 0]
+    inner = (p[:, :, 0].min(1) > x.min() + 1e-9) & (p[:, :, 0].max(1) < 0.297 - 1e-9)
+    assert (sides[inner].max(1) / sides[inner].min(1)).max() < 1 + 1e-9  # interior triangles: equilateral
+    a = 0.297 / round(0.297 / 0.0025)
+    assert m.width_m == pytest.approx(a * np.sqrt(3) / 2)
+    assert m.vertex_areas().sum() == pytest.approx((0.297 - x.min()) * m.width_m, rel=1e-12)  # squared ends
+    assert np.count_nonzero(m.free_edge) == 2 and np.all(x[m.free_edge] == pytest.approx(0.297))
+    assert x[m.clamped].max() == pytest.approx(a / 2) and x[~m.clamped].min() == pytest.approx(a)
+    assert set(np.unique(m.vertices[:, 1]).round(12)) == {0.0, round(m.width_m, 12)}  # nothing inside the width
+
+
 def _drop_ratio(lbar: float, settings: MujocoSettings, seconds: float = 3.0) -> float:
-    s = MujocoSheet(lbar * LGB, settings.across * settings.edge_m, LGB, table=False, settings=settings)
+    width = None if settings.mesh == "ribbon" else settings.across * settings.edge_m
+    s = MujocoSheet(lbar * LGB, width, LGB, table=False, settings=settings)
     s.step(seconds)
     return float(-s.vertices()[s.far, 2].mean() / (lbar * LGB))
 
@@ -41,31 +58,40 @@ def _exact_drop(lbar: float) -> float:
     return -hanging_cantilever(lbar)[1] / lbar  # kb = 2 w: lengths in units of L_gb
 
 
-ENGINE_MESH_GAPS = "measured at the engine's mesh: 0.0824 / 0.490 / 0.804 against 0.0700 / 0.462 / 0.789"
-
-
-SOFT = pytest.mark.xfail(strict=True, reason="MuJoCo's shell is softer than the elastica at the engine's mesh; "
-                         + ENGINE_MESH_GAPS + " (docs/referee3d.md)")
-
-
-@pytest.mark.slow
-@pytest.mark.parametrize("lbar", [pytest.param(1.04, marks=SOFT), pytest.param(2.08, marks=SOFT), 3.125])
+@pytest.mark.parametrize("lbar", [1.04, 2.08, 3.125])
 def test_hanging_strip_at_the_engine_mesh_within_3_percent(lbar):
+    """The engine's mesh and timestep (a ribbon of 2.5 mm triangles, 2.5 ms, the mocap jaw): measured
+    +2.1 / +0.8 / +0.3 % (docs/referee3d.md); about 0.5 s each."""
     assert _drop_ratio(lbar, MujocoSettings()) == pytest.approx(_exact_drop(lbar), rel=0.03)
 
 
-def test_hanging_strip_coarse_mesh_deflects_like_the_elastica_within_15_percent():
-    """The small-mesh version for the default run (5 mm triangles, 2 across): the long strip, l = 3.125 L_gb,
-    the case least sensitive to the clamp's compliance."""
-    r = _drop_ratio(3.125, MujocoSettings(edge_m=0.005, across=2, timestep=0.005), seconds=2.0)
-    assert r == pytest.approx(_exact_drop(3.125), rel=0.15)
+@pytest.mark.parametrize("lbar", [1.04, 2.08, 3.125])
+def test_hanging_strip_with_a_rigid_clamp_matches_the_elastica_within_half_a_percent(lbar):
+    """Static clamped vertices (no constraint compliance): the element alone, measured within 0.1 %."""
+    s = MujocoSheet(lbar * LGB, None, LGB, table=False, jaw_fixed=True)
+    s.step(3.0)
+    assert float(-s.vertices()[s.far, 2].mean() / (lbar * LGB)) == pytest.approx(_exact_drop(lbar), rel=0.005)
+
+
+def test_the_four_across_strip_is_softer_than_the_elastica():
+    """The strip mesh (four triangles across) bends across its width, which MuJoCo's element lets it do
+    (docs/referee3d.md, "The shell element"): the short strip drops more than 10 % too far."""
+    r = _drop_ratio(1.04, MujocoSettings(mesh="strip"), seconds=3.0)
+    assert r > 1.10 * _exact_drop(1.04)
+
+
+def test_hanging_strip_coarse_mesh_within_3_percent():
+    """5 mm triangles at 5 ms: measured +1.2 / +0.5 / +0.1 %."""
+    for lbar in (1.04, 2.08, 3.125):
+        r = _drop_ratio(lbar, MujocoSettings(edge_m=0.005, timestep=0.005), seconds=2.0)
+        assert r == pytest.approx(_exact_drop(lbar), rel=0.03)
 
 
 def _lift_slides(settings: MujocoSettings) -> tuple[float, float]:
     from paperfold.robot.execute import execute
 
     poses = np.array([[0.01, 0.03, 0.862828122]])  # the A4 plan's first waypoint, at rest
-    ex3 = execute_mujoco(poses, 0.297, 0.297, settings.across * settings.edge_m, LGB, mu_s=0.0, settings=settings)
+    ex3 = execute_mujoco(poses, 0.297, 0.297, None, LGB, mu_s=0.0, settings=settings)
     ex2 = execute(poses, 0.297, 0.297, 0.21, LGB, mu_s=0.0, mu_k=0.0)
     return ex3.sliding_m, ex2.sliding_m
 
@@ -78,18 +104,18 @@ def test_frictionless_lift_slides_like_the_planar_engine():
 
 
 def test_frictionless_lift_coarse_mesh():
-    d3, d2 = _lift_slides(MujocoSettings(edge_m=0.005, across=2, timestep=0.005, settle_s=2.0))
+    d3, d2 = _lift_slides(MujocoSettings(edge_m=0.005, timestep=0.005, settle_s=2.0))
     assert abs(d3 - d2) < 0.5e-3
 
 
 def _drag(ratio: float, seconds: float, settings: MujocoSettings, length: float, mu: float = 0.12) -> float:
     """The mean displacement [m] along ``x`` of a flat sheet on the table pulled at its clamp line with
     ``ratio mu W`` for ``seconds`` (the jaw let go: its constraints off, the pull spread on the clamp line)."""
-    s = MujocoSheet(length, settings.across * settings.edge_m, LGB, mu=mu, settings=settings)
+    s = MujocoSheet(length, None, LGB, mu=mu, settings=settings)
     s.data.eq_active[:] = 0
     s.step(0.5)
     weight = float(s.model.body_mass.sum() * G)
-    line = [s.model.body(f"v{i}").id for i in np.flatnonzero(s.mesh.column == s.mesh.clamped_columns - 1)]
+    line = [s.model.body(f"v{i}").id for i in np.flatnonzero(s.mesh.clamp_line)]
     x0 = s.vertices()[:, 0].mean()
     s.data.xfrc_applied[line, 0] = ratio * mu * weight / len(line)
     s.step(seconds)
@@ -109,4 +135,4 @@ def test_friction_holds_below_and_slides_above_mu_w():
 
 
 def test_friction_coarse_mesh():
-    _check_friction(MujocoSettings(edge_m=0.005, across=2, timestep=0.005), 0.1)
+    _check_friction(MujocoSettings(edge_m=0.005, timestep=0.005), 0.1)

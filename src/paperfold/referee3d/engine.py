@@ -20,14 +20,15 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from paperfold.referee3d.model import MeshSpec, SheetMesh, modulus_from_lgb, sheet_xml, strip_mesh
+from paperfold.referee3d.model import (MeshSpec, SheetMesh, modulus_from_lgb, ribbon_mesh, ribbon_width, sheet_xml,
+                                       strip_mesh)
 from paperfold.units import JAW_DEPTH_M, MU_S
 
 __all__ = ["STRIP_WIDTH_M", "MujocoExecution", "MujocoSettings", "MujocoSheet", "execute_mujoco"]
 
 
-#: the width of the strip that referees a rectangle [m]: four triangles of 2.5 mm (the width cancels for Poisson 0)
-STRIP_WIDTH_M = 0.01
+#: the width of the ribbon that referees a rectangle [m]: one row of 2.5 mm triangles (the width cancels)
+STRIP_WIDTH_M = ribbon_width(0.0025)
 
 
 @dataclass(frozen=True)
@@ -35,8 +36,10 @@ class MujocoSettings:
     """The 3D referee's numerical settings (docs/referee3d.md says why each)."""
 
     edge_m: float = 0.0025        # the triangles' side
-    across: int = 4               # triangle rows across the strip
-    clamped_columns: int = 5      # vertex columns held by the jaw: the clamp line and 4 behind it (8.7 mm)
+    mesh: str = "ribbon"          # "ribbon" (one row of triangles, model.ribbon_mesh) or "strip" (model.strip_mesh)
+    jaw_back_m: float = 0.01      # the ribbon's length held inside the jaw behind the clamp line
+    across: int = 4               # the strip's triangle rows across its width
+    clamped_columns: int = 5      # the strip's vertex columns held by the jaw: the clamp line and 4 behind it
     timestep: float = 0.0025      # [s]: the A4 sliding moves 0.28 mm from 2.5 to 1.25 ms, 1.0 mm from 5 to 2.5 ms
     damping_s: float = 0.02       # Rayleigh (stiffness-proportional) damping of the shell [s]
     drag_per_s: float = 1.0       # mass-proportional damping of each vertex against the world [1/s]
@@ -48,23 +51,34 @@ class MujocoSettings:
 
 
 class MujocoSheet:
-    """The sheet of ``length_m`` x ``width_m`` (a strip for a rectangle: the mesh's width, which cancels for
-    Poisson 0) of ``L_gb = lgb_m``, thickness and density, clamped in the jaw at the origin, on a table of
-    friction ``mu`` (``mu_right`` for the half ``y > w/2``, the left one's by default)."""
+    """The sheet of ``length_m`` x ``width_m`` of ``L_gb = lgb_m``, thickness and density, clamped in the jaw at
+    the origin, on a table of friction ``mu`` (``mu_right`` for the half ``y > w/2``, the left one's by default).
+    With ``settings.mesh == "ribbon"`` (the referee of a rectangle, whose width cancels) the width is the
+    ribbon's, ``edge sqrt(3)/2``: ``width_m`` must be None or that."""
 
-    def __init__(self, length_m: float, width_m: float, lgb_m: float, mu: float = MU_S, mu_right: float | None = None,
+    def __init__(self, length_m: float, width_m: float | None, lgb_m: float, mu: float = MU_S, mu_right: float | None = None,
                  thickness_m: float = 1e-4, density: float = 800.0, settings: MujocoSettings = MujocoSettings(),
                  jaw_fixed: bool = False, table: bool = True, jaw_pose=(0.0, 0.0, 0.0)):
         import mujoco
 
         self.mujoco = mujoco
         self.settings = settings
+        if settings.mesh == "ribbon":
+            self.mesh: SheetMesh = ribbon_mesh(length_m, settings.edge_m, settings.jaw_back_m)
+            if width_m is not None and abs(width_m - self.mesh.width_m) > 0.02 * self.mesh.width_m:
+                raise ValueError(f"the ribbon's width is {self.mesh.width_m!r} m (its triangles' height), "
+                                 f"not {width_m!r}: pass None")
+            width_m = self.mesh.width_m
+        elif settings.mesh == "strip":
+            self.mesh = strip_mesh(length_m, width_m, MeshSpec(settings.edge_m, settings.across,
+                                                               settings.clamped_columns))
+        else:
+            raise ValueError(f"unknown mesh {settings.mesh!r} (ribbon or strip)")
         self.length_m, self.width_m, self.lgb_m = float(length_m), float(width_m), float(lgb_m)
+        #: the sheet's modulus (from L_gb); MuJoCo gets it times the mesh's bending factor
         self.young = modulus_from_lgb(lgb_m, thickness_m, density)
-        spec = MeshSpec(settings.edge_m, settings.across, settings.clamped_columns)
-        self.mesh: SheetMesh = strip_mesh(length_m, width_m, spec)
-        split = None if (mu_right is None or mu_right == mu) else 0.5 * width_m
-        xml = sheet_xml(self.mesh, young=self.young, thickness_m=thickness_m, density=density, mu_table=mu,
+        split = None if (mu_right is None or mu_right == mu) else 0.5 * self.width_m
+        xml = sheet_xml(self.mesh, young=self.young * self.mesh.bending_factor, thickness_m=thickness_m, density=density, mu_table=mu,
                         jaw_pos=(jaw_pose[0], 0.0, jaw_pose[1]), jaw_angle=jaw_pose[2], timestep=settings.timestep,
                         damping_s=settings.damping_s, radius_m=settings.radius_m, impratio=settings.impratio,
                         jaw_fixed=jaw_fixed, table=table, friction_split_y=split, mu_table_right=mu_right)
@@ -176,7 +190,7 @@ class MujocoExecution:
                 "completed": self.status == "completed", "mesh": self.mesh}
 
 
-def execute_mujoco(poses_m, c_m: float, length_m: float, width_m: float, lgb_m: float, mu_s: float = MU_S,
+def execute_mujoco(poses_m, c_m: float, length_m: float, width_m: float | None, lgb_m: float, mu_s: float = MU_S,
                    mu_right: float | None = None, jaw_depth_m: float = JAW_DEPTH_M,
                    settings: MujocoSettings = MujocoSettings(), keep_frames: bool = False,
                    thickness_m: float = 1e-4, density: float = 800.0) -> MujocoExecution:
@@ -229,12 +243,13 @@ def execute_mujoco(poses_m, c_m: float, length_m: float, width_m: float, lgb_m: 
         elif fold - (length_m - fold) > tol:
             status, reason = "no_fold", (f"the top layer ({1e3 * fold:.1f} mm) is longer than the bottom one "
                                          f"({1e3 * (length_m - fold):.1f} mm)")
-        spin = float(np.degrees(np.arctan((fl - fr) / width_m)))
+        spin = float(np.degrees(np.arctan((fl - fr) / sheet.width_m)))
         if status == "no_fold":
             fold = float("nan")
     m = sheet.mesh
     return MujocoExecution(status, fold, d, spin, time.process_time() - t0, fl, fr, dl, dr, sheet.simulated_s,
                            len(poses), float(c_m), reason, failure,
                            {"edge_m": settings.edge_m, "across": settings.across, "columns": int(m.column.max()) + 1,
-                            "vertices": len(m.vertices), "triangles": len(m.triangles), "width_m": width_m},
+                            "vertices": len(m.vertices), "triangles": len(m.triangles), "width_m": sheet.width_m,
+                            "mesh": settings.mesh},
                            sheet.frames)

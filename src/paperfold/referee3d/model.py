@@ -17,7 +17,18 @@ import numpy as np
 
 from paperfold.units import G
 
-__all__ = ["MeshSpec", "SheetMesh", "modulus_from_lgb", "strip_mesh", "sheet_xml"]
+__all__ = ["RIBBON_BENDING_FACTOR", "MeshSpec", "SheetMesh", "modulus_from_lgb", "ribbon_mesh", "ribbon_width",
+           "strip_mesh", "sheet_xml"]
+
+#: The ribbon's bending correction (docs/referee3d.md, "The shell element"): MuJoCo's flex bending (the
+#: cotangent energy of Wardetzky et al. with the stiffness ``3 mu h^3 / (24 A_e)``, ``mu = E / (2 (1 + nu))``,
+#: ``ComputeBending`` in ``src/user/user_mesh.cc``) sums over interior edges only (``mj_flexPassiveBend`` skips
+#: the boundary ones). On an equilateral mesh an edge of direction ``t`` and normal ``n`` measures
+#: ``w_tt - 3 w_nn``; a bend of curvature ``k`` along ``x`` gives ``(k - 0)^2`` to the edges along ``x`` and
+#: ``(k/4 - 9k/4)^2 = 4 k^2`` to each of the two diagonal directions: the edges along ``x`` carry 1/9 of it. The
+#: ribbon's edges along ``x`` are its two side edges, boundary edges, so its bending stiffness is ``8/9 E h^3/12``
+#: exactly; the ribbon's modulus is ``9/8`` times the sheet's (tests/referee3d/test_element.py measures both).
+RIBBON_BENDING_FACTOR = 9.0 / 8.0
 
 
 def modulus_from_lgb(lgb_m: float, thickness_m: float, density: float, g: float = G) -> float:
@@ -49,14 +60,31 @@ class SheetMesh:
     dx: float
     clamped_columns: int
     width_m: float
+    #: for the ribbon: the vertices held by the jaw are those with ``x <= clamp_x`` (None: by column)
+    clamp_x: float | None = None
+    #: the factor on Young's modulus that gives the mesh the sheet's bending stiffness (1: none)
+    bending_factor: float = 1.0
 
     @property
     def clamped(self) -> np.ndarray:
+        if self.clamp_x is not None:
+            return self.vertices[:, 0] <= self.clamp_x + 1e-12
         return self.column < self.clamped_columns
 
     @property
+    def clamp_line(self) -> np.ndarray:
+        """The clamped vertices nearest the free edge (where a pull on the sheet is applied)."""
+        if self.clamp_x is not None:
+            x = self.vertices[:, 0]
+            return self.clamped & (x >= -1e-12)
+        return self.column == self.clamped_columns - 1
+
+    @property
     def free_edge(self) -> np.ndarray:
-        """Vertices of the far edge (the last column)."""
+        """Vertices of the far edge (the last column; the ribbon's two at ``x = length``)."""
+        if self.clamp_x is not None:
+            x = self.vertices[:, 0]
+            return x >= x.max() - 1e-12
         return self.column == self.column.max()
 
     def vertex_areas(self) -> np.ndarray:
@@ -117,6 +145,53 @@ def strip_mesh(length_m: float, width_m: float, spec: MeshSpec = MeshSpec()) -> 
     flip = np.cross(p[:, 1] - p[:, 0], p[:, 2] - p[:, 0])[:, 2] < 0
     t[flip] = t[flip][:, [0, 2, 1]]
     return SheetMesh(v, t, np.asarray(cols), dx, nc, width_m)
+
+
+def ribbon_width(edge_m: float) -> float:
+    """The width [m] of the ribbon of triangles of side ``edge_m``: their height ``edge_m sqrt(3) / 2``."""
+    return float(edge_m) * math.sqrt(3.0) / 2.0
+
+
+def ribbon_mesh(length_m: float, edge_m: float = 0.0025, back_m: float = 0.01) -> SheetMesh:
+    """One row of equilateral triangles between two side edges ``y = 0`` and ``y = edge sqrt(3)/2``: the
+    referee of a rectangle, whose width cancels (docs/referee3d.md, "The shell element").
+
+    The bottom edge has vertices every ``a`` (``edge_m`` fitted so that a whole number spans ``length_m``) from
+    ``x = -back_m`` (rounded up to a whole ``a``) to ``x = length_m``, the top edge halfway between them; both ends
+    are squared (a top vertex at the back end and at ``x = length_m``), so the free edge is the two vertices at
+    ``x = length_m``. With only two vertices across, the mesh has no curvature across its width: it bends as
+    the planar rod does (the strip of :func:`strip_mesh` also curves across, which MuJoCo's element lets it do
+    at a cost, a spurious softening). The jaw holds every vertex with ``x <= a / 2``: the bottom vertex at
+    ``x = 0`` and the top one at ``a / 2``, the last clamped pair, whose hinge (their edge) bends the cell
+    ``[0, a/2]``: the element's clamp is then at ``x = 0``, so the free length is ``length_m`` (the test
+    ``test_ribbon_cantilever_is_clamped_at_the_clamp_line`` measures it; holding ``x <= 0`` instead clamps it at
+    ``x = -a/2``). Its bending factor is :data:`RIBBON_BENDING_FACTOR`."""
+    if not (length_m > 0 and edge_m > 0 and back_m >= 0):
+        raise ValueError(f"bad ribbon: length {length_m!r}, edge {edge_m!r}, back {back_m!r}")
+    n = max(2, int(round(length_m / edge_m)))
+    a = length_m / n
+    w = ribbon_width(a)
+    jb = max(1, int(math.ceil(back_m / a - 1e-9)))
+    bottom = [k * a for k in range(-jb, n + 1)]
+    top = [-jb * a] + [(k + 0.5) * a for k in range(-jb, n)] + [length_m]
+    pts = sorted([(x, 0.0) for x in bottom] + [(x, w) for x in top], key=lambda p: (round(p[0], 12), p[1]))
+    v = np.array([(x, y, 0.0) for x, y in pts])
+    bi = [i for i, p in enumerate(pts) if p[1] == 0.0]
+    ti = [i for i, p in enumerate(pts) if p[1] != 0.0]
+    tris, i, j = [], 0, 0
+    while i < len(bi) - 1 or j < len(ti) - 1:
+        if j >= len(ti) - 1 or (i < len(bi) - 1 and v[bi[i + 1], 0] <= v[ti[j + 1], 0]):
+            tris.append((bi[i], bi[i + 1], ti[j]))
+            i += 1
+        else:
+            tris.append((bi[i], ti[j + 1], ti[j]))
+            j += 1
+    t = np.asarray(tris, dtype=int)
+    p = v[t]
+    flip = np.cross(p[:, 1] - p[:, 0], p[:, 2] - p[:, 0])[:, 2] < 0
+    t[flip] = t[flip][:, [0, 2, 1]]
+    column = np.arange(len(v))  # the vertices in order along x
+    return SheetMesh(v, t, column, a / 2, 0, w, clamp_x=0.5 * a, bending_factor=RIBBON_BENDING_FACTOR)
 
 
 def _fmt(a) -> str:
