@@ -63,6 +63,7 @@ CASES = [
     ("execute", "--mu-k", "nan", None),
     ("execute", "--seed", "-1", None),
     ("execute", "--engine", "bullet", None),
+    ("execute", "--mu-right", "-0.2", None),
     ("execute", "--config", MISSING, None),
     ("execute", "--animation", NO_DIR + ".gif", None),
     ("fold", "--crease", "abc", None),

@@ -485,6 +485,9 @@ def _cmd_execute(args: argparse.Namespace) -> dict:
     profile = sheet_profile(args.paper)
     if args.engine == "mujoco":
         return _execute_mujoco(args, poses, sc, entry, jaw_depth, anim, profile)
+    if args.mu_right is not None:
+        raise CliError("--mu-right: per-half table friction is the 3D engine's (--engine mujoco); the planar "
+                       "engine's halves get their frictions from --seed's draw")
     pert = None
     if args.seed is not None:
         pert = draw_perturbation(np.random.default_rng(args.seed), len(poses), args.mu_s, args.mu_k)
@@ -528,7 +531,7 @@ def _execute_mujoco(args: argparse.Namespace, poses, sc: dict, entry: dict, jaw_
         raise CliError(f"paper {args.paper!r}: the 3D engine meshes rectangles only (its strip referee)")
     try:
         ex = execute_mujoco(poses, float(sc["C_m"]), float(entry["length"]), STRIP_WIDTH_M, float(sc["lgb_m"]),
-                            mu_s=args.mu_s, jaw_depth_m=jaw_depth)
+                            mu_s=args.mu_s, mu_right=args.mu_right, jaw_depth_m=jaw_depth)
     except InfeasibleTrajectory as e:
         raise CliError(str(e), {"status": "infeasible", "failure": str(e), "waypoint": e.waypoint,
                                 "pose": list(e.pose), "jaw_tip_below_table_m": e.depth_m, "engine": "mujoco",
@@ -538,7 +541,7 @@ def _execute_mujoco(args: argparse.Namespace, poses, sc: dict, entry: dict, jaw_
         raise CliError(str(e), {"status": "error", "failure": str(e), "trajectory": str(args.trajectory),
                                 "paper": args.paper, "engine": "mujoco"}) from None
     return ex.summary() | {"trajectory": str(args.trajectory), "paper": args.paper, "mu_s": args.mu_s,
-                           "jaw_depth_m": jaw_depth}
+                           "mu_right": args.mu_s if args.mu_right is None else args.mu_right, "jaw_depth_m": jaw_depth}
 
 
 def _cmd_fold(args: argparse.Namespace) -> dict:
@@ -876,6 +879,9 @@ def build_parser() -> argparse.ArgumentParser:
     ex.add_argument("--mu-k", type=non_negative_float, default=MU_K,
                     help=f"kinetic friction coefficient (default {MU_K})")
     ex.add_argument("--seed", type=non_negative_int, default=None, help="draw a trial's perturbation with this seed")
+    ex.add_argument("--mu-right", type=non_negative_float, default=None,
+                    help="--engine mujoco: the table's friction under the sheet's right half (y > w/2; default "
+                    "--mu-s): a friction difference between the halves spins the sheet")
     ex.add_argument("--engine", choices=("planar", "mujoco"), default="planar",
                     help="planar: the planar rod (default); mujoco: the 3D shell sheet of docs/referee3d.md (a strip "
                     "of a rectangle, friction --mu-s only, no --seed or --animation)")

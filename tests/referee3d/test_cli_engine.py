@@ -35,3 +35,9 @@ def test_the_3d_engine_reports_the_planar_engines_keys(traj, capsys):
     for key in ("fold_length_m", "sliding_m", "spin_error_deg", "cpu_seconds", "status"):
         assert key in out and key in planar
     assert out["engine"] == "mujoco" and out["status"] in ("completed", "no_fold", "incomplete")
+
+
+def test_per_half_friction_is_the_3d_engines(traj, capsys):
+    assert main(["execute", "--trajectory", str(traj), "--paper", "A4", "--mu-right", "0.2"]) == 2
+    err = capsys.readouterr().err
+    assert "--mu-right" in err and "mujoco" in err and "Traceback" not in err

@@ -136,3 +136,19 @@ def test_friction_holds_below_and_slides_above_mu_w():
 
 def test_friction_coarse_mesh():
     _check_friction(MujocoSettings(edge_m=0.005, timestep=0.005), 0.1)
+
+
+def test_more_friction_under_the_right_half_spins_the_sheet_to_the_right():
+    """A 6 cm square (the full-width strip mesh, 1 cm triangles) pushed forward by the jaw, with the table's
+    friction 0.05 / 0.3 under its left / right half and the mirror: the half with more friction slides less, so
+    its side edge folds longer, ``fold_right > fold_left`` and the spin ``atan((fold_left - fold_right) / w)``
+    is more negative than the mirror's (measured +0.10 against +1.41 deg; the unperturbed sheet's +0.99 deg is the
+    mesh's own asymmetry, its shifted columns)."""
+    st = MujocoSettings(mesh="strip", edge_m=0.01, across=6, timestep=0.005, settle_s=0.5, speed_m_s=0.04,
+                        turn_rad_s=0.5)
+    poses = np.array([[0.01, 0.02, 1.2], [0.04, 0.02, 2.6]])
+    right = execute_mujoco(poses, 0.06, 0.06, 0.06, LGB, mu_s=0.05, mu_right=0.3, settings=st)
+    left = execute_mujoco(poses, 0.06, 0.06, 0.06, LGB, mu_s=0.3, mu_right=0.05, settings=st)
+    assert right.status == left.status == "completed"
+    assert (right.sliding_right_m - right.sliding_left_m) < (left.sliding_right_m - left.sliding_left_m) - 2e-3
+    assert right.spin_error_deg < left.spin_error_deg - 0.5

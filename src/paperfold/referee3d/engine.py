@@ -48,6 +48,8 @@ class MujocoSettings:
     speed_m_s: float = 0.02       # the jaw's largest speed
     turn_rad_s: float = 0.25      # the jaw's largest turn rate
     settle_s: float = 1.0         # held still after the last waypoint (and before the first move)
+    selfcollide: bool = False     # the sheet's layers touch (MuJoCo's flex self-collision)
+    mu_pp: float = 0.4            # friction between the sheet's layers where they touch (an assumption, docs)
 
 
 class MujocoSheet:
@@ -81,7 +83,8 @@ class MujocoSheet:
         xml = sheet_xml(self.mesh, young=self.young * self.mesh.bending_factor, thickness_m=thickness_m, density=density, mu_table=mu,
                         jaw_pos=(jaw_pose[0], 0.0, jaw_pose[1]), jaw_angle=jaw_pose[2], timestep=settings.timestep,
                         damping_s=settings.damping_s, radius_m=settings.radius_m, impratio=settings.impratio,
-                        jaw_fixed=jaw_fixed, table=table, friction_split_y=split, mu_table_right=mu_right)
+                        jaw_fixed=jaw_fixed, table=table, friction_split_y=split, mu_table_right=mu_right,
+                        selfcollide=settings.selfcollide, mu_pp=settings.mu_pp)
         self.model = mujoco.MjModel.from_xml_string(xml)
         clamped = np.flatnonzero(self.mesh.clamped)
         #: the clamped vertices (held to the jaw; static where the jaw is fixed)

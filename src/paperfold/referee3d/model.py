@@ -201,7 +201,8 @@ def _fmt(a) -> str:
 def sheet_xml(mesh: SheetMesh, *, young: float, thickness_m: float, density: float, mu_table: float,
               jaw_pos=(0.0, 0.0, 0.0), jaw_angle: float = 0.0, timestep: float = 0.005, damping_s: float = 0.02,
               radius_m: float = 5e-4, impratio: float = 100.0, jaw_fixed: bool = False, table: bool = True,
-              gravity: float = G, friction_split_y: float | None = None, mu_table_right: float | None = None) -> str:
+              gravity: float = G, friction_split_y: float | None = None, mu_table_right: float | None = None,
+              selfcollide: bool = False, mu_pp: float = 0.0) -> str:
     """The MJCF of the sheet clamped in the jaw above the table (module docstring).
 
     Every vertex is a body with three slide joints; the sheet starts in the jaw's frame at ``jaw_pos`` rotated by
@@ -215,7 +216,10 @@ def sheet_xml(mesh: SheetMesh, *, young: float, thickness_m: float, density: flo
     radius ``radius_m`` lifts its mid-surface that far above the table: the sheet's initial height.
     ``mu_table`` is the table's friction (the sheet's own is 0, MuJoCo takes the larger of the two); with
     ``friction_split_y`` the table is two half-planes, ``y`` below it at ``mu_table`` and above it at
-    ``mu_table_right`` (the two halves' frictions)."""
+    ``mu_table_right`` (the two halves' frictions). ``selfcollide`` turns on the flex's self-collision (MuJoCo's
+    ``selfcollide="auto"``: the sheet's layers touch), with friction ``mu_pp`` between them; the table's geoms
+    have the higher contact ``priority``, so a sheet-table contact takes the table's friction, not the larger
+    of the two."""
     areas = mesh.vertex_areas()
     mass = areas * density * thickness_m
     ca, sa = math.cos(jaw_angle), math.sin(jaw_angle)
@@ -236,13 +240,14 @@ def sheet_xml(mesh: SheetMesh, *, young: float, thickness_m: float, density: flo
     tables = ""
     if table:
         if friction_split_y is None:
-            tables = f'<geom name="table" type="plane" size="2 2 0.01" friction="{mu_table:.9g} 0 0" condim="3"/>'
+            tables = (f'<geom name="table" type="plane" size="2 2 0.01" friction="{mu_table:.9g} 0 0" condim="3" '
+                      'priority="1"/>')
         else:
             right = mu_table if mu_table_right is None else mu_table_right
             tables = (f'<geom name="table_left" type="box" size="2 1 0.01" pos="0 {friction_split_y - 1:.9g} -0.01" '
-                      f'friction="{mu_table:.9g} 0 0" condim="3"/>'
+                      f'friction="{mu_table:.9g} 0 0" condim="3" priority="1"/>'
                       f'<geom name="table_right" type="box" size="2 1 0.01" pos="0 {friction_split_y + 1:.9g} -0.01" '
-                      f'friction="{right:.9g} 0 0" condim="3"/>')
+                      f'friction="{right:.9g} 0 0" condim="3" priority="1"/>')
     jaw, welds = "", ""
     if not jaw_fixed:
         quat = (math.cos(jaw_angle / 2), 0.0, math.sin(jaw_angle / 2), 0.0)
@@ -265,7 +270,7 @@ def sheet_xml(mesh: SheetMesh, *, young: float, thickness_m: float, density: flo
   <deformable>
     <flex name="sheet" dim="2" radius="{radius_m:.9g}" body="{' '.join(names)}"
           element="{_fmt(mesh.triangles.astype(float))}">
-      <contact condim="3" friction="0 0 0" selfcollide="none"/>
+      <contact condim="3" friction="{mu_pp if selfcollide else 0.0:.9g} 0 0" selfcollide="{'auto' if selfcollide else 'none'}"/>
       <elasticity young="{young:.9g}" poisson="0" thickness="{thickness_m:.9g}" damping="{damping_s:.9g}"
                   elastic2d="both"/>
     </flex>
