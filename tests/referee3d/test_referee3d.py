@@ -152,3 +152,13 @@ def test_more_friction_under_the_right_half_spins_the_sheet_to_the_right():
     assert right.status == left.status == "completed"
     assert (right.sliding_right_m - right.sliding_left_m) < (left.sliding_right_m - left.sliding_left_m) - 2e-3
     assert right.spin_error_deg < left.spin_error_deg - 0.5
+
+
+def test_the_sheet_rests_on_the_table_not_in_it():
+    """The table's contacts are stiff (time constant two timesteps): the settled sheet's mid-surface sinks less
+    than 0.05 mm into the table (measured 0.026 mm at the engine's settings; MuJoCo's default 0.02 s sinks it
+    0.34 mm, which moved the frictionless lift's slide by 0.16 mm and the A4 plans' sliding by about 2.5 mm)."""
+    s = MujocoSheet(0.1, None, LGB, mu=0.0)
+    s.step(1.0)
+    z = s.vertices()[~s.mesh.clamped, 2]
+    assert -0.05e-3 < z.mean() < 0.0

@@ -50,6 +50,7 @@ class MujocoSettings:
     settle_s: float = 1.0         # held still after the last waypoint (and before the first move)
     selfcollide: bool = False     # the sheet's layers touch (MuJoCo's flex self-collision)
     mu_pp: float = 0.4            # friction between the sheet's layers where they touch (an assumption, docs)
+    contact_timeconst_s: float | None = None  # the table contacts' solref time constant [s] (None: 2 timesteps)
 
 
 class MujocoSheet:
@@ -84,7 +85,9 @@ class MujocoSheet:
                         jaw_pos=(jaw_pose[0], 0.0, jaw_pose[1]), jaw_angle=jaw_pose[2], timestep=settings.timestep,
                         damping_s=settings.damping_s, radius_m=settings.radius_m, impratio=settings.impratio,
                         jaw_fixed=jaw_fixed, table=table, friction_split_y=split, mu_table_right=mu_right,
-                        selfcollide=settings.selfcollide, mu_pp=settings.mu_pp)
+                        selfcollide=settings.selfcollide, mu_pp=settings.mu_pp,
+                        contact_timeconst_s=(2.0 * settings.timestep if settings.contact_timeconst_s is None
+                                             else settings.contact_timeconst_s))
         self.model = mujoco.MjModel.from_xml_string(xml)
         clamped = np.flatnonzero(self.mesh.clamped)
         #: the clamped vertices (held to the jaw; static where the jaw is fixed)

@@ -202,7 +202,7 @@ def sheet_xml(mesh: SheetMesh, *, young: float, thickness_m: float, density: flo
               jaw_pos=(0.0, 0.0, 0.0), jaw_angle: float = 0.0, timestep: float = 0.005, damping_s: float = 0.02,
               radius_m: float = 5e-4, impratio: float = 100.0, jaw_fixed: bool = False, table: bool = True,
               gravity: float = G, friction_split_y: float | None = None, mu_table_right: float | None = None,
-              selfcollide: bool = False, mu_pp: float = 0.0) -> str:
+              selfcollide: bool = False, mu_pp: float = 0.0, contact_timeconst_s: float = 0.02) -> str:
     """The MJCF of the sheet clamped in the jaw above the table (module docstring).
 
     Every vertex is a body with three slide joints; the sheet starts in the jaw's frame at ``jaw_pos`` rotated by
@@ -219,7 +219,9 @@ def sheet_xml(mesh: SheetMesh, *, young: float, thickness_m: float, density: flo
     ``mu_table_right`` (the two halves' frictions). ``selfcollide`` turns on the flex's self-collision (MuJoCo's
     ``selfcollide="auto"``: the sheet's layers touch), with friction ``mu_pp`` between them; the table's geoms
     have the higher contact ``priority``, so a sheet-table contact takes the table's friction, not the larger
-    of the two."""
+    of the two. ``contact_timeconst_s`` is the table contacts' time constant (their ``solref``; MuJoCo's default
+    0.02 s lets the sheet sink into the table by about 0.34 mm under its weight, a penetration that scales with
+    its square)."""
     areas = mesh.vertex_areas()
     mass = areas * density * thickness_m
     ca, sa = math.cos(jaw_angle), math.sin(jaw_angle)
@@ -241,13 +243,13 @@ def sheet_xml(mesh: SheetMesh, *, young: float, thickness_m: float, density: flo
     if table:
         if friction_split_y is None:
             tables = (f'<geom name="table" type="plane" size="2 2 0.01" friction="{mu_table:.9g} 0 0" condim="3" '
-                      'priority="1"/>')
+                      f'priority="1" solref="{contact_timeconst_s:.9g} 1"/>')
         else:
             right = mu_table if mu_table_right is None else mu_table_right
             tables = (f'<geom name="table_left" type="box" size="2 1 0.01" pos="0 {friction_split_y - 1:.9g} -0.01" '
-                      f'friction="{mu_table:.9g} 0 0" condim="3" priority="1"/>'
+                      f'friction="{mu_table:.9g} 0 0" condim="3" priority="1" solref="{contact_timeconst_s:.9g} 1"/>'
                       f'<geom name="table_right" type="box" size="2 1 0.01" pos="0 {friction_split_y + 1:.9g} -0.01" '
-                      f'friction="{right:.9g} 0 0" condim="3" priority="1"/>')
+                      f'friction="{right:.9g} 0 0" condim="3" priority="1" solref="{contact_timeconst_s:.9g} 1"/>')
     jaw, welds = "", ""
     if not jaw_fixed:
         quat = (math.cos(jaw_angle / 2), 0.0, math.sin(jaw_angle / 2), 0.0)
