@@ -1,7 +1,7 @@
 """The referees side by side: every rectangle scenario's open-loop trajectories executed unperturbed on the planar
-engine and on the 3D strip (docs/referee3d.md), sliding and fold per cell and their differences.
+engine and on the 3D ribbon (docs/referee3d.md), sliding and fold per cell and their differences.
 
-A disagreement is a finding (the mesh, MuJoCo's friction regularisation and soft shell, no self-contact), not a
+A disagreement is a finding (the mesh, MuJoCo's friction regularisation, inertia, no self-contact), not a
 number to tune: the table reports it as measured.
 """
 
