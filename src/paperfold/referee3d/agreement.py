@@ -96,7 +96,7 @@ def agreement_markdown(rows: list[dict], threshold_m: float = 2e-3) -> str:
                      f"{_mm(r.get('mujoco_fold_length_m'))} | {_mm(r.get('fold_diff_m'))} | "
                      f"{r['planar_status']} / {r['mujoco_status']} | "
                      f"{'-' if not math.isfinite(float(cpu)) else f'{float(cpu):.1f}'} |")
-    return ("Unperturbed executions on the planar engine and the 3D strip (docs/referee3d.md); lengths in mm, "
+    return ("Unperturbed executions on the planar engine and the 3D ribbon (docs/referee3d.md); lengths in mm, "
             "d the far edge's sliding, statuses planar / 3D.\n\n" + "\n".join(lines) + "\n")
 
 
@@ -110,7 +110,7 @@ def write_agreement(rows: list[dict], md_path, csv_path, provenance: dict | None
     df = pd.DataFrame(rows, columns=list(AGREEMENT_COLUMNS))
     with atomic_path(csv_path) as tmp:
         df.to_csv(tmp, index=False)
-    text = "# The referees side by side: planar engine and 3D strip\n\n" + agreement_markdown(rows)
+    text = "# The referees side by side: planar engine and 3D ribbon\n\n" + agreement_markdown(rows)
     if provenance:
         keep = {k: provenance[k] for k in ("code_version", "config_digest") if k in provenance}
         text += f"\n<!-- provenance: {dumps(keep)} -->\n"
