@@ -525,13 +525,12 @@ def _execute_mujoco(args: argparse.Namespace, poses, sc: dict, entry: dict, jaw_
 
     if args.seed is not None:
         raise CliError("--seed: the perturbed trials run on the planar engine only (--engine planar)")
-    if anim is not None:
-        raise CliError("--animation: the 3D engine writes no animation (--engine planar)")
     if profile != "uniform":
         raise CliError(f"paper {args.paper!r}: the 3D engine meshes rectangles only (its strip referee)")
     try:
         ex = execute_mujoco(poses, float(sc["C_m"]), float(entry["length"]), STRIP_WIDTH_M, float(sc["lgb_m"]),
-                            mu_s=args.mu_s, mu_right=args.mu_right, jaw_depth_m=jaw_depth)
+                            mu_s=args.mu_s, mu_right=args.mu_right, jaw_depth_m=jaw_depth,
+                            keep_frames=anim is not None)
     except InfeasibleTrajectory as e:
         raise CliError(str(e), {"status": "infeasible", "failure": str(e), "waypoint": e.waypoint,
                                 "pose": list(e.pose), "jaw_tip_below_table_m": e.depth_m, "engine": "mujoco",
@@ -540,8 +539,14 @@ def _execute_mujoco(args: argparse.Namespace, poses, sc: dict, entry: dict, jaw_
     except (TrajectoryError, ValueError) as e:
         raise CliError(str(e), {"status": "error", "failure": str(e), "trajectory": str(args.trajectory),
                                 "paper": args.paper, "engine": "mujoco"}) from None
-    return ex.summary() | {"trajectory": str(args.trajectory), "paper": args.paper, "mu_s": args.mu_s,
-                           "mu_right": args.mu_s if args.mu_right is None else args.mu_right, "jaw_depth_m": jaw_depth}
+    out = ex.summary() | {"trajectory": str(args.trajectory), "paper": args.paper, "mu_s": args.mu_s,
+                          "mu_right": args.mu_s if args.mu_right is None else args.mu_right, "jaw_depth_m": jaw_depth}
+    if anim is not None:  # matplotlib's side view of the ribbon (MuJoCo's renderer needs an OpenGL context)
+        from paperfold.figures.experiments import write_animation
+
+        n = write_animation(ex.side_frames(), anim, title=f"{Path(args.trajectory).name} on {args.paper} (3D)")
+        out |= {"animation": str(anim), "animation_frames": n}
+    return out
 
 
 def _cmd_fold(args: argparse.Namespace) -> dict:
@@ -884,7 +889,7 @@ def build_parser() -> argparse.ArgumentParser:
                     "--mu-s): a friction difference between the halves spins the sheet")
     ex.add_argument("--engine", choices=("planar", "mujoco"), default="planar",
                     help="planar: the planar rod (default); mujoco: the 3D shell sheet of docs/referee3d.md (a strip "
-                    "of a rectangle, friction --mu-s only, no --seed or --animation)")
+                    "of a rectangle, friction --mu-s (--mu-right), no --seed)")
     ex.add_argument("--config", default=None, type=CONFIG_FILE,
                     help="config file for the papers (default ./config.yaml)")
     ex.add_argument("--animation", default=None, type=output_path(), metavar="FILE.gif",

@@ -15,15 +15,13 @@ def traj(tmp_path_factory):
     return path
 
 
-@pytest.mark.parametrize("extra, word", [(["--seed", "1"], "--seed"), (["--animation", "{tmp}/a.gif"], "--animation"),
-                                         (["--paper", "OR"], "rectangles")])
+@pytest.mark.parametrize("extra, word", [(["--seed", "1"], "--seed"), (["--paper", "OR"], "rectangles")])
 def test_the_3d_engine_refuses_what_it_does_not_model(traj, tmp_path, capsys, extra, word):
     extra = [e.format(tmp=tmp_path) for e in extra]
     paper = [] if "--paper" in extra else ["--paper", "A4"]
     assert main(["execute", "--engine", "mujoco", "--trajectory", str(traj), *paper, *extra]) == 2
     err = capsys.readouterr().err
     assert word in err and "Traceback" not in err
-    assert not (tmp_path / "a.gif").exists()
 
 
 @pytest.mark.slow
@@ -41,3 +39,12 @@ def test_per_half_friction_is_the_3d_engines(traj, capsys):
     assert main(["execute", "--trajectory", str(traj), "--paper", "A4", "--mu-right", "0.2"]) == 2
     err = capsys.readouterr().err
     assert "--mu-right" in err and "mujoco" in err and "Traceback" not in err
+
+
+@pytest.mark.slow
+def test_the_3d_engine_writes_its_animation(traj, tmp_path, capsys):
+    gif = tmp_path / "a.gif"
+    assert main(["execute", "--engine", "mujoco", "--trajectory", str(traj), "--paper", "A4", "--animation", str(gif),
+                 "--json"]) == 0
+    out = json.loads(capsys.readouterr().out)
+    assert gif.stat().st_size > 1000 and out["animation_frames"] > 10

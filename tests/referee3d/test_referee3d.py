@@ -162,3 +162,19 @@ def test_the_sheet_rests_on_the_table_not_in_it():
     s.step(1.0)
     z = s.vertices()[~s.mesh.clamped, 2]
     assert -0.05e-3 < z.mean() < 0.0
+
+
+def test_the_side_view_of_a_3d_execution_animates(tmp_path):
+    """The ribbon's side edge per waypoint, drawn by the planar engine's animation (matplotlib, headless)."""
+    from PIL import Image
+
+    from paperfold.figures.experiments import write_animation
+
+    poses = np.array([[0.005, 0.01, 0.4], [0.01, 0.03, 0.863]])
+    ex = execute_mujoco(poses, 0.1, 0.1, None, LGB, settings=MujocoSettings(edge_m=0.005, timestep=0.005,
+                                                                           settle_s=0.2), keep_frames=True)
+    fr = ex.side_frames("nfm_open")
+    assert len(fr.shapes_m) == 3 and fr.shapes_m[0].shape[1] == 2
+    assert fr.shapes_m[0][0, 0] == pytest.approx(0.1, abs=1e-3) and fr.shapes_m[-1][-1, 1] == pytest.approx(0.03, abs=1e-3)
+    n = write_animation(fr, tmp_path / "a.gif")
+    assert n == 3 and Image.open(tmp_path / "a.gif").n_frames == 3

@@ -184,6 +184,22 @@ class MujocoExecution:
     failure: str | None = None
     mesh: dict = field(default_factory=dict)
     frames: list = field(default_factory=list, repr=False)
+    #: the mesh's rest positions (for :meth:`side_frames`)
+    mesh_vertices: np.ndarray | None = field(default=None, repr=False)
+
+    def side_frames(self, method: str = ""):
+        """The execution's side view as the planar engine's :class:`~paperfold.robot.execute.ExecutionFrames`
+        (what :func:`paperfold.figures.experiments.write_animation` draws): per kept frame the ``(x, z)`` of the
+        sheet's left side edge (``y = 0``) from the free edge to the clamp line."""
+        from paperfold.robot.execute import ExecutionFrames
+
+        rest = self.mesh_vertices
+        side = np.flatnonzero((np.abs(rest[:, 1]) < 1e-12) & (rest[:, 0] >= -1e-12))
+        side = side[np.argsort(-rest[side, 0])]  # the free edge first, the clamp line last
+        shapes = [np.asarray(f)[side][:, [0, 2]] for f in self.frames]
+        return ExecutionFrames(method, float(rest[:, 0].max()), 0.5 * self.c_m, shapes, self.sliding_m,
+                               self.fold_length_m, self.waypoints if self.failure is None else 0, self.waypoints,
+                               self.failure)
 
     def summary(self) -> dict:
         return {"engine": "mujoco", "status": self.status, "no_fold_reason": self.no_fold_reason,
@@ -219,6 +235,8 @@ def execute_mujoco(poses_m, c_m: float, length_m: float, width_m: float | None, 
     tol = sheet.mesh.dx
     check_jaw(poses, jaw_depth_m, tol)
     sheet.step(settings.settle_s)  # the sheet settles on the table under its weight
+    if keep_frames:
+        sheet.frames.append(sheet.vertices())
     x0, x0l, x0r = sheet.far_edge_x()
     failure = None
     for k, p in enumerate(poses):
@@ -258,4 +276,4 @@ def execute_mujoco(poses_m, c_m: float, length_m: float, width_m: float | None, 
                            {"edge_m": settings.edge_m, "across": settings.across, "columns": int(m.column.max()) + 1,
                             "vertices": len(m.vertices), "triangles": len(m.triangles), "width_m": sheet.width_m,
                             "mesh": settings.mesh},
-                           sheet.frames)
+                           sheet.frames, m.vertices)
