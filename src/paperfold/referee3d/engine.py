@@ -40,7 +40,7 @@ class MujocoSettings:
     jaw_back_m: float = 0.01      # the ribbon's length held inside the jaw behind the clamp line
     across: int = 4               # the strip's triangle rows across its width
     clamped_columns: int = 5      # the strip's vertex columns held by the jaw: the clamp line and 4 behind it
-    timestep: float = 0.0025      # [s]: the A4 sliding moves 0.28 mm from 2.5 to 1.25 ms, 1.0 mm from 5 to 2.5 ms
+    timestep: float = 0.0025      # [s]: the A4 sliding moves 0.18 mm from 2.5 to 1.25 ms, 0.29 mm from 5 to 2.5 ms
     damping_s: float = 0.02       # Rayleigh (stiffness-proportional) damping of the shell [s]
     drag_per_s: float = 1.0       # mass-proportional damping of each vertex against the world [1/s]
     radius_m: float = 5e-4        # the sheet's collision radius (its mid-surface that far above the table)
