@@ -49,7 +49,7 @@ class MujocoSettings:
     turn_rad_s: float = 0.25      # the jaw's largest turn rate
     settle_s: float = 1.0         # held still after the last waypoint (and before the first move)
     selfcollide: bool = False     # the sheet's layers touch (MuJoCo's flex self-collision)
-    mu_pp: float = 0.4            # friction between the sheet's layers where they touch (an assumption, docs)
+    mu_pp: float = 0.5            # friction between the sheet's layers where they touch: robot.mu_pp's default (config.py)
     contact_timeconst_s: float | None = None  # the table contacts' solref time constant [s] (None: 2 timesteps)
 
 
