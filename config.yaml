@@ -66,8 +66,9 @@ training:
   final_epochs: 50
   final_optimizer: adam
   patience: 250
-  # each output's error is measured in units of its tolerance (psi [rad], alpha [rad], l_s / L_gb) in the loss
-  tolerance: [0.0015, 0.001, 0.005]
+  # each output's error is measured in units of its tolerance (psi [rad], alpha [rad], l_s / L_gb,
+  # log(1 + F_n / (rho g A L_gb)): a relative error of 1 + F_n) in the loss
+  tolerance: [0.0015, 0.001, 0.005, 0.006]
   # one thread: within about 10 % of two threads on an idle machine (these matrices are small), far faster
   # when other jobs share the cores, and it leaves the other core to them
   threads: 1

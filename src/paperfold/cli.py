@@ -322,6 +322,7 @@ def _cmd_query(args: argparse.Namespace) -> dict:
     return {
         "x_bar": args.x_bar, "z_bar": args.z_bar,
         "lambda": float(p["lambda"][0]), "alpha": float(p["alpha"][0]), "ls_bar": float(p["ls_bar"][0]),
+        "fx_bar": float(p["fx_bar"][0]), "fn_bar": float(p["fn_bar"][0]),
         "in_workspace": bool(p["in_workspace"][0]),
         "raw": {k: float(v) for k, v in zip(OUTPUTS, raw)},
         "model": str(args.model), "dataset_version": model.meta.get("dataset_version"),
@@ -351,7 +352,7 @@ def _query_file(model, inp, outp) -> dict:
         raise CliError(f"{inp}: {bad.sum()} rows with non-finite x_bar/z_bar (first at data row "
                        f"{int(np.flatnonzero(bad)[0]) + 1})")
     p = model.predict(x, z)
-    for k in ("lambda", "alpha", "ls_bar", "psi", "in_workspace"):
+    for k in ("lambda", "alpha", "ls_bar", "psi", "fx_bar", "fn_bar", "in_workspace"):
         df[k] = p[k]
     with atomic_path(outp) as tmp:
         df.to_csv(tmp, index=False)
@@ -723,7 +724,8 @@ def _print_human(cmd: str, out: dict) -> None:
         return
     if cmd == "query" and "lambda" in out:
         flag = "" if out["in_workspace"] else "   OUTSIDE the training workspace: do not trust"
-        print(f"lambda = {out['lambda']:.5f}   alpha = {out['alpha']:.5f} rad   ls_bar = {out['ls_bar']:.5f}{flag}")
+        print(f"lambda = {out['lambda']:.5f}   alpha = {out['alpha']:.5f} rad   ls_bar = {out['ls_bar']:.5f}   "
+              f"fx_bar = {out['fx_bar']:.5f}   fn_bar = {out['fn_bar']:.5f}{flag}")
         print("  raw outputs: " + ", ".join(f"{k} = {v:.6f}" for k, v in out["raw"].items()))
         return
     for k, v in out.items():

@@ -144,8 +144,9 @@ class TrainingConfig(Section):
     lbfgs_history: int = Field(50, ge=1, description="L-BFGS memory (pairs of steps)")
     huber_delta: float = Field(0.1, gt=0, description="L-BFGS loss: pseudo-Huber scale, in tolerance units")
     threads: int = Field(1, ge=1, description="torch threads (the weights depend on the count)")
-    tolerance: tuple[float, float, float] = Field((0.0015, 0.001, 0.005),
-                                                  description="accuracy targets of psi [rad], alpha [rad], ls_bar")
+    tolerance: tuple[float, float, float, float] = Field(
+        (0.0015, 0.001, 0.005, 0.006), description="accuracy targets of psi [rad], alpha [rad], ls_bar, "
+                                                    "fn_log = log(1 + fn_bar) (a relative error of 1 + F_n)")
 
     @model_validator(mode="after")
     def _checks(self):

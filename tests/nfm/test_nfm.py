@@ -13,7 +13,7 @@ import torch
 from _cli import run_cli
 
 from paperfold.figures.nfm import plot_loss_curve
-from paperfold.nfm import NFM, CheckpointError
+from paperfold.nfm import CHECKPOINT_FORMAT, NFM, CheckpointError
 from paperfold.nfm.model import targets_from_columns
 from paperfold.nfm.train import TrainConfig, largest_batch, split_by_family, train, write_metrics
 from paperfold.planning.workspace import Workspace
@@ -71,11 +71,52 @@ def test_training_learns_and_is_deterministic(trained):
         assert torch.equal(a, b)
 
 
+def test_the_network_gives_both_force_components(trained):
+    """The output ``log(1 + F_n)`` with ``psi`` gives ``F_n`` and the signed ``F_x``: on the synthetic manifold both
+    components are learned, and ``F_x = F_n tan(psi)`` holds exactly."""
+    cols, model, _, _ = trained
+    p = model.predict(cols["x_bar"], cols["z_bar"])
+    assert np.all(p["fn_bar"] >= 0)
+    assert np.allclose(p["fx_bar"], p["fn_bar"] * np.tan(p["psi"]), rtol=1e-12, atol=1e-15)
+    assert np.median(np.abs(p["fn_bar"] - cols["fn_bar"]) / (1 + cols["fn_bar"])) < 0.02
+    assert np.median(np.abs(p["fx_bar"] - cols["fx_bar"])) < 0.05
+    # the sign of F_x follows the data's across its sign change (the lambda canyon at x = 3)
+    far = np.abs(cols["x_bar"] - 3.0) > 0.5
+    assert np.mean(np.sign(p["fx_bar"][far]) == np.sign(cols["fx_bar"][far])) > 0.98
+
+
+def test_sheet_demand_accuracy_measures_the_demand(trained):
+    """``sheet_demand_accuracy`` compares the network's D with the DER's D = |F_x| / (F_n + l - l_s) on the rows
+    the planner may use: a perfect prediction scores 0, a 10 % error of F_x scores 10 % of D."""
+    from paperfold.manifold.quantities import sheet_demand
+    from paperfold.nfm.evaluate import sheet_demand_accuracy
+
+    cols, model, _, _ = trained
+    sub = {k: v[:300] for k, v in cols.items()}
+
+    class Exact:  # predicts the data itself, F_x scaled
+        def __init__(self, scale):
+            self.scale = scale
+
+        def predict(self, x, z):
+            i = np.array([np.flatnonzero((sub["x_bar"] == a) & (sub["z_bar"] == b))[0] for a, b in zip(x, z)])
+            return {"fx_bar": self.scale * sub["fx_bar"][i], "fn_bar": sub["fn_bar"][i], "ls_bar": sub["ls_bar"][i]}
+
+    length, ls_max = 6.0, 5.5
+    d = sheet_demand(sub["fx_bar"], sub["fn_bar"], sub["ls_bar"], length)
+    sel = (d < 1) & (sub["ls_bar"] <= ls_max)
+    assert sheet_demand_accuracy(Exact(1.0), sub, length, ls_max)["D"]["median"] == 0
+    off = sheet_demand_accuracy(Exact(1.1), sub, length, ls_max)
+    assert off["points"] == sel.sum() > 50
+    assert np.isclose(off["D"]["median"], np.median(0.1 * d[sel]), rtol=1e-12)
+    assert sheet_demand_accuracy(model, sub, length, ls_max)["D"]["median"] < 0.05
+
+
 def test_checkpoint_round_trip(trained):
     cols, model, _, path = trained
     back = NFM.load(path)
     x, z = cols["x_bar"][:50], cols["z_bar"][:50]
-    for k in ("lambda", "alpha", "ls_bar", "psi"):
+    for k in ("lambda", "alpha", "ls_bar", "psi", "fx_bar", "fn_bar"):
         assert np.array_equal(model.predict(x, z)[k], back.predict(x, z)[k])
     assert back.meta["dataset_version"] == "nfm-synthetic"
     assert back.meta["train_config"]["hidden"] == [48, 48]
@@ -112,7 +153,7 @@ def test_bad_checkpoints_give_clear_errors(trained, tmp_path):
             NFM.load(tmp_path / "arch.pt")
     # a checkpoint of the earlier format (ReLU only, no activation or feature fields) is refused by its format
     torch.save(dict(blob, format="paperfold-nfm/1"), tmp_path / "v1.pt")
-    with pytest.raises(CheckpointError, match=r"format 'paperfold-nfm/1', this code reads 'paperfold-nfm/2'"):
+    with pytest.raises(CheckpointError, match=rf"format 'paperfold-nfm/1', this code reads '{CHECKPOINT_FORMAT}'"):
         NFM.load(tmp_path / "v1.pt")
 
 
@@ -158,7 +199,9 @@ def test_query_one_point(trained):
     p = model.predict(np.array([5.0]), np.array([1.5]))
     assert out["lambda"] == pytest.approx(float(p["lambda"][0]), rel=1e-12)
     assert out["alpha"] == pytest.approx(float(p["alpha"][0]), rel=1e-12)
-    assert set(out["raw"]) == {"psi", "alpha", "ls_bar"} and out["in_workspace"] is True
+    assert out["fn_bar"] == pytest.approx(float(p["fn_bar"][0]), rel=1e-12)
+    assert out["fx_bar"] == pytest.approx(float(p["fx_bar"][0]), rel=1e-12)
+    assert set(out["raw"]) == {"psi", "alpha", "ls_bar", "fn_log"} and out["in_workspace"] is True
     far = json.loads(run_cli("query", "--model", str(path), "--x-bar", "30", "--z-bar", "1", "--json").stdout)
     assert far["in_workspace"] is False
     human = run_cli("query", "--model", str(path), "--x-bar", "30", "--z-bar", "1")
@@ -176,7 +219,8 @@ def test_query_file(trained, tmp_path):
     import pandas as pd
 
     df = pd.read_csv(out)
-    assert list(df.columns) == ["name", "x_bar", "z_bar", "lambda", "alpha", "ls_bar", "psi", "in_workspace"]
+    assert list(df.columns) == ["name", "x_bar", "z_bar", "lambda", "alpha", "ls_bar", "psi", "fx_bar", "fn_bar",
+                                  "in_workspace"]
     p = model.predict(df["x_bar"].to_numpy(), df["z_bar"].to_numpy())
     assert np.allclose(df["lambda"], p["lambda"], rtol=1e-12)
     assert df["in_workspace"].tolist() == [True, False, True]
@@ -228,6 +272,16 @@ def test_default_model_accuracy_on_held_out_families(tmp_path):
     assert acc["lambda"]["median"] <= 0.00068
     assert acc["alpha"]["median"] <= 0.00084
     assert acc["ls_bar"]["median"] <= 0.0019
+    # the whole sheet's friction demand from the network's forces, for A4 and cardboard, where the DER's D < 1 and
+    # l_s <= l - the planner's 10 mm margin
+    from paperfold.nfm.evaluate import sheet_demand_accuracy
+
+    for name in ("A4", "CB"):
+        p = cfg["papers"][name]
+        margin = cfg["planning"].get("length_margin_m", 0.01)
+        sheet = sheet_demand_accuracy(model, cols, p["length"] / p["lgb"], (p["length"] - margin) / p["lgb"])
+        assert sheet["points"] > 100, name
+        assert sheet["D"]["median"] <= 0.001, (name, sheet["D"])
 
 
 def test_family_wise_split_has_no_family_on_both_sides():

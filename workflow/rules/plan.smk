@@ -97,16 +97,18 @@ rule trajectory_overview:
         "../scripts/trajectory_overview.py"
 
 
-# The sheet planner (docs/planning.md): the dataset's fields tabulated for the whole sheet's friction demand, the lift
+# The sheet planner (docs/planning.md): the network's forces tabulated for the whole sheet's friction demand, the lift
 # curve from the flat grasp, and one trajectory per scenario, results/trajectories/{paper}_{crease}_sheet.csv.
 rule sheet_manifold:
     input:
         dataset="results/dataset/nfm_dataset.parquet",
         workspace="results/dataset/workspace.json",
+        model="results/model/nfm.pt",
     output:
         manifold="results/dataset/sheet_manifold.npz",
     params:
         spacing=config["planning"]["sheet"]["spacing_bar"],
+        model_code=stage_code("train_nfm"),
         code=stage_code("sheet_manifold"),
     log:
         "results/logs/sheet_manifold.log",

@@ -51,6 +51,8 @@ rule evaluate_nfm:
     output:
         accuracy="results/model/accuracy.json",
     params:
+        papers=config["papers"],
+        length_margin_m=config["planning"]["length_margin_m"],
         code=stage_code("evaluate_nfm"),
     log:
         "results/logs/evaluate_nfm.log",

@@ -1130,10 +1130,13 @@ $defs:
         - 0.0015
         - 0.001
         - 0.005
-        description: accuracy targets of psi [rad], alpha [rad], ls_bar
-        maxItems: 3
-        minItems: 3
+        - 0.006
+        description: accuracy targets of psi [rad], alpha [rad], ls_bar, fn_log = log(1 + fn_bar) (a relative error of 1 +
+          F_n)
+        maxItems: 4
+        minItems: 4
         prefixItems:
+        - type: number
         - type: number
         - type: number
         - type: number
@@ -1221,6 +1224,7 @@ properties:
       - 0.0015
       - 0.001
       - 0.005
+      - 0.006
   planning:
     $ref: '#/$defs/PlanningConfig'
     default:

@@ -16,7 +16,13 @@ force on the suspended region, ``psi = atan2(F_x, F_n)`` (signed; ``F_n >= 0`` o
 - unlike the force components, it needs no output scale that changes by orders of magnitude over the
   workspace (``F_n`` runs from 0 to hundreds of ``rho g A L_gb`` at the taut rim).
 
-``alpha`` and ``l_s_bar`` are smooth and bounded and are predicted directly. The inputs are the grip position
+``alpha`` and ``l_s_bar`` are smooth and bounded and are predicted directly. The force's size comes as
+``fn_log = log(1 + F_n)`` (``F_n`` in ``rho g A L_gb``, from about 0.3 to 300 over the workspace): with ``psi`` it
+gives both components, ``F_n = exp(fn_log) - 1`` and ``F_x = F_n tan psi``, and so the whole sheet's friction
+demand ``D = |F_x| / (F_n + l - l_s)`` for a sheet of any length ``l`` (the sheet planner,
+:mod:`paperfold.planning.sheet`). An error ``e`` in ``fn_log`` is a relative error ``e`` of ``1 + F_n``; it moves
+``D`` by at most ``lambda e (l - l_s) (1 + F_n) / (F_n + l - l_s)^2``, below ``lambda e / 4`` where
+``l - l_s >= 1``. The inputs are the grip position
 ``(x_bar, z_bar)``, with its polar coordinates ``(r_bar, theta)`` about the table edge (``features:
 polar``) where the config asks for them (:func:`input_features`); inputs and outputs are standardised with
 the dataset's mean and standard deviation (eq. 15), and both travel in the checkpoint.
@@ -37,9 +43,9 @@ __all__ = ["OUTPUTS", "FEATURES", "ACTIVATIONS", "CHECKPOINT_FORMAT", "Checkpoin
            "input_features", "targets_from_columns"]
 
 #: the network's raw outputs, in order
-OUTPUTS = ("psi", "alpha", "ls_bar")
+OUTPUTS = ("psi", "alpha", "ls_bar", "fn_log")
 #: the checkpoint format this code reads and writes
-CHECKPOINT_FORMAT = "paperfold-nfm/2"
+CHECKPOINT_FORMAT = "paperfold-nfm/3"
 #: the network's inputs for each ``features`` choice of the training config, in order
 FEATURES = {"cartesian": ("x_bar", "z_bar"), "polar": ("x_bar", "z_bar", "r_bar", "theta")}
 #: the hidden layers' activation for each ``activation`` choice of the training config
@@ -60,9 +66,9 @@ class CheckpointError(ValueError):
 
 
 def targets_from_columns(cols: dict[str, np.ndarray]) -> np.ndarray:
-    """The training targets ``(psi, alpha, ls_bar)`` of dataset columns, shape ``(n, 3)``."""
+    """The training targets :data:`OUTPUTS` of dataset columns, shape ``(n, 4)``."""
     psi = force_direction(cols["fx_bar"], cols["fn_bar"])
-    return np.column_stack([psi, cols["alpha"], cols["ls_bar"]]).astype(np.float64)
+    return np.column_stack([psi, cols["alpha"], cols["ls_bar"], np.log1p(cols["fn_bar"])]).astype(np.float64)
 
 
 def input_features(x_bar, z_bar, features: str = "cartesian") -> np.ndarray:
@@ -96,8 +102,8 @@ def build_network(hidden=PAPER_HIDDEN, activation: str = "relu", n_in: int = 2, 
 class NFM:
     """A trained neural force manifold: network, standardisation, workspace outline and provenance.
 
-    Call :meth:`predict` with arrays of ``x_bar, z_bar``; it returns ``lambda, alpha, ls_bar``, the raw
-    ``psi`` and ``in_workspace`` (a point outside the dataset's workspace is answered but flagged: the
+    Call :meth:`predict` with arrays of ``x_bar, z_bar``; it returns ``lambda, alpha, ls_bar``, the force
+    components ``fx_bar, fn_bar``, the raw ``psi`` and ``in_workspace`` (a point outside the dataset's workspace is answered but flagged: the
     network extrapolates there and a planner must not trust it).
     """
 
@@ -114,7 +120,7 @@ class NFM:
 
     # -- evaluation -------------------------------------------------------------------------------------
     def raw(self, x_bar, z_bar, batch: int = 65536) -> np.ndarray:
-        """The network's outputs ``(psi, alpha, ls_bar)`` in physical units, shape ``(..., 3)``."""
+        """The network's outputs :data:`OUTPUTS` in physical units, shape ``(..., 4)``."""
         import torch
 
         x_bar, z_bar = np.broadcast_arrays(np.asarray(x_bar, float), np.asarray(z_bar, float))
@@ -129,13 +135,17 @@ class NFM:
         return out.reshape(*shape, len(OUTPUTS))
 
     def predict(self, x_bar, z_bar) -> dict[str, np.ndarray]:
-        """``lambda, alpha, ls_bar, psi, in_workspace`` at the grip positions (nondimensional)."""
+        """``lambda, alpha, ls_bar, fx_bar, fn_bar, psi, in_workspace`` at the grip positions (nondimensional;
+        ``fn_bar >= 0``, ``fx_bar`` signed as the dataset's)."""
         y = self.raw(x_bar, z_bar)
         psi = y[..., 0]
+        fn = np.maximum(np.expm1(y[..., 3]), 0.0)
         out = {
             "lambda": lambda_from_direction(psi),
             "alpha": y[..., 1],
             "ls_bar": y[..., 2],
+            "fx_bar": fn * np.tan(psi),
+            "fn_bar": fn,
             "psi": psi,
         }
         out["in_workspace"] = self.in_workspace(x_bar, z_bar)

@@ -54,6 +54,7 @@ class EpochRecord:
     val_mae_psi: float
     val_mae_alpha: float
     val_mae_ls_bar: float
+    val_mae_fn_log: float
     seconds: float
 
 
@@ -206,6 +207,7 @@ def train(cols: dict[str, np.ndarray], cfg: TrainConfig = TrainConfig(), *, prog
         raise ValueError(f"training needs >= 10 finite rows, got {len(X)} (finite: {np.isfinite(Y).all()})")
     x_mean, x_std = X.mean(0), X.std(0)
     y_mean, y_std = Y.mean(0), Y.std(0)
+    y_std = np.where(y_std > 0, y_std, 1.0)  # a constant output (a toy dataset's force) is its mean
     Xt = torch.as_tensor((X - x_mean) / x_std, dtype=torch.float32)
     Yt = torch.as_tensor((Y - y_mean) / y_std, dtype=torch.float32)
     # standardised error * scale = error in tolerance units

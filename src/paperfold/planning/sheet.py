@@ -7,9 +7,9 @@ Its friction demand, nondimensional (forces in ``rho g A L_gb``, lengths in ``L_
 
     D = |F_x| / (F_n + l - l_s)
 
-with ``l`` the sheet's length. The fields come from the DER dataset itself, nothing trained
-(:class:`SheetManifold`: ``fx_bar, fn_bar, ls_bar, alpha, kappa_bar_max`` tabulated from the dataset's rows by
-linear interpolation on their Delaunay triangulation), so ``D`` is computed for any sheet at plan time.
+with ``l`` the sheet's length. The fields are the network's (:class:`SheetManifold`: ``fx_bar, fn_bar, ls_bar,
+alpha`` from the neural force manifold, tabulated on a grid; ``kappa_bar_max``, a limit, from the DER dataset's rows
+by linear interpolation on their Delaunay triangulation), so ``D`` is computed for any sheet at plan time.
 
 The plan (:func:`plan_sheet`):
 
@@ -41,6 +41,7 @@ import numpy as np
 import scipy.sparse as sp
 from scipy.sparse.csgraph import breadth_first_order, dijkstra, minimum_spanning_tree
 
+from paperfold.manifold.quantities import sheet_demand
 from paperfold.planning.manifold import GridManifold
 from paperfold.planning.search import PlanningError
 from paperfold.planning.smooth import resample, smooth_within
@@ -53,17 +54,6 @@ __all__ = ["SHEET_FIELDS", "SheetManifold", "SheetLimits", "SheetPlan", "sheet_d
 #: force on the suspended region at the lift-off point)
 SHEET_FIELDS = ("fx_bar", "fn_bar", "ls_bar", "alpha", "kappa_bar_max")
 _GUARD = np.finfo(float).tiny  # a sparse graph drops exact zeros: a zero weight is stored as this
-
-
-def sheet_demand(fx, fn, ls, length_bar: float):
-    """``D = |F_x| / (F_n + l - l_s)`` [-]: the whole sheet's friction demand; ``inf`` where the normal force on
-    the lying part is not positive (the sheet lifted off whole), NaN where an input is."""
-    fx, fn, ls = (np.asarray(a, dtype=float) for a in (fx, fn, ls))
-    normal = fn + float(length_bar) - ls
-    with np.errstate(divide="ignore", invalid="ignore"):
-        d = np.where(normal > 0, np.abs(fx) / np.where(normal > 0, normal, 1.0), np.inf)
-    d = np.where(np.isnan(normal) | np.isnan(fx), np.nan, d)
-    return float(d) if d.ndim == 0 else d
 
 
 def jaw_tip_height(z, alpha, depth):
@@ -163,26 +153,41 @@ class SheetManifold:
 
 
 def build_sheet_manifold(cols: dict, workspace: Workspace, spacing: float = 0.01, lift: dict | None = None,
-                         metadata: dict | None = None) -> SheetManifold:
-    """Tabulate the dataset's :data:`SHEET_FIELDS` on a grid of ``spacing`` over ``W``'s bounds: linear on the
-    Delaunay triangles of its grip positions (:class:`scipy.interpolate.LinearNDInterpolator`), NaN outside their
-    hull; with the :func:`lift_curve` (computed here unless given)."""
+                         metadata: dict | None = None, model=None) -> SheetManifold:
+    """Tabulate :data:`SHEET_FIELDS` on a grid of ``spacing`` over ``W``'s bounds, with the :func:`lift_curve`
+    (computed here unless given).
+
+    With ``model`` (a trained :class:`~paperfold.nfm.model.NFM`, the pipeline's way) the forces ``fx_bar, fn_bar``,
+    ``ls_bar`` and ``alpha`` are the network's, NaN where it is outside its workspace outline; ``kappa_bar_max``
+    (a limit, not part of the demand; the network does not predict it) is the dataset's, linear on the Delaunay
+    triangles of its grip positions (:class:`scipy.interpolate.LinearNDInterpolator`). Without ``model`` every
+    field is the dataset's, so interpolated, NaN outside their hull.
+    """
     from scipy.interpolate import LinearNDInterpolator
 
     missing = [k for k in SHEET_FIELDS if k not in cols]
     if missing:
         raise KeyError(f"the dataset has no {missing} (rebuild it: the sheet planner needs {list(SHEET_FIELDS)})")
     pts = np.column_stack([cols["x_bar"], cols["z_bar"]])
-    interp = LinearNDInterpolator(pts, np.column_stack([cols[k] for k in SHEET_FIELDS]))
+    from_data = SHEET_FIELDS if model is None else ("kappa_bar_max",)
+    interp = LinearNDInterpolator(pts, np.column_stack([cols[k] for k in from_data]))
     x0, x1, z0, z1 = workspace.bounds
     h = float(spacing)
     xs = np.arange(max(0.0, x0 - 2 * h), x1 + 2 * h, h)
     zs = np.arange(max(0.0, z0 - 2 * h), z1 + 2 * h, h)
     X, Z = np.meshgrid(xs, zs, indexing="ij")
-    vals = interp(X.ravel(), Z.ravel()).reshape(len(xs), len(zs), len(SHEET_FIELDS))
-    table = GridManifold(xs[0], zs[0], h, h, {k: vals[..., i] for i, k in enumerate(SHEET_FIELDS)})
+    vals = interp(X.ravel(), Z.ravel()).reshape(len(xs), len(zs), len(from_data))
+    fields = {k: vals[..., i] for i, k in enumerate(from_data)}
+    if model is not None:
+        pred = model.predict(X, Z)
+        outside = ~pred["in_workspace"] | np.isnan(fields["kappa_bar_max"])
+        for k in ("fx_bar", "fn_bar", "ls_bar", "alpha"):
+            fields[k] = np.where(outside, np.nan, pred[k])
+        fields["kappa_bar_max"] = np.where(outside, np.nan, fields["kappa_bar_max"])
+    table = GridManifold(xs[0], zs[0], h, h, {k: fields[k] for k in SHEET_FIELDS})
+    source = "dataset" if model is None else "network (kappa_bar_max: dataset)"
     return SheetManifold(table, lift_curve() if lift is None else lift, workspace,
-                         {"spacing": h, "rows": int(len(pts)), **(metadata or {})})
+                         {"spacing": h, "rows": int(len(pts)), "source": source, **(metadata or {})})
 
 
 def bottleneck_path(weights: sp.csr_matrix, source: int, target: int) -> float:
