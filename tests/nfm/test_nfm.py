@@ -88,7 +88,7 @@ def test_the_network_gives_both_force_components(trained):
 def test_sheet_demand_accuracy_measures_the_demand(trained):
     """``sheet_demand_accuracy`` compares the network's D with the DER's D = |F_x| / (F_n + l - l_s) on the rows
     the planner may use: a perfect prediction scores 0, a 10 % error of F_x scores 10 % of D."""
-    from paperfold.manifold.quantities import sheet_demand
+    from paperfold.planning.sheet import sheet_demand
     from paperfold.nfm.evaluate import sheet_demand_accuracy
 
     cols, model, _, _ = trained

@@ -23,7 +23,7 @@ from __future__ import annotations
 
 import numpy as np
 
-__all__ = ["friction_demand", "sheet_demand", "force_direction", "lambda_from_direction", "grip_angle", "grip_angle_of_edge",
+__all__ = ["friction_demand", "force_direction", "lambda_from_direction", "grip_angle", "grip_angle_of_edge",
            "share_above", "PSI_MARGIN"]
 
 #: ``psi`` is clipped this far inside ``+-pi/2`` before ``tan`` (``lambda`` stays finite, about 1e9)
@@ -36,19 +36,6 @@ def friction_demand(fx, fn):
     with np.errstate(divide="ignore", invalid="ignore"):
         lam = np.where(fn > 0, np.abs(fx) / np.where(fn > 0, fn, 1.0), np.inf)
     return float(lam) if lam.ndim == 0 else lam
-
-
-def sheet_demand(fx, fn, ls, length_bar: float):
-    """``D = |F_x| / (F_n + l - l_s)`` [-]: the whole sheet's friction demand, the lying part (``l - l_s`` of a
-    sheet ``l`` long, its weight per length 1) pressed down by its own weight and by the suspended region's ``F_n``;
-    ``inf`` where the normal force on the lying part is not positive (the sheet lifted off whole), NaN where an
-    input is."""
-    fx, fn, ls = (np.asarray(a, dtype=float) for a in (fx, fn, ls))
-    normal = fn + float(length_bar) - ls
-    with np.errstate(divide="ignore", invalid="ignore"):
-        d = np.where(normal > 0, np.abs(fx) / np.where(normal > 0, normal, 1.0), np.inf)
-    d = np.where(np.isnan(normal) | np.isnan(fx), np.nan, d)
-    return float(d) if d.ndim == 0 else d
 
 
 def force_direction(fx, fn):

@@ -40,7 +40,7 @@ def sheet_demand_accuracy(model: NFM, cols: dict[str, np.ndarray], length_bar: f
     ``length_bar`` on held-out DER samples where the DER's ``D < d_max`` and ``l_s <= ls_max_bar`` (the part of the
     manifold the sheet planner may use): median, 90th percentile and maximum ``|D_net - D_DER|``, and the same of
     ``F_n`` relative to ``1 + F_n``."""
-    from paperfold.manifold.quantities import sheet_demand
+    from paperfold.planning.sheet import sheet_demand
 
     ls = np.asarray(cols["ls_bar"], dtype=float)
     d_true = sheet_demand(cols["fx_bar"], cols["fn_bar"], ls, length_bar)

@@ -41,7 +41,6 @@ import numpy as np
 import scipy.sparse as sp
 from scipy.sparse.csgraph import breadth_first_order, dijkstra, minimum_spanning_tree
 
-from paperfold.manifold.quantities import sheet_demand
 from paperfold.planning.manifold import GridManifold
 from paperfold.planning.search import PlanningError
 from paperfold.planning.smooth import resample, smooth_within
@@ -54,6 +53,17 @@ __all__ = ["SHEET_FIELDS", "SheetManifold", "SheetLimits", "SheetPlan", "sheet_d
 #: force on the suspended region at the lift-off point)
 SHEET_FIELDS = ("fx_bar", "fn_bar", "ls_bar", "alpha", "kappa_bar_max")
 _GUARD = np.finfo(float).tiny  # a sparse graph drops exact zeros: a zero weight is stored as this
+
+
+def sheet_demand(fx, fn, ls, length_bar: float):
+    """``D = |F_x| / (F_n + l - l_s)`` [-]: the whole sheet's friction demand; ``inf`` where the normal force on
+    the lying part is not positive (the sheet lifted off whole), NaN where an input is."""
+    fx, fn, ls = (np.asarray(a, dtype=float) for a in (fx, fn, ls))
+    normal = fn + float(length_bar) - ls
+    with np.errstate(divide="ignore", invalid="ignore"):
+        d = np.where(normal > 0, np.abs(fx) / np.where(normal > 0, normal, 1.0), np.inf)
+    d = np.where(np.isnan(normal) | np.isnan(fx), np.nan, d)
+    return float(d) if d.ndim == 0 else d
 
 
 def jaw_tip_height(z, alpha, depth):
