@@ -104,10 +104,12 @@ planning:
     step_weight: 0.01     # the sum stage: cost of a cell entered = its D + this (a shorter path among equal peaks)
     spacing_bar: 0.01     # the dataset's fields tabulated on this grid [L_gb] (results/dataset/sheet_manifold.npz)
     # a flip: up the lift curve to l_s = a share flip_ls_fraction of the sheet's limit (l - length_margin_m), then a
-    # straight move (grip angle turned with it) to an entry cell within flip_radius_bar [L_gb] of the grasp; the DER
-    # of the whole sheet checks each flip (its demand and curvature), the plan keeps the best if it beats the lift curve
+    # straight move (grip angle turned with it) to an entry within flip_radius_bar [L_gb] of the grasp, on a lattice
+    # of flip_spacing_bar; the DER of the whole sheet solves every flip once per paper (rule sheet_liftoff), and the
+    # planner's search takes each one as a departure with its solved peak demand
     flip_radius_bar: 1.5
     flip_ls_fraction: [0.5, 0.6, 0.7, 0.8, 0.9]
+    flip_spacing_bar: 0.1
 
 # where the paper frame (origin at the initial grip, x towards the crease, z up) sits in the robot's base
 # frame: p_base = R p_paper + base_position, R from extrinsic Euler angles [deg]
@@ -170,9 +172,9 @@ online:
 experiments:
   trials: 10            # per scenario and method: the paper ran 10 (7 scenarios x 4 methods x 10 = 280 trials)
   seed: 0               # trial k of a scenario draws its perturbation from (seed, scenario, k): every method meets it
-  # the baselines, the open-loop plan, the MPC (paperfold.online); the sheet planner's plan, open loop and with the MPC,
-  # are the methods sheet_open and sheet_closed (docs/planning.md)
-  methods: [intuitive, sota, nfm_open, closed_loop]
+  # the baselines, the open-loop plan, the MPC (paperfold.online); the sheet planner's plan, open loop and with the MPC
+  # whose replans use the sheet objective (sheet_open, sheet_closed: docs/planning.md)
+  methods: [intuitive, sota, nfm_open, closed_loop, sheet_open, sheet_closed]
   scenarios: null       # null: planning.scenarios (the paper's seven)
   # the narrow strips of Table II (w = 2.5 cm of A4 and cardboard, half fold): {name}_{crease} executes the
   # trajectories of {paper}_{crease} (a plan depends on L_gb and the length, not the width); camera_height_m: the

@@ -7,12 +7,15 @@ delta = 2 mm read from the tabulated network), search, smooth, alpha (the networ
 path), and the total. The paper reports 1.27-11.73 s per trajectory (4.13 s for A4 half).
 
 With ``--objective sheet`` it times the sheet planner instead (:func:`paperfold.planning.sheet.plan_sheet_scenario`
-on ``results/dataset/sheet_manifold.npz``): the phases of the chosen plan's grid search (discretise, bottleneck,
-sum, smooth), the searches of all the plans it compares (the lift curve's and one per flip), the DER check of the
-flips, and the total.
+on ``results/dataset/sheet_manifold.npz`` and each paper's lift-off library ``results/planning/{paper}_liftoff.npz``).
+What depends on the paper only, not on the crease target, is computed once per paper and not timed here: the flips,
+each solved by the DER of the whole sheet (rule ``sheet_liftoff``, about a minute of CPU per paper; its CPU time,
+from the library's sidecar, is printed, and counted in ``results/tables/offline_times.md``). The plan time is the
+rest: reading the cells, the bottleneck search, the sum search and the smoothing, one search per scenario, with every
+flip of the library one more departure of it.
 
 Run: ``.venv/bin/python benchmarks/bench_plan_scenarios.py [--repeat 7] [--model results/model/nfm.pt]
-[--objective sheet]``
+[--objective sheet [--liftoff-dir results/planning]]``
 """
 
 from __future__ import annotations
@@ -43,6 +46,9 @@ def main() -> None:
     ap.add_argument("--repeat", type=int, default=7)
     ap.add_argument("--objective", choices=("paper", "sheet"), default="paper")
     ap.add_argument("--sheet-manifold", type=Path, default=ROOT / "results/dataset/sheet_manifold.npz")
+    ap.add_argument("--liftoff-dir", type=Path, default=ROOT / "results/planning",
+                    help="where the papers' lift-off libraries {paper}_liftoff.npz are (a paper without one: the "
+                         "lift curve only, flagged in the table)")
     args = ap.parse_args()
     cfg = yaml.safe_load(args.config.read_text())
     settings = PlanningSettings.from_dict(cfg["planning"])
@@ -72,45 +78,43 @@ def main() -> None:
 
 
 def sheet(args, cfg, settings) -> None:
+    import json
+
     from paperfold.config import load_config
-    from paperfold.planning import sheet as sheet_mod
+    from paperfold.planning.liftoff import LiftoffLibrary
+    from paperfold.planning.sheet import SheetManifold, plan_sheet_scenario
 
     full = load_config(args.config).as_dict()
-    sm = sheet_mod.SheetManifold.load(args.sheet_manifold)
-    searches, checks = [], []
-    plan_sheet, der_demand = sheet_mod.plan_sheet, sheet_mod.der_demand
-
-    def timed(store, f):
-        def g(*a, **k):
-            t = time.perf_counter()
-            out = f(*a, **k)
-            store.append(time.perf_counter() - t)
-            return out
-        return g
-
-    sheet_mod.plan_sheet, sheet_mod.der_demand = timed(searches, plan_sheet), timed(checks, der_demand)
-    print(f"{'scenario':10s} {'discr':>7s} {'bneck':>7s} {'sum':>7s} {'smooth':>7s} {'one ms':>7s} {'searches':>9s} "
-          f"{'DER chk':>8s} {'total ms':>9s} {'peak D':>8s} {'departure':>14s}")
+    sm = SheetManifold.load(args.sheet_manifold)
+    libs = {}
+    print(f"{'scenario':10s} {'discr':>7s} {'bneck':>7s} {'sum':>7s} {'smooth':>7s} {'plan ms':>8s} {'peak D':>8s} "
+          f"{'departure':>10s} {'flips':>6s} {'library (once per paper)':>26s}")
     for name in full["planning"]["scenarios"]:
         paper, crease = split_scenario_name(name)
+        if paper not in libs:
+            path = args.liftoff_dir / f"{paper}_liftoff.npz"
+            if path.is_file():
+                side = path.with_suffix(".prov.json")
+                cpu = json.loads(side.read_text()).get("cpu_seconds") if side.is_file() else None
+                libs[paper] = (LiftoffLibrary.load(path), cpu)
+            else:
+                libs[paper] = (None, None)
+        lib, cpu = libs[paper]
         sc = scenario(paper, crease, full["papers"], settings)
-        runs, s_tot, c_tot = [], [], []
+        runs = []
         for _ in range(args.repeat):
-            searches.clear()
-            checks.clear()
-            _, s = sheet_mod.plan_sheet_scenario(sc, sm, settings, full["planning"]["sheet"], full["papers"][paper],
-                                                 full["robot"]["jaw"])
+            _, s = plan_sheet_scenario(sc, sm, settings, full["planning"]["sheet"], full["papers"][paper],
+                                       full["robot"]["jaw"], library=lib)
             runs.append(s)
-            s_tot.append(sum(searches))
-            c_tot.append(sum(checks))
         med = {k: 1e3 * np.median([r["timings"][k] for r in runs]) for k in ("discretise", "bottleneck", "sum",
-                                                                             "smooth", "total")}
+                                                                             "smooth")}
         total = 1e3 * np.median([r["plan_seconds"] for r in runs])
         r = runs[0]
+        libtxt = "none: lift curve only" if lib is None else (
+            f"{len(lib.start)} solved, {cpu:.0f} CPU-s" if cpu is not None else f"{len(lib.start)} solved")
         print(f"{name:10s} {med['discretise']:7.1f} {med['bottleneck']:7.1f} {med['sum']:7.1f} {med['smooth']:7.1f} "
-              f"{med['total']:7.1f} {1e3 * np.median(s_tot):9.1f} {1e3 * np.median(c_tot):8.1f} {total:9.1f} "
-              f"{r['peak_demand']:8.4f} {r['lift']['departure']['kind']:>14s}")
-    sheet_mod.plan_sheet, sheet_mod.der_demand = plan_sheet, der_demand
+              f"{total:8.1f} {r['peak_demand']:8.4f} {r['lift']['departure']['kind']:>10s} "
+              f"{r['lift']['departure']['flip_candidates']:6d} {libtxt:>26s}")
 
 
 if __name__ == "__main__":

@@ -56,6 +56,7 @@ CASES = [
     ("plan", "--model", MISSING, ["--paper", "A4"]),
     ("plan", "--grid", NO_DIR + ".npz", None),
     ("plan", "--sheet-manifold", MISSING, ["--paper", "A4", "--objective", "sheet"]),
+    ("plan", "--liftoff", MISSING, ["--paper", "A4", "--objective", "sheet"]),
     ("plan", "--objective", "lambda", None),
     *[("baseline", o, v, None) for o, v in SCENARIO],
     ("execute", "--trajectory", MISSING, ["--paper", "A4"]),
@@ -92,7 +93,7 @@ CASES = [
 ]
 #: the options that name files or folders (argparse cannot tell them from other text)
 PATH_OPTIONS = {"--config", "--trajectory", "--model", "--out", "--input", "--output", "--grid", "--sheet-manifold",
-                "--animation", "--frames", "--root", "--store", "--results", "trajectory", "--images", "--intrinsics",
+                "--liftoff", "--animation", "--frames", "--root", "--store", "--results", "trajectory", "--images", "--intrinsics",
                 "--image", "--camera", "--reference"}
 
 

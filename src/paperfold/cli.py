@@ -177,6 +177,7 @@ MODEL_FILE = input_file("model file", "train one: snakemake -j2 results/model/nf
 TRAJECTORY_FILE = input_file("trajectory file", "plan one: snakemake -j2 results/trajectories/A4_half.csv")
 DEFAULT_SHEET_MANIFOLD = Path("results/dataset/sheet_manifold.npz")
 SHEET_MANIFOLD_FILE = input_file("sheet manifold", "make one: snakemake -j2 results/dataset/sheet_manifold.npz")
+LIFTOFF_FILE = input_file("lift-off library", "make one: snakemake -j2 results/planning/A4_liftoff.npz")
 CONFIG_FILE = input_file("config file")
 
 
@@ -405,10 +406,26 @@ def _cmd_plan_sheet(args: argparse.Namespace, sc, settings, cfg) -> dict:
     except (OSError, ValueError, KeyError) as e:
         raise CliError(f"{path}: not a sheet manifold ({e})") from None
     paper = cfg["papers"].get(args.paper) if args.paper is not None and args.lgb is None else None
+    lib_path = args.liftoff
+    if lib_path is None and paper is not None and Path(f"results/planning/{args.paper}_liftoff.npz").is_file():
+        lib_path = f"results/planning/{args.paper}_liftoff.npz"
+    library = None
+    if lib_path is not None:
+        from paperfold.planning.liftoff import LiftoffLibrary
+
+        try:
+            library = LiftoffLibrary.load(lib_path)
+        except (OSError, ValueError, KeyError) as e:
+            raise CliError(f"--liftoff {lib_path}: not a lift-off library ({e})") from None
+    else:
+        print("paperfold plan: no lift-off library (--liftoff; snakemake -j2 results/planning/"
+              f"{args.paper or 'PAPER'}_liftoff.npz): departures from the lift curve only, no flips",
+              file=sys.stderr)
     try:
         _, summary = plan_sheet_scenario(sc, sm, settings, cfg["planning"]["sheet"], paper, cfg["robot"]["jaw"],
                                          out=args.out, frame=RobotFrame.from_dict(cfg["robot"]), config=cfg,
-                                         inputs=(str(path),))
+                                         inputs=(str(path),) + (() if lib_path is None else (str(lib_path),)),
+                                         library=library)
     except ScenarioError as e:
         raise CliError(str(e)) from None
     summary.setdefault("out", None)
@@ -844,6 +861,9 @@ def build_parser() -> argparse.ArgumentParser:
                          "the flat grasp, its peak minimised first (docs/planning.md)")
     pl.add_argument("--sheet-manifold", default=None, type=SHEET_MANIFOLD_FILE,
                     help=f"the sheet objective's tabulated dataset (default {DEFAULT_SHEET_MANIFOLD})")
+    pl.add_argument("--liftoff", default=None, type=LIFTOFF_FILE,
+                    help="the sheet objective's solved flips of this paper (default results/planning/"
+                         "{paper}_liftoff.npz where it exists; without one the plan departs from the lift curve only)")
     pl.set_defaults(func=_cmd_plan)
 
     bl = sub.add_parser(

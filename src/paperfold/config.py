@@ -251,12 +251,14 @@ class SheetPlanningConfig(Section):
     goal_z_m: tuple[float, float] = Field((0.01, 0.15), description="[m] the goal height range above the crease line")
     step_weight: float = Field(0.01, ge=0, description="the sum stage's cost of a cell entered, beside its demand")
     spacing_bar: float = Field(0.01, gt=0, description="tabulation spacing of the dataset's fields [L_gb]")
-    flip_radius_bar: float = Field(1.5, ge=0, description="[L_gb] a flip's entry cell lies this near the grasp (0: "
+    flip_radius_bar: float = Field(1.5, ge=0, description="[L_gb] a flip's entry lies this near the grasp (0: "
                                                           "no flip, the lift curve only)")
     flip_ls_fraction: tuple[float, ...] = Field(
         (0.5, 0.6, 0.7, 0.8, 0.9),
         description="where on the lift curve a flip may start: l_s as a share of the sheet's limit (each one "
-                    "checked by the DER)")
+                    "solved by the DER, once per paper: rule sheet_liftoff)")
+    flip_spacing_bar: float = Field(0.1, gt=0, description="[L_gb] the lattice of the flips' entries (each start x "
+                                                           "each entry is one DER solve of the lift-off library)")
 
     @model_validator(mode="after")
     def _range(self):
@@ -372,8 +374,10 @@ class ExperimentsConfig(Section):
 
     trials: int = Field(10, ge=1, description="trials per scenario and method (the paper: 10)")
     seed: int = Field(0, ge=0, description="trial k of a scenario draws from (seed, scenario, k)")
-    methods: tuple[Literal[EXPERIMENT_METHODS], ...] = Field(("intuitive", "sota", "nfm_open", "closed_loop"),
-                                                             min_length=1)
+    methods: tuple[Literal[EXPERIMENT_METHODS], ...] = Field(
+        ("intuitive", "sota", "nfm_open", "closed_loop", "sheet_open", "sheet_closed"), min_length=1,
+        description="the paper's four (Sec. VI-B) and the sheet planner's plan open loop and closed loop "
+                    "(docs/planning.md)")
     scenarios: tuple[str, ...] | None = Field(None, description="null: planning.scenarios")
     narrow: tuple[NarrowStripConfig, ...] = Field(default_factory=_default_narrow)
     mu_s: float = Field(MU_S, ge=0, description="the table's static friction (the paper's measured value)")

@@ -219,3 +219,101 @@ def test_a_plan_the_jaw_refuses_is_an_infeasible_row_of_the_prediction_table(tmp
     assert np.isnan(row["sliding_mm"]) and row["predicted_peak_demand"] == pytest.approx(0.5)
     md = render_markdown([row])
     assert "| infeasible |" in md and "| N/A |" in md
+
+
+def _library(entries, peaks, kappas=None, ls_from=0.8, lift_ls_max=1.0, limits=None):
+    """A hand-made lift-off library: flips from ``l_s = ls_from`` on :func:`_lift` to each entry, the move's demand
+    rising linearly to the entry's peak."""
+    from dataclasses import asdict
+
+    from paperfold.planning.liftoff import SEGMENTS, LiftoffLibrary
+
+    lift = _lift(lift_ls_max)
+    k = int(np.searchsorted(lift["ls_bar"], ls_from))
+    up_end = [float(lift["x_bar"][k]), float(lift["z_bar"][k]), float(lift["alpha"][k])]
+    n = len(entries)
+    ramp = np.arange(1, SEGMENTS + 1) / SEGMENTS
+    kap = np.full(n, 0.5) if kappas is None else np.asarray(kappas, float)
+    return LiftoffLibrary(
+        paper={"name": "X", "length_m": 0.5, "lgb_m": 0.05, "profile": "uniform"},
+        limits=asdict(limits or _limits()), ls_from=np.array([float(lift["ls_bar"][k])]),
+        start=np.zeros(n, dtype=np.int64), entry=np.asarray(entries, float),
+        move_demand=np.asarray(peaks, float)[:, None] * ramp[None, :],
+        move_kappa=np.repeat(kap[:, None], SEGMENTS, axis=1), metadata={"up_end": [up_end]})
+
+
+def test_a_flip_of_the_library_is_a_departure_judged_by_its_solved_peak(tmp_path):
+    """The ridge manifold: from the lift curve the best way crosses the pass at 0.08. A flip whose solved peak is
+    0.05 and whose entry lies behind the ridge is taken, and the plan sends the library's move with its demand; a
+    flip at 0.5, or one bent past the curvature limit, is not taken (the pass is better / it is refused)."""
+    from paperfold.planning.liftoff import SEGMENTS, LiftoffLibrary
+
+    sm = _manifold(_ridge, lift_ls_max=1.0)
+    lim = _limits(kappa=4.0)
+    behind = [3.0, 0.5, 1.0]
+    base = plan_sheet(sm, lim, 4.0, (0.5, 0.8), delta_bar=0.05, n_points=240)
+    assert base.departure["kind"] == "lift curve" and base.grid_bottleneck == pytest.approx(0.08)
+    # a flip dearer than the pass, and one cheap but bent past the limit: neither is taken
+    for lib in (_library([behind], [0.5]), _library([behind], [0.01], kappas=[6.0])):
+        p = plan_sheet(sm, lim, 4.0, (0.5, 0.8), delta_bar=0.05, n_points=240, library=lib)
+        assert p.departure["kind"] == "lift curve" and p.grid_bottleneck == pytest.approx(0.08)
+    lib = _library([behind, [3.0, 0.6, 1.0]], [0.05, 0.3])
+    path = tmp_path / "X_liftoff.npz"
+    lib.save(path)
+    lib = LiftoffLibrary.load(path)
+    p = plan_sheet(sm, lim, 4.0, (0.5, 0.8), delta_bar=0.05, n_points=240, library=lib)
+    assert p.departure["kind"] == "flip" and p.departure["library_entry"] == 0
+    assert p.grid_bottleneck == pytest.approx(0.05)  # the flip's own peak, below the pass
+    assert p.peak_demand == pytest.approx(0.05)
+    m0 = p.departure["move_from_index"]
+    sent = np.column_stack([p.x_bar, p.z_bar, p.alpha])[m0:m0 + SEGMENTS]
+    np.testing.assert_allclose(sent, lib.move_poses(0), rtol=0, atol=1e-12)
+    np.testing.assert_allclose(p.demand[m0:m0 + SEGMENTS], lib.move_demand[0], rtol=0, atol=0)
+    # before the move: the grasp, then up the lift curve to the flip's start
+    assert (p.x_bar[0], p.z_bar[0], p.alpha[0]) == (0.0, 0.0, 0.0)
+    assert np.all(p.demand[1:m0] == 0.0)
+    assert len(p.x_bar) == 240
+
+
+def test_a_library_for_another_paper_or_other_limits_is_refused():
+    from paperfold.planning import PlanningError
+
+    lib = _library([[3.0, 0.5, 1.0]], [0.05])
+    lib.check({"name": "X", "length_m": 0.5, "lgb_m": 0.05, "profile": "uniform"}, _limits())
+    with pytest.raises(PlanningError, match="lgb_m"):
+        lib.check({"name": "X", "length_m": 0.5, "lgb_m": 0.06, "profile": "uniform"}, _limits())
+    with pytest.raises(PlanningError, match="kappa_max_bar"):
+        lib.check({"name": "X", "length_m": 0.5, "lgb_m": 0.05, "profile": "uniform"}, _limits(kappa=4.0))
+
+
+def test_the_library_solves_each_flip_by_the_whole_sheet_der_and_refuses_a_bent_one():
+    """A real (small) library: a 3 L_gb sheet, one start on the lift curve, the entries of a coarse lattice, each
+    move solved by the DER of the whole sheet on a table of friction 10: the demand is the table's |F_x| / F_n, so it
+    is never negative and never above that friction (where it reaches it the sheet slides: such a flip is never
+    taken below mu_s); a flip is admissible exactly where it was solved to its entry within the curvature limit;
+    with a limit of 0.5 every flip is refused and its move abandoned where the limit is passed."""
+    from paperfold.planning.liftoff import SEGMENTS, STICK_MU, build_liftoff, entry_lattice
+    from paperfold.planning.sheet import lift_curve
+
+    lift = lift_curve(ls_max=2.0, ls_step=0.02)
+    xs, zs = np.arange(0.0, 3.0 + 1e-9, H), np.arange(0.0, 2.0 + 1e-9, H)
+    X, Z = np.meshgrid(xs, zs, indexing="ij")
+    fields = {"fx_bar": np.zeros_like(X), "fn_bar": np.ones_like(X), "ls_bar": np.ones_like(X),
+              "alpha": 1.0 + 0 * X, "kappa_bar_max": np.full_like(X, 0.5)}
+    ws = Workspace.from_rings([[[0, 0], [3, 0], [3, 2], [0, 2]]])
+    sm = SheetManifold(GridManifold(0.0, 0.0, H, H, fields), lift, ws)
+    lim = SheetLimits(length_bar=3.0, ls_max_bar=2.8, kappa_max_bar=20.0, jaw_depth_bar=0.0, jaw_clearance_bar=0.0)
+    paper = {"name": "X", "length_m": 0.15, "lgb_m": 0.05, "profile": "uniform"}
+    ent = entry_lattice(sm, lim, 0.9, 0.4)
+    assert len(ent) == 3 and np.all(np.hypot(ent[:, 0], ent[:, 1]) <= 0.9)  # (0.4, 0.4), (0.4, 0.8), (0.8, 0.4)
+    lib = build_liftoff(sm, lim, paper, radius_bar=0.9, ls_from=[1.9], spacing_bar=0.4)
+    assert lib.move_demand.shape == (3, SEGMENTS)
+    np.testing.assert_allclose(lib.entry, ent)
+    solved = np.isfinite(lib.move_demand).all(axis=1)
+    assert solved.any()
+    d = lib.move_demand[solved]
+    assert np.all(d >= 0) and np.all(d <= STICK_MU * (1 + 1e-6))
+    np.testing.assert_array_equal(lib.within, solved & (lib.kappa <= 20.0))
+    bent = build_liftoff(sm, SheetLimits(3.0, 2.8, 0.5, 0.0, 0.0), paper, radius_bar=0.9, ls_from=[1.9],
+                         spacing_bar=0.4)
+    assert not bent.within.any() and np.isinf(bent.move_demand[:, -1]).all()

@@ -118,9 +118,35 @@ rule sheet_manifold:
         "../scripts/sheet_manifold.py"
 
 
+# Per paper, not per crease: every flip of the sheet planner solved by the whole sheet's DER (about a minute per
+# paper), which the planner reads as departures (paperfold.planning.liftoff).
+rule sheet_liftoff:
+    input:
+        manifold="results/dataset/sheet_manifold.npz",
+    output:
+        library="results/planning/{paper}_liftoff.npz",
+    params:
+        wildcards=job_wildcards,
+        papers=config["papers"],
+        planning=config["planning"],
+        jaw=config["robot"]["jaw"],
+        code=stage_code("sheet_liftoff"),
+    # versioned in the output store (SNAKEMAKE_OUTPUT_CACHE, ./store by default): see docs/provenance.md
+    cache: True
+    log:
+        "results/logs/plan/{paper}_liftoff.log",
+    threads: 1
+    resources:
+        mem_mb=2000,
+        runtime=30,
+    script:
+        "../scripts/sheet_liftoff.py"
+
+
 rule plan_sheet_trajectory:
     input:
         manifold="results/dataset/sheet_manifold.npz",
+        library="results/planning/{paper}_liftoff.npz",
     output:
         trajectory="results/trajectories/{paper}_{crease}_sheet.csv",
         sidecar="results/trajectories/{paper}_{crease}_sheet.json",

@@ -62,6 +62,9 @@ $defs:
         - sota
         - nfm_open
         - closed_loop
+        - sheet_open
+        - sheet_closed
+        description: the paper's four (Sec. VI-B) and the sheet planner's plan open loop and closed loop (docs/planning.md)
         items:
           enum:
           - intuitive
@@ -753,6 +756,7 @@ $defs:
           - 0.7
           - 0.8
           - 0.9
+          flip_spacing_bar: 0.1
     title: PlanningConfig
     type: object
   RobotConfig:
@@ -902,7 +906,7 @@ $defs:
         type: number
       flip_radius_bar:
         default: 1.5
-        description: '[L_gb] a flip''s entry cell lies this near the grasp (0: no flip, the lift curve only)'
+        description: '[L_gb] a flip''s entry lies this near the grasp (0: no flip, the lift curve only)'
         minimum: 0
         title: Flip Radius Bar
         type: number
@@ -913,12 +917,19 @@ $defs:
         - 0.7
         - 0.8
         - 0.9
-        description: 'where on the lift curve a flip may start: l_s as a share of the sheet''s limit (each one checked by
-          the DER)'
+        description: 'where on the lift curve a flip may start: l_s as a share of the sheet''s limit (each one solved by the
+          DER, once per paper: rule sheet_liftoff)'
         items:
           type: number
         title: Flip Ls Fraction
         type: array
+      flip_spacing_bar:
+        default: 0.1
+        description: '[L_gb] the lattice of the flips'' entries (each start x each entry is one DER solve of the lift-off
+          library)'
+        exclusiveMinimum: 0
+        title: Flip Spacing Bar
+        type: number
     title: SheetPlanningConfig
     type: object
   SheetResolutionConfig:
@@ -1265,6 +1276,7 @@ properties:
         - 0.8
         - 0.9
         flip_radius_bar: 1.5
+        flip_spacing_bar: 0.1
         goal_z_m:
         - 0.01
         - 0.15
@@ -1301,6 +1313,8 @@ properties:
       - sota
       - nfm_open
       - closed_loop
+      - sheet_open
+      - sheet_closed
       scenarios: null
       narrow:
       - camera_height_m: 0.45

@@ -16,9 +16,9 @@ The plan (:func:`plan_sheet`):
 1. **Lift-off.** It starts at the flat grasp ``(0, 0)``, ``alpha = 0``, and lifts along the zero-horizontal-force
    lift curve (the heavy elastica with ``F_x = 0`` and no moment at either end, solved by the DER's continuous
    twin, :mod:`paperfold.baselines.sota`): ``D = 0`` there. Where it leaves the curve is the planner's choice:
-   every valid cell the curve passes through is a departure. :func:`plan_sheet_flip` also tries *flips*: up the lift
-   curve, then a straight move of position and grip angle down to a loop's entry cell near the grasp, each one solved
-   by the DER of the whole sheet (:func:`der_demand`), kept where it lowers the plan's peak.
+   every valid cell the curve passes through is a departure. The *flips* (up the lift curve, then a straight
+   move of position and grip angle down to an entry near the grasp), solved once per paper by the DER of the whole
+   sheet (:mod:`paperfold.planning.liftoff`), are departures too, each with its solved peak demand.
 2. **Limits** in place of the paper's ``l_s`` penalty: the largest curvature ``kappa_bar_max <= L_gb / r_min``,
    the jaw's tip ``z + d sin(alpha) >= 0`` (and ``>= clearance`` where ``alpha > pi``), ``l_s <= l - margin``.
 3. **Goal.** Any valid cell on the line ``x = C - goal offset`` with a height in ``[z_min, z_max]``.
@@ -47,7 +47,7 @@ from paperfold.planning.smooth import resample, smooth_within
 from paperfold.planning.workspace import Workspace
 
 __all__ = ["SHEET_FIELDS", "SheetManifold", "SheetLimits", "SheetPlan", "sheet_demand", "jaw_tip_height",
-           "jaw_ok", "build_sheet_manifold", "plan_sheet", "bottleneck_path", "lift_curve"]
+           "jaw_ok", "build_sheet_manifold", "plan_sheet", "bottleneck_path", "lift_curve", "liftoff_paper", "sheet_path"]
 
 #: the dataset's fields the sheet planner reads (nondimensional; ``fx_bar`` signed, ``fn_bar`` the table's upward
 #: force on the suspended region at the lift-off point)
@@ -199,7 +199,13 @@ def bottleneck_path(weights: sp.csr_matrix, source: int, target: int) -> float:
         path.append(int(pred[path[-1]]))
     if len(path) < 2:
         return 0.0
-    return float(np.max(np.asarray(tree[path[1:], path[:-1]]).ravel()))
+    # the weight of each path edge (child a, its predecessor b), read from a's row of the tree
+    a, b = np.asarray(path[:-1]), np.asarray(path[1:])
+    start, count = tree.indptr[a], tree.indptr[a + 1] - tree.indptr[a]
+    owner = np.repeat(np.arange(len(a)), count)
+    idx = np.arange(int(count.sum())) + np.repeat(start - np.concatenate([[0], np.cumsum(count)[:-1]]), count)
+    hit = tree.indices[idx] == b[owner]
+    return float(np.max(tree.data[idx[hit]]))
 
 
 @dataclass(eq=False)
@@ -246,8 +252,11 @@ def _cell_graph(valid: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
 
 def plan_sheet(sm: SheetManifold, limits: SheetLimits, goal_x_bar: float, goal_z_bar: tuple[float, float], *,
                delta_bar: float, n_points: int = 240, step_weight: float = 0.01,
-               departure_radius_bar: float = 0.0, flip_from_ls_bar: float | None = None) -> SheetPlan:
+               library=None) -> SheetPlan:
     """Plan from the flat grasp to the goal line ``x = goal_x_bar``, ``z`` in ``goal_z_bar`` (module docstring).
+
+    ``library``: the paper's solved flips (:class:`~paperfold.planning.liftoff.LiftoffLibrary`); each entry within
+    the limits is a departure whose demand is the flip's solved peak. ``None``: the lift curve only.
 
     Raises :class:`~paperfold.planning.search.PlanningError` where no valid cell of the goal line is reachable
     from the lift curve (the message says which limits leave it out)."""
@@ -276,8 +285,8 @@ def plan_sheet(sm: SheetManifold, limits: SheetLimits, goal_x_bar: float, goal_z
     valid = inside & limits.valid(f, Z)
     t1 = time.perf_counter()
 
-    # departures: the valid cells the lift curve passes through (a prefix of it that keeps every limit), and with
-    # ``departure_radius_bar`` the valid cells that near the grasp, reached by a straight move from it
+    # departures: the valid cells the lift curve passes through (a prefix of it that keeps every limit), and the
+    # library's flips within the limits, entering the grid at their entry's cell with the flip's solved peak demand
     L = sm.lift
     lz_ok = limits.valid(L, L["z_bar"]) & (L["ls_bar"] <= limits.ls_max_bar)
     n_ok = int(np.argmin(lz_ok)) if not lz_ok.all() else len(lz_ok)
@@ -293,15 +302,29 @@ def plan_sheet(sm: SheetManifold, limits: SheetLimits, goal_x_bar: float, goal_z
     dep_len = [larc[lift_idx]]
     dep_ref = [lift_idx]
     dep_kind = [np.zeros(len(lift_idx), dtype=int)]
-    if departure_radius_bar > 0:
-        near = valid & (np.hypot(X, Z) <= float(departure_radius_bar))
-        cx, cz = np.nonzero(near)
-        dep_cell.append(np.column_stack([cx, cz]))
-        dep_len.append(np.hypot(x[cx], z[cz]))
-        dep_ref.append(np.arange(len(cx)))
-        dep_kind.append(np.ones(len(cx), dtype=int))
+    dep_peak, dep_sum = [np.zeros(len(lift_idx))], [np.zeros(len(lift_idx))]
+    n_flips = 0
+    if library is not None and len(library.start):
+        within = np.flatnonzero(library.admissible(limits))
+        ent = library.entry[within]
+        ecx = np.floor(ent[:, 0] / d).astype(int) - ix0
+        ecz = np.floor(ent[:, 1] / d).astype(int) - iz0
+        inr = (ecx >= 0) & (ecx < nx) & (ecz >= 0) & (ecz < nz)
+        inr[inr] = valid[ecx[inr], ecz[inr]]
+        within, ecx, ecz = within[inr], ecx[inr], ecz[inr]
+        n_flips = int(len(within))
+        up_end = np.asarray(library.metadata["up_end"], dtype=float)[library.start[within]]
+        ks = np.searchsorted(L["ls_bar"], library.ls_from[library.start[within]])
+        l_move = np.hypot(*(library.entry[within, :2] - up_end[:, :2]).T)
+        dep_cell.append(np.column_stack([ecx, ecz]))
+        dep_len.append(larc[np.minimum(ks, len(larc) - 1)] + l_move)
+        dep_ref.append(within)
+        dep_kind.append(np.full(len(within), 2, dtype=int))
+        dep_peak.append(library.peak[within])
+        dep_sum.append(np.mean(library.move_demand[within], axis=1) * l_move / d)
     dep_cell, dep_len = np.vstack(dep_cell), np.concatenate(dep_len)
     dep_ref, dep_kind = np.concatenate(dep_ref), np.concatenate(dep_kind)
+    dep_peak, dep_sum = np.concatenate(dep_peak), np.concatenate(dep_sum)
     # goal cells: the column of the goal line, heights in range, the goal point itself valid
     gix = int(np.floor(goal_x_bar / d)) - ix0
     if not 0 <= gix < nx:
@@ -325,9 +348,15 @@ def plan_sheet(sm: SheetManifold, limits: SheetLimits, goal_x_bar: float, goal_z
     src_nodes = node[dep_cell[:, 0], dep_cell[:, 1]]
     goal_nodes = node[gix, gz]
     w_edge = np.maximum(np.maximum(Dn[u], Dn[v]), _GUARD)
-    rows = np.concatenate([u, np.full(len(src_nodes), S), goal_nodes])
-    cols_ = np.concatenate([v, src_nodes, np.full(len(goal_nodes), G)])
-    w = np.concatenate([w_edge, np.maximum(Dn[src_nodes], _GUARD), np.maximum(Dn[goal_nodes], _GUARD)])
+    w_src = np.maximum(Dn[src_nodes], dep_peak)
+    # a source joined to one cell by several departures keeps its smallest weight (coo sums duplicates)
+    order = np.lexsort((w_src, src_nodes))
+    first = np.ones(len(order), dtype=bool)
+    first[1:] = src_nodes[order][1:] != src_nodes[order][:-1]
+    uniq = order[first]
+    rows = np.concatenate([u, np.full(len(uniq), S), goal_nodes])
+    cols_ = np.concatenate([v, src_nodes[uniq], np.full(len(goal_nodes), G)])
+    w = np.concatenate([w_edge, np.maximum(w_src[uniq], _GUARD), np.maximum(Dn[goal_nodes], _GUARD)])
     sym = sp.coo_matrix((w, (rows, cols_)), shape=(n + 2, n + 2)).tocsr()
     sym = sym.maximum(sym.T).tocsr()
     B = bottleneck_path(sym, S, G)
@@ -341,12 +370,19 @@ def plan_sheet(sm: SheetManifold, limits: SheetLimits, goal_x_bar: float, goal_z
     ok = keep[u] & keep[v]
     cu, cv = u[ok], v[ok]
     cost_n = Dn + float(step_weight)
-    lift_cost = float(step_weight) * dep_len / d  # the way from the grasp, at the sum stage's cost per cell
-    sok = keep[src_nodes]
+    # the way from the grasp at the sum stage's cost per cell (a flip's: its solved demand, on average, too)
+    lift_cost = float(step_weight) * dep_len / d + dep_sum
+    sok = keep[src_nodes] & (w_src <= B)
     gok = keep[goal_nodes]
-    rows = np.concatenate([cu, cv, np.full(int(sok.sum()), S), goal_nodes[gok]])
-    cols_ = np.concatenate([cv, cu, src_nodes[sok], np.full(int(gok.sum()), G)])
-    w = np.concatenate([cost_n[cv], cost_n[cu], lift_cost[sok] + cost_n[src_nodes[sok]],
+    # one source edge per cell: the departure of least cost among those within the bottleneck
+    cand = np.flatnonzero(sok)
+    order = cand[np.lexsort((lift_cost[cand], src_nodes[cand]))]
+    first = np.ones(len(order), dtype=bool)
+    first[1:] = src_nodes[order][1:] != src_nodes[order][:-1]
+    best_dep = order[first]
+    rows = np.concatenate([cu, cv, np.full(len(best_dep), S), goal_nodes[gok]])
+    cols_ = np.concatenate([cv, cu, src_nodes[best_dep], np.full(int(gok.sum()), G)])
+    w = np.concatenate([cost_n[cv], cost_n[cu], lift_cost[best_dep] + cost_n[src_nodes[best_dep]],
                         np.zeros(int(gok.sum()))])
     graph = sp.csr_matrix((np.maximum(w, _GUARD), (rows, cols_)), shape=(n + 2, n + 2))
     dist, pred = dijkstra(graph, directed=True, indices=S, return_predecessors=True)
@@ -358,49 +394,42 @@ def plan_sheet(sm: SheetManifold, limits: SheetLimits, goal_x_bar: float, goal_z
     path = np.array(path[::-1])
     vix, viz = np.nonzero(valid)
     cells = np.column_stack([vix[path], viz[path]])
-    j_dep = int(np.flatnonzero(src_nodes == path[0])[0])
+    j_dep = int(best_dep[np.flatnonzero(src_nodes[best_dep] == path[0])[0]])
     kind, k_dep = int(dep_kind[j_dep]), int(dep_ref[j_dep])
     g_cell = cells[-1]
     goal_pt = np.array([goal_x_bar, z[g_cell[1]]])
     t3 = time.perf_counter()
 
-    # the points sent: the grasp, the way to the departure (the lift curve, or a straight move), the smoothed grid part
+    # the points sent: the grasp, the way to the departure (the lift curve, or a flip), the smoothed grid part
     centres = np.column_stack([x[cells[:, 0]], z[cells[:, 1]]])
+    move_from, flip = None, None
     if kind == 0:
         dep_pt = np.array([L["x_bar"][k_dep], L["z_bar"][k_dep]])
-        poly = np.vstack([dep_pt, centres, goal_pt])
     else:
-        dep_pt = centres[0]
-        poly = np.vstack([centres, goal_pt])
+        dep_pt = library.entry[k_dep, :2].copy()
+    poly = np.vstack([dep_pt, centres, goal_pt])
     l_grid = float(np.sum(np.linalg.norm(np.diff(poly, axis=0), axis=1)))
     l_lift = float(dep_len[j_dep])
-    n_lift = int(np.clip(round((n_points - 1) * l_lift / max(l_lift + l_grid, 1e-12)), 4, n_points - 5))
-    s_l = np.linspace(0.0, l_lift, n_lift)
-    move_from = None
     if kind == 0:
+        n_lift = int(np.clip(round((n_points - 1) * l_lift / max(l_lift + l_grid, 1e-12)), 4, n_points - 5))
+        s_l = np.linspace(0.0, l_lift, n_lift)
         lift_pts = np.column_stack([np.interp(s_l, larc[:k_dep + 1], L["x_bar"][:k_dep + 1]),
                                     np.interp(s_l, larc[:k_dep + 1], L["z_bar"][:k_dep + 1])])
         lift_fields = {k: np.interp(s_l, larc[:k_dep + 1], L[k][:k_dep + 1]) for k in L}
-    else:  # a straight move in (x, z, alpha) to the entry: from the grasp, or from the lift curve at flip_from_ls_bar
-        kf = 0 if flip_from_ls_bar is None else int(min(np.searchsorted(L["ls_bar"], flip_from_ls_bar), n_ok - 1))
-        a0 = np.array([0.0, 0.0, 0.0]) if kf == 0 else np.array([L["x_bar"][kf], L["z_bar"][kf], L["alpha"][kf]])
-        dv = sm.table(np.array([dep_pt[0]]), np.array([dep_pt[1]]))
-        a1 = np.array([dep_pt[0], dep_pt[1], float(dv["alpha"][0])])
-        l_up, l_mv = float(larc[kf]), float(np.hypot(*(a1[:2] - a0[:2])))
-        l_lift = l_up + l_mv
-        n_lift = int(np.clip(round((n_points - 1) * l_lift / max(l_lift + l_grid, 1e-12)), 8, n_points - 5))
-        n_up = int(round(n_lift * l_up / max(l_lift, 1e-12))) if kf else 0
-        s_u = np.linspace(0.0, l_up, n_up, endpoint=False)
+    else:  # a flip: up the lift curve to its start, then the library's straight move (the poses the DER solved)
+        mv = library.move_poses(k_dep)
+        kf = int(min(np.searchsorted(L["ls_bar"], library.ls_from[library.start[k_dep]]), len(larc) - 1))
+        l_up = float(larc[kf])
+        n_up = int(np.clip(round((n_points - 1 - len(mv)) * l_up / max(l_lift + l_grid, 1e-12)), 4,
+                           n_points - len(mv) - 5))
+        s_u = np.linspace(0.0, l_up, n_up)
         up = {k: np.interp(s_u, larc[:kf + 1], L[k][:kf + 1]) for k in L}
-        t = np.linspace(0.0, 1.0, n_lift - n_up + 1)[:-1]  # the move's last point is the entry (the grid part's first)
-        mv = a0[None, :] + t[:, None] * (a1 - a0)[None, :]
-        if kf == 0:
-            mv = mv[1:]  # from the grasp itself: its first point is the grasp, already waypoint 0
         lift_pts = np.vstack([np.column_stack([up["x_bar"], up["z_bar"]]), mv[:, :2]])
         lift_fields = {k: np.concatenate([up[k], np.full(len(mv), np.nan)]) for k in L}
         lift_fields["alpha"] = np.concatenate([up["alpha"], mv[:, 2]])
         n_lift = len(lift_pts)
-        move_from = 1 + len(s_u)  # the first pose of the straight move (waypoint 0 is the grasp)
+        move_from = 1 + n_up  # the first pose of the straight move (waypoint 0 is the grasp)
+        flip = (library.move_demand[k_dep], library.move_kappa[k_dep])
     lift_alpha = lift_fields["alpha"]
     raw = resample(poly, n_points - n_lift)
     raw_vals = sm.table(raw[:, 0], raw[:, 1])
@@ -416,6 +445,8 @@ def plan_sheet(sm: SheetManifold, limits: SheetLimits, goal_x_bar: float, goal_z
     y, info = smooth_within(raw, is_valid, fallback=poly)
     y[0], y[-1] = dep_pt, goal_pt
     gv = sm.table(y[:, 0], y[:, 1])
+    if flip is not None:
+        gv["alpha"][0] = library.entry[k_dep, 2]
     if kind == 0:  # the departure point is on the lift curve: its values are the lift's (the table's interpolate)
         for k in SHEET_FIELDS:
             gv[k][0] = L[k][k_dep]
@@ -428,6 +459,9 @@ def plan_sheet(sm: SheetManifold, limits: SheetLimits, goal_x_bar: float, goal_z
     kap = np.concatenate([[0.0], lift_fields["kappa_bar_max"], gv["kappa_bar_max"][1:]])
     dem = sheet_demand(fx, fn, ls, limits.length_bar)
     dem[0] = 0.0  # the flat grasp: nothing lifted, no force
+    if flip is not None:  # the flip's move: the DER's solved demand and curvature at the poses sent
+        dem[move_from:move_from + len(flip[0])] = flip[0]
+        kap[move_from:move_from + len(flip[1])] = flip[1]
     with np.errstate(divide="ignore", invalid="ignore"):
         lam = np.where(fn > 0, np.abs(fx) / np.where(fn > 0, fn, 1.0), np.nan)
     lam[0] = np.nan
@@ -436,10 +470,14 @@ def plan_sheet(sm: SheetManifold, limits: SheetLimits, goal_x_bar: float, goal_z
     return SheetPlan(
         x_bar=xs, z_bar=zs, alpha=al, demand=dem, lam=lam, ls_bar=ls, kappa_bar_max=kap,
         jaw_tip_bar=jaw_tip_height(zs, al, limits.jaw_depth_bar), lift_points=1 + n_lift,
-        departure={"kind": "lift curve" if kind == 0 else ("straight move" if flip_from_ls_bar is None else "flip"),
+        departure={"kind": "lift curve" if kind == 0 else "flip",
                    "lift_index": k_dep if kind == 0 else None,
                    "ls_bar": float(gv["ls_bar"][0]), "x_bar": float(dep_pt[0]), "z_bar": float(dep_pt[1]),
-                   "candidates": int(len(dep_cell)), "move_from_index": move_from},
+                   "candidates": int(len(dep_cell)), "flip_candidates": n_flips, "move_from_index": move_from,
+                   **({} if flip is None else {
+                       "library_entry": k_dep, "flip_from_ls_bar": float(library.ls_from[library.start[k_dep]]),
+                       "flip_peak_demand_der": float(np.max(flip[0])),
+                       "flip_kappa_bar_max_der": float(np.max(flip[1]))})},
         goal={"x_bar": float(goal_pt[0]), "z_bar": float(goal_pt[1]), "candidates": int(len(gz)),
               "range_bar": [z_lo, z_hi]},
         grid_bottleneck=float(B), peak_demand=float(dem[k_peak]), peak_index=k_peak, cost=float(dist[G]),
@@ -448,85 +486,81 @@ def plan_sheet(sm: SheetManifold, limits: SheetLimits, goal_x_bar: float, goal_z
         smoothing=info, valid_cells=n, grid_cells=int(valid.size))
 
 
-def der_demand(poses_bar: np.ndarray, length_m: float, lgb_m: float, profile: str = "uniform",
-               start: int = 0) -> tuple[np.ndarray, np.ndarray]:
-    """The whole sheet's friction demand at each gripper pose ``(x_bar, z_bar, alpha)`` of ``poses_bar``, by the DER
-    of the whole sheet on the table (:class:`paperfold.robot.simulator.SheetSimulator`) with friction high enough that
-    nothing slides: ``|F_x| / F_n`` of the table's total force on the sheet, the largest over the steps to each pose,
-    and the sheet's largest curvature at each pose [1/L_gb] (turning angle over edge length).
-    It covers the poses the zero-moment manifold does not (a grip turned against its moment). Poses before
-    ``start`` are driven through but not measured (NaN): the lift from the flat sheet, whose first step makes the
-    discretised sheet leave the table at once (a transient of the step, not of the lift)."""
-    from paperfold.robot.sheet import SheetSpec
-    from paperfold.robot.simulator import SheetSimulator
-    from paperfold.rod.contact import Friction
+def sheet_path(sm: SheetManifold, limits: SheetLimits, start_bar, goal_bar, *, delta_bar: float, n_points: int,
+               window: tuple[float, float, float, float], step_weight: float = 0.01) -> tuple[np.ndarray, dict]:
+    """A path between two points of the dataset's manifold on the sheet objective (the closed loop's replan,
+    :mod:`paperfold.online.sheet_loop`): the cells of ``delta_bar`` in ``window``, the least largest ``D`` between
+    the start's cell and the goal's first (:func:`bottleneck_path`), then the least sum of ``D + step_weight``
+    among the cells with ``D`` at most that, smoothed within the valid cells and that peak, its ends carried to
+    the exact start and goal. Returns ``((n, 2) x_bar, z_bar)`` and ``{"peak_demand", "bottleneck"}``.
 
-    sim = SheetSimulator(SheetSpec(length_m, lgb_m, profile), Friction(STICK_MU, STICK_MU))
-    out = np.full(len(poses_bar), np.nan)
-    kap = np.full(len(poses_bar), np.nan)
-    for i, g in enumerate(np.asarray(poses_bar, dtype=float).reshape(-1, 3)):
-        n0 = len(sim.records)
-        sim.move_to(*g)
-        if i < start:
-            continue
-        tf = np.array([r.table_force for r in sim.records[n0:]]).reshape(-1, 2)
-        out[i] = float(np.max(np.abs(tf[:, 0]) / np.maximum(tf[:, 1], 1e-300))) if len(tf) else 0.0
-        e = np.diff(sim.sheet_q, axis=0)
-        phi = np.arctan2(e[:-1, 0] * e[1:, 1] - e[:-1, 1] * e[1:, 0], np.einsum("ij,ij->i", e[:-1], e[1:]))
-        kap[i] = float(np.max(np.abs(phi))) / sim.model.dl
-    return out, kap
+    Raises :class:`~paperfold.planning.search.PlanningError` where the start's or the goal's cell is not valid or
+    no path joins them within the window."""
+    d = float(delta_bar)
+    x0, x1, z0, z1 = window
+    ix0, iz0 = int(np.floor(x0 / d)), int(np.floor(max(z0, 0.0) / d))
+    nx, nz = max(int(np.ceil(x1 / d)) - ix0, 1), max(int(np.ceil(z1 / d)) - iz0, 1)
+    x = (ix0 + np.arange(nx) + 0.5) * d
+    z = (iz0 + np.arange(nz) + 0.5) * d
+    X, Z = np.meshgrid(x, z, indexing="ij")
+    inside = np.asarray(sm.workspace.contains(X, Z), bool)
+    f = {k: np.full((nx, nz), np.nan) for k in SHEET_FIELDS}
+    out = sm.table(X[inside], Z[inside])
+    for k in SHEET_FIELDS:
+        f[k][inside] = out[k]
+    D = sheet_demand(f["fx_bar"], f["fn_bar"], f["ls_bar"], limits.length_bar)
+    valid = inside & limits.valid(f, Z)
+    cell = []
+    for name, pt in (("start", start_bar), ("goal", goal_bar)):
+        i, j = int(np.floor(pt[0] / d)) - ix0, int(np.floor(pt[1] / d)) - iz0
+        if not (0 <= i < nx and 0 <= j < nz and valid[i, j]):
+            raise PlanningError(f"the {name} ({pt[0]:.4f}, {pt[1]:.4f}) is not in a valid cell of the window")
+        cell.append((i, j))
+    u, v, node = _cell_graph(valid)
+    Dn = D[valid]
+    s_node, g_node = int(node[cell[0]]), int(node[cell[1]])
+    n = int(valid.sum())
+    w = np.maximum(np.maximum(Dn[u], Dn[v]), _GUARD)
+    sym = sp.coo_matrix((w, (u, v)), shape=(n, n)).tocsr()
+    sym = sym.maximum(sym.T).tocsr()
+    B = max(float(Dn[s_node]), float(Dn[g_node]), bottleneck_path(sym, s_node, g_node) if s_node != g_node else 0.0)
+    if not np.isfinite(B):
+        raise PlanningError("no path joins the start and the goal within the window and the limits")
+    keep = Dn <= B
+    ok = keep[u] & keep[v]
+    cu, cv = u[ok], v[ok]
+    cost_n = Dn + float(step_weight)
+    graph = sp.csr_matrix((np.maximum(np.concatenate([cost_n[cv], cost_n[cu]]), _GUARD),
+                           (np.concatenate([cu, cv]), np.concatenate([cv, cu]))), shape=(n, n))
+    _, pred = dijkstra(graph, directed=True, indices=s_node, return_predecessors=True)
+    path = [g_node]
+    while path[-1] != s_node:
+        path.append(int(pred[path[-1]]))
+    vix, viz = np.nonzero(valid)
+    path = np.array(path[::-1])
+    centres = np.column_stack([x[vix[path]], z[viz[path]]])
+    poly = np.vstack([np.asarray(start_bar, float), centres, np.asarray(goal_bar, float)])
+    raw = resample(poly, int(n_points))
+    cap = max(B, float(np.nanmax(sheet_demand(*(sm.table(raw[:, 0], raw[:, 1])[k] for k in ("fx_bar", "fn_bar",
+                                                                                            "ls_bar")),
+                                              limits.length_bar))))
 
+    def is_valid(px, pz):
+        vals = sm.table(px, pz)
+        dd = sheet_demand(vals["fx_bar"], vals["fn_bar"], vals["ls_bar"], limits.length_bar)
+        with np.errstate(invalid="ignore"):
+            return np.asarray(sm.workspace.contains(px, pz), bool) & limits.valid(vals, pz) & (dd <= cap)
 
-#: the friction coefficient of :func:`der_demand`'s table: high enough that no node slides (demands stay below ~1)
-STICK_MU = 10.0
-
-
-def plan_sheet_flip(sm: SheetManifold, limits: SheetLimits, goal_x_bar: float, goal_z_bar: tuple[float, float], *,
-                    delta_bar: float, n_points: int = 240, step_weight: float = 0.01, flip_radius_bar: float = 0.0,
-                    flip_ls_bar=(), demand_check=None) -> tuple[SheetPlan, dict]:
-    """:func:`plan_sheet` from the lift curve, and, where it helps, with a *flip*: up the lift curve to one of
-    ``flip_ls_bar``, then a straight move (position and grip angle) down to an entry cell within ``flip_radius_bar``
-    of the grasp, where the grid part begins. The flip's poses lie off the zero-moment manifold, so
-    ``demand_check(poses_bar) -> D per pose`` (:func:`der_demand`) solves them; the flip with the smallest peak
-    is kept if the whole plan's peak (the flip's checked demand and the grid part's) is below the lift-curve plan's.
-    Returns the plan and a record of what was tried."""
-    kw = dict(delta_bar=delta_bar, n_points=n_points, step_weight=step_weight)
-    base = plan_sheet(sm, limits, goal_x_bar, goal_z_bar, **kw)
-    tried = {"lift_curve_peak": base.peak_demand, "flips": [], "chosen": "lift curve"}
-    if not (flip_radius_bar > 0 and len(flip_ls_bar) and demand_check is not None):
-        return base, tried
-    best = None
-    for ls_f in flip_ls_bar:
-        if ls_f > min(limits.ls_max_bar, float(sm.lift["ls_bar"][-1])):
-            continue
-        p = plan_sheet(sm, limits, goal_x_bar, goal_z_bar, departure_radius_bar=flip_radius_bar,
-                       flip_from_ls_bar=float(ls_f), **kw)
-        if p.departure["kind"] == "lift curve":
-            break  # the flip's entry is no better than the lift curve's departure: nothing to check
-        k = p.lift_points
-        m0 = int(p.departure["move_from_index"])
-        d_flip, k_flip = (a[m0:] for a in demand_check(np.column_stack([p.x_bar[:k + 1], p.z_bar[:k + 1],
-                                                                         p.alpha[:k + 1]]), m0))
-        p.demand[m0:k + 1] = d_flip
-        p.kappa_bar_max[m0:k + 1] = k_flip
-        within = bool(np.all(k_flip <= limits.kappa_max_bar)
-                      and np.all(jaw_ok(p.z_bar, p.alpha, limits.jaw_depth_bar, limits.jaw_clearance_bar)))
-        p.peak_index = int(np.nanargmax(p.demand))
-        p.peak_demand = float(p.demand[p.peak_index])
-        p.departure |= {"flip_from_ls_bar": float(ls_f), "flip_peak_demand_der": float(np.max(d_flip))}
-        tried["flips"].append({"ls_bar": float(ls_f), "flip_peak_der": float(np.max(d_flip)),
-                               "flip_kappa_bar_max_der": float(np.max(k_flip)), "within_limits": within,
-                               "plan_peak": p.peak_demand})
-        if within and (best is None or p.peak_demand < best.peak_demand):
-            best = p
-    if best is not None and best.peak_demand < base.peak_demand:
-        tried["chosen"] = f"flip from l_s_bar = {best.departure['flip_from_ls_bar']:g}"
-        return best, tried
-    return base, tried
+    y, _ = smooth_within(raw, is_valid, fallback=poly)
+    y[0], y[-1] = start_bar, goal_bar
+    vals = sm.table(y[:, 0], y[:, 1])
+    dem = sheet_demand(vals["fx_bar"], vals["fn_bar"], vals["ls_bar"], limits.length_bar)
+    return y, {"peak_demand": float(np.nanmax(dem)), "bottleneck": float(B)}
 
 
 #: the code that plans a sheet scenario (its code version, recorded in the sidecar)
-SHEET_CODE = ("paperfold.planning.sheet", "paperfold.planning.scenarios", "paperfold.trajectory")
+SHEET_CODE = ("paperfold.planning.sheet", "paperfold.planning.liftoff", "paperfold.planning.scenarios",
+              "paperfold.trajectory")
 
 
 def sheet_limits(sc, paper: dict | None, sheet_cfg: dict, jaw: dict) -> tuple[SheetLimits, dict]:
@@ -552,11 +586,23 @@ def sheet_limits(sc, paper: dict | None, sheet_cfg: dict, jaw: dict) -> tuple[Sh
     return lim, info
 
 
+def liftoff_paper(sc, paper: dict | None) -> dict:
+    """What a lift-off library is solved for (:func:`paperfold.planning.liftoff.build_liftoff`): the scenario's
+    paper, its length, ``L_gb`` and outline profile."""
+    from paperfold.robot.sheet import sheet_profile
+
+    width = (paper or {}).get("width")
+    return {"name": sc.paper, "length_m": float(sc.length), "lgb_m": float(sc.lgb),
+            "profile": sheet_profile(sc.paper) if width is not None else "uniform"}
+
+
 def plan_sheet_scenario(sc, sm: SheetManifold, settings, sheet_cfg: dict, paper: dict | None, jaw: dict, out=None,
-                        frame=None, config: dict | None = None, inputs: tuple = ()):
+                        frame=None, config: dict | None = None, inputs: tuple = (), library=None):
     """Plan ``sc`` with the sheet objective and (with ``out``) write its trajectory; returns ``(Trajectory,
-    summary)``. A plan whose peak demand exceeds ``mu_s - margin`` is written all the same, with a warning on
-    stderr naming the waypoint and the value (the sidecar's ``peak_warning``)."""
+    summary)``. ``library``: the paper's solved flips (:class:`~paperfold.planning.liftoff.LiftoffLibrary`, checked
+    to be this paper's under these limits), ``None``: the lift curve only. A plan whose peak demand exceeds
+    ``mu_s - margin`` is written all the same, with a warning on stderr naming the waypoint and the value (the
+    sidecar's ``peak_warning``)."""
     import sys
 
     from paperfold.planning.scenarios import ScenarioError
@@ -568,21 +614,11 @@ def plan_sheet_scenario(sc, sm: SheetManifold, settings, sheet_cfg: dict, paper:
     z_lo, z_hi = (float(v) / lgb for v in sheet_cfg["goal_z_m"])
     goal_x = sc.goal[0] / lgb
     t0 = time.perf_counter()
-    from paperfold.robot.sheet import sheet_profile
-
-    width = paper.get("width") if paper else None
-
-    def check(poses_bar, start):
-        return der_demand(poses_bar, sc.length, lgb, sheet_profile(sc.paper) if width is not None else "uniform",
-                          start)
-
     try:
-        res, tried = plan_sheet_flip(sm, lim, goal_x, (z_lo, z_hi), delta_bar=settings.delta_m / lgb,
-                                     n_points=settings.n_points, step_weight=float(sheet_cfg["step_weight"]),
-                                     flip_radius_bar=float(sheet_cfg["flip_radius_bar"]),
-                                     flip_ls_bar=tuple(float(f) * lim.ls_max_bar
-                                                       for f in sheet_cfg["flip_ls_fraction"]),
-                                     demand_check=check)
+        if library is not None:
+            library.check(liftoff_paper(sc, paper), lim)
+        res = plan_sheet(sm, lim, goal_x, (z_lo, z_hi), delta_bar=settings.delta_m / lgb, n_points=settings.n_points,
+                         step_weight=float(sheet_cfg["step_weight"]), library=library)
     except PlanningError as e:
         raise ScenarioError(f"{sc.name} (L_gb = {lgb} m), sheet objective: {e}") from None
     t1 = time.perf_counter()
@@ -607,11 +643,15 @@ def plan_sheet_scenario(sc, sm: SheetManifold, settings, sheet_cfg: dict, paper:
         demand=[float(v) for v in res.demand],
         max_kappa_bar=float(np.nanmax(res.kappa_bar_max)), min_jaw_tip_m=float(np.min(tip)),
         limits=lim_info,
-        lift={"points": res.lift_points, "departure": res.departure, "tried": tried,
+        lift={"points": res.lift_points, "departure": res.departure,
+              "library": None if library is None else {
+                  "flips": int(len(library.start)), "within_limits": int(np.count_nonzero(library.within)),
+                  **library.metadata.get("provenance", {})},
               "note": "points 0..lift_points-1: the flat grasp, then the zero-horizontal-force lift curve (heavy "
-                      "elastica, F_x = 0, no moment at either end) up to the departure the planner chose; the DER's "
-                      "simulate-point cannot re-solve those within 0.1 L_gb of the flat state: their figures are "
-                      "the lift curve's own"},
+                      "elastica, F_x = 0, no moment at either end) up to the departure the planner chose, and on a "
+                      "flip the library's straight move (its demand and curvature the DER's, solved once per "
+                      "paper); the DER's simulate-point cannot re-solve the lift within 0.1 L_gb of the flat "
+                      "state: their figures are the lift curve's own"},
         goal_choice={"z_m": goal_m[1], "x_m": goal_m[0], "range_m": list(map(float, sheet_cfg["goal_z_m"])),
                      "candidates": res.goal["candidates"],
                      "reason": "of the valid heights on the line x = C - goal offset within range_m, the one whose "

@@ -1,0 +1,224 @@
+"""The sheet planner's lift-off library: the flips of one paper, solved once by the DER of the whole sheet
+(docs/planning.md, "The sheet planner").
+
+A *flip* lifts the sheet up the zero-horizontal-force lift curve to a suspended length ``l_s`` of
+``planning.sheet.flip_ls_fraction`` times the sheet's limit, then moves the grip in a straight line of position and
+grip angle down to an *entry* near the grasp, where the grid part of a plan begins: the lifted strip folded over
+into a loop. The move's poses lie off the zero-moment manifold (the grip is turned against its moment), so the
+dataset cannot say what the sheet's friction demand is there; the DER of the whole sheet on the table does
+(:class:`paperfold.robot.simulator.SheetSimulator`, with a table friction of :data:`STICK_MU`, so that nothing
+slides: ``D`` = the table's total ``|F_x| / F_n`` on every load step of the move, and the sheet's largest
+curvature on every accepted shape).
+
+What a flip does depends on the paper only (its length and ``L_gb``, its outline, its bending limit, the jaw), not
+on the crease target: so every flip from every start to every entry of a lattice of ``entry_spacing_bar`` within
+``flip_radius_bar`` of the grasp is solved once per paper (rule ``sheet_liftoff``, ``results/planning/
+{paper}_liftoff.npz``, with provenance), and the planner reads the library: each entry is one more departure of its
+graph search, whose demand is the flip's solved peak (:func:`paperfold.planning.sheet.plan_sheet`). The move is
+sent as the :data:`SEGMENTS` poses the DER was driven through, so the demand and curvature in the plan's sidecar are
+the ones solved for exactly those poses.
+"""
+
+from __future__ import annotations
+
+import copy
+import json
+import time
+from dataclasses import asdict, dataclass, field
+from functools import cached_property
+
+import numpy as np
+
+__all__ = ["STICK_MU", "SEGMENTS", "LiftoffLibrary", "build_liftoff", "entry_lattice", "flip_up_poses"]
+
+#: the friction coefficient of the flips' table: high enough that no node slides (demands stay below about 1)
+STICK_MU = 10.0
+#: the poses of a flip's straight move (the DER is driven through them; the plan sends them)
+SEGMENTS = 24
+#: the lift curve's states the DER is driven through on the way up: every this many (0.01 L_gb of l_s apart)
+UP_STRIDE = 5
+
+
+@dataclass(eq=False)
+class LiftoffLibrary:
+    """The solved flips of one paper (module docstring), nondimensional.
+
+    ``paper``: name, ``length_m``, ``lgb_m``, ``profile``; ``limits``: the :class:`SheetLimits` they were judged
+    by (as a dict); ``ls_from`` ``(F,)``: the flips' starts on the lift curve; per entry ``k``: ``start[k]`` (an
+    index into ``ls_from``), ``entry[k] = (x_bar, z_bar, alpha)``, ``move_demand[k]`` and ``move_kappa[k]``
+    ``(SEGMENTS,)``: the DER's largest ``D`` over the load steps into each pose of the move and its largest
+    curvature there (``inf`` from the pose where the DER failed or the sheet left the table), ``peak[k]``,
+    ``kappa[k]``, and ``within[k]``: solved to the end with the curvature and the jaw within the limits."""
+
+    paper: dict
+    limits: dict
+    ls_from: np.ndarray
+    start: np.ndarray
+    entry: np.ndarray
+    move_demand: np.ndarray
+    move_kappa: np.ndarray
+    metadata: dict = field(default_factory=dict)
+
+    @cached_property
+    def peak(self) -> np.ndarray:
+        return np.max(self.move_demand, axis=1) if len(self.start) else np.zeros(0)
+
+    @cached_property
+    def kappa(self) -> np.ndarray:
+        return np.max(self.move_kappa, axis=1) if len(self.start) else np.zeros(0)
+
+    @cached_property
+    def within(self) -> np.ndarray:
+        """:meth:`admissible` under the limits the library was solved for."""
+        from paperfold.planning.sheet import SheetLimits
+
+        return self.admissible(SheetLimits(**self.limits))
+
+    def admissible(self, limits) -> np.ndarray:
+        """The flips solved to their entry with the curvature within ``limits`` and the jaw clear of the table at
+        every pose of the move."""
+        from paperfold.planning.sheet import jaw_ok
+
+        if not len(self.start):
+            return np.zeros(0, dtype=bool)
+        mv = self.all_move_poses()
+        jaw = np.all(jaw_ok(mv[..., 1], mv[..., 2], limits.jaw_depth_bar, limits.jaw_clearance_bar), axis=1)
+        return np.isfinite(self.peak) & (self.kappa <= float(limits.kappa_max_bar)) & jaw
+
+    def all_move_poses(self) -> np.ndarray:
+        """``(entries, SEGMENTS, 3)``: every entry's straight move (:meth:`move_poses`)."""
+        a0 = np.asarray(self.metadata["up_end"], dtype=float).reshape(-1, 3)[self.start]
+        t = np.arange(1, self.move_demand.shape[1] + 1) / self.move_demand.shape[1]
+        return a0[:, None, :] + t[None, :, None] * (self.entry - a0)[:, None, :]
+
+    def move_poses(self, k: int) -> np.ndarray:
+        """The ``(SEGMENTS, 3)`` poses of entry ``k``'s straight move, from its start on the lift curve (the last
+        of :func:`flip_up_poses`) to the entry."""
+        a0 = np.asarray(self.metadata["up_end"][int(self.start[k])], dtype=float)
+        t = np.arange(1, self.move_demand.shape[1] + 1) / self.move_demand.shape[1]
+        return a0[None, :] + t[:, None] * (self.entry[k] - a0)[None, :]
+
+    def check(self, paper: dict, limits) -> None:
+        """Raise :class:`~paperfold.planning.search.PlanningError` unless the library was solved for this paper and
+        these limits."""
+        from paperfold.planning.search import PlanningError
+
+        want = asdict(limits)
+        for key in ("length_m", "lgb_m", "profile"):
+            a, b = self.paper.get(key), paper.get(key)
+            if (a != b) if isinstance(a, str) else not np.isclose(float(a), float(b), rtol=1e-12, atol=0):
+                raise PlanningError(f"the lift-off library is for {key} = {a}, the scenario's is {b} (rebuild it)")
+        for key, v in want.items():
+            if not np.isclose(float(self.limits[key]), float(v), rtol=1e-12, atol=0) and not (
+                    np.isinf(self.limits[key]) and np.isinf(v)):
+                raise PlanningError(f"the lift-off library was judged by {key} = {self.limits[key]}, the scenario's "
+                                    f"limit is {v} (rebuild it)")
+
+    def save(self, path) -> None:
+        from paperfold.provenance import atomic_path, write_npz
+
+        with atomic_path(path) as tmp, open(tmp, "wb") as fh:
+            write_npz(fh, {"paper": np.array(json.dumps(self.paper, sort_keys=True)),
+                           "limits": np.array(json.dumps(self.limits, sort_keys=True)),
+                           "metadata": np.array(json.dumps(self.metadata, sort_keys=True, default=str)),
+                           "ls_from": self.ls_from, "start": self.start, "entry": self.entry,
+                           "move_demand": self.move_demand, "move_kappa": self.move_kappa})
+
+    @classmethod
+    def load(cls, path) -> LiftoffLibrary:
+        with np.load(path, allow_pickle=False) as d:
+            return cls(json.loads(str(d["paper"])), json.loads(str(d["limits"])), d["ls_from"], d["start"],
+                       d["entry"], d["move_demand"], d["move_kappa"], json.loads(str(d["metadata"])))
+
+
+def flip_up_poses(lift: dict, ls_f: float, n_ok: int | None = None) -> np.ndarray:
+    """The lift curve's poses ``(x_bar, z_bar, alpha)`` the DER is driven through up to ``l_s = ls_f``: every
+    :data:`UP_STRIDE`-th state, and the state at ``ls_f`` last (the flip's start)."""
+    n = len(lift["ls_bar"]) if n_ok is None else int(n_ok)
+    kf = int(min(np.searchsorted(lift["ls_bar"], ls_f), n - 1))
+    idx = np.unique(np.append(np.arange(0, kf, UP_STRIDE), kf))
+    return np.column_stack([lift["x_bar"][idx], lift["z_bar"][idx], lift["alpha"][idx]])
+
+
+def entry_lattice(sm, limits, radius_bar: float, spacing_bar: float) -> np.ndarray:
+    """The flips' entries: the points ``(i h, j h)``, ``i, j >= 1``, within ``radius_bar`` of the grasp where the
+    dataset's state is defined, inside ``W`` and within every limit, with the dataset's ``alpha`` there:
+    ``(n, 3)``."""
+    h = float(spacing_bar)
+    g = np.arange(1, int(np.floor(radius_bar / h)) + 1) * h
+    X, Z = (a.ravel() for a in np.meshgrid(g, g, indexing="ij"))
+    keep = np.hypot(X, Z) <= radius_bar + 1e-12
+    X, Z = X[keep], Z[keep]
+    f = sm.table(X, Z)
+    ok = np.asarray(sm.workspace.contains(X, Z), bool) & limits.valid(f, Z)
+    return np.column_stack([X[ok], Z[ok], np.asarray(f["alpha"], float)[ok]])
+
+
+def _kappa(q: np.ndarray, dl: float) -> float:
+    e = np.diff(q, axis=0)
+    phi = np.arctan2(e[:-1, 0] * e[1:, 1] - e[:-1, 1] * e[1:, 0], np.einsum("ij,ij->i", e[:-1], e[1:]))
+    return float(np.max(np.abs(phi))) / dl
+
+
+def build_liftoff(sm, limits, paper: dict, *, radius_bar: float, ls_from, spacing_bar: float,
+                  segments: int = SEGMENTS, log=None) -> LiftoffLibrary:
+    """Solve every flip of ``paper`` (``name``, ``length_m``, ``lgb_m``, ``profile``) from each ``ls_from`` on the
+    lift curve to each :func:`entry_lattice` point (module docstring). A flip is driven up the lift curve once per
+    start, then each entry's move from a copy of that state; a move is abandoned (``inf`` from there on) where the
+    DER finds no equilibrium, the sheet leaves the table, or the curvature passes the limit."""
+    from paperfold.robot.sheet import SheetSpec
+    from paperfold.robot.simulator import ExecutionError, SheetSimulator
+    from paperfold.rod.contact import Friction
+
+    t0 = time.process_time()
+    L = sm.lift
+    ok = limits.valid(L, L["z_bar"]) & (L["ls_bar"] <= limits.ls_max_bar)
+    n_ok = int(np.argmin(ok)) if not ok.all() else len(ok)
+    entries = entry_lattice(sm, limits, float(radius_bar), float(spacing_bar))
+    starts = [float(v) for v in ls_from if v <= min(limits.ls_max_bar, float(L["ls_bar"][max(n_ok - 1, 0)]))]
+    spec = SheetSpec(float(paper["length_m"]), float(paper["lgb_m"]), str(paper.get("profile", "uniform")))
+    st_idx, ent, dem, kap, up_end, up_failed = [], [], [], [], [], []
+    t = np.arange(1, int(segments) + 1) / int(segments)
+    for i, ls_f in enumerate(starts):
+        up = flip_up_poses(L, ls_f, n_ok)
+        up_end.append([float(v) for v in up[-1]])
+        sim = SheetSimulator(spec, Friction(STICK_MU, STICK_MU))
+        try:
+            for g in up:
+                sim.move_to(*g)
+        except ExecutionError as e:
+            up_failed.append({"ls_bar": ls_f, "error": str(e)})
+            continue
+        for e_pose in entries:
+            s = copy.deepcopy(sim)
+            s.keep_shapes, s.shapes = True, []
+            d_k = np.full(len(t), np.inf)
+            k_k = np.full(len(t), np.inf)
+            for j, tj in enumerate(t):
+                n0 = len(s.records)
+                try:
+                    s.move_to(*(up[-1] + tj * (e_pose - up[-1])))
+                except ExecutionError:
+                    break
+                tf = np.array([r.table_force for r in s.records[n0:]]).reshape(-1, 2)
+                d_k[j] = float(np.max(np.abs(tf[:, 0]) / np.maximum(tf[:, 1], 1e-300))) if len(tf) else 0.0
+                k_k[j] = max((_kappa(q, s.model.dl) for q in s.shapes), default=0.0)
+                s.shapes = []
+                if k_k[j] > limits.kappa_max_bar:
+                    break  # bent past the limit: the flip is refused, the rest need not be solved
+            st_idx.append(i)
+            ent.append(e_pose)
+            dem.append(d_k)
+            kap.append(k_k)
+        if log is not None:
+            log(f"flips from l_s_bar = {ls_f:.3f}: {len(entries)} entries solved "
+                f"({time.process_time() - t0:.1f} CPU-s so far)")
+    lib = LiftoffLibrary(
+        paper={k: paper[k] for k in ("name", "length_m", "lgb_m", "profile") if k in paper}, limits=asdict(limits),
+        ls_from=np.array(starts, dtype=float), start=np.array(st_idx, dtype=np.int64),
+        entry=np.array(ent, dtype=float).reshape(-1, 3), move_demand=np.array(dem, dtype=float).reshape(-1, len(t)),
+        move_kappa=np.array(kap, dtype=float).reshape(-1, len(t)),
+        metadata={"radius_bar": float(radius_bar), "spacing_bar": float(spacing_bar), "segments": int(segments),
+                  "stick_mu": STICK_MU, "up_stride": UP_STRIDE, "up_end": up_end, "up_failed": up_failed,
+                  "entries": int(len(entries)), "cpu_seconds": time.process_time() - t0})
+    return lib
