@@ -317,3 +317,35 @@ def test_the_library_solves_each_flip_by_the_whole_sheet_der_and_refuses_a_bent_
     bent = build_liftoff(sm, SheetLimits(3.0, 2.8, 0.5, 0.0, 0.0), paper, radius_bar=0.9, ls_from=[1.9],
                          spacing_bar=0.4)
     assert not bent.within.any() and np.isinf(bent.move_demand[:, -1]).all()
+
+
+def test_the_sheet_closed_loop_replans_on_the_sheet_objective_and_carries_the_way_up_over():
+    """Algorithm 2's replan in sheet_closed: a part on the grid goes round the ridge (its peak the pass's 0.08, not
+    the ridge's 0.3 that the direct way crosses), from the shifted start to the part's goal; a part on the way up
+    (before the plan's lift points) is the nominal part moved onto the grip, its angle blended onto the grip's."""
+    from paperfold.online.mpc import MPCSettings, split_indices
+    from paperfold.online.sheet_loop import SheetClosedLoop
+
+    sm = _manifold(_ridge, lift_ls_max=1.0)
+    lgb = 0.05
+    loop = SheetClosedLoop(sm, _limits(), lgb, lift_points=30, settings=MPCSettings(n_parts=5, delta_m=0.05 * lgb,
+                                                                                     window_margin_m=3.0 * lgb))
+    n = 101
+    nominal = np.column_stack([np.linspace(0.0, 4.0, n) * lgb, np.full(n, 0.6) * lgb, np.linspace(0.0, 1.0, n)])
+    loop._nominal, loop._bounds, loop._part = nominal, split_indices(n, 5), 0
+    b = loop._bounds
+    start = nominal[b[1], :2] / lgb + np.array([-0.01, 0.0])  # the paper slid 0.01 L_gb since
+    part, info = loop.replan(start, nominal[b[2], :2] / lgb, b[2] - b[1] + 1, 0.3)
+    assert b[1] < 29 and info["status"] == "ok" and "way up" in info["message"]
+    np.testing.assert_allclose(part[0, :2], start, atol=1e-12)
+    np.testing.assert_allclose(part[-1, :2], nominal[b[2], :2] / lgb, atol=1e-12)
+    assert part[0, 2] == pytest.approx(0.3) and part[-1, 2] == pytest.approx(nominal[b[2], 2])
+    loop._part = 1  # the next part: from (1.6, 0.6) across the ridge at x = 2.0-2.1 to (2.4, 0.6)
+    s2, g2 = nominal[b[2], :2] / lgb, nominal[b[3], :2] / lgb
+    part, info = loop.replan(s2, g2, b[3] - b[2] + 1, 1.0)
+    assert info["status"] == "ok" and "sheet replan" in info["message"], info
+    np.testing.assert_allclose(part[0, :2], s2, atol=1e-12)
+    np.testing.assert_allclose(part[-1, :2], g2, atol=1e-12)
+    d = _ridge(part[:, 0], part[:, 1])
+    assert np.max(d) <= 0.08 + 1e-12  # over the pass, not through the ridge
+    assert np.max(part[:, 1]) >= 2.4

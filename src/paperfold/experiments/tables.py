@@ -30,7 +30,7 @@ FAILED = ("no_fold", "infeasible", "no_trajectory", "error")
 #: the figures summarised, with their unit scale for the markdown table
 QUANTITIES = {"fold_length": ("fold_length_m", 100.0, "cm"), "fold_error": ("fold_error_m", 1e3, "mm"),
               "sliding": ("sliding_m", 1e3, "mm"), "spin_error": ("spin_error_deg", 1.0, "deg")}
-METHOD_ORDER = ("intuitive", "sota", "nfm_open", "closed_loop")
+METHOD_ORDER = ("intuitive", "sota", "nfm_open", "closed_loop", "sheet_open", "sheet_closed")
 
 
 class TrialsError(ValueError):
@@ -212,9 +212,10 @@ def width_study(df: pd.DataFrame, reference: dict | None = None) -> tuple[pd.Dat
     reference = TABLE_II if reference is None else reference
     summ = summarise(df)
     rows = []
+    extra = [m for m in METHOD_ORDER if m in set(summ["method"])]  # the grid's methods the paper did not run
     for (paper, w_cm), by_method in reference.items():
         sc = _strip_scenario(df, paper, w_cm)
-        for m, ref in by_method.items():
+        for m, ref in list(by_method.items()) + [(m, {}) for m in extra if m not in by_method]:
             got = summ[(summ["scenario"] == sc) & (summ["method"] == m)] if sc else summ.iloc[0:0]
             r = got.iloc[0] if len(got) else None
             fold_ref, spin_ref = ref.get("fold_cm"), ref.get("spin_deg")
@@ -255,6 +256,8 @@ def width_study(df: pd.DataFrame, reference: dict | None = None) -> tuple[pd.Dat
              "`paperfold.experiments.reference.TABLE_II`). N/A in the paper: the SOTA baseline failed to fold "
              "cardboard. "
              "Simulated: mean ± sample σ of this grid's trials (results/experiments/trials.parquet).",
+             "- sheet_open, sheet_closed: this project's sheet planner (docs/planning.md), open loop and in "
+             "Algorithm 2 with its own objective's replans; the paper has no such rows (N/A).",
              "- In this simulation the sheet is width-free in its nondimensional units (the width cancels from "
              "L_gb), so a narrow strip folds like the wide sheet and only the spin error, "
              "atan((fold_left − fold_right) / w), grows as 1/w."]

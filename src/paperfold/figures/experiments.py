@@ -20,10 +20,13 @@ __all__ = ["METHOD_COLORS", "METHOD_LABELS", "plot_executions", "plot_fold_boxpl
            "write_animation"]
 
 METHOD_LABELS = {"intuitive": "intuitive", "sota": "SOTA", "nfm_open": "NFM open loop",
-                 "closed_loop": "NFM closed loop"}
+                 "closed_loop": "NFM closed loop", "sheet_open": "sheet plan open loop",
+                 "sheet_closed": "sheet plan closed loop"}
 #: tick labels of the boxplots (the paper's Table II abbreviations)
-METHOD_SHORT = {"intuitive": "INT", "sota": "SOTA", "nfm_open": "NFM\nopen", "closed_loop": "NFM\nclosed"}
-METHOD_COLORS = {"intuitive": "tab:red", "sota": "tab:orange", "nfm_open": "tab:blue", "closed_loop": "tab:green"}
+METHOD_SHORT = {"intuitive": "INT", "sota": "SOTA", "nfm_open": "NFM\nopen", "closed_loop": "NFM\nclosed",
+                "sheet_open": "sheet\nopen", "sheet_closed": "sheet\nclosed"}
+METHOD_COLORS = {"intuitive": "tab:red", "sota": "tab:orange", "nfm_open": "tab:blue", "closed_loop": "tab:green",
+                 "sheet_open": "tab:purple", "sheet_closed": "tab:brown"}
 
 
 def _instants(n_shapes: int, k: int) -> np.ndarray:

@@ -172,7 +172,7 @@ def _manifold(model, meta: dict, config: dict):
 def fold_trial(poses: np.ndarray, meta: dict, paper_entry: dict, model, *, closed_loop: bool = True,
                perturbation=None, config: dict | None = None, seed: int = 0, frames_dir=None, animation=None,
                profile: str | None = None, resolution: dict | None = None, simulator: dict | None = None,
-               keep_frames: bool = False) -> dict:
+               keep_frames: bool = False, controller=None) -> dict:
     """One trial: ``poses`` folded on the simulated robot with the simulated camera, open or closed loop.
 
     Parameters
@@ -206,6 +206,10 @@ def fold_trial(poses: np.ndarray, meta: dict, paper_entry: dict, model, *, close
         settings, as for ``execute``.
     keep_frames : bool
         Also return the annotated images (``"images"``, BGR arrays; not JSON).
+    controller : callable, optional
+        ``controller(settings, perception)`` -> the loop to run (its ``run(poses, robot, camera)``), e.g. the sheet
+        objective's :class:`~paperfold.online.sheet_loop.SheetClosedLoop`; ``model`` is then not read.
+        ``None``: Algorithm 2 on the network (:class:`~paperfold.online.mpc.ClosedLoop`).
 
     Returns
     -------
@@ -234,7 +238,7 @@ def fold_trial(poses: np.ndarray, meta: dict, paper_entry: dict, model, *, close
     length, width = float(paper_entry["length"]), float(paper_entry["width"])
     if profile is None:
         profile = sheet_profile(str(sc.get("paper", "")))
-    manifold = _manifold(model, meta, config)
+    manifold = _manifold(model, meta, config) if controller is None else None
     online = config.get("online") or {}
     settings = MPCSettings.from_config(config, closed_loop=closed_loop)
     perception = PerceptionSettings.from_config(online, "tip" if profile == "diagonal" else "edge")
@@ -251,7 +255,8 @@ def fold_trial(poses: np.ndarray, meta: dict, paper_entry: dict, model, *, close
     want_frames = frames_dir is not None or animation is not None or keep_frames
     camera = _LoggedCamera(SimulatedCamera(robot.halves, CameraModel.from_config(online),
                                            RenderSettings.from_config(online), seed=int(seed)), robot, want_frames)
-    result = ClosedLoop(manifold, settings, perception).run(poses, robot, camera)
+    loop = ClosedLoop(manifold, settings, perception) if controller is None else controller(settings, perception)
+    result = loop.run(poses, robot, camera)
 
     steps = []
     for k, st in enumerate(result.steps):
