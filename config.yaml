@@ -110,6 +110,7 @@ planning:
     flip_radius_bar: 1.5
     flip_ls_fraction: [0.5, 0.6, 0.7, 0.8, 0.9]
     flip_spacing_bar: 0.1
+    flip_demand_cap: 1.0  # a flip's move is abandoned where its demand passes this (it is of no use below mu_s)
 
 # where the paper frame (origin at the initial grip, x towards the crease, z up) sits in the robot's base
 # frame: p_base = R p_paper + base_position, R from extrinsic Euler angles [deg]

@@ -259,6 +259,8 @@ class SheetPlanningConfig(Section):
                     "solved by the DER, once per paper: rule sheet_liftoff)")
     flip_spacing_bar: float = Field(0.1, gt=0, description="[L_gb] the lattice of the flips' entries (each start x "
                                                            "each entry is one DER solve of the lift-off library)")
+    flip_demand_cap: float = Field(1.0, gt=0, description="a flip's move is abandoned where its demand passes this "
+                                                          "(no table the planner serves has mu_s near 1)")
 
     @model_validator(mode="after")
     def _range(self):

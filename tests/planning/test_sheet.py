@@ -306,7 +306,7 @@ def test_the_library_solves_each_flip_by_the_whole_sheet_der_and_refuses_a_bent_
     paper = {"name": "X", "length_m": 0.15, "lgb_m": 0.05, "profile": "uniform"}
     ent = entry_lattice(sm, lim, 0.9, 0.4)
     assert len(ent) == 3 and np.all(np.hypot(ent[:, 0], ent[:, 1]) <= 0.9)  # (0.4, 0.4), (0.4, 0.8), (0.8, 0.4)
-    lib = build_liftoff(sm, lim, paper, radius_bar=0.9, ls_from=[1.9], spacing_bar=0.4)
+    lib = build_liftoff(sm, lim, paper, radius_bar=0.9, ls_from=[1.9], spacing_bar=0.4, demand_cap=2 * STICK_MU)
     assert lib.move_demand.shape == (3, SEGMENTS)
     np.testing.assert_allclose(lib.entry, ent)
     solved = np.isfinite(lib.move_demand).all(axis=1)
@@ -314,6 +314,13 @@ def test_the_library_solves_each_flip_by_the_whole_sheet_der_and_refuses_a_bent_
     d = lib.move_demand[solved]
     assert np.all(d >= 0) and np.all(d <= STICK_MU * (1 + 1e-6))
     np.testing.assert_array_equal(lib.within, solved & (lib.kappa <= 20.0))
+    # the demand cap: a move is abandoned at the first pose past it, the poses before it are the same solves
+    cap = 0.5 * float(np.max(lib.move_demand[solved]))
+    capped = build_liftoff(sm, lim, paper, radius_bar=0.9, ls_from=[1.9], spacing_bar=0.4, demand_cap=cap)
+    for k in np.flatnonzero(solved):
+        j = int(np.argmax(lib.move_demand[k] > cap)) if np.any(lib.move_demand[k] > cap) else SEGMENTS
+        np.testing.assert_allclose(capped.move_demand[k, :j + 1][:SEGMENTS], lib.move_demand[k, :j + 1][:SEGMENTS])
+        assert np.all(np.isinf(capped.move_demand[k, j + 1:]))
     bent = build_liftoff(sm, SheetLimits(3.0, 2.8, 0.5, 0.0, 0.0), paper, radius_bar=0.9, ls_from=[1.9],
                          spacing_bar=0.4)
     assert not bent.within.any() and np.isinf(bent.move_demand[:, -1]).all()

@@ -757,6 +757,7 @@ $defs:
           - 0.8
           - 0.9
           flip_spacing_bar: 0.1
+          flip_demand_cap: 1.0
     title: PlanningConfig
     type: object
   RobotConfig:
@@ -929,6 +930,12 @@ $defs:
           library)'
         exclusiveMinimum: 0
         title: Flip Spacing Bar
+        type: number
+      flip_demand_cap:
+        default: 1.0
+        description: a flip's move is abandoned where its demand passes this (no table the planner serves has mu_s near 1)
+        exclusiveMinimum: 0
+        title: Flip Demand Cap
         type: number
     title: SheetPlanningConfig
     type: object
@@ -1269,6 +1276,7 @@ properties:
         - 0.075
         paper: A4
       sheet:
+        flip_demand_cap: 1.0
         flip_ls_fraction:
         - 0.5
         - 0.6

@@ -6,7 +6,7 @@ from _log import redirect
 
 from paperfold.planning.liftoff import build_liftoff
 from paperfold.planning.scenarios import PlanningSettings, scenario
-from paperfold.planning.sheet import SHEET_CODE, SheetManifold, liftoff_paper, sheet_limits
+from paperfold.planning.sheet import SHEET_CODE, SheetManifold, liftoff_paper, sheet_cells, sheet_limits
 from paperfold.provenance import file_sha256, provenance_record, write_sidecar
 
 redirect(snakemake)
@@ -21,10 +21,13 @@ lim, info = sheet_limits(sc, papers[paper], sheet, dict(snakemake.params.jaw))
 sm = SheetManifold.load(snakemake.input.manifold)
 lib = build_liftoff(sm, lim, liftoff_paper(sc, papers[paper]), radius_bar=float(sheet["flip_radius_bar"]),
                     ls_from=[float(f) * lim.ls_max_bar for f in sheet["flip_ls_fraction"]],
-                    spacing_bar=float(sheet["flip_spacing_bar"]), log=print)
+                    spacing_bar=float(sheet["flip_spacing_bar"]), demand_cap=float(sheet["flip_demand_cap"]),
+                    log=print)
 prov = provenance_record({"paper": paper, "paper_entry": papers[paper], "sheet": sheet,
                           "length_margin_m": planning.get("length_margin_m"), "jaw": dict(snakemake.params.jaw)},
                          inputs=[snakemake.input.manifold], code=SHEET_CODE, kind="sheet_liftoff")
+# the paper's planner cells and their reach from the grasp through these flips (the search's bottleneck stage)
+lib.cells = sheet_cells(sm, lim, settings.delta_m / sc.lgb, lib)
 cpu = lib.metadata.pop("cpu_seconds")  # a timing: the sidecar's, so that the library's bytes are reproducible
 lib.metadata["provenance"] = {"library_version": prov["version"], "code_version": prov["code_version"],
                               "sheet_manifold_sha256": file_sha256(snakemake.input.manifold)}

@@ -48,7 +48,8 @@ class LiftoffLibrary:
     index into ``ls_from``), ``entry[k] = (x_bar, z_bar, alpha)``, ``move_demand[k]`` and ``move_kappa[k]``
     ``(SEGMENTS,)``: the DER's largest ``D`` over the load steps into each pose of the move and its largest
     curvature there (``inf`` from the pose where the DER failed or the sheet left the table), ``peak[k]``,
-    ``kappa[k]``, and ``within[k]``: solved to the end with the curvature and the jaw within the limits."""
+    ``kappa[k]``, and ``within[k]``: solved to the end with the curvature and the jaw within the limits (a move
+    abandoned past the demand cap has ``inf`` from there on, so its peak is ``inf``)."""
 
     paper: dict
     limits: dict
@@ -58,6 +59,9 @@ class LiftoffLibrary:
     move_demand: np.ndarray
     move_kappa: np.ndarray
     metadata: dict = field(default_factory=dict)
+    #: the paper's planner cells with their reach from the grasp through these flips
+    #: (:class:`~paperfold.planning.sheet.SheetCells`, :func:`~paperfold.planning.sheet.sheet_cells`), or None
+    cells: object = None
 
     @cached_property
     def peak(self) -> np.ndarray:
@@ -122,13 +126,23 @@ class LiftoffLibrary:
                            "limits": np.array(json.dumps(self.limits, sort_keys=True)),
                            "metadata": np.array(json.dumps(self.metadata, sort_keys=True, default=str)),
                            "ls_from": self.ls_from, "start": self.start, "entry": self.entry,
-                           "move_demand": self.move_demand, "move_kappa": self.move_kappa})
+                           "move_demand": self.move_demand, "move_kappa": self.move_kappa,
+                           **({} if self.cells is None else {
+                               "cells_grid": np.array([self.cells.d, self.cells.ix0, self.cells.iz0], dtype=float),
+                               "cells_D": self.cells.D, "cells_valid": self.cells.valid,
+                               "cells_reach": self.cells.reach})})
 
     @classmethod
     def load(cls, path) -> LiftoffLibrary:
+        from paperfold.planning.sheet import SheetCells
+
         with np.load(path, allow_pickle=False) as d:
+            cells = None
+            if "cells_grid" in d:
+                h, ix0, iz0 = d["cells_grid"].tolist()
+                cells = SheetCells(float(h), int(ix0), int(iz0), d["cells_D"], d["cells_valid"], d["cells_reach"])
             return cls(json.loads(str(d["paper"])), json.loads(str(d["limits"])), d["ls_from"], d["start"],
-                       d["entry"], d["move_demand"], d["move_kappa"], json.loads(str(d["metadata"])))
+                       d["entry"], d["move_demand"], d["move_kappa"], json.loads(str(d["metadata"])), cells)
 
 
 def flip_up_poses(lift: dict, ls_f: float, n_ok: int | None = None) -> np.ndarray:
@@ -161,11 +175,13 @@ def _kappa(q: np.ndarray, dl: float) -> float:
 
 
 def build_liftoff(sm, limits, paper: dict, *, radius_bar: float, ls_from, spacing_bar: float,
-                  segments: int = SEGMENTS, log=None) -> LiftoffLibrary:
+                  segments: int = SEGMENTS, demand_cap: float = 1.0, log=None) -> LiftoffLibrary:
     """Solve every flip of ``paper`` (``name``, ``length_m``, ``lgb_m``, ``profile``) from each ``ls_from`` on the
     lift curve to each :func:`entry_lattice` point (module docstring). A flip is driven up the lift curve once per
     start, then each entry's move from a copy of that state; a move is abandoned (``inf`` from there on) where the
-    DER finds no equilibrium, the sheet leaves the table, or the curvature passes the limit."""
+    DER finds no equilibrium, the sheet leaves the table, the curvature passes the limit, or the demand passes
+    ``demand_cap`` (a flip that needs a friction coefficient above it is of no use to a plan on a real table; the
+    cap bounds what is solved, since such moves are the ones that snap and cost the DER most)."""
     from paperfold.robot.sheet import SheetSpec
     from paperfold.robot.simulator import ExecutionError, SheetSimulator
     from paperfold.rod.contact import Friction
@@ -204,8 +220,8 @@ def build_liftoff(sm, limits, paper: dict, *, radius_bar: float, ls_from, spacin
                 d_k[j] = float(np.max(np.abs(tf[:, 0]) / np.maximum(tf[:, 1], 1e-300))) if len(tf) else 0.0
                 k_k[j] = max((_kappa(q, s.model.dl) for q in s.shapes), default=0.0)
                 s.shapes = []
-                if k_k[j] > limits.kappa_max_bar:
-                    break  # bent past the limit: the flip is refused, the rest need not be solved
+                if k_k[j] > limits.kappa_max_bar or d_k[j] > demand_cap:
+                    break  # bent past the limit, or past the demand cap: refused, the rest need not be solved
             st_idx.append(i)
             ent.append(e_pose)
             dem.append(d_k)
@@ -219,6 +235,7 @@ def build_liftoff(sm, limits, paper: dict, *, radius_bar: float, ls_from, spacin
         entry=np.array(ent, dtype=float).reshape(-1, 3), move_demand=np.array(dem, dtype=float).reshape(-1, len(t)),
         move_kappa=np.array(kap, dtype=float).reshape(-1, len(t)),
         metadata={"radius_bar": float(radius_bar), "spacing_bar": float(spacing_bar), "segments": int(segments),
+                  "demand_cap": float(demand_cap),
                   "stick_mu": STICK_MU, "up_stride": UP_STRIDE, "up_end": up_end, "up_failed": up_failed,
                   "entries": int(len(entries)), "cpu_seconds": time.process_time() - t0})
     return lib

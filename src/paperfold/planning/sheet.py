@@ -47,7 +47,7 @@ from paperfold.planning.smooth import resample, smooth_within
 from paperfold.planning.workspace import Workspace
 
 __all__ = ["SHEET_FIELDS", "SheetManifold", "SheetLimits", "SheetPlan", "sheet_demand", "jaw_tip_height",
-           "jaw_ok", "build_sheet_manifold", "plan_sheet", "bottleneck_path", "lift_curve", "liftoff_paper", "sheet_path"]
+           "jaw_ok", "build_sheet_manifold", "plan_sheet", "bottleneck_path", "lift_curve", "liftoff_paper", "sheet_path", "SheetCells", "sheet_cells"]
 
 #: the dataset's fields the sheet planner reads (nondimensional; ``fx_bar`` signed, ``fn_bar`` the table's upward
 #: force on the suspended region at the lift-off point)
@@ -250,43 +250,55 @@ def _cell_graph(valid: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     return np.concatenate(us), np.concatenate(vs), node
 
 
-def plan_sheet(sm: SheetManifold, limits: SheetLimits, goal_x_bar: float, goal_z_bar: tuple[float, float], *,
-               delta_bar: float, n_points: int = 240, step_weight: float = 0.01,
-               library=None) -> SheetPlan:
-    """Plan from the flat grasp to the goal line ``x = goal_x_bar``, ``z`` in ``goal_z_bar`` (module docstring).
+@dataclass(eq=False)
+class SheetCells:
+    """The planner's cells of one paper (all of them that any crease may use, the window ``x <= 2 l_s_max``,
+    ``z <= l_s_max``): cell ``(i, j)`` is centred at ``((ix0 + i + 0.5) d, (iz0 + j + 0.5) d)``; ``D`` and ``valid``
+    per cell, and ``reach``: the smallest largest ``D`` over every path from the grasp (the lift curve's cells and
+    the library's flips, at their solved peaks) to the cell, ``inf`` where none, NaN where not valid. What depends on
+    the paper only: solved once with its lift-off library (:func:`sheet_cells`)."""
 
-    ``library``: the paper's solved flips (:class:`~paperfold.planning.liftoff.LiftoffLibrary`); each entry within
-    the limits is a departure whose demand is the flip's solved peak. ``None``: the lift curve only.
+    d: float
+    ix0: int
+    iz0: int
+    D: np.ndarray
+    valid: np.ndarray
+    reach: np.ndarray
 
-    Raises :class:`~paperfold.planning.search.PlanningError` where no valid cell of the goal line is reachable
-    from the lift curve (the message says which limits leave it out)."""
-    t0 = time.perf_counter()
-    d = float(delta_bar)
-    if not (np.isfinite(d) and d > 0):
-        raise PlanningError(f"delta_bar must be a positive number, got {delta_bar!r}")
-    if int(n_points) < 8:
-        raise PlanningError(f"n_points must be >= 8, got {n_points}")
-    z_lo, z_hi = map(float, goal_z_bar)
-    ws = sm.workspace
-    wx0, wx1, wz0, wz1 = ws.bounds
-    win = (max(wx0, 0.0), min(wx1, 2.0 * limits.ls_max_bar, goal_x_bar + 0.5 * limits.ls_max_bar),
-           max(wz0, 0.0), min(wz1, limits.ls_max_bar))
+    @property
+    def x(self) -> np.ndarray:
+        return (self.ix0 + np.arange(self.D.shape[0]) + 0.5) * self.d
+
+    @property
+    def z(self) -> np.ndarray:
+        return (self.iz0 + np.arange(self.D.shape[1]) + 0.5) * self.d
+
+
+def _paper_window(sm: SheetManifold, limits: SheetLimits) -> tuple[float, float, float, float]:
+    wx0, wx1, wz0, wz1 = sm.workspace.bounds
+    return (max(wx0, 0.0), min(wx1, 2.0 * limits.ls_max_bar), max(wz0, 0.0), min(wz1, limits.ls_max_bar))
+
+
+def _discretise(sm, limits, d, win):
     ix0, iz0 = int(np.floor(win[0] / d)), int(np.floor(win[2] / d))
     nx, nz = max(int(np.ceil(win[1] / d)) - ix0, 1), max(int(np.ceil(win[3] / d)) - iz0, 1)
     x = (ix0 + np.arange(nx) + 0.5) * d
     z = (iz0 + np.arange(nz) + 0.5) * d
     X, Z = np.meshgrid(x, z, indexing="ij")
-    inside = ws.contains(X, Z)
+    inside = sm.workspace.contains(X, Z)
     f = {k: np.full((nx, nz), np.nan) for k in SHEET_FIELDS}
     out = sm.table(X[inside], Z[inside])
     for k in SHEET_FIELDS:
         f[k][inside] = out[k]
     D = sheet_demand(f["fx_bar"], f["fn_bar"], f["ls_bar"], limits.length_bar)
     valid = inside & limits.valid(f, Z)
-    t1 = time.perf_counter()
+    return ix0, iz0, D, valid
 
-    # departures: the valid cells the lift curve passes through (a prefix of it that keeps every limit), and the
-    # library's flips within the limits, entering the grid at their entry's cell with the flip's solved peak demand
+
+def _departures(sm, limits, library, d, ix0, iz0, valid):
+    """The departures' cells, way lengths from the grasp, references (lift index / library entry), kinds (0: lift
+    curve, 2: flip), peak demands and summed demands, and the lift curve's arc length and valid prefix."""
+    nx, nz = valid.shape
     L = sm.lift
     lz_ok = limits.valid(L, L["z_bar"]) & (L["ls_bar"] <= limits.ls_max_bar)
     n_ok = int(np.argmin(lz_ok)) if not lz_ok.all() else len(lz_ok)
@@ -303,7 +315,6 @@ def plan_sheet(sm: SheetManifold, limits: SheetLimits, goal_x_bar: float, goal_z
     dep_ref = [lift_idx]
     dep_kind = [np.zeros(len(lift_idx), dtype=int)]
     dep_peak, dep_sum = [np.zeros(len(lift_idx))], [np.zeros(len(lift_idx))]
-    n_flips = 0
     if library is not None and len(library.start):
         within = np.flatnonzero(library.admissible(limits))
         ent = library.entry[within]
@@ -312,8 +323,7 @@ def plan_sheet(sm: SheetManifold, limits: SheetLimits, goal_x_bar: float, goal_z
         inr = (ecx >= 0) & (ecx < nx) & (ecz >= 0) & (ecz < nz)
         inr[inr] = valid[ecx[inr], ecz[inr]]
         within, ecx, ecz = within[inr], ecx[inr], ecz[inr]
-        n_flips = int(len(within))
-        up_end = np.asarray(library.metadata["up_end"], dtype=float)[library.start[within]]
+        up_end = np.asarray(library.metadata["up_end"], dtype=float).reshape(-1, 3)[library.start[within]]
         ks = np.searchsorted(L["ls_bar"], library.ls_from[library.start[within]])
         l_move = np.hypot(*(library.entry[within, :2] - up_end[:, :2]).T)
         dep_cell.append(np.column_stack([ecx, ecz]))
@@ -322,9 +332,94 @@ def plan_sheet(sm: SheetManifold, limits: SheetLimits, goal_x_bar: float, goal_z
         dep_kind.append(np.full(len(within), 2, dtype=int))
         dep_peak.append(library.peak[within])
         dep_sum.append(np.mean(library.move_demand[within], axis=1) * l_move / d)
-    dep_cell, dep_len = np.vstack(dep_cell), np.concatenate(dep_len)
-    dep_ref, dep_kind = np.concatenate(dep_ref), np.concatenate(dep_kind)
-    dep_peak, dep_sum = np.concatenate(dep_peak), np.concatenate(dep_sum)
+    return (np.vstack(dep_cell), np.concatenate(dep_len), np.concatenate(dep_ref), np.concatenate(dep_kind),
+            np.concatenate(dep_peak), np.concatenate(dep_sum), larc, n_ok)
+
+
+def sheet_cells(sm: SheetManifold, limits: SheetLimits, delta_bar: float, library=None) -> SheetCells:
+    """The paper's cells and their ``reach`` (:class:`SheetCells`): the bottleneck stage of the search, from the
+    grasp to every cell at once, the largest edge on each cell's path in the minimum spanning tree of the cell graph
+    with edge weights ``max(D_u, D_v)`` and a virtual source joined to the departures
+    (:func:`scipy.sparse.csgraph.minimum_spanning_tree`)."""
+    d = float(delta_bar)
+    ix0, iz0, D, valid = _discretise(sm, limits, d, _paper_window(sm, limits))
+    dep_cell, _, _, _, dep_peak, _, _, _ = _departures(sm, limits, library, d, ix0, iz0, valid)
+    u, v, node = _cell_graph(valid)
+    n = int(valid.sum())
+    S = n
+    Dn = D[valid]
+    reach = np.full(valid.shape, np.nan)
+    if n == 0 or len(dep_cell) == 0:
+        reach[valid] = np.inf
+        return SheetCells(d, ix0, iz0, D, valid, reach)
+    src = node[dep_cell[:, 0], dep_cell[:, 1]]
+    w_src = np.maximum(Dn[src], dep_peak)
+    order = np.lexsort((w_src, src))  # one edge per source cell: its smallest weight (coo would sum duplicates)
+    first = np.ones(len(order), dtype=bool)
+    first[1:] = src[order][1:] != src[order][:-1]
+    uniq = order[first]
+    w = np.concatenate([np.maximum(np.maximum(Dn[u], Dn[v]), _GUARD), np.maximum(w_src[uniq], _GUARD)])
+    g = sp.coo_matrix((w, (np.concatenate([u, np.full(len(uniq), S)]), np.concatenate([v, src[uniq]]))),
+                      shape=(n + 1, n + 1)).tocsr()
+    tree = minimum_spanning_tree(g.maximum(g.T).tocsr())
+    tree = (tree + tree.T).tocsr()
+    order, pred = breadth_first_order(tree, S, directed=False, return_predecessors=True)
+    # the largest edge from S along the tree, level by level (a node's predecessor comes before it in BFS order)
+    wpred = np.zeros(n + 1)
+    a = order[1:]
+    cnt = tree.indptr[a + 1] - tree.indptr[a]
+    owner = np.repeat(np.arange(len(a)), cnt)
+    idx = np.arange(int(cnt.sum())) + np.repeat(tree.indptr[a] - np.concatenate([[0], np.cumsum(cnt)[:-1]]), cnt)
+    hit = tree.indices[idx] == pred[a][owner]
+    wpred[a[owner[hit]]] = tree.data[idx[hit]]
+    mm = np.full(n + 1, np.inf)
+    mm[S] = 0.0
+    depth = np.zeros(n + 1, dtype=np.int64)
+    for k in a:  # depth in BFS order
+        depth[k] = depth[pred[k]] + 1
+    for lev in range(1, int(depth[a].max(initial=0)) + 1):
+        at = a[depth[a] == lev]
+        mm[at] = np.maximum(mm[pred[at]], wpred[at])
+    reach[valid] = mm[:n]
+    return SheetCells(d, ix0, iz0, D, valid, reach)
+
+
+def plan_sheet(sm: SheetManifold, limits: SheetLimits, goal_x_bar: float, goal_z_bar: tuple[float, float], *,
+               delta_bar: float, n_points: int = 240, step_weight: float = 0.01,
+               library=None, cells: SheetCells | None = None) -> SheetPlan:
+    """Plan from the flat grasp to the goal line ``x = goal_x_bar``, ``z`` in ``goal_z_bar`` (module docstring).
+
+    ``library``: the paper's solved flips (:class:`~paperfold.planning.liftoff.LiftoffLibrary`); each entry within
+    the limits is a departure whose demand is the flip's solved peak. ``None``: the lift curve only. ``cells``: the
+    paper's :class:`SheetCells` for these limits, library and ``delta_bar`` (solved with the library); made here
+    (the bottleneck stage for every cell) where not given.
+
+    Raises :class:`~paperfold.planning.search.PlanningError` where no valid cell of the goal line is reachable
+    from the lift curve (the message says which limits leave it out)."""
+    t0 = time.perf_counter()
+    d = float(delta_bar)
+    if not (np.isfinite(d) and d > 0):
+        raise PlanningError(f"delta_bar must be a positive number, got {delta_bar!r}")
+    if int(n_points) < 8:
+        raise PlanningError(f"n_points must be >= 8, got {n_points}")
+    z_lo, z_hi = map(float, goal_z_bar)
+    ws = sm.workspace
+    if cells is None:
+        cells = sheet_cells(sm, limits, d, library)
+    elif not np.isclose(cells.d, d, rtol=1e-12, atol=0):
+        raise PlanningError(f"the cells given are of {cells.d} L_gb, the plan's of {d}")
+    ix0, iz0, D, valid = cells.ix0, cells.iz0, cells.D, cells.valid
+    nx, nz = valid.shape
+    x, z = cells.x, cells.z
+    win = (x[0] - 0.5 * d, x[-1] + 0.5 * d, z[0] - 0.5 * d, z[-1] + 0.5 * d)
+    t1 = time.perf_counter()
+
+    # departures: the valid cells the lift curve passes through (a prefix of it that keeps every limit), and the
+    # library's flips within the limits, entering the grid at their entry's cell with the flip's solved peak demand
+    L = sm.lift
+    dep_cell, dep_len, dep_ref, dep_kind, dep_peak, dep_sum, larc, n_ok = _departures(sm, limits, library, d, ix0,
+                                                                                     iz0, valid)
+    n_flips = int(np.count_nonzero(dep_kind == 2))
     # goal cells: the column of the goal line, heights in range, the goal point itself valid
     gix = int(np.floor(goal_x_bar / d)) - ix0
     if not 0 <= gix < nx:
@@ -340,26 +435,15 @@ def plan_sheet(sm: SheetManifold, limits: SheetLimits, goal_x_bar: float, goal_z
         raise PlanningError(f"no goal: no valid cell on the line x_bar = {goal_x_bar:.4f} with z_bar in "
                             f"[{z_lo:.4f}, {z_hi:.4f}] (valid cells: {int(valid.sum())} of {valid.size}; {limits})")
 
-    # stage 1: the bottleneck between the virtual source S (the lift) and the virtual goal G (the goal line)
+    # stage 1: the bottleneck, the smallest reach over the goal cells (the cells' reach: the paper's, solved once)
     u, v, node = _cell_graph(valid)
     n = int(valid.sum())
     S, G = n, n + 1
     Dn = D[valid]
     src_nodes = node[dep_cell[:, 0], dep_cell[:, 1]]
     goal_nodes = node[gix, gz]
-    w_edge = np.maximum(np.maximum(Dn[u], Dn[v]), _GUARD)
     w_src = np.maximum(Dn[src_nodes], dep_peak)
-    # a source joined to one cell by several departures keeps its smallest weight (coo sums duplicates)
-    order = np.lexsort((w_src, src_nodes))
-    first = np.ones(len(order), dtype=bool)
-    first[1:] = src_nodes[order][1:] != src_nodes[order][:-1]
-    uniq = order[first]
-    rows = np.concatenate([u, np.full(len(uniq), S), goal_nodes])
-    cols_ = np.concatenate([v, src_nodes[uniq], np.full(len(goal_nodes), G)])
-    w = np.concatenate([w_edge, np.maximum(w_src[uniq], _GUARD), np.maximum(Dn[goal_nodes], _GUARD)])
-    sym = sp.coo_matrix((w, (rows, cols_)), shape=(n + 2, n + 2)).tocsr()
-    sym = sym.maximum(sym.T).tocsr()
-    B = bottleneck_path(sym, S, G)
+    B = float(np.min(cells.reach[gix, gz]))
     if not np.isfinite(B):
         raise PlanningError(f"no path from the lift curve to the goal line x_bar = {goal_x_bar:.4f} (z_bar "
                             f"{z_lo:.4f}..{z_hi:.4f}) within the limits (valid cells: {n})")
@@ -617,8 +701,13 @@ def plan_sheet_scenario(sc, sm: SheetManifold, settings, sheet_cfg: dict, paper:
     try:
         if library is not None:
             library.check(liftoff_paper(sc, paper), lim)
-        res = plan_sheet(sm, lim, goal_x, (z_lo, z_hi), delta_bar=settings.delta_m / lgb, n_points=settings.n_points,
-                         step_weight=float(sheet_cfg["step_weight"]), library=library)
+        d_bar = settings.delta_m / lgb
+        cells = getattr(library, "cells", None)
+        if cells is not None and not np.isclose(cells.d, d_bar, rtol=1e-12, atol=0):
+            raise PlanningError(f"the lift-off library's cells are of {cells.d} L_gb, the plan's of {d_bar} "
+                                "(planning.delta_m changed: rebuild it)")
+        res = plan_sheet(sm, lim, goal_x, (z_lo, z_hi), delta_bar=d_bar, n_points=settings.n_points,
+                         step_weight=float(sheet_cfg["step_weight"]), library=library, cells=cells)
     except PlanningError as e:
         raise ScenarioError(f"{sc.name} (L_gb = {lgb} m), sheet objective: {e}") from None
     t1 = time.perf_counter()
