@@ -35,12 +35,15 @@ rule offline_times:
     input:
         model="results/model/nfm.pt",
         grid="results/model/manifold_grid.npz",
+        sheet_manifold="results/dataset/sheet_manifold.npz",
+        liftoff=sorted({f"results/planning/{s.split('_')[0]}_liftoff.npz" for s in config["planning"]["scenarios"]}),
     output:
         table="results/tables/offline_times.md",
         csv=report("results/tables/offline_times.csv", caption="../report/offline_times.rst", category="Tables"),
     params:
         papers=config["papers"],
         planning=config["planning"],
+        jaw=config["robot"]["jaw"],
         code=stage_code("offline_times"),
     log:
         "results/logs/tables/offline_times.log",

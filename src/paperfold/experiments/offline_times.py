@@ -5,7 +5,9 @@ plan_scenario`: its ``plan_seconds``, the planning from the tabulated network: d
 smooth) and its SOTA baseline (:func:`paperfold.baselines.run.baseline_trajectory` with ``"sota"``: Petrik et
 al.'s static planner, :mod:`paperfold.baselines.sota`), beside the paper's published times
 (:data:`paperfold.experiments.reference.TABLE_I`) and the ratios paper / here. The one-off tabulation of the
-network (one table serves every paper and crease) is timed on its own and reported in a note.
+network (one table serves every paper and crease) is timed on its own and reported in a note. With ``sheet``, the
+sheet planner too (:func:`paperfold.planning.sheet.plan_sheet_scenario`, beyond the paper): its plan time, and
+beside it the one-off CPU time of its paper's lift-off library (the flips solved by the DER, once per paper).
 
 Columns that make the comparison mean something beyond the machine: the speed-up SOTA / NFM within each
 source (machine-independent), and per path the largest ``lambda`` and the share of points with
@@ -35,7 +37,8 @@ CSV_COLUMNS = ("scenario", "paper", "crease", "C_m", "lgb_m",
                "nfm_max_lambda", "nfm_max_lambda_index", "nfm_share_above_mu_s",
                "sota_max_lambda", "sota_share_above_mu_s", "mu_s",
                "sota_l_star_m", "sota_vs_network_median_dlambda", "nfm_tabulation_s",
-               "nfm_status", "nfm_reason", "sota_status", "sota_reason", "nfm_goal_in_model", "nfm_length_note")
+               "nfm_status", "nfm_reason", "sota_status", "sota_reason", "nfm_goal_in_model", "nfm_length_note",
+               "sheet_s", "sheet_peak_demand", "sheet_liftoff_cpu_s")
 
 
 @dataclass
@@ -88,7 +91,8 @@ def _ratio(a, b):
 
 
 def measure_offline_times(names, papers: dict, settings, *, model=None, model_path=None, grid_path=None,
-                          tabulate: bool = True, threads: int | None = None, log=print) -> OfflineTimes:
+                          tabulate: bool = True, threads: int | None = None, sheet: dict | None = None,
+                          log=print) -> OfflineTimes:
     """Time the NFM planner and the SOTA baseline on the scenarios ``names`` (``["A4_0.25", "A4_half"]``).
 
     ``papers`` and ``settings`` (:class:`~paperfold.planning.scenarios.PlanningSettings`) as in config.yaml. With
@@ -96,7 +100,9 @@ def measure_offline_times(names, papers: dict, settings, *, model=None, model_pa
     of the network: with ``tabulate`` made (and its one-off cost timed) here, otherwise the one in
     ``grid_path`` (made anew where missing or stale); one untimed plan of the first scenario
     warms up the planner's imports before the timed plans. Without ``model`` only the SOTA baseline is timed
-    (the NFM columns are N/A). ``threads``: torch threads (default: as set).
+    (the NFM columns are N/A). ``threads``: torch threads (default: as set). ``sheet``: ``manifold`` (the
+    :class:`~paperfold.planning.sheet.SheetManifold`), ``libraries`` (paper -> ``(LiftoffLibrary, its CPU
+    seconds)``), ``config`` (``planning.sheet``), ``jaw`` (``robot.jaw``): the sheet planner is timed too.
     """
     from paperfold.baselines.run import baseline_trajectory
     from paperfold.baselines.sota import BaselineError
@@ -177,6 +183,17 @@ def measure_offline_times(names, papers: dict, settings, *, model=None, model_pa
                    nfm_ratio=_ratio(row["nfm_paper_s"], row["nfm_s"]),
                    speedup_paper=_ratio(row["sota_paper_s"], row["nfm_paper_s"]),
                    speedup_here=_ratio(row["sota_s"], row["nfm_s"]))
+        if sheet is not None:
+            from paperfold.planning.sheet import plan_sheet_scenario
+
+            lib, cpu = sheet["libraries"].get(sc.paper, (None, None))
+            try:
+                _, s = plan_sheet_scenario(sc, sheet["manifold"], settings, sheet["config"], papers.get(sc.paper),
+                                           sheet["jaw"], library=lib)
+            except ScenarioError as e:
+                notes.append(f"sheet planner {name}: {e}")
+            else:
+                row.update(sheet_s=s["plan_seconds"], sheet_peak_demand=s["peak_demand"], sheet_liftoff_cpu_s=cpu)
         log(f"{name}: NFM {row['nfm_status']} {row['nfm_s']}, SOTA {row['sota_status']} {row['sota_s']}")
         rows.append(row)
     return OfflineTimes(rows=rows, tabulation_seconds=tab_s, grid_nodes=nodes,
@@ -274,6 +291,15 @@ def render_markdown(res: OfflineTimes) -> str:
         for meth, label in (("nfm", "NFM"), ("sota", "SOTA")):
             if r[f"{meth}_status"] != "ok":
                 lines.append(f"- N/A {label} {r['scenario']}: {r[f'{meth}_status']}: {r[f'{meth}_reason']}")
+    sheet = [r for r in rows if r.get("sheet_s") is not None]
+    if sheet:
+        libs = {r["paper"]: r["sheet_liftoff_cpu_s"] for r in sheet}
+        lines.append("- *Sheet planner* (beyond the paper, `paperfold plan --objective sheet`, docs/planning.md): "
+                     "plan time " + ", ".join(f"{r['scenario']} {1e3 * r['sheet_s']:.0f} ms" for r in sheet)
+                     + " (the graph search on the dataset's fields, every flip of the paper's lift-off library a "
+                       "departure; CSV `sheet_s`). Once per paper, not per crease and not in the plan time, the "
+                       "lift-off library solves every flip by the DER of the whole sheet: "
+                     + ", ".join(f"{p} {_s(c)} CPU-s" for p, c in libs.items()) + " (CSV `sheet_liftoff_cpu_s`).")
     lines += [f"- {n}" for n in res.notes]
     return "\n".join(lines) + "\n"
 
