@@ -163,7 +163,8 @@ def test_trial_seed_is_stable_across_processes_and_depends_on_scenario_and_trial
 def test_config_spreads_are_the_simulators_documented_ones():
     ex = default_config().experiments
     assert ex.spread.model_dump() == PERTURBATION_SPREAD
-    assert ex.trials == 10 and set(ex.methods) == {"intuitive", "sota", "nfm_open", "closed_loop"}
+    assert ex.trials == 10 and set(ex.methods) == {"intuitive", "sota", "nfm_open", "closed_loop", "sheet_open",
+                                                   "sheet_closed"}
     assert [(n.name, n.paper, n.width, n.crease) for n in ex.narrow] == [("A4n", "A4", 0.025, "half"),
                                                                          ("CBn", "CB", 0.025, "half")]
     # null resolution / simulator keys are the simulator's own defaults: nothing is passed on
