@@ -8,11 +8,13 @@ path), and the total. The paper reports 1.27-11.73 s per trajectory (4.13 s for 
 
 With ``--objective sheet`` it times the sheet planner instead (:func:`paperfold.planning.sheet.plan_sheet_scenario`
 on ``results/dataset/sheet_manifold.npz`` and each paper's lift-off library ``results/planning/{paper}_liftoff.npz``).
-What depends on the paper only, not on the crease target, is computed once per paper and not timed here: the flips,
-each solved by the DER of the whole sheet (rule ``sheet_liftoff``, about a minute of CPU per paper; its CPU time,
-from the library's sidecar, is printed, and counted in ``results/tables/offline_times.md``). The plan time is the
-rest: reading the cells, the bottleneck search, the sum search and the smoothing, one search per scenario, with every
-flip of the library one more departure of it.
+What depends on the paper only, not on the crease target, is computed once per paper and not timed here (rule
+``sheet_liftoff``): the flips, each solved by the DER of the whole sheet, and the planner's cells of the paper with
+every cell's reach from the grasp (the bottleneck stage for all cells at once). Their CPU time, from the library's
+sidecar, is printed, and counted in ``results/tables/offline_times.md``. The plan time is the rest: the cells read
+from the library (``discr``), the departures and the goal line's reach (``bneck``), the sum search among the cells
+below that bottleneck (``sum``) and the smoothing; a paper without a library makes its cells and their reach in
+``discr``/``bneck``, from the lift curve only.
 
 Run: ``.venv/bin/python benchmarks/bench_plan_scenarios.py [--repeat 7] [--model results/model/nfm.pt]
 [--objective sheet [--liftoff-dir results/planning]]``
