@@ -356,3 +356,24 @@ def test_the_sheet_closed_loop_replans_on_the_sheet_objective_and_carries_the_wa
     d = _ridge(part[:, 0], part[:, 1])
     assert np.max(d) <= 0.08 + 1e-12  # over the pass, not through the ridge
     assert np.max(part[:, 1]) >= 2.4
+
+
+def test_each_cells_reach_is_the_bottleneck_from_the_grasp():
+    """``sheet_cells``' reach against the two-stage answer of :func:`bottleneck_path` on the ridge manifold, cell by
+    cell: 0.02 before the ridge, 0.08 (over the pass) behind it, the ridge's own cells 0.3 or 0.08."""
+    from paperfold.planning.sheet import _GUARD, _cell_graph, sheet_cells
+
+    sm = _manifold(_ridge, lift_ls_max=1.0)
+    c = sheet_cells(sm, _limits(), 0.05)
+    x, z = c.x, c.z
+    i_before, i_behind = int(np.searchsorted(x, 1.0)), int(np.searchsorted(x, 3.0))
+    j = int(np.searchsorted(z, 0.6))
+    assert c.reach[i_before, j] == pytest.approx(0.02) and c.reach[i_behind, j] == pytest.approx(0.08)
+    # brute force on a few cells: the bottleneck between a lift-curve cell and the cell, both as graph nodes
+    u, v, node = _cell_graph(c.valid)
+    Dn = c.D[c.valid]
+    w = sp.coo_matrix((np.maximum(np.maximum(Dn[u], Dn[v]), _GUARD), (u, v)), shape=(len(Dn),) * 2).tocsr()
+    w = w.maximum(w.T).tocsr()
+    s = node[int(np.floor(sm.lift["x_bar"][60] / 0.05)), int(np.floor(sm.lift["z_bar"][60] / 0.05))]
+    for i, jj in [(i_before, j), (i_behind, j), (int(np.searchsorted(x, 2.05)), 5)]:
+        assert c.reach[i, jj] == pytest.approx(max(bottleneck_path(w, s, node[i, jj]), 0.02), rel=1e-12)
