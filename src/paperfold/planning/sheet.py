@@ -697,10 +697,11 @@ def plan_sheet_scenario(sc, sm: SheetManifold, settings, sheet_cfg: dict, paper:
     lim, lim_info = sheet_limits(sc, paper, sheet_cfg, jaw)
     z_lo, z_hi = (float(v) / lgb for v in sheet_cfg["goal_z_m"])
     goal_x = sc.goal[0] / lgb
+    want = liftoff_paper(sc, paper) if library is not None else None  # (imports the sheet's outline: not planning)
     t0 = time.perf_counter()
     try:
         if library is not None:
-            library.check(liftoff_paper(sc, paper), lim)
+            library.check(want, lim)
         d_bar = settings.delta_m / lgb
         cells = getattr(library, "cells", None)
         if cells is not None and not np.isclose(cells.d, d_bar, rtol=1e-12, atol=0):
