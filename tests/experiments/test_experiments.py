@@ -299,6 +299,19 @@ def test_width_study_puts_the_strip_and_the_sheet_beside_the_paper():
     assert "| CB | 2.5 | SOTA | - | not run | N/A | N/A |" in md  # the paper's N/A and a scenario not run
 
 
+def test_the_sheet_planners_methods_stand_in_table_ii_without_paper_values():
+    df = pd.DataFrame(_rows("A4_half", "nfm_open", [0.147, 0.148]) + _rows("A4_half", "sheet_open", [0.1485, 0.1486])
+                      + _rows("A4_half", "sheet_closed", [0.1484, 0.1485]))
+    out, md = width_study(df)
+    rows = out[(out["paper"] == "A4") & (out["width_cm"] == 21)]
+    assert list(rows["method"]) == ["intuitive", "sota", "nfm_open", "closed_loop", "sheet_open", "sheet_closed"]
+    sheet = rows[rows["method"] == "sheet_open"].iloc[0]
+    assert sheet["scenario"] == "A4_half" and sheet["sim_fold_mean_cm"] == pytest.approx(14.855)
+    assert np.isnan(sheet["paper_fold_mean_cm"]) and "| A4 | 21 | sheet_open | A4_half | 2 (0) |" in md
+    # fold_results orders them after the paper's four
+    assert list(summarise(df)["method"].drop_duplicates()) == ["nfm_open", "sheet_open", "sheet_closed"]
+
+
 def test_merge_refuses_a_shard_of_another_code_version_and_duplicates(tmp_path):
     from paperfold.experiments.tables import TrialsError
 
