@@ -1,8 +1,8 @@
 """The closed-loop method of the experiment grid: :func:`paperfold.online.trial.fold_trial` as a
 runner of :mod:`paperfold.experiments.grid`.
 
-Importing this module registers ``closed_loop`` (``paperfold.experiments.grid.PLUGIN_MODULES`` names it, so the
-grid imports it only when a config lists the method; the offline pipeline never does). A trial executes the
+Importing this module registers ``closed_loop`` and ``sheet_closed`` (``paperfold.experiments.grid.PLUGIN_MODULES``
+names it for both, so the grid imports it only when a config lists one of them; the offline pipeline never does). A trial executes the
 planner's trajectory ``{scenario}.csv`` with the MPC of Algorithm 2 on the simulated robot and camera, with
 trial ``k``'s perturbation -- the same friction per half, true ``L_gb`` and gripper jitter that trial ``k`` of
 every other method meets. The network and its tabulation (the method's ``grid`` input, at the config's
@@ -20,7 +20,7 @@ from __future__ import annotations
 from paperfold.experiments.grid import RESULT_FIELDS, Method, TrialInputs, register_method
 from paperfold.units import PENALTY_LS_BAR
 
-__all__ = ["run_closed_loop"]
+__all__ = ["run_closed_loop", "run_sheet_closed"]
 
 _MANIFOLDS: dict = {}
 
@@ -67,4 +67,47 @@ def run_closed_loop(inp: TrialInputs) -> dict:
 register_method(Method("closed_loop", "{scenario}.csv", run_closed_loop,
                        inputs={"model": "results/model/nfm.pt", "grid": "results/model/manifold_grid.npz"},
                        description="the neural-force-manifold plan with the camera in the loop (Algorithm 2)",
+                       open_loop=False, config_sections=("online", "planning")))
+
+
+def run_sheet_closed(inp: TrialInputs) -> dict:
+    """The sheet planner's plan with the camera in the loop: Algorithm 2 on ``{scenario}_sheet.csv`` whose replans
+    use the sheet objective on the dataset's fields (:class:`paperfold.online.sheet_loop.SheetClosedLoop`), with
+    the plan's own limits (its sidecar's)."""
+    from paperfold.online.sheet_loop import SheetClosedLoop
+    from paperfold.online.trial import fold_trial
+    from paperfold.planning.sheet import SheetLimits, SheetManifold
+
+    sc, meta = inp.scenario, inp.meta
+    key = str(inp.extra["sheet_manifold"])
+    if _SHEET_MANIFOLDS.get("path") != key:
+        _SHEET_MANIFOLDS.clear()
+        _SHEET_MANIFOLDS.update(path=key, sm=SheetManifold.load(key))
+    sm = _SHEET_MANIFOLDS["sm"]
+    lgb = inp.lgb_plan_m
+    lim = meta["limits"]
+    limits = SheetLimits(length_bar=float(lim["length_bar"]), ls_max_bar=float(lim["ls_max_bar"]),
+                         kappa_max_bar=float("inf") if lim.get("kappa_bar_limit") is None
+                         else float(lim["kappa_bar_limit"]),
+                         jaw_depth_bar=float(lim["jaw_depth_m"]) / lgb,
+                         jaw_clearance_bar=float(lim["jaw_clearance_m"]) / lgb)
+    step_weight = float(((inp.config.get("planning") or {}).get("sheet") or {}).get("step_weight", 0.01))
+
+    def controller(settings, perception):
+        return SheetClosedLoop(sm, limits, lgb, int(meta["lift"]["points"]), settings, perception, step_weight)
+
+    config = _camera_config(dict(inp.config), sc.camera_height_m)
+    out = fold_trial(inp.poses, meta, {"length": sc.length, "width": sc.width}, None, closed_loop=True,
+                     perturbation=inp.perturbation, config=config, seed=inp.trial, profile=sc.profile,
+                     resolution=inp.settings.resolution or None, simulator=inp.settings.simulator or None,
+                     controller=controller)
+    return {k: out[k] for k in RESULT_FIELDS}
+
+
+_SHEET_MANIFOLDS: dict = {}  # the dataset's fields, loaded once per process
+
+register_method(Method("sheet_closed", "{scenario}_sheet.csv", run_sheet_closed,
+                       inputs={"sheet_manifold": "results/dataset/sheet_manifold.npz"},
+                       description="the sheet planner's plan with the camera in the loop (Algorithm 2, N = 5, the "
+                                   "sheet objective's replans)",
                        open_loop=False, config_sections=("online", "planning")))

@@ -166,7 +166,8 @@ class Method:
 METHODS: dict[str, Method] = {}
 #: methods implemented elsewhere: name -> the module whose import registers it (the online module's closed loop
 #: goes here once it registers itself; the offline pipeline never imports it otherwise)
-PLUGIN_MODULES: dict[str, str] = {"closed_loop": "paperfold.experiments.closed_loop"}
+PLUGIN_MODULES: dict[str, str] = {"closed_loop": "paperfold.experiments.closed_loop",
+                                  "sheet_closed": "paperfold.experiments.closed_loop"}
 
 
 def register_method(method: Method, replace: bool = False) -> Method:
@@ -218,48 +219,6 @@ register_method(Method("nfm_open", "{scenario}.csv", run_open_loop,
                        description="the neural-force-manifold plan, open loop", open_loop=True))
 register_method(Method("sheet_open", "{scenario}_sheet.csv", run_open_loop,
                        description="the sheet planner's plan (paperfold.planning.sheet), open loop", open_loop=True))
-
-
-def run_sheet_closed(inp: TrialInputs) -> dict:
-    """The sheet planner's plan with the camera in the loop: Algorithm 2 on ``{scenario}_sheet.csv`` whose replans
-    use the sheet objective on the dataset's fields (:class:`paperfold.online.sheet_loop.SheetClosedLoop`), with
-    the plan's own limits (its sidecar's)."""
-    from paperfold.experiments.closed_loop import _camera_config
-    from paperfold.online.sheet_loop import SheetClosedLoop
-    from paperfold.online.trial import fold_trial
-    from paperfold.planning.sheet import SheetLimits, SheetManifold
-
-    sc, meta = inp.scenario, inp.meta
-    key = str(inp.extra["sheet_manifold"])
-    if _SHEET_MANIFOLDS.get("path") != key:
-        _SHEET_MANIFOLDS.update(path=key, sm=SheetManifold.load(key))
-    sm = _SHEET_MANIFOLDS["sm"]
-    lgb = inp.lgb_plan_m
-    lim = meta["limits"]
-    limits = SheetLimits(length_bar=float(lim["length_bar"]), ls_max_bar=float(lim["ls_max_bar"]),
-                         kappa_max_bar=float("inf") if lim.get("kappa_bar_limit") is None
-                         else float(lim["kappa_bar_limit"]),
-                         jaw_depth_bar=float(lim["jaw_depth_m"]) / lgb, jaw_clearance_bar=float(lim["jaw_clearance_m"])
-                         / lgb)
-    step_weight = float(((inp.config.get("planning") or {}).get("sheet") or {}).get("step_weight", 0.01))
-
-    def controller(settings, perception):
-        return SheetClosedLoop(sm, limits, lgb, int(meta["lift"]["points"]), settings, perception, step_weight)
-
-    config = _camera_config(dict(inp.config), sc.camera_height_m)
-    out = fold_trial(inp.poses, meta, {"length": sc.length, "width": sc.width}, None, closed_loop=True,
-                     perturbation=inp.perturbation, config=config, seed=inp.trial, profile=sc.profile,
-                     resolution=inp.settings.resolution or None, simulator=inp.settings.simulator or None,
-                     controller=controller)
-    return {k: out[k] for k in RESULT_FIELDS}
-
-
-_SHEET_MANIFOLDS: dict = {}  # the dataset's fields, loaded once per process
-
-register_method(Method("sheet_closed", "{scenario}_sheet.csv", run_sheet_closed,
-                       inputs={"sheet_manifold": "results/dataset/sheet_manifold.npz"},
-                       description="the sheet planner's plan with the camera in the loop (Algorithm 2, N = 5)",
-                       open_loop=False, config_sections=("online", "planning")))
 
 
 def trial_seed(base_seed: int, scenario: str, trial: int) -> int:
