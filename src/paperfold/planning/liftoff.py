@@ -181,7 +181,7 @@ def build_liftoff(sm, limits, paper: dict, *, radius_bar: float, ls_from, spacin
     start, then each entry's move from a copy of that state; a move is abandoned (``inf`` from there on) where the
     DER finds no equilibrium, the sheet leaves the table, the curvature passes the limit, or the demand passes
     ``demand_cap`` (a flip that needs a friction coefficient above it is of no use to a plan on a real table; the
-    cap bounds what is solved, since such moves are the ones that snap and cost the DER most)."""
+    cap bounds what is solved, since such moves are the ones the DER solves most slowly)."""
     from paperfold.robot.sheet import SheetSpec
     from paperfold.robot.simulator import ExecutionError, SheetSimulator
     from paperfold.rod.contact import Friction
