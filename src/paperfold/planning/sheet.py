@@ -573,7 +573,7 @@ def plan_sheet(sm: SheetManifold, limits: SheetLimits, goal_x_bar: float, goal_z
 def sheet_path(sm: SheetManifold, limits: SheetLimits, start_bar, goal_bar, *, delta_bar: float, n_points: int,
                window: tuple[float, float, float, float], step_weight: float = 0.01) -> tuple[np.ndarray, dict]:
     """A path between two points of the dataset's manifold on the sheet objective (the closed loop's replan,
-    :mod:`paperfold.online.sheet_loop`): the cells of ``delta_bar`` in ``window``, the least largest ``D`` between
+    the sheet_closed method, docs/planning.md): the cells of ``delta_bar`` in ``window``, the least largest ``D`` between
     the start's cell and the goal's first (:func:`bottleneck_path`), then the least sum of ``D + step_weight``
     among the cells with ``D`` at most that, smoothed within the valid cells and that peak, its ends carried to
     the exact start and goal. Returns ``((n, 2) x_bar, z_bar)`` and ``{"peak_demand", "bottleneck"}``.
