@@ -28,7 +28,7 @@ ROOT = Path(__file__).resolve().parents[1]
 
 def minimax_map(sm, lim, sc, delta_bar, library):
     """``(x, z, D, valid, minimax, fields)`` on the planner's window of ``sc``."""
-    from paperfold.planning.sheet import SHEET_FIELDS, _GUARD, _cell_graph, sheet_demand
+    from paperfold.planning.sheet import _GUARD, SHEET_FIELDS, _cell_graph, sheet_demand
 
     d = float(delta_bar)
     goal_x = sc.goal[0] / sc.lgb

@@ -2,17 +2,18 @@
 runner of :mod:`paperfold.experiments.grid`.
 
 Importing this module registers ``closed_loop`` and ``sheet_closed`` (``paperfold.experiments.grid.PLUGIN_MODULES``
-names it for both, so the grid imports it only when a config lists one of them; the offline pipeline never does). A trial executes the
-planner's trajectory ``{scenario}.csv`` with the MPC of Algorithm 2 on the simulated robot and camera, with
-trial ``k``'s perturbation -- the same friction per half, true ``L_gb`` and gripper jitter that trial ``k`` of
-every other method meets. The network and its tabulation (the method's ``grid`` input, at the config's
+names it for both, so the grid imports it only when a config lists one of them; the offline pipeline never does).
+A ``closed_loop`` trial executes the planner's trajectory ``{scenario}.csv`` with the MPC of Algorithm 2 on the
+simulated robot and camera, with trial ``k``'s perturbation -- the same friction per half, true ``L_gb`` and
+gripper jitter that trial ``k`` of every other method meets. The network and its tabulation (the method's ``grid`` input, at the config's
 ``planning.grid_spacing_bar``) are loaded once per process and ``L_gb`` (one grid job runs one scenario's
 trials).
 
 A narrow strip (``experiments.narrow``) names its own ``camera_height_m`` (0.45 m by default): at the default
 0.6 m a 2.5 cm strip is 25 px wide, below the 32 px perception needs between the two far corners, so the
 camera is brought closer, as one would on the bench. A calibrated camera (``online.camera.calibration``) is
-used as calibrated for every scenario.
+used as calibrated for every scenario. A ``sheet_closed`` trial runs the same loop on the sheet planner's
+``{scenario}_sheet.csv`` with the sheet objective's replans (:func:`run_sheet_closed`).
 """
 
 from __future__ import annotations

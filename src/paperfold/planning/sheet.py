@@ -47,7 +47,8 @@ from paperfold.planning.smooth import resample, smooth_within
 from paperfold.planning.workspace import Workspace
 
 __all__ = ["SHEET_FIELDS", "SheetManifold", "SheetLimits", "SheetPlan", "sheet_demand", "jaw_tip_height",
-           "jaw_ok", "build_sheet_manifold", "plan_sheet", "bottleneck_path", "lift_curve", "liftoff_paper", "sheet_path", "SheetCells", "sheet_cells"]
+           "jaw_ok", "build_sheet_manifold", "plan_sheet", "bottleneck_path", "lift_curve", "liftoff_paper",
+           "sheet_path", "SheetCells", "sheet_cells"]
 
 #: the dataset's fields the sheet planner reads (nondimensional; ``fx_bar`` signed, ``fn_bar`` the table's upward
 #: force on the suspended region at the lift-off point)
@@ -573,8 +574,8 @@ def plan_sheet(sm: SheetManifold, limits: SheetLimits, goal_x_bar: float, goal_z
 def sheet_path(sm: SheetManifold, limits: SheetLimits, start_bar, goal_bar, *, delta_bar: float, n_points: int,
                window: tuple[float, float, float, float], step_weight: float = 0.01) -> tuple[np.ndarray, dict]:
     """A path between two points of the dataset's manifold on the sheet objective (the closed loop's replan,
-    the sheet_closed method, docs/planning.md): the cells of ``delta_bar`` in ``window``, the least largest ``D`` between
-    the start's cell and the goal's first (:func:`bottleneck_path`), then the least sum of ``D + step_weight``
+    the sheet_closed method, docs/planning.md): the cells of ``delta_bar`` in ``window``, the least largest ``D``
+    between the start's cell and the goal's first (:func:`bottleneck_path`), then the least sum of ``D + step_weight``
     among the cells with ``D`` at most that, smoothed within the valid cells and that peak, its ends carried to
     the exact start and goal. Returns ``((n, 2) x_bar, z_bar)`` and ``{"peak_demand", "bottleneck"}``.
 
