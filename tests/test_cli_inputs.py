@@ -93,8 +93,8 @@ CASES = [
 ]
 #: the options that name files or folders (argparse cannot tell them from other text)
 PATH_OPTIONS = {"--config", "--trajectory", "--model", "--out", "--input", "--output", "--grid", "--sheet-manifold",
-                "--liftoff", "--animation", "--frames", "--root", "--store", "--results", "trajectory", "--images", "--intrinsics",
-                "--image", "--camera", "--reference"}
+                "--liftoff", "--animation", "--frames", "--root", "--store", "--results", "trajectory", "--images",
+                "--intrinsics", "--image", "--camera", "--reference"}
 
 
 @pytest.fixture(scope="module")

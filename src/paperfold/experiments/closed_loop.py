@@ -5,9 +5,9 @@ Importing this module registers ``closed_loop`` and ``sheet_closed`` (``paperfol
 names it for both, so the grid imports it only when a config lists one of them; the offline pipeline never does).
 A ``closed_loop`` trial executes the planner's trajectory ``{scenario}.csv`` with the MPC of Algorithm 2 on the
 simulated robot and camera, with trial ``k``'s perturbation -- the same friction per half, true ``L_gb`` and
-gripper jitter that trial ``k`` of every other method meets. The network and its tabulation (the method's ``grid`` input, at the config's
-``planning.grid_spacing_bar``) are loaded once per process and ``L_gb`` (one grid job runs one scenario's
-trials).
+gripper jitter that trial ``k`` of every other method meets. The network and its tabulation (the method's
+``grid`` input, at the config's ``planning.grid_spacing_bar``) are loaded once per process and ``L_gb`` (one grid
+job runs one scenario's trials).
 
 A narrow strip (``experiments.narrow``) names its own ``camera_height_m`` (0.45 m by default): at the default
 0.6 m a 2.5 cm strip is 25 px wide, below the 32 px perception needs between the two far corners, so the
