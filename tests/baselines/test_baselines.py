@@ -266,3 +266,24 @@ def test_offline_times_with_the_trained_network():
     grid, sha = load_manifold_grid(model, MODEL, GRID, SETTINGS.grid_spacing_bar)
     _, s = plan_scenario(scenario("CB", "0.20", PAPERS, SETTINGS), model, sha, grid, SETTINGS, out=None)
     assert set(PLAN_KEYS) - {"out"} <= set(s)
+
+
+def test_offline_times_lists_the_sheet_planner_and_its_libraries_one_off_cost(monkeypatch):
+    import paperfold.planning.sheet as sheet_mod
+
+    seen = {}
+
+    def fake(sc, sm, settings, cfg, paper, jaw, library=None, **kw):
+        seen.update(scenario=sc.name, library=library)
+        return None, {"plan_seconds": 0.0123, "peak_demand": 0.028}
+
+    monkeypatch.setattr(bl_run, "sota_path", _fail)
+    monkeypatch.setattr(sheet_mod, "plan_sheet_scenario", fake)
+    lib = object()
+    res = measure_offline_times(["CB_half"], PAPERS, SETTINGS, log=lambda *a: None,
+                                sheet={"manifold": None, "libraries": {"CB": (lib, 344.4)}, "config": {}, "jaw": {}})
+    r = res.rows[0]
+    assert seen == {"scenario": "CB_half", "library": lib}
+    assert (r["sheet_s"], r["sheet_peak_demand"], r["sheet_liftoff_cpu_s"]) == (0.0123, 0.028, 344.4)
+    text = render_markdown(res)
+    assert "plan time CB_half 12 ms" in text and "CB 344.40 CPU-s" in text
