@@ -219,3 +219,161 @@ def test_a_plan_the_jaw_refuses_is_an_infeasible_row_of_the_prediction_table(tmp
     assert np.isnan(row["sliding_mm"]) and row["predicted_peak_demand"] == pytest.approx(0.5)
     md = render_markdown([row])
     assert "| infeasible |" in md and "| N/A |" in md
+
+
+def _library(entries, peaks, kappas=None, ls_from=0.8, lift_ls_max=1.0, limits=None):
+    """A hand-made lift-off library: flips from ``l_s = ls_from`` on :func:`_lift` to each entry, the move's demand
+    rising linearly to the entry's peak."""
+    from dataclasses import asdict
+
+    from paperfold.planning.liftoff import SEGMENTS, LiftoffLibrary
+
+    lift = _lift(lift_ls_max)
+    k = int(np.searchsorted(lift["ls_bar"], ls_from))
+    up_end = [float(lift["x_bar"][k]), float(lift["z_bar"][k]), float(lift["alpha"][k])]
+    n = len(entries)
+    ramp = np.arange(1, SEGMENTS + 1) / SEGMENTS
+    kap = np.full(n, 0.5) if kappas is None else np.asarray(kappas, float)
+    return LiftoffLibrary(
+        paper={"name": "X", "length_m": 0.5, "lgb_m": 0.05, "profile": "uniform"},
+        limits=asdict(limits or _limits()), ls_from=np.array([float(lift["ls_bar"][k])]),
+        start=np.zeros(n, dtype=np.int64), entry=np.asarray(entries, float),
+        move_demand=np.asarray(peaks, float)[:, None] * ramp[None, :],
+        move_kappa=np.repeat(kap[:, None], SEGMENTS, axis=1), metadata={"up_end": [up_end]})
+
+
+def test_a_flip_of_the_library_is_a_departure_judged_by_its_solved_peak(tmp_path):
+    """The ridge manifold: from the lift curve the best way crosses the pass at 0.08. A flip whose solved peak is
+    0.05 and whose entry lies behind the ridge is taken, and the plan sends the library's move with its demand; a
+    flip at 0.5, or one bent past the curvature limit, is not taken (the pass is better / it is refused)."""
+    from paperfold.planning.liftoff import SEGMENTS, LiftoffLibrary
+
+    sm = _manifold(_ridge, lift_ls_max=1.0)
+    lim = _limits(kappa=4.0)
+    behind = [3.0, 0.5, 1.0]
+    base = plan_sheet(sm, lim, 4.0, (0.5, 0.8), delta_bar=0.05, n_points=240)
+    assert base.departure["kind"] == "lift curve" and base.grid_bottleneck == pytest.approx(0.08)
+    # a flip dearer than the pass, and one cheap but bent past the limit: neither is taken
+    for lib in (_library([behind], [0.5]), _library([behind], [0.01], kappas=[6.0])):
+        p = plan_sheet(sm, lim, 4.0, (0.5, 0.8), delta_bar=0.05, n_points=240, library=lib)
+        assert p.departure["kind"] == "lift curve" and p.grid_bottleneck == pytest.approx(0.08)
+    lib = _library([behind, [3.0, 0.6, 1.0]], [0.05, 0.3])
+    path = tmp_path / "X_liftoff.npz"
+    lib.save(path)
+    lib = LiftoffLibrary.load(path)
+    p = plan_sheet(sm, lim, 4.0, (0.5, 0.8), delta_bar=0.05, n_points=240, library=lib)
+    assert p.departure["kind"] == "flip" and p.departure["library_entry"] == 0
+    assert p.grid_bottleneck == pytest.approx(0.05)  # the flip's own peak, below the pass
+    assert p.peak_demand == pytest.approx(0.05)
+    m0 = p.departure["move_from_index"]
+    sent = np.column_stack([p.x_bar, p.z_bar, p.alpha])[m0:m0 + SEGMENTS]
+    np.testing.assert_allclose(sent, lib.move_poses(0), rtol=0, atol=1e-12)
+    np.testing.assert_allclose(p.demand[m0:m0 + SEGMENTS], lib.move_demand[0], rtol=0, atol=0)
+    # before the move: the grasp, then up the lift curve to the flip's start
+    assert (p.x_bar[0], p.z_bar[0], p.alpha[0]) == (0.0, 0.0, 0.0)
+    assert np.all(p.demand[1:m0] == 0.0)
+    assert len(p.x_bar) == 240
+
+
+def test_a_library_for_another_paper_or_other_limits_is_refused():
+    from paperfold.planning import PlanningError
+
+    lib = _library([[3.0, 0.5, 1.0]], [0.05])
+    lib.check({"name": "X", "length_m": 0.5, "lgb_m": 0.05, "profile": "uniform"}, _limits())
+    with pytest.raises(PlanningError, match="lgb_m"):
+        lib.check({"name": "X", "length_m": 0.5, "lgb_m": 0.06, "profile": "uniform"}, _limits())
+    with pytest.raises(PlanningError, match="kappa_max_bar"):
+        lib.check({"name": "X", "length_m": 0.5, "lgb_m": 0.05, "profile": "uniform"}, _limits(kappa=4.0))
+
+
+def test_the_library_solves_each_flip_by_the_whole_sheet_der_and_refuses_a_bent_one():
+    """A real (small) library: a 3 L_gb sheet, one start on the lift curve, the entries of a coarse lattice, each
+    move solved by the DER of the whole sheet on a table of friction 10: the demand is the table's |F_x| / F_n, so it
+    is never negative and never above that friction (where it reaches it the sheet slides: such a flip is never
+    taken below mu_s); a flip is admissible exactly where it was solved to its entry within the curvature limit;
+    with a limit of 0.5 every flip is refused and its move abandoned where the limit is passed."""
+    from paperfold.planning.liftoff import SEGMENTS, STICK_MU, build_liftoff, entry_lattice
+    from paperfold.planning.sheet import lift_curve
+
+    lift = lift_curve(ls_max=2.0, ls_step=0.02)
+    xs, zs = np.arange(0.0, 3.0 + 1e-9, H), np.arange(0.0, 2.0 + 1e-9, H)
+    X, Z = np.meshgrid(xs, zs, indexing="ij")
+    fields = {"fx_bar": np.zeros_like(X), "fn_bar": np.ones_like(X), "ls_bar": np.ones_like(X),
+              "alpha": 1.0 + 0 * X, "kappa_bar_max": np.full_like(X, 0.5)}
+    ws = Workspace.from_rings([[[0, 0], [3, 0], [3, 2], [0, 2]]])
+    sm = SheetManifold(GridManifold(0.0, 0.0, H, H, fields), lift, ws)
+    lim = SheetLimits(length_bar=3.0, ls_max_bar=2.8, kappa_max_bar=20.0, jaw_depth_bar=0.0, jaw_clearance_bar=0.0)
+    paper = {"name": "X", "length_m": 0.15, "lgb_m": 0.05, "profile": "uniform"}
+    ent = entry_lattice(sm, lim, 0.9, 0.4)
+    assert len(ent) == 3 and np.all(np.hypot(ent[:, 0], ent[:, 1]) <= 0.9)  # (0.4, 0.4), (0.4, 0.8), (0.8, 0.4)
+    lib = build_liftoff(sm, lim, paper, radius_bar=0.9, ls_from=[1.9], spacing_bar=0.4, demand_cap=2 * STICK_MU)
+    assert lib.move_demand.shape == (3, SEGMENTS)
+    np.testing.assert_allclose(lib.entry, ent)
+    solved = np.isfinite(lib.move_demand).all(axis=1)
+    assert solved.any()
+    d = lib.move_demand[solved]
+    assert np.all(d >= 0) and np.all(d <= STICK_MU * (1 + 1e-6))
+    np.testing.assert_array_equal(lib.within, solved & (lib.kappa <= 20.0))
+    # the demand cap: a move is abandoned at the first pose past it, the poses before it are the same solves
+    cap = 0.5 * float(np.max(lib.move_demand[solved]))
+    capped = build_liftoff(sm, lim, paper, radius_bar=0.9, ls_from=[1.9], spacing_bar=0.4, demand_cap=cap)
+    for k in np.flatnonzero(solved):
+        j = int(np.argmax(lib.move_demand[k] > cap)) if np.any(lib.move_demand[k] > cap) else SEGMENTS
+        np.testing.assert_allclose(capped.move_demand[k, :j + 1][:SEGMENTS], lib.move_demand[k, :j + 1][:SEGMENTS])
+        assert np.all(np.isinf(capped.move_demand[k, j + 1:]))
+    bent = build_liftoff(sm, SheetLimits(3.0, 2.8, 0.5, 0.0, 0.0), paper, radius_bar=0.9, ls_from=[1.9],
+                         spacing_bar=0.4)
+    assert not bent.within.any() and np.isinf(bent.move_demand[:, -1]).all()
+
+
+def test_the_sheet_closed_loop_replans_on_the_sheet_objective_and_carries_the_way_up_over():
+    """Algorithm 2's replan in sheet_closed: a part on the grid goes round the ridge (its peak the pass's 0.08, not
+    the ridge's 0.3 that the direct way crosses), from the shifted start to the part's goal; a part on the way up
+    (before the plan's lift points) is the nominal part moved onto the grip, its angle blended onto the grip's."""
+    from paperfold.online.mpc import MPCSettings, split_indices
+    from paperfold.online.sheet_loop import SheetClosedLoop
+
+    sm = _manifold(_ridge, lift_ls_max=1.0)
+    lgb = 0.05
+    loop = SheetClosedLoop(sm, _limits(), lgb, lift_points=30, settings=MPCSettings(n_parts=5, delta_m=0.05 * lgb,
+                                                                                     window_margin_m=3.0 * lgb))
+    n = 101
+    nominal = np.column_stack([np.linspace(0.0, 4.0, n) * lgb, np.full(n, 0.6) * lgb, np.linspace(0.0, 1.0, n)])
+    loop._nominal, loop._bounds, loop._part = nominal, split_indices(n, 5), 0
+    b = loop._bounds
+    start = nominal[b[1], :2] / lgb + np.array([-0.01, 0.0])  # the paper slid 0.01 L_gb since
+    part, info = loop.replan(start, nominal[b[2], :2] / lgb, b[2] - b[1] + 1, 0.3)
+    assert b[1] < 29 and info["status"] == "ok" and "way up" in info["message"]
+    np.testing.assert_allclose(part[0, :2], start, atol=1e-12)
+    np.testing.assert_allclose(part[-1, :2], nominal[b[2], :2] / lgb, atol=1e-12)
+    assert part[0, 2] == pytest.approx(0.3) and part[-1, 2] == pytest.approx(nominal[b[2], 2])
+    loop._part = 1  # the next part: from (1.6, 0.6) across the ridge at x = 2.0-2.1 to (2.4, 0.6)
+    s2, g2 = nominal[b[2], :2] / lgb, nominal[b[3], :2] / lgb
+    part, info = loop.replan(s2, g2, b[3] - b[2] + 1, 1.0)
+    assert info["status"] == "ok" and "sheet replan" in info["message"], info
+    np.testing.assert_allclose(part[0, :2], s2, atol=1e-12)
+    np.testing.assert_allclose(part[-1, :2], g2, atol=1e-12)
+    d = _ridge(part[:, 0], part[:, 1])
+    assert np.max(d) <= 0.08 + 1e-12  # over the pass, not through the ridge
+    assert np.max(part[:, 1]) >= 2.4
+
+
+def test_each_cells_reach_is_the_bottleneck_from_the_grasp():
+    """``sheet_cells``' reach against the two-stage answer of :func:`bottleneck_path` on the ridge manifold, cell by
+    cell: 0.02 before the ridge, 0.08 (over the pass) behind it, the ridge's own cells 0.3 or 0.08."""
+    from paperfold.planning.sheet import _GUARD, _cell_graph, sheet_cells
+
+    sm = _manifold(_ridge, lift_ls_max=1.0)
+    c = sheet_cells(sm, _limits(), 0.05)
+    x, z = c.x, c.z
+    i_before, i_behind = int(np.searchsorted(x, 1.0)), int(np.searchsorted(x, 3.0))
+    j = int(np.searchsorted(z, 0.6))
+    assert c.reach[i_before, j] == pytest.approx(0.02) and c.reach[i_behind, j] == pytest.approx(0.08)
+    # brute force on a few cells: the bottleneck between a lift-curve cell and the cell, both as graph nodes
+    u, v, node = _cell_graph(c.valid)
+    Dn = c.D[c.valid]
+    w = sp.coo_matrix((np.maximum(np.maximum(Dn[u], Dn[v]), _GUARD), (u, v)), shape=(len(Dn),) * 2).tocsr()
+    w = w.maximum(w.T).tocsr()
+    s = node[int(np.floor(sm.lift["x_bar"][60] / 0.05)), int(np.floor(sm.lift["z_bar"][60] / 0.05))]
+    for i, jj in [(i_before, j), (i_behind, j), (int(np.searchsorted(x, 2.05)), 5)]:
+        assert c.reach[i, jj] == pytest.approx(max(bottleneck_path(w, s, node[i, jj]), 0.02), rel=1e-12)

@@ -168,7 +168,8 @@ class Method:
 METHODS: dict[str, Method] = {}
 #: methods implemented elsewhere: name -> the module whose import registers it (the online module's closed loop
 #: goes here once it registers itself; the offline pipeline never imports it otherwise)
-PLUGIN_MODULES: dict[str, str] = {"closed_loop": "paperfold.experiments.closed_loop"}
+PLUGIN_MODULES: dict[str, str] = {"closed_loop": "paperfold.experiments.closed_loop",
+                                  "sheet_closed": "paperfold.experiments.closed_loop"}
 
 
 def register_method(method: Method, replace: bool = False) -> Method:
@@ -220,19 +221,6 @@ register_method(Method("nfm_open", "{scenario}.csv", run_open_loop,
                        description="the neural-force-manifold plan, open loop", open_loop=True))
 register_method(Method("sheet_open", "{scenario}_sheet.csv", run_open_loop,
                        description="the sheet planner's plan (paperfold.planning.sheet), open loop", open_loop=True))
-
-
-def run_sheet_closed(inp: TrialInputs) -> dict:
-    """The sheet planner's plan with the camera in the loop: Algorithm 2's runner on ``{scenario}_sheet.csv``."""
-    from paperfold.experiments.closed_loop import run_closed_loop
-
-    return run_closed_loop(inp)
-
-
-register_method(Method("sheet_closed", "{scenario}_sheet.csv", run_sheet_closed,
-                       inputs={"model": "results/model/nfm.pt", "grid": "results/model/manifold_grid.npz"},
-                       description="the sheet planner's plan with the camera in the loop (Algorithm 2, N = 5)",
-                       open_loop=False, config_sections=("online", "planning")))
 
 
 def trial_seed(base_seed: int, scenario: str, trial: int) -> int:
