@@ -73,7 +73,7 @@ register_method(Method("closed_loop", "{scenario}.csv", run_closed_loop,
 
 def run_sheet_closed(inp: TrialInputs) -> dict:
     """The sheet planner's plan with the camera in the loop: Algorithm 2 on ``{scenario}_sheet.csv`` whose replans
-    use the sheet objective on the dataset's fields (:class:`paperfold.online.sheet_loop.SheetClosedLoop`), with
+    use the sheet objective on the sheet manifold's fields (:class:`paperfold.online.sheet_loop.SheetClosedLoop`), with
     the plan's own limits (its sidecar's)."""
     from paperfold.online.sheet_loop import SheetClosedLoop
     from paperfold.online.trial import fold_trial
@@ -105,7 +105,7 @@ def run_sheet_closed(inp: TrialInputs) -> dict:
     return {k: out[k] for k in RESULT_FIELDS}
 
 
-_SHEET_MANIFOLDS: dict = {}  # the dataset's fields, loaded once per process
+_SHEET_MANIFOLDS: dict = {}  # the sheet manifold's fields, loaded once per process
 
 register_method(Method("sheet_closed", "{scenario}_sheet.csv", run_sheet_closed,
                        inputs={"sheet_manifold": "results/dataset/sheet_manifold.npz"},

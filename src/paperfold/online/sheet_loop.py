@@ -32,7 +32,7 @@ class SheetClosedLoop(ClosedLoop):
 
     def __init__(self, sm, limits, lgb: float, lift_points: int, settings: MPCSettings = MPCSettings(),
                  perception: PerceptionSettings = PerceptionSettings(), step_weight: float = 0.01):
-        # not ClosedLoop.__init__: no network and no penalty cells; the replans read the dataset's fields
+        # not ClosedLoop.__init__: no network and no penalty cells; the replans read the sheet manifold's fields
         self.sm, self.limits, self.lgb = sm, limits, float(lgb)
         self.lift_points = int(lift_points)
         self.settings, self.perception = settings, perception

@@ -50,8 +50,8 @@ __all__ = ["SHEET_FIELDS", "SheetManifold", "SheetLimits", "SheetPlan", "sheet_d
            "jaw_ok", "build_sheet_manifold", "plan_sheet", "bottleneck_path", "lift_curve", "liftoff_paper",
            "sheet_path", "SheetCells", "sheet_cells"]
 
-#: the dataset's fields the sheet planner reads (nondimensional; ``fx_bar`` signed, ``fn_bar`` the table's upward
-#: force on the suspended region at the lift-off point)
+#: the fields the sheet planner reads (the network's forces, l_s and alpha; the dataset's curvature; nondimensional;
+#: ``fx_bar`` signed, ``fn_bar`` the table's upward force on the suspended region at the lift-off point)
 SHEET_FIELDS = ("fx_bar", "fn_bar", "ls_bar", "alpha", "kappa_bar_max")
 _GUARD = np.finfo(float).tiny  # a sparse graph drops exact zeros: a zero weight is stored as this
 
@@ -127,7 +127,7 @@ def lift_curve(ls_max: float = 6.84, ls_step: float = 0.01, ls_start: float = 0.
 
 
 class SheetManifold:
-    """The dataset's fields on a regular grid (:class:`~paperfold.planning.manifold.GridManifold`, bilinear), the
+    """The sheet planner's fields on a regular grid (:class:`~paperfold.planning.manifold.GridManifold`, bilinear), the
     lift curve from the flat grasp, and the workspace ``W``; callable like a manifold function."""
 
     def __init__(self, table: GridManifold, lift: dict[str, np.ndarray], workspace: Workspace,
