@@ -296,7 +296,7 @@ def render_markdown(res: OfflineTimes) -> str:
         libs = {r["paper"]: r["sheet_liftoff_cpu_s"] for r in sheet}
         lines.append("- *Sheet planner* (beyond the paper, `paperfold plan --objective sheet`, docs/planning.md): "
                      "plan time " + ", ".join(f"{r['scenario']} {1e3 * r['sheet_s']:.0f} ms" for r in sheet)
-                     + " (the graph search on the sheet manifold's fields, every flip of the paper's lift-off library a "
+                     + " (the graph search on the sheet manifold, every flip of the paper's lift-off library a "
                        "departure; CSV `sheet_s`). Once per paper, not per crease and not in the plan time, the "
                        "lift-off library solves every flip by the DER of the whole sheet: "
                      + ", ".join(f"{p} {_s(c)} CPU-s" for p, c in libs.items()) + " (CSV `sheet_liftoff_cpu_s`).")
