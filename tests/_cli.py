@@ -46,7 +46,7 @@ def tiny_checkpoint(path: Path) -> Path:
     torch.manual_seed(0)
     x, z = (g.ravel() for g in np.meshgrid(np.linspace(0.0, 8.0, 33), np.linspace(0.0, 4.0, 17)))
     model = NFM(net=build_network((8, 8)), hidden=(8, 8), x_mean=np.array([4.0, 2.0]),
-                x_std=np.array([2.0, 1.0]), y_mean=np.array([0.0, 1.0, 2.0]), y_std=np.array([0.3, 0.3, 1.0]),
+                x_std=np.array([2.0, 1.0]), y_mean=np.array([0.0, 1.0, 2.0, 1.0]), y_std=np.array([0.3, 0.3, 1.0, 0.5]),
                 workspace=Workspace.from_points(x, z, scale=0.6).to_dict(), meta={"dataset_version": "tiny"})
     model.save(path)
     return path
