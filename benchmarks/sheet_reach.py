@@ -28,25 +28,18 @@ ROOT = Path(__file__).resolve().parents[1]
 
 def minimax_map(sm, lim, sc, delta_bar, library):
     """``(x, z, D, valid, minimax, fields)`` on the planner's window of ``sc``."""
-    from paperfold.planning.sheet import _GUARD, SHEET_FIELDS, _cell_graph, sheet_demand
+    from paperfold.planning.sheet import _GUARD, _cell_graph, _discretise
 
     d = float(delta_bar)
     goal_x = sc.goal[0] / sc.lgb
     wx0, wx1, wz0, wz1 = sm.workspace.bounds
     win = (max(wx0, 0.0), min(wx1, 2.0 * lim.ls_max_bar, goal_x + 0.5 * lim.ls_max_bar), max(wz0, 0.0),
            min(wz1, lim.ls_max_bar))
-    ix0, iz0 = int(np.floor(win[0] / d)), int(np.floor(win[2] / d))
-    nx, nz = int(np.ceil(win[1] / d)) - ix0, int(np.ceil(win[3] / d)) - iz0
+    f: dict = {}
+    ix0, iz0, D, valid = _discretise(sm, lim, d, win, fields=f)
+    nx, nz = valid.shape
     x = (ix0 + np.arange(nx) + 0.5) * d
     z = (iz0 + np.arange(nz) + 0.5) * d
-    X, Z = np.meshgrid(x, z, indexing="ij")
-    inside = np.asarray(sm.workspace.contains(X, Z), bool)
-    f = {k: np.full((nx, nz), np.nan) for k in SHEET_FIELDS}
-    out = sm.table(X[inside], Z[inside])
-    for k in SHEET_FIELDS:
-        f[k][inside] = out[k]
-    D = sheet_demand(f["fx_bar"], f["fn_bar"], f["ls_bar"], lim.length_bar)
-    valid = inside & lim.valid(f, Z)
     u, v, node = _cell_graph(valid)
     n = int(valid.sum())
     Dn = D[valid]

@@ -295,7 +295,10 @@ def _paper_window(sm: SheetManifold, limits: SheetLimits) -> tuple[float, float,
     return (max(wx0, 0.0), min(wx1, 2.0 * limits.ls_max_bar), max(wz0, 0.0), min(wz1, limits.ls_max_bar))
 
 
-def _discretise(sm, limits, d, win):
+def _discretise(sm, limits, d, win, fields: dict | None = None):
+    """The cells of size ``d`` over the window ``win = (x0, x1, z0, z1)``: the first cell's indices, each cell's
+    ``D`` and whether it is valid (inside ``W`` and within the limits); ``fields`` (a dict) receives the sheet
+    manifold's fields at the cell centres."""
     ix0, iz0 = int(np.floor(win[0] / d)), int(np.floor(win[2] / d))
     nx, nz = max(int(np.ceil(win[1] / d)) - ix0, 1), max(int(np.ceil(win[3] / d)) - iz0, 1)
     x = (ix0 + np.arange(nx) + 0.5) * d
@@ -308,6 +311,8 @@ def _discretise(sm, limits, d, win):
         f[k][inside] = out[k]
     D = sheet_demand(f["fx_bar"], f["fn_bar"], f["ls_bar"], limits.length_bar)
     valid = inside & limits.valid(f, Z)
+    if fields is not None:
+        fields.update(f)
     return ix0, iz0, D, valid
 
 
@@ -598,18 +603,10 @@ def sheet_path(sm: SheetManifold, limits: SheetLimits, start_bar, goal_bar, *, d
     no path joins them within the window."""
     d = float(delta_bar)
     x0, x1, z0, z1 = window
-    ix0, iz0 = int(np.floor(x0 / d)), int(np.floor(max(z0, 0.0) / d))
-    nx, nz = max(int(np.ceil(x1 / d)) - ix0, 1), max(int(np.ceil(z1 / d)) - iz0, 1)
+    ix0, iz0, D, valid = _discretise(sm, limits, d, (x0, x1, max(z0, 0.0), z1))
+    nx, nz = valid.shape
     x = (ix0 + np.arange(nx) + 0.5) * d
     z = (iz0 + np.arange(nz) + 0.5) * d
-    X, Z = np.meshgrid(x, z, indexing="ij")
-    inside = np.asarray(sm.workspace.contains(X, Z), bool)
-    f = {k: np.full((nx, nz), np.nan) for k in SHEET_FIELDS}
-    out = sm.table(X[inside], Z[inside])
-    for k in SHEET_FIELDS:
-        f[k][inside] = out[k]
-    D = sheet_demand(f["fx_bar"], f["fn_bar"], f["ls_bar"], limits.length_bar)
-    valid = inside & limits.valid(f, Z)
     cell = []
     for name, pt in (("start", start_bar), ("goal", goal_bar)):
         i, j = int(np.floor(pt[0] / d)) - ix0, int(np.floor(pt[1] / d)) - iz0
