@@ -112,6 +112,15 @@ planning:
     flip_ls_fraction: [0.5, 0.6, 0.7, 0.8, 0.9]
     flip_spacing_bar: 0.1
     flip_demand_cap: 1.0  # a flip's move is abandoned where its demand passes this (it is of no use below mu_s)
+    # a stand-up (a paper at most standup_max_length_bar L_gb long): up the lift curve to l_s = standup_ls_fraction of
+    # the limit, stood up on its far edge like a plank to the grip height standup_height_fraction x its length at
+    # angle standup_alpha [rad], then rolled over onto each point of the flip lattice where the manifold's D <=
+    # standup_entry_demand; at every pose the grip's x keeps the horizontal force at zero (solved by the DER)
+    standup_max_length_bar: 3.0
+    standup_ls_fraction: 0.93
+    standup_height_fraction: 0.9
+    standup_alpha: 1.55
+    standup_entry_demand: 0.05
 
 # where the paper frame (origin at the initial grip, x towards the crease, z up) sits in the robot's base
 # frame: p_base = R p_paper + base_position, R from extrinsic Euler angles [deg]

@@ -262,6 +262,23 @@ class SheetPlanningConfig(Section):
                                                            "each entry is one DER solve of the lift-off library)")
     flip_demand_cap: float = Field(1.0, gt=0, description="a flip's move is abandoned where its demand passes this "
                                                           "(no table the planner serves has mu_s near 1)")
+    # the stand-up (paperfold.planning.liftoff.build_standups): a short, stiff sheet stood up on its far edge like a
+    # plank and rolled over, the grip's angle keeping the horizontal force at zero; the defaults are the path that
+    # benchmarks/cardboard_liftoff.py measured for the cardboard (docs/planning.md, "The sheet planner")
+    standup_max_length_bar: float = Field(
+        3.0, ge=0, description="[L_gb] a paper no longer than this gets stand-ups in its lift-off library (a sheet "
+                               "a few L_gb long stands on its far edge like a plank; a longer one folds over under "
+                               "its own weight, and its flips serve it); 0: none")
+    standup_ls_fraction: float = Field(0.93, gt=0, le=1, description="the stand-up leaves the lift curve at l_s = "
+                                                                      "this share of the sheet's limit")
+    standup_height_fraction: float = Field(0.9, gt=0, le=1, description="the stand's grip height: this share of "
+                                                                         "the sheet's length")
+    standup_alpha: float = Field(1.55, gt=0, lt=3.1416, description="[rad] the stand's grip angle (pi/2: the sheet "
+                                                                     "leaves the grip straight down)")
+    standup_entry_demand: float = Field(0.05, gt=0, description="a stand-up enters the dataset's manifold at each "
+                                                                "point of the flip lattice where its D is at most "
+                                                                "this (where the sheet needs hardly any horizontal "
+                                                                "force)")
 
     @model_validator(mode="after")
     def _range(self):

@@ -377,3 +377,88 @@ def test_each_cells_reach_is_the_bottleneck_from_the_grasp():
     s = node[int(np.floor(sm.lift["x_bar"][60] / 0.05)), int(np.floor(sm.lift["z_bar"][60] / 0.05))]
     for i, jj in [(i_before, j), (i_behind, j), (int(np.searchsorted(x, 2.05)), 5)]:
         assert c.reach[i, jj] == pytest.approx(max(bottleneck_path(w, s, node[i, jj]), 0.02), rel=1e-12)
+
+
+def _standup_library(entry, poses, demand, kappa=0.5, ls_from=0.8, lift_ls_max=1.0):
+    """A hand-made library with no flips and one stand-up from ``l_s = ls_from`` on :func:`_lift` through ``poses``
+    to ``entry``, each pose with its demand."""
+    lib = _library(np.zeros((0, 3)), [], ls_from=ls_from, lift_ls_max=lift_ls_max)
+    lift = _lift(lift_ls_max)
+    k = int(np.searchsorted(lift["ls_bar"], ls_from))
+    poses = np.asarray(poses, float)[None]
+    lib.standup = {"ls_from": float(lift["ls_bar"][k]), "stand": (2.0, 1.5),
+                   "up_end": [float(lift["x_bar"][k]), float(lift["z_bar"][k]), float(lift["alpha"][k])],
+                   "entry": np.asarray(entry, float)[None], "poses": poses,
+                   "demand": np.asarray(demand, float)[None], "kappa": np.full(poses.shape[:2], float(kappa))}
+    return lib
+
+
+def test_a_stand_up_of_the_library_is_a_departure_judged_by_its_solved_peak(tmp_path):
+    """The ridge manifold, whose best way from the lift curve crosses the pass at 0.08: a stand-up (up high, over the
+    ridge, down behind it) whose solved peak is 0.03 is taken, and the plan sends its poses with the DER's demand;
+    the same stand-up bent past the curvature limit, or with the jaw below the table on one pose, is refused."""
+    from paperfold.planning.liftoff import LiftoffLibrary
+
+    sm = _manifold(_ridge, lift_ls_max=1.0)
+    lim = _limits(kappa=4.0, depth=0.1)
+    entry = [3.0, 0.6, 1.0]
+    t = np.linspace(0.0, 1.0, 30)[1:, None]
+    poses = np.hstack([0.4 + 2.6 * t, 0.5 + 2.5 * np.sin(np.pi * t) + 0.1 * t, 0.3 + 0.7 * t])  # over the ridge
+    poses[-1] = entry
+    dem = 0.03 * np.sin(np.pi * t[:, 0]) + 0.001
+    for lib in (_standup_library(entry, poses, dem, kappa=6.0),
+                _standup_library(entry, np.where(np.arange(29)[:, None] == 10, [1.5, 0.05, 4.0], poses), dem)):
+        p = plan_sheet(sm, lim, 4.0, (0.5, 0.8), delta_bar=0.05, n_points=240, library=lib)
+        assert not lib.standup_admissible(lim).any()
+        assert p.departure["kind"] == "lift curve" and p.grid_bottleneck == pytest.approx(0.08)
+    lib = _standup_library(entry, poses, dem)
+    path = tmp_path / "X_liftoff.npz"
+    lib.save(path)
+    lib = LiftoffLibrary.load(path)
+    np.testing.assert_array_equal(lib.standup["poses"], poses[None])
+    p = plan_sheet(sm, lim, 4.0, (0.5, 0.8), delta_bar=0.05, n_points=240, library=lib)
+    assert p.departure["kind"] == "stand-up" and p.departure["standup_entry"] == 0
+    assert p.grid_bottleneck == pytest.approx(float(np.max(dem)))  # the stand-up's own peak, below the pass
+    assert p.peak_demand == pytest.approx(float(np.max(dem)))
+    m0 = p.departure["move_from_index"]
+    sent = np.column_stack([p.x_bar, p.z_bar, p.alpha])[m0:m0 + len(poses)]
+    np.testing.assert_allclose(sent, poses, rtol=0, atol=1e-12)
+    np.testing.assert_allclose(p.demand[m0:m0 + len(poses)], dem, rtol=0, atol=0)
+    assert (p.x_bar[0], p.z_bar[0], p.alpha[0]) == (0.0, 0.0, 0.0) and np.all(p.demand[1:m0] == 0.0)
+    assert len(p.x_bar) == 240
+
+
+@pytest.mark.slow
+def test_the_cardboard_stand_up_keeps_the_horizontal_force_zero_and_does_not_slide_on_the_robot():
+    """The cardboard (0.2794 m, L_gb 0.132 m: 2.12 L_gb long), stood up on its far edge and rolled over to a state
+    above the half fold's crease line, solved by :func:`build_standups` on the table of friction 10: its peak demand
+    stays far below the experiments' mu_s = 0.12 (the flips and the lift curve need D >= 1.3 there). The referee: the
+    same poses executed by the simulated robot at mu_s = mu_k = 0.12 (from the grasp up the lift curve, then the
+    stand-up), where the sheet must stay on the table and not slide (0.1 mm)."""
+    from paperfold.planning.liftoff import build_standups, flip_up_poses
+    from paperfold.planning.sheet import lift_curve
+    from paperfold.robot.execute import execute
+
+    lift = lift_curve(ls_max=2.0, ls_step=0.01)
+    xs, zs = np.arange(0.0, 3.0 + 1e-9, 0.1), np.arange(0.0, 2.0 + 1e-9, 0.1)
+    X, Z = np.meshgrid(xs, zs, indexing="ij")
+    sm = SheetManifold(GridManifold(0.0, 0.0, 0.1, 0.1, {k: np.zeros_like(X) for k in
+                                                          ("fx_bar", "fn_bar", "ls_bar", "alpha", "kappa_bar_max")}),
+                       lift, Workspace.from_rings([[[0, 0], [3, 0], [3, 2], [0, 2]]]))
+    length, lgb = 0.2794, 0.132
+    lim = SheetLimits(length_bar=length / lgb, ls_max_bar=(length - 0.01) / lgb, kappa_max_bar=4.4,
+                      jaw_depth_bar=0.02 / lgb, jaw_clearance_bar=0.002 / lgb)
+    entry = [2.0, 0.8, 3.2476]  # the dataset's state there, D = 0.004 (benchmarks/cardboard_liftoff.py)
+    su = build_standups(sm, lim, {"name": "CB", "length_m": length, "lgb_m": lgb, "profile": "uniform"},
+                        ls_from=1.9, stand=(0.9 * lim.length_bar, 1.55), entries=[entry])
+    assert su["failed"] is None
+    peak = float(np.max(su["demand"]))
+    assert np.all(np.isfinite(su["demand"])) and peak < 0.1
+    assert float(np.max(su["kappa"])) <= 4.4
+    np.testing.assert_allclose(su["poses"][0, -1], entry, atol=1e-12)
+    up = flip_up_poses(lift, 1.9)
+    poses = np.vstack([[0.0, 0.0, 0.0], up, su["poses"][0]])
+    poses[:, :2] *= lgb
+    ex = execute(poses, length, length, 0.2159, lgb, mu_s=0.12, mu_k=0.12)
+    assert ex.status == "completed" and ex.snap_events == 0
+    assert abs(ex.summary()["sliding_m"]) < 1e-4

@@ -758,6 +758,11 @@ $defs:
           - 0.9
           flip_spacing_bar: 0.1
           flip_demand_cap: 1.0
+          standup_max_length_bar: 3.0
+          standup_ls_fraction: 0.93
+          standup_height_fraction: 0.9
+          standup_alpha: 1.55
+          standup_entry_demand: 0.05
     title: PlanningConfig
     type: object
   RobotConfig:
@@ -958,6 +963,41 @@ $defs:
         description: a flip's move is abandoned where its demand passes this (no table the planner serves has mu_s near 1)
         exclusiveMinimum: 0
         title: Flip Demand Cap
+        type: number
+      standup_max_length_bar:
+        default: 3.0
+        description: '[L_gb] a paper no longer than this gets stand-ups in its lift-off library (a sheet a few L_gb long stands
+          on its far edge like a plank; a longer one folds over under its own weight, and its flips serve it); 0: none'
+        minimum: 0
+        title: Standup Max Length Bar
+        type: number
+      standup_ls_fraction:
+        default: 0.93
+        description: the stand-up leaves the lift curve at l_s = this share of the sheet's limit
+        exclusiveMinimum: 0
+        maximum: 1
+        title: Standup Ls Fraction
+        type: number
+      standup_height_fraction:
+        default: 0.9
+        description: 'the stand''s grip height: this share of the sheet''s length'
+        exclusiveMinimum: 0
+        maximum: 1
+        title: Standup Height Fraction
+        type: number
+      standup_alpha:
+        default: 1.55
+        description: '[rad] the stand''s grip angle (pi/2: the sheet leaves the grip straight down)'
+        exclusiveMaximum: 3.1416
+        exclusiveMinimum: 0
+        title: Standup Alpha
+        type: number
+      standup_entry_demand:
+        default: 0.05
+        description: a stand-up enters the dataset's manifold at each point of the flip lattice where its D is at most this
+          (where the sheet needs hardly any horizontal force)
+        exclusiveMinimum: 0
+        title: Standup Entry Demand
         type: number
     title: SheetPlanningConfig
     type: object
@@ -1316,6 +1356,11 @@ properties:
         - 0.15
         margin: 0.02
         spacing_bar: 0.01
+        standup_alpha: 1.55
+        standup_entry_demand: 0.05
+        standup_height_fraction: 0.9
+        standup_ls_fraction: 0.93
+        standup_max_length_bar: 3.0
         step_weight: 0.01
         yield_strain: 0.005
   robot:

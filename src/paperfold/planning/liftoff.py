@@ -29,7 +29,8 @@ from functools import cached_property
 
 import numpy as np
 
-__all__ = ["STICK_MU", "SEGMENTS", "LiftoffLibrary", "build_liftoff", "entry_lattice", "flip_up_poses"]
+__all__ = ["STICK_MU", "SEGMENTS", "LiftoffLibrary", "build_liftoff", "build_standups", "entry_lattice", "flip_up_poses",
+           "standup_entries"]
 
 #: the friction coefficient of the flips' table: high enough that no node slides (demands stay below about 1)
 STICK_MU = 10.0
@@ -62,6 +63,26 @@ class LiftoffLibrary:
     #: the paper's planner cells with their reach from the grasp through these flips
     #: (:class:`~paperfold.planning.sheet.SheetCells`, :func:`~paperfold.planning.sheet.sheet_cells`), or None
     cells: object = None
+    #: the paper's stand-ups (:func:`build_standups`): a dict of ``ls_from``, ``stand``, ``entry`` ``(K, 3)``,
+    #: ``poses`` ``(K, P, 3)`` (every pose sent after the lift curve), ``demand`` and ``kappa`` ``(K, P)``; or None
+    standup: dict | None = None
+
+    def standup_peak(self) -> np.ndarray:
+        su = self.standup
+        return np.max(su["demand"], axis=1) if su is not None and len(su["entry"]) else np.zeros(0)
+
+    def standup_admissible(self, limits) -> np.ndarray:
+        """The stand-ups solved to their entry with the curvature within ``limits`` and the jaw clear of the table
+        at every pose."""
+        from paperfold.planning.sheet import jaw_ok
+
+        su = self.standup
+        if su is None or not len(su["entry"]):
+            return np.zeros(0, dtype=bool)
+        mv = su["poses"]
+        jaw = np.all(jaw_ok(mv[..., 1], mv[..., 2], limits.jaw_depth_bar, limits.jaw_clearance_bar), axis=1)
+        return (np.isfinite(self.standup_peak()) & (np.max(su["kappa"], axis=1) <= float(limits.kappa_max_bar))
+                & jaw)
 
     @cached_property
     def peak(self) -> np.ndarray:
@@ -130,7 +151,14 @@ class LiftoffLibrary:
                            **({} if self.cells is None else {
                                "cells_grid": np.array([self.cells.d, self.cells.ix0, self.cells.iz0], dtype=float),
                                "cells_D": self.cells.D, "cells_valid": self.cells.valid,
-                               "cells_reach": self.cells.reach})})
+                               "cells_reach": self.cells.reach}),
+                           **({} if self.standup is None else {
+                               "su_meta": np.array(json.dumps({"ls_from": float(self.standup["ls_from"]),
+                                                               "stand": [float(v) for v in self.standup["stand"]],
+                                                               "up_end": [float(v) for v in self.standup["up_end"]],
+                                                               "failed": self.standup.get("failed")})),
+                               **{f"su_{k}": np.asarray(self.standup[k], dtype=float)
+                                  for k in ("entry", "poses", "demand", "kappa")}})})
 
     @classmethod
     def load(cls, path) -> LiftoffLibrary:
@@ -141,8 +169,12 @@ class LiftoffLibrary:
             if "cells_grid" in d:
                 h, ix0, iz0 = d["cells_grid"].tolist()
                 cells = SheetCells(float(h), int(ix0), int(iz0), d["cells_D"], d["cells_valid"], d["cells_reach"])
+            standup = None
+            if "su_meta" in d:
+                standup = json.loads(str(d["su_meta"])) | {k: d[f"su_{k}"] for k in ("entry", "poses", "demand",
+                                                                                     "kappa")}
             return cls(json.loads(str(d["paper"])), json.loads(str(d["limits"])), d["ls_from"], d["start"],
-                       d["entry"], d["move_demand"], d["move_kappa"], json.loads(str(d["metadata"])), cells)
+                       d["entry"], d["move_demand"], d["move_kappa"], json.loads(str(d["metadata"])), cells, standup)
 
 
 def flip_up_poses(lift: dict, ls_f: float, n_ok: int | None = None) -> np.ndarray:
@@ -239,3 +271,151 @@ def build_liftoff(sm, limits, paper: dict, *, radius_bar: float, ls_from, spacin
                   "stick_mu": STICK_MU, "up_stride": UP_STRIDE, "up_end": up_end, "up_failed": up_failed,
                   "entries": int(len(entries)), "cpu_seconds": time.process_time() - t0})
     return lib
+
+
+def standup_entries(sm, limits, spacing_bar: float, demand_max: float) -> np.ndarray:
+    """The stand-ups' entries: the points ``(i h, j h)``, ``i, j >= 1``, of the dataset's manifold inside ``W`` and
+    within every limit where its whole-sheet demand ``D`` is at most ``demand_max`` (where the zero-moment states
+    need hardly any horizontal force, near where the ``F_x = 0`` surface of :func:`build_standups` meets them), with
+    the dataset's ``alpha`` there: ``(n, 3)``."""
+    from paperfold.planning.sheet import sheet_demand
+
+    h = float(spacing_bar)
+    wx0, wx1, wz0, wz1 = sm.workspace.bounds
+    gx = np.arange(1, int(np.floor(min(wx1, 2.0 * limits.ls_max_bar) / h)) + 1) * h
+    gz = np.arange(1, int(np.floor(min(wz1, limits.ls_max_bar) / h)) + 1) * h
+    X, Z = (a.ravel() for a in np.meshgrid(gx, gz, indexing="ij"))
+    f = sm.table(X, Z)
+    ok = np.asarray(sm.workspace.contains(X, Z), bool) & limits.valid(f, Z)
+    with np.errstate(invalid="ignore"):
+        ok &= sheet_demand(f["fx_bar"], f["fn_bar"], f["ls_bar"], limits.length_bar) <= float(demand_max)
+    return np.column_stack([X[ok], Z[ok], np.asarray(f["alpha"], float)[ok]])
+
+
+def _fx_zero(sim, z: float, alpha: float, x_guess: float, tol: float, max_iter: int = 12):
+    """The state of ``sim`` moved to the grip ``(x, z, alpha)`` whose ``x`` makes the gripper's horizontal force
+    vanish (within ``tol``), by the secant method from ``x_guess``; each trial is a move from ``sim``'s state."""
+
+    def trial(x):
+        s = copy.deepcopy(sim)
+        s.move_to(x, z, alpha)
+        return s.records[-1].force[0], s
+
+    xa = float(x_guess)
+    fa, sa = trial(xa)
+    if abs(fa) <= tol:
+        return sa
+    xb = xa + (0.01 if fa < 0 else -0.01)
+    fb, sb = trial(xb)
+    for _ in range(max_iter):
+        if abs(fb) <= tol or fb == fa:
+            break
+        xc = float(np.clip(xb - fb * (xb - xa) / (fb - fa), xb - 0.1, xb + 0.1))
+        xa, fa = xb, fb
+        xb = xc
+        fb, sb = trial(xb)
+    return sb
+
+
+def build_standups(sm, limits, paper: dict, *, ls_from: float, stand: tuple[float, float], entries,
+                   stand_poses: int = 48, roll_poses: int = 48, final_poses: int = 8, demand_cap: float = 1.0,
+                   tol: float = 2e-3, log=None) -> dict:
+    """Solve the *stand-ups* of ``paper`` (docs/planning.md, "The sheet planner"): a short, stiff sheet lifted like a
+    plank stood up on its far edge and rolled over, with the grip's angle as the control that keeps the gripper's
+    horizontal force at zero, so that the table's friction has almost nothing to hold.
+
+    Up the lift curve to ``l_s = ls_from`` (:func:`flip_up_poses`), then ``stand_poses`` poses along a straight
+    line of ``(z, alpha)`` to ``stand = (z_bar, alpha)``, then for each entry ``(x_e, z_e, alpha_e)`` of
+    ``entries`` ``roll_poses`` along the line of ``(z, alpha)`` to ``(z_e, alpha_e)``, at every pose the grip's
+    ``x`` solved so that the gripper's horizontal force is zero (within ``tol``; the secant method on the DER of the
+    whole sheet on the table of friction :data:`STICK_MU`), and last ``final_poses`` of a straight move to the entry
+    itself. ``D`` and the curvature are the DER's over every load step into each pose, as for the flips. An entry's
+    stand-up is abandoned (``inf`` from there on) where the DER finds no equilibrium, the sheet leaves the table, the
+    curvature passes the limit or the demand passes ``demand_cap``. Returns the dict of
+    :attr:`LiftoffLibrary.standup`."""
+    from paperfold.robot.sheet import SheetSpec
+    from paperfold.robot.simulator import ExecutionError, SheetSimulator
+    from paperfold.rod.contact import Friction
+
+    t0 = time.process_time()
+    entries = np.asarray(entries, dtype=float).reshape(-1, 3)
+    n_pose = int(stand_poses) + int(roll_poses) + int(final_poses)
+    up = flip_up_poses(sm.lift, float(ls_from))
+    spec = SheetSpec(float(paper["length_m"]), float(paper["lgb_m"]), str(paper.get("profile", "uniform")))
+    sim = SheetSimulator(spec, Friction(STICK_MU, STICK_MU))
+    poses = np.full((len(entries), n_pose, 3), np.nan)
+    dem = np.full((len(entries), n_pose), np.inf)
+    kap = np.full((len(entries), n_pose), np.inf)
+
+    def step(s, target, fx_zero: bool, x_guess: float = 0.0):
+        n0 = len(s.records)
+        if fx_zero:
+            s2 = _fx_zero(s, target[0], target[1], x_guess, tol)
+        else:
+            s2 = copy.deepcopy(s)
+            s2.move_to(*target)
+        tf = np.array([r.table_force for r in s2.records[n0:]]).reshape(-1, 2)
+        d = float(np.max(np.abs(tf[:, 0]) / np.maximum(tf[:, 1], 1e-300))) if len(tf) else 0.0
+        return s2, np.array(s2.grip), d, _kappa(s2.sheet_q, s2.model.dl)
+
+    shared: list = []
+    failed = None
+    try:
+        for g in up:
+            sim.move_to(*g)
+        a0 = np.array(sim.grip)
+        z_a = np.linspace(a0[1], stand[0], int(stand_poses) + 1)[1:]
+        a_a = np.linspace(a0[2], stand[1], int(stand_poses) + 1)[1:]
+        x, dx = float(a0[0]), 0.0
+        for zj, aj in zip(z_a, a_a):
+            sim, g, d, k = step(sim, (zj, aj), True, x + dx)
+            dx, x = float(g[0]) - x, float(g[0])
+            shared.append((g, d, k))
+            if k > limits.kappa_max_bar or d > demand_cap:
+                failed = f"the stand bent past the limit or passed the demand cap at z_bar {zj:.3f}"
+                break
+    except ExecutionError as e:
+        failed = f"the stand failed: {e}"
+    ns = len(shared)
+    for i in range(len(entries)):
+        for j, (g, d, k) in enumerate(shared):
+            poses[i, j], dem[i, j], kap[i, j] = g, d, k
+    if failed is None:
+        a1 = np.array(sim.grip)
+        for i, e in enumerate(entries):
+            s, x, dx = sim, float(a1[0]), 0.0
+            z_r = np.linspace(a1[1], e[1], int(roll_poses) + 1)[1:]
+            a_r = np.linspace(a1[2], e[2], int(roll_poses) + 1)[1:]
+            j = ns
+            try:
+                for zj, aj in zip(z_r, a_r):
+                    s, g, d, k = step(s, (zj, aj), True, x + dx)
+                    dx, x = float(g[0]) - x, float(g[0])
+                    poses[i, j], dem[i, j], kap[i, j] = g, d, k
+                    j += 1
+                    if k > limits.kappa_max_bar or d > demand_cap:
+                        raise ExecutionError("refused")
+                g0 = np.array(s.grip)
+                for tj in np.arange(1, int(final_poses) + 1) / int(final_poses):
+                    s, g, d, k = step(s, g0 + tj * (e - g0), False)
+                    poses[i, j], dem[i, j], kap[i, j] = g, d, k
+                    j += 1
+                    if k > limits.kappa_max_bar or d > demand_cap:
+                        raise ExecutionError("refused")
+            except ExecutionError:
+                dem[i, j:] = np.inf
+                kap[i, j:] = np.inf
+                # the poses not reached: the line to the entry, so that every pose of the array is finite
+                last = poses[i, j - 1] if j > 0 else a1
+                rest = n_pose - j
+                poses[i, j:] = last + (np.arange(1, rest + 1) / rest)[:, None] * (e - last)
+            if log is not None:
+                log(f"stand-up to entry ({e[0]:.2f}, {e[1]:.2f}): peak D {np.max(dem[i]):.4g} "
+                    f"({time.process_time() - t0:.1f} CPU-s so far)")
+    else:
+        poses[:, ns:] = entries[:, None, :]
+        if log is not None:
+            log(failed)
+    return {"ls_from": float(ls_from), "stand": (float(stand[0]), float(stand[1])),
+            "up_end": [float(v) for v in up[-1]], "entry": entries, "poses": poses, "demand": dem, "kappa": kap,
+            "failed": failed, "cpu_seconds": time.process_time() - t0}

@@ -317,8 +317,8 @@ def _discretise(sm, limits, d, win, fields: dict | None = None):
 
 
 def _departures(sm, limits, library, d, ix0, iz0, valid):
-    """The departures' cells, way lengths from the grasp, references (lift index / library entry), kinds (0: lift
-    curve, 2: flip), peak demands and summed demands, and the lift curve's arc length and valid prefix."""
+    """The departures' cells, way lengths from the grasp, references (lift index / library entry / stand-up), kinds
+    (0: lift curve, 2: flip, 3: stand-up), peak demands and summed demands, and the lift curve's arc length and valid prefix."""
     nx, nz = valid.shape
     L = sm.lift
     lz_ok = limits.valid(L, L["z_bar"]) & (L["ls_bar"] <= limits.ls_max_bar)
@@ -353,6 +353,25 @@ def _departures(sm, limits, library, d, ix0, iz0, valid):
         dep_kind.append(np.full(len(within), 2, dtype=int))
         dep_peak.append(library.peak[within])
         dep_sum.append(np.mean(library.move_demand[within], axis=1) * l_move / d)
+    su = getattr(library, "standup", None)
+    if su is not None and len(su["entry"]):
+        within = np.flatnonzero(library.standup_admissible(limits))
+        ent = su["entry"][within]
+        ecx = np.floor(ent[:, 0] / d).astype(int) - ix0
+        ecz = np.floor(ent[:, 1] / d).astype(int) - iz0
+        inr = (ecx >= 0) & (ecx < nx) & (ecz >= 0) & (ecz < nz)
+        inr[inr] = valid[ecx[inr], ecz[inr]]
+        within, ecx, ecz = within[inr], ecx[inr], ecz[inr]
+        ks = int(min(np.searchsorted(L["ls_bar"], su["ls_from"]), len(larc) - 1))
+        mv = np.concatenate([np.broadcast_to(np.asarray(su["up_end"], float)[None, None, :], (len(within), 1, 3)),
+                             su["poses"][within]], axis=1)
+        l_move = np.sum(np.hypot(*np.diff(mv[..., :2], axis=1).transpose(2, 0, 1)), axis=1)
+        dep_cell.append(np.column_stack([ecx, ecz]))
+        dep_len.append(larc[ks] + l_move)
+        dep_ref.append(within)
+        dep_kind.append(np.full(len(within), 3, dtype=int))
+        dep_peak.append(library.standup_peak()[within])
+        dep_sum.append(np.mean(su["demand"][within], axis=1) * l_move / d)
     return (np.vstack(dep_cell), np.concatenate(dep_len), np.concatenate(dep_ref), np.concatenate(dep_kind),
             np.concatenate(dep_peak), np.concatenate(dep_sum), larc, n_ok)
 
@@ -510,8 +529,10 @@ def plan_sheet(sm: SheetManifold, limits: SheetLimits, goal_x_bar: float, goal_z
     move_from, flip = None, None
     if kind == 0:
         dep_pt = np.array([L["x_bar"][k_dep], L["z_bar"][k_dep]])
-    else:
+    elif kind == 2:
         dep_pt = library.entry[k_dep, :2].copy()
+    else:
+        dep_pt = library.standup["entry"][k_dep, :2].copy()
     poly = np.vstack([dep_pt, centres, goal_pt])
     l_grid = float(np.sum(np.linalg.norm(np.diff(poly, axis=0), axis=1)))
     l_lift = float(dep_len[j_dep])
@@ -521,9 +542,14 @@ def plan_sheet(sm: SheetManifold, limits: SheetLimits, goal_x_bar: float, goal_z
         lift_pts = np.column_stack([np.interp(s_l, larc[:k_dep + 1], L["x_bar"][:k_dep + 1]),
                                     np.interp(s_l, larc[:k_dep + 1], L["z_bar"][:k_dep + 1])])
         lift_fields = {k: np.interp(s_l, larc[:k_dep + 1], L[k][:k_dep + 1]) for k in L}
-    else:  # a flip: up the lift curve to its start, then the library's straight move (the poses the DER solved)
-        mv = library.move_poses(k_dep)
-        kf = int(min(np.searchsorted(L["ls_bar"], library.ls_from[library.start[k_dep]]), len(larc) - 1))
+    else:  # a flip or a stand-up: up the lift curve to its start, then the library's poses (the ones the DER solved)
+        if kind == 2:
+            mv = library.move_poses(k_dep)
+            ls_up = library.ls_from[library.start[k_dep]]
+        else:
+            mv = library.standup["poses"][k_dep]
+            ls_up = library.standup["ls_from"]
+        kf = int(min(np.searchsorted(L["ls_bar"], ls_up), len(larc) - 1))
         l_up = float(larc[kf])
         n_up = int(np.clip(round((n_points - 1 - len(mv)) * l_up / max(l_lift + l_grid, 1e-12)), 4,
                            n_points - len(mv) - 5))
@@ -533,8 +559,9 @@ def plan_sheet(sm: SheetManifold, limits: SheetLimits, goal_x_bar: float, goal_z
         lift_fields = {k: np.concatenate([up[k], np.full(len(mv), np.nan)]) for k in L}
         lift_fields["alpha"] = np.concatenate([up["alpha"], mv[:, 2]])
         n_lift = len(lift_pts)
-        move_from = 1 + n_up  # the first pose of the straight move (waypoint 0 is the grasp)
-        flip = (library.move_demand[k_dep], library.move_kappa[k_dep])
+        move_from = 1 + n_up  # the first pose of the library's move (waypoint 0 is the grasp)
+        flip = ((library.move_demand[k_dep], library.move_kappa[k_dep]) if kind == 2 else
+                (library.standup["demand"][k_dep], library.standup["kappa"][k_dep]))
     lift_alpha = lift_fields["alpha"]
     raw = resample(poly, n_points - n_lift)
     raw_vals = sm.table(raw[:, 0], raw[:, 1])
@@ -551,7 +578,7 @@ def plan_sheet(sm: SheetManifold, limits: SheetLimits, goal_x_bar: float, goal_z
     y[0], y[-1] = dep_pt, goal_pt
     gv = sm.table(y[:, 0], y[:, 1])
     if flip is not None:
-        gv["alpha"][0] = library.entry[k_dep, 2]
+        gv["alpha"][0] = (library.entry if kind == 2 else library.standup["entry"])[k_dep, 2]
     if kind == 0:  # the departure point is on the lift curve: its values are the lift's (the table's interpolate)
         for k in SHEET_FIELDS:
             gv[k][0] = L[k][k_dep]
@@ -575,11 +602,16 @@ def plan_sheet(sm: SheetManifold, limits: SheetLimits, goal_x_bar: float, goal_z
     return SheetPlan(
         x_bar=xs, z_bar=zs, alpha=al, demand=dem, lam=lam, ls_bar=ls, kappa_bar_max=kap,
         jaw_tip_bar=jaw_tip_height(zs, al, limits.jaw_depth_bar), lift_points=1 + n_lift,
-        departure={"kind": "lift curve" if kind == 0 else "flip",
+        departure={"kind": {0: "lift curve", 2: "flip", 3: "stand-up"}[kind],
                    "lift_index": k_dep if kind == 0 else None,
                    "ls_bar": float(gv["ls_bar"][0]), "x_bar": float(dep_pt[0]), "z_bar": float(dep_pt[1]),
                    "candidates": int(len(dep_cell)), "flip_candidates": n_flips, "move_from_index": move_from,
-                   **({} if flip is None else {
+                   **({} if kind != 3 else {
+                       "standup_entry": k_dep, "standup_from_ls_bar": float(library.standup["ls_from"]),
+                       "standup_stand": [float(v) for v in library.standup["stand"]],
+                       "standup_peak_demand_der": float(np.max(flip[0])),
+                       "standup_kappa_bar_max_der": float(np.max(flip[1]))}),
+                   **({} if kind != 2 else {
                        "library_entry": k_dep, "flip_from_ls_bar": float(library.ls_from[library.start[k_dep]]),
                        "flip_peak_demand_der": float(np.max(flip[0])),
                        "flip_kappa_bar_max_der": float(np.max(flip[1]))})},
@@ -749,11 +781,13 @@ def plan_sheet_scenario(sc, sm: SheetManifold, settings, sheet_cfg: dict, paper:
         lift={"points": res.lift_points, "departure": res.departure,
               "library": None if library is None else {
                   "flips": int(len(library.start)), "within_limits": int(np.count_nonzero(library.within)),
+                  "standups": 0 if library.standup is None else int(len(library.standup["entry"])),
+                  "standups_within_limits": int(np.count_nonzero(library.standup_admissible(lim))),
                   **library.metadata.get("provenance", {})},
               "note": "points 0..lift_points-1: the flat grasp, then the zero-horizontal-force lift curve (heavy "
                       "elastica, F_x = 0, no moment at either end) up to the departure the planner chose, and on a "
-                      "flip the library's straight move (its demand and curvature the DER's, solved once per "
-                      "paper); the DER's simulate-point cannot re-solve the lift within 0.1 L_gb of the flat "
+                      "flip the library's straight move, on a stand-up the library's stand and roll-over (their "
+                      "demand and curvature the DER's, solved once per paper); the DER's simulate-point cannot re-solve the lift within 0.1 L_gb of the flat "
                       "state: their figures are the lift curve's own"},
         goal_choice={"z_m": goal_m[1], "x_m": goal_m[0], "range_m": list(map(float, sheet_cfg["goal_z_m"])),
                      "candidates": res.goal["candidates"],
