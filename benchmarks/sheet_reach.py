@@ -2,7 +2,7 @@
 
 For one scenario, on the planner's own cells (``planning.delta_m``) and limits: the *minimax map*, for every valid
 cell the smallest largest whole-sheet demand ``D`` over all paths from the grasp (the lift curve's cells, and each
-flip of the paper's lift-off library at its solved peak) to that cell, from the minimum spanning tree of the cell
+flip and stand-up of the paper's lift-off library at its solved peak) to that cell, from the minimum spanning tree of the cell
 graph with edge weights ``max(D_u, D_v)`` (the largest edge on a cell's tree path from the source is its minimax
 value). Its smallest value on the goal line is the lowest peak any plan can have: no path within the limits does
 better. Printed: that value per goal height, where the best path's peak sits (the cell, its ``l_s``, ``alpha``,
@@ -61,6 +61,15 @@ def minimax_map(sm, lim, sc, delta_bar, library):
         nd = node[ex[good], ez[good]]
         src = np.concatenate([src, nd[nd >= 0]])
         src_w = np.concatenate([src_w, np.maximum(library.peak[k][good][nd >= 0], Dn[nd[nd >= 0]])])
+    if library is not None and getattr(library, "standup", None) is not None:
+        k = np.flatnonzero(library.standup_admissible(lim))
+        ent = library.standup["entry"][k]
+        ex = np.floor(ent[:, 0] / d).astype(int) - ix0
+        ez = np.floor(ent[:, 1] / d).astype(int) - iz0
+        good = (ex >= 0) & (ex < nx) & (ez >= 0) & (ez < nz)
+        nd = node[ex[good], ez[good]]
+        src = np.concatenate([src, nd[nd >= 0]])
+        src_w = np.concatenate([src_w, np.maximum(library.standup_peak()[k][good][nd >= 0], Dn[nd[nd >= 0]])])
     w = np.concatenate([np.maximum(np.maximum(Dn[u], Dn[v]), _GUARD), np.maximum(src_w, _GUARD)])
     g = sp.coo_matrix((w, (np.concatenate([u, np.full(len(src), S)]), np.concatenate([v, src]))),
                       shape=(n + 1, n + 1)).tocsr()
@@ -104,7 +113,10 @@ def main() -> None:
     z_lo, z_hi = (v / sc.lgb for v in cfg["planning"]["sheet"]["goal_z_m"])
     d = st.delta_m / sc.lgb
     goal_x = sc.goal[0] / sc.lgb
-    libtxt = "none" if lib is None else f"{len(lib.start)} flips, {int(lib.admissible(lim).sum())} within the limits"
+    libtxt = "none" if lib is None else (f"{len(lib.start)} flips, {int(lib.admissible(lim).sum())} within the limits"
+                                         + ("" if lib.standup is None else f"; {len(lib.standup['entry'])} stand-ups, "
+                                            f"{int(lib.standup_admissible(lim).sum())} within the limits, smallest "
+                                            f"peak {np.min(lib.standup_peak(), initial=np.inf):.3g}"))
     print(f"{args.scenario}: l = {lim.length_bar:.3f} L_gb, l_s <= {lim.ls_max_bar:.3f}, kappa_bar <= "
           f"{lim.kappa_max_bar:.2f}, jaw {info['jaw_depth_m']} m; goal line x_bar = {goal_x:.3f}, z_bar "
           f"{z_lo:.3f}-{z_hi:.3f}; library: {libtxt}")

@@ -120,8 +120,8 @@ rule sheet_manifold:
         "../scripts/sheet_manifold.py"
 
 
-# Per paper, not per crease: every flip of the sheet planner solved by the whole sheet's DER (about a minute per
-# paper), which the planner reads as departures (paperfold.planning.liftoff).
+# Per paper, not per crease: every flip of the sheet planner, and a short sheet's stand-ups, solved by the whole
+# sheet's DER (one to six minutes per paper), which the planner reads as departures (paperfold.planning.liftoff).
 rule sheet_liftoff:
     input:
         manifold="results/dataset/sheet_manifold.npz",

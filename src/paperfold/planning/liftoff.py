@@ -17,6 +17,15 @@ on the crease target: so every flip from every start to every entry of a lattice
 graph search, whose demand is the flip's solved peak (:func:`paperfold.planning.sheet.plan_sheet`). The move is
 sent as the :data:`SEGMENTS` poses the DER was driven through, so the demand and curvature in the plan's sidecar are
 the ones solved for exactly those poses.
+
+A *stand-up* (:func:`build_standups`) serves a sheet a few ``L_gb`` long, such as the cardboard, for which every
+flip and every way from the lift curve over the zero-moment manifold needs a demand above 1: up the lift curve until
+almost the whole sheet hangs from the grip, then the sheet stood up on its far edge like a plank and rolled over onto
+the zero-moment manifold above the crease line. Off that manifold the grip's angle is a control: along a line of
+``(z, alpha)`` the grip's ``x`` is solved at every pose so that the gripper's horizontal force is zero (the table
+then holds only what the load steps between two poses ask), and a short straight move ends at an entry, a point of
+the manifold where its own ``D`` is small. The stand and the roll-over are shared by one paper's entries and solved
+by the same DER; the planner takes each stand-up within the limits as one more departure at its solved peak.
 """
 
 from __future__ import annotations

@@ -18,7 +18,9 @@ The plan (:func:`plan_sheet`):
    twin, :mod:`paperfold.baselines.sota`): ``D = 0`` there. Where it leaves the curve is the planner's choice:
    every valid cell the curve passes through is a departure. The *flips* (up the lift curve, then a straight
    move of position and grip angle down to an entry near the grasp), solved once per paper by the DER of the whole
-   sheet (:mod:`paperfold.planning.liftoff`), are departures too, each with its solved peak demand.
+   sheet (:mod:`paperfold.planning.liftoff`), are departures too, each with its solved peak demand, and so are the
+   *stand-ups* of a short, stiff sheet (stood up on its far edge like a plank and rolled over onto the manifold, the
+   grip's angle keeping the horizontal force at zero: :func:`~paperfold.planning.liftoff.build_standups`).
 2. **Limits** in place of the paper's ``l_s`` penalty: the largest curvature ``kappa_bar_max <= L_gb / r_min``,
    the jaw's tip ``z + d sin(alpha) >= 0`` (and ``>= clearance`` where ``alpha > pi``), ``l_s <= l - margin``.
 3. **Goal.** Any valid cell on the line ``x = C - goal offset`` with a height in ``[z_min, z_max]``.
@@ -429,8 +431,8 @@ def plan_sheet(sm: SheetManifold, limits: SheetLimits, goal_x_bar: float, goal_z
                library=None, cells: SheetCells | None = None) -> SheetPlan:
     """Plan from the flat grasp to the goal line ``x = goal_x_bar``, ``z`` in ``goal_z_bar`` (module docstring).
 
-    ``library``: the paper's solved flips (:class:`~paperfold.planning.liftoff.LiftoffLibrary`); each entry within
-    the limits is a departure whose demand is the flip's solved peak. ``None``: the lift curve only. ``cells``: the
+    ``library``: the paper's solved flips and stand-ups (:class:`~paperfold.planning.liftoff.LiftoffLibrary`); each
+    entry within the limits is a departure whose demand is its solved peak. ``None``: the lift curve only. ``cells``: the
     paper's :class:`SheetCells` for these limits, library and ``delta_bar`` (solved with the library); made here
     (the bottleneck stage for every cell) where not given.
 
