@@ -112,8 +112,10 @@ def sheet(args, cfg, settings) -> None:
                                                                              "smooth")}
         total = 1e3 * np.median([r["plan_seconds"] for r in runs])
         r = runs[0]
+        n_su = 0 if lib is None or lib.standup is None else len(lib.standup["entry"])
         libtxt = "none: lift curve only" if lib is None else (
-            f"{len(lib.start)} solved, {cpu:.0f} CPU-s" if cpu is not None else f"{len(lib.start)} solved")
+            f"{len(lib.start)}{f' + {n_su} stand-ups' if n_su else ''} solved"
+            + (f", {cpu:.0f} CPU-s" if cpu is not None else ""))
         print(f"{name:10s} {med['discretise']:7.1f} {med['bottleneck']:7.1f} {med['sum']:7.1f} {med['smooth']:7.1f} "
               f"{total:8.1f} {r['peak_demand']:8.4f} {r['lift']['departure']['kind']:>10s} "
               f"{r['lift']['departure']['flip_candidates']:6d} {libtxt:>26s}")
