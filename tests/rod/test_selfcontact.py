@@ -164,12 +164,13 @@ def test_self_contact_changes_nothing_where_no_layers_touch():
     from paperfold.robot import SheetSimulator, SheetSpec
 
     out = []
-    for mu_pp in (None, 0.3):
-        sim = SheetSimulator(SheetSpec(0.297, 0.048), Friction(0.12, 0.12), mu_pp=mu_pp)
+    for mu_pp, jaw in ((None, 0.0), (0.3, 0.0), (0.3, 0.02 / 0.048), (None, 0.02 / 0.048)):  # and the jaw's 20 mm
+        sim = SheetSimulator(SheetSpec(0.297, 0.048), Friction(0.12, 0.12), mu_pp=mu_pp, jaw_depth=jaw)
         for g in [(0.2, 1.0, 0.6), (0.6, 2.0, 1.2), (1.5, 2.4, 1.8), (2.5, 2.0, 2.3)]:
             sim.move_to(*g)
         out.append((sim.state.q, [r.force for r in sim.records]))
-    assert np.array_equal(out[0][0], out[1][0]) and out[0][1] == out[1][1]
+    for q, forces in out[1:]:
+        assert np.array_equal(out[0][0], q) and out[0][1] == forces
 
 
 def test_robot_mu_pp_reaches_the_grid_s_executions():
@@ -184,4 +185,4 @@ def test_robot_mu_pp_reaches_the_grid_s_executions():
     assert on.simulator == {"mu_pp": 0.5} and off.simulator == {}
     robot = SheetRobot(0.297, 0.21, 0.048, simulator=on.simulator)
     assert robot.sims[0].contact.self_contact.mu == 0.5
-    assert SheetRobot(0.297, 0.21, 0.048).sims[0].contact.self_contact is None
+    assert not SheetRobot(0.297, 0.21, 0.048).sims[0].contact.self_contact.layers  # only the jaw

@@ -27,7 +27,9 @@ default :data:`~paperfold.units.JAW_DEPTH_M`) continuing the sheet's tangent bey
 table, ``z + d_jaw sin alpha < -tol`` with ``tol`` one edge of the sheet's rod (its resolution), is refused:
 :func:`execute` raises :class:`InfeasibleTrajectory` naming the waypoint and the depth before anything moves,
 and :class:`SheetRobot` stops the gripper there (status ``infeasible``). The flat grasp (``alpha = 0``) and a
-landing at ``alpha = pi`` put the jaw on the table and are allowed.
+landing at ``alpha = pi`` put the jaw on the table and are allowed. The jaw is also a body the sheet cannot pass
+through: a smooth, two-sided segment in the simulator's exact contact (:mod:`paperfold.rod.selfcontact`), whose
+push on the sheet is part of the gripper's force and work.
 
 **No fold** (fold length NaN, :func:`half_fold`, status ``no_fold`` with the reason): a half whose sheet left
 the table (:class:`~paperfold.robot.simulator.SheetLost`: lifted off whole, e.g. sprung up after a snap-through);
@@ -367,7 +369,8 @@ class SheetRobot:
         self.infeasible: str | None = None
         pairs = [(p.mu_s[0], p.mu_k[0])] if p.symmetric else list(zip(p.mu_s, p.mu_k))
         #: the simulated halves: (left, right), or one run for both
-        self.sims = [SheetSimulator(self.spec, Friction(ms, mk), **dict(simulator or {})) for ms, mk in pairs]
+        sim_args = {"jaw_depth": self.jaw_depth_m / self.lgb_true_m} | dict(simulator or {})
+        self.sims = [SheetSimulator(self.spec, Friction(ms, mk), **sim_args) for ms, mk in pairs]
         #: per simulated half: the nominal waypoints it reached (the highest index reached + 1), its failure
         self.reached = [0] * len(self.sims)
         self.failures: list[str | None] = [None] * len(self.sims)

@@ -131,14 +131,22 @@ class SheetSimulator:
     keep_shapes: bool = False  # every accepted shape of the sheet (q_0..q_N) in .shapes (side views, animations)
     #: paper-on-paper friction of the sheet on itself (paperfold.rod.selfcontact); None: no self-contact
     mu_pp: float | None = None
+    #: the gripper's jaw [L_gb] beyond the grip, a smooth body the sheet cannot pass through
+    #: (paperfold.rod.selfcontact); 0: none
+    jaw_depth: float = 0.0
 
     def __post_init__(self) -> None:
         self.model = self.spec.model()
         n = self.spec.n_edges  # the sheet's q_N; the rod's last node q_{N+1} is the clamp's ghost (sheet.py)
         self._clamped = np.array([n, n + 1])  # the order of grip_constraints' nodes and reactions
         self.contact = TableContact(self.model, self.friction, gripped=(n, n + 1))
-        if self.mu_pp is not None:  # the sheet's nodes below the gripped one can rest on its lower layers
-            self.contact.self_contact = SelfContact(float(self.mu_pp), last=n - 1)
+        if not (np.isfinite(self.jaw_depth) and self.jaw_depth >= 0):
+            raise ValueError(f"the jaw's depth must be finite and >= 0, got {self.jaw_depth!r}")
+        jaw = {"jaw_edge": n, "jaw_length": max(self.jaw_depth / self.model.dl, 1.0)} \
+            if self.jaw_depth > 0 else {}
+        if self.mu_pp is not None or jaw:  # the sheet's nodes below the gripped one rest on its lower layers, the jaw
+            self.contact.self_contact = SelfContact(float(self.mu_pp or 0.0), last=n - 1,
+                                                    layers=self.mu_pp is not None, **jaw)
         # bending stiffness and weight per length for the lift-off fit (a sheet of varying width: the
         # medians; only the fit's small quartic correction uses them)
         kb = np.asarray(self.model.kb, dtype=float)[:-1]

@@ -76,7 +76,7 @@ from paperfold.rod.statics import (
     solve_equilibrium,
     tolerances,
 )
-from paperfold.rod.selfcontact import Pairs, SelfContact, folded
+from paperfold.rod.selfcontact import Pairs, SelfContact
 from paperfold.units import MU_K, MU_S
 
 __all__ = ["Friction", "TableContact", "TableState", "TableStep"]
@@ -404,8 +404,8 @@ class TableContact:
         converged = not changed and eq.success
         message = "converged" if converged else (
             f"active set did not settle in {passes} passes" if eq.success else f"solve failed: {eq.message}")
-        if sc is not None and eq.converged and folded(q[:sc.last + 1]):
-            # layers that touch or went through each other: the step again with them as pairs
+        if sc is not None and eq.converged and sc.may_touch(q):
+            # layers (or the jaw) that touch or went through each other: the step again with them as pairs
             slave, sigma, side, start = sc.candidates(state.q, q, self._ztol, self.model.dl)
             if len(slave):
                 z = np.zeros(len(slave))

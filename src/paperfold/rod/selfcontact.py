@@ -31,6 +31,17 @@ sticks. The table's own sets are corrected by the same compiled rules as the tab
 (:func:`paperfold.rod.contact._update_sets`). A slave node is never held by the table: its support is the
 segment under it (which, lying on the table, passes the load on).
 
+**The gripper's jaw** is a rigid segment that continues the rod's last edge (the clamp's ghost edge, from the
+gripped node to the ghost node) beyond the ghost node, to ``jaw_length`` edges from the gripped node
+(:class:`SelfContact`'s ``jaw_edge``, ``jaw_length``). A point of it is an extrapolation of the two clamped nodes,
+``P(sigma) = (1 - t) q_N + t q_{N+1}``, ``sigma = N + t``, ``0 <= t <= jaw_length``: so a sheet node against the
+jaw is a pair like any other, whose master material coordinate lies on that extended edge, and its rows hold only
+the node (the clamped nodes are prescribed, and what the pair presses on them is part of the gripper's reaction).
+The jaw's faces are smooth: its pairs slip without friction. The jaw's candidates are the sheet's nodes more than
+``skip`` edges from the grip, off the table (a node on the table is held by it: the jaw's tip never goes below the
+table, :func:`paperfold.robot.execute.check_jaw`), that lie on or went through the jaw's segment in the step; the
+jaw is two-sided (its thickness is neglected), so each pair keeps the side its node came from.
+
 None of this runs while no part of the rod can touch another: a rod whose ``x`` is monotone along it is the
 graph of a function and cannot touch itself (one ``np.diff``), and otherwise a compiled scan finds no node on
 or through a lower segment; the table contact's step is then returned as it is, bit for bit.
@@ -149,6 +160,48 @@ def _detect(q_prev, q, first, last, skip, ztol, reach, taken, strict):
     return out_i, out_s, out_side, out_a
 
 
+@numba.njit(cache=True, error_model="numpy")
+def _jaw_project(q, i, edge, length):
+    """Node ``i`` against the jaw (module docstring), the extension of edge ``edge`` to ``length`` edges:
+    ``(t, signed gap (left +), inside)``, ``inside`` where its projection lies within ``[0, length]``."""
+    ex = q[edge + 1, 0] - q[edge, 0]
+    ez = q[edge + 1, 1] - q[edge, 1]
+    le = np.sqrt(ex * ex + ez * ez)
+    dx = q[i, 0] - q[edge, 0]
+    dz = q[i, 1] - q[edge, 1]
+    t = (dx * ex + dz * ez) / (le * le)
+    return t, (ex * dz - ez * dx) / le, (t >= 0.0) and (t <= length)
+
+
+@numba.njit(cache=True, error_model="numpy")
+def _detect_jaw(q_prev, q, edge, length, last, ztol, reach, taken, strict):
+    """Sheet nodes ``0 .. last`` off the table that lie on (``|g| <= ztol``) or have gone through (side changed
+    since ``q_prev``, the jaw's pose then) the jaw: ``(slave, sigma now, side, sigma now)`` per candidate."""
+    out_i = []
+    out_s = []
+    out_side = []
+    out_a = []
+    for i in range(0, last + 1):
+        if taken[i] or q[i, 1] <= ztol:
+            continue
+        t, g, inside = _jaw_project(q, i, edge, length)
+        if not inside or abs(g) * 1.0 > reach:
+            continue
+        tp, gp, _ = _jaw_project(q_prev, i, edge, length)
+        if abs(gp) > ztol and -0.5 <= tp <= length + 0.5:
+            side = 1.0 if gp > 0 else -1.0
+        elif abs(g) > ztol:
+            side = -1.0 if g > 0 else 1.0  # came from beyond the tip or the grip: the side it is not on now
+        else:
+            continue
+        if (abs(g) <= ztol and not strict[i]) or side * g < -ztol:
+            out_i.append(i)
+            out_s.append(edge + t)
+            out_side.append(side)
+            out_a.append(edge + t)
+    return out_i, out_s, out_side, out_a
+
+
 def crossings(q: np.ndarray, skip: int = 1, tol: float = 0.0) -> int:
     """How many pairs of non-adjacent segments of the polyline ``q`` cross each other properly (each going
     through the other's interior by more than ``tol`` of its length): 0 for a rod that does not pass through
@@ -165,10 +218,15 @@ def crossings(q: np.ndarray, skip: int = 1, tol: float = 0.0) -> int:
 
 
 def layer_gaps(q: np.ndarray, pairs: Pairs) -> np.ndarray:
-    """Each pair's signed gap on its side of the master (>= 0: not through it)."""
+    """Each pair's signed gap on its side of the master (>= 0: not through it); a pair on the rod's last edge or
+    beyond it (the jaw) against that edge's line."""
     out = np.empty(len(pairs))
+    ne = q.shape[0] - 1
     for k, (i, s, side) in enumerate(zip(pairs.slave, pairs.sigma, pairs.side)):
-        sig, g, _ = _project(q, int(i), max(int(np.floor(s)) + 1, 0), 1e-9)
+        if s >= ne - 1:
+            _, g, _ = _jaw_project(q, int(i), ne - 1, np.inf)
+        else:
+            sig, g, _ = _project(q, int(i), max(int(np.floor(s)) + 1, 0), 1e-9)
         out[k] = side * g
     return out
 
@@ -209,13 +267,20 @@ class SelfContact:
     """Self-contact of the rod of a :class:`paperfold.rod.contact.TableContact` (module docstring): paper-on-paper
     friction ``mu`` [-]; nodes closer than ``skip`` edges along the rod are never a pair; ``last`` is the highest
     node that can be a slave (the sheet's gripped node; the clamp's ghost node is the jaw's, not the sheet's).
-    ``max_passes`` and ``max_iter`` bound a step's active-set passes and each pass's Newton iterations."""
+    ``max_passes`` and ``max_iter`` bound a step's active-set passes and each pass's Newton iterations.
+
+    The jaw (module docstring): ``jaw_edge``, the clamp's ghost edge (from the gripped node to the ghost node), or
+    None for none; ``jaw_length`` [edges of that edge] how far the jaw reaches from the gripped node; its faces
+    are frictionless. ``layers`` False keeps only the jaw (no layer-on-layer pairs)."""
 
     mu: float
     last: int
     skip: int = 3
     max_passes: int = 40
     max_iter: int = 40
+    jaw_edge: int | None = None
+    jaw_length: float = 0.0
+    layers: bool = True
     #: Newton iterations, solves and steps with pairs (cost figures)
     iterations: int = 0
     solves: int = 0
@@ -224,6 +289,32 @@ class SelfContact:
     def __post_init__(self) -> None:
         if not (np.isfinite(self.mu) and self.mu >= 0):
             raise ValueError(f"paper-on-paper friction must be finite and >= 0, got {self.mu}")
+        if self.jaw_edge is not None and not (np.isfinite(self.jaw_length) and self.jaw_length >= 1.0):
+            raise ValueError(f"the jaw reaches at least to the ghost node (jaw_length >= 1 edge), got "
+                             f"{self.jaw_length}")
+
+    def on_jaw(self, sigma) -> np.ndarray:
+        """Which master coordinates ``sigma`` are the jaw's."""
+        sigma = np.asarray(sigma, dtype=float)
+        return sigma >= self.jaw_edge - 1e-12 if self.jaw_edge is not None else np.zeros(sigma.shape, bool)
+
+    def friction(self, sigma) -> np.ndarray:
+        """The friction coefficient of the pairs at master coordinates ``sigma``: the layers' (the jaw's faces are
+        frictionless)."""
+        return np.where(self.on_jaw(sigma), 0.0, self.mu)
+
+    def may_touch(self, q: np.ndarray) -> bool:
+        """Some part of the rod ``q`` (the sheet's nodes up to the grip) could touch another or the jaw."""
+        if self.jaw_edge is None:
+            return self.layers and folded(q[:self.last + 1])
+        e = self.jaw_edge
+        tip = q[e] + self.jaw_length * (q[e + 1] - q[e])
+        return folded(np.vstack([q[:e + 1], tip]))
+
+    def _jaw_sigma(self, q: np.ndarray, i: int) -> float:
+        """Node ``i``'s projection on the jaw, ``jaw_edge + t``, or -1 where it lies beyond the jaw's ends."""
+        t, _, inside = _jaw_project(q, int(i), self.jaw_edge, self.jaw_length)
+        return self.jaw_edge + t if inside else -1.0
 
     # -- when it acts -------------------------------------------------------------------------------------
     def candidates(self, q_prev: np.ndarray, q: np.ndarray, ztol: float, dl: float,
@@ -233,8 +324,15 @@ class SelfContact:
         taken = np.zeros(n, dtype=np.bool_) if taken is None else taken
         strict = np.zeros(n, dtype=np.bool_) if strict is None else strict
         reach = 2.0 * dl + float(np.max(np.hypot(*(q - q_prev).T)))
-        i, s, side, a = _detect(np.ascontiguousarray(q_prev), np.ascontiguousarray(q), self.skip + 1, self.last,
-                                self.skip, ztol, reach, taken, strict)
+        qp, qc = np.ascontiguousarray(q_prev), np.ascontiguousarray(q)
+        i, s, side, a = _detect(qp, qc, self.skip + 1, self.last, self.skip, ztol, reach, taken, strict) \
+            if self.layers else ([], [], [], [])
+        if self.jaw_edge is not None:
+            t = taken.copy()
+            t[np.asarray(i, dtype=int)] = True
+            ji, js, jside, ja = _detect_jaw(qp, qc, self.jaw_edge, self.jaw_length, self.jaw_edge - 1 - self.skip,
+                                            ztol, reach, t, strict)
+            i, s, side, a = list(i) + list(ji), list(s) + list(js), list(side) + list(jside), list(a) + list(ja)
         return np.asarray(i, dtype=int), np.asarray(s, float), np.asarray(side, float), np.asarray(a, float)
 
     # -- one step -----------------------------------------------------------------------------------------
@@ -359,7 +457,7 @@ class SelfContact:
             rhs.append(0.0)
             # friction energy mu N s tan . (q_i - P(anchor)): its gradient
             _, _, ja, ta = _point(q, a)
-            f = self.mu * nn * sg * tan
+            f = float(self.friction(s)) * nn * sg * tan
             fr[i] += f
             fr[ja] -= (1.0 - ta) * f
             fr[ja + 1] -= ta * f
@@ -483,7 +581,7 @@ class SelfContact:
                 continue
             tan, _ = _frame(q, s, side)
             xa, za, _, _ = _point(q, a)
-            out += self.mu * nn * abs(float(tan @ (q[int(i)] - np.array([xa, za]))))
+            out += float(self.friction(s)) * nn * abs(float(tan @ (q[int(i)] - np.array([xa, za]))))
         return out
 
     def _update_pairs(self, q, q_prev, p: Pairs, y, ztol, ftol, ntol, microslip, dl, released):
@@ -495,6 +593,8 @@ class SelfContact:
         r = 0
         for i, a, s, st, sg, side, nn in zip(p.slave, p.anchor, p.sigma, p.stick, p.sign, p.side, p.normal):
             i = int(i)
+            mu = float(self.friction(s))
+            jaw = bool(self.on_jaw(s))
             if st:
                 tan, nrm = _frame(q, a, side)
                 force = -y[r:r + 2]
@@ -505,14 +605,20 @@ class SelfContact:
                 tan, nrm = _frame(q, s, side)
                 N = -float(y[r])
                 r += 1
-                T = -self.mu * N * sg  # the friction force on the slave
-                sig, _, _ = _project(q, i, max(i - 1 - self.skip, 0), 1e-9)
+                T = -mu * N * sg  # the friction force on the slave
+                sig = self._jaw_sigma(q, i) if jaw else _project(q, i, max(i - 1 - self.skip, 0), 1e-9)[0]
             if N < -ftol or sig < 0:  # pulling apart, or slid off the end of the master: released
                 changed = True
                 released[i] = True
                 continue
             N = max(N, 0.0)
-            if st and abs(T) > self.mu * N + ftol:
+            if jaw:  # the jaw is smooth: a slip pair, its projection followed
+                changed |= bool(st)
+                if not st and (abs(sig - s) * dl > ztol or abs(N - nn) > ntol):
+                    moved = True
+                st, sg, T = False, 1.0, 0.0
+                sig = sig if sig >= 0 else s
+            elif st and abs(T) > mu * N + ftol:
                 changed = True
                 st, sg = False, -np.sign(T)
             elif not st and sg == 0.0:  # landed in this step (a frictionless first pass): sticks where it landed
