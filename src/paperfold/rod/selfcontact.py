@@ -101,6 +101,18 @@ def _point(q, sigma):
 
 
 @numba.njit(cache=True, error_model="numpy")
+def _on_edge(q, i, j):
+    """Node ``i`` against the line of edge ``j``: the fraction ``t`` of its projection along the edge and its
+    signed distance (left of the edge +)."""
+    ex = q[j + 1, 0] - q[j, 0]
+    ez = q[j + 1, 1] - q[j, 1]
+    le = np.sqrt(ex * ex + ez * ez)
+    dx = q[i, 0] - q[j, 0]
+    dz = q[i, 1] - q[j, 1]
+    return (dx * ex + dz * ez) / (le * le), (ex * dz - ez * dx) / le
+
+
+@numba.njit(cache=True, error_model="numpy")
 def _project(q, i, jmax, tt):
     """Closest point of node ``i`` on segments ``0 .. jmax``: ``(sigma, signed gap (left of the segment +),
     distance)``; ``sigma = -1`` where no segment holds its projection within ``[-tt, 1 + tt]``."""
@@ -108,15 +120,9 @@ def _project(q, i, jmax, tt):
     sig = -1.0
     gap = 0.0
     for j in range(jmax + 1):
-        ex = q[j + 1, 0] - q[j, 0]
-        ez = q[j + 1, 1] - q[j, 1]
-        le = np.sqrt(ex * ex + ez * ez)
-        dx = q[i, 0] - q[j, 0]
-        dz = q[i, 1] - q[j, 1]
-        t = (dx * ex + dz * ez) / (le * le)
+        t, g = _on_edge(q, i, j)
         if t < -tt or t > 1.0 + tt:
             continue
-        g = (ex * dz - ez * dx) / le
         if abs(g) < best:
             best = abs(g)
             sig = j + min(max(t, 0.0), 1.0)
@@ -164,13 +170,8 @@ def _detect(q_prev, q, first, last, skip, ztol, reach, taken, strict):
 def _jaw_project(q, i, edge, length):
     """Node ``i`` against the jaw (module docstring), the extension of edge ``edge`` to ``length`` edges:
     ``(t, signed gap (left +), inside)``, ``inside`` where its projection lies within ``[0, length]``."""
-    ex = q[edge + 1, 0] - q[edge, 0]
-    ez = q[edge + 1, 1] - q[edge, 1]
-    le = np.sqrt(ex * ex + ez * ez)
-    dx = q[i, 0] - q[edge, 0]
-    dz = q[i, 1] - q[edge, 1]
-    t = (dx * ex + dz * ez) / (le * le)
-    return t, (ex * dz - ez * dx) / le, (t >= 0.0) and (t <= length)
+    t, g = _on_edge(q, i, edge)
+    return t, g, (t >= 0.0) and (t <= length)
 
 
 @numba.njit(cache=True, error_model="numpy")
