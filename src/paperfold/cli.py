@@ -503,7 +503,7 @@ def _cmd_execute(args: argparse.Namespace) -> dict:
             raise CliError(f"--animation {anim}: the animation is a GIF; give a path ending in .gif")
     profile = sheet_profile(args.paper)
     if args.engine == "mujoco":
-        return _execute_mujoco(args, poses, sc, entry, jaw_depth, anim, profile)
+        return _execute_mujoco(args, poses, sc, entry, jaw_depth, anim, profile, mu_pp)
     if args.mu_right is not None:
         raise CliError("--mu-right: per-half table friction is the 3D engine's (--engine mujoco); the planar "
                        "engine's halves get their frictions from --seed's draw")
@@ -537,10 +537,11 @@ def _cmd_execute(args: argparse.Namespace) -> dict:
 
 
 def _execute_mujoco(args: argparse.Namespace, poses, sc: dict, entry: dict, jaw_depth: float, anim,
-                    profile: str) -> dict:
+                    profile: str, mu_pp: float | None) -> dict:
     """``paperfold execute --engine mujoco``: the trajectory on the 3D shell sheet (docs/referee3d.md), a strip of
-    the referee's mesh for a rectangle (its width cancels), one friction coefficient (``--mu-s``)."""
-    from paperfold.referee3d import STRIP_WIDTH_M, execute_mujoco
+    the referee's mesh for a rectangle (its width cancels), one friction coefficient (``--mu-s``), the layers'
+    friction on each other ``mu_pp`` (config ``robot.mu_pp``; null: no self-contact)."""
+    from paperfold.referee3d import STRIP_WIDTH_M, MujocoSettings, execute_mujoco
     from paperfold.robot.execute import InfeasibleTrajectory, TrajectoryError
 
     if args.seed is not None:
@@ -550,7 +551,9 @@ def _execute_mujoco(args: argparse.Namespace, poses, sc: dict, entry: dict, jaw_
     try:
         ex = execute_mujoco(poses, float(sc["C_m"]), float(entry["length"]), STRIP_WIDTH_M, float(sc["lgb_m"]),
                             mu_s=args.mu_s, mu_right=args.mu_right, jaw_depth_m=jaw_depth,
-                            keep_frames=anim is not None)
+                            keep_frames=anim is not None,
+                            settings=MujocoSettings(selfcollide=mu_pp is not None,
+                                                    mu_pp=0.0 if mu_pp is None else float(mu_pp)))
     except InfeasibleTrajectory as e:
         raise CliError(str(e), {"status": "infeasible", "failure": str(e), "waypoint": e.waypoint,
                                 "pose": list(e.pose), "jaw_tip_below_table_m": e.depth_m, "engine": "mujoco",
@@ -560,7 +563,8 @@ def _execute_mujoco(args: argparse.Namespace, poses, sc: dict, entry: dict, jaw_
         raise CliError(str(e), {"status": "error", "failure": str(e), "trajectory": str(args.trajectory),
                                 "paper": args.paper, "engine": "mujoco"}) from None
     out = ex.summary() | {"trajectory": str(args.trajectory), "paper": args.paper, "mu_s": args.mu_s,
-                          "mu_right": args.mu_s if args.mu_right is None else args.mu_right, "jaw_depth_m": jaw_depth}
+                          "mu_right": args.mu_s if args.mu_right is None else args.mu_right, "jaw_depth_m": jaw_depth,
+                          "mu_pp": mu_pp}
     if anim is not None:  # matplotlib's side view of the ribbon (MuJoCo's renderer needs an OpenGL context)
         from paperfold.figures.experiments import write_animation
 

@@ -16,6 +16,7 @@ rule referee_shard:
         methods=friction_methods(),
         mu=config["experiments"]["mu_s"],
         jaw_depth_m=config["robot"]["jaw"]["depth_m"],
+        mu_pp=config["robot"]["mu_pp"],
         code=stage_code("referee_shard"),
     log:
         "results/logs/experiments/referee/{scenario}.log",

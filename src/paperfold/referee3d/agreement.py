@@ -1,8 +1,8 @@
 """The referees side by side: every rectangle scenario's open-loop trajectories executed unperturbed on the planar
 engine and on the 3D ribbon (docs/referee3d.md), sliding and fold per cell and their differences.
 
-A disagreement is a finding (the mesh, MuJoCo's friction regularisation, inertia, no self-contact), not a
-number to tune: the table reports it as measured.
+A disagreement is a finding (the mesh, MuJoCo's friction regularisation, inertia, the jaw's speed), not a
+number to tune: the table reports it as measured (docs/referee3d.md explains each).
 """
 
 from __future__ import annotations
@@ -36,13 +36,18 @@ def _run(fn):
 
 
 def agreement_rows(scenario, methods, root: str | Path = "results/trajectories", mu: float | None = None,
-                   jaw_depth_m: float | None = None, log=print) -> list[dict]:
+                   jaw_depth_m: float | None = None, mu_pp: float | None = None, settings=None,
+                   log=print) -> list[dict]:
     """One row per method of ``scenario`` (a :class:`~paperfold.planning.scenarios.Scenario` of a rectangle):
     its trajectory executed unperturbed on both engines at friction ``mu`` (``mu_k = mu_s``, MuJoCo's one
-    coefficient). A method without a trajectory is ``no_trajectory`` in both columns."""
+    coefficient), the sheet's layers in contact with friction ``mu_pp`` in both (config ``robot.mu_pp``, as the
+    grid's executions; None: the layers pass through each other in both). ``settings`` are the 3D engine's
+    (:class:`~paperfold.referee3d.engine.MujocoSettings`; its self-contact follows ``mu_pp``). A method without a
+    trajectory is ``no_trajectory`` in both columns."""
+    import dataclasses
     from paperfold.experiments.grid import get_method
     from paperfold.provenance import file_sha256
-    from paperfold.referee3d.engine import STRIP_WIDTH_M, execute_mujoco
+    from paperfold.referee3d.engine import STRIP_WIDTH_M, MujocoSettings, execute_mujoco
     from paperfold.robot.execute import TrajectoryError, execute, load_trajectory
     from paperfold.units import JAW_DEPTH_M, MU_S
 
@@ -50,6 +55,9 @@ def agreement_rows(scenario, methods, root: str | Path = "results/trajectories",
         raise ValueError(f"{scenario.name}: the 3D referee meshes rectangles only (profile {scenario.profile!r})")
     mu = MU_S if mu is None else float(mu)
     jaw = JAW_DEPTH_M if jaw_depth_m is None else float(jaw_depth_m)
+    s3 = dataclasses.replace(MujocoSettings() if settings is None else settings, selfcollide=mu_pp is not None,
+                             mu_pp=0.0 if mu_pp is None else float(mu_pp))
+    simulator = {} if mu_pp is None else {"mu_pp": float(mu_pp)}
     rows = []
     for name in methods:
         m = get_method(name)
@@ -64,9 +72,9 @@ def agreement_rows(scenario, methods, root: str | Path = "results/trajectories",
             continue
         lgb = float(meta["scenario"].get("lgb_m", scenario.lgb))
         p = _run(lambda: execute(poses, scenario.c, scenario.length, scenario.width, lgb, mu_s=mu, mu_k=mu,
-                                 jaw_depth_m=jaw))
+                                 jaw_depth_m=jaw, simulator=simulator))
         q = _run(lambda: execute_mujoco(poses, scenario.c, scenario.length, STRIP_WIDTH_M, lgb, mu_s=mu,
-                                        jaw_depth_m=jaw))
+                                        jaw_depth_m=jaw, settings=s3))
         row |= {"planar_status": p[0], "planar_sliding_m": p[1], "planar_fold_length_m": p[2], "planar_cpu_s": p[3],
                 "mujoco_status": q[0], "mujoco_sliding_m": q[1], "mujoco_fold_length_m": q[2], "mujoco_cpu_s": q[3],
                 "sliding_diff_m": q[1] - p[1], "fold_diff_m": q[2] - p[2],

@@ -48,9 +48,11 @@ class MujocoSettings:
     speed_m_s: float = 0.02       # the jaw's largest speed
     turn_rad_s: float = 0.25      # the jaw's largest turn rate
     settle_s: float = 1.0         # held still after the last waypoint (and before the first move)
-    selfcollide: bool = False     # the sheet's layers touch (MuJoCo's flex self-collision)
+    selfcollide: bool = True      # the sheet's layers touch (MuJoCo's flex self-collision)
+    selfcollide_mode: str = "auto"  # MuJoCo's flex selfcollide: auto (bvh or sap), narrow, bvh, sap
     mu_pp: float = 0.5            # friction between the sheet's layers where they touch: robot.mu_pp's default (config.py)
-    contact_timeconst_s: float | None = None  # the table contacts' solref time constant [s] (None: 2 timesteps)
+    contact_timeconst_s: float | None = None  # the table's and the layers' contacts' solref time constant [s]
+    #                                           (None: 2 timesteps)
 
 
 class MujocoSheet:
@@ -86,6 +88,7 @@ class MujocoSheet:
                         damping_s=settings.damping_s, radius_m=settings.radius_m, impratio=settings.impratio,
                         jaw_fixed=jaw_fixed, table=table, friction_split_y=split, mu_table_right=mu_right,
                         selfcollide=settings.selfcollide, mu_pp=settings.mu_pp,
+                        selfcollide_mode=settings.selfcollide_mode,
                         contact_timeconst_s=(2.0 * settings.timestep if settings.contact_timeconst_s is None
                                              else settings.contact_timeconst_s))
         self.model = mujoco.MjModel.from_xml_string(xml)

@@ -202,7 +202,8 @@ def sheet_xml(mesh: SheetMesh, *, young: float, thickness_m: float, density: flo
               jaw_pos=(0.0, 0.0, 0.0), jaw_angle: float = 0.0, timestep: float = 0.005, damping_s: float = 0.02,
               radius_m: float = 5e-4, impratio: float = 100.0, jaw_fixed: bool = False, table: bool = True,
               gravity: float = G, friction_split_y: float | None = None, mu_table_right: float | None = None,
-              selfcollide: bool = False, mu_pp: float = 0.0, contact_timeconst_s: float = 0.02) -> str:
+              selfcollide: bool = False, mu_pp: float = 0.0, contact_timeconst_s: float = 0.02,
+              selfcollide_mode: str = "auto") -> str:
     """The MJCF of the sheet clamped in the jaw above the table (module docstring).
 
     Every vertex is a body with three slide joints; the sheet starts in the jaw's frame at ``jaw_pos`` rotated by
@@ -217,11 +218,15 @@ def sheet_xml(mesh: SheetMesh, *, young: float, thickness_m: float, density: flo
     ``mu_table`` is the table's friction (the sheet's own is 0, MuJoCo takes the larger of the two); with
     ``friction_split_y`` the table is two half-planes, ``y`` below it at ``mu_table`` and above it at
     ``mu_table_right`` (the two halves' frictions). ``selfcollide`` turns on the flex's self-collision (MuJoCo's
-    ``selfcollide="auto"``: the sheet's layers touch), with friction ``mu_pp`` between them; the table's geoms
-    have the higher contact ``priority``, so a sheet-table contact takes the table's friction, not the larger
-    of the two. ``contact_timeconst_s`` is the table contacts' time constant (their ``solref``; MuJoCo's default
-    0.02 s lets the sheet sink into the table by about 0.34 mm under its weight, a penetration that scales with
-    its square)."""
+    ``selfcollide``, mode ``selfcollide_mode``: the sheet's layers touch), with friction ``mu_pp`` between them;
+    the table's geoms have the higher contact ``priority``, so a sheet-table contact takes the table's friction,
+    not the larger of the two. ``contact_timeconst_s`` is the time constant (``solref``) of the table's contacts
+    and of the layers' contacts on each other: MuJoCo's default 0.02 s lets the sheet sink into the table by
+    about 0.34 mm under its weight (a penetration that scales with its square), and lets a layer falling onto
+    another pass through it (docs/referee3d.md, "Self-contact")."""
+    if selfcollide_mode not in ("auto", "narrow", "bvh", "sap"):
+        raise ValueError(f"unknown self-collision mode {selfcollide_mode!r} (auto, narrow, bvh or sap)")
+    selfmode = selfcollide_mode if selfcollide else "none"
     areas = mesh.vertex_areas()
     mass = areas * density * thickness_m
     ca, sa = math.cos(jaw_angle), math.sin(jaw_angle)
@@ -272,7 +277,8 @@ def sheet_xml(mesh: SheetMesh, *, young: float, thickness_m: float, density: flo
   <deformable>
     <flex name="sheet" dim="2" radius="{radius_m:.9g}" body="{' '.join(names)}"
           element="{_fmt(mesh.triangles.astype(float))}">
-      <contact condim="3" friction="{mu_pp if selfcollide else 0.0:.9g} 0 0" selfcollide="{'auto' if selfcollide else 'none'}"/>
+      <contact condim="3" friction="{mu_pp if selfcollide else 0.0:.9g} 0 0" selfcollide="{selfmode}"
+               solref="{contact_timeconst_s:.9g} 1"/>
       <elasticity young="{young:.9g}" poisson="0" thickness="{thickness_m:.9g}" damping="{damping_s:.9g}"
                   elastic2d="both"/>
     </flex>
