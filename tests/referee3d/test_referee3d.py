@@ -178,3 +178,22 @@ def test_the_side_view_of_a_3d_execution_animates(tmp_path):
     assert fr.shapes_m[0][0, 0] == pytest.approx(0.1, abs=1e-3) and fr.shapes_m[-1][-1, 1] == pytest.approx(0.03, abs=1e-3)
     n = write_animation(fr, tmp_path / "a.gif")
     assert n == 3 and Image.open(tmp_path / "a.gif").n_frames == 3
+
+
+def test_square_mesh_is_the_true_square_gripped_at_a_corner():
+    from paperfold.referee3d.model import square_mesh
+
+    side, corner = 0.26, 0.02
+    m = square_mesh(side, 0.01, corner)
+    x, y = m.vertices[:, 0], m.vertices[:, 1]
+    assert m.vertex_areas().sum() == pytest.approx(side**2, rel=1e-12)  # the whole square, nothing behind the jaw
+    assert x.min() == pytest.approx(-corner) and x.max() == pytest.approx(side * np.sqrt(2) - corner)
+    assert np.abs(y).max() == pytest.approx(side / np.sqrt(2))
+    assert np.all(np.abs(y) <= np.minimum(x + corner, side * np.sqrt(2) - corner - x) + 1e-12)  # inside the diamond
+    held = m.vertices[m.clamped]
+    assert np.all(held[:, 0] <= 1e-12) and len(held) >= 3  # the corner's triangle: a jaw of finite width
+    assert np.ptp(held[:, 1]) > 0.02  # 2 corner at the clamp line, less one triangle
+    assert m.free_edge.sum() == 1  # the far corner
+    p = m.vertices[m.triangles]
+    sides = np.linalg.norm(p - np.roll(p, 1, axis=1), axis=2)
+    assert np.median(sides.max(1) / sides.min(1)) < 1.02  # equilateral, turned by 45 degrees

@@ -21,7 +21,7 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from paperfold.referee3d.model import (MeshSpec, SheetMesh, modulus_from_lgb, ribbon_mesh, ribbon_width, sheet_xml,
-                                       strip_mesh)
+                                       square_mesh, strip_mesh)
 from paperfold.units import JAW_DEPTH_M, MU_S
 
 __all__ = ["STRIP_WIDTH_M", "MujocoExecution", "MujocoSettings", "MujocoSheet", "execute_mujoco"]
@@ -36,7 +36,9 @@ class MujocoSettings:
     """The 3D referee's numerical settings (docs/referee3d.md says why each)."""
 
     edge_m: float = 0.0025        # the triangles' side
-    mesh: str = "ribbon"          # "ribbon" (one row of triangles, model.ribbon_mesh) or "strip" (model.strip_mesh)
+    mesh: str = "ribbon"          # "ribbon" (one row of triangles, model.ribbon_mesh), "strip" (model.strip_mesh) or
+    #                               "square" (the diagonal fold's square, model.square_mesh)
+    corner_jaw_m: float = 0.02    # the square's corner held by the jaw: its depth (robot.jaw.depth_m's 20 mm), 2x wide
     jaw_back_m: float = 0.01      # the ribbon's length held inside the jaw behind the clamp line
     across: int = 4               # the strip's triangle rows across its width
     clamped_columns: int = 5      # the strip's vertex columns held by the jaw: the clamp line and 4 behind it
@@ -74,11 +76,14 @@ class MujocoSheet:
                 raise ValueError(f"the ribbon's width is {self.mesh.width_m!r} m (its triangles' height), "
                                  f"not {width_m!r}: pass None")
             width_m = self.mesh.width_m
+        elif settings.mesh == "square":  # the diagonal fold: length_m is the square's diagonal
+            self.mesh = square_mesh(length_m / math.sqrt(2.0), settings.edge_m, settings.corner_jaw_m)
+            width_m = self.mesh.width_m
         elif settings.mesh == "strip":
             self.mesh = strip_mesh(length_m, width_m, MeshSpec(settings.edge_m, settings.across,
                                                                settings.clamped_columns))
         else:
-            raise ValueError(f"unknown mesh {settings.mesh!r} (ribbon or strip)")
+            raise ValueError(f"unknown mesh {settings.mesh!r} (ribbon, strip or square)")
         self.length_m, self.width_m, self.lgb_m = float(length_m), float(width_m), float(lgb_m)
         #: the sheet's modulus (from L_gb); MuJoCo gets it times the mesh's bending factor
         self.young = modulus_from_lgb(lgb_m, thickness_m, density)
@@ -107,8 +112,11 @@ class MujocoSheet:
         far = self.mesh.free_edge
         ys = self.mesh.vertices[:, 1]
         self.far = np.flatnonzero(far)
-        self.far_left = self.far[np.argmin(ys[self.far])]
-        self.far_right = self.far[np.argmax(ys[self.far])]
+        if settings.mesh == "square":  # the square's side corners: its two side edges' ends at mid-diagonal
+            self.far_left, self.far_right = int(np.argmin(ys)), int(np.argmax(ys))
+        else:
+            self.far_left = self.far[np.argmin(ys[self.far])]
+            self.far_right = self.far[np.argmax(ys[self.far])]
         self.frames: list[np.ndarray] = []
 
     # -- state
@@ -235,7 +243,8 @@ def execute_mujoco(poses_m, c_m: float, length_m: float, width_m: float | None, 
                               f"(its length is {length_m:.3f} m)")
     sheet = MujocoSheet(length_m, width_m, lgb_m, mu=mu_s, mu_right=mu_right, thickness_m=thickness_m,
                         density=density, settings=settings)
-    tol = sheet.mesh.dx
+    # the planar engine's check, with one column spacing of tolerance, no looser than its 2 mm (one rod edge)
+    tol = min(sheet.mesh.dx, 2e-3)
     check_jaw(poses, jaw_depth_m, tol)
     sheet.step(settings.settle_s)  # the sheet settles on the table under its weight
     if keep_frames:
@@ -262,21 +271,26 @@ def execute_mujoco(poses_m, c_m: float, length_m: float, width_m: float | None, 
         fl, fr = 0.5 * (x_edge - dl), 0.5 * (x_edge - dr)
         fold = 0.5 * (fl + fr)
         v = sheet.vertices()
+        free = float(sheet.mesh.vertices[sheet.far, 0].mean())  # the free length from the clamp line
         if float(v[sheet.far, 2].max()) > 0.1 * lgb_m:
             status, reason = "no_fold", "the sheet left the table (its far edge is off the table)"
-        elif length_m + d < float(sheet.pose[0]) - tol:
-            status, reason = "no_fold", (f"the far edge ends at x = {1e3 * (length_m + d):.1f} mm, behind the grip "
+        elif free + d < float(sheet.pose[0]) - tol:
+            status, reason = "no_fold", (f"the far edge ends at x = {1e3 * (free + d):.1f} mm, behind the grip "
                                          f"at {1e3 * sheet.pose[0]:.1f} mm")
-        elif fold - (length_m - fold) > tol:
+        elif fold - (free - fold) > tol:
             status, reason = "no_fold", (f"the top layer ({1e3 * fold:.1f} mm) is longer than the bottom one "
-                                         f"({1e3 * (length_m - fold):.1f} mm)")
-        spin = float(np.degrees(np.arctan((fl - fr) / sheet.width_m)))
+                                         f"({1e3 * (free - fold):.1f} mm)")
+        # the two side points' distance across: the width, the square's side corners sqrt(2) sides apart
+        across = sheet.width_m * (math.sqrt(2.0) if settings.mesh == "square" else 1.0)
+        spin = float(np.degrees(np.arctan((fl - fr) / across)))
         if status == "no_fold":
             fold = float("nan")
     m = sheet.mesh
     return MujocoExecution(status, fold, d, spin, time.process_time() - t0, fl, fr, dl, dr, sheet.simulated_s,
                            len(poses), float(c_m), reason, failure,
-                           {"edge_m": settings.edge_m, "across": settings.across, "columns": int(m.column.max()) + 1,
+                           {"edge_m": settings.edge_m,
+                            "across": (int(round(m.width_m / settings.edge_m)) if settings.mesh == "square"
+                                       else settings.across), "columns": int(m.column.max()) + 1,
                             "vertices": len(m.vertices), "triangles": len(m.triangles), "width_m": sheet.width_m,
                             "mesh": settings.mesh},
                            sheet.frames, m.vertices)

@@ -18,7 +18,7 @@ import numpy as np
 from paperfold.units import G
 
 __all__ = ["RIBBON_BENDING_FACTOR", "MeshSpec", "SheetMesh", "modulus_from_lgb", "ribbon_mesh", "ribbon_width",
-           "strip_mesh", "sheet_xml"]
+           "square_mesh", "strip_mesh", "sheet_xml"]
 
 #: The ribbon's bending correction (docs/referee3d.md, "The shell element"): MuJoCo's flex bending (the
 #: cotangent energy of Wardetzky et al. with the stiffness ``3 mu h^3 / (24 A_e)``, ``mu = E / (2 (1 + nu))``,
@@ -285,3 +285,20 @@ def sheet_xml(mesh: SheetMesh, *, young: float, thickness_m: float, density: flo
   </deformable>
 </mujoco>
 """
+
+
+def square_mesh(side_m: float, edge_m: float = 0.01, corner_m: float = 0.02) -> SheetMesh:
+    """The diagonal fold's true square of side ``side_m`` gripped at a corner (docs/referee3d.md, "The diagonal
+    fold"): the equilateral strip of :func:`strip_mesh` over the square (triangles of side ``edge_m``, their rows
+    along one side), turned by 45 degrees so that its diagonal runs along ``x``, the gripped corner at
+    ``x = -corner_m`` and the far corner at ``x = side sqrt(2) - corner_m``. The jaw holds every vertex with
+    ``x <= 0``: the corner's triangle ``corner_m`` deep and ``2 corner_m`` wide at the clamp line ``x = 0`` (a
+    jaw of finite width). MuJoCo's element bends an equilateral mesh as an isotropic plate of Poisson -1/3
+    whatever its orientation, so the turn changes nothing of its stiffness (bending factor 1)."""
+    if not (side_m > 0 and edge_m > 0 and 0 < corner_m < 0.5 * side_m * math.sqrt(2.0)):
+        raise ValueError(f"bad square: side {side_m!r}, edge {edge_m!r}, corner {corner_m!r}")
+    base = strip_mesh(side_m, side_m, MeshSpec(edge_m, max(1, int(round(side_m / edge_m))), 1))
+    u, v = base.vertices[:, 0], base.vertices[:, 1]
+    r = 1.0 / math.sqrt(2.0)
+    verts = np.column_stack([r * (u + v) - corner_m, r * (v - u), np.zeros_like(u)])
+    return SheetMesh(verts, base.triangles.copy(), base.column.copy(), 0.5 * edge_m, 0, side_m, clamp_x=0.0)
