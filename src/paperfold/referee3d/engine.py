@@ -61,7 +61,10 @@ class MujocoSheet:
     """The sheet of ``length_m`` x ``width_m`` of ``L_gb = lgb_m``, thickness and density, clamped in the jaw at
     the origin, on a table of friction ``mu`` (``mu_right`` for the half ``y > w/2``, the left one's by default).
     With ``settings.mesh == "ribbon"`` (the referee of a rectangle, whose width cancels) the width is the
-    ribbon's, ``edge sqrt(3)/2``: ``width_m`` must be None or that."""
+    ribbon's, ``edge sqrt(3)/2``: ``width_m`` must be None or that. With ``"square"`` (the diagonal fold)
+    ``length_m`` is the square's diagonal and ``width_m`` is ignored: the true square of side
+    ``length_m / sqrt 2``, gripped at a corner (:func:`~paperfold.referee3d.model.square_mesh`); its two side
+    points are the square's side corners."""
 
     def __init__(self, length_m: float, width_m: float | None, lgb_m: float, mu: float = MU_S, mu_right: float | None = None,
                  thickness_m: float = 1e-4, density: float = 800.0, settings: MujocoSettings = MujocoSettings(),
