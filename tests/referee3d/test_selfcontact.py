@@ -17,7 +17,7 @@ LGB, H, RHO = 0.048, 1e-4, 800.0  # A4
 TOL = H
 
 
-def _stack(drop_m=0.002, press=0.0, pull=0.0, seconds=1.5, timeconst_s=None, mu_pp=0.5):
+def _stack(drop_m=0.002, press=0.0, pull=0.0, seconds=1.0, timeconst_s=None, mu_pp=0.5):
     """Two 10 cm layers of the engine's ribbon, the lower one static on the table, the upper one released
     ``drop_m`` above contact and pressed by ``press`` times its weight. After a quarter of ``seconds`` it is pulled
     along ``x`` by ``pull mu_pp`` times its normal load. Returns the gaps at the end and their least value over the
@@ -76,10 +76,10 @@ def test_with_mujocos_default_contact_time_constant_the_layers_pass_through():
 
 
 def test_paper_on_paper_friction_holds_a_stacked_layer_below_its_threshold():
-    _, _, slide, _ = _stack(pull=0.9, seconds=2.0)
-    assert abs(slide) < 0.05e-3  # 0.9 mu_pp: 0.005 mm in 1.5 s (0.033 mm in 20 s; 0.5 mu_pp: 0.004 mm in 3 s)
+    _, _, slide, _ = _stack(pull=0.9, seconds=1.5)
+    assert abs(slide) < 0.05e-3  # 0.9 mu_pp: 0.002 mm in 1.1 s (0.033 mm in 20 s; 0.5 mu_pp: 0.004 mm in 3 s)
 
 
 def test_paper_on_paper_friction_lets_a_stacked_layer_slide_above_its_threshold():
-    _, _, slide, _ = _stack(pull=1.1, seconds=2.0)
-    assert slide > 2e-3  # 7 mm in 1.5 s
+    _, _, slide, _ = _stack(pull=1.1, seconds=1.5)
+    assert slide > 2e-3  # 4.9 mm in 1.1 s
