@@ -80,6 +80,7 @@ def test_fold_trial_is_what_fold_json_reports(setup, cli_run):
         assert out[k] == pytest.approx(cli_run[k], rel=1e-9, abs=1e-12), k
     for k in ("snap_events", "completed", "failure", "completed_waypoints", "waypoints", "target_fold_length_m"):
         assert out[k] == cli_run[k], k
+    assert out["no_fold_reason"] is None  # a fold: the execution's reason for none reaches the grid's row
     assert len(out["steps"]) == len(cli_run["steps"]) == 6  # the reference frame, 4 replans, the final frame
     for a, b in zip(out["steps"], cli_run["steps"], strict=True):
         assert a["status"] == b["status"]

@@ -275,6 +275,7 @@ def fold_trial(poses: np.ndarray, meta: dict, paper_entry: dict, model, *, close
         "spin_error_deg": s["spin_error_deg"], "snap_events": s["snap_events"],
         "max_gripper_force_over_weight": s["max_gripper_force_over_weight"], "completed": not stopped,
         "failure": failure, "status": result.status, "message": result.message, "steps": steps,
+        "no_fold_reason": s["no_fold_reason"],
         "fold_left_m": ex.left.fold_length_m, "fold_right_m": ex.right.fold_length_m,
         "sliding_left_m": ex.left.sliding_m, "sliding_right_m": ex.right.sliding_m,
         "completed_waypoints": s["completed_waypoints"], "waypoints": s["waypoints"],
