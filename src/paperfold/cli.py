@@ -420,7 +420,7 @@ def _cmd_plan_sheet(args: argparse.Namespace, sc, settings, cfg) -> dict:
             raise CliError(f"--liftoff {lib_path}: not a lift-off library ({e})") from None
     else:
         print("paperfold plan: no lift-off library (--liftoff; snakemake -j2 results/planning/"
-              f"{args.paper or 'PAPER'}_liftoff.npz): departures from the lift curve only, no flips",
+              f"{args.paper or 'PAPER'}_liftoff.npz): departures from the lift curve only, no flips or stand-ups",
               file=sys.stderr)
     try:
         _, summary = plan_sheet_scenario(sc, sm, settings, cfg["planning"]["sheet"], paper, cfg["robot"]["jaw"],
@@ -878,7 +878,7 @@ def build_parser() -> argparse.ArgumentParser:
     pl.add_argument("--sheet-manifold", default=None, type=SHEET_MANIFOLD_FILE,
                     help=f"the sheet objective's tabulated dataset (default {DEFAULT_SHEET_MANIFOLD})")
     pl.add_argument("--liftoff", default=None, type=LIFTOFF_FILE,
-                    help="the sheet objective's solved flips of this paper (default results/planning/"
+                    help="the sheet objective's solved flips and stand-ups of this paper (default results/planning/"
                          "{paper}_liftoff.npz where it exists; without one the plan departs from the lift curve only)")
     pl.set_defaults(func=_cmd_plan)
 
