@@ -64,6 +64,13 @@ def test_tests_mirror_the_packages():
     assert not missing, f"packages without tests/<package>/: {missing}"
 
 
+def test_every_test_file_has_its_own_basename():
+    # the test folders are not packages: pytest imports each file by its basename, and a second file of the same
+    # name is an import error of the whole run
+    names = [p.name for p in (ROOT / "tests").rglob("test_*.py")]
+    assert sorted({n for n in names if names.count(n) > 1}) == []
+
+
 def test_one_matplotlib_setup():
     uses = [f"{p.relative_to(ROOT)}:{k}" for p in PKG.rglob("*.py")
             for k, line in enumerate(p.read_text().splitlines(), 1) if "matplotlib.use(" in line]
