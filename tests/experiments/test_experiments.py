@@ -475,3 +475,15 @@ def test_the_closed_loop_uses_the_tabulation_it_declares(tmp_path, monkeypatch):
     table, saved = seen["manifold"].table, GridManifold.load(tmp_path / "manifold_grid.npz")
     assert table.shape == saved.shape and table.hx == saved.hx == spacing
     assert all(np.array_equal(table.fields[k], saved.fields[k], equal_nan=True) for k in saved.fields)
+
+
+def test_a_closed_loop_row_carries_why_there_is_no_fold_and_the_snaps_energies():
+    from paperfold.experiments.closed_loop import _row
+    from paperfold.experiments.grid import RESULT_FIELDS
+
+    out = {k: 0.0 for k in RESULT_FIELDS} | {"status": "completed", "no_fold_reason": "the top layer is longer",
+                                             "snap_energy_max_m": 0.01, "snap_energy_total_m": 0.02,
+                                             "snap_jump_max_m": 0.1, "steps": []}
+    row = _row(out)
+    assert row["no_fold_reason"] == "the top layer is longer" and row["snap_energy_total_m"] == 0.02
+    assert "status" not in row and "steps" not in row  # the loop's word is not the execution's status

@@ -18,7 +18,7 @@ used as calibrated for every scenario. A ``sheet_closed`` trial runs the same lo
 
 from __future__ import annotations
 
-from paperfold.experiments.grid import RESULT_FIELDS, Method, TrialInputs, register_method
+from paperfold.experiments.grid import OPTIONAL_FIELDS, RESULT_FIELDS, Method, TrialInputs, register_method
 from paperfold.units import PENALTY_LS_BAR
 
 __all__ = ["run_closed_loop", "run_sheet_closed"]
@@ -48,6 +48,12 @@ def _camera_config(config: dict, height_m: float | None) -> dict:
     return dict(config) | {"online": online}
 
 
+def _row(out: dict) -> dict:
+    """A trial's figures for the grid: the result fields, and the optional ones the execution gave (why there is
+    no fold, the snaps' energies), but not the loop's own status word (the grid's row takes the execution's)."""
+    return {k: out[k] for k in RESULT_FIELDS} | {k: out[k] for k in OPTIONAL_FIELDS if k != "status" and k in out}
+
+
 def run_closed_loop(inp: TrialInputs) -> dict:
     """One closed-loop trial (the fields of :data:`paperfold.experiments.grid.RESULT_FIELDS`)."""
     from paperfold.online.trial import fold_trial
@@ -62,7 +68,7 @@ def run_closed_loop(inp: TrialInputs) -> dict:
                      closed_loop=True, perturbation=inp.perturbation, config=config, seed=inp.trial,
                      profile=sc.profile, resolution=inp.settings.resolution or None,
                      simulator=inp.settings.simulator or None)
-    return {k: out[k] for k in RESULT_FIELDS}
+    return _row(out)
 
 
 register_method(Method("closed_loop", "{scenario}.csv", run_closed_loop,
@@ -102,7 +108,7 @@ def run_sheet_closed(inp: TrialInputs) -> dict:
                      perturbation=inp.perturbation, config=config, seed=inp.trial, profile=sc.profile,
                      resolution=inp.settings.resolution or None, simulator=inp.settings.simulator or None,
                      controller=controller)
-    return {k: out[k] for k in RESULT_FIELDS}
+    return _row(out)
 
 
 _SHEET_MANIFOLDS: dict = {}  # the sheet manifold's fields, loaded once per process
