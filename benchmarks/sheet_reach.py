@@ -28,7 +28,7 @@ ROOT = Path(__file__).resolve().parents[1]
 
 def minimax_map(sm, lim, sc, delta_bar, library):
     """``(x, z, D, valid, minimax, fields)`` on the planner's window of ``sc``."""
-    from paperfold.planning.sheet import _GUARD, _cell_graph, _discretise
+    from paperfold.planning.sheet import _GUARD, _cell_graph, _departures, _discretise
 
     d = float(delta_bar)
     goal_x = sc.goal[0] / sc.lgb
@@ -44,32 +44,12 @@ def minimax_map(sm, lim, sc, delta_bar, library):
     n = int(valid.sum())
     Dn = D[valid]
     S = n
-    L = sm.lift
-    ok = lim.valid(L, L["z_bar"]) & (L["ls_bar"] <= lim.ls_max_bar)
-    n_ok = int(np.argmin(ok)) if not ok.all() else len(ok)
-    cx = np.floor(L["x_bar"][:n_ok] / d).astype(int) - ix0
-    cz = np.floor(L["z_bar"][:n_ok] / d).astype(int) - iz0
-    inr = (cx >= 0) & (cx < nx) & (cz >= 0) & (cz < nz)
-    src = node[cx[inr], cz[inr]]
-    src_w = Dn[src[src >= 0]]
-    src = src[src >= 0]
-    if library is not None and len(library.start):
-        k = np.flatnonzero(library.admissible(lim))
-        ex = np.floor(library.entry[k, 0] / d).astype(int) - ix0
-        ez = np.floor(library.entry[k, 1] / d).astype(int) - iz0
-        good = (ex >= 0) & (ex < nx) & (ez >= 0) & (ez < nz)
-        nd = node[ex[good], ez[good]]
-        src = np.concatenate([src, nd[nd >= 0]])
-        src_w = np.concatenate([src_w, np.maximum(library.peak[k][good][nd >= 0], Dn[nd[nd >= 0]])])
-    if library is not None and getattr(library, "standup", None) is not None:
-        k = np.flatnonzero(library.standup_admissible(lim))
-        ent = library.standup["entry"][k]
-        ex = np.floor(ent[:, 0] / d).astype(int) - ix0
-        ez = np.floor(ent[:, 1] / d).astype(int) - iz0
-        good = (ex >= 0) & (ex < nx) & (ez >= 0) & (ez < nz)
-        nd = node[ex[good], ez[good]]
-        src = np.concatenate([src, nd[nd >= 0]])
-        src_w = np.concatenate([src_w, np.maximum(library.standup_peak()[k][good][nd >= 0], Dn[nd[nd >= 0]])])
+    # the planner's own departures (the lift curve's cells, the flips' and stand-ups' entries), each at the larger
+    # of its solved peak and its cell's D
+    dep = _departures(sm, lim, library, d, ix0, iz0, valid)
+    cells, peak = dep[0], dep[4]
+    src = node[cells[:, 0], cells[:, 1]]
+    src_w = np.maximum(peak, Dn[src])
     w = np.concatenate([np.maximum(np.maximum(Dn[u], Dn[v]), _GUARD), np.maximum(src_w, _GUARD)])
     g = sp.coo_matrix((w, (np.concatenate([u, np.full(len(src), S)]), np.concatenate([v, src]))),
                       shape=(n + 1, n + 1)).tocsr()
