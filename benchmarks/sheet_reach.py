@@ -3,8 +3,8 @@
 For one scenario, on the planner's own cells (``planning.delta_m``) and limits: the *minimax map*, for every valid
 cell the smallest largest whole-sheet demand ``D`` over all paths from the grasp (the lift curve's cells, and each
 flip and stand-up of the paper's lift-off library at its solved peak) to that cell, from the minimum spanning tree
-of the cell graph with edge weights ``max(D_u, D_v)`` (the largest edge on a cell's tree path from the source is its minimax
-value). Its smallest value on the goal line is the lowest peak any plan can have: no path within the limits does
+of the cell graph with edge weights ``max(D_u, D_v)`` (the largest edge on a cell's tree path from the source is its
+minimax value). Its smallest value on the goal line is the lowest peak any plan can have: no path within the limits does
 better. Printed: that value per goal height, where the best path's peak sits (the cell, its ``l_s``, ``alpha``,
 the lying part ``l - l_s``, ``F_x``, ``F_n``), the goal line's own demand, and the same minimax with the curvature
 limit, the jaw, or both left out (which limit decides; the planner's limits are not changed by it). With
