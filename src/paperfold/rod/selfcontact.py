@@ -186,15 +186,12 @@ def _detect_jaw(q_prev, q, edge, length, last, ztol, reach, taken, strict):
         if taken[i] or q[i, 1] <= ztol:
             continue
         t, g, inside = _jaw_project(q, i, edge, length)
-        if not inside or abs(g) * 1.0 > reach:
+        if not inside or abs(g) > reach:
             continue
         tp, gp, _ = _jaw_project(q_prev, i, edge, length)
-        if abs(gp) > ztol and -0.5 <= tp <= length + 0.5:
-            side = 1.0 if gp > 0 else -1.0
-        elif abs(g) > ztol:
-            side = -1.0 if g > 0 else 1.0  # came from beyond the tip or the grip: the side it is not on now
-        else:
-            continue
+        if not (abs(gp) > ztol and -0.5 <= tp <= length + 0.5):
+            continue  # on the jaw's line at the step's start, or beside it beyond its ends: it came round, not through
+        side = 1.0 if gp > 0 else -1.0
         if (abs(g) <= ztol and not strict[i]) or side * g < -ztol:
             out_i.append(i)
             out_s.append(edge + t)
