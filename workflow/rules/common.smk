@@ -153,3 +153,18 @@ def friction_inputs(wildcards):
 def referee_scenarios():
     """The grid's base scenarios of rectangles (the 3D strip meshes no diagonal square)."""
     return [s for s in experiment_base_scenarios() if experiment_spec(s).profile == "uniform"]
+
+
+def width3d_scenarios():
+    """The 3D width study's scenarios: each narrow strip and the paper it is cut from, at the strip's crease
+    (A4n_half, A4_half, CBn_half, CB_half)."""
+    out = []
+    for n in narrow_strips():
+        for s in (f"{n['name']}_{n['crease']}", f"{n['paper']}_{n['crease']}"):
+            if s not in out:
+                out.append(s)
+    return out
+
+
+def width3d_shards():
+    return [f"results/experiments/width3d/{s}/{m}.parquet" for s in width3d_scenarios() for m in friction_methods()]

@@ -47,3 +47,53 @@ rule referee_agreement:
         runtime=5,
     script:
         "../scripts/referee_agreement.py"
+
+
+# The width study in 3D (docs/referee3d.md, src/paperfold/referee3d/width.py): the grid's perturbed trials of each
+# narrow strip and its wide paper (the same seeds and draws) for every open-loop method, on the MuJoCo sheet of
+# the true width; one job per scenario and method, then the table beside the planar grid's. Not part of
+# TARGET=all: `make run TARGET=results/tables/width_study_3d.md` (about an hour on 2 cores).
+
+
+rule width3d_trials:
+    input:
+        unpack(experiment_inputs),
+    output:
+        shard="results/experiments/width3d/{scenario}/{method}.parquet",
+    wildcard_constraints:
+        scenario=r"[A-Za-z0-9]+_(half|\d*\.?\d+)",
+        method=r"[a-z_]+",
+    params:
+        spec=lambda wc: vars(experiment_spec(wc.scenario)),
+        experiments=trial_settings(),
+        code=stage_code("width3d_trials"),
+    log:
+        "results/logs/experiments/width3d/{scenario}/{method}.log",
+    threads: 1
+    resources:
+        mem_mb=2000,
+        runtime=60,
+    script:
+        "../scripts/width3d_trials.py"
+
+
+rule width_study_3d:
+    input:
+        trials="results/experiments/trials.parquet",
+        shards=width3d_shards(),
+    output:
+        trials3d="results/experiments/width3d/trials.parquet",
+        table="results/tables/width_study_3d.md",
+        csv="results/tables/width_study_3d.csv",
+        csv_sidecar="results/tables/width_study_3d.prov.json",
+    params:
+        code=stage_code("width_study_3d"),
+        shard_code=stage_code("width3d_trials"),
+    log:
+        "results/logs/tables/width_study_3d.log",
+    threads: 1
+    resources:
+        mem_mb=2000,
+        runtime=5,
+    script:
+        "../scripts/width_study_3d.py"

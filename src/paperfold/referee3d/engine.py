@@ -42,6 +42,7 @@ class MujocoSettings:
     jaw_back_m: float = 0.01      # the ribbon's length held inside the jaw behind the clamp line
     across: int = 4               # the strip's triangle rows across its width
     clamped_columns: int = 5      # the strip's vertex columns held by the jaw: the clamp line and 4 behind it
+    hinge_clamp: bool = False     # the strip's last clamped column at x = dx/2 (model.MeshSpec.hinge_clamp)
     timestep: float = 0.0025      # [s]: the A4 sliding moves 0.18 mm from 2.5 to 1.25 ms, 0.29 mm from 5 to 2.5 ms
     damping_s: float = 0.02       # Rayleigh (stiffness-proportional) damping of the shell [s]
     drag_per_s: float = 1.0       # mass-proportional damping of each vertex against the world [1/s]
@@ -84,7 +85,7 @@ class MujocoSheet:
             width_m = self.mesh.width_m
         elif settings.mesh == "strip":
             self.mesh = strip_mesh(length_m, width_m, MeshSpec(settings.edge_m, settings.across,
-                                                               settings.clamped_columns))
+                                                               settings.clamped_columns, settings.hinge_clamp))
         else:
             raise ValueError(f"unknown mesh {settings.mesh!r} (ribbon, strip or square)")
         self.length_m, self.width_m, self.lgb_m = float(length_m), float(width_m), float(lgb_m)
@@ -229,17 +230,31 @@ class MujocoExecution:
 def execute_mujoco(poses_m, c_m: float, length_m: float, width_m: float | None, lgb_m: float, mu_s: float = MU_S,
                    mu_right: float | None = None, jaw_depth_m: float = JAW_DEPTH_M,
                    settings: MujocoSettings = MujocoSettings(), keep_frames: bool = False,
-                   thickness_m: float = 1e-4, density: float = 800.0) -> MujocoExecution:
+                   thickness_m: float = 1e-4, density: float = 800.0, perturbation=None) -> MujocoExecution:
     """Execute gripper states ``poses_m`` ``(n, 3)`` [m, m, rad] on the 3D sheet (module docstring).
 
     ``width_m`` is the simulated sheet's width (a strip's for the rectangles' referee). MuJoCo's contact has one
     friction coefficient: ``mu_s`` (``mu_right`` for the right half). Raises
     :class:`~paperfold.robot.execute.InfeasibleTrajectory` where a waypoint puts the jaw below the table (the
-    planar engine's check, its tolerance one triangle's column spacing)."""
-    from paperfold.robot.execute import TrajectoryError, check_jaw
+    planar engine's check, its tolerance one triangle's column spacing).
+
+    ``perturbation`` (a :class:`~paperfold.robot.execute.Perturbation`, the grid's draw of a trial) is applied
+    as the planar engine's :class:`~paperfold.robot.execute.SheetRobot` applies it: the sheet's ``L_gb`` is
+    ``lgb_m * lgb_scale`` (``lgb_m`` the plan's), the left and right halves' tables have its ``mu_s`` (MuJoCo's
+    one coefficient; ``mu_s`` and ``mu_right`` must then be left at their defaults), and every waypoint is missed
+    by its jitter (:func:`~paperfold.robot.execute.perturbed_poses`). The fold's goal offset is the nominal
+    trajectory's."""
+    from paperfold.robot.execute import TrajectoryError, check_jaw, perturbed_poses
 
     t0 = time.process_time()
-    poses = np.asarray(poses_m, dtype=float).reshape(-1, 3)
+    nominal = np.asarray(poses_m, dtype=float).reshape(-1, 3)
+    poses = nominal
+    if perturbation is not None:
+        if mu_s != MU_S or mu_right is not None:
+            raise ValueError("a perturbation brings the halves' frictions: leave mu_s and mu_right at their defaults")
+        lgb_m = float(lgb_m) * float(perturbation.lgb_scale)
+        mu_s, mu_right = float(perturbation.mu_s[0]), float(perturbation.mu_s[1])
+        poses = perturbed_poses(nominal, perturbation)
     reach = float(np.max(np.hypot(poses[:, 0], poses[:, 1])))
     if reach > 2.0 * length_m:
         raise TrajectoryError(f"the trajectory reaches {reach:.3f} m from the start, beyond the sheet's reach "
@@ -269,7 +284,7 @@ def execute_mujoco(poses_m, c_m: float, length_m: float, width_m: float | None, 
         xm, xl, xr = sheet.far_edge_x()
         # sliding from the settled start: the free edge at length_m (+ the settling's micro-shift)
         d, dl, dr = xm - x0, xl - x0l, xr - x0r
-        offset = c_m - poses[-1, 0]  # the planner's goal offset (0 for the baselines)
+        offset = c_m - nominal[-1, 0]  # the planner's goal offset (0 for the baselines)
         x_edge = float(sheet.pose[0]) + offset
         fl, fr = 0.5 * (x_edge - dl), 0.5 * (x_edge - dr)
         fold = 0.5 * (fl + fr)

@@ -46,6 +46,8 @@ class MeshSpec:
     edge_m: float = 0.0025
     across: int = 4
     clamped_columns: int = 2
+    #: put the last clamped column at ``x = dx/2`` (not at ``x = 0``): the element's clamp is then at ``x = 0``
+    hinge_clamp: bool = False
 
 
 @dataclass
@@ -103,17 +105,24 @@ def strip_mesh(length_m: float, width_m: float, spec: MeshSpec = MeshSpec()) -> 
     side edges. ``clamped_columns - 1`` extra columns behind ``x = 0`` are the sheet inside the jaw, held with the
     clamp line ``x = 0``: the free length from the clamp line is ``length_m`` exactly, as the planar rod's ghost
     edge. The triangles' side across is ``width / across``;
-    the mesh is equilateral where that equals ``edge_m``."""
+    the mesh is equilateral where that equals ``edge_m``, and symmetric about ``y = width / 2``.
+
+    Each column's edges across are the hinges of a bend along ``x`` (docs/referee3d.md, "The shell element"), each
+    bending the cell half a column either side of it: held up to the column at ``x = 0``, the element is clamped
+    half a column behind the clamp line. With ``spec.hinge_clamp`` the columns sit at ``x = dx/2 + k dx``
+    (``dx = length / (nx + 1/2)``, the last one at ``length_m``) and the last clamped column at ``x = dx/2``, so
+    that the element's clamp is at ``x = 0``, as the ribbon's (:func:`ribbon_mesh`)."""
     if not (length_m > 0 and width_m > 0 and spec.edge_m > 0 and spec.across >= 1):
         raise ValueError(f"bad sheet or mesh: length {length_m!r}, width {width_m!r}, {spec!r}")
     nx = max(2, int(round(length_m / (spec.edge_m * math.sqrt(3) / 2))))
-    dx = length_m / nx
+    dx = length_m / (nx + 0.5) if spec.hinge_clamp else length_m / nx
+    shift = 0.5 * dx if spec.hinge_clamp else 0.0
     ny = int(spec.across)
     ay = width_m / ny
     verts, cols, index = [], [], {}
     nc = int(spec.clamped_columns)
     for c in range(nx + nc):  # columns 0 .. nc - 1 in the jaw (nc - 1 the clamp line at x = 0), the last the free edge
-        x = (c - nc + 1) * dx
+        x = (c - nc + 1) * dx + shift
         if (c - nc) % 2 == 0:
             ys = [k * ay for k in range(ny + 1)]
             keys = [2 * k for k in range(ny + 1)]
@@ -129,10 +138,13 @@ def strip_mesh(length_m: float, width_m: float, spec: MeshSpec = MeshSpec()) -> 
         a, b = (c, c + 1)
         ka = sorted(k for (cc, k) in index if cc == a)
         kb = sorted(k for (cc, k) in index if cc == b)
-        # merge the two columns' vertices by y (key) and fan triangles between them
+        # merge the two columns' vertices by y (key) and fan triangles between them; where both columns' next
+        # vertex is the side edge's (a tie at y = w), the column behind advances first, so that the last quad is
+        # split as the mirror image of the first one: the mesh is symmetric about y = w/2
         i = j = 0
         while i < len(ka) - 1 or j < len(kb) - 1:
-            if j >= len(kb) - 1 or (i < len(ka) - 1 and ka[i + 1] <= kb[j + 1]):
+            if j >= len(kb) - 1 or (i < len(ka) - 1 and (ka[i + 1] < kb[j + 1]
+                                                         or (ka[i + 1] == kb[j + 1] and ka[i] <= kb[j]))):
                 tris.append((index[(a, ka[i])], index[(a, ka[i + 1])], index[(b, kb[j])]))
                 i += 1
             else:

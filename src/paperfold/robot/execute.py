@@ -61,7 +61,7 @@ from paperfold.units import JAW_DEPTH_M, MU_K, MU_S
 __all__ = ["EXECUTION_STATUSES", "INFEASIBLE_PREFIX", "Execution", "ExecutionFrames", "HalfResult",
            "InfeasibleTrajectory", "PERTURBATION_SPREAD", "Perturbation", "SheetRobot", "TrajectoryError", "check_jaw",
            "draw_perturbation", "execute", "execution_frames", "fold_length", "half_fold", "jaw_tip_heights",
-           "load_trajectory", "spin_error"]
+           "load_trajectory", "perturbed_poses", "spin_error"]
 
 #: an execution's status (module docstring), the words of the grid's trial rows
 EXECUTION_STATUSES = ("completed", "incomplete", "no_fold", "infeasible", "error")
@@ -307,6 +307,21 @@ def draw_perturbation(rng: np.random.Generator, n_waypoints: int, mu_s: float = 
     )
 
 
+def perturbed_poses(poses_m: np.ndarray, perturbation: Perturbation | None, index: int = 0) -> np.ndarray:
+    """The poses ``(n, 3)`` [m, m, rad] a gripper reaches for ``poses_m``, row ``j`` commanded for nominal
+    waypoint ``index + j``: the perturbation's ``jitter_m[k]`` and ``jitter_rad[k]`` added (its last row for ``k``
+    beyond it), the height clamped to the table (``z = max(z, 0)``)."""
+    cmd = np.array(poses_m, dtype=float).reshape(-1, 3)
+    idx = int(index) + np.arange(len(cmd))
+    p = perturbation or Perturbation()
+    for jit, cols in ((p.jitter_m, slice(0, 2)), (p.jitter_rad, slice(2, 3))):
+        if jit is not None and len(jit):
+            j = np.asarray(jit, dtype=float)[np.minimum(idx, len(jit) - 1)]
+            cmd[:, cols] += j.reshape(len(cmd), -1)
+    cmd[:, 1] = np.maximum(cmd[:, 1], 0.0)
+    return cmd
+
+
 def load_trajectory(path) -> tuple[np.ndarray, dict]:
     """Waypoints ``(n, 3)`` of ``(x [m], z [m], alpha [rad])`` and the sidecar of a trajectory CSV.
 
@@ -383,16 +398,8 @@ class SheetRobot:
 
     def actual_poses(self, poses_m: np.ndarray, index: int = 0) -> np.ndarray:
         """The poses ``(n, 3)`` [m, m, rad] the gripper reaches for ``poses_m``, row ``j`` commanded for nominal
-        waypoint ``index + j``: the perturbation's jitter added, the height clamped to the table."""
-        cmd = np.array(poses_m, dtype=float).reshape(-1, 3)
-        idx = int(index) + np.arange(len(cmd))
-        p = self.perturbation
-        for jit, cols in ((p.jitter_m, slice(0, 2)), (p.jitter_rad, slice(2, 3))):
-            if jit is not None and len(jit):
-                j = np.asarray(jit, dtype=float)[np.minimum(idx, len(jit) - 1)]
-                cmd[:, cols] += j.reshape(len(cmd), -1)
-        cmd[:, 1] = np.maximum(cmd[:, 1], 0.0)
-        return cmd
+        waypoint ``index + j``: :func:`perturbed_poses` of the robot's perturbation."""
+        return perturbed_poses(poses_m, self.perturbation, index)
 
     def move(self, poses_m: np.ndarray, index: int = 0) -> str | None:
         """Carry the grip through ``poses_m`` ``(n, 3)`` [m, m, rad] in order, row ``j`` commanded for nominal
