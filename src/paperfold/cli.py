@@ -510,8 +510,9 @@ def _cmd_execute(args: argparse.Namespace) -> dict:
     pert = None
     if args.seed is not None:
         pert = draw_perturbation(np.random.default_rng(args.seed), len(poses), args.mu_s, args.mu_k)
+    width = float(entry["width"]) if args.width is None else float(args.width)
     try:
-        ex = execute(poses, float(sc["C_m"]), float(entry["length"]), float(entry["width"]), float(sc["lgb_m"]),
+        ex = execute(poses, float(sc["C_m"]), float(entry["length"]), width, float(sc["lgb_m"]),
                      profile=profile, mu_s=args.mu_s, mu_k=args.mu_k, perturbation=pert,
                      simulator=({"keep_shapes": True} if anim else {}) | ({"mu_pp": float(mu_pp)} if mu_pp is not None
                                                                           else {}),
@@ -526,7 +527,7 @@ def _cmd_execute(args: argparse.Namespace) -> dict:
                                 "paper": args.paper}) from None
     out = ex.summary()
     out |= {"trajectory": str(args.trajectory), "paper": args.paper, "mu_s": args.mu_s, "mu_k": args.mu_k,
-            "seed": args.seed, "jaw_depth_m": jaw_depth, "mu_pp": mu_pp}
+            "seed": args.seed, "width_m": width, "jaw_depth_m": jaw_depth, "mu_pp": mu_pp}
     if anim is not None:
         from paperfold.figures.experiments import write_animation
 
@@ -538,22 +539,37 @@ def _cmd_execute(args: argparse.Namespace) -> dict:
 
 def _execute_mujoco(args: argparse.Namespace, poses, sc: dict, entry: dict, jaw_depth: float, anim,
                     profile: str, mu_pp: float | None) -> dict:
-    """``paperfold execute --engine mujoco``: the trajectory on the 3D shell sheet (docs/referee3d.md), a strip of
-    the referee's mesh for a rectangle (its width cancels), one friction coefficient (``--mu-s``), the layers'
-    friction on each other ``mu_pp`` (config ``robot.mu_pp``; null: no self-contact)."""
-    from paperfold.referee3d import STRIP_WIDTH_M, MujocoSettings, execute_mujoco
-    from paperfold.robot.execute import InfeasibleTrajectory, TrajectoryError
+    """``paperfold execute --engine mujoco``: the trajectory on the 3D shell sheet (docs/referee3d.md): the
+    referee's ribbon for a rectangle (its width cancels), or with ``--width`` the full-width sheet of the width
+    study (:func:`paperfold.referee3d.width.width_settings`); one friction coefficient (``--mu-s``, ``--mu-right``
+    for the right half), or ``--seed``'s draw of a trial (the planar engine's and the grid's: each half's
+    friction, the true ``L_gb``, the jitter); the layers' friction on each other ``mu_pp`` (config
+    ``robot.mu_pp``; null: no self-contact)."""
+    import numpy as np
 
-    if args.seed is not None:
-        raise CliError("--seed: the perturbed trials run on the planar engine only (--engine planar)")
+    from paperfold.referee3d import STRIP_WIDTH_M, MujocoSettings, execute_mujoco
+    from paperfold.referee3d.width import width_settings
+    from paperfold.robot.execute import InfeasibleTrajectory, TrajectoryError, draw_perturbation
+
     if profile != "uniform":
         raise CliError(f"paper {args.paper!r}: the 3D engine meshes rectangles only (its strip referee)")
+    if args.seed is not None and args.mu_right is not None:
+        raise CliError("--seed draws each half's friction around --mu-s (MuJoCo's one coefficient; --mu-k is not "
+                       "used): give no --mu-right")
+    base = MujocoSettings(selfcollide=mu_pp is not None, mu_pp=0.0 if mu_pp is None else float(mu_pp))
     try:
-        ex = execute_mujoco(poses, float(sc["C_m"]), float(entry["length"]), STRIP_WIDTH_M, float(sc["lgb_m"]),
-                            mu_s=args.mu_s, mu_right=args.mu_right, jaw_depth_m=jaw_depth,
-                            keep_frames=anim is not None,
-                            settings=MujocoSettings(selfcollide=mu_pp is not None,
-                                                    mu_pp=0.0 if mu_pp is None else float(mu_pp)))
+        settings = base if args.width is None else width_settings(float(args.width), base)
+    except ValueError as e:
+        raise CliError(f"--width {args.width}: {e}") from None
+    width = STRIP_WIDTH_M if args.width is None else float(args.width)
+    pert = None
+    if args.seed is not None:
+        pert = draw_perturbation(np.random.default_rng(args.seed), len(poses), args.mu_s, args.mu_s)
+    try:
+        ex = execute_mujoco(poses, float(sc["C_m"]), float(entry["length"]), width, float(sc["lgb_m"]),
+                            **({} if pert is not None else {"mu_s": args.mu_s, "mu_right": args.mu_right}),
+                            jaw_depth_m=jaw_depth, keep_frames=anim is not None, settings=settings,
+                            perturbation=pert)
     except InfeasibleTrajectory as e:
         raise CliError(str(e), {"status": "infeasible", "failure": str(e), "waypoint": e.waypoint,
                                 "pose": list(e.pose), "jaw_tip_below_table_m": e.depth_m, "engine": "mujoco",
@@ -562,8 +578,10 @@ def _execute_mujoco(args: argparse.Namespace, poses, sc: dict, entry: dict, jaw_
     except (TrajectoryError, ValueError) as e:
         raise CliError(str(e), {"status": "error", "failure": str(e), "trajectory": str(args.trajectory),
                                 "paper": args.paper, "engine": "mujoco"}) from None
-    out = ex.summary() | {"trajectory": str(args.trajectory), "paper": args.paper, "mu_s": args.mu_s,
-                          "mu_right": args.mu_s if args.mu_right is None else args.mu_right, "jaw_depth_m": jaw_depth,
+    mu_left, mu_right = ((args.mu_s, args.mu_s if args.mu_right is None else args.mu_right) if pert is None
+                         else pert.mu_s)
+    out = ex.summary() | {"trajectory": str(args.trajectory), "paper": args.paper, "mu_s": mu_left,
+                          "mu_right": mu_right, "seed": args.seed, "width_m": width, "jaw_depth_m": jaw_depth,
                           "mu_pp": mu_pp}
     if anim is not None:  # matplotlib's side view of the ribbon (MuJoCo's renderer needs an OpenGL context)
         from paperfold.figures.experiments import write_animation
@@ -916,8 +934,12 @@ def build_parser() -> argparse.ArgumentParser:
                     help="--engine mujoco: the table's friction under the sheet's right half (y > w/2; default "
                     "--mu-s): a friction difference between the halves spins the sheet")
     ex.add_argument("--engine", choices=("planar", "mujoco"), default="planar",
-                    help="planar: the planar rod (default); mujoco: the 3D shell sheet of docs/referee3d.md (a strip "
-                    "of a rectangle, friction --mu-s (--mu-right), no --seed)")
+                    help="planar: the planar rod (default); mujoco: the 3D shell sheet of docs/referee3d.md (the "
+                    "ribbon referee of a rectangle, or with --width the full-width sheet; one friction coefficient, "
+                    "--mu-s and --mu-right, or --seed's draw)")
+    ex.add_argument("--width", type=positive_float, default=None, metavar="W",
+                    help="the sheet's width [m] (default the paper's): the spin error's w; with --engine mujoco the "
+                    "full-width sheet of the width study (a narrow strip: 0.025)")
     ex.add_argument("--config", default=None, type=CONFIG_FILE,
                     help="config file for the papers (default ./config.yaml)")
     ex.add_argument("--animation", default=None, type=output_path(), metavar="FILE.gif",

@@ -15,7 +15,8 @@ def traj(tmp_path_factory):
     return path
 
 
-@pytest.mark.parametrize("extra, word", [(["--seed", "1"], "--seed"), (["--paper", "OR"], "rectangles")])
+@pytest.mark.parametrize("extra, word", [(["--seed", "1", "--mu-right", "0.2"], "--mu-right"),
+                                         (["--paper", "OR"], "rectangles")])
 def test_the_3d_engine_refuses_what_it_does_not_model(traj, tmp_path, capsys, extra, word):
     extra = [e.format(tmp=tmp_path) for e in extra]
     paper = [] if "--paper" in extra else ["--paper", "A4"]

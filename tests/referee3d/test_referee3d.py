@@ -142,8 +142,8 @@ def test_more_friction_under_the_right_half_spins_the_sheet_to_the_right():
     """A 6 cm square (the full-width strip mesh, 1 cm triangles) pushed forward by the jaw, with the table's
     friction 0.05 / 0.3 under its left / right half and the mirror: the half with more friction slides less, so
     its side edge folds longer, ``fold_right > fold_left`` and the spin ``atan((fold_left - fold_right) / w)``
-    is more negative than the mirror's (measured +0.10 against +1.41 deg; the unperturbed sheet's +0.99 deg is the
-    mesh's own asymmetry, its shifted columns)."""
+    is more negative than the mirror's (measured -0.73 against +0.73 deg). The mesh is symmetric about its
+    midline, so the mirror's spin is the opposite one (the unperturbed sheet's is 0.000 deg)."""
     st = MujocoSettings(mesh="strip", edge_m=0.01, across=6, timestep=0.005, settle_s=0.5, speed_m_s=0.04,
                         turn_rad_s=0.5)
     poses = np.array([[0.01, 0.02, 1.2], [0.04, 0.02, 2.6]])
@@ -152,6 +152,7 @@ def test_more_friction_under_the_right_half_spins_the_sheet_to_the_right():
     assert right.status == left.status == "completed"
     assert (right.sliding_right_m - right.sliding_left_m) < (left.sliding_right_m - left.sliding_left_m) - 2e-3
     assert right.spin_error_deg < left.spin_error_deg - 0.5
+    assert right.spin_error_deg == pytest.approx(-left.spin_error_deg, abs=1e-3)
 
 
 def test_the_sheet_rests_on_the_table_not_in_it():
