@@ -178,3 +178,18 @@ def test_a_3d_trial_repeats_from_the_command_line(tmp_path, capsys):
     assert (out["mu_s"], out["mu_right"], out["width_m"]) == (row["mu_s_left"], row["mu_s_right"], 0.05)
     for k in ("fold_length_m", "sliding_m", "spin_error_deg", "fold_left_m", "fold_right_m"):
         assert out[k] == row[k], k
+
+
+def test_the_width_figure_draws_both_engines_and_the_paper(tmp_path):
+    from PIL import Image
+
+    from paperfold.figures.width3d import plot_width_study_3d
+
+    planar = pd.DataFrame(_rows("A4_half", 0.21, "nfm_open", [0.1449, 0.1449], [0.0, 0.0])
+                          + _rows("A4n_half", 0.025, "nfm_open", [0.1449, 0.1449], [0.1, -0.1]))
+    mujoco = pd.DataFrame(_rows("A4_half", 0.21, "nfm_open", [0.1440, 0.1460], [0.5, 1.5])
+                          + [r | {"status": "no_fold", "fold_length_m": np.nan}
+                             for r in _rows("A4n_half", 0.025, "nfm_open", [0.1449], [0.0])])
+    plot_width_study_3d(planar, mujoco, tmp_path / "w.png")
+    im = Image.open(tmp_path / "w.png")
+    assert im.size[0] > 500 and im.size[1] > 500

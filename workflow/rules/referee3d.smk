@@ -86,6 +86,7 @@ rule width_study_3d:
         table="results/tables/width_study_3d.md",
         csv="results/tables/width_study_3d.csv",
         csv_sidecar="results/tables/width_study_3d.prov.json",
+        figure="results/figures/width_study_3d.png",
     params:
         code=stage_code("width_study_3d"),
         shard_code=stage_code("width3d_trials"),

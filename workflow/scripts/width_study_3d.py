@@ -5,6 +5,7 @@ sys.path.insert(0, str(Path(snakemake.scriptdir)))
 from _log import redirect
 
 from paperfold.experiments.tables import merge_trials, read_trials
+from paperfold.figures.width3d import plot_width_study_3d
 from paperfold.provenance import file_sha256
 from paperfold.referee3d.width_table import write_width_study_3d
 
@@ -15,5 +16,6 @@ mujoco = merge_trials(snakemake.input.shards, snakemake.output.trials3d,
 planar = read_trials(snakemake.input.trials)
 prov = {"code_version": snakemake.params.code, "shard_code_version": snakemake.params.shard_code,
         "inputs": {str(p): file_sha256(p) for p in [snakemake.input.trials, *snakemake.input.shards]}}
-out = write_width_study_3d(planar, mujoco, snakemake.output.table, snakemake.output.csv, provenance=prov)
+write_width_study_3d(planar, mujoco, snakemake.output.table, snakemake.output.csv, provenance=prov)
+plot_width_study_3d(planar, mujoco, snakemake.output.figure)
 print(Path(snakemake.output.table).read_text())
