@@ -193,3 +193,18 @@ def test_the_width_figure_draws_both_engines_and_the_paper(tmp_path):
     plot_width_study_3d(planar, mujoco, tmp_path / "w.png")
     im = Image.open(tmp_path / "w.png")
     assert im.size[0] > 500 and im.size[1] > 500
+
+
+def test_the_width_table_is_written_with_its_provenance(tmp_path):
+    import json
+
+    from paperfold.referee3d.width_table import write_width_study_3d
+
+    planar = pd.DataFrame(_rows("A4_half", 0.21, "nfm_open", [0.1449, 0.1449], [0.0, 0.0]))
+    mujoco = pd.DataFrame(_rows("A4_half", 0.21, "nfm_open", [0.1440, 0.1460], [0.5, 1.5]))
+    prov = {"code_version": "abc", "config_digest": "def", "inputs": {"x": "1"}}
+    write_width_study_3d(planar, mujoco, tmp_path / "w.md", tmp_path / "w.csv", provenance=prov)
+    assert '"code_version": "abc"' in (tmp_path / "w.md").read_text()
+    assert pd.read_csv(tmp_path / "w.csv")["sim_fold_mean_cm_3d"].iloc[0] == pytest.approx(14.50)
+    side = [p for p in tmp_path.iterdir() if p.name.startswith("w.") and p.suffix == ".json"]
+    assert len(side) == 1 and json.loads(side[0].read_text())["inputs"] == {"x": "1"}

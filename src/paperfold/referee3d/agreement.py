@@ -113,15 +113,8 @@ def write_agreement(rows: list[dict], md_path, csv_path, provenance: dict | None
     closing line and the csv's sidecar (:func:`paperfold.provenance.write_sidecar`)."""
     import pandas as pd
 
-    from paperfold.provenance import atomic_path, atomic_write_text, dumps, write_sidecar
+    from paperfold.referee3d.tables import write_md_csv
 
-    df = pd.DataFrame(rows, columns=list(AGREEMENT_COLUMNS))
-    with atomic_path(csv_path) as tmp:
-        df.to_csv(tmp, index=False)
-    text = "# The referees side by side: planar engine and 3D ribbon\n\n" + agreement_markdown(rows)
-    if provenance:
-        keep = {k: provenance[k] for k in ("code_version", "config_digest") if k in provenance}
-        text += f"\n<!-- provenance: {dumps(keep)} -->\n"
-    atomic_write_text(md_path, text)
-    if provenance:
-        write_sidecar(csv_path, provenance)
+    write_md_csv(pd.DataFrame(rows, columns=list(AGREEMENT_COLUMNS)), md_path, csv_path,
+                 "# The referees side by side: planar engine and 3D ribbon\n\n" + agreement_markdown(rows),
+                 provenance)

@@ -53,16 +53,10 @@ def width_study_3d(planar, mujoco, reference: dict | None = None):
 def write_width_study_3d(planar, mujoco, md_path, csv_path, provenance: dict | None = None):
     """:func:`width_study_3d` as markdown and csv, each written atomically, ``provenance`` in the markdown's last
     line and the csv's sidecar."""
-    from paperfold.provenance import atomic_path, atomic_write_text, dumps, write_sidecar
+    from paperfold.referee3d.tables import write_md_csv
 
     out, md = width_study_3d(planar, mujoco)
-    with atomic_path(csv_path) as tmp:
-        out.to_csv(tmp, index=False)
-    text = "# Influence of the paper's width (Table II) on both engines: planar rod and 3D sheet\n\n" + md
-    if provenance:
-        keep = {k: provenance[k] for k in ("code_version", "config_digest") if k in provenance}
-        text += f"\n<!-- provenance: {dumps(keep)} -->\n"
-    atomic_write_text(md_path, text)
-    if provenance:
-        write_sidecar(csv_path, provenance)
+    write_md_csv(out, md_path, csv_path,
+                 "# Influence of the paper's width (Table II) on both engines: planar rod and 3D sheet\n\n" + md,
+                 provenance)
     return out
