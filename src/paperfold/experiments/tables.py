@@ -260,7 +260,8 @@ def width_study(df: pd.DataFrame, reference: dict | None = None) -> tuple[pd.Dat
              "Algorithm 2 with its own objective's replans; the paper has no such rows (N/A).",
              "- In this simulation the sheet is width-free in its nondimensional units (the width cancels from "
              "L_gb), so a narrow strip folds like the wide sheet and only the spin error, "
-             "atan((fold_left − fold_right) / w), grows as 1/w."]
+             "atan((fold_left − fold_right) / w), grows as 1/w. The same trials on a 3D sheet of the true width: "
+             "results/tables/width_study_3d.md (docs/referee3d.md; not part of `all`)."]
     return out, "\n".join(lines + notes) + "\n"
 
 
