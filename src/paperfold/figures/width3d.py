@@ -13,28 +13,30 @@ __all__ = ["plot_width_study_3d"]
 
 
 def plot_width_study_3d(planar, mujoco, out_path, reference: dict | None = None) -> None:
-    """Columns: each (paper, width) of ``mujoco``'s trials; rows: fold length [cm] (target ``C/2`` dashed) and
+    """Columns: each (paper, width) of the paper's Table II that ``mujoco``'s trials ran (its grid scenario: a
+    narrow strip, or the paper's own sheet); rows: fold length [cm] (target ``C/2`` dashed) and
     spin error [deg]. Per method the planar trials (circles, left), the 3D trials (triangles, right) and the
     paper's mean ± σ (black bar); a method whose trials all failed is written N/A."""
     from paperfold.experiments.reference import TABLE_II, TABLE_II_METHODS
-    from paperfold.experiments.tables import FAILED, METHOD_ORDER
+    from paperfold.experiments.tables import FAILED, METHOD_ORDER, _strip_scenario
     from paperfold.provenance import atomic_path
 
     reference = TABLE_II if reference is None else reference
     plt = pyplot()
-    cells = sorted({(p, round(100 * w, 4)) for p, w in zip(mujoco["paper"], mujoco["width_m"])})
+    # the paper's (paper, width) rows and the grid's scenario of each (a narrow strip, or the paper's own sheet)
+    cells = [(paper, w_cm, sc) for paper, w_cm in reference if (sc := _strip_scenario(mujoco, paper, w_cm))]
     present = set(mujoco["method"])
     meth = [m for m in METHOD_ORDER if m in present] + sorted(present - set(METHOD_ORDER))
-    fig, axes = plt.subplots(2, len(cells), figsize=(1.2 + 2.6 * len(cells), 6.4), squeeze=False)
-    for j, (paper, w_cm) in enumerate(cells):
-        ref = reference.get((paper, float(w_cm)), {})
+    fig, axes = plt.subplots(2, max(1, len(cells)), figsize=(1.2 + 2.6 * max(1, len(cells)), 6.4), squeeze=False)
+    for j, (paper, w_cm, sc) in enumerate(cells):
+        ref = reference[(paper, w_cm)]
         for row, (col, scale, label) in enumerate((("fold_length_m", 100.0, "fold length [cm]"),
                                                     ("spin_error_deg", 1.0, "spin error [deg]"))):
             ax = axes[row, j]
             target = math.nan
             for k, m in enumerate(meth):
                 for dx, df, marker, colour in ((-0.18, planar, "o", "tab:blue"), (0.18, mujoco, "^", "tab:orange")):
-                    g = df[(df["paper"] == paper) & ((100 * df["width_m"]).round(4) == w_cm) & (df["method"] == m)]
+                    g = df[(df["scenario"] == sc) & (df["method"] == m)]
                     if len(g):
                         target = 100 * float(g["target_fold_length_m"].iloc[0])
                     v = scale * g.loc[~g["status"].isin(FAILED), col].dropna().to_numpy(float)
@@ -49,8 +51,10 @@ def plot_width_study_3d(planar, mujoco, out_path, reference: dict | None = None)
             if row == 0 and math.isfinite(target):
                 ax.axhline(target, ls="--", color="k", lw=1)
             ax.set_xticks(range(len(meth)), [TABLE_II_METHODS.get(m, m) for m in meth], fontsize=7, rotation=20)
+            ax.set_xlim(-0.6, len(meth) - 0.4)
             if row == 0:
-                ax.set_title(f"{paper}, w = {w_cm:g} cm", fontsize=10)
+                width = 100 * float(mujoco.loc[mujoco["scenario"] == sc, "width_m"].iloc[0])
+                ax.set_title(f"{sc}: {paper}, w = {width:.3g} cm", fontsize=10)
             if j == 0:
                 ax.set_ylabel(label)
     handles = [plt.Line2D([], [], marker="o", color="tab:blue", ls="none", label="planar rod"),
