@@ -65,6 +65,7 @@ CASES = [
     ("execute", "--seed", "-1", None),
     ("execute", "--engine", "bullet", None),
     ("execute", "--mu-right", "-0.2", None),
+    ("execute", "--width", "0", None),
     ("execute", "--config", MISSING, None),
     ("execute", "--animation", NO_DIR + ".gif", None),
     ("fold", "--crease", "abc", None),
