@@ -155,6 +155,7 @@ def test_switching_configs_keeps_both_versions(repo_a, tmp_path):
     print(f"switch back: {back:.1f} s")
 
 
+@pytest.mark.slow  # a second clone's pipeline run: about 20 s
 def test_second_clone_shares_the_first_ones_store(repo_a, tmp_path):
     """Another user's clone, pointed at clone A's store: same bytes, nothing computed."""
     b = clone(tmp_path / "clone_b")
@@ -170,6 +171,8 @@ def test_second_clone_shares_the_first_ones_store(repo_a, tmp_path):
     print(f"second clone: {took:.1f} s (first run: {(repo_a / 'run_seconds').read_text()} s)")
 
 
+@pytest.mark.slow  # two dry runs of the tiny pipeline after edits: about 30 s (tests/test_versions.py checks the
+#                   stages' module closures that decide it)
 def test_editing_a_figure_module_reruns_no_upstream_stage(repo_a):
     fig = repo_a / "src/paperfold/figures/trajectories.py"
     text = fig.read_text()

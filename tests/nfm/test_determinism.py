@@ -47,6 +47,8 @@ def busy_cpus():
             p.wait()
 
 
+@pytest.mark.slow  # two trainings in fresh interpreters, one under load: about 26 s (tests/nfm/test_nfm.py checks
+#                   that two trainings in one process give the same weights)
 def test_two_trainings_give_the_same_bytes_quiet_and_under_load(tmp_path, request):
     quiet = _train(tmp_path / "quiet.pt", "1")
     request.getfixturevalue("busy_cpus")
