@@ -45,9 +45,11 @@ run: check-args venv
 	$(BIN)/snakemake -j$(JOBS) $(if $(PROFILE),--profile workflow/profiles/$(PROFILE)) $(TARGET) \
 	  $(if $(CONFIG),--configfile $(CONFIG))
 
-# the default tests on two pytest workers; a test file stays on one worker (its module fixtures are built once)
+# the default tests on two pytest workers; a test file stays on one worker (its module fixtures are built once);
+# one OpenMP/BLAS thread per worker, so that two workers do not oversubscribe two cores (3 min 20 s against 3 min
+# 54 s warm on 2 cores)
 test: venv
-	$(BIN)/python -m pytest -n 2 --dist loadfile
+	OMP_NUM_THREADS=1 $(BIN)/python -m pytest -n 2 --dist loadfile
 
 test-slow: venv
 	$(BIN)/python -m pytest -m slow

@@ -155,7 +155,6 @@ def test_switching_configs_keeps_both_versions(repo_a, tmp_path):
     print(f"switch back: {back:.1f} s")
 
 
-@pytest.mark.slow  # a second clone's pipeline run: about 20 s
 def test_second_clone_shares_the_first_ones_store(repo_a, tmp_path):
     """Another user's clone, pointed at clone A's store: same bytes, nothing computed."""
     b = clone(tmp_path / "clone_b")
