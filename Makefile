@@ -46,8 +46,8 @@ run: check-args venv
 	  $(if $(CONFIG),--configfile $(CONFIG))
 
 # the default tests on two pytest workers; a test file stays on one worker (its module fixtures are built once);
-# one OpenMP/BLAS thread per worker, so that two workers do not oversubscribe two cores (3 min 20 s against 3 min
-# 54 s warm on 2 cores)
+# one OpenMP/BLAS thread per worker, so that two workers do not oversubscribe two cores (3 min 22 s against
+# 3 min 54 s warm on 2 cores)
 test: venv
 	OMP_NUM_THREADS=1 $(BIN)/python -m pytest -n 2 --dist loadfile
 
