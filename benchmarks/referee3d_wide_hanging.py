@@ -3,7 +3,8 @@ drop ratio against the exact heavy elastica) on the full-width strip mesh (docs/
 3D"), at the widths of the width study, with the clamp at the element's hinge (the width study's) or at the
 column on the clamp line.
 
-    PYTHONPATH=src OMP_NUM_THREADS=1 python benchmarks/referee3d_wide_hanging.py ["[(width_m, edge_m, across, hinge_clamp), ...]"]
+    PYTHONPATH=src OMP_NUM_THREADS=1 python benchmarks/referee3d_wide_hanging.py \
+        ["[(width_m, edge_m, across, hinge_clamp), ...]"]
 
 The default cases are the width study's two meshes (paperfold.referee3d.width.width_settings) and each with the
 column clamp.
@@ -29,7 +30,8 @@ def main() -> None:
     if len(sys.argv) > 1:
         cases = ast.literal_eval(sys.argv[1])
     else:
-        cases = [(w, width_settings(w).edge_m, width_settings(w).across, h) for w in (0.025, 0.21) for h in (True, False)]
+        cases = [(w, width_settings(w).edge_m, width_settings(w).across, h)
+                 for w in (0.025, 0.21) for h in (True, False)]
     for width, edge, across, hinge in cases:
         for lbar in (1.04, 2.08, 3.125):
             st = dataclasses.replace(width_settings(width), edge_m=edge, across=int(across), hinge_clamp=bool(hinge))
