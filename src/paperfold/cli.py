@@ -502,14 +502,15 @@ def _cmd_execute(args: argparse.Namespace) -> dict:
         if anim.suffix.lower() != ".gif":
             raise CliError(f"--animation {anim}: the animation is a GIF; give a path ending in .gif")
     profile = sheet_profile(args.paper)
+    pert = None
+    if args.seed is not None:  # a trial's draw; MuJoCo's contact has one coefficient, --mu-s
+        pert = draw_perturbation(np.random.default_rng(args.seed), len(poses), args.mu_s,
+                                 args.mu_s if args.engine == "mujoco" else args.mu_k)
     if args.engine == "mujoco":
-        return _execute_mujoco(args, poses, sc, entry, jaw_depth, anim, profile, mu_pp)
+        return _execute_mujoco(args, poses, sc, entry, jaw_depth, anim, profile, mu_pp, pert)
     if args.mu_right is not None:
         raise CliError("--mu-right: per-half table friction is the 3D engine's (--engine mujoco); the planar "
                        "engine's halves get their frictions from --seed's draw")
-    pert = None
-    if args.seed is not None:
-        pert = draw_perturbation(np.random.default_rng(args.seed), len(poses), args.mu_s, args.mu_k)
     width = float(entry["width"]) if args.width is None else float(args.width)
     try:
         ex = execute(poses, float(sc["C_m"]), float(entry["length"]), width, float(sc["lgb_m"]),
@@ -538,18 +539,16 @@ def _cmd_execute(args: argparse.Namespace) -> dict:
 
 
 def _execute_mujoco(args: argparse.Namespace, poses, sc: dict, entry: dict, jaw_depth: float, anim,
-                    profile: str, mu_pp: float | None) -> dict:
+                    profile: str, mu_pp: float | None, pert=None) -> dict:
     """``paperfold execute --engine mujoco``: the trajectory on the 3D shell sheet (docs/referee3d.md): the
     referee's ribbon for a rectangle (its width cancels), or with ``--width`` the full-width sheet of the width
     study (:func:`paperfold.referee3d.width.width_settings`); one friction coefficient (``--mu-s``, ``--mu-right``
     for the right half), or ``--seed``'s draw of a trial (the planar engine's and the grid's: each half's
     friction, the true ``L_gb``, the jitter); the layers' friction on each other ``mu_pp`` (config
-    ``robot.mu_pp``; null: no self-contact)."""
-    import numpy as np
-
+    ``robot.mu_pp``; null: no self-contact). ``pert``: ``--seed``'s draw."""
     from paperfold.referee3d import STRIP_WIDTH_M, MujocoSettings, execute_mujoco
     from paperfold.referee3d.width import width_settings
-    from paperfold.robot.execute import InfeasibleTrajectory, TrajectoryError, draw_perturbation
+    from paperfold.robot.execute import InfeasibleTrajectory, TrajectoryError
 
     if profile != "uniform":
         raise CliError(f"paper {args.paper!r}: the 3D engine meshes rectangles only (its strip referee)")
@@ -562,9 +561,6 @@ def _execute_mujoco(args: argparse.Namespace, poses, sc: dict, entry: dict, jaw_
     except ValueError as e:
         raise CliError(f"--width {args.width}: {e}") from None
     width = STRIP_WIDTH_M if args.width is None else float(args.width)
-    pert = None
-    if args.seed is not None:
-        pert = draw_perturbation(np.random.default_rng(args.seed), len(poses), args.mu_s, args.mu_s)
     try:
         ex = execute_mujoco(poses, float(sc["C_m"]), float(entry["length"]), width, float(sc["lgb_m"]),
                             **({} if pert is not None else {"mu_s": args.mu_s, "mu_right": args.mu_right}),
