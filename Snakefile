@@ -6,7 +6,7 @@ from pathlib import Path
 from snakemake.utils import min_version, validate
 
 from paperfold.config import load_config
-from paperfold.versions import check_store, release_stale_locks, seal_store
+from paperfold.store import check_store, release_stale_locks, seal_store
 
 min_version("9.0")
 

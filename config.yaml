@@ -182,7 +182,7 @@ online:
     window_margin_m: 0.03       # the replan's window: the part's start and goal box grown by this
 
 # the simulated experiments of paper Sec. VI (workflow/rules/experiments.smk, src/paperfold/experiments/grid.py):
-# every scenario x method x trial executed on the simulated sheet (src/paperfold/robot/execute.py)
+# every scenario x method x trial executed on the simulated sheet (src/paperfold/referee/planar/execute.py)
 experiments:
   trials: 10            # per scenario and method: the paper ran 10 (7 scenarios x 4 methods x 10 = 280 trials)
   seed: 0               # trial k of a scenario draws its perturbation from (seed, scenario, k): every method meets it
@@ -199,7 +199,7 @@ experiments:
     - {name: CBn, paper: CB, width: 0.025, crease: half, camera_height_m: 0.45}
   mu_s: 0.12            # the table's friction: the paper measured mu_s = 0.12 (Sec. VI, a slick table)
   mu_k: 0.12            # not measured in the paper: taken equal to mu_s
-  # spreads (sigma) of each trial's perturbation, paperfold.robot.execute.PERTURBATION_SPREAD:
+  # spreads (sigma) of each trial's perturbation, paperfold.referee.planar.execute.PERTURBATION_SPREAD:
   spread:
     mu_rel: 0.05        # each half's friction +-5 % around mu_s: an assumption (the paper blames an uneven table)
     lgb_rel: 0.035      # the true L_gb vs the planner's: what a 1 mm drop-reading error does to A4 (measure-lgb)

@@ -12,8 +12,8 @@ import time
 
 import yaml
 
-from paperfold.robot.execute import execute, load_trajectory
-from paperfold.robot.sheet import sheet_profile
+from paperfold.referee.planar.execute import execute, load_trajectory
+from paperfold.referee.planar.sheet import sheet_profile
 
 
 def run(path, papers, resolution=None, simulator=None):

@@ -10,7 +10,7 @@ included), then the same figures over all frames.
 Then the same frames from a camera tilted 30 deg from straight down, its axis through x = 0.2 m
 (:func:`paperfold.online.camera.tilted_camera`), beyond the far edge looking back and on the grip's side looking
 towards +x, at 0.6, 0.7 and 0.8 m, rendered through the true camera and measured through the camera
-:func:`paperfold.online.calibrate.calibrate` recovered from rendered views of a 7 x 5 ChArUco board (40 mm
+:func:`paperfold.online.charuco.calibrate` recovered from rendered views of a 7 x 5 ChArUco board (40 mm
 squares, 30 mm markers; 10 views at 20-40 deg, then the board on the table), so the calibration's own error is
 in the figures: per camera its height and tilt error, then per paper the worst absolute error of the far edge's
 ``x`` and the median and worst ``|dx error|`` against the first frame. These frames are rendered at
@@ -30,7 +30,7 @@ from pathlib import Path
 import numpy as np
 import yaml
 
-from paperfold.online.calibrate import Board, calibrate
+from paperfold.online.charuco import Board, calibrate
 from paperfold.online.camera import RenderSettings, board_views, lifted_halves, render, tilted_camera
 from paperfold.online.interfaces import CameraModel
 from paperfold.online.perception import PerceptionSettings, measure

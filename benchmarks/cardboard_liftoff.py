@@ -6,7 +6,7 @@ path needs ``D >= 1.3`` (``benchmarks/sheet_reach.py``). Off that manifold the g
 family, from the flat grasp, the grip path is driven through the DER of the whole sheet on a table of friction 10
 (:data:`paperfold.planning.liftoff.STICK_MU`, so that nothing slides; ``D`` = the table's ``|F_x| / F_n`` over every
 load step, the largest curvature over the poses), and executed by the simulated robot
-(:func:`paperfold.robot.execute.execute`) at ``mu_s = mu_k = 0.12``, unperturbed: its sliding, status and fold
+(:func:`paperfold.referee.planar.execute.execute`) at ``mu_s = mu_k = 0.12``, unperturbed: its sliding, status and fold
 error. Every path ends at the same state above the half fold's crease line, ``(x, z) = (2.0, 0.8) L_gb`` with the
 dataset's ``alpha`` there (``D`` = 0.004 on the manifold), except where it fails before.
 
@@ -36,8 +36,8 @@ GOAL = (2.0, 0.8)
 def der_path(poses):
     """``(D, kappa, failure)`` per pose of ``poses`` ``(n, 3)`` on the table of friction STICK_MU."""
     from paperfold.planning.liftoff import STICK_MU, _kappa
-    from paperfold.robot.sheet import SheetSpec
-    from paperfold.robot.simulator import ExecutionError, SheetSimulator
+    from paperfold.referee.planar.sheet import SheetSpec
+    from paperfold.referee.planar.simulator import ExecutionError, SheetSimulator
     from paperfold.rod.contact import Friction
 
     sim = SheetSimulator(SheetSpec(LENGTH_M, LGB_M), Friction(STICK_MU, STICK_MU))
@@ -57,7 +57,7 @@ def der_path(poses):
 
 
 def robot(poses):
-    from paperfold.robot.execute import execute
+    from paperfold.referee.planar.execute import execute
 
     pm = np.array(poses, dtype=float)
     pm[:, :2] *= LGB_M

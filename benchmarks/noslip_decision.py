@@ -1,7 +1,7 @@
 """The no-slip decision on whole trajectories (docs/experiments.md, "the no-slip decision"): each trajectory
 executed on a sticky table (mu_s = mu_k = MU, default 10), the grip moved waypoint by waypoint (the approach from
 the flat grasp, then the waypoints); before each move, from the simulator's state, the no-slip solution of that
-move (paperfold.robot.noslip.no_slip_demand, the lying run held where it lies) and its largest friction demand.
+move (paperfold.referee.planar.noslip.no_slip_demand, the lying run held where it lies) and its largest friction demand.
 
     OMP_NUM_THREADS=1 .venv/bin/python benchmarks/noslip_decision.py [--mu 10] results/trajectories/*.csv
 
@@ -17,10 +17,10 @@ import time
 import numpy as np
 import yaml
 
-from paperfold.robot import ExecutionError, SheetSimulator, SheetSpec
-from paperfold.robot.execute import load_trajectory
-from paperfold.robot.noslip import no_slip_demand
-from paperfold.robot.sheet import sheet_profile
+from paperfold.referee.planar import ExecutionError, SheetSimulator, SheetSpec
+from paperfold.referee.planar.execute import load_trajectory
+from paperfold.referee.planar.noslip import no_slip_demand
+from paperfold.referee.planar.sheet import sheet_profile
 from paperfold.rod.contact import Friction
 
 

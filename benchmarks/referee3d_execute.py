@@ -10,8 +10,8 @@ import dataclasses
 import json
 
 from paperfold.config import paper
-from paperfold.referee3d import MujocoSettings, execute_mujoco
-from paperfold.robot.execute import execute, load_trajectory
+from paperfold.referee.mujoco import MujocoSettings, execute_mujoco
+from paperfold.referee.planar.execute import execute, load_trajectory
 from paperfold.units import MU_S
 
 

@@ -6,7 +6,7 @@ gravity onto the bottom layer; self-collision off and on.
 """
 import sys, numpy as np, mujoco
 
-from paperfold.referee3d.model import ribbon_mesh, sheet_xml, SheetMesh
+from paperfold.referee.mujoco.model import ribbon_mesh, sheet_xml, SheetMesh
 L = 0.1; mesh = ribbon_mesh(L, 0.005, 0.005)
 x = mesh.vertices[:, 0].copy()
 # fold about x = L/2 with a half circle of radius r: x > L/2 - ... map arc length to a U (top layer above)

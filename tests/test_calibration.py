@@ -7,7 +7,7 @@ import pytest
 from _cli import run_cli
 from elastica import hanging_cantilever
 
-from paperfold.calibration import MeasurementError, drop_ratio, lbar_from_drop_ratio, measure_lgb
+from paperfold.lgb import MeasurementError, drop_ratio, lbar_from_drop_ratio, measure_lgb
 
 
 @pytest.mark.parametrize("lbar", [0.5, 1.0, 2.0, 3.0, 4.5, 6.0])
@@ -86,7 +86,7 @@ def test_whole_configured_curve_converges_under_each_blas_kernel():
 
     root = Path(__file__).resolve().parents[1]
     cal = yaml.safe_load((root / "config.yaml").read_text())["calibration"]
-    code = ("import json, numpy as np; from paperfold.calibration import calibration_curve; "
+    code = ("import json, numpy as np; from paperfold.lgb import calibration_curve; "
             f"c = calibration_curve(np.linspace({cal['lbar_min']}, {cal['lbar_max']}, {cal['n_points']}), "
             f"{cal['n_edges']}); print(json.dumps(c['eps'].tolist()))")
     curves = {}
@@ -107,7 +107,7 @@ def test_whole_configured_curve_converges_under_each_blas_kernel():
 def test_a_strip_that_fails_from_flat_is_solved_by_continuation(monkeypatch):
     """Where the solve from the flat strip does not converge, the curve continues from the neighbouring strip
     and finds the same equilibrium."""
-    from paperfold import calibration
+    from paperfold import lgb as calibration
     from paperfold.rod import SolveError
 
     lbar = np.array([4.0, 4.1, 4.2])

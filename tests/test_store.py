@@ -11,7 +11,7 @@ import pytest
 from _cli import run_cli, tiny_checkpoint
 
 from paperfold.provenance import ArtifactError, file_sha256, verify_artifact, write_sidecar
-from paperfold.versions import check_store, seal_store
+from paperfold.store import check_store, seal_store
 
 
 def stored(results: Path, store: Path, key: str, name: str, make) -> Path:

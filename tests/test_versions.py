@@ -7,7 +7,7 @@ from pathlib import Path
 import pytest
 
 from paperfold.provenance import code_version, module_closure, provenance_record, script_code_version
-from paperfold.versions import StoreError, check_store, list_versions
+from paperfold.store import StoreError, check_store, list_versions
 
 ROOT = Path(__file__).resolve().parents[1]
 SCRIPTS = ROOT / "workflow/scripts"

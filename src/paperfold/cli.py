@@ -205,7 +205,7 @@ def _cmd_hang(args: argparse.Namespace) -> dict:
 
 
 def _cmd_measure_lgb(args: argparse.Namespace) -> dict:
-    from paperfold.calibration import MeasurementError, measure_lgb
+    from paperfold.lgb import MeasurementError, measure_lgb
 
     try:
         m = measure_lgb(args.length, args.drop, args.drop_uncertainty)
@@ -470,15 +470,15 @@ def _cmd_baseline(args: argparse.Namespace) -> dict:
 def _cmd_execute(args: argparse.Namespace) -> dict:
     import numpy as np
 
-    from paperfold.robot import ExecutionError
-    from paperfold.robot.execute import (
+    from paperfold.referee.planar import ExecutionError
+    from paperfold.referee.planar.execute import (
         InfeasibleTrajectory,
         TrajectoryError,
         draw_perturbation,
         execute,
         load_trajectory,
     )
-    from paperfold.robot.sheet import sheet_profile
+    from paperfold.referee.planar.sheet import sheet_profile
 
     cfg = _config_sections(args.config)
     jaw_depth = float(cfg["robot"]["jaw"]["depth_m"])
@@ -542,13 +542,13 @@ def _execute_mujoco(args: argparse.Namespace, poses, sc: dict, entry: dict, jaw_
                     profile: str, mu_pp: float | None, pert=None) -> dict:
     """``paperfold execute --engine mujoco``: the trajectory on the 3D shell sheet (docs/referee3d.md): the
     referee's ribbon for a rectangle (its width cancels), or with ``--width`` the full-width sheet of the width
-    study (:func:`paperfold.referee3d.width.width_settings`); one friction coefficient (``--mu-s``, ``--mu-right``
+    study (:func:`paperfold.referee.mujoco.width.width_settings`); one friction coefficient (``--mu-s``, ``--mu-right``
     for the right half), or ``--seed``'s draw of a trial (the planar engine's and the grid's: each half's
     friction, the true ``L_gb``, the jitter); the layers' friction on each other ``mu_pp`` (config
     ``robot.mu_pp``; null: no self-contact). ``pert``: ``--seed``'s draw."""
-    from paperfold.referee3d import STRIP_WIDTH_M, MujocoSettings, execute_mujoco
-    from paperfold.referee3d.width import width_settings
-    from paperfold.robot.execute import InfeasibleTrajectory, TrajectoryError
+    from paperfold.referee.mujoco import STRIP_WIDTH_M, MujocoSettings, execute_mujoco
+    from paperfold.referee.mujoco.width import width_settings
+    from paperfold.referee.planar.execute import InfeasibleTrajectory, TrajectoryError
 
     if profile != "uniform":
         raise CliError(f"paper {args.paper!r}: the 3D engine meshes rectangles only (its strip referee)")
@@ -591,8 +591,8 @@ def _cmd_fold(args: argparse.Namespace) -> dict:
     import numpy as np
 
     from paperfold.online.trial import fold_trial
-    from paperfold.robot.execute import Perturbation, TrajectoryError, draw_perturbation, load_trajectory
-    from paperfold.robot.sheet import sheet_profile
+    from paperfold.referee.planar.execute import Perturbation, TrajectoryError, draw_perturbation, load_trajectory
+    from paperfold.referee.planar.sheet import sheet_profile
 
     cfg = _config_sections(args.config)
     papers = cfg.get("papers", {})
@@ -637,7 +637,7 @@ def _read_image(path: str, what: str):
 
 
 def _cmd_calibrate_camera(args: argparse.Namespace) -> dict:
-    from paperfold.online.calibrate import Board, CalibrationError, calibrate, read_intrinsics, write_camera
+    from paperfold.online.charuco import Board, CalibrationError, calibrate, read_intrinsics, write_camera
 
     try:
         board = Board(Board.parse_squares(args.board), args.square_m, args.marker_m, args.dictionary)
@@ -660,7 +660,7 @@ def _cmd_calibrate_camera(args: argparse.Namespace) -> dict:
 
 
 def _cmd_measure(args: argparse.Namespace) -> dict:
-    from paperfold.online.calibrate import CalibrationError, read_camera
+    from paperfold.online.charuco import CalibrationError, read_camera
     from paperfold.online.perception import PerceptionError, PerceptionSettings, measure
 
     try:
@@ -763,7 +763,7 @@ def _print_human(cmd: str, out: dict) -> None:
     if cmd == "verify":
         _print_verify(out)
     if cmd in ("lineage", "versions"):
-        from paperfold.versions import format_lineage, format_versions
+        from paperfold.store import format_lineage, format_versions
 
         print(format_lineage(out) if cmd == "lineage" else format_versions(out))
         return
@@ -1051,13 +1051,13 @@ def build_parser() -> argparse.ArgumentParser:
 
 
 def _cmd_lineage(args: argparse.Namespace) -> dict:
-    from paperfold.versions import lineage
+    from paperfold.store import lineage
 
     return lineage(args.trajectory, args.root)
 
 
 def _cmd_versions(args: argparse.Namespace) -> dict:
-    from paperfold.versions import StoreError, list_versions
+    from paperfold.store import StoreError, list_versions
 
     try:
         return list_versions(args.store, args.results)

@@ -368,7 +368,7 @@ class NarrowStripConfig(Section):
 
 
 class PerturbationSpreadConfig(Section):
-    """Spreads of a trial's perturbation (paperfold.robot.execute.PERTURBATION_SPREAD, where each comes from)."""
+    """Spreads of a trial's perturbation (paperfold.referee.planar.execute.PERTURBATION_SPREAD, where each comes from)."""
 
     mu_rel: float = Field(0.05, ge=0, le=0.5, description="relative sigma of each half's friction [-]")
     lgb_rel: float = Field(0.035, ge=0, le=0.2, description="relative sigma of the true L_gb vs the planner's [-]")
@@ -377,14 +377,14 @@ class PerturbationSpreadConfig(Section):
 
 
 class SheetResolutionConfig(Section):
-    """The simulated sheet's rod (paperfold.robot.sheet.SheetSpec); null = the simulator's own default."""
+    """The simulated sheet's rod (paperfold.referee.planar.sheet.SheetSpec); null = the simulator's own default."""
 
     min_edges: int | None = Field(None, ge=4, description="at least this many edges (simulator default 100)")
     max_edge_m: float | None = Field(None, gt=0, description="edges no longer than this [m] (default 0.002)")
 
 
 class SimulatorStepConfig(Section):
-    """Load stepping of the simulated robot (paperfold.robot.simulator.SheetSimulator); null = its default."""
+    """Load stepping of the simulated robot (paperfold.referee.planar.simulator.SheetSimulator); null = its default."""
 
     max_step: float | None = Field(None, gt=0, description="longest gripper step [L_gb] (default 0.05)")
     max_turn: float | None = Field(None, gt=0, description="largest grip turn per step [rad] (default 3 deg)")

@@ -32,7 +32,7 @@ from paperfold.experiments.grid import (
 )
 from paperfold.experiments.tables import fold_results, merge_trials, summarise, width_study
 from paperfold.planning.scenarios import experiment_scenario
-from paperfold.robot.execute import PERTURBATION_SPREAD, draw_perturbation
+from paperfold.referee.planar.execute import PERTURBATION_SPREAD, draw_perturbation
 
 ROOT = Path(__file__).resolve().parents[2]
 BIN = Path(sys.executable).parent
@@ -101,7 +101,7 @@ def test_a_sheet_that_left_the_table_is_a_no_fold_row_counted_as_failed_with_its
 
 def _refused(inp) -> dict:
     """A controller stopped by the jaw's refusal of its third pose (as the closed loop reports it: text)."""
-    from paperfold.robot.execute import INFEASIBLE_PREFIX
+    from paperfold.referee.planar.execute import INFEASIBLE_PREFIX
 
     return _stub(inp) | {"completed": False, "completed_waypoints": 2,
                          "failure": f"the simulated sheet cannot follow the gripper: {INFEASIBLE_PREFIX} 2 ..."}
@@ -230,7 +230,7 @@ def test_no_slide_execution_folds_to_half_the_crease(tmp_path):
     is then C/2 (the edge put down at C, ``(x_e - d) / 2``). The same lift on the paper's table (mu = 0.12) slides
     millimetres, and costs half of it."""
     from paperfold.experiments.grid import TrialInputs, run_open_loop
-    from paperfold.robot.execute import Perturbation, load_trajectory
+    from paperfold.referee.planar.execute import Perturbation, load_trajectory
 
     path = _trajectory(tmp_path / "A4_half.csv")
     sc = experiment_scenario("A4_half", PAPERS)
@@ -446,10 +446,10 @@ def test_the_closed_loop_uses_the_tabulation_it_declares(tmp_path, monkeypatch):
     import paperfold.planning.scenarios
     from paperfold.experiments.closed_loop import run_closed_loop
     from paperfold.experiments.grid import TrialInputs
-    from paperfold.planning.manifold import GridManifold
+    from paperfold.planning.tabulation import GridManifold
     from paperfold.planning.scenarios import build_manifold_grid
     from paperfold.provenance import file_sha256
-    from paperfold.robot.execute import Perturbation, load_trajectory
+    from paperfold.referee.planar.execute import Perturbation, load_trajectory
 
     model = toy_model()
     model.save(tmp_path / "nfm.pt")

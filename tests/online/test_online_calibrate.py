@@ -10,7 +10,7 @@ import pytest
 import yaml
 
 from paperfold.cli import main
-from paperfold.online.calibrate import Board, CalibrationError, calibrate, read_camera, write_camera
+from paperfold.online.charuco import Board, CalibrationError, calibrate, read_camera, write_camera
 from paperfold.online.camera import RenderSettings, board_views, lifted_halves, render, tilted_camera
 from paperfold.online.interfaces import STRAIGHT_DOWN, CameraModel, Intrinsics
 from paperfold.online.perception import PerceptionError, measure
@@ -87,7 +87,7 @@ def test_calibration_refuses_what_it_cannot_use(calibrated):
     with pytest.raises(CalibrationError, match="above the limit"):  # wrong square size: corners do not fit
         calibrate(views[-1:], BOARD, ORIGIN, intrinsics=Intrinsics(fx=400.0, fy=800.0, distortion=DISTORTION),
                   max_error_px=0.05)
-    from paperfold.online.calibrate import detect_corners
+    from paperfold.online.charuco import detect_corners
 
     crop = views[-1].copy()  # all but the board's first column of squares covered
     crop[:, int(detect_corners(BOARD, crop)[1][:, 0].min()) + 28:] = 90

@@ -22,7 +22,7 @@ from paperfold.online.mpc import (
     split_indices,
 )
 from paperfold.planning import plan
-from paperfold.planning.manifold import GridManifold
+from paperfold.planning.tabulation import GridManifold
 from paperfold.planning.workspace import Workspace
 from paperfold.trajectory import Trajectory, write_trajectory
 

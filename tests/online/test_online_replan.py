@@ -10,7 +10,7 @@ import pytest
 
 from paperfold.online.mpc import ClosedLoop, MPCSettings, OnlineManifold
 from paperfold.planning import discretise, plan
-from paperfold.planning.manifold import GridManifold
+from paperfold.planning.tabulation import GridManifold
 from paperfold.planning.workspace import Workspace
 
 LGB = 0.048

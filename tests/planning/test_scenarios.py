@@ -115,7 +115,7 @@ def test_plan_cli_end_to_end(model_path, tmp_path):
     net = model.predict(df["x_bar"].to_numpy(), df["z_bar"].to_numpy())
     assert np.allclose(df["alpha"], net["alpha"], atol=1e-8)  # alpha from the network itself
     # the reported cost is the shortest-path cost on the same grid
-    from paperfold.planning.manifold import GridManifold
+    from paperfold.planning.tabulation import GridManifold
 
     grid = GridManifold.load(model_path.with_name("manifold_grid.npz"))
     g = discretise(grid, model.workspace_outline(), delta / LGB, penalty_ls_bar=0.958)

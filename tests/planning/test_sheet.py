@@ -7,7 +7,7 @@ import scipy.sparse as sp
 from scipy.sparse.csgraph import connected_components
 
 from paperfold.planning import plan
-from paperfold.planning.manifold import GridManifold
+from paperfold.planning.tabulation import GridManifold
 from paperfold.planning.sheet import (
     SheetLimits,
     SheetManifold,
@@ -437,7 +437,7 @@ def test_the_cardboard_stand_up_keeps_the_horizontal_force_zero_and_does_not_sli
     stand-up), where the sheet must stay on the table and not slide (0.1 mm)."""
     from paperfold.planning.liftoff import build_standups, flip_up_poses
     from paperfold.planning.sheet import lift_curve
-    from paperfold.robot.execute import execute
+    from paperfold.referee.planar.execute import execute
 
     lift = lift_curve(ls_max=2.0, ls_step=0.01)
     xs, zs = np.arange(0.0, 3.0 + 1e-9, 0.1), np.arange(0.0, 2.0 + 1e-9, 0.1)

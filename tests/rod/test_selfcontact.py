@@ -161,7 +161,7 @@ def test_a_strip_pressed_onto_another_does_not_pass_through_it(mu_pp):
 
 
 def test_self_contact_changes_nothing_where_no_layers_touch():
-    from paperfold.robot import SheetSimulator, SheetSpec
+    from paperfold.referee.planar import SheetSimulator, SheetSpec
 
     out = []
     for mu_pp, jaw in ((None, 0.0), (0.3, 0.0), (0.3, 0.02 / 0.048), (None, 0.02 / 0.048)):  # and the jaw's 20 mm
@@ -176,7 +176,7 @@ def test_self_contact_changes_nothing_where_no_layers_touch():
 def test_robot_mu_pp_reaches_the_grid_s_executions():
     from paperfold.config import default_config
     from paperfold.experiments.grid import TrialSettings
-    from paperfold.robot.execute import SheetRobot
+    from paperfold.referee.planar.execute import SheetRobot
 
     cfg = default_config().as_dict()
     assert cfg["robot"]["mu_pp"] == 0.5

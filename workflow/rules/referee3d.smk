@@ -1,4 +1,4 @@
-# The 3D referee beside the planar engine (docs/referee3d.md, src/paperfold/referee3d/agreement.py): every
+# The 3D referee beside the planar engine (docs/referee3d.md, src/paperfold/referee/mujoco/agreement.py): every
 # rectangle scenario's open-loop trajectories executed unperturbed on both engines, one job per scenario, then one
 # table (md, csv). Not part of TARGET=all: `make run TARGET=results/tables/referee_agreement.md`, or
 # snakemake -j2 results/tables/referee_agreement.md
@@ -49,7 +49,7 @@ rule referee_agreement:
         "../scripts/referee_agreement.py"
 
 
-# The width study in 3D (docs/referee3d.md, src/paperfold/referee3d/width.py): the grid's perturbed trials of each
+# The width study in 3D (docs/referee3d.md, src/paperfold/referee/mujoco/width.py): the grid's perturbed trials of each
 # narrow strip and its wide paper (the same seeds and draws) for every open-loop method, on the MuJoCo sheet of
 # the true width; one job per scenario and method, then the table beside the planar grid's. Not part of
 # TARGET=all: `make run TARGET=results/tables/width_study_3d.md` (about an hour on 2 cores).

@@ -4,7 +4,7 @@ from pathlib import Path
 sys.path.insert(0, str(Path(snakemake.scriptdir)))  # noqa: F821
 from _log import redirect
 
-from paperfold.calibration import write_curve
+from paperfold.lgb import write_curve
 
 redirect(snakemake)  # noqa: F821
 cfg = snakemake.params.calibration  # noqa: F821

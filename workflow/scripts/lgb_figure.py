@@ -5,7 +5,7 @@ sys.path.insert(0, str(Path(snakemake.scriptdir)))  # noqa: F821
 from _log import redirect
 
 from paperfold.config import paper_from_entry
-from paperfold.figures.calibration import plot_curve
+from paperfold.figures.lgb import plot_curve
 
 redirect(snakemake)  # noqa: F821
 papers = {k: paper_from_entry(k, v) for k, v in snakemake.params.papers.items()}  # noqa: F821

@@ -6,7 +6,7 @@ sys.path.insert(0, str(Path(snakemake.scriptdir)))
 from _log import redirect
 
 from paperfold.provenance import config_digest, file_sha256
-from paperfold.referee3d.agreement import agreement_markdown, write_agreement
+from paperfold.referee.mujoco.agreement import agreement_markdown, write_agreement
 
 redirect(snakemake)
 rows = []

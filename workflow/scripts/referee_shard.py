@@ -6,7 +6,7 @@ from _log import redirect
 
 from paperfold.planning.scenarios import Scenario
 from paperfold.provenance import atomic_path, config_digest, dumps, file_sha256
-from paperfold.referee3d.agreement import AGREEMENT_COLUMNS, agreement_rows
+from paperfold.referee.mujoco.agreement import AGREEMENT_COLUMNS, agreement_rows
 
 redirect(snakemake)
 spec = Scenario(**dict(snakemake.params.spec))

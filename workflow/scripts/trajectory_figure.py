@@ -6,7 +6,7 @@ from _log import redirect
 
 from paperfold.figures.trajectories import plot_trajectory
 from paperfold.nfm import NFM
-from paperfold.planning.manifold import GridManifold
+from paperfold.planning.tabulation import GridManifold
 from paperfold.trajectory import read_trajectory
 
 redirect(snakemake)

@@ -7,7 +7,7 @@ from _log import redirect
 
 from paperfold.figures.trajectories import plot_half_folds, plot_lgb_sweep
 from paperfold.nfm import NFM
-from paperfold.planning.manifold import GridManifold
+from paperfold.planning.tabulation import GridManifold
 from paperfold.planning.scenarios import PlanningSettings, plan_lgb_sweep
 from paperfold.provenance import file_sha256
 from paperfold.trajectory import read_trajectory

@@ -7,7 +7,7 @@ from _log import redirect
 from paperfold.experiments.grid import TrialSettings, write_shard
 from paperfold.planning.scenarios import Scenario
 from paperfold.provenance import config_digest
-from paperfold.referee3d.width import width_trials
+from paperfold.referee.mujoco.width import width_trials
 
 redirect(snakemake)
 experiments = dict(snakemake.params.experiments)

@@ -45,12 +45,12 @@ def sweep_scenario(scenario, methods, coefficients, root: str | Path = "results/
     :class:`~paperfold.planning.scenarios.Scenario`) at each friction coefficient (``mu_k = mu_s``).
 
     A method without a trajectory (a failed plan) is ``no_trajectory`` at every coefficient; one refused by the
-    jaw (:class:`~paperfold.robot.execute.InfeasibleTrajectory`) ``infeasible``; one that cannot start ``error``.
+    jaw (:class:`~paperfold.referee.planar.execute.InfeasibleTrajectory`) ``infeasible``; one that cannot start ``error``.
     """
     from paperfold.experiments.grid import get_method
     from paperfold.provenance import file_sha256
-    from paperfold.robot.execute import InfeasibleTrajectory, TrajectoryError, execute, load_trajectory
-    from paperfold.robot.simulator import ExecutionError
+    from paperfold.referee.planar.execute import InfeasibleTrajectory, TrajectoryError, execute, load_trajectory
+    from paperfold.referee.planar.simulator import ExecutionError
     from paperfold.units import JAW_DEPTH_M
 
     jaw = JAW_DEPTH_M if jaw_depth_m is None else float(jaw_depth_m)

@@ -1,7 +1,7 @@
 """Trials of the simulated experiments (paper Sec. VI, docs/design.md section 7): one row per trial.
 
 A **trial** executes one method's trajectory for one scenario on the simulated sheet with one drawn
-perturbation (:func:`paperfold.robot.execute.draw_perturbation`: friction per half, the sheet's true
+perturbation (:func:`paperfold.referee.planar.execute.draw_perturbation`: friction per half, the sheet's true
 ``L_gb`` against the planner's, gripper jitter per waypoint). A scenario of the grid is a
 :class:`~paperfold.planning.scenarios.Scenario` (:func:`~paperfold.planning.scenarios.experiment_scenario`:
 a paper's, or a narrow strip's, which executes its paper's trajectories on its own width).
@@ -23,11 +23,11 @@ config's spreads and resolution are the defaults.
 **A failed baseline** (a header-only trajectory whose sidecar says ``"status": "failed"``) is a row with status
 ``no_trajectory``, NaN figures and the planner's reason, not a crash. An execution that follows every waypoint
 to a fold is ``completed``; one that stops before the last waypoint (no equilibrium even with bisected steps) is a
-row with status ``incomplete`` and the fold length of :func:`paperfold.robot.execute.execute` (the edge put at
+row with status ``incomplete`` and the fold length of :func:`paperfold.referee.planar.execute.execute` (the edge put at
 ``C`` from where the sheet was left); one that ended without a fold (the sheet lifted off the table, its far edge
 behind the grip, a top layer longer than the bottom one, or a controller that never started) has status
 ``no_fold``, NaN figures and the reason; a trajectory that puts the gripper's jaw below the table
-(:func:`paperfold.robot.execute.check_jaw`) has status ``infeasible`` and NaN figures; one that cannot start (the
+(:func:`paperfold.referee.planar.execute.check_jaw`) has status ``infeasible`` and NaN figures; one that cannot start (the
 flat sheet, a trajectory beyond the sheet's reach) has status ``error`` and NaN figures.
 """
 
@@ -56,7 +56,7 @@ RESULT_FIELDS = ("fold_length_m", "fold_left_m", "fold_right_m", "sliding_m", "s
                  "spin_error_deg", "snap_events", "max_gripper_force_over_weight", "completed",
                  "completed_waypoints", "waypoints", "failure")
 #: what a runner may add (a runner without them leaves the row's defaults): the execution's own status
-#: (:attr:`paperfold.robot.execute.Execution.status`), why there is no fold, and the snaps' largest and total
+#: (:attr:`paperfold.referee.planar.execute.Execution.status`), why there is no fold, and the snaps' largest and total
 #: released energy over the sheet's weight [m] and largest jump [m]
 OPTIONAL_FIELDS = {"status": None, "no_fold_reason": "", "snap_energy_max_m": math.nan,
                    "snap_energy_total_m": math.nan, "snap_jump_max_m": math.nan}
@@ -79,7 +79,7 @@ COLUMNS = {
 }
 #: a row's status: the whole trajectory followed / stopped before its end / ended without a fold (the sheet
 #: lifted off the table, not a fold) / the jaw below the table / no trajectory (failed plan) / the execution
-#: could not start (the words of paperfold.robot.execute.EXECUTION_STATUSES and ``no_trajectory``)
+#: could not start (the words of paperfold.referee.planar.execute.EXECUTION_STATUSES and ``no_trajectory``)
 STATUSES = ("completed", "incomplete", "no_fold", "infeasible", "no_trajectory", "error")
 
 
@@ -192,8 +192,8 @@ def get_method(name: str) -> Method:
 
 
 def run_open_loop(inp: TrialInputs) -> dict:
-    """The trajectory executed as it is (paperfold.robot.execute.execute), both halves of the sheet."""
-    from paperfold.robot.execute import execute
+    """The trajectory executed as it is (paperfold.referee.planar.execute.execute), both halves of the sheet."""
+    from paperfold.referee.planar.execute import execute
 
     sc = inp.scenario
     ex = execute(inp.poses, inp.c_m, sc.length, sc.width, inp.lgb_plan_m, profile=sc.profile,
@@ -233,7 +233,7 @@ def trial_seed(base_seed: int, scenario: str, trial: int) -> int:
 
 def trial_perturbation(seed: int, n_waypoints: int, settings: TrialSettings):
     """The perturbation of the trial with ``seed`` (the draw ``paperfold execute --seed`` makes)."""
-    from paperfold.robot.execute import draw_perturbation
+    from paperfold.referee.planar.execute import draw_perturbation
 
     return draw_perturbation(np.random.default_rng(seed), n_waypoints, settings.mu_s, settings.mu_k,
                              settings.spread or None)
@@ -259,8 +259,8 @@ def run_trial(scenario: Scenario, method: str | Method, trial: int, settings: Tr
     ``results/trajectories``; ``extra`` the method's further inputs; ``config_digest``/``code_version`` are the
     provenance the row carries."""
     from paperfold.provenance import file_sha256, read_sidecar
-    from paperfold.robot.execute import INFEASIBLE_PREFIX, InfeasibleTrajectory, TrajectoryError, load_trajectory
-    from paperfold.robot.simulator import ExecutionError
+    from paperfold.referee.planar.execute import INFEASIBLE_PREFIX, InfeasibleTrajectory, TrajectoryError, load_trajectory
+    from paperfold.referee.planar.simulator import ExecutionError
 
     m = method if isinstance(method, Method) else get_method(method)
     path = Path(trajectory) if trajectory is not None else m.trajectory_path(scenario.plan)

@@ -8,7 +8,7 @@ that ended without a fold (``no_fold``: the sheet lifted off the table, its far 
 longer than the bottom one) and one refused because a waypoint puts the gripper's jaw below the table
 (``infeasible``); those count as failed, ``no_fold`` and ``infeasible`` each in a column of its own as well, and
 never enter a fold length. Trials that stopped before the last waypoint (``incomplete``) keep their figure (the
-edge put at ``C`` from where the sheet was left, :mod:`paperfold.robot.execute`) and are counted in their own
+edge put at ``C`` from where the sheet was left, :mod:`paperfold.referee.planar.execute`) and are counted in their own
 column. Snaps: their count over all trials, and the largest energy one released (over the sheet's weight: the
 drop of the sheet's weight that releases as much) and the largest jump of any trial.
 """

@@ -1,7 +1,7 @@
 """Figures of every stage: one matplotlib setup (the non-interactive ``Agg`` backend, so a figure is written
 the same way on a laptop, a cluster node or CI), and one module per stage that draws.
 
-- :mod:`~paperfold.figures.calibration`: the hanging-test curve ``eps(l̄)`` (paper Fig. 8(b)).
+- :mod:`~paperfold.figures.lgb`: the hanging-test curve ``eps(l̄)`` (paper Fig. 8(b)).
 - :mod:`~paperfold.figures.dataset`: the dataset's coverage and the workspace outline ``W``.
 - :mod:`~paperfold.figures.nfm`: the force and ``alpha`` manifolds (paper Fig. 5(a, b)), the loss curve.
 - :mod:`~paperfold.figures.trajectories`: trajectories on the manifolds, the ``L_gb`` sweep, the methods.

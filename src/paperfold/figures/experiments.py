@@ -2,7 +2,7 @@
 animation of one execution (``paperfold execute --animation``).
 
 The side views and the animation draw an *unperturbed* execution with every accepted shape kept, in metres
-(:func:`paperfold.robot.execute.execution_frames` runs it; this module only draws): ``x`` along the table and
+(:func:`paperfold.referee.planar.execute.execution_frames` runs it; this module only draws): ``x`` along the table and
 ``z`` up, with equal aspect. The far edge's start (``x = l``) and end (``x = l + d``) are marked so the
 sliding ``d`` shows.
 """
@@ -14,7 +14,7 @@ import math
 import numpy as np
 
 from paperfold.figures import pyplot
-from paperfold.robot.execute import ExecutionFrames
+from paperfold.referee.planar.execute import ExecutionFrames
 
 __all__ = ["METHOD_COLORS", "METHOD_LABELS", "plot_executions", "plot_fold_boxplots", "plot_friction_sensitivity",
            "write_animation"]

@@ -347,10 +347,10 @@ def board_views(board, camera_model: CameraModel, origin_m: tuple[float, float],
                 rng: np.random.Generator | None = None, distance_m: float = 0.4, noise_sigma: float = 2.0,
                 px_per_square: int = 40, supersample: int = 4) -> list[np.ndarray]:
     """Rendered calibration images (:func:`render_plane`) of a ChArUco ``board``
-    (:class:`paperfold.online.calibrate.Board`) lying on the table with its origin at ``origin_m``: ``n_views``
+    (:class:`paperfold.online.charuco.Board`) lying on the table with its origin at ``origin_m``: ``n_views``
     views from ``distance_m`` at 20-40 deg from straight down, all round it and with the board off the image
     centre, seen with ``camera_model``'s intrinsics, then the last one from ``camera_model`` itself (the pose view)."""
-    from paperfold.online.calibrate import BOARD_TO_TABLE
+    from paperfold.online.charuco import BOARD_TO_TABLE
 
     tex = board.image(px_per_square)
     origin = np.array([origin_m[0], origin_m[1], 0.0])

@@ -149,11 +149,11 @@ class CameraModel:
     @classmethod
     def from_config(cls, online: dict | None) -> CameraModel:
         """From config.yaml's ``online`` section (its ``camera`` entry): the file ``calibration`` names
-        (:func:`paperfold.online.calibrate.read_camera`) where it is set, else the inline straight-down camera
+        (:func:`paperfold.online.charuco.read_camera`) where it is set, else the inline straight-down camera
         (distortion only with ``distort``)."""
         cam = dict((online or {}).get("camera") or {})
         if cam.get("calibration"):
-            from paperfold.online.calibrate import read_camera
+            from paperfold.online.charuco import read_camera
 
             return read_camera(cam["calibration"])
         w, h = cam.get("resolution", (640, 480))

@@ -40,7 +40,7 @@ import numpy as np
 from paperfold.online.interfaces import Camera, CameraModel, Robot, RobotError
 from paperfold.online.perception import Measurement, PerceptionError, PerceptionSettings, measure
 from paperfold.planning import PlanningError, discretise, plan
-from paperfold.planning.manifold import Grid, ManifoldFunction
+from paperfold.planning.tabulation import Grid, ManifoldFunction
 from paperfold.planning.workspace import Workspace
 from paperfold.units import PENALTY_LS_BAR
 
@@ -78,7 +78,7 @@ class MPCSettings:
 class OnlineManifold:
     """What replanning needs, loaded once: the tabulated manifold, the network, ``W`` and the paper.
 
-    ``table`` is read per cell by the planner (a :class:`~paperfold.planning.manifold.GridManifold`), a
+    ``table`` is read per cell by the planner (a :class:`~paperfold.planning.tabulation.GridManifold`), a
     manifold function ``f(x̄, z̄) -> {"lambda", "alpha", "ls_bar"}``; ``network`` gives ``α`` along a
     replanned part (the paper's ``F_NN``): any function ``f(x̄, z̄) -> {"alpha", ...}`` (the table itself
     will do where no network is at hand).
@@ -110,7 +110,7 @@ class OnlineManifold:
     def cells(self, delta_bar: float, margin_bar: float) -> Grid:
         """The planner's cells of size ``delta_bar`` over ``W``'s bounds widened by ``margin_bar`` (and four
         cells), discretised once per cell size and margin and kept: every replan window inside it is a block of it
-        (:meth:`~paperfold.planning.manifold.Grid.sub`), the same cells, values and costs that discretising
+        (:meth:`~paperfold.planning.tabulation.Grid.sub`), the same cells, values and costs that discretising
         the window would give, without evaluating the table again."""
         key = (float(delta_bar), float(margin_bar))
         g = self._cells.get(key)

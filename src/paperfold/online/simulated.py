@@ -1,9 +1,9 @@
-"""The simulated robot behind the online interfaces: the whole sheet of :mod:`paperfold.robot` on its table,
+"""The simulated robot behind the online interfaces: the whole sheet of :mod:`paperfold.referee.planar` on its table,
 moved by a gripper that implements :class:`~paperfold.online.interfaces.Robot`, and the sheet's state for
 :class:`~paperfold.online.camera.SimulatedCamera` (``camera = SimulatedCamera(robot.halves)``).
 
 The sheet, its halves, the perturbation and the fold's figures are those of
-:class:`paperfold.robot.execute.SheetRobot` (``robot.sheet``); this class is its driver. A controller sees
+:class:`paperfold.referee.planar.execute.SheetRobot` (``robot.sheet``); this class is its driver. A controller sees
 only ``execute``/``pose`` and camera frames; ``true_sliding_m`` is the simulator's own answer, for logs and
 tests beside what perception measured.
 """
@@ -16,7 +16,7 @@ import numpy as np
 
 from paperfold.online.camera import HalfSheet, diagonal_halves, rectangle_halves
 from paperfold.online.interfaces import RobotError
-from paperfold.robot.execute import Perturbation, SheetRobot
+from paperfold.referee.planar.execute import Perturbation, SheetRobot
 
 __all__ = ["SimulatedRobot"]
 
@@ -46,7 +46,7 @@ class SimulatedRobot:
         """Move the grip through ``(x [m], z [m], alpha [rad])`` rows in order (straight moves between them).
 
         Raises :class:`~paperfold.online.interfaces.RobotError` where the sheet has no equilibrium even with
-        bisected steps (:class:`~paperfold.robot.simulator.ExecutionError`)."""
+        bisected steps (:class:`~paperfold.referee.planar.simulator.ExecutionError`)."""
         poses = np.asarray(poses, dtype=float).reshape(-1, 3)
         if self.part_starts is None:
             start = self.sheet.commanded

@@ -5,11 +5,11 @@ for each trial (one call per trial; the network and its tabulation are loaded by
 in as an :class:`~paperfold.online.mpc.OnlineManifold`). The same function runs the open loop
 (``closed_loop=False``): the same parts, frames and log, no replanning.
 
-The protocol is that of :func:`paperfold.robot.execute.execute` (docs/design.md section 7): the flat sheet
+The protocol is that of :func:`paperfold.referee.planar.execute.execute` (docs/design.md section 7): the flat sheet
 gripped at ``(0, 0)``, a straight approach to the first waypoint (the simulated sheet's own load stepping),
 then the trajectory, here in ``online.mpc.n_parts`` parts with a camera frame before the first and after
-each. The figures are those of :meth:`paperfold.robot.execute.Execution.summary`, from the same
-:class:`~paperfold.robot.execute.SheetRobot` (:meth:`~paperfold.robot.execute.SheetRobot.result`): sliding and
+each. The figures are those of :meth:`paperfold.referee.planar.execute.Execution.summary`, from the same
+:class:`~paperfold.referee.planar.execute.SheetRobot` (:meth:`~paperfold.referee.planar.execute.SheetRobot.result`): sliding and
 fold length per half, spin error, snap events (a sheet whose halves are identical and simulated once counts
 them once), the largest gripper force over the sheet's weight. Where the run stops early (the robot could not
 follow, or the MPC found no replan) the edge is put down at ``C`` for both halves, from wherever the sheet was
@@ -19,7 +19,7 @@ edge fit), the fold figures are NaN: no fold was made.
 ``cpu_seconds`` is the process time of the trial itself: simulation, rendering, perception and replanning
 (not the loading of the network, which a grid job does once for all its trials).
 
-A :class:`~paperfold.robot.execute.Perturbation` applies as in ``execute``: the friction of each half,
+A :class:`~paperfold.referee.planar.execute.Perturbation` applies as in ``execute``: the friction of each half,
 the sheet's true ``L_gb = lgb_scale * L_gb(plan)``, and the gripper's jitter: waypoint ``k`` of the nominal
 trajectory is missed by ``jitter_m[k]``, ``jitter_rad[k]``. A part of the closed loop has as many points as
 the nominal part it replaces (Algorithm 2), so its point ``j`` of part ``i`` takes the jitter of nominal
@@ -179,7 +179,7 @@ def fold_trial(poses: np.ndarray, meta: dict, paper_entry: dict, model, *, close
     ----------
     poses : (n, 3) array
         The nominal trajectory ``(x [m], z [m], alpha [rad])``, e.g. from
-        :func:`paperfold.robot.execute.load_trajectory`.
+        :func:`paperfold.referee.planar.execute.load_trajectory`.
     meta : dict
         Its sidecar: ``scenario`` with ``C_m``, ``lgb_m`` (the planner's), ``penalty_ls_bar``, ``paper``.
     paper_entry : dict
@@ -190,7 +190,7 @@ def fold_trial(poses: np.ndarray, meta: dict, paper_entry: dict, model, *, close
     closed_loop : bool
         Replan after each part (Algorithm 2); ``False``: the same parts and frames, no replanning.
     perturbation : Perturbation, optional
-        The trial's draw (:func:`paperfold.robot.execute.draw_perturbation`); ``None``: nominal, the config's
+        The trial's draw (:func:`paperfold.referee.planar.execute.draw_perturbation`); ``None``: nominal, the config's
         ``experiments`` ``mu_s``/``mu_k`` (default :data:`paperfold.units.MU_S`) on both halves and the
         planner's ``L_gb``.
     config : dict, optional
@@ -200,9 +200,9 @@ def fold_trial(poses: np.ndarray, meta: dict, paper_entry: dict, model, *, close
     frames_dir, animation : path, optional
         Write the annotated frames as PNGs into this folder / as a GIF (see the module docstring).
     profile : str, optional
-        ``uniform`` or ``diagonal``; default from the paper's name (:func:`paperfold.robot.sheet.sheet_profile`).
+        ``uniform`` or ``diagonal``; default from the paper's name (:func:`paperfold.referee.planar.sheet.sheet_profile`).
     resolution, simulator : dict, optional
-        :class:`~paperfold.robot.sheet.SheetSpec` and :class:`~paperfold.robot.simulator.SheetSimulator`
+        :class:`~paperfold.referee.planar.sheet.SheetSpec` and :class:`~paperfold.referee.planar.simulator.SheetSimulator`
         settings, as for ``execute``.
     keep_frames : bool
         Also return the annotated images (``"images"``, BGR arrays; not JSON).
@@ -224,8 +224,8 @@ def fold_trial(poses: np.ndarray, meta: dict, paper_entry: dict, model, *, close
     from paperfold.online.mpc import ClosedLoop, MPCSettings, split_indices
     from paperfold.online.perception import PerceptionSettings
     from paperfold.online.simulated import SimulatedRobot
-    from paperfold.robot.execute import Perturbation
-    from paperfold.robot.sheet import sheet_profile
+    from paperfold.referee.planar.execute import Perturbation
+    from paperfold.referee.planar.sheet import sheet_profile
 
     config = dict(config or {})
     poses = np.asarray(poses, dtype=float)

@@ -9,7 +9,7 @@ manifold function ``f(x_bar, z_bar) -> {"lambda", "alpha", "ls_bar"}``.
 
 from __future__ import annotations
 
-from paperfold.planning.manifold import MANIFOLD_KEYS, Grid, GridManifold, HeightPenalty, discretise
+from paperfold.planning.tabulation import MANIFOLD_KEYS, Grid, GridManifold, HeightPenalty, discretise
 from paperfold.planning.planner import DEFAULT_SEARCH, PlanResult, plan
 from paperfold.planning.search import PlanningError, path_cost, shortest_path, ucs
 from paperfold.planning.smooth import resample, smooth_banded, smooth_iterative, smooth_within

@@ -6,7 +6,7 @@ A *flip* lifts the sheet up the zero-horizontal-force lift curve to a suspended 
 grip angle down to an *entry* near the grasp, where the grid part of a plan begins: the lifted strip folded over
 into a loop. The move's poses lie off the zero-moment manifold (the grip is turned against its moment), so the
 dataset cannot say what the sheet's friction demand is there; the DER of the whole sheet on the table does
-(:class:`paperfold.robot.simulator.SheetSimulator`, with a table friction of :data:`STICK_MU`, so that nothing
+(:class:`paperfold.referee.planar.simulator.SheetSimulator`, with a table friction of :data:`STICK_MU`, so that nothing
 slides: ``D`` = the table's total ``|F_x| / F_n`` on every load step of the move, and the sheet's largest
 curvature on every accepted shape).
 
@@ -223,8 +223,8 @@ def build_liftoff(sm, limits, paper: dict, *, radius_bar: float, ls_from, spacin
     DER finds no equilibrium, the sheet leaves the table, the curvature passes the limit, or the demand passes
     ``demand_cap`` (a flip that needs a friction coefficient above it is of no use to a plan on a real table; the
     cap bounds what is solved, since such moves are the ones the DER solves most slowly)."""
-    from paperfold.robot.sheet import SheetSpec
-    from paperfold.robot.simulator import ExecutionError, SheetSimulator
+    from paperfold.referee.planar.sheet import SheetSpec
+    from paperfold.referee.planar.simulator import ExecutionError, SheetSimulator
     from paperfold.rod.contact import Friction
 
     t0 = time.process_time()
@@ -342,8 +342,8 @@ def build_standups(sm, limits, paper: dict, *, ls_from: float, stand: tuple[floa
     stand-up is abandoned (``inf`` from there on) where the DER finds no equilibrium, the sheet leaves the table, the
     curvature passes the limit or the demand passes ``demand_cap``. Returns the dict of
     :attr:`LiftoffLibrary.standup`."""
-    from paperfold.robot.sheet import SheetSpec
-    from paperfold.robot.simulator import ExecutionError, SheetSimulator
+    from paperfold.referee.planar.sheet import SheetSpec
+    from paperfold.referee.planar.simulator import ExecutionError, SheetSimulator
     from paperfold.rod.contact import Friction
 
     t0 = time.process_time()

@@ -13,7 +13,7 @@ from dataclasses import dataclass, field
 import numpy as np
 from scipy.sparse.csgraph import breadth_first_order
 
-from paperfold.planning.manifold import Grid, HeightPenalty, ManifoldFunction, discretise, ls_admissible
+from paperfold.planning.tabulation import Grid, HeightPenalty, ManifoldFunction, discretise, ls_admissible
 from paperfold.planning.search import SEARCHES, PlanningError, neighbour_graph
 from paperfold.planning.smooth import WEIGHT_DATA, WEIGHT_SMOOTH, resample, smooth_within
 from paperfold.planning.workspace import Workspace
@@ -171,7 +171,7 @@ def plan(f: ManifoldFunction, workspace: Workspace, start_bar, goal_bar, *, delt
     Parameters
     ----------
     f : manifold function
-        ``f(x_bar, z_bar) -> {"lambda", "alpha", "ls_bar"}``; a :class:`~paperfold.planning.manifold.GridManifold`
+        ``f(x_bar, z_bar) -> {"lambda", "alpha", "ls_bar"}``; a :class:`~paperfold.planning.tabulation.GridManifold`
         avoids running a network per plan.
     workspace : Workspace
         ``W``.

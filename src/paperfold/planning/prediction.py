@@ -4,7 +4,7 @@ robot measures when it executes the plan (``results/tables/sliding_prediction.{m
 The prediction is :func:`paperfold.planning.sheet.sheet_demand` along the plan's points: for a sheet plan its
 sidecar's ``peak_demand`` (the points sent, a flip's checked by the whole-sheet DER), for any other plan the dataset's
 fields (:class:`~paperfold.planning.sheet.SheetManifold`) read at its points (points outside ``W`` are not
-predicted; the share of them is a column). The measurement is :func:`paperfold.robot.execute.execute`, unperturbed.
+predicted; the share of them is a column). The measurement is :func:`paperfold.referee.planar.execute.execute`, unperturbed.
 """
 
 from __future__ import annotations
@@ -39,8 +39,8 @@ def predicted_peak(traj_path, sm, length_m: float) -> tuple[float, int, int, str
 
 def prediction_row(scenario: str, traj_path, sm, paper: dict, mu_s: float, mu_k: float) -> dict:
     """One row of the table: the prediction and the unperturbed execution of ``traj_path`` on ``paper``."""
-    from paperfold.robot.execute import InfeasibleTrajectory, execute, load_trajectory
-    from paperfold.robot.sheet import sheet_profile
+    from paperfold.referee.planar.execute import InfeasibleTrajectory, execute, load_trajectory
+    from paperfold.referee.planar.sheet import sheet_profile
 
     peak, k, outside, method = predicted_peak(traj_path, sm, float(paper["length"]))
     poses, meta = load_trajectory(traj_path)
@@ -82,7 +82,7 @@ def render_markdown(rows: list[dict], note: str = "") -> str:
               "- *predicted peak D*: the largest whole-sheet friction demand `|F_x| / (F_n + l̄ - l̄_s)` along the "
               "plan: the sheet plans' own (`peak_demand` of the sidecar), the other plans' read from the DER "
               "dataset's fields at their points inside `W` (*points outside W*: not predicted).",
-              "- *measured*: `paperfold.robot.execute.execute` unperturbed, μ_s = μ_k as in the column; sliding of "
+              "- *measured*: `paperfold.referee.planar.execute.execute` unperturbed, μ_s = μ_k as in the column; sliding of "
               "the far edge, fold length after the ideal crease minus C/2; *status* `infeasible`: the gripper's "
               "jaw refuses the plan before anything moves, so nothing is measured.",
               ]

@@ -2,7 +2,7 @@
 
 A scenario name is ``{paper}_{crease}``: ``crease`` is ``half`` (``C`` = the paper's length) or the crease
 target ``C`` in metres (``A4_0.25``). :func:`plan_scenario` runs the planner of :mod:`paperfold.planning` on
-the trained network (through a precomputed :class:`~paperfold.planning.manifold.GridManifold` of it), takes
+the trained network (through a precomputed :class:`~paperfold.planning.tabulation.GridManifold` of it), takes
 ``alpha`` along the smoothed path from the network itself, re-dimensionalises with the paper's ``L_gb`` and
 writes the trajectory file of :mod:`paperfold.trajectory`.
 """
@@ -75,8 +75,8 @@ class Scenario:
 
     @property
     def profile(self) -> str:
-        """The simulated sheet's width profile (:func:`paperfold.robot.sheet.sheet_profile`)."""
-        from paperfold.robot.sheet import sheet_profile
+        """The simulated sheet's width profile (:func:`paperfold.referee.planar.sheet.sheet_profile`)."""
+        from paperfold.referee.planar.sheet import sheet_profile
 
         return sheet_profile(self.paper)
 
@@ -204,7 +204,7 @@ def experiment_scenario(name: str, papers: dict, narrow=(), settings: PlanningSe
 
 def build_manifold_grid(model, spacing: float, model_sha256: str | None = None):
     """The network tabulated over its workspace's bounding box (what the planner reads per cell)."""
-    from paperfold.planning.manifold import GridManifold
+    from paperfold.planning.tabulation import GridManifold
 
     x0, x1, z0, z1 = model.workspace_outline().bounds
     h = float(spacing)
@@ -220,7 +220,7 @@ def load_manifold_grid(model, model_path, grid_path=None, spacing: float = 0.01,
     A table changed since its sidecar recorded its hash is refused (:class:`~paperfold.provenance.ArtifactError`),
     not rebuilt over: a stored version that changed is a fault to report; a table without a sidecar is not checked.
     """
-    from paperfold.planning.manifold import GridManifold
+    from paperfold.planning.tabulation import GridManifold
     from paperfold.provenance import file_sha256, verify_artifact, write_sidecar
 
     sha = file_sha256(model_path)
@@ -260,7 +260,7 @@ def plan_scenario(sc: Scenario, model, model_sha256: str, grid, settings: Planni
     ``lambda`` and ``l_s`` along the smoothed path come from the network itself.
     """
     from paperfold.planning import PlanningError, plan
-    from paperfold.planning.manifold import HeightPenalty
+    from paperfold.planning.tabulation import HeightPenalty
     from paperfold.provenance import provenance_record, utc_now
     from paperfold.trajectory import Trajectory, finish_plan, path_summary
 

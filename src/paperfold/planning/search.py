@@ -1,6 +1,6 @@
 """Least-cost paths over the discretised manifold (paper Sec. IV-D, Algorithm 1).
 
-The graph: the valid cells of a :class:`~paperfold.planning.manifold.Grid`, each joined to its 8
+The graph: the valid cells of a :class:`~paperfold.planning.tabulation.Grid`, each joined to its 8
 neighbours; a step costs the ``cost`` (``λ``, plus an optional height penalty) of the cell it *enters*,
 so the cost of a path is the sum over its cells after the start. Diagonal steps cost the same as
 straight ones, as in the paper.
@@ -30,7 +30,7 @@ import numpy as np
 import scipy.sparse as sp
 from scipy.sparse.csgraph import dijkstra
 
-from paperfold.planning.manifold import Grid
+from paperfold.planning.tabulation import Grid
 
 __all__ = ["PlanningError", "ucs", "shortest_path", "path_cost", "SEARCHES", "neighbour_graph"]
 

@@ -43,7 +43,7 @@ import numpy as np
 import scipy.sparse as sp
 from scipy.sparse.csgraph import breadth_first_order, dijkstra, minimum_spanning_tree
 
-from paperfold.planning.manifold import GridManifold
+from paperfold.planning.tabulation import GridManifold
 from paperfold.planning.search import PlanningError
 from paperfold.planning.smooth import resample, smooth_within
 from paperfold.planning.workspace import Workspace
@@ -129,7 +129,7 @@ def lift_curve(ls_max: float = 6.84, ls_step: float = 0.01, ls_start: float = 0.
 
 
 class SheetManifold:
-    """The sheet planner's fields on a regular grid (:class:`~paperfold.planning.manifold.GridManifold`, bilinear), the
+    """The sheet planner's fields on a regular grid (:class:`~paperfold.planning.tabulation.GridManifold`, bilinear), the
     lift curve from the flat grasp, and the workspace ``W``; callable like a manifold function."""
 
     def __init__(self, table: GridManifold, lift: dict[str, np.ndarray], workspace: Workspace,
@@ -720,7 +720,7 @@ def sheet_limits(sc, paper: dict | None, sheet_cfg: dict, jaw: dict) -> tuple[Sh
 def liftoff_paper(sc, paper: dict | None) -> dict:
     """What a lift-off library is solved for (:func:`paperfold.planning.liftoff.build_liftoff`): the scenario's
     paper, its length, ``L_gb`` and outline profile."""
-    from paperfold.robot.sheet import sheet_profile
+    from paperfold.referee.planar.sheet import sheet_profile
 
     width = (paper or {}).get("width")
     return {"name": sc.paper, "length_m": float(sc.length), "lgb_m": float(sc.lgb),

@@ -39,7 +39,7 @@ jaw is a pair like any other, whose master material coordinate lies on that exte
 the node (the clamped nodes are prescribed, and what the pair presses on them is part of the gripper's reaction).
 The jaw's faces are smooth: its pairs slip without friction. The jaw's candidates are the sheet's nodes more than
 ``skip`` edges from the grip, off the table (a node on the table is held by it: the jaw's tip never goes below the
-table, :func:`paperfold.robot.execute.check_jaw`), that lie on or went through the jaw's segment in the step; the
+table, :func:`paperfold.referee.planar.execute.check_jaw`), that lie on or went through the jaw's segment in the step; the
 jaw is two-sided (its thickness is neglected), so each pair keeps the side its node came from.
 
 None of this runs while no part of the rod can touch another: a rod whose ``x`` is monotone along it is the

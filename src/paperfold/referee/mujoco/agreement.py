@@ -21,8 +21,8 @@ AGREEMENT_COLUMNS = ("scenario", "paper", "crease", "method", "target_fold_lengt
 
 def _run(fn):
     """``(status, sliding, fold, cpu_s, failure)`` of one engine's execution ``fn()``."""
-    from paperfold.robot.execute import InfeasibleTrajectory, TrajectoryError
-    from paperfold.robot.simulator import ExecutionError
+    from paperfold.referee.planar.execute import InfeasibleTrajectory, TrajectoryError
+    from paperfold.referee.planar.simulator import ExecutionError
 
     t0 = time.process_time()
     try:
@@ -42,13 +42,13 @@ def agreement_rows(scenario, methods, root: str | Path = "results/trajectories",
     its trajectory executed unperturbed on both engines at friction ``mu`` (``mu_k = mu_s``, MuJoCo's one
     coefficient), the sheet's layers in contact with friction ``mu_pp`` in both (config ``robot.mu_pp``, as the
     grid's executions; None: the layers pass through each other in both). ``settings`` are the 3D engine's
-    (:class:`~paperfold.referee3d.engine.MujocoSettings`; its self-contact follows ``mu_pp``). A method without a
+    (:class:`~paperfold.referee.mujoco.engine.MujocoSettings`; its self-contact follows ``mu_pp``). A method without a
     trajectory is ``no_trajectory`` in both columns."""
     import dataclasses
     from paperfold.experiments.grid import get_method
     from paperfold.provenance import file_sha256
-    from paperfold.referee3d.engine import STRIP_WIDTH_M, MujocoSettings, execute_mujoco
-    from paperfold.robot.execute import TrajectoryError, execute, load_trajectory
+    from paperfold.referee.mujoco.engine import STRIP_WIDTH_M, MujocoSettings, execute_mujoco
+    from paperfold.referee.planar.execute import TrajectoryError, execute, load_trajectory
     from paperfold.units import JAW_DEPTH_M, MU_S
 
     if scenario.profile != "uniform":
@@ -113,7 +113,7 @@ def write_agreement(rows: list[dict], md_path, csv_path, provenance: dict | None
     closing line and the csv's sidecar (:func:`paperfold.provenance.write_sidecar`)."""
     import pandas as pd
 
-    from paperfold.referee3d.tables import write_md_csv
+    from paperfold.referee.mujoco.tables import write_md_csv
 
     write_md_csv(pd.DataFrame(rows, columns=list(AGREEMENT_COLUMNS)), md_path, csv_path,
                  "# The referees side by side: planar engine and 3D ribbon\n\n" + agreement_markdown(rows),

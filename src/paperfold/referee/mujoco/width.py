@@ -7,7 +7,7 @@ paper. Here each trial of a width-study scenario (a narrow strip ``A4n_half`` an
 trial's own perturbation: :func:`~paperfold.experiments.grid.run_trial` with the method's runner replaced by the
 3D engine's (:func:`mujoco_method`), so the seed, the draw and the row are the grid's (trial ``k`` of
 ``A4n_half`` meets the same table, paper and jitter on both engines).
-:func:`paperfold.referee3d.width_table.width_study_3d` puts the two engines' summaries side by side with the
+:func:`paperfold.referee.mujoco.width_table.width_study_3d` puts the two engines' summaries side by side with the
 paper's Table II.
 """
 
@@ -31,7 +31,7 @@ def width_settings(width_m: float, base=None, edge_max_m: float = WIDTH_EDGE_MAX
     ``across = max(min_across, ceil(width / edge_max_m))`` triangles across, their side ``width / across``, the
     clamp at the element's hinge (``hinge_clamp``: the last clamped column half a column inside the free length,
     so that the element is clamped at the clamp line), three columns in the jaw; the rest of ``base``'s."""
-    from paperfold.referee3d.engine import MujocoSettings
+    from paperfold.referee.mujoco.engine import MujocoSettings
 
     if not (math.isfinite(width_m) and width_m > 0):
         raise ValueError(f"the sheet's width must be positive, got {width_m!r}")
@@ -47,7 +47,7 @@ def mujoco_method(name: str, base=None):
     ``robot.mu_pp``; absent: none), as on the planar engine. The 3D engine counts no snaps: the row's
     ``snap_events`` is -1 and the snaps' energies NaN."""
     from paperfold.experiments.grid import Method, get_method
-    from paperfold.referee3d.engine import execute_mujoco
+    from paperfold.referee.mujoco.engine import execute_mujoco
 
     m = get_method(name)
     if not m.open_loop:

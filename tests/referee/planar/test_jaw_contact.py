@@ -4,7 +4,7 @@ the gripper's force and work, and it changes nothing where the sheet does not re
 import numpy as np
 import pytest
 
-from paperfold.robot import SheetSimulator, SheetSpec
+from paperfold.referee.planar import SheetSimulator, SheetSpec
 from paperfold.rod.contact import Friction
 from paperfold.rod.selfcontact import SelfContact, layer_gaps
 
@@ -87,7 +87,7 @@ def test_a_jaw_shorter_than_the_clamp_s_ghost_edge_is_refused():
 
 
 def test_the_robot_s_sheet_has_the_config_s_jaw():
-    from paperfold.robot.execute import SheetRobot
+    from paperfold.referee.planar.execute import SheetRobot
 
     robot = SheetRobot(0.297, 0.21, 0.048, jaw_depth_m=0.02)
     sc = robot.sims[0].contact.self_contact

@@ -1,4 +1,4 @@
-"""The width study in 3D (paperfold.referee3d.width, docs/referee3d.md "The width study in 3D"): the full-width
+"""The width study in 3D (paperfold.referee.mujoco.width, docs/referee3d.md "The width study in 3D"): the full-width
 strip mesh against the exact heavy elastica, its symmetry and clamp, and the grid's trial on the 3D sheet."""
 
 import math
@@ -8,8 +8,8 @@ import pandas as pd
 import pytest
 from elastica import hanging_cantilever
 
-from paperfold.referee3d import MeshSpec, MujocoSettings, MujocoSheet, execute_mujoco, strip_mesh
-from paperfold.referee3d.width import mujoco_method, width_settings
+from paperfold.referee.mujoco import MeshSpec, MujocoSettings, MujocoSheet, execute_mujoco, strip_mesh
+from paperfold.referee.mujoco.width import mujoco_method, width_settings
 
 LGB = 0.048  # A4
 
@@ -99,7 +99,7 @@ def test_a_3d_trial_is_the_grid_trial_on_the_3d_sheet(tmp_path):
     L_gb), and its execution is :func:`execute_mujoco` of exactly that draw: the perturbation's L_gb, frictions
     and jittered poses given by hand give the same figures to the last bit."""
     from paperfold.experiments.grid import TrialSettings, run_trial, trial_perturbation
-    from paperfold.robot.execute import load_trajectory, perturbed_poses
+    from paperfold.referee.planar.execute import load_trajectory, perturbed_poses
 
     sc, path = _small_trial(tmp_path)
     st = TrialSettings(seed=3)
@@ -122,7 +122,7 @@ def test_a_3d_trial_is_the_grid_trial_on_the_3d_sheet(tmp_path):
 
 
 def test_a_perturbation_brings_its_own_frictions_and_the_closed_loop_stays_planar(tmp_path):
-    from paperfold.robot.execute import Perturbation
+    from paperfold.referee.planar.execute import Perturbation
 
     with pytest.raises(ValueError, match="perturbation"):
         execute_mujoco(np.array([[0.005, 0.01, 0.3]]), 0.1, 0.1, 0.05, LGB, mu_s=0.3,
@@ -140,7 +140,7 @@ def _rows(scenario, width, method, folds, spins):
 
 
 def test_the_width_table_puts_both_engines_beside_the_paper():
-    from paperfold.referee3d.width_table import width_study_3d
+    from paperfold.referee.mujoco.width_table import width_study_3d
 
     planar = pd.DataFrame(_rows("A4_half", 0.21, "nfm_open", [0.1449, 0.1449], [0.0, 0.0])
                           + _rows("A4_half", 0.21, "closed_loop", [0.1485, 0.1485], [0.0, 0.0]))
@@ -198,7 +198,7 @@ def test_the_width_figure_draws_both_engines_and_the_paper(tmp_path):
 def test_the_width_table_is_written_with_its_provenance(tmp_path):
     import json
 
-    from paperfold.referee3d.width_table import write_width_study_3d
+    from paperfold.referee.mujoco.width_table import write_width_study_3d
 
     planar = pd.DataFrame(_rows("A4_half", 0.21, "nfm_open", [0.1449, 0.1449], [0.0, 0.0]))
     mujoco = pd.DataFrame(_rows("A4_half", 0.21, "nfm_open", [0.1440, 0.1460], [0.5, 1.5]))

@@ -32,7 +32,7 @@ through: a smooth, two-sided segment in the simulator's exact contact (:mod:`pap
 push on the sheet is part of the gripper's force and work.
 
 **No fold** (fold length NaN, :func:`half_fold`, status ``no_fold`` with the reason): a half whose sheet left
-the table (:class:`~paperfold.robot.simulator.SheetLost`: lifted off whole, e.g. sprung up after a snap-through);
+the table (:class:`~paperfold.referee.planar.simulator.SheetLost`: lifted off whole, e.g. sprung up after a snap-through);
 a far edge that ends behind the grip (``l + d < x_grip - tol``: the loop was pushed back under the gripper); a
 top layer longer than the bottom one by more than ``tol`` (``x_e - x_k > l - (x_e - x_k) + tol``: the ideal
 crease would lay the gripped edge beyond the far one). ``(x_e - d) / 2`` means a fold length only where none of
@@ -53,8 +53,8 @@ from pathlib import Path
 
 import numpy as np
 
-from paperfold.robot.sheet import SheetSpec
-from paperfold.robot.simulator import ExecutionError, SheetSimulator
+from paperfold.referee.planar.sheet import SheetSpec
+from paperfold.referee.planar.simulator import ExecutionError, SheetSimulator
 from paperfold.rod.contact import Friction
 from paperfold.units import JAW_DEPTH_M, MU_K, MU_S
 

@@ -205,7 +205,7 @@ def write_curve(path, lbar_min: float, lbar_max: float, n_points: int, n_edges: 
     schema = pa.schema([pa.field(k, pa.float64(), metadata={"unit": u}) for k, u in units.items()])
     table = pa.table({k: curve[k] for k in units}, schema=schema)
     meta = provenance_record(config or {"lbar_min": lbar_min, "lbar_max": lbar_max, "n_points": n_points,
-                                        "n_edges": n_edges}, code=("paperfold.calibration",), kind="curve")
+                                        "n_edges": n_edges}, code=("paperfold.lgb",), kind="curve")
     table = table.replace_schema_metadata({"paperfold.provenance": dumps(meta)})
     with atomic_path(path) as tmp:
         pq.write_table(table, tmp)

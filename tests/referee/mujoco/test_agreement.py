@@ -1,10 +1,10 @@
-"""The agreement table of the two referees (paperfold.referee3d.agreement)."""
+"""The agreement table of the two referees (paperfold.referee.mujoco.agreement)."""
 
 import math
 
 import pytest
 
-from paperfold.referee3d.agreement import AGREEMENT_COLUMNS, agreement_markdown, agreement_rows
+from paperfold.referee.mujoco.agreement import AGREEMENT_COLUMNS, agreement_markdown, agreement_rows
 
 
 def _row(**kw):

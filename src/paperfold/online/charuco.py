@@ -226,7 +226,7 @@ def write_camera(path: str | Path, cal: Calibration, settings: dict, inputs: Seq
 
     body = _camera_dict(cal)
     body["calibration"] = dict(settings) | {"corners_per_view": list(cal.corners)}
-    body["provenance"] = provenance_record(config=settings, inputs=list(inputs), code=("paperfold.online.calibrate",),
+    body["provenance"] = provenance_record(config=settings, inputs=list(inputs), code=("paperfold.online.charuco",),
                                            kind="camera")
     body = json.loads(json.dumps(body))  # no shared objects: plain YAML, no anchors
     atomic_write_text(path, HEADER + yaml.safe_dump(body, sort_keys=False, default_flow_style=None, width=110))

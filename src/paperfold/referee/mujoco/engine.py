@@ -1,6 +1,6 @@
 """Execute a trajectory on the MuJoCo shell sheet: the 3D referee (docs/referee3d.md).
 
-The same protocol and figures as the planar simulated robot (:mod:`paperfold.robot.execute`): the flat sheet
+The same protocol and figures as the planar simulated robot (:mod:`paperfold.referee.planar.execute`): the flat sheet
 gripped at ``(0, 0)`` with ``alpha = 0``, a straight move to the first waypoint, then the waypoints; the fold
 length after the ideal crease ``(x_e - d) / 2``, the far edge's sliding ``d`` along ``+x``, the spin error
 ``atan((fold_left - fold_right) / w)`` from the sheet's two side edges, the status words of the grid.
@@ -20,7 +20,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from paperfold.referee3d.model import (MeshSpec, SheetMesh, modulus_from_lgb, ribbon_mesh, ribbon_width, sheet_xml,
+from paperfold.referee.mujoco.model import (MeshSpec, SheetMesh, modulus_from_lgb, ribbon_mesh, ribbon_width, sheet_xml,
                                        square_mesh, strip_mesh)
 from paperfold.units import JAW_DEPTH_M, MU_S
 
@@ -64,7 +64,7 @@ class MujocoSheet:
     With ``settings.mesh == "ribbon"`` (the referee of a rectangle, whose width cancels) the width is the
     ribbon's, ``edge sqrt(3)/2``: ``width_m`` must be None or that. With ``"square"`` (the diagonal fold)
     ``length_m`` is the square's diagonal and ``width_m`` is ignored: the true square of side
-    ``length_m / sqrt 2``, gripped at a corner (:func:`~paperfold.referee3d.model.square_mesh`); its two side
+    ``length_m / sqrt 2``, gripped at a corner (:func:`~paperfold.referee.mujoco.model.square_mesh`); its two side
     points are the square's side corners."""
 
     def __init__(self, length_m: float, width_m: float | None, lgb_m: float, mu: float = MU_S, mu_right: float | None = None,
@@ -203,10 +203,10 @@ class MujocoExecution:
     mesh_vertices: np.ndarray | None = field(default=None, repr=False)
 
     def side_frames(self, method: str = ""):
-        """The execution's side view as the planar engine's :class:`~paperfold.robot.execute.ExecutionFrames`
+        """The execution's side view as the planar engine's :class:`~paperfold.referee.planar.execute.ExecutionFrames`
         (what :func:`paperfold.figures.experiments.write_animation` draws): per kept frame the ``(x, z)`` of the
         sheet's left side edge (``y = 0``) from the free edge to the clamp line."""
-        from paperfold.robot.execute import ExecutionFrames
+        from paperfold.referee.planar.execute import ExecutionFrames
 
         rest = self.mesh_vertices
         side = np.flatnonzero((np.abs(rest[:, 1]) < 1e-12) & (rest[:, 0] >= -1e-12))
@@ -235,16 +235,16 @@ def execute_mujoco(poses_m, c_m: float, length_m: float, width_m: float | None, 
 
     ``width_m`` is the simulated sheet's width (a strip's for the rectangles' referee). MuJoCo's contact has one
     friction coefficient: ``mu_s`` (``mu_right`` for the right half). Raises
-    :class:`~paperfold.robot.execute.InfeasibleTrajectory` where a waypoint puts the jaw below the table (the
+    :class:`~paperfold.referee.planar.execute.InfeasibleTrajectory` where a waypoint puts the jaw below the table (the
     planar engine's check, its tolerance one triangle's column spacing).
 
-    ``perturbation`` (a :class:`~paperfold.robot.execute.Perturbation`, the grid's draw of a trial) is applied
-    as the planar engine's :class:`~paperfold.robot.execute.SheetRobot` applies it: the sheet's ``L_gb`` is
+    ``perturbation`` (a :class:`~paperfold.referee.planar.execute.Perturbation`, the grid's draw of a trial) is applied
+    as the planar engine's :class:`~paperfold.referee.planar.execute.SheetRobot` applies it: the sheet's ``L_gb`` is
     ``lgb_m * lgb_scale`` (``lgb_m`` the plan's), the left and right halves' tables have its ``mu_s`` (MuJoCo's
     one coefficient; ``mu_s`` and ``mu_right`` must then be left at their defaults), and every waypoint is missed
-    by its jitter (:func:`~paperfold.robot.execute.perturbed_poses`). The fold's goal offset is the nominal
+    by its jitter (:func:`~paperfold.referee.planar.execute.perturbed_poses`). The fold's goal offset is the nominal
     trajectory's."""
-    from paperfold.robot.execute import TrajectoryError, check_jaw, perturbed_poses
+    from paperfold.referee.planar.execute import TrajectoryError, check_jaw, perturbed_poses
 
     t0 = time.process_time()
     nominal = np.asarray(poses_m, dtype=float).reshape(-1, 3)

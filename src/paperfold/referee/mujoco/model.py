@@ -27,7 +27,7 @@ __all__ = ["RIBBON_BENDING_FACTOR", "MeshSpec", "SheetMesh", "modulus_from_lgb",
 #: ``w_tt - 3 w_nn``; a bend of curvature ``k`` along ``x`` gives ``(k - 0)^2`` to the edges along ``x`` and
 #: ``(k/4 - 9k/4)^2 = 4 k^2`` to each of the two diagonal directions: the edges along ``x`` carry 1/9 of it. The
 #: ribbon's edges along ``x`` are its two side edges, boundary edges, so its bending stiffness is ``8/9 E h^3/12``
-#: exactly; the ribbon's modulus is ``9/8`` times the sheet's (tests/referee3d/test_element.py measures both).
+#: exactly; the ribbon's modulus is ``9/8`` times the sheet's (tests/referee/mujoco/test_element.py measures both).
 RIBBON_BENDING_FACTOR = 9.0 / 8.0
 
 
@@ -220,7 +220,7 @@ def sheet_xml(mesh: SheetMesh, *, young: float, thickness_m: float, density: flo
 
     Every vertex is a body with three slide joints; the sheet starts in the jaw's frame at ``jaw_pos`` rotated by
     ``jaw_angle`` about ``+y`` (the sheet's tangent at the clamp line is ``(cos a, 0, -sin a)``). The jaw is a
-    rigid mocap body the engine moves (:class:`~paperfold.referee3d.engine.MujocoSheet`); each clamped vertex is
+    rigid mocap body the engine moves (:class:`~paperfold.referee.mujoco.engine.MujocoSheet`); each clamped vertex is
     held to it by a ``connect`` equality (time constant ``timestep / 50``, ``refsafe`` off, impedance 0.9999).
     MuJoCo 4.1 refuses flex elasticity on vertices that belong to a mocap body, and on vertices of one body with
     joints (a jaw body with two slides and a hinge, the clamped vertices on it) the shell's forces reach the free

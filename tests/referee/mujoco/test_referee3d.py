@@ -1,4 +1,4 @@
-"""The 3D referee (paperfold.referee3d) against independent solutions: the exact heavy elastica (tests/elastica.py)
+"""The 3D referee (paperfold.referee.mujoco) against independent solutions: the exact heavy elastica (tests/elastica.py)
 for the hanging strip, and the planar engine on a frictionless lift (whose slide the planar engine gets from an
 exact oracle to 0.002 mm). docs/referee3d.md gives the measured figures."""
 
@@ -7,7 +7,7 @@ import numpy as np
 import pytest
 from elastica import hanging_cantilever
 
-from paperfold.referee3d import (MeshSpec, MujocoSettings, MujocoSheet, execute_mujoco, modulus_from_lgb, ribbon_mesh,
+from paperfold.referee.mujoco import (MeshSpec, MujocoSettings, MujocoSheet, execute_mujoco, modulus_from_lgb, ribbon_mesh,
                                  strip_mesh)
 from paperfold.units import G, gravito_bending_length
 
@@ -88,7 +88,7 @@ def test_hanging_strip_coarse_mesh_within_3_percent():
 
 
 def _lift_slides(settings: MujocoSettings) -> tuple[float, float]:
-    from paperfold.robot.execute import execute
+    from paperfold.referee.planar.execute import execute
 
     poses = np.array([[0.01, 0.03, 0.862828122]])  # the A4 plan's first waypoint, at rest
     ex3 = execute_mujoco(poses, 0.297, 0.297, None, LGB, mu_s=0.0, settings=settings)
@@ -182,7 +182,7 @@ def test_the_side_view_of_a_3d_execution_animates(tmp_path):
 
 
 def test_square_mesh_is_the_true_square_gripped_at_a_corner():
-    from paperfold.referee3d.model import square_mesh
+    from paperfold.referee.mujoco.model import square_mesh
 
     side, corner = 0.26, 0.02
     m = square_mesh(side, 0.01, corner)

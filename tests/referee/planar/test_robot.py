@@ -3,8 +3,8 @@
 import numpy as np
 import pytest
 
-from paperfold.robot import SheetSimulator, SheetSpec
-from paperfold.robot.execute import fold_length, spin_error
+from paperfold.referee.planar import SheetSimulator, SheetSpec
+from paperfold.referee.planar.execute import fold_length, spin_error
 from paperfold.rod import RodModel, pin
 from paperfold.rod.contact import Friction, TableContact, TableState
 
@@ -77,11 +77,11 @@ def test_frictionless_lift_has_no_horizontal_table_force_and_no_gripper_pull():
 
 def test_the_push_at_mu_1_slides_because_no_slip_would_need_more_friction():
     """The grip moved in a straight line to (0.3, 0.3, alpha = 0.3) on a table with mu = 1 slides the whole sheet
-    (0.26 L_gb). The no-slip decision (paperfold.robot.noslip) says it must: before each of 15 parts of the push,
+    (0.26 L_gb). The no-slip decision (paperfold.referee.planar.noslip) says it must: before each of 15 parts of the push,
     from the simulator's state, holding the lying sheet where it lies needs a friction ratio above mu (1.9-5.3,
     or no no-slip state at all in the first 0.1 L_gb) -- the lifted region of a sheet that slid with the grip
     stays short, and a short lifted region takes up little of a push."""
-    from paperfold.robot.noslip import no_slip_demand
+    from paperfold.referee.planar.noslip import no_slip_demand
 
     spec = SheetSpec(0.297, 0.048)
     sim = SheetSimulator(spec, Friction(1.0, 1.0))
@@ -108,7 +108,7 @@ def test_work_balance_over_a_sliding_path():
 def test_no_fold_where_the_sheet_left_the_table_and_a_fold_otherwise():
     from types import SimpleNamespace
 
-    from paperfold.robot.execute import half_fold
+    from paperfold.referee.planar.execute import half_fold
 
     on, off = SimpleNamespace(lost=False, grip=(0.2 / 0.05, 0, 3.1)), SimpleNamespace(lost=True, grip=(0, 0, 0))
     assert half_fold(on, 0.297, 0.02, 0.297, 0.05, 2e-3)[0] == pytest.approx(0.1385)
@@ -241,7 +241,7 @@ def test_cardboard_snaps_open_and_the_energy_it_releases_closes_the_work_balance
     simulator must say so: one snap event that jumps by more than an L_gb, then SheetLost. The snap releases
     energy (its step's work minus energy gained minus friction is positive: what a real snap turns into motion);
     the snap's own balance is that definition, so the 1 % check below tests every other step of the path."""
-    from paperfold.robot.simulator import ExecutionError, SheetLost
+    from paperfold.referee.planar.simulator import ExecutionError, SheetLost
 
     sim = SheetSimulator(SheetSpec(0.2794, 0.132), Friction(0.12, 0.12))
     path = [(0.3, 0.6, 1.3), (0.9, 0.55, 2.8), (1.2, 0.5, 3.15), (1.5, 0.6, 3.2), (1.7, 0.55, 3.5), (1.8, 0.5, 3.8)]
@@ -267,7 +267,7 @@ COARSE = {"min_edges": 40, "max_edge_m": 0.01}
 def moves(monkeypatch):
     """``SheetSimulator.move_to`` recorded per half (by its mu_s), not simulated; ``fail[mu_s] = k`` makes that
     half's call ``k`` (from 1) raise ExecutionError."""
-    from paperfold.robot.simulator import ExecutionError
+    from paperfold.referee.planar.simulator import ExecutionError
 
     log = {"calls": {}, "fail": {}}
 
@@ -282,7 +282,7 @@ def moves(monkeypatch):
 
 
 def test_the_perturbation_reaches_the_gripper_per_nominal_waypoint():
-    from paperfold.robot.execute import Perturbation, SheetRobot
+    from paperfold.referee.planar.execute import Perturbation, SheetRobot
 
     jm = np.column_stack([np.arange(7) * 1e-3, -np.arange(7) * 1e-3])
     jr = np.arange(7) * 1e-2
@@ -296,7 +296,7 @@ def test_the_perturbation_reaches_the_gripper_per_nominal_waypoint():
 
 
 def test_a_half_that_fails_stops_alone_in_execute_and_stops_the_gripper_on_a_robot(moves):
-    from paperfold.robot.execute import Perturbation, SheetRobot
+    from paperfold.referee.planar.execute import Perturbation, SheetRobot
 
     pert = Perturbation(mu_s=(0.10, 0.14), mu_k=(0.10, 0.14))
     poses = np.column_stack([np.linspace(0.01, 0.05, 5), np.linspace(0.01, 0.05, 5), np.linspace(0.1, 0.5, 5)])

@@ -4,8 +4,8 @@ very sticky table (mu = 10) lets the simulated sheet slide."""
 import numpy as np
 import pytest
 
-from paperfold.robot import SheetSimulator, SheetSpec
-from paperfold.robot.noslip import no_slip_demand
+from paperfold.referee.planar import SheetSimulator, SheetSpec
+from paperfold.referee.planar.noslip import no_slip_demand
 from paperfold.rod.contact import Friction
 
 

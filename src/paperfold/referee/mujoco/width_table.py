@@ -1,5 +1,5 @@
 """The table of the width study on both engines (docs/referee3d.md, "The width study in 3D"): the planar grid's
-trials and the 3D trials of :mod:`paperfold.referee3d.width`, summarised per paper, width and method beside the
+trials and the 3D trials of :mod:`paperfold.referee.mujoco.width`, summarised per paper, width and method beside the
 paper's Table II."""
 
 from __future__ import annotations
@@ -53,7 +53,7 @@ def width_study_3d(planar, mujoco, reference: dict | None = None):
 def write_width_study_3d(planar, mujoco, md_path, csv_path, provenance: dict | None = None):
     """:func:`width_study_3d` as markdown and csv, each written atomically, ``provenance`` in the markdown's last
     line and the csv's sidecar."""
-    from paperfold.referee3d.tables import write_md_csv
+    from paperfold.referee.mujoco.tables import write_md_csv
 
     out, md = width_study_3d(planar, mujoco)
     write_md_csv(out, md_path, csv_path,

@@ -1,0 +1,2 @@
+"""The two referees that execute a plan on a simulated sheet: ``planar`` (the planar DER sheet on a table with
+Coulomb friction) and ``mujoco`` (a MuJoCo shell sheet in 3D)."""
