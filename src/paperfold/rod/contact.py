@@ -57,6 +57,7 @@ from typing import NamedTuple
 import numba
 import numpy as np
 
+from paperfold.rod._contact_kernels import Pairs, PairSolver, StepContext, secant_step, update_sets
 from paperfold.rod._kernels import (
     NO_REF,
     band_mask,
@@ -76,7 +77,6 @@ from paperfold.rod.statics import (
     solve_equilibrium,
     tolerances,
 )
-from paperfold.rod.selfcontact import Pairs, SelfContact
 from paperfold.units import MU_K, MU_S
 
 __all__ = ["Friction", "TableContact", "TableState", "TableStep"]
@@ -123,7 +123,7 @@ class TableState:
     slipping: np.ndarray
     slip_sign: np.ndarray
     slid: np.ndarray
-    #: the rod's layer-on-layer contacts (:class:`paperfold.rod.selfcontact.Pairs`), with self-contact
+    #: the rod's layer-on-layer contacts (:class:`paperfold.rod._contact_kernels.Pairs`), with self-contact
     pairs: Pairs | None = None
 
     @classmethod
@@ -270,12 +270,12 @@ class TableContact:
     #: the same three budgets for a viscous step (:meth:`step`'s ``viscosity``): one that fails is retried with
     #: a larger viscosity, which is cheaper than searching the sets of an ill-posed step
     viscous_budget: tuple[int, int, int] = (10, 15, 2)
-    #: stick runs that cannot hold as a whole slip as a whole (:func:`_block_slip`)
+    #: stick runs that cannot hold as a whole slip as a whole (:func:`paperfold.rod._contact_kernels.block_slip`)
     block_slip: bool = True
     normal_tol: float = 1e-7
     microslip: float = 1e-8
-    #: the rod on itself (:mod:`paperfold.rod.selfcontact`); None: layers pass through each other
-    self_contact: SelfContact | None = None
+    #: the rod on itself (:class:`paperfold.rod.selfcontact.SelfContact`); None: layers pass through each other
+    self_contact: PairSolver | None = None
     #: Newton iterations, energy evaluations and equilibrium solves so far (benchmarks/profile_execute.py)
     iterations: int = field(default=0, init=False)
     evaluations: int = field(default=0, init=False)
@@ -413,12 +413,17 @@ class TableContact:
                 return self._pair_step(state, grip, q, anchor, contact_n, stick_n, sign_n, normal_n, mu_thr, pairs)
         return TableStep(new, eq, dissipation, converged, passes, message, exact)
 
+    def _context(self) -> StepContext:
+        """What the self-contact needs of the current step (its budget, the table's tolerances, the viscous term)."""
+        return StepContext(self.model, self._budget[0], self._eligible, self._ztol, self._ftol, self._ntol,
+                           self.microslip, self._viscous)
+
     def _pair_step(self, state, grip, guess, anchor, contact, stick, sign, normal, mu_thr, pairs) -> TableStep:
         """The step with the rod's layer-on-layer pairs (:meth:`paperfold.rod.selfcontact.SelfContact.solve`)."""
         sc = self.self_contact
         opts = self._budget[0]
         q, grad, ok, message, sets, p, its, strain, passes, res, energy = sc.solve(
-            self, state, grip, guess, anchor, contact, stick, sign, normal, mu_thr, pairs)
+            self._context(), state, grip, guess, anchor, contact, stick, sign, normal, mu_thr, pairs)
         self.iterations += its
         self.solves += passes
         contact_n, stick_n, sign_n, normal_n = sets
@@ -440,7 +445,7 @@ class TableContact:
         """Active-set passes on the exact problem from the given sets (at most ``max_passes``), compiled
         (:func:`_exact_passes`). Each pass solves the rod with contact nodes' heights and stick nodes' ``x`` held
         and the slip nodes' friction from their lagged normal forces, then corrects the sets
-        (:func:`_update_sets`):
+        (:func:`paperfold.rod._contact_kernels.update_sets`):
 
         - a converged but stretched answer (wrong sets holding nodes apart) still tells which to change;
         - sets that come back (a stick front flipping) hand over to the smoothed problem;
@@ -509,109 +514,6 @@ class TableContact:
         stick = contact & (np.abs(dx) <= self.smoothing)
         sign = np.where(contact & ~stick, np.sign(dx), 0.0)
         return _Identified(contact, stick, sign, normal, q, eq, forces, bool(eq.success and settled), k)
-
-
-@numba.njit(cache=True, error_model="numpy")
-def _block_slip(stick: np.ndarray, viol: np.ndarray, fx: np.ndarray, capacity: np.ndarray, ftol: float):
-    """Stick runs that cannot hold as a whole slip as a whole: ``(viol, slip direction per node)``.
-
-    A run of contiguous stick nodes lies straight on the table, so (up to the axial strain, ~1e-7) it moves
-    rigidly along ``x``: if the net stick force it needs, ``|sum f_i|``, exceeds its whole friction capacity
-    ``sum mu N_i``, every node of it slips, opposite to the net force. A run that can hold keeps the per-node
-    rule (only the nodes asking for more than ``mu N`` slip). Without this a nearly inextensible strip breaking
-    loose sheds one stick node per active-set pass (the stick forces pile up at the node nearest the load):
-    a third of the passes of the baselines' executions. Only applied where the rod's strain is that of real
-    loads (``TableContact._block_strain``): the stick forces of wrong sets that hold the rod compressed are not
-    a load (on a sticky table, mu = 5, a whole sheet would slip on them; tested).
-    """
-    n = stick.shape[0]
-    direction = -np.sign(fx)
-    viol = viol.copy()
-    i = 0
-    while i < n:
-        if not stick[i]:
-            i += 1
-            continue
-        j = i
-        any_viol = False
-        net = 0.0
-        cap = 0.0
-        while j < n and stick[j]:
-            any_viol |= viol[j]
-            net += fx[j]
-            cap += capacity[j]
-            j += 1
-        if any_viol and abs(net) > cap + ftol:
-            for k in range(i, j):
-                viol[k] = True
-                direction[k] = -np.sign(net)
-        i = j
-    return viol, direction
-
-
-@numba.njit(cache=True, error_model="numpy")
-def _update_sets(q, forces, anchor, contact, stick, sign, normal, mu, eligible, ntol, ftol, ztol, microslip, block):
-    """The set corrections of one active-set pass (:meth:`TableContact._exact`, whose comments say why each):
-    ``(contact, stick, sign, raw normal forces, new normal forces, changed)``."""
-    n = q.shape[0]
-    contact = contact.copy()
-    stick = stick.copy()
-    sign = sign.copy()
-    nz = forces[:, 1]
-    fx = forces[:, 0]
-    # contact: release nodes the table would have to pull down, add nodes below the table. A slip node whose
-    # lagged friction force (from its last normal force) did the pulling first gets its normal force, and so
-    # its friction, set to zero; it is released only if it still pulls
-    release = contact & ~(contact & ~stick & (normal > ntol)) & (nz < -ftol)
-    land = ~contact & eligible & (q[:, 1] < -ztol)
-    changed = False
-    if release.any() or land.any():
-        changed = True
-        for i in range(n):
-            contact[i] = (contact[i] and not release[i]) or land[i]
-            stick[i] = (stick[i] and contact[i]) or land[i]
-            if not (contact[i] and not stick[i]):
-                sign[i] = 0.0
-    raw = np.zeros(n)
-    new_normal = np.zeros(n)
-    for i in range(n):
-        if contact[i] and not land[i]:
-            raw[i] = nz[i]
-            new_normal[i] = max(nz[i], 0.0)
-    # stick nodes asking for more than mu N slip, opposite to the force they needed (or their whole run slips)
-    capacity = mu * new_normal
-    holding = stick & ~land
-    viol = holding & (np.abs(fx) > capacity + ftol)
-    slip_dir = -np.sign(fx)
-    if viol.any() and block:
-        viol, slip_dir = _block_slip(holding, viol, fx, capacity, ftol)
-    # slip nodes that moved against their slip direction stick
-    back = np.zeros(n, dtype=np.bool_)
-    for i in range(n):
-        back[i] = contact[i] and not stick[i] and sign[i] * (q[i, 0] - anchor[i]) < -microslip
-    if viol.any() or back.any():
-        changed = True
-        for i in range(n):
-            if viol[i]:
-                sign[i] = slip_dir[i]
-            stick[i] = (stick[i] and not viol[i]) or back[i]
-            if back[i]:
-                sign[i] = 0.0
-    return contact, stick, sign, raw, new_normal, changed
-
-
-@numba.njit(cache=True, error_model="numpy")
-def _secant_step(xp, gp, has_history, x, g):
-    """:func:`_secant`'s update from the last pass's ``(xp, gp)`` (none: plain iteration), compiled."""
-    new = g.copy()
-    if has_history:
-        for i in range(x.shape[0]):
-            dx = x[i] - xp[i]
-            b = 0.0
-            if abs(dx) > 1e-14:
-                b = min(max((g[i] - gp[i]) / dx, -1e3), 0.9)
-            new[i] = (g[i] - b * x[i]) / (1.0 - b)
-    return np.maximum(new, 0.0)
 
 
 #: how :func:`_exact_passes` ended (besides settling)
@@ -689,7 +591,7 @@ def _exact_passes(guess, anchor, contact, stick, sign, normal, mu, eligible, gri
             end = PASSES_NEWTON
             break
         physical = strain <= max_strain
-        contact, stick, sign, raw, new_normal, changed = _update_sets(
+        contact, stick, sign, raw, new_normal, changed = update_sets(
             q, forces, anchor, contact, stick, sign, normal, mu, eligible, ntol, ftol, ztol, microslip,
             block_slip and strain <= block_strain)
         if changed:
@@ -718,7 +620,7 @@ def _exact_passes(guess, anchor, contact, stick, sign, normal, mu, eligible, gri
                     gap = abs(raw[i] - normal[i])
             if gap > ntol:
                 changed = True
-                sec = _secant_step(xp, gp, has_history, normal, raw)
+                sec = secant_step(xp, gp, has_history, normal, raw)
                 xp = normal.copy()
                 gp = raw.copy()
                 has_history = True
@@ -760,6 +662,6 @@ def _secant(history: list, x: np.ndarray, g: np.ndarray) -> np.ndarray:
     including where plain iteration oscillates (``b_i < -1``). ``history`` holds the last ``(x, g)``.
     """
     xp, gp = history[-1] if history else (x, g)
-    new = _secant_step(xp, gp, bool(history), x, g)
+    new = secant_step(xp, gp, bool(history), x, g)
     history[:] = [(x.copy(), g.copy())]
     return new

@@ -28,7 +28,7 @@ The active sets follow the table's rules: a pair pulling apart (``N < 0``) is re
 lower segment during the step (or lies on it: two layers flat on the table) is added, sticking at the material
 point its step began at; a stick pair asking for more than ``mu_pp N`` slips, a slip pair whose slip reverses
 sticks. The table's own sets are corrected by the same compiled rules as the table-only passes
-(:func:`paperfold.rod.contact._update_sets`). A slave node is never held by the table: its support is the
+(:func:`paperfold.rod._contact_kernels.update_sets`). A slave node is never held by the table: its support is the
 segment under it (which, lying on the table, passes the load on).
 
 **The gripper's jaw** is a rigid segment that continues the rod's last edge (the clamp's ghost edge, from the
@@ -39,8 +39,8 @@ jaw is a pair like any other, whose master material coordinate lies on that exte
 the node (the clamped nodes are prescribed, and what the pair presses on them is part of the gripper's reaction).
 The jaw's faces are smooth: its pairs slip without friction. The jaw's candidates are the sheet's nodes more than
 ``skip`` edges from the grip, off the table (a node on the table is held by it: the jaw's tip never goes below the
-table, :func:`paperfold.referee.planar.execute.check_jaw`), that lie on or went through the jaw's segment in the step; the
-jaw is two-sided (its thickness is neglected), so each pair keeps the side its node came from.
+table, :func:`paperfold.referee.planar.execute.check_jaw`), that lie on or went through the jaw's segment in the step;
+the jaw is two-sided (its thickness is neglected), so each pair keeps the side its node came from.
 
 None of this runs while no part of the rod can touch another: a rod whose ``x`` is monotone along it is the
 graph of a function and cannot touch itself (one ``np.diff``), and otherwise a compiled scan finds no node on
@@ -55,34 +55,18 @@ import numba
 import numpy as np
 from scipy.linalg import LinAlgError, lstsq, solve_banded
 
-from paperfold.rod._kernels import _band_cholesky, _band_solve, _free_max, _total, band_mask, polar_trial, roundoff_noise
+from paperfold.rod._contact_kernels import Pairs, StepContext, secant_step, update_sets
+from paperfold.rod._kernels import (
+    _band_cholesky,
+    _band_solve,
+    _free_max,
+    _total,
+    band_mask,
+    polar_trial,
+    roundoff_noise,
+)
 
-__all__ = ["Pairs", "SelfContact", "crossings", "folded", "layer_gaps"]
-
-
-@dataclass(frozen=True)
-class Pairs:
-    """The active pairs after a step: slave node, the master material coordinate its step began at (``anchor``,
-    where a stick pair is held) and where it is now (``sigma``), stick or slip, slip direction ``sign`` (along
-    increasing ``sigma``), side of the master (+1 left of it, -1 right, seen along increasing ``sigma``), the
-    normal force ``N >= 0`` and tangential force ``T`` on the slave."""
-
-    slave: np.ndarray
-    anchor: np.ndarray
-    sigma: np.ndarray
-    stick: np.ndarray
-    sign: np.ndarray
-    side: np.ndarray
-    normal: np.ndarray
-    tangential: np.ndarray
-
-    @classmethod
-    def empty(cls) -> Pairs:
-        z = np.zeros(0)
-        return cls(np.zeros(0, int), z, z, np.zeros(0, bool), z, z, z, z)
-
-    def __len__(self) -> int:
-        return len(self.slave)
+__all__ = ["SelfContact", "crossings", "folded", "layer_gaps"]
 
 
 def folded(q: np.ndarray) -> bool:
@@ -334,21 +318,21 @@ class SelfContact:
         return np.asarray(i, dtype=int), np.asarray(s, float), np.asarray(side, float), np.asarray(a, float)
 
     # -- one step -----------------------------------------------------------------------------------------
-    def solve(self, tc, state, grip, guess, anchor, contact, stick, sign, normal, mu_thr, pairs: Pairs):
-        """The step of ``tc`` (a TableContact) with pairs: active-set passes over the table's sets and the pairs'
-        (module docstring) from the given sets and ``guess``. Returns ``(q, grad, converged, message, table sets
-        (contact, stick, sign, normal), pairs, newton iterations, strain, passes, residual, energy)``."""
-        from paperfold.rod.contact import _secant_step, _update_sets
-
+    def solve(self, ctx: StepContext, state, grip, guess, anchor, contact, stick, sign, normal, mu_thr,
+              pairs: Pairs):
+        """The step of a table contact (:class:`paperfold.rod.contact.TableContact`, whose step's context is ``ctx``)
+        with pairs: active-set passes over the table's sets and the pairs' (module docstring) from the given sets
+        and ``guess``. Returns ``(q, grad, converged, message, table sets (contact, stick, sign, normal), pairs,
+        newton iterations, strain, passes, residual, energy)``."""
         self.steps += 1
-        model = tc.model
+        model = ctx.model
         n = model.n_nodes
         dl = model.dl
-        opts = tc._budget[0]
+        opts = ctx.options
         tol = opts.rtol * model.force_scale
         xtol = opts.xtol * model.n_edges * dl
-        ztol, ftol, ntol = tc._ztol, tc._ftol, tc._ntol
-        visc_c, visc_ref = tc._viscous if tc._viscous is not None else (0.0, np.zeros((0, 2)))
+        ztol, ftol, ntol = ctx.ztol, ctx.ftol, ctx.ntol
+        visc_c, visc_ref = ctx.viscous if ctx.viscous is not None else (0.0, np.zeros((0, 2)))
         q = np.ascontiguousarray(guess, dtype=float).copy()
         q_prev = state.q
         p = pairs
@@ -369,7 +353,7 @@ class SelfContact:
             contact = contact & ~slave_mask
             stick = stick & contact
             sign = np.where(contact & ~stick, sign, 0.0)
-            eligible = tc._eligible & ~slave_mask
+            eligible = ctx.eligible & ~slave_mask
             q0 = q.copy()
             q0[contact, 1] = 0.0
             q0[stick, 0] = anchor[stick]
@@ -393,8 +377,8 @@ class SelfContact:
             forces = np.zeros((n, 2))
             forces[stick, 0] = grad[stick, 0]
             forces[contact, 1] = grad[contact, 1]
-            contact_n, stick_n, sign_n, raw, new_normal, changed = _update_sets(
-                q, forces, anchor, contact, stick, sign, normal, mu_thr, eligible, ntol, ftol, ztol, tc.microslip,
+            contact_n, stick_n, sign_n, raw, new_normal, changed = update_sets(
+                q, forces, anchor, contact, stick, sign, normal, mu_thr, eligible, ntol, ftol, ztol, ctx.microslip,
                 False)
             moved = False  # values of unchanged sets still moving: the lagged normal forces, projections
             # a force is known to the solve's residual at best (the multipliers' round-off)
@@ -404,12 +388,12 @@ class SelfContact:
                 if gap > ntol_k:
                     moved = True
                     xp, gp = history[-1] if history else (normal, raw)
-                    sec = _secant_step(xp, gp, bool(history), normal, raw)
+                    sec = secant_step(xp, gp, bool(history), normal, raw)
                     history[:] = [(normal.copy(), raw.copy())]
                     new_normal = np.where(contact & ~stick, sec, new_normal)
             else:
                 history.clear()
-            p_new, pchanged, pmoved = self._update_pairs(q, q_prev, p, y, ztol, ftol, ntol_k, tc.microslip, dl,
+            p_new, pchanged, pmoved = self._update_pairs(q, q_prev, p, y, ztol, ftol, ntol_k, ctx.microslip, dl,
                                                          released)
             contact, stick, sign, normal = contact_n, stick_n, sign_n, new_normal
             p = p_new

@@ -6,6 +6,7 @@ import pytest
 from paperfold.referee.planar import SheetSimulator, SheetSpec
 from paperfold.referee.planar.execute import fold_length, spin_error
 from paperfold.rod import RodModel, pin
+from paperfold.rod._contact_kernels import block_slip
 from paperfold.rod.contact import Friction, TableContact, TableState
 
 
@@ -38,21 +39,19 @@ def test_strip_holds_until_mu_s_weight_then_slides_at_mu_k():
 
 
 def test_block_slip_slips_a_run_that_cannot_hold_as_a_whole():
-    from paperfold.rod.contact import _block_slip
-
     stick = np.array([0, 1, 1, 1, 1, 0, 1, 1, 0], bool)
     cap = np.full(9, 1.0)
     # run 1..4 needs a net -4.2 > its capacity 4: all of it slips, along +x; run 6..7 (net 1.5 < 2) keeps the
     # per-node rule: only node 7, which asks for more than its own capacity, slips
     fx = np.array([0.0, -0.3, -0.3, -0.1, -3.5, 0.0, 0.0, 1.5, 0.0])
     viol = stick & (np.abs(fx) > cap)
-    out, direction = _block_slip(stick, viol, fx, cap, 1e-12)
+    out, direction = block_slip(stick, viol, fx, cap, 1e-12)
     assert out.tolist() == [False, True, True, True, True, False, False, True, False]
     assert direction[1:5].tolist() == [1.0] * 4 and direction[7] == -1.0
 
 
 def test_block_slip_changes_no_answer_and_saves_passes():
-    """A stick run that cannot hold as a whole slips as a whole (contact._block_slip): the sliding path of the
+    """A stick run that cannot hold as a whole slips as a whole (_contact_kernels.block_slip): the sliding path of the
     work balance takes fewer active-set passes, with the same answer."""
     out = {}
     for block in (True, False):
