@@ -30,9 +30,9 @@ from pathlib import Path
 import numpy as np
 import yaml
 
-from paperfold.online.charuco import Board, calibrate
 from paperfold.online.camera import RenderSettings, board_views, lifted_halves, render, tilted_camera
-from paperfold.online.interfaces import CameraModel
+from paperfold.online.camera_model import CameraModel
+from paperfold.online.charuco import Board, calibrate
 from paperfold.online.perception import PerceptionSettings, measure
 
 ROOT = Path(__file__).resolve().parents[1]

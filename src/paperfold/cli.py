@@ -637,7 +637,8 @@ def _read_image(path: str, what: str):
 
 
 def _cmd_calibrate_camera(args: argparse.Namespace) -> dict:
-    from paperfold.online.charuco import Board, CalibrationError, calibrate, read_intrinsics, write_camera
+    from paperfold.online.camera_model import CalibrationError, read_intrinsics, write_camera
+    from paperfold.online.charuco import Board, calibrate
 
     try:
         board = Board(Board.parse_squares(args.board), args.square_m, args.marker_m, args.dictionary)
@@ -660,7 +661,7 @@ def _cmd_calibrate_camera(args: argparse.Namespace) -> dict:
 
 
 def _cmd_measure(args: argparse.Namespace) -> dict:
-    from paperfold.online.charuco import CalibrationError, read_camera
+    from paperfold.online.camera_model import CalibrationError, read_camera
     from paperfold.online.perception import PerceptionError, PerceptionSettings, measure
 
     try:

@@ -11,11 +11,14 @@ A new section is one small class (deriving from :class:`Section`) and one field 
 
 from __future__ import annotations
 
+import argparse
 import difflib
 import re
+import sys
 from pathlib import Path
 from typing import Annotated, Any, Literal
 
+import yaml
 from pydantic import BaseModel, ConfigDict, Field, ValidationError, model_validator
 
 from paperfold.units import MU_K, MU_S, PENALTY_LS_BAR, PENALTY_LS_BAR_DIAGONAL, Paper
@@ -25,6 +28,11 @@ __all__ = [
     "ConfigError",
     "EXPERIMENT_METHODS",
     "ExperimentsConfig",
+    "OnlineCameraConfig",
+    "OnlineConfig",
+    "OnlineMPCConfig",
+    "OnlinePerceptionConfig",
+    "OnlineRenderConfig",
     "PAPER_HIDDEN",
     "PaperConfig",
     "PlanningConfig",
@@ -37,6 +45,7 @@ __all__ = [
     "load_config",
     "schema",
     "SCHEMA_PATH",
+    "validate_section",
 ]
 
 #: the paper's network: 4 hidden layers of 392 ReLU units (Sec. IV-B)
@@ -561,7 +570,9 @@ def _messages(e: ValidationError, model: type[BaseModel], prefix: str) -> list[s
     return lines
 
 
-def validate_section(model: type[BaseModel], data: Any, prefix: str = "", source: str = "config"):
+def validate_section(model: type[BaseModel], data: Any, prefix: str = "", source: str = "config") -> Any:
+    """``data`` validated as the section ``model`` (its defaults filled in), or one :class:`ConfigError` naming
+    each wrong key (as ``prefix.key``) of ``source``."""
     try:
         return model.model_validate(data)
     except ValidationError as e:
@@ -574,8 +585,6 @@ def load_config(source: str | Path | dict | None = None, overlays: tuple = ()) -
 
     ``overlays`` (more files or dicts) are merged over it section by section, as ``--configfile`` does.
     """
-    import yaml
-
     def read(src) -> tuple[dict, str]:
         if isinstance(src, dict):
             return dict(src), "config"
@@ -629,17 +638,12 @@ def schema() -> dict:
 
 
 def schema_text() -> str:
-    import yaml
-
     head = ("# GENERATED from paperfold.config (the one config model) by `python -m paperfold.config --write-schema`;\n"
             "# do not edit: change src/paperfold/config.py and regenerate (tests/test_config.py checks they agree).\n")
     return head + yaml.safe_dump(schema(), sort_keys=False, width=120)
 
 
 def main(argv=None) -> int:
-    import argparse
-    import sys
-
     ap = argparse.ArgumentParser(prog="python -m paperfold.config", description=__doc__.splitlines()[0])
     ap.add_argument("--write-schema", type=Path, nargs="?", const=SCHEMA_PATH, help="write the JSON schema")
     ap.add_argument("--check", type=Path, nargs="*", help="validate config files (merged in order)")

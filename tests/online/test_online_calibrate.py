@@ -10,9 +10,16 @@ import pytest
 import yaml
 
 from paperfold.cli import main
-from paperfold.online.charuco import Board, CalibrationError, calibrate, read_camera, write_camera
 from paperfold.online.camera import RenderSettings, board_views, lifted_halves, render, tilted_camera
-from paperfold.online.interfaces import STRAIGHT_DOWN, CameraModel, Intrinsics
+from paperfold.online.camera_model import (
+    STRAIGHT_DOWN,
+    CalibrationError,
+    CameraModel,
+    Intrinsics,
+    read_camera,
+    write_camera,
+)
+from paperfold.online.charuco import Board, calibrate
 from paperfold.online.perception import PerceptionError, measure
 
 DISTORTION = (0.06, -0.12, 0.0005, -0.0004, 0.04)  # config.yaml's

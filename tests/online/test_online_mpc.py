@@ -12,7 +12,8 @@ import pytest
 from _cli import toy_model
 
 from paperfold.online.camera import SimulatedCamera, lifted_centreline, rectangle_halves
-from paperfold.online.interfaces import CameraModel, Robot
+from paperfold.online.camera_model import CameraModel
+from paperfold.online.interfaces import Robot
 from paperfold.online.mpc import (
     ClosedLoop,
     MPCSettings,

@@ -18,7 +18,8 @@ from paperfold.online.camera import (
     rectangle_halves,
     render,
 )
-from paperfold.online.interfaces import Camera, CameraModel, Frame, Intrinsics
+from paperfold.online.camera_model import CameraModel, Intrinsics
+from paperfold.online.interfaces import Camera, Frame
 from paperfold.online.perception import PerceptionError, PerceptionSettings, draw_measurement, measure
 
 DISTORTION = (0.06, -0.12, 0.0005, -0.0004, 0.04)  # config.yaml's

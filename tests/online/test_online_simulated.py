@@ -4,7 +4,8 @@ import numpy as np
 import pytest
 
 from paperfold.online.camera import SimulatedCamera
-from paperfold.online.interfaces import CameraModel, Robot
+from paperfold.online.camera_model import CameraModel
+from paperfold.online.interfaces import Robot
 from paperfold.online.perception import measure
 from paperfold.online.simulated import SimulatedRobot
 from paperfold.referee.planar.execute import Perturbation

@@ -13,7 +13,9 @@ import pytest
 import yaml
 from _cli import run_cli
 
-from paperfold.online.interfaces import CameraModel, RobotError
+from paperfold.online.camera import tilted_camera
+from paperfold.online.camera_model import Calibration, CameraModel, Intrinsics, read_camera, write_camera
+from paperfold.online.interfaces import RobotError
 from paperfold.online.mpc import OnlineManifold
 from paperfold.online.trial import fold_trial
 from paperfold.planning import plan
@@ -215,10 +217,6 @@ def test_closed_loop_lands_nearer_the_target_on_the_trained_network():
 def test_the_closed_loop_with_a_tilted_calibrated_camera(setup, cli_run, tmp_path):
     """online.camera.calibration names a camera 30 deg from straight down: the trial renders and measures through
     it (not the inline straight-down keys) and folds the seeded trial as the straight-down camera does."""
-    from paperfold.online.charuco import Calibration, read_camera, write_camera
-    from paperfold.online.camera import tilted_camera
-    from paperfold.online.interfaces import Intrinsics
-
     cam = tilted_camera(Intrinsics(), 30.0, 0.6, target_m=(0.15, 0.0))
     path = tmp_path / "camera.yaml"
     write_camera(path, Calibration(cam, 0.0, 0.0, ()), {"made": "by the test, not calibrated"}, [])

@@ -2,7 +2,7 @@
 
 The sheet is two halves (:class:`HalfSheet`), each a planar centreline with a lateral half width per
 node, as the simulated robot models it (two rods, one per half, for the spin error). The camera sees the
-sheet's 3D shape through its :class:`~paperfold.online.interfaces.CameraModel`: the union over both halves of
+sheet's 3D shape through its :class:`~paperfold.online.camera_model.CameraModel`: the union over both halves of
 the quadrilaterals between consecutive nodes at ``(x_i, 0..±half_width_i, z_i)``, flat part and lifted part
 alike (all of one colour, so what hides what does not matter), projected to the ideal pinhole image, in the
 paper's colour on a table of another colour. The outline is drawn at ``supersample x supersample`` sub-pixels per pixel
@@ -25,7 +25,10 @@ from functools import lru_cache
 import cv2
 import numpy as np
 
-from paperfold.online.interfaces import CameraModel, Frame
+from paperfold.config import OnlineRenderConfig, validate_section
+from paperfold.online.camera_model import CameraModel
+from paperfold.online.charuco import BOARD_TO_TABLE
+from paperfold.online.interfaces import Frame
 
 __all__ = ["HalfSheet", "RenderSettings", "render", "render_plane", "board_views", "look_at", "tilted_camera",
            "coverage", "SimulatedCamera", "rectangle_halves", "diagonal_halves", "lifted_centreline"]
@@ -73,26 +76,28 @@ class HalfSheet:
         return float(self.x_m[0])
 
 
+#: config.yaml's ``online.render`` defaults (:class:`RenderSettings`')
+_RENDER = OnlineRenderConfig()
+
+
 @dataclass(frozen=True)
 class RenderSettings:
-    """Scene and sensor of the rendered image (config.yaml ``online.render``)."""
+    """Scene and sensor of the rendered image (config.yaml ``online.render``, whose defaults are these)."""
 
-    supersample: int = 4
-    noise_sigma: float = 2.0  # grey levels
-    gradient: float = 0.15  # share by which the illumination falls across the image
-    gradient_deg: float = 30.0  # direction of that fall in the image (0: along +u)
-    vignette: float = 0.25  # share by which it falls at the image corners
-    table_bgr: tuple[int, int, int] = (70, 45, 20)
-    paper_bgr: tuple[int, int, int] = (235, 238, 240)
+    supersample: int = _RENDER.supersample
+    noise_sigma: float = _RENDER.noise_sigma  # grey levels
+    gradient: float = _RENDER.gradient  # share by which the illumination falls across the image
+    gradient_deg: float = _RENDER.gradient_deg  # direction of that fall in the image (0: along +u)
+    vignette: float = _RENDER.vignette  # share by which it falls at the image corners
+    table_bgr: tuple[int, int, int] = _RENDER.table_bgr
+    paper_bgr: tuple[int, int, int] = _RENDER.paper_bgr
 
     @classmethod
     def from_config(cls, online: dict | None) -> RenderSettings:
-        d = dict((online or {}).get("render") or {})
-        kw = {k: d[k] for k in ("supersample", "noise_sigma", "gradient", "gradient_deg", "vignette") if k in d}
-        for k in ("table_bgr", "paper_bgr"):
-            if k in d:
-                kw[k] = tuple(int(c) for c in d[k])
-        return cls(**kw)
+        """From config.yaml's ``online`` section's ``render`` entry (:class:`paperfold.config.OnlineRenderConfig`)."""
+        r = validate_section(OnlineRenderConfig, dict((online or {}).get("render") or {}), "online.render")
+        return cls(r.supersample, r.noise_sigma, r.gradient, r.gradient_deg, r.vignette,
+                   tuple(int(c) for c in r.table_bgr), tuple(int(c) for c in r.paper_bgr))
 
 
 # ------------------------------------------------------------------------------------------ sheet shapes
@@ -176,7 +181,7 @@ def _distortion_maps(model: CameraModel) -> tuple[np.ndarray, np.ndarray]:
 
 def coverage(halves: Sequence[HalfSheet], model: CameraModel, supersample: int = 4) -> np.ndarray:
     """Share of each pixel of the ideal pinhole image covered by the sheet (H, W): its 3D shape, flat and lifted
-    parts alike, seen through ``model`` (:meth:`~paperfold.online.interfaces.CameraModel.project`)."""
+    parts alike, seen through ``model`` (:meth:`~paperfold.online.camera_model.CameraModel.project`)."""
     k = model.intrinsics
     s = int(supersample)
     hi = np.zeros((k.height * s, k.width * s), dtype=np.uint8)
@@ -321,15 +326,13 @@ def render_plane(texture: np.ndarray, texture_px_m: float, rotation: np.ndarray,
 def look_at(intrinsics, centre_m, target_m) -> CameraModel:
     """A camera at ``centre_m`` [m] whose optical axis points at ``target_m`` (paper frame), its image columns
     as near the table's ``+x`` as the axis allows."""
-    from paperfold.online.interfaces import CameraModel as _Model
-
     c = np.asarray(centre_m, float)
     z = np.asarray(target_m, float) - c
     z /= np.linalg.norm(z)
     x = np.array([1.0, 0.0, 0.0]) - z * z[0]
     x /= np.linalg.norm(x)
     rotation = tuple(map(tuple, np.column_stack([x, np.cross(z, x), z])))
-    return _Model(intrinsics, float(c[2]), (float(c[0]), float(c[1])), rotation)
+    return CameraModel(intrinsics, float(c[2]), (float(c[0]), float(c[1])), rotation)
 
 
 def tilted_camera(intrinsics, tilt_deg: float, height_m: float, target_m=(0.2, 0.0), side: int = 1) -> CameraModel:
@@ -350,8 +353,6 @@ def board_views(board, camera_model: CameraModel, origin_m: tuple[float, float],
     (:class:`paperfold.online.charuco.Board`) lying on the table with its origin at ``origin_m``: ``n_views``
     views from ``distance_m`` at 20-40 deg from straight down, all round it and with the board off the image
     centre, seen with ``camera_model``'s intrinsics, then the last one from ``camera_model`` itself (the pose view)."""
-    from paperfold.online.charuco import BOARD_TO_TABLE
-
     tex = board.image(px_per_square)
     origin = np.array([origin_m[0], origin_m[1], 0.0])
     mid = origin + np.array([0.5 * board.squares[0], -0.5 * board.squares[1], 0.0]) * board.square_m

@@ -1,4 +1,4 @@
-"""The camera's calibration from a printed ChArUco board, and the camera file it writes (``camera.yaml``).
+"""The camera's calibration from a printed ChArUco board.
 
 With OpenCV's own tools: ``cv2.aruco.CharucoBoard`` and ``CharucoDetector`` find the board's inner corners in
 each image, ``cv2.calibrateCamera`` estimates the intrinsics and the distortion ``(k1, k2, p1, p2, k3)`` from
@@ -9,27 +9,21 @@ the table: the origin of its OpenCV board frame (the outer corner of its first s
 has ``z`` into the board, so the board's ``y`` is the table's ``-y``: a board point ``b`` lies at
 ``(X, Y, 0) + diag(1, -1, -1) b``.
 
-The camera file holds the resolution, the camera matrix and distortion, and the pose as the optical centre in
-the paper frame and the rotation from camera axes to the paper frame (``p = R p_cam + centre``), with the
-calibration's figures (reprojection error, height above the table, tilt from straight down) and its
-provenance. :func:`read_camera` turns it into a :class:`~paperfold.online.interfaces.CameraModel`.
+What it finds, a :class:`~paperfold.online.camera_model.Calibration`, goes into the camera file (``camera.yaml``)
+of :mod:`paperfold.online.camera_model` (:func:`~paperfold.online.camera_model.write_camera`).
 """
 
 from __future__ import annotations
 
-import json
 import re
 from collections.abc import Sequence
 from dataclasses import dataclass
-from pathlib import Path
 
 import numpy as np
 
-from paperfold.online.interfaces import CameraModel, Intrinsics
+from paperfold.online.camera_model import Calibration, CalibrationError, CameraModel, Intrinsics
 
-__all__ = ["CalibrationError", "Board", "Calibration", "calibrate", "detect_corners", "write_camera",
-           "read_camera", "read_intrinsics", "BOARD_TO_TABLE", "MAX_REPROJECTION_PX", "MIN_CORNERS",
-           "CAMERA_FORMAT"]
+__all__ = ["Board", "calibrate", "detect_corners", "BOARD_TO_TABLE", "MAX_REPROJECTION_PX", "MIN_CORNERS"]
 
 #: rotation from OpenCV's board frame to the paper frame of a board lying face up, its x along the table's +x
 BOARD_TO_TABLE = np.diag([1.0, -1.0, -1.0])
@@ -37,24 +31,6 @@ BOARD_TO_TABLE = np.diag([1.0, -1.0, -1.0])
 MAX_REPROJECTION_PX = 1.0
 #: fewest board corners a view must show
 MIN_CORNERS = 6
-CAMERA_FORMAT = "paperfold-camera/1"
-
-HEADER = """\
-# paperfold camera file (paperfold calibrate-camera; read by online.camera.calibration)
-# resolution: [width, height] [px] of the images the calibration used; a frame of any other size is refused
-# camera_matrix: K = [[fx, 0, cx], [0, fy, cy], [0, 0, 1]] [px], pixel centres at integers (OpenCV's convention)
-# distortion: OpenCV's (k1, k2, p1, p2, k3)
-# pose: the camera in the paper frame (x along the table towards the crease, z up, y = z x x, origin at the
-#   initial grip): centre_m = the optical centre [m]; rotation = the 3 x 3 rotation from camera axes (x: image
-#   columns, y: image rows, z: the optical axis) to the paper frame, rows listed: a point p = rotation p_cam + centre
-# height_m: the centre above the table; tilt_deg: the optical axis from straight down
-# reprojection_error_px: RMS over the board corners of all views (calibrateCamera, or the pose view alone when
-#   the intrinsics came from --intrinsics); pose_reprojection_error_px: RMS of the pose view
-"""
-
-
-class CalibrationError(ValueError):
-    """A calibration that cannot be made or a camera file that cannot be used: the message says why."""
 
 
 @dataclass(frozen=True)
@@ -95,24 +71,6 @@ class Board:
         """The board's picture with no margin (``generateImage``), ``px_per_square`` pixels to a square."""
         w, h = self.squares[0] * px_per_square, self.squares[1] * px_per_square
         return self.cv().generateImage((w, h), marginSize=0, borderBits=1)
-
-
-@dataclass(frozen=True)
-class Calibration:
-    """What :func:`calibrate` found."""
-
-    model: CameraModel
-    reprojection_error_px: float
-    pose_reprojection_error_px: float
-    corners: tuple[int, ...]  # board corners found in each view
-
-    @property
-    def height_m(self) -> float:
-        return float(self.model.height_m)
-
-    @property
-    def tilt_deg(self) -> float:
-        return self.model.tilt_deg
 
 
 def detect_corners(board: Board, image: np.ndarray, name: str = "image") -> tuple[np.ndarray, np.ndarray]:
@@ -197,84 +155,3 @@ def calibrate(images: Sequence[np.ndarray], board: Board, origin_m: tuple[float,
     except ValueError as e:
         raise CalibrationError(f"{names[-1]}: {e}") from None
     return Calibration(model, rms, pose_rms, tuple(len(o) for o, _ in found))
-
-
-# ------------------------------------------------------------------------------------------ camera file
-def _camera_dict(cal: Calibration) -> dict:
-    m = cal.model
-    k = m.intrinsics
-    return {
-        "format": CAMERA_FORMAT,
-        "resolution": [k.width, k.height],
-        "camera_matrix": [[float(v) for v in row] for row in k.matrix],
-        "distortion": [float(v) for v in k.distortion],
-        "pose": {"centre_m": [float(v) for v in m.centre_m],
-                 "rotation": [[float(v) for v in row] for row in m.matrix_r]},
-        "height_m": cal.height_m,
-        "tilt_deg": cal.tilt_deg,
-        "reprojection_error_px": cal.reprojection_error_px,
-        "pose_reprojection_error_px": cal.pose_reprojection_error_px,
-    }
-
-
-def write_camera(path: str | Path, cal: Calibration, settings: dict, inputs: Sequence[str]) -> dict:
-    """Write the camera file atomically, its provenance (``settings``: the board and origin; ``inputs``: the
-    images, hashed) inside it; returns what it wrote."""
-    import yaml
-
-    from paperfold.provenance import atomic_write_text, provenance_record
-
-    body = _camera_dict(cal)
-    body["calibration"] = dict(settings) | {"corners_per_view": list(cal.corners)}
-    body["provenance"] = provenance_record(config=settings, inputs=list(inputs), code=("paperfold.online.charuco",),
-                                           kind="camera")
-    body = json.loads(json.dumps(body))  # no shared objects: plain YAML, no anchors
-    atomic_write_text(path, HEADER + yaml.safe_dump(body, sort_keys=False, default_flow_style=None, width=110))
-    return body
-
-
-def _load(path: str | Path) -> dict:
-    import yaml
-
-    p = Path(path)
-    try:
-        d = yaml.safe_load(p.read_text())
-    except OSError as e:
-        raise CalibrationError(f"{p}: cannot read the camera file ({e.strerror or e})") from None
-    except yaml.YAMLError as e:
-        raise CalibrationError(f"{p}: not a YAML camera file ({e})") from None
-    if not isinstance(d, dict) or "camera_matrix" not in d or "resolution" not in d:
-        raise CalibrationError(f"{p}: not a camera file (no resolution and camera_matrix; write one with "
-                               "paperfold calibrate-camera)")
-    return d
-
-
-def read_intrinsics(path: str | Path) -> Intrinsics:
-    """The resolution, camera matrix and distortion of a camera file (its pose, if any, is not needed)."""
-    d = _load(path)
-    try:
-        w, h = (int(v) for v in d["resolution"])
-        k = np.asarray(d["camera_matrix"], float)
-        dist = tuple(float(v) for v in (d.get("distortion") or (0.0,) * 5))
-        if k.shape != (3, 3):
-            raise ValueError(f"camera_matrix must be 3 x 3, got {k.shape}")
-        return Intrinsics(w, h, float(k[0, 0]), float(k[1, 1]), float(k[0, 2]), float(k[1, 2]), dist)
-    except (TypeError, ValueError) as e:
-        raise CalibrationError(f"{path}: bad intrinsics ({e})") from None
-
-
-def read_camera(path: str | Path) -> CameraModel:
-    """The :class:`~paperfold.online.interfaces.CameraModel` of a camera file; one without a pose is refused."""
-    d = _load(path)
-    intr = read_intrinsics(path)
-    pose = d.get("pose")
-    if not isinstance(pose, dict) or "centre_m" not in pose or "rotation" not in pose:
-        raise CalibrationError(f"{path}: the camera file has no pose (centre_m and rotation); calibrate with the "
-                               "board lying on the table as the last image")
-    try:
-        c = [float(v) for v in pose["centre_m"]]
-        if len(c) != 3:
-            raise ValueError(f"centre_m must be (x, y, z), got {c}")
-        return CameraModel(intr, c[2], (c[0], c[1]), tuple(tuple(float(v) for v in row) for row in pose["rotation"]))
-    except (TypeError, ValueError) as e:
-        raise CalibrationError(f"{path}: bad pose ({e})") from None

@@ -37,26 +37,34 @@ from pathlib import Path
 
 import numpy as np
 
-from paperfold.online.interfaces import Camera, CameraModel, Robot, RobotError
+from paperfold.config import OnlineMPCConfig, PlanningConfig, validate_section
+from paperfold.nfm.model import NFM, OUTPUTS
+from paperfold.online.camera_model import CameraModel
+from paperfold.online.interfaces import Camera, Robot, RobotError
 from paperfold.online.perception import Measurement, PerceptionError, PerceptionSettings, measure
 from paperfold.planning import PlanningError, discretise, plan
+from paperfold.planning.scenarios import load_manifold_grid
 from paperfold.planning.tabulation import Grid, ManifoldFunction
 from paperfold.planning.workspace import Workspace
+from paperfold.trajectory import read_trajectory
 from paperfold.units import PENALTY_LS_BAR
 
 __all__ = ["MPCSettings", "OnlineManifold", "StepLog", "MPCResult", "ClosedLoop", "nominal_poses", "split_indices",
            "blend_weights", "network_alpha"]
 
+#: config.yaml's ``online.mpc`` and ``planning`` defaults (:class:`MPCSettings`')
+_MPC, _PLANNING = OnlineMPCConfig(), PlanningConfig()
+
 
 @dataclass(frozen=True)
 class MPCSettings:
-    """config.yaml ``online.mpc`` (and the planner's cell size and search from ``planning``)."""
+    """config.yaml ``online.mpc`` (and the planner's cell size and search from ``planning``), with their defaults."""
 
-    n_parts: int = 5
-    max_start_shift_m: float = 0.005
-    window_margin_m: float = 0.03
-    delta_m: float = 0.002
-    search: str = "dijkstra"
+    n_parts: int = _MPC.n_parts
+    max_start_shift_m: float = _MPC.max_start_shift_m
+    window_margin_m: float = _MPC.window_margin_m
+    delta_m: float = _PLANNING.delta_m
+    search: str = _PLANNING.search
     closed_loop: bool = True  # False: the same parts, frames and log, but no replanning (the open loop)
 
     def __post_init__(self) -> None:
@@ -67,11 +75,12 @@ class MPCSettings:
 
     @classmethod
     def from_config(cls, config: dict, closed_loop: bool = True) -> MPCSettings:
-        mpc = dict((config.get("online") or {}).get("mpc") or {})
-        planning = dict(config.get("planning") or {})
-        return cls(int(mpc.get("n_parts", 5)), float(mpc.get("max_start_shift_m", 0.005)),
-                   float(mpc.get("window_margin_m", 0.03)), float(planning.get("delta_m", 0.002)),
-                   str(planning.get("search", "dijkstra")), closed_loop)
+        """From a config's ``online.mpc`` and ``planning`` sections (:class:`paperfold.config.OnlineMPCConfig`,
+        :class:`paperfold.config.PlanningConfig`, with their defaults)."""
+        mpc = validate_section(OnlineMPCConfig, dict((config.get("online") or {}).get("mpc") or {}), "online.mpc")
+        planning = validate_section(PlanningConfig, dict(config.get("planning") or {}), "planning")
+        return cls(int(mpc.n_parts), float(mpc.max_start_shift_m), float(mpc.window_margin_m),
+                   float(planning.delta_m), str(planning.search), closed_loop)
 
 
 @dataclass(frozen=True)
@@ -100,9 +109,6 @@ class OnlineManifold:
     def load(cls, model_path, lgb: float, penalty_ls_bar: float = PENALTY_LS_BAR, grid_path=None,
              spacing: float = 0.01) -> OnlineManifold:
         """Load the network and its tabulation (``grid_path`` if it was made from this model, else made now)."""
-        from paperfold.nfm import NFM
-        from paperfold.planning.scenarios import load_manifold_grid
-
         model = NFM.load(model_path)
         table, _ = load_manifold_grid(model, model_path, grid_path, spacing)
         return cls.from_model(model, table, lgb, penalty_ls_bar)
@@ -185,8 +191,6 @@ def network_alpha(model):
     (evaluated on one thread; torch's thread setting is restored after each call)."""
     import torch
 
-    from paperfold.nfm.model import OUTPUTS
-
     net = model.net.eval()
     k = OUTPUTS.index("alpha")
     x_mean, x_std = np.asarray(model.x_mean, float), np.asarray(model.x_std, float)
@@ -218,8 +222,6 @@ def nominal_poses(trajectory) -> tuple[np.ndarray, float]:
     ``trajectory``: a path to the CSV of :mod:`paperfold.trajectory` or the ``(DataFrame, sidecar)`` that
     :func:`~paperfold.trajectory.read_trajectory` returns.
     """
-    from paperfold.trajectory import read_trajectory
-
     df, side = read_trajectory(trajectory) if isinstance(trajectory, str | Path) else trajectory
     poses = df[["x", "z", "alpha"]].to_numpy(float)
     lgb = (side.get("scenario") or {}).get("lgb_m")

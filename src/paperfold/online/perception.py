@@ -14,7 +14,7 @@ The paper's method, with OpenCV:
    between the two halves) the edge lies where the paper's share of the pixels across it adds up to:
    ``u = u_first - 1/2 + sum_j c_j`` with ``c_j = (I_j - I_table) / (I_paper - I_table)`` clipped to
    ``[0, 1]``, the two levels read just beside the window (so a smooth illumination cancels);
-4. pixels -> table through the camera's model (:class:`~paperfold.online.interfaces.CameraModel`:
+4. pixels -> table through the camera's model (:class:`~paperfold.online.camera_model.CameraModel`:
    ``cv2.undistortPoints`` when the camera has distortion, then the table plane);
 5. one robust straight line per half of the far edge through those points (the halves may slide apart);
    a rectangle's corner = its half's line at the corner; the tip = the intersection of its two edges.
@@ -33,13 +33,17 @@ from dataclasses import dataclass, replace
 import cv2
 import numpy as np
 
-from paperfold.online.interfaces import CameraModel, Frame, Intrinsics
+from paperfold.config import OnlinePerceptionConfig, validate_section
+from paperfold.online.camera_model import CameraModel, Intrinsics
+from paperfold.online.interfaces import Frame
 
 __all__ = ["PerceptionError", "PerceptionSettings", "Measurement", "measure", "draw_measurement", "FAR_ENDS"]
 
 FAR_ENDS = ("edge", "tip")
 #: columns per camera pixel of the table's view of a camera that does not look straight down
 VIEW_OVERSAMPLING = 4
+#: config.yaml's ``online.perception`` defaults (those of :class:`PerceptionSettings` it sets)
+_PERCEPTION = OnlinePerceptionConfig()
 
 
 class PerceptionError(RuntimeError):
@@ -48,17 +52,18 @@ class PerceptionError(RuntimeError):
 
 @dataclass(frozen=True)
 class PerceptionSettings:
-    """Thresholds of :func:`measure` (config.yaml ``online.perception``).
+    """Thresholds of :func:`measure` (config.yaml ``online.perception`` sets ``hsv_lower``, ``hsv_upper``,
+    ``dark_value`` and ``min_area_px``; their defaults are its).
 
     ``far_end``: ``"edge"`` for a rectangular sheet (two far corners), ``"tip"`` for a square folded along
     its diagonal (one far corner).
     """
 
     far_end: str = "edge"
-    hsv_lower: tuple[int, int, int] = (0, 0, 110)
-    hsv_upper: tuple[int, int, int] = (180, 80, 255)
-    dark_value: float = 20.0  # mean HSV value below which a frame is dark
-    min_area_px: int = 2000  # smallest paper region [px]
+    hsv_lower: tuple[int, int, int] = _PERCEPTION.hsv_lower
+    hsv_upper: tuple[int, int, int] = _PERCEPTION.hsv_upper
+    dark_value: float = _PERCEPTION.dark_value  # mean HSV value below which a frame is dark
+    min_area_px: int = _PERCEPTION.min_area_px  # smallest paper region [px]
     roi_px: int = 90  # depth of the far-end region searched [px]
     far_corner_px: float = 25.0  # a far corner lies within this of the region's far end [px]
     margin_px: int = 4  # rows left out next to a corner or the seam [px]
@@ -73,16 +78,11 @@ class PerceptionSettings:
 
     @classmethod
     def from_config(cls, online: dict | None, far_end: str = "edge") -> PerceptionSettings:
-        d = dict((online or {}).get("perception") or {})
-        kw: dict = {"far_end": far_end}
-        for k in ("hsv_lower", "hsv_upper"):
-            if k in d:
-                kw[k] = tuple(int(c) for c in d[k])
-        if "dark_value" in d:
-            kw["dark_value"] = float(d["dark_value"])
-        if "min_area_px" in d:
-            kw["min_area_px"] = int(d["min_area_px"])
-        return cls(**kw)
+        """From config.yaml's ``online`` section: its ``perception`` entry
+        (:class:`paperfold.config.OnlinePerceptionConfig`, with its defaults), and ``far_end``."""
+        p = validate_section(OnlinePerceptionConfig, dict((online or {}).get("perception") or {}), "online.perception")
+        return cls(far_end, tuple(int(c) for c in p.hsv_lower), tuple(int(c) for c in p.hsv_upper), float(p.dark_value),
+                   int(p.min_area_px))
 
 
 @dataclass(frozen=True)

@@ -19,6 +19,7 @@ import numpy as np
 from paperfold.online.mpc import ClosedLoop, MPCSettings, blend_weights, split_indices
 from paperfold.online.perception import PerceptionSettings
 from paperfold.planning.search import PlanningError
+from paperfold.planning.sheet import sheet_path
 
 __all__ = ["SheetClosedLoop"]
 
@@ -90,8 +91,6 @@ class SheetClosedLoop(ClosedLoop):
 def _path(loop: SheetClosedLoop, start, goal, n: int, window):
     """The sheet objective's path; a start in no valid cell moves to the nearest valid one within
     ``max_start_shift_m`` (as Algorithm 2's does)."""
-    from paperfold.planning.sheet import sheet_path
-
     d_bar = loop.settings.delta_m / loop.lgb
     try:
         return sheet_path(loop.sm, loop.limits, start, goal, delta_bar=d_bar, n_points=max(int(n), 2), window=window,

@@ -9,8 +9,8 @@ The protocol is that of :func:`paperfold.referee.planar.execute.execute` (docs/d
 gripped at ``(0, 0)``, a straight approach to the first waypoint (the simulated sheet's own load stepping),
 then the trajectory, here in ``online.mpc.n_parts`` parts with a camera frame before the first and after
 each. The figures are those of :meth:`paperfold.referee.planar.execute.Execution.summary`, from the same
-:class:`~paperfold.referee.planar.execute.SheetRobot` (:meth:`~paperfold.referee.planar.execute.SheetRobot.result`): sliding and
-fold length per half, spin error, snap events (a sheet whose halves are identical and simulated once counts
+:class:`~paperfold.referee.planar.execute.SheetRobot` (:meth:`~paperfold.referee.planar.execute.SheetRobot.result`):
+sliding and fold length per half, spin error, snap events (a sheet whose halves are identical and simulated once counts
 them once), the largest gripper force over the sheet's weight. Where the run stops early (the robot could not
 follow, or the MPC found no replan) the edge is put down at ``C`` for both halves, from wherever the sheet was
 left; where it never started (perception refused the first frame, e.g. a strip too narrow for the camera's
@@ -42,8 +42,18 @@ from dataclasses import asdict
 from pathlib import Path
 
 import numpy as np
+from PIL import Image
 
+from paperfold.config import PlanningConfig, validate_section
+from paperfold.online.camera import RenderSettings, SimulatedCamera
+from paperfold.online.camera_model import CameraModel
 from paperfold.online.interfaces import Frame
+from paperfold.online.mpc import ClosedLoop, MPCSettings, OnlineManifold, split_indices
+from paperfold.online.perception import PerceptionSettings, draw_measurement
+from paperfold.online.simulated import SimulatedRobot
+from paperfold.provenance import atomic_path
+from paperfold.referee.planar.execute import Perturbation
+from paperfold.referee.planar.sheet import sheet_profile
 from paperfold.units import MU_S, PENALTY_LS_BAR
 
 __all__ = ["fold_trial", "annotate_frame", "write_frames", "write_gif", "check_output_path", "TRIAL_FIELDS"]
@@ -103,8 +113,6 @@ def annotate_frame(image: np.ndarray, measurement, camera_model, c_m: float, dx_
     """
     import cv2
 
-    from paperfold.online.perception import draw_measurement
-
     out = draw_measurement(image, measurement, camera_model, desired_x_m=c_m + dx_m, crease_x_m=0.5 * c_m)
     if caption:
         cv2.putText(out, caption, (10, 44), cv2.FONT_HERSHEY_SIMPLEX, 0.55, (0, 0, 255), 1, cv2.LINE_AA)
@@ -137,10 +145,6 @@ def write_frames(images: list[np.ndarray], folder) -> list[str]:
 
 def write_gif(images: list[np.ndarray], path, frame_seconds: float = 0.8) -> str:
     """An animated GIF of BGR ``images`` (Pillow), looping; atomic (a temporary file renamed onto ``path``)."""
-    from PIL import Image
-
-    from paperfold.provenance import atomic_path
-
     path = check_output_path(path, "animation")
     if not images:
         raise ValueError("no frames to animate")
@@ -152,8 +156,6 @@ def write_gif(images: list[np.ndarray], path, frame_seconds: float = 0.8) -> str
 
 
 def _manifold(model, meta: dict, config: dict):
-    from paperfold.online.mpc import OnlineManifold
-
     sc = meta["scenario"]
     lgb = float(sc["lgb_m"])
     penalty = float(sc.get("penalty_ls_bar", PENALTY_LS_BAR))
@@ -165,7 +167,7 @@ def _manifold(model, meta: dict, config: dict):
     path = Path(model)
     if not path.is_file():
         raise ValueError(f"{path}: no trained network")
-    spacing = float((config.get("planning") or {}).get("grid_spacing_bar", 0.01))
+    spacing = float(validate_section(PlanningConfig, dict(config.get("planning") or {}), "planning").grid_spacing_bar)
     return OnlineManifold.load(path, lgb, penalty, path.with_name("manifold_grid.npz"), spacing)
 
 
@@ -200,10 +202,11 @@ def fold_trial(poses: np.ndarray, meta: dict, paper_entry: dict, model, *, close
     frames_dir, animation : path, optional
         Write the annotated frames as PNGs into this folder / as a GIF (see the module docstring).
     profile : str, optional
-        ``uniform`` or ``diagonal``; default from the paper's name (:func:`paperfold.referee.planar.sheet.sheet_profile`).
+        ``uniform`` or ``diagonal``; default from the paper's name
+        (:func:`paperfold.referee.planar.sheet.sheet_profile`).
     resolution, simulator : dict, optional
-        :class:`~paperfold.referee.planar.sheet.SheetSpec` and :class:`~paperfold.referee.planar.simulator.SheetSimulator`
-        settings, as for ``execute``.
+        :class:`~paperfold.referee.planar.sheet.SheetSpec` and
+        :class:`~paperfold.referee.planar.simulator.SheetSimulator` settings, as for ``execute``.
     keep_frames : bool
         Also return the annotated images (``"images"``, BGR arrays; not JSON).
     controller : callable, optional
@@ -219,14 +222,6 @@ def fold_trial(poses: np.ndarray, meta: dict, paper_entry: dict, model, *, close
         ``closed_loop``, ``seed``, ``lgb_true_m``, ``perturbation``, ``sliding_measured_m``, ``frames`` and
         ``animation`` (paths written).
     """
-    from paperfold.online.camera import RenderSettings, SimulatedCamera
-    from paperfold.online.interfaces import CameraModel
-    from paperfold.online.mpc import ClosedLoop, MPCSettings, split_indices
-    from paperfold.online.perception import PerceptionSettings
-    from paperfold.online.simulated import SimulatedRobot
-    from paperfold.referee.planar.execute import Perturbation
-    from paperfold.referee.planar.sheet import sheet_profile
-
     config = dict(config or {})
     poses = np.asarray(poses, dtype=float)
     if poses.ndim != 2 or poses.shape[1] != 3 or len(poses) < 2 or not np.all(np.isfinite(poses)):
