@@ -60,7 +60,7 @@ def test_package_root_holds_only_cross_cutting_modules():
 
 def test_tests_mirror_the_packages():
     packages = {p.name for p in PKG.iterdir() if (p / "__init__.py").is_file()}
-    missing = [name for name in packages if not list((ROOT / "tests" / name).glob("test_*.py"))]
+    missing = [name for name in packages if not list((ROOT / "tests" / name).rglob("test_*.py"))]
     assert not missing, f"packages without tests/<package>/: {missing}"
 
 
