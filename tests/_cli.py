@@ -1,9 +1,10 @@
 """Run the `paperfold` command line as a user would; and the small files its commands read.
 
-:func:`run_cli` calls the console script's own ``paperfold.cli.main`` in this process, with stdout and stderr
-captured and an uncaught exception printed as its traceback with exit status 1, as the interpreter would: each
+:func:`run_cli` calls the console script's own ``paperfold.cli.main.main`` in this process, with stdout and
+stderr captured and an uncaught exception printed as its traceback with exit status 1, as the interpreter would: each
 command's behaviour is the same, without a new interpreter loading torch and compiling kernels for every call.
-:func:`run_cli_process` runs ``python -m paperfold.cli`` in a subprocess (the entry point itself; tests/test_project.py).
+:func:`run_cli_process` runs ``python -m paperfold.cli`` in a subprocess (the entry point itself;
+tests/test_project.py).
 """
 
 import contextlib
@@ -13,14 +14,14 @@ import sys
 import traceback
 from pathlib import Path
 
+from paperfold.cli.main import main
+
 
 def run_cli_process(*args: str) -> subprocess.CompletedProcess:
     return subprocess.run([sys.executable, "-m", "paperfold.cli", *args], capture_output=True, text=True, check=False)
 
 
 def run_cli(*args: str) -> subprocess.CompletedProcess:
-    from paperfold.cli import main
-
     out, err = io.StringIO(), io.StringIO()
     with contextlib.redirect_stdout(out), contextlib.redirect_stderr(err):
         try:

@@ -10,9 +10,9 @@ import pytest
 import yaml
 from _cli import run_cli
 
-from paperfold import cli
 from paperfold.baselines import METHODS, BaselineError, baseline_trajectory, intuitive_path, record_baseline
 from paperfold.baselines import run as bl_run
+from paperfold.cli.main import build_parser, main
 from paperfold.experiments.offline_times import CSV_COLUMNS, measure_offline_times, render_markdown, write_offline_times
 from paperfold.experiments.reference import TABLE_I, table_i
 from paperfold.planning.scenarios import PlanningSettings, scenario
@@ -62,7 +62,9 @@ def test_semicircle_bad_input_raises(c, m):
 
 
 def test_cli_methods_are_the_packages():
-    assert cli.BASELINE_METHODS == METHODS == ("intuitive", "sota")
+    sub = next(a for a in build_parser()._actions if a.dest == "command")
+    method = next(a for a in sub.choices["baseline"]._actions if a.dest == "method")
+    assert tuple(method.choices) == METHODS == ("intuitive", "sota")
 
 
 # -- the command line ---------------------------------------------------------------------------------
@@ -124,7 +126,7 @@ def _fail(*a, **kw):
 def test_cli_sota_failure_exits_2_with_the_reason(tmp_path, monkeypatch, capsys):
     monkeypatch.setattr(bl_run, "sota_path", _fail)
     out = tmp_path / "A4_half_sota.csv"
-    rc = cli.main(["baseline", "--method", "sota", "--paper", "A4", "--out", str(out)])
+    rc = main(["baseline", "--method", "sota", "--paper", "A4", "--out", str(out)])
     err = capsys.readouterr().err
     assert rc == 2 and "cannot fold A4_half" in err and "brings the end to c_bar = 6.2 (test)" in err
     assert not any(tmp_path.iterdir())

@@ -9,7 +9,7 @@ import numpy as np
 import pytest
 import yaml
 
-from paperfold.cli import main
+from paperfold.cli.main import main
 from paperfold.online.charuco import Board, CalibrationError, calibrate, read_camera, write_camera
 from paperfold.online.camera import RenderSettings, board_views, lifted_halves, render, tilted_camera
 from paperfold.online.interfaces import STRAIGHT_DOWN, CameraModel, Intrinsics

@@ -192,21 +192,14 @@ def test_the_offline_pipeline_never_imports_the_online_module():
     files = [p for p in (root / "src" / "paperfold").rglob("*.py") if online not in p.parents]
     files += list((root / "workflow").rglob("*.py")) + list((root / "workflow").rglob("*.smk")) + [root / "Snakefile"]
     # front ends of the online module: the online stage's own rule and script (the closed-loop figures), their
-    # drawing, and the grid's closed-loop method (a plug-in the grid imports only when a config lists it)
+    # drawing, the grid's closed-loop method (a plug-in the grid imports only when a config lists it) and the
+    # command families of `paperfold fold`, `calibrate-camera` and `measure`
     front_ends = {root / "workflow/rules/online.smk", root / "workflow/scripts/closed_loop_figure.py",
-                  root / "src/paperfold/figures/closed_loop.py", root / "src/paperfold/experiments/closed_loop.py"}
+                  root / "src/paperfold/figures/closed_loop.py", root / "src/paperfold/experiments/closed_loop.py",
+                  root / "src/paperfold/cli/execute.py", root / "src/paperfold/cli/camera.py"}
     assert all(p.is_file() for p in front_ends)
     files = [p for p in files if p not in front_ends]
-
-    def offline_text(p):
-        text = p.read_text()
-        if p.name == "cli.py":  # the CLI's `fold`, `calibrate-camera` and `measure` commands are the online
-            for name in ("_cmd_fold", "_cmd_calibrate_camera", "_cmd_measure"):  # module's front ends (lazy imports)
-                a = text.index(f"def {name}(")
-                text = text[:a] + text[text.index("\ndef ", a + 1):]
-        return text
-
-    offenders = [str(p.relative_to(root)) for p in files if "paperfold.online" in offline_text(p)]
+    offenders = [str(p.relative_to(root)) for p in files if "paperfold.online" in p.read_text()]
     assert len(files) > 20 and offenders == []
 
 

@@ -1,0 +1,274 @@
+"""The commands that run a trajectory on the simulated sheet: ``execute`` (once, on the planar or the 3D engine)
+and ``fold`` (in parts, with the simulated camera, open or closed loop). They share the paper of the config, the
+table's friction (``--mu-s``, ``--mu-k``), ``--seed``'s draw of a trial's perturbation and the ``--animation``
+GIF."""
+
+from __future__ import annotations
+
+import argparse
+import sys
+from pathlib import Path
+
+import numpy as np
+
+from paperfold.cli.options import (
+    PAPER_HELP,
+    TRAJECTORY_FILE,
+    CliError,
+    add_config,
+    add_json,
+    add_model,
+    config_sections,
+    crease,
+    non_negative_float,
+    non_negative_int,
+    output_path,
+    positive_float,
+)
+from paperfold.figures.experiments import write_animation
+from paperfold.online.trial import fold_trial
+from paperfold.referee.mujoco.engine import STRIP_WIDTH_M, MujocoSettings, execute_mujoco
+from paperfold.referee.mujoco.width import width_settings
+from paperfold.referee.planar.execute import (
+    InfeasibleTrajectory,
+    Perturbation,
+    TrajectoryError,
+    draw_perturbation,
+    execute,
+    load_trajectory,
+)
+from paperfold.referee.planar.sheet import sheet_profile
+from paperfold.referee.planar.simulator import ExecutionError
+from paperfold.units import MU_K, MU_S
+
+
+def _cmd_execute(args: argparse.Namespace) -> dict:
+    cfg = config_sections(args.config)
+    jaw_depth = float(cfg["robot"]["jaw"]["depth_m"])
+    mu_pp = cfg["robot"].get("mu_pp")  # the sheet on itself (None: no self-contact)
+    if args.paper not in cfg["papers"]:
+        raise CliError(f"unknown paper {args.paper!r}; known papers: {', '.join(sorted(cfg['papers']))}")
+    entry = cfg["papers"][args.paper]
+    try:
+        poses, meta = load_trajectory(args.trajectory)
+    except TrajectoryError as e:
+        raise CliError(str(e)) from None
+    sc = meta["scenario"]
+    if sc.get("paper") not in (None, args.paper):
+        print(f"paperfold execute: warning: {args.trajectory} was planned for paper {sc['paper']!r}, executing on "
+              f"{args.paper!r}", file=sys.stderr)
+    if args.mu_k > args.mu_s:
+        raise CliError(f"--mu-k {args.mu_k} exceeds --mu-s {args.mu_s} (kinetic friction above static)")
+    anim = None
+    if args.animation is not None:  # its folder is checked by the option's type
+        anim = Path(args.animation)
+        if anim.suffix.lower() != ".gif":
+            raise CliError(f"--animation {anim}: the animation is a GIF; give a path ending in .gif")
+    profile = sheet_profile(args.paper)
+    pert = None
+    if args.seed is not None:  # a trial's draw; MuJoCo's contact has one coefficient, --mu-s
+        pert = draw_perturbation(np.random.default_rng(args.seed), len(poses), args.mu_s,
+                                 args.mu_s if args.engine == "mujoco" else args.mu_k)
+    if args.engine == "mujoco":
+        return _execute_mujoco(args, poses, sc, entry, jaw_depth, anim, profile, mu_pp, pert)
+    if args.mu_right is not None:
+        raise CliError("--mu-right: per-half table friction is the 3D engine's (--engine mujoco); the planar "
+                       "engine's halves get their frictions from --seed's draw")
+    width = float(entry["width"]) if args.width is None else float(args.width)
+    try:
+        ex = execute(poses, float(sc["C_m"]), float(entry["length"]), width, float(sc["lgb_m"]),
+                     profile=profile, mu_s=args.mu_s, mu_k=args.mu_k, perturbation=pert,
+                     simulator=({"keep_shapes": True} if anim else {}) | ({"mu_pp": float(mu_pp)} if mu_pp is not None
+                                                                          else {}),
+                     keep_simulators=anim is not None, jaw_depth_m=jaw_depth)
+    except InfeasibleTrajectory as e:  # refused before anything moved: exit 2, with the status for --json
+        raise CliError(str(e), {"status": "infeasible", "failure": str(e), "waypoint": e.waypoint,
+                                "pose": list(e.pose), "jaw_tip_below_table_m": e.depth_m,
+                                "jaw_depth_m": jaw_depth, "trajectory": str(args.trajectory),
+                                "paper": args.paper}) from None
+    except (TrajectoryError, ExecutionError, ValueError) as e:
+        raise CliError(str(e), {"status": "error", "failure": str(e), "trajectory": str(args.trajectory),
+                                "paper": args.paper}) from None
+    out = ex.summary()
+    out |= {"trajectory": str(args.trajectory), "paper": args.paper, "mu_s": args.mu_s, "mu_k": args.mu_k,
+            "seed": args.seed, "width_m": width, "jaw_depth_m": jaw_depth, "mu_pp": mu_pp}
+    if anim is not None:
+        n = write_animation(ex.frames(), anim, title=f"{Path(args.trajectory).name} on {args.paper}"
+                                                + ("" if pert is None else f" (seed {args.seed}, left half)"))
+        out |= {"animation": str(anim), "animation_frames": n}
+    return out
+
+
+def _execute_mujoco(args: argparse.Namespace, poses, sc: dict, entry: dict, jaw_depth: float, anim,
+                    profile: str, mu_pp: float | None, pert=None) -> dict:
+    """``paperfold execute --engine mujoco``: the trajectory on the 3D shell sheet (docs/referee3d.md): the
+    referee's ribbon for a rectangle (its width cancels), or with ``--width`` the full-width sheet of the width
+    study (:func:`paperfold.referee.mujoco.width.width_settings`); one friction coefficient (``--mu-s``, ``--mu-right``
+    for the right half), or ``--seed``'s draw of a trial (the planar engine's and the grid's: each half's
+    friction, the true ``L_gb``, the jitter); the layers' friction on each other ``mu_pp`` (config
+    ``robot.mu_pp``; null: no self-contact). ``pert``: ``--seed``'s draw."""
+    if profile != "uniform":
+        raise CliError(f"paper {args.paper!r}: the 3D engine meshes rectangles only (its strip referee)")
+    if args.seed is not None and args.mu_right is not None:
+        raise CliError("--seed draws each half's friction around --mu-s (MuJoCo's one coefficient; --mu-k is not "
+                       "used): give no --mu-right")
+    base = MujocoSettings(selfcollide=mu_pp is not None, mu_pp=0.0 if mu_pp is None else float(mu_pp))
+    try:
+        settings = base if args.width is None else width_settings(float(args.width), base)
+    except ValueError as e:
+        raise CliError(f"--width {args.width}: {e}") from None
+    width = STRIP_WIDTH_M if args.width is None else float(args.width)
+    try:
+        ex = execute_mujoco(poses, float(sc["C_m"]), float(entry["length"]), width, float(sc["lgb_m"]),
+                            **({} if pert is not None else {"mu_s": args.mu_s, "mu_right": args.mu_right}),
+                            jaw_depth_m=jaw_depth, keep_frames=anim is not None, settings=settings,
+                            perturbation=pert)
+    except InfeasibleTrajectory as e:
+        raise CliError(str(e), {"status": "infeasible", "failure": str(e), "waypoint": e.waypoint,
+                                "pose": list(e.pose), "jaw_tip_below_table_m": e.depth_m, "engine": "mujoco",
+                                "jaw_depth_m": jaw_depth, "trajectory": str(args.trajectory),
+                                "paper": args.paper}) from None
+    except (TrajectoryError, ValueError) as e:
+        raise CliError(str(e), {"status": "error", "failure": str(e), "trajectory": str(args.trajectory),
+                                "paper": args.paper, "engine": "mujoco"}) from None
+    mu_left, mu_right = ((args.mu_s, args.mu_s if args.mu_right is None else args.mu_right) if pert is None
+                         else pert.mu_s)
+    out = ex.summary() | {"trajectory": str(args.trajectory), "paper": args.paper, "mu_s": mu_left,
+                          "mu_right": mu_right, "seed": args.seed, "width_m": width, "jaw_depth_m": jaw_depth,
+                          "mu_pp": mu_pp}
+    if anim is not None:  # matplotlib's side view of the ribbon (MuJoCo's renderer needs an OpenGL context)
+        n = write_animation(ex.side_frames(), anim, title=f"{Path(args.trajectory).name} on {args.paper} (3D)")
+        out |= {"animation": str(anim), "animation_frames": n}
+    return out
+
+
+def _print_execute(out: dict) -> None:
+    print(f"{out['paper']}: {out['status']}, fold length {1e3 * out['fold_length_m']:.1f} mm (target "
+          f"{1e3 * out['target_fold_length_m']:.1f} mm), sliding {1e3 * out['sliding_m']:.1f} mm, spin "
+          f"{out['spin_error_deg']:.2f} deg, {out['snap_events']} snap event(s), {out['cpu_seconds']:.2f} CPU-s")
+    if out["snap_events"]:
+        print(f"  largest snap: energy released {1e3 * out['snap_energy_max_m']:.2f} mm of the sheet's weight, "
+              f"jump {1e3 * out['snap_jump_max_m']:.1f} mm")
+    if out["no_fold_reason"]:
+        print(f"  no fold: {out['no_fold_reason']}")
+    if not out["completed"]:
+        print(f"  stopped after {out['completed_waypoints']} of {out['waypoints']} waypoints: {out['failure']}")
+    if out.get("animation"):
+        print(f"  animation: {out['animation']} ({out['animation_frames']} frames)")
+
+
+def _cmd_fold(args: argparse.Namespace) -> dict:
+    cfg = config_sections(args.config)
+    papers = cfg.get("papers", {})
+    if args.paper not in papers:
+        raise CliError(f"unknown paper {args.paper!r}; known papers: {', '.join(sorted(papers))}")
+    # the output paths were checked by the options' types, before anything runs: a bad one writes nothing
+    frames = None if args.frames is None else Path(args.frames)
+    gif = None if args.animation is None else Path(args.animation)
+    traj = Path(args.trajectory or f"results/trajectories/{args.paper}_{args.crease}.csv")
+    if not Path(args.model).is_file():  # the default's: a --model given was checked by its type
+        raise CliError(f"{args.model}: no trained network (snakemake -j2 {args.model})")
+    try:
+        poses, meta = load_trajectory(traj)
+    except TrajectoryError as e:
+        raise CliError(f"{e} (plan it first: snakemake -j2 {traj})") from None
+    if args.mu_k is None:
+        args.mu_k = args.mu_s
+    if not (0 <= args.mu_k <= args.mu_s):
+        raise CliError(f"need 0 <= --mu-k <= --mu-s, got mu_s = {args.mu_s}, mu_k = {args.mu_k}")
+    if args.seed is not None:  # a trial's draw, gripper jitter included (as `paperfold execute --seed`)
+        pert = draw_perturbation(np.random.default_rng(args.seed), len(poses), args.mu_s, args.mu_k)
+    else:
+        pert = Perturbation((args.mu_s, args.mu_s), (args.mu_k, args.mu_k))
+    try:
+        out = fold_trial(poses, meta, papers[args.paper], args.model, closed_loop=not args.open_loop,
+                         perturbation=pert, config=cfg, seed=args.seed or 0, frames_dir=frames, animation=gif,
+                         profile=sheet_profile(args.paper))
+    except ValueError as e:
+        raise CliError(str(e)) from None
+    return {"paper": args.paper, "crease": args.crease, **out, "seed": args.seed, "mu_s": args.mu_s,
+            "mu_k": args.mu_k, "trajectory": str(traj)}
+
+
+def _print_fold(out: dict) -> None:
+    mode = "closed loop" if out["closed_loop"] else "open loop"
+    print(f"{out['paper']} {out['crease']}, {mode}: fold length {1e3 * out['fold_length_m']:.1f} mm (target "
+          f"{1e3 * out['target_fold_length_m']:.1f} mm), sliding {1e3 * out['sliding_m']:.1f} mm, "
+          f"status {out['status']}")
+    for st in out["steps"]:
+        dxm = "-" if st["dx_measured_m"] is None else f"{1e3 * st['dx_measured_m']:.2f}"
+        dxt = "-" if st["dx_true_m"] is None else f"{1e3 * st['dx_true_m']:.2f}"
+        rp = "-" if st["replan_seconds"] is None else f"{1e3 * st['replan_seconds']:.1f} ms"
+        print(f"  step {st['step']}: {st['status']}, dx measured {dxm} mm, true {dxt} mm, replan {rp}")
+    if not out["completed"]:
+        print(f"  not completed: {out['failure']}")
+    if out.get("frames"):
+        print(f"  {len(out['frames'])} frames written to {out['frames'][0].rsplit('/', 1)[0]}")
+    if out.get("animation"):
+        print(f"  animation written to {out['animation']}")
+
+
+def add_parser(sub: argparse._SubParsersAction) -> None:
+    """The family's commands on the top-level parser's subcommands ``sub``."""
+    ex = sub.add_parser(
+        "execute",
+        help="execute a trajectory on the simulated sheet (a whole paper on a table with Coulomb friction)",
+        description="Runs any trajectory file of the project's format (planner or baseline) on the simulated "
+        "robot: the flat sheet gripped at (0, 0), a straight approach to the first waypoint, then the waypoints. "
+        "Prints the fold length after an ideal crease, the sliding of the far edge, the spin error and snap "
+        "events, and the status (completed, incomplete, no_fold; infeasible: a waypoint puts the gripper's jaw, "
+        "robot.jaw.depth_m of the config, below the table, refused with exit status 2). Unperturbed unless --seed "
+        "draws a trial's perturbation. Writes nothing but the --animation GIF.",
+    )
+    ex.add_argument("--trajectory", required=True, type=TRAJECTORY_FILE, help="trajectory CSV (with its sidecar JSON)")
+    ex.add_argument("--paper", required=True, help=PAPER_HELP)
+    ex.add_argument("--mu-s", type=non_negative_float, default=MU_S,
+                    help=f"static friction coefficient (default {MU_S})")
+    ex.add_argument("--mu-k", type=non_negative_float, default=MU_K,
+                    help=f"kinetic friction coefficient (default {MU_K})")
+    ex.add_argument("--seed", type=non_negative_int, default=None, help="draw a trial's perturbation with this seed")
+    ex.add_argument("--mu-right", type=non_negative_float, default=None,
+                    help="--engine mujoco: the table's friction under the sheet's right half (y > w/2; default "
+                    "--mu-s): a friction difference between the halves spins the sheet")
+    ex.add_argument("--engine", choices=("planar", "mujoco"), default="planar",
+                    help="planar: the planar rod (default); mujoco: the 3D shell sheet of docs/referee3d.md (the "
+                    "ribbon referee of a rectangle, or with --width the full-width sheet; one friction coefficient, "
+                    "--mu-s and --mu-right, or --seed's draw)")
+    ex.add_argument("--width", type=positive_float, default=None, metavar="W",
+                    help="the sheet's width [m] (default the paper's): the spin error's w; with --engine mujoco the "
+                    "full-width sheet of the width study (a narrow strip: 0.025)")
+    add_config(ex, "config file for the papers (default ./config.yaml)")
+    ex.add_argument("--animation", default=None, type=output_path(), metavar="FILE.gif",
+                    help="also write a GIF of the side view (its directory must exist)")
+    add_json(ex, "fold_length_m, sliding_m, snap_events, cpu_seconds, ...")
+    ex.set_defaults(func=_cmd_execute, printer=_print_execute)
+
+    fo = sub.add_parser(
+        "fold",
+        help="fold on the simulated robot with the simulated camera: the paper's open or closed loop (MPC)",
+        description="Executes a planned trajectory on the simulated sheet in N parts (config online.mpc); after "
+        "each part the rendered top-down camera image is measured (perception) and, in closed loop, the next part "
+        "is replanned from the shifted start (paper Algorithm 2). Prints the fold length, the sliding measured "
+        "and true per step and the replan times. Writes nothing unless --frames or --animation.",
+    )
+    fo.add_argument("--paper", required=True, help=PAPER_HELP)
+    fo.add_argument("--crease", default="half", type=crease, help="'half' or C in metres, as in the trajectory's name")
+    mode = fo.add_mutually_exclusive_group()
+    mode.add_argument("--closed-loop", action="store_true", default=True, help="replan after each part (default)")
+    mode.add_argument("--open-loop", action="store_true", help="the same parts and frames, no replanning")
+    fo.add_argument("--trajectory", default=None, type=TRAJECTORY_FILE,
+                    help="default results/trajectories/{paper}_{crease}.csv")
+    add_model(fo)
+    fo.add_argument("--mu-s", type=non_negative_float, default=MU_S, help=f"static friction (default {MU_S})")
+    fo.add_argument("--mu-k", type=non_negative_float, default=None, help="kinetic friction (default: --mu-s)")
+    fo.add_argument("--seed", type=non_negative_int, default=None,
+                    help="draw a trial's perturbation: friction per half, true L_gb, gripper jitter")
+    add_config(fo, "config file (default ./config.yaml)")
+    fo.add_argument("--frames", default=None, type=output_path(directory=True), metavar="DIR",
+                    help="write each camera frame as DIR/frame_NN.png with the detected far edge, the desired "
+                    "end-effector line (solid green, x = C + measured dx) and the crease line (dashed blue, x = C/2) "
+                    "(the folder's parent must exist)")
+    fo.add_argument("--animation", default=None, type=output_path(), metavar="GIF",
+                    help="write the annotated frames as an animated GIF (its folder must exist)")
+    add_json(fo, "fold_length_m, sliding_m, steps")
+    fo.set_defaults(func=_cmd_fold, printer=_print_fold)

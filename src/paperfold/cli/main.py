@@ -1,0 +1,61 @@
+"""``paperfold``'s entry point: the top-level parser (``--version`` and one subcommand per command, added by each
+family's ``add_parser``), the switch between ``--json`` and the command's printer, and the exit status (0; 2 for a
+bad argument or an error the user can act on, printed without a traceback; a command's own ``exit_status``)."""
+
+from __future__ import annotations
+
+import argparse
+import json
+import sys
+
+import paperfold
+from paperfold.cli import camera, execute, plan, simulate, store
+from paperfold.cli.options import CliError
+from paperfold.provenance import ArtifactError
+
+#: the command families, in the order ``paperfold --help`` lists their commands
+FAMILIES = (simulate, plan, execute, camera, store)
+
+
+def build_parser() -> argparse.ArgumentParser:
+    """The ``paperfold`` parser: each subcommand's defaults hold ``func`` (the handler: the parsed arguments to a
+    result dict), ``printer`` (the result as text) and, where it is not always 0, ``exit_status``."""
+    p = argparse.ArgumentParser(
+        prog="paperfold",
+        description="Neural force manifolds for single-arm robotic paper folding: "
+        "DER simulation, calibration and planning.",
+    )
+    p.add_argument("--version", action="version", version=f"paperfold {paperfold.__version__}")
+    sub = p.add_subparsers(dest="command", metavar="COMMAND")
+    for family in FAMILIES:
+        family.add_parser(sub)
+    return p
+
+
+def main(argv: list[str] | None = None) -> int:
+    """Run one command; returns the exit status (2: a bad argument or an error the user can act on)."""
+    parser = build_parser()
+    try:
+        args = parser.parse_args(argv)
+    except SystemExit as e:  # argparse's message is printed; --help and --version end here too, with 0
+        return int(e.code or 0)
+    if not getattr(args, "func", None):
+        parser.print_help()
+        return 0
+    try:
+        out = args.func(args)
+    except (CliError, ArtifactError) as e:  # ArtifactError: a stored file changed since it was written
+        if getattr(args, "json", False) and getattr(e, "payload", None):
+            print(json.dumps(e.payload))
+        print(f"paperfold {args.command}: error: {e}", file=sys.stderr)
+        return 2
+    if getattr(args, "json", False):
+        print(json.dumps(out))
+    else:
+        args.printer(out)
+    status = getattr(args, "exit_status", None)
+    return 0 if status is None else status(out)
+
+
+if __name__ == "__main__":  # pragma: no cover
+    sys.exit(main())

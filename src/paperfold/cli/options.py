@@ -1,0 +1,217 @@
+"""What the command families share: the error a command raises for the user, the option value types (a bad
+value is an argparse error naming the option, exit status 2, before any work starts), the files the options name,
+the shared options (the scenario options as a parent parser; ``--config``, ``--model``, ``--json``), the config
+sections the commands read, and the one-field-a-line printer of the commands without a printer of their own."""
+
+from __future__ import annotations
+
+import argparse
+import math
+import os
+from collections.abc import Callable
+from pathlib import Path
+
+from paperfold.config import ConfigError, load_config
+from paperfold.units import PENALTY_LS_BAR
+
+
+class CliError(Exception):
+    """An error the user can act on: printed without a traceback, exit status 2. ``payload``: what ``--json``
+    prints on stdout beside the message (a refused execution's status)."""
+
+    def __init__(self, message: str, payload: dict | None = None):
+        super().__init__(message)
+        self.payload = payload
+
+
+# -- option types: a bad value is an argparse error naming the option (exit status 2), before any work starts ----
+def _float(text: str) -> float:
+    try:
+        v = float(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"not a number: {text!r}") from None
+    if not math.isfinite(v):
+        raise argparse.ArgumentTypeError(f"must be a finite number, got {text}")
+    return v
+
+
+def _int(text: str) -> int:
+    try:
+        return int(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"not an integer: {text!r}") from None
+
+
+def finite_float(text: str) -> float:
+    """A finite number (no nan, no inf)."""
+    return _float(text)
+
+
+def positive_float(text: str) -> float:
+    """A finite number > 0."""
+    v = _float(text)
+    if not v > 0:
+        raise argparse.ArgumentTypeError(f"must be positive, got {text}")
+    return v
+
+
+def positive_length(what: str) -> Callable[[str], float]:
+    """The type of an option giving a length [m]: a finite number > 0."""
+    def length(text: str) -> float:
+        v = _float(text)
+        if not v > 0:
+            raise argparse.ArgumentTypeError(f"{what} must be a positive length in metres, got {text}")
+        return v
+
+    length.__name__ = "positive_length"
+    return length
+
+
+def non_negative_float(text: str) -> float:
+    """A finite number >= 0."""
+    v = _float(text)
+    if not v >= 0:
+        raise argparse.ArgumentTypeError(f"must be >= 0, got {text}")
+    return v
+
+
+def int_at_least(low: int) -> Callable[[str], int]:
+    """The type of an integer option whose smallest allowed value is ``low``."""
+    def at_least(text: str) -> int:
+        v = _int(text)
+        if v < low:
+            what = {0: "a non-negative integer", 1: "a positive integer"}.get(low, f"an integer >= {low}")
+            raise argparse.ArgumentTypeError(f"must be {what}, got {text}")
+        return v
+
+    at_least.__name__ = f"int_at_least_{low}"
+    return at_least
+
+
+non_negative_int = int_at_least(0)
+positive_int = int_at_least(1)
+
+
+def crease(text: str) -> str:
+    """``half``, or the crease's distance C [m] from the gripped edge: a positive number."""
+    if text != "half":
+        try:
+            positive_float(text)
+        except argparse.ArgumentTypeError:
+            raise argparse.ArgumentTypeError(f"must be 'half' or a positive distance in metres, got {text!r}") from None
+    return text
+
+
+def input_file(what: str, hint: str = "") -> Callable[[str], str]:
+    """The type of an option naming a file to read: it must exist and be a file."""
+    def existing(text: str) -> str:
+        p = Path(text)
+        if not text or not p.exists():
+            raise argparse.ArgumentTypeError(f"no such {what} {text!r}" + (f" ({hint})" if hint else ""))
+        if not p.is_file():
+            raise argparse.ArgumentTypeError(f"{text!r} is not a file (a {what} is)")
+        return text
+
+    existing.__name__ = "input_file"
+    return existing
+
+
+def input_dir(what: str) -> Callable[[str], str]:
+    """The type of an option naming a folder to read: it must exist and be a folder."""
+    def existing(text: str) -> str:
+        if not text or not Path(text).is_dir():
+            raise argparse.ArgumentTypeError(f"no such {what} {text!r} (a folder that exists)")
+        return text
+
+    existing.__name__ = "input_dir"
+    return existing
+
+
+def output_path(directory: bool = False) -> Callable[[str], str]:
+    """The type of an option naming a file (``directory``: a folder) to write: its parent folder exists, and it
+    is not a folder (a file, for ``directory``). Nothing is created."""
+    def writable(text: str) -> str:
+        if not text:
+            raise argparse.ArgumentTypeError("an empty path")
+        p = Path(text)
+        parent = p.resolve().parent
+        if not parent.is_dir():
+            raise argparse.ArgumentTypeError(f"{text}: no such directory {parent}/ (its folder does not exist; "
+                                             "create it first; nothing was run or written)")
+        if directory and p.exists() and not p.is_dir():
+            raise argparse.ArgumentTypeError(f"{text}: exists and is not a folder")
+        if not directory and p.is_dir():
+            raise argparse.ArgumentTypeError(f"{text}: is a folder, not a file name")
+        if not os.access(parent, os.W_OK):
+            raise argparse.ArgumentTypeError(f"{text}: its folder {parent}/ is not writable")
+        return text
+
+    writable.__name__ = "output_dir" if directory else "output_file"
+    return writable
+
+
+#: not a string, so that argparse does not check it when the option is not given (the command says what is missing,
+#: after what the user did give: a config error comes first)
+DEFAULT_MODEL = Path("results/model/nfm.pt")
+MODEL_FILE = input_file("model file", "train one: snakemake -j2 results/model/nfm.pt")
+TRAJECTORY_FILE = input_file("trajectory file", "plan one: snakemake -j2 results/trajectories/A4_half.csv")
+CONFIG_FILE = input_file("config file")
+PAPER_HELP = "a paper of the config (A4, US, CB, OR, ...)"
+
+
+def scenario_options() -> argparse.ArgumentParser:
+    """The parent parser of the commands that make a trajectory for a paper and crease (``plan``, ``baseline``):
+    the scenario, the config, the trajectory to write and ``--json``."""
+    p = argparse.ArgumentParser(add_help=False)
+    p.add_argument("--paper", help=PAPER_HELP)
+    p.add_argument("--crease", default="half", type=crease,
+                   help="'half' (C = the paper's length) or C in metres (default half)")
+    p.add_argument("--lgb", type=positive_length("L_gb"), help="L_gb [m] of a paper not in the config (with --length)")
+    p.add_argument("--length", type=positive_length("length"),
+                   help="length [m] of a paper not in the config (with --lgb)")
+    p.add_argument("--penalty-ls-bar", type=non_negative_float, default=None,
+                   help="l_s penalty threshold of the paper (default: its config entry's penalty_ls_bar, "
+                        f"else {PENALTY_LS_BAR}; 0: no penalty region)")
+    p.add_argument("--config", default=None, type=CONFIG_FILE,
+                   help="config file for papers/planning/robot (default ./config.yaml)")
+    p.add_argument("--out", default=None, type=output_path(),
+                   help="trajectory CSV to write (a sidecar .json goes beside it)")
+    p.add_argument("--json", action="store_true",
+                   help="print one JSON object (points, cost, max_lambda, plan_seconds, start, goal, out, ...)")
+    return p
+
+
+# the options a command adds among its own, where its usage lists them (a parent parser's options come first)
+def add_config(p: argparse.ArgumentParser, help: str) -> None:
+    """``--config FILE``: a config file that exists (default None: ./config.yaml, else the defaults)."""
+    p.add_argument("--config", default=None, type=CONFIG_FILE, help=help)
+
+
+def add_model(p: argparse.ArgumentParser) -> None:
+    """``--model FILE``: a trained network (default results/model/nfm.pt)."""
+    p.add_argument("--model", default=DEFAULT_MODEL, type=MODEL_FILE,
+                   help="trained network (default %(default)s)")
+
+
+def add_json(p: argparse.ArgumentParser, keys: str | None = None) -> None:
+    """``--json``: print the command's result as one JSON object (``keys``: the help's list of its keys)."""
+    p.add_argument("--json", action="store_true",
+                   help="print one JSON object" + ("" if keys is None else f" ({keys})"))
+
+
+def config_sections(path: str | Path | None) -> dict:
+    """papers/planning/robot/online of a config file (default ./config.yaml, else the defaults), validated by
+    :func:`paperfold.config.load_config` as the Snakefile validates it."""
+    if path is None and Path("config.yaml").is_file():
+        path = "config.yaml"
+    try:
+        cfg = load_config(path).as_dict()
+    except ConfigError as e:
+        raise CliError(str(e)) from None
+    return {k: cfg[k] for k in ("papers", "planning", "robot", "online")}
+
+
+def print_fields(out: dict) -> None:
+    """A result one field a line, ``key: value``."""
+    for k, v in out.items():
+        print(f"{k}: {v}")
