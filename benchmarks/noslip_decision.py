@@ -17,10 +17,10 @@ import time
 import numpy as np
 import yaml
 
-from paperfold.referee.planar import ExecutionError, SheetSimulator, SheetSpec
 from paperfold.referee.planar.execute import load_trajectory
 from paperfold.referee.planar.noslip import no_slip_demand
-from paperfold.referee.planar.sheet import sheet_profile
+from paperfold.referee.planar.sheet import SheetSpec, sheet_profile
+from paperfold.referee.planar.simulator import ExecutionError, SheetSimulator
 from paperfold.rod.contact import Friction
 
 

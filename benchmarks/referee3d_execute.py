@@ -10,7 +10,7 @@ import dataclasses
 import json
 
 from paperfold.config import paper
-from paperfold.referee.mujoco import MujocoSettings, execute_mujoco
+from paperfold.referee.mujoco.engine import MujocoSettings, execute_mujoco
 from paperfold.referee.planar.execute import execute, load_trajectory
 from paperfold.units import MU_S
 

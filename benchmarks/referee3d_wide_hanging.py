@@ -6,7 +6,7 @@ column on the clamp line.
     PYTHONPATH=src OMP_NUM_THREADS=1 python benchmarks/referee3d_wide_hanging.py \
         ["[(width_m, edge_m, across, hinge_clamp), ...]"]
 
-The default cases are the width study's two meshes (paperfold.referee.mujoco.width.width_settings) and each with the
+The default cases are the width study's two meshes (paperfold.experiments.width3d.width_settings) and each with the
 column clamp.
 """
 
@@ -20,8 +20,8 @@ from pathlib import Path
 sys.path.insert(0, str(Path(__file__).resolve().parents[1] / "tests"))
 from elastica import hanging_cantilever  # noqa: E402
 
-from paperfold.referee.mujoco import MujocoSheet  # noqa: E402
-from paperfold.referee.mujoco.width import width_settings  # noqa: E402
+from paperfold.experiments.width3d import width_settings  # noqa: E402
+from paperfold.referee.mujoco.engine import MujocoSheet  # noqa: E402
 
 LGB = 0.048  # A4
 

@@ -470,15 +470,10 @@ def _cmd_baseline(args: argparse.Namespace) -> dict:
 def _cmd_execute(args: argparse.Namespace) -> dict:
     import numpy as np
 
-    from paperfold.referee.planar import ExecutionError
-    from paperfold.referee.planar.execute import (
-        InfeasibleTrajectory,
-        TrajectoryError,
-        draw_perturbation,
-        execute,
-        load_trajectory,
-    )
+    from paperfold.referee.core import InfeasibleTrajectory, TrajectoryError, draw_perturbation
+    from paperfold.referee.planar.execute import execute, load_trajectory
     from paperfold.referee.planar.sheet import sheet_profile
+    from paperfold.referee.planar.simulator import ExecutionError
 
     cfg = _config_sections(args.config)
     jaw_depth = float(cfg["robot"]["jaw"]["depth_m"])
@@ -542,13 +537,13 @@ def _execute_mujoco(args: argparse.Namespace, poses, sc: dict, entry: dict, jaw_
                     profile: str, mu_pp: float | None, pert=None) -> dict:
     """``paperfold execute --engine mujoco``: the trajectory on the 3D shell sheet (docs/referee3d.md): the
     referee's ribbon for a rectangle (its width cancels), or with ``--width`` the full-width sheet of the width
-    study (:func:`paperfold.referee.mujoco.width.width_settings`); one friction coefficient (``--mu-s``, ``--mu-right``
+    study (:func:`paperfold.experiments.width3d.width_settings`); one friction coefficient (``--mu-s``, ``--mu-right``
     for the right half), or ``--seed``'s draw of a trial (the planar engine's and the grid's: each half's
     friction, the true ``L_gb``, the jitter); the layers' friction on each other ``mu_pp`` (config
     ``robot.mu_pp``; null: no self-contact). ``pert``: ``--seed``'s draw."""
-    from paperfold.referee.mujoco import STRIP_WIDTH_M, MujocoSettings, execute_mujoco
-    from paperfold.referee.mujoco.width import width_settings
-    from paperfold.referee.planar.execute import InfeasibleTrajectory, TrajectoryError
+    from paperfold.experiments.width3d import width_settings
+    from paperfold.referee.core import InfeasibleTrajectory, TrajectoryError
+    from paperfold.referee.mujoco.engine import STRIP_WIDTH_M, MujocoSettings, execute_mujoco
 
     if profile != "uniform":
         raise CliError(f"paper {args.paper!r}: the 3D engine meshes rectangles only (its strip referee)")
@@ -591,7 +586,8 @@ def _cmd_fold(args: argparse.Namespace) -> dict:
     import numpy as np
 
     from paperfold.online.trial import fold_trial
-    from paperfold.referee.planar.execute import Perturbation, TrajectoryError, draw_perturbation, load_trajectory
+    from paperfold.referee.core import Perturbation, TrajectoryError, draw_perturbation
+    from paperfold.referee.planar.execute import load_trajectory
     from paperfold.referee.planar.sheet import sheet_profile
 
     cfg = _config_sections(args.config)

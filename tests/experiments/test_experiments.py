@@ -32,7 +32,7 @@ from paperfold.experiments.grid import (
 )
 from paperfold.experiments.tables import fold_results, merge_trials, summarise, width_study
 from paperfold.planning.scenarios import experiment_scenario
-from paperfold.referee.planar.execute import PERTURBATION_SPREAD, draw_perturbation
+from paperfold.referee.core import draw_perturbation
 
 ROOT = Path(__file__).resolve().parents[2]
 BIN = Path(sys.executable).parent
@@ -101,7 +101,7 @@ def test_a_sheet_that_left_the_table_is_a_no_fold_row_counted_as_failed_with_its
 
 def _refused(inp) -> dict:
     """A controller stopped by the jaw's refusal of its third pose (as the closed loop reports it: text)."""
-    from paperfold.referee.planar.execute import INFEASIBLE_PREFIX
+    from paperfold.referee.core import INFEASIBLE_PREFIX
 
     return _stub(inp) | {"completed": False, "completed_waypoints": 2,
                          "failure": f"the simulated sheet cannot follow the gripper: {INFEASIBLE_PREFIX} 2 ..."}
@@ -160,9 +160,13 @@ def test_trial_seed_is_stable_across_processes_and_depends_on_scenario_and_trial
     assert len(seeds) == 16 and all(0 <= v < 2 ** 63 for v in seeds)
 
 
-def test_config_spreads_are_the_simulators_documented_ones():
+def test_config_spreads_are_the_documented_ones_and_the_draws_default():
     ex = default_config().experiments
-    assert ex.spread.model_dump() == PERTURBATION_SPREAD
+    assert ex.spread.model_dump() == {"mu_rel": 0.05, "lgb_rel": 0.035, "jitter_m": 1e-4, "jitter_deg": 0.2}
+    # no spread given is the config's: the same draw to the last bit
+    a, b = (draw_perturbation(np.random.default_rng(11), 5, 0.12, 0.11, sp) for sp in (None, ex.spread))
+    assert (a.mu_s, a.mu_k, a.lgb_scale) == (b.mu_s, b.mu_k, b.lgb_scale)
+    assert np.array_equal(a.jitter_m, b.jitter_m) and np.array_equal(a.jitter_rad, b.jitter_rad)
     assert ex.trials == 10 and set(ex.methods) == {"intuitive", "sota", "nfm_open", "closed_loop", "sheet_open",
                                                    "sheet_closed"}
     assert [(n.name, n.paper, n.width, n.crease) for n in ex.narrow] == [("A4n", "A4", 0.025, "half"),
@@ -230,7 +234,8 @@ def test_no_slide_execution_folds_to_half_the_crease(tmp_path):
     is then C/2 (the edge put down at C, ``(x_e - d) / 2``). The same lift on the paper's table (mu = 0.12) slides
     millimetres, and costs half of it."""
     from paperfold.experiments.grid import TrialInputs, run_open_loop
-    from paperfold.referee.planar.execute import Perturbation, load_trajectory
+    from paperfold.referee.core import Perturbation
+    from paperfold.referee.planar.execute import load_trajectory
 
     path = _trajectory(tmp_path / "A4_half.csv")
     sc = experiment_scenario("A4_half", PAPERS)
@@ -446,10 +451,11 @@ def test_the_closed_loop_uses_the_tabulation_it_declares(tmp_path, monkeypatch):
     import paperfold.planning.scenarios
     from paperfold.experiments.closed_loop import run_closed_loop
     from paperfold.experiments.grid import TrialInputs
-    from paperfold.planning.tabulation import GridManifold
     from paperfold.planning.scenarios import build_manifold_grid
+    from paperfold.planning.tabulation import GridManifold
     from paperfold.provenance import file_sha256
-    from paperfold.referee.planar.execute import Perturbation, load_trajectory
+    from paperfold.referee.core import Perturbation
+    from paperfold.referee.planar.execute import load_trajectory
 
     model = toy_model()
     model.save(tmp_path / "nfm.pt")

@@ -7,7 +7,7 @@ from paperfold.online.camera import SimulatedCamera
 from paperfold.online.interfaces import CameraModel, Robot
 from paperfold.online.perception import measure
 from paperfold.online.simulated import SimulatedRobot
-from paperfold.referee.planar.execute import Perturbation
+from paperfold.referee.core import Perturbation
 
 
 def test_perception_measures_the_simulated_sheets_sliding():

@@ -161,7 +161,8 @@ def test_a_strip_pressed_onto_another_does_not_pass_through_it(mu_pp):
 
 
 def test_self_contact_changes_nothing_where_no_layers_touch():
-    from paperfold.referee.planar import SheetSimulator, SheetSpec
+    from paperfold.referee.planar.sheet import SheetSpec
+    from paperfold.referee.planar.simulator import SheetSimulator
 
     out = []
     for mu_pp, jaw in ((None, 0.0), (0.3, 0.0), (0.3, 0.02 / 0.048), (None, 0.02 / 0.048)):  # and the jaw's 20 mm

@@ -11,7 +11,8 @@ from paperfold.figures.closed_loop import plot_closed_loop
 from paperfold.online.mpc import OnlineManifold
 from paperfold.online.trial import fold_trial
 from paperfold.provenance import atomic_write_text, dumps, provenance_record, write_sidecar
-from paperfold.referee.planar.execute import Perturbation, draw_perturbation, load_trajectory
+from paperfold.referee.core import Perturbation, draw_perturbation
+from paperfold.referee.planar.execute import load_trajectory
 from paperfold.units import PENALTY_LS_BAR
 
 redirect(snakemake)

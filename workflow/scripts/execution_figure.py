@@ -8,7 +8,8 @@ from paperfold.experiments.grid import TrialSettings
 from paperfold.figures.experiments import plot_executions
 from paperfold.planning.scenarios import Scenario
 from paperfold.provenance import read_sidecar
-from paperfold.referee.planar.execute import TrajectoryError, execution_frames, load_trajectory
+from paperfold.referee.core import TrajectoryError
+from paperfold.referee.planar.execute import execution_frames, load_trajectory
 from paperfold.referee.planar.simulator import ExecutionError
 
 redirect(snakemake)

@@ -8,7 +8,8 @@ import pyarrow.parquet as pq
 from _log import redirect
 
 from paperfold.experiments.friction import write_friction_report
-from paperfold.provenance import config_digest, file_sha256
+from paperfold.figures.experiments import plot_friction_sensitivity
+from paperfold.provenance import config_digest, file_sha256, write_sidecar
 
 redirect(snakemake)
 frames, code = [], set()
@@ -22,6 +23,8 @@ df = pd.concat(frames, ignore_index=True)
 config = {"scenarios": list(snakemake.params.scenarios), "friction_sweep": list(snakemake.params.sweep)}
 prov = {"code_version": snakemake.params.code, "shard_code_version": snakemake.params.shard_code, "config": config,
         "config_digest": config_digest(config), "inputs": {str(p): file_sha256(p) for p in snakemake.input.shards}}
-out = write_friction_report(df, snakemake.output.table, snakemake.output.csv, snakemake.output.figure,
-                            scenarios=list(snakemake.params.scenarios), provenance=prov)
+scenarios = list(snakemake.params.scenarios)
+out = write_friction_report(df, snakemake.output.table, snakemake.output.csv, scenarios=scenarios, provenance=prov)
+plot_friction_sensitivity(out, snakemake.output.figure, scenarios=scenarios)
+write_sidecar(snakemake.output.figure, prov)
 print(out.to_string())

@@ -5,8 +5,8 @@ from pathlib import Path
 sys.path.insert(0, str(Path(snakemake.scriptdir)))
 from _log import redirect
 
+from paperfold.experiments.agreement import agreement_markdown, write_agreement
 from paperfold.provenance import config_digest, file_sha256
-from paperfold.referee.mujoco.agreement import agreement_markdown, write_agreement
 
 redirect(snakemake)
 rows = []

@@ -4,9 +4,9 @@ from pathlib import Path
 sys.path.insert(0, str(Path(snakemake.scriptdir)))
 from _log import redirect
 
+from paperfold.experiments.agreement import AGREEMENT_COLUMNS, agreement_rows
 from paperfold.planning.scenarios import Scenario
 from paperfold.provenance import atomic_path, config_digest, dumps, file_sha256
-from paperfold.referee.mujoco.agreement import AGREEMENT_COLUMNS, agreement_rows
 
 redirect(snakemake)
 spec = Scenario(**dict(snakemake.params.spec))

@@ -5,9 +5,9 @@ sys.path.insert(0, str(Path(snakemake.scriptdir)))
 from _log import redirect
 
 from paperfold.experiments.grid import TrialSettings, write_shard
+from paperfold.experiments.width3d import width_trials
 from paperfold.planning.scenarios import Scenario
 from paperfold.provenance import config_digest
-from paperfold.referee.mujoco.width import width_trials
 
 redirect(snakemake)
 experiments = dict(snakemake.params.experiments)

@@ -4,10 +4,9 @@ from pathlib import Path
 sys.path.insert(0, str(Path(snakemake.scriptdir)))
 from _log import redirect
 
-from paperfold.experiments.tables import merge_trials, read_trials
+from paperfold.experiments.tables import merge_trials, read_trials, write_width_study_3d
 from paperfold.figures.width3d import plot_width_study_3d
 from paperfold.provenance import file_sha256
-from paperfold.referee.mujoco.width_table import write_width_study_3d
 
 redirect(snakemake)
 mujoco = merge_trials(snakemake.input.shards, snakemake.output.trials3d,

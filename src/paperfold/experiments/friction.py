@@ -12,8 +12,8 @@ paper's mean (``sigma`` the paper's standard deviation over its 10 trials, :func
 
 - :func:`sweep_scenario`: the rows of one scenario (one Snakemake job, ``results/experiments/friction/{scenario}``).
 - :func:`friction_table`: the long table (one row per scenario, method and coefficient) and its markdown.
-- :func:`write_friction_report`: the table's ``.md`` and ``.csv`` and the figure
-  (:func:`paperfold.figures.experiments.plot_friction_sensitivity`), each written atomically.
+- :func:`write_friction_report`: the table's ``.md`` and ``.csv``, each written atomically (the figure of the long
+  table is :func:`paperfold.figures.experiments.plot_friction_sensitivity`).
 """
 
 from __future__ import annotations
@@ -25,7 +25,15 @@ from pathlib import Path
 import numpy as np
 import pandas as pd
 
-from paperfold.units import MU_S
+from paperfold.experiments.grid import get_method
+from paperfold.experiments.reference import TABLE_II, TABLE_II_METHODS
+from paperfold.experiments.tables import METHOD_ORDER, write_md_csv
+from paperfold.planning.scenarios import Scenario
+from paperfold.provenance import file_sha256
+from paperfold.referee.core import InfeasibleTrajectory, TrajectoryError
+from paperfold.referee.planar.execute import execute, load_trajectory
+from paperfold.referee.planar.simulator import ExecutionError
+from paperfold.units import JAW_DEPTH_M, MU_S
 
 __all__ = ["COLUMNS", "REPRODUCE_FLOOR_CM", "friction_table", "paper_fold", "reproduced_at", "sweep_scenario",
            "write_friction_report"]
@@ -38,21 +46,15 @@ COLUMNS = ("scenario", "paper", "crease", "C_m", "method", "mu", "status", "fold
            "cpu_seconds", "trajectory_sha256")
 
 
-def sweep_scenario(scenario, methods, coefficients, root: str | Path = "results/trajectories",
+def sweep_scenario(scenario: Scenario, methods, coefficients, root: str | Path = "results/trajectories",
                    resolution: dict | None = None, simulator: dict | None = None,
                    jaw_depth_m: float | None = None, log=print) -> list[dict]:
     """One unperturbed execution of each method's trajectory for ``scenario`` (a
     :class:`~paperfold.planning.scenarios.Scenario`) at each friction coefficient (``mu_k = mu_s``).
 
     A method without a trajectory (a failed plan) is ``no_trajectory`` at every coefficient; one refused by the
-    jaw (:class:`~paperfold.referee.planar.execute.InfeasibleTrajectory`) ``infeasible``; one that cannot start ``error``.
+    jaw (:class:`~paperfold.referee.core.InfeasibleTrajectory`) ``infeasible``; one that cannot start ``error``.
     """
-    from paperfold.experiments.grid import get_method
-    from paperfold.provenance import file_sha256
-    from paperfold.referee.planar.execute import InfeasibleTrajectory, TrajectoryError, execute, load_trajectory
-    from paperfold.referee.planar.simulator import ExecutionError
-    from paperfold.units import JAW_DEPTH_M
-
     jaw = JAW_DEPTH_M if jaw_depth_m is None else float(jaw_depth_m)
     rows = []
     for name in methods:
@@ -103,8 +105,6 @@ def _row(base: dict, mu: float, status: str, **figures) -> dict:
 def paper_fold(paper: str, crease: str, method: str, reference: dict | None = None) -> tuple[float, float] | None:
     """Table II's fold length ``(mean, sigma)`` [cm] of ``method`` on the full-width ``paper`` folded in half, or
     ``None`` (not a half fold, a paper or method the table does not have, or the paper's N/A)."""
-    from paperfold.experiments.reference import TABLE_II
-
     reference = TABLE_II if reference is None else reference
     if crease != "half":
         return None
@@ -134,9 +134,6 @@ def _cell(r) -> str:
 def friction_table(rows, scenarios=None, reference: dict | None = None) -> tuple[pd.DataFrame, str]:
     """The long table (one row per scenario, method and coefficient, with the paper's Table II value and whether
     the cell reproduces it) and its markdown (one row per scenario and method, one column per coefficient)."""
-    from paperfold.experiments.reference import TABLE_II_METHODS
-    from paperfold.experiments.tables import METHOD_ORDER
-
     df = pd.DataFrame(list(rows), columns=list(COLUMNS)) if not isinstance(rows, pd.DataFrame) else rows.copy()
     order = list(dict.fromkeys(df["scenario"])) if scenarios is None else [s for s in scenarios
                                                                            if s in set(df["scenario"])]
@@ -185,24 +182,11 @@ def friction_table(rows, scenarios=None, reference: dict | None = None) -> tuple
     return df, "\n".join(lines + notes) + "\n"
 
 
-def write_friction_report(rows, md_path, csv_path, figure_path, scenarios=None,
-                          provenance: dict | None = None) -> pd.DataFrame:
-    """The friction-sensitivity table (``.md``, ``.csv``) and figure, each written atomically; ``provenance``
-    (config values, code version, input hashes) goes into the markdown's closing line and the sidecars of the
-    csv and the figure (:func:`paperfold.provenance.write_sidecar`)."""
-    from paperfold.figures.experiments import plot_friction_sensitivity
-    from paperfold.provenance import atomic_path, atomic_write_text, dumps, write_sidecar
-
+def write_friction_report(rows, md_path, csv_path, scenarios=None, provenance: dict | None = None) -> pd.DataFrame:
+    """The friction-sensitivity table (``.md``, ``.csv``), each written atomically (:func:`write_md_csv`);
+    ``provenance`` (config values, code version, input hashes) goes into the markdown's closing line (its code
+    version, config digest and version) and the csv's sidecar. Returns the long table."""
     df, md = friction_table(rows, scenarios)
-    with atomic_path(csv_path) as tmp:
-        df.to_csv(tmp, index=False)
-    plot_friction_sensitivity(df, figure_path, scenarios=scenarios)
-    text = "# Friction sensitivity of the open-loop methods (simulated robot)\n\n" + md
-    if provenance:
-        keep = {k: provenance[k] for k in ("code_version", "config_digest", "version") if k in provenance}
-        text += f"\n<!-- provenance: {dumps(keep)} -->\n"
-    atomic_write_text(md_path, text)
-    if provenance:  # the markdown and the csv share a stem: one sidecar, the csv's (the markdown says it inline)
-        for p in (csv_path, figure_path):
-            write_sidecar(p, provenance)
+    write_md_csv(df, md_path, csv_path, "# Friction sensitivity of the open-loop methods (simulated robot)\n\n" + md,
+                 provenance, inline=("code_version", "config_digest", "version"))
     return df

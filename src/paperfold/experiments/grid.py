@@ -1,7 +1,7 @@
 """Trials of the simulated experiments (paper Sec. VI, docs/design.md section 7): one row per trial.
 
 A **trial** executes one method's trajectory for one scenario on the simulated sheet with one drawn
-perturbation (:func:`paperfold.referee.planar.execute.draw_perturbation`: friction per half, the sheet's true
+perturbation (:func:`paperfold.referee.core.draw_perturbation`: friction per half, the sheet's true
 ``L_gb`` against the planner's, gripper jitter per waypoint). A scenario of the grid is a
 :class:`~paperfold.planning.scenarios.Scenario` (:func:`~paperfold.planning.scenarios.experiment_scenario`:
 a paper's, or a narrow strip's, which executes its paper's trajectories on its own width).
@@ -17,8 +17,8 @@ its module in :data:`PLUGIN_MODULES` so :func:`get_method` (and the Snakefile) c
 **Seeding**: trial ``k`` of scenario ``s`` draws from the seed :func:`trial_seed` ``(experiments.seed, s, k)``
 -- not from the method -- so trial ``k`` of every method meets the same table (friction of each half) and the
 same paper (true ``L_gb``); only the jitter's length follows the trajectory's number of waypoints. The seed
-is recorded; ``paperfold execute --trajectory ... --paper ... --seed <seed>`` repeats the trial when the
-config's spreads and resolution are the defaults.
+is recorded; :func:`execute_seeded` (``paperfold execute --trajectory ... --paper ... --seed <seed>``) repeats the
+trial's execution with the config's spreads.
 
 **A failed baseline** (a header-only trajectory whose sidecar says ``"status": "failed"``) is a row with status
 ``no_trajectory``, NaN figures and the planner's reason, not a crash. An execution that follows every waypoint
@@ -27,7 +27,7 @@ row with status ``incomplete`` and the fold length of :func:`paperfold.referee.p
 ``C`` from where the sheet was left); one that ended without a fold (the sheet lifted off the table, its far edge
 behind the grip, a top layer longer than the bottom one, or a controller that never started) has status
 ``no_fold``, NaN figures and the reason; a trajectory that puts the gripper's jaw below the table
-(:func:`paperfold.referee.planar.execute.check_jaw`) has status ``infeasible`` and NaN figures; one that cannot start (the
+(:func:`paperfold.referee.core.check_jaw`) has status ``infeasible`` and NaN figures; one that cannot start (the
 flat sheet, a trajectory beyond the sheet's reach) has status ``error`` and NaN figures.
 """
 
@@ -42,14 +42,27 @@ from dataclasses import dataclass, field
 from pathlib import Path
 
 import numpy as np
+import pyarrow as pa
+import pyarrow.parquet as pq
 
+from paperfold.config import default_config
 from paperfold.planning.scenarios import Scenario
+from paperfold.provenance import atomic_path, dumps, file_sha256, read_sidecar
+from paperfold.referee.core import (
+    INFEASIBLE_PREFIX,
+    STATUSES,
+    InfeasibleTrajectory,
+    Perturbation,
+    TrajectoryError,
+    draw_perturbation,
+)
+from paperfold.referee.planar.execute import execute, load_trajectory
+from paperfold.referee.planar.simulator import ExecutionError
 from paperfold.units import JAW_DEPTH_M, MU_K, MU_S
 
-__all__ = ["COLUMNS", "METHODS", "Method", "OPTIONAL_FIELDS", "PLUGIN_MODULES", "RESULT_FIELDS", "STATUSES",
-           "TrialInputs",
-           "TrialSettings", "get_method", "register_method", "run_open_loop", "run_trial", "run_trials",
-           "trial_perturbation", "trial_seed", "write_shard"]
+__all__ = ["COLUMNS", "METHODS", "Method", "OPTIONAL_FIELDS", "PLUGIN_MODULES", "RESULT_FIELDS", "TrialInputs",
+           "TrialSettings", "get_method", "register_method", "run_open_loop", "run_trial", "run_trials", "schema",
+           "trial_seed", "write_shard"]
 
 #: what a runner returns (the execution's figures; ``run_trial`` adds the rest of the row)
 RESULT_FIELDS = ("fold_length_m", "fold_left_m", "fold_right_m", "sliding_m", "sliding_left_m", "sliding_right_m",
@@ -77,10 +90,6 @@ COLUMNS = {
     "cpu_seconds": "float64",
     "trajectory": "string", "trajectory_sha256": "string", "config_digest": "string", "code_version": "string",
 }
-#: a row's status: the whole trajectory followed / stopped before its end / ended without a fold (the sheet
-#: lifted off the table, not a fold) / the jaw below the table / no trajectory (failed plan) / the execution
-#: could not start (the words of paperfold.referee.planar.execute.EXECUTION_STATUSES and ``no_trajectory``)
-STATUSES = ("completed", "incomplete", "no_fold", "infeasible", "no_trajectory", "error")
 
 
 @dataclass(frozen=True)
@@ -98,17 +107,25 @@ class TrialSettings:
 
     @classmethod
     def from_config(cls, experiments: dict) -> TrialSettings:
-        """From the ``experiments`` section; a null resolution or simulator key means the simulator's default."""
+        """From the ``experiments`` section (with ``jaw_depth_m`` and ``mu_pp`` of ``robot:``); an absent key is
+        :func:`~paperfold.config.default_config`'s, an absent ``mu_pp`` no self-contact, a null resolution or
+        simulator key the simulator's default."""
         e = dict(experiments)
+        defaults = default_config()
 
         def _set(d):
             return {k: v for k, v in dict(d or {}).items() if v is not None}
 
         # the sheet's friction on itself (config robot.mu_pp) is a simulator setting
         simulator = _set(e.get("simulator")) | _set({"mu_pp": e.get("mu_pp")})
-        return cls(int(e.get("seed", 0)), float(e.get("mu_s", MU_S)), float(e.get("mu_k", MU_K)),
-                   dict(e.get("spread") or {}), _set(e.get("resolution")), simulator,
-                   float(e.get("jaw_depth_m", JAW_DEPTH_M)))
+        return cls(int(e.get("seed", defaults.experiments.seed)), float(e.get("mu_s", defaults.experiments.mu_s)),
+                   float(e.get("mu_k", defaults.experiments.mu_k)), dict(e.get("spread") or {}),
+                   _set(e.get("resolution")), simulator, float(e.get("jaw_depth_m", defaults.robot.jaw.depth_m)))
+
+    def perturbation(self, seed: int, n_waypoints: int) -> Perturbation:
+        """The perturbation of the trial with ``seed`` (:func:`~paperfold.referee.core.draw_perturbation` around
+        this table's friction with these spreads)."""
+        return draw_perturbation(np.random.default_rng(seed), n_waypoints, self.mu_s, self.mu_k, self.spread or None)
 
 
 @dataclass
@@ -122,7 +139,7 @@ class TrialInputs:
     trial: int
     poses: np.ndarray
     meta: dict
-    perturbation: object
+    perturbation: Perturbation
     settings: TrialSettings
     extra: dict = field(default_factory=dict)
     config: dict = field(default_factory=dict)
@@ -193,8 +210,6 @@ def get_method(name: str) -> Method:
 
 def run_open_loop(inp: TrialInputs) -> dict:
     """The trajectory executed as it is (paperfold.referee.planar.execute.execute), both halves of the sheet."""
-    from paperfold.referee.planar.execute import execute
-
     sc = inp.scenario
     ex = execute(inp.poses, inp.c_m, sc.length, sc.width, inp.lgb_plan_m, profile=sc.profile,
                  mu_s=inp.settings.mu_s, mu_k=inp.settings.mu_k, perturbation=inp.perturbation,
@@ -231,14 +246,6 @@ def trial_seed(base_seed: int, scenario: str, trial: int) -> int:
     return int(ss.generate_state(1, np.uint64)[0] >> np.uint64(1))
 
 
-def trial_perturbation(seed: int, n_waypoints: int, settings: TrialSettings):
-    """The perturbation of the trial with ``seed`` (the draw ``paperfold execute --seed`` makes)."""
-    from paperfold.referee.planar.execute import draw_perturbation
-
-    return draw_perturbation(np.random.default_rng(seed), n_waypoints, settings.mu_s, settings.mu_k,
-                             settings.spread or None)
-
-
 def _nan_result(n_waypoints: int, failure: str) -> dict:
     nan = math.nan
     return {"fold_length_m": nan, "fold_left_m": nan, "fold_right_m": nan, "sliding_m": nan, "sliding_left_m": nan,
@@ -258,10 +265,6 @@ def run_trial(scenario: Scenario, method: str | Method, trial: int, settings: Tr
     """One trial's row (:data:`COLUMNS`). ``trajectory`` defaults to the method's file under
     ``results/trajectories``; ``extra`` the method's further inputs; ``config_digest``/``code_version`` are the
     provenance the row carries."""
-    from paperfold.provenance import file_sha256, read_sidecar
-    from paperfold.referee.planar.execute import INFEASIBLE_PREFIX, InfeasibleTrajectory, TrajectoryError, load_trajectory
-    from paperfold.referee.planar.simulator import ExecutionError
-
     m = method if isinstance(method, Method) else get_method(method)
     path = Path(trajectory) if trajectory is not None else m.trajectory_path(scenario.plan)
     seed = trial_seed(settings.seed, scenario.name, trial)
@@ -276,10 +279,10 @@ def run_trial(scenario: Scenario, method: str | Method, trial: int, settings: Tr
     except TrajectoryError as e:
         meta = read_sidecar(path, ".json")
         reason = meta.get("reason") or meta.get("error") or str(e)
-        pert = trial_perturbation(seed, 0, settings)
+        pert = settings.perturbation(seed, 0)
         res, status = _nan_result(0, f"no trajectory: {reason}"), "no_trajectory"
     else:
-        pert = trial_perturbation(seed, len(poses), settings)
+        pert = settings.perturbation(seed, len(poses))
         inp = TrialInputs(scenario, m.name, int(trial), poses, meta, pert, settings, dict(extra or {}),
                           dict(config or {}))
         row["lgb_plan_m"] = inp.lgb_plan_m
@@ -343,9 +346,8 @@ def run_trials(scenario: Scenario, method: str, trials: int, settings: TrialSett
     return rows
 
 
-def schema():
-    import pyarrow as pa
-
+def schema() -> pa.Schema:
+    """The arrow schema of a trial's row (:data:`COLUMNS`)."""
     return pa.schema([(k, getattr(pa, {"float64": "float64", "int64": "int64", "bool": "bool_",
                                       "string": "string"}[t])()) for k, t in COLUMNS.items()])
 
@@ -353,11 +355,6 @@ def schema():
 def write_shard(rows: list[dict], path: str | Path, provenance: dict) -> None:
     """The rows as a parquet file of :func:`schema`, its provenance in the key-value metadata, written
     atomically (nothing half-written on failure)."""
-    import pyarrow as pa
-    import pyarrow.parquet as pq
-
-    from paperfold.provenance import atomic_path, dumps
-
     sch = schema()
     table = pa.Table.from_pylist(rows, schema=sch).replace_schema_metadata(
         {"paperfold.provenance": dumps(provenance)})

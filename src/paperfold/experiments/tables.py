@@ -1,6 +1,8 @@
 """The experiment grid's tables: trials merged into ``results/experiments/trials.parquet``, the fold results per
-scenario and method (``results/tables/fold_results.{md,csv}``) and the paper's Table II beside the simulated
-numbers (``results/tables/width_study.{md,csv}``).
+scenario and method (``results/tables/fold_results.{md,csv}``), the paper's Table II beside the simulated
+numbers (``results/tables/width_study.{md,csv}``) and beside both engines' (``results/tables/width_study_3d.{md,csv}``,
+docs/referee3d.md, "The width study in 3D"), and :func:`write_md_csv`, a markdown table and its csv written with
+their provenance.
 
 Statistics: mean and *sample* standard deviation (``ddof = 1``; NaN below two values) over the trials that have a
 figure, i.e. every trial except those with no trajectory (a failed plan), an execution that could not start, one
@@ -21,12 +23,18 @@ from pathlib import Path
 
 import numpy as np
 import pandas as pd
+import pyarrow as pa
+import pyarrow.parquet as pq
 
-__all__ = ["FAILED", "fold_results", "merge_trials", "summarise", "width_study", "write_fold_results",
-           "write_width_study"]
+from paperfold.experiments.grid import schema
+from paperfold.experiments.reference import TABLE_II, TABLE_II_METHODS
+from paperfold.provenance import atomic_path, atomic_write_text, dumps, file_sha256, write_sidecar
+from paperfold.referee.core import FAILED
 
-#: statuses without a figure
-FAILED = ("no_fold", "infeasible", "no_trajectory", "error")
+__all__ = ["METHOD_ORDER", "QUANTITIES", "TrialsError", "fold_results", "merge_trials", "plus_minus", "read_trials",
+           "strip_scenario", "summarise", "width_study", "width_study_3d", "write_fold_results", "write_md_csv",
+           "write_width_study", "write_width_study_3d"]
+
 #: the figures summarised, with their unit scale for the markdown table
 QUANTITIES = {"fold_length": ("fold_length_m", 100.0, "cm"), "fold_error": ("fold_error_m", 1e3, "mm"),
               "sliding": ("sliding_m", 1e3, "mm"), "spin_error": ("spin_error_deg", 1.0, "deg")}
@@ -41,12 +49,6 @@ def merge_trials(shards, out_path, provenance: dict, code_version: str | None = 
     """One row per trial from the grid's shards, sorted by scenario, method and trial, written atomically with
     the shards' hashes in its metadata. A shard of another schema or code version, or a trial twice: an error
     naming the file, and nothing is written."""
-    import pyarrow as pa
-    import pyarrow.parquet as pq
-
-    from paperfold.experiments.grid import schema
-    from paperfold.provenance import atomic_path, dumps, file_sha256
-
     sch = schema()
     tables, hashes = [], {}
     for p in shards:
@@ -134,7 +136,9 @@ def _snaps(n: int, energy_m: float, jump_m: float) -> str:
     return f"{n} (≤ {1e3 * energy_m:.2f} / {1e3 * jump_m:.0f})"
 
 
-def _pm(mean: float, std: float, scale: float, digits: int) -> str:
+def plus_minus(mean: float, std: float, scale: float, digits: int) -> str:
+    """``scale * mean ± scale * std`` with ``digits`` decimals (the mean alone where ``std`` is NaN, N/A where the
+    mean is)."""
     if not math.isfinite(mean):
         return "N/A"
     s = f"{scale * mean:.{digits}f}"
@@ -152,9 +156,10 @@ def fold_results(df: pd.DataFrame, scenarios=None) -> tuple[pd.DataFrame, str]:
         lines.append(
             f"| {r.scenario} | {r.method} | {r.n_trials} | {r.n_failed} | {r.n_no_fold} | {r.n_infeasible} | "
             f"{r.n_incomplete} | "
-            f"{100 * r.target_fold_length_m:.2f} | {_pm(r.fold_length_mean, r.fold_length_std, 100, 2)} | "
-            f"{_pm(r.fold_error_mean, r.fold_error_std, 1e3, 1)} | {_pm(r.sliding_mean, r.sliding_std, 1e3, 1)} | "
-            f"{_pm(r.spin_error_mean, r.spin_error_std, 1, 2)} | "
+            f"{100 * r.target_fold_length_m:.2f} | {plus_minus(r.fold_length_mean, r.fold_length_std, 100, 2)} | "
+            f"{plus_minus(r.fold_error_mean, r.fold_error_std, 1e3, 1)} | "
+            f"{plus_minus(r.sliding_mean, r.sliding_std, 1e3, 1)} | "
+            f"{plus_minus(r.spin_error_mean, r.spin_error_std, 1, 2)} | "
             f"{_snaps(r.snap_events, r.snap_energy_max_m, r.snap_jump_max_m)} | {r.cpu_seconds_mean:.2f} |")
     notes = [
         "",
@@ -180,8 +185,7 @@ def fold_results(df: pd.DataFrame, scenarios=None) -> tuple[pd.DataFrame, str]:
 
 
 def write_fold_results(df: pd.DataFrame, md_path, csv_path, scenarios=None) -> pd.DataFrame:
-    from paperfold.provenance import atomic_path, atomic_write_text
-
+    """:func:`fold_results` as markdown and csv, each written atomically."""
     summ, md = fold_results(df, scenarios)
     with atomic_path(csv_path) as tmp:
         summ.to_csv(tmp, index=False)
@@ -189,7 +193,7 @@ def write_fold_results(df: pd.DataFrame, md_path, csv_path, scenarios=None) -> p
     return summ
 
 
-def _strip_scenario(df: pd.DataFrame, paper: str, width_cm: float) -> str | None:
+def strip_scenario(df: pd.DataFrame, paper: str, width_cm: float) -> str | None:
     """The grid's half-fold scenario of ``paper`` whose width is that of the reference row: the paper itself
     (``{paper}_half``) for the full width, else the narrow strip nearest ``width_cm`` (within 0.5 cm)."""
     half = df[(df["paper"] == paper) & (df["crease"] == "half")]
@@ -207,14 +211,12 @@ def _strip_scenario(df: pd.DataFrame, paper: str, width_cm: float) -> str | None
 
 def width_study(df: pd.DataFrame, reference: dict | None = None) -> tuple[pd.DataFrame, str]:
     """Table II: per paper, width and method the simulated fold length and spin error beside the paper's."""
-    from paperfold.experiments.reference import TABLE_II, TABLE_II_METHODS
-
     reference = TABLE_II if reference is None else reference
     summ = summarise(df)
     rows = []
     extra = [m for m in METHOD_ORDER if m in set(summ["method"])]  # the grid's methods the paper did not run
     for (paper, w_cm), by_method in reference.items():
-        sc = _strip_scenario(df, paper, w_cm)
+        sc = strip_scenario(df, paper, w_cm)
         for m, ref in list(by_method.items()) + [(m, {}) for m in extra if m not in by_method]:
             got = summ[(summ["scenario"] == sc) & (summ["method"] == m)] if sc else summ.iloc[0:0]
             r = got.iloc[0] if len(got) else None
@@ -248,10 +250,10 @@ def width_study(df: pd.DataFrame, reference: dict | None = None) -> tuple[pd.Dat
         diff_s = f"{diff:+.2f}" if math.isfinite(diff) else "-"
         lines.append(
             f"| {r.paper} | {r.width_cm:g} | {r.label} | {r.scenario or '-'} | {ran} | "
-            f"{_pm(r.sim_fold_mean_cm, r.sim_fold_std_cm, 1, 2)} | "
-            f"{_pm(r.paper_fold_mean_cm, r.paper_fold_std_cm, 1, 2)} | {diff_s} | "
-            f"{_pm(r.sim_spin_mean_deg, r.sim_spin_std_deg, 1, 2)} | "
-            f"{_pm(r.paper_spin_mean_deg, r.paper_spin_std_deg, 1, 2)} |")
+            f"{plus_minus(r.sim_fold_mean_cm, r.sim_fold_std_cm, 1, 2)} | "
+            f"{plus_minus(r.paper_fold_mean_cm, r.paper_fold_std_cm, 1, 2)} | {diff_s} | "
+            f"{plus_minus(r.sim_spin_mean_deg, r.sim_spin_std_deg, 1, 2)} | "
+            f"{plus_minus(r.paper_spin_mean_deg, r.paper_spin_std_deg, 1, 2)} |")
     notes = ["", "- Paper: Choi, Tong et al., IEEE T-ASE 2024, Table II (real robot, 10 trials each; "
              "`paperfold.experiments.reference.TABLE_II`). N/A in the paper: the SOTA baseline failed to fold "
              "cardboard. "
@@ -266,8 +268,7 @@ def width_study(df: pd.DataFrame, reference: dict | None = None) -> tuple[pd.Dat
 
 
 def write_width_study(df: pd.DataFrame, md_path, csv_path) -> pd.DataFrame:
-    from paperfold.provenance import atomic_path, atomic_write_text
-
+    """:func:`width_study` as markdown and csv, each written atomically."""
     out, md = width_study(df)
     with atomic_path(csv_path) as tmp:
         out.to_csv(tmp, index=False)
@@ -276,4 +277,74 @@ def write_width_study(df: pd.DataFrame, md_path, csv_path) -> pd.DataFrame:
 
 
 def read_trials(path) -> pd.DataFrame:
+    """The merged trials (:func:`merge_trials`)."""
     return pd.read_parquet(Path(path))
+
+
+def width_study_3d(planar: pd.DataFrame, mujoco: pd.DataFrame,
+                   reference: dict | None = None) -> tuple[pd.DataFrame, str]:
+    """Table II's width study with both engines: per paper, width and method of ``mujoco`` (the 3D trial rows)
+    the fold length and spin error of the planar grid's trials (``planar``), of the 3D trials and of the paper.
+    Returns ``(DataFrame, markdown)``."""
+    p, _ = width_study(planar, reference)
+    q, _ = width_study(mujoco, reference)
+    keys = ["paper", "width_cm", "method"]
+    q = q[q["n_trials"] > 0]  # the cells the 3D trials ran
+    cols = ["n_trials", "n_failed", "n_no_fold", "n_infeasible", "sim_fold_mean_cm", "sim_fold_std_cm",
+            "sim_spin_mean_deg", "sim_spin_std_deg"]
+    out = p.merge(q[keys + cols], on=keys, how="inner", suffixes=("_planar", "_3d"))
+    for df, tag in ((planar, "planar"), (mujoco, "3d")):  # the far edge's sliding over the trials that folded
+        sm = summarise(df)[["scenario", "method", "sliding_mean", "sliding_std"]]
+        out = out.merge(sm.rename(columns={"sliding_mean": f"sliding_{tag}_mean_m",
+                                           "sliding_std": f"sliding_{tag}_std_m"}), on=["scenario", "method"],
+                        how="left")
+    head = ("| paper | w [cm] | method | 3D trials (failed) | fold planar [cm] | fold 3D [cm] | fold paper [cm] | "
+            "spin planar [deg] | spin 3D [deg] | spin paper [deg] | sliding planar [mm] | sliding 3D [mm] |")
+    lines = [head, "|" + "---|" * (head.count("|") - 1)]
+    for r in out.itertuples():
+        ran_s = f"{r.n_trials_3d} ({r.n_failed_3d})"
+        if r.n_no_fold_3d or r.n_infeasible_3d:
+            ran_s += f": {r.n_no_fold_3d} no fold, {r.n_infeasible_3d} infeasible"
+        lines.append(
+            f"| {r.paper} | {r.width_cm:g} | {r.label} | {ran_s} | "
+            f"{plus_minus(r.sim_fold_mean_cm_planar, r.sim_fold_std_cm_planar, 1, 2)} | "
+            f"{plus_minus(r.sim_fold_mean_cm_3d, r.sim_fold_std_cm_3d, 1, 2)} | "
+            f"{plus_minus(r.paper_fold_mean_cm, r.paper_fold_std_cm, 1, 2)} | "
+            f"{plus_minus(r.sim_spin_mean_deg_planar, r.sim_spin_std_deg_planar, 1, 2)} | "
+            f"{plus_minus(r.sim_spin_mean_deg_3d, r.sim_spin_std_deg_3d, 1, 2)} | "
+            f"{plus_minus(r.paper_spin_mean_deg, r.paper_spin_std_deg, 1, 2)} | "
+            f"{plus_minus(r.sliding_planar_mean_m, r.sliding_planar_std_m, 1e3, 2)} | "
+            f"{plus_minus(r.sliding_3d_mean_m, r.sliding_3d_std_m, 1e3, 2)} |")
+    notes = ["", "- Planar: the grid's trials (results/experiments/trials.parquet). 3D: the same trials (seeds, "
+             "frictions per half, true L_gb, jitter) on the MuJoCo sheet of the true width (docs/referee3d.md, "
+             "\"The width study in 3D\"). Paper: Choi, Tong et al., IEEE T-ASE 2024, Table II (real robot). "
+             "Mean ± sample σ over the trials that folded.",
+             "- The closed-loop methods run on the planar engine only; they are not in this table."]
+    return out, "\n".join(lines + notes) + "\n"
+
+
+def write_width_study_3d(planar: pd.DataFrame, mujoco: pd.DataFrame, md_path, csv_path,
+                         provenance: dict | None = None) -> pd.DataFrame:
+    """:func:`width_study_3d` as markdown and csv, each written atomically, ``provenance`` in the markdown's last
+    line and the csv's sidecar."""
+    out, md = width_study_3d(planar, mujoco)
+    write_md_csv(out, md_path, csv_path,
+                 "# Influence of the paper's width (Table II) on both engines: planar rod and 3D sheet\n\n" + md,
+                 provenance)
+    return out
+
+
+def write_md_csv(df: pd.DataFrame, md_path, csv_path, text: str, provenance: dict | None = None,
+                 inline: tuple[str, ...] = ("code_version", "config_digest")) -> None:
+    """``df`` as ``csv_path`` and ``text`` as ``md_path``, each written atomically; ``provenance``'s keys ``inline``
+    (those it has) go into the markdown's closing line, the whole of it into the csv's sidecar
+    (:func:`paperfold.provenance.write_sidecar`: the markdown and the csv share a stem, so one sidecar, the
+    csv's)."""
+    with atomic_path(csv_path) as tmp:
+        df.to_csv(tmp, index=False)
+    if provenance:
+        keep = {k: provenance[k] for k in inline if k in provenance}
+        text += f"\n<!-- provenance: {dumps(keep)} -->\n"
+    atomic_write_text(md_path, text)
+    if provenance:
+        write_sidecar(csv_path, provenance)

@@ -14,7 +14,7 @@ import math
 import numpy as np
 
 from paperfold.figures import pyplot
-from paperfold.referee.planar.execute import ExecutionFrames
+from paperfold.referee.core import ExecutionFrames
 
 __all__ = ["METHOD_COLORS", "METHOD_LABELS", "plot_executions", "plot_fold_boxplots", "plot_friction_sensitivity",
            "write_animation"]
@@ -179,8 +179,9 @@ def plot_fold_boxplots(df, out_path, scenarios=None, methods=None) -> None:
     below the rest) gets a broken axis. Trials without a figure (failed plans) are written as N/A."""
     from matplotlib.gridspec import GridSpec
 
-    from paperfold.experiments.tables import FAILED, METHOD_ORDER
+    from paperfold.experiments.tables import METHOD_ORDER
     from paperfold.provenance import atomic_path
+    from paperfold.referee.core import FAILED
 
     plt = pyplot()
     scen = list(dict.fromkeys(df["scenario"])) if scenarios is None else list(scenarios)

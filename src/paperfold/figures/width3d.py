@@ -18,13 +18,14 @@ def plot_width_study_3d(planar, mujoco, out_path, reference: dict | None = None)
     spin error [deg]. Per method the planar trials (circles, left), the 3D trials (triangles, right) and the
     paper's mean ± σ (black bar); a method whose trials all failed is written N/A."""
     from paperfold.experiments.reference import TABLE_II, TABLE_II_METHODS
-    from paperfold.experiments.tables import FAILED, METHOD_ORDER, _strip_scenario
+    from paperfold.experiments.tables import METHOD_ORDER, strip_scenario
     from paperfold.provenance import atomic_path
+    from paperfold.referee.core import FAILED
 
     reference = TABLE_II if reference is None else reference
     plt = pyplot()
     # the paper's (paper, width) rows and the grid's scenario of each (a narrow strip, or the paper's own sheet)
-    cells = [(paper, w_cm, sc) for paper, w_cm in reference if (sc := _strip_scenario(mujoco, paper, w_cm))]
+    cells = [(paper, w_cm, sc) for paper, w_cm in reference if (sc := strip_scenario(mujoco, paper, w_cm))]
     present = set(mujoco["method"])
     meth = [m for m in METHOD_ORDER if m in present] + sorted(present - set(METHOD_ORDER))
     fig, axes = plt.subplots(2, max(1, len(cells)), figsize=(1.2 + 2.6 * max(1, len(cells)), 6.4), squeeze=False)

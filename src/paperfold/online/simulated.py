@@ -16,7 +16,8 @@ import numpy as np
 
 from paperfold.online.camera import HalfSheet, diagonal_halves, rectangle_halves
 from paperfold.online.interfaces import RobotError
-from paperfold.referee.planar.execute import Perturbation, SheetRobot
+from paperfold.referee.core import Perturbation
+from paperfold.referee.planar.execute import SheetRobot
 
 __all__ = ["SimulatedRobot"]
 

@@ -224,7 +224,7 @@ def fold_trial(poses: np.ndarray, meta: dict, paper_entry: dict, model, *, close
     from paperfold.online.mpc import ClosedLoop, MPCSettings, split_indices
     from paperfold.online.perception import PerceptionSettings
     from paperfold.online.simulated import SimulatedRobot
-    from paperfold.referee.planar.execute import Perturbation
+    from paperfold.referee.core import Perturbation
     from paperfold.referee.planar.sheet import sheet_profile
 
     config = dict(config or {})

@@ -39,7 +39,8 @@ def predicted_peak(traj_path, sm, length_m: float) -> tuple[float, int, int, str
 
 def prediction_row(scenario: str, traj_path, sm, paper: dict, mu_s: float, mu_k: float) -> dict:
     """One row of the table: the prediction and the unperturbed execution of ``traj_path`` on ``paper``."""
-    from paperfold.referee.planar.execute import InfeasibleTrajectory, execute, load_trajectory
+    from paperfold.referee.core import InfeasibleTrajectory
+    from paperfold.referee.planar.execute import execute, load_trajectory
     from paperfold.referee.planar.sheet import sheet_profile
 
     peak, k, outside, method = predicted_peak(traj_path, sm, float(paper["length"]))

@@ -1,10 +1,10 @@
-"""The agreement table of the two referees (paperfold.referee.mujoco.agreement)."""
+"""The agreement table of the two referees (paperfold.experiments.agreement)."""
 
 import math
 
 import pytest
 
-from paperfold.referee.mujoco.agreement import AGREEMENT_COLUMNS, agreement_markdown, agreement_rows
+from paperfold.experiments.agreement import AGREEMENT_COLUMNS, agreement_markdown, agreement_rows
 
 
 def _row(**kw):

@@ -7,7 +7,14 @@ import mujoco
 import numpy as np
 import pytest
 
-from paperfold.referee.mujoco import RIBBON_BENDING_FACTOR, MeshSpec, SheetMesh, ribbon_mesh, sheet_xml, strip_mesh
+from paperfold.referee.mujoco.model import (
+    RIBBON_BENDING_FACTOR,
+    MeshSpec,
+    SheetMesh,
+    ribbon_mesh,
+    sheet_xml,
+    strip_mesh,
+)
 
 E, H, RHO, G = 2.08e9, 1e-4, 800.0, 9.81
 D = E * H**3 / 12

@@ -7,8 +7,8 @@ import numpy as np
 import pytest
 from elastica import hanging_cantilever
 
-from paperfold.referee.mujoco import (MeshSpec, MujocoSettings, MujocoSheet, execute_mujoco, modulus_from_lgb, ribbon_mesh,
-                                 strip_mesh)
+from paperfold.referee.mujoco.engine import MujocoSettings, MujocoSheet, execute_mujoco
+from paperfold.referee.mujoco.model import MeshSpec, modulus_from_lgb, ribbon_mesh, strip_mesh
 from paperfold.units import G, gravito_bending_length
 
 LGB = 0.048  # A4

@@ -9,8 +9,8 @@ the layer's own weight, 0.07 mm under 11 times it."""
 
 import numpy as np
 
-from paperfold.referee.mujoco import MujocoSettings, modulus_from_lgb, ribbon_mesh
-from paperfold.referee.mujoco.model import RIBBON_BENDING_FACTOR, SheetMesh, sheet_xml
+from paperfold.referee.mujoco.engine import MujocoSettings
+from paperfold.referee.mujoco.model import RIBBON_BENDING_FACTOR, SheetMesh, modulus_from_lgb, ribbon_mesh, sheet_xml
 from paperfold.units import G
 
 LGB, H, RHO = 0.048, 1e-4, 800.0  # A4

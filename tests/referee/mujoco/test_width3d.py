@@ -1,4 +1,4 @@
-"""The width study in 3D (paperfold.referee.mujoco.width, docs/referee3d.md "The width study in 3D"): the full-width
+"""The width study in 3D (paperfold.experiments.width3d, docs/referee3d.md "The width study in 3D"): the full-width
 strip mesh against the exact heavy elastica, its symmetry and clamp, and the grid's trial on the 3D sheet."""
 
 import math
@@ -8,8 +8,9 @@ import pandas as pd
 import pytest
 from elastica import hanging_cantilever
 
-from paperfold.referee.mujoco import MeshSpec, MujocoSettings, MujocoSheet, execute_mujoco, strip_mesh
-from paperfold.referee.mujoco.width import mujoco_method, width_settings
+from paperfold.experiments.width3d import mujoco_method, width_settings
+from paperfold.referee.mujoco.engine import MujocoSettings, MujocoSheet, execute_mujoco
+from paperfold.referee.mujoco.model import MeshSpec, strip_mesh
 
 LGB = 0.048  # A4
 
@@ -98,8 +99,9 @@ def test_a_3d_trial_is_the_grid_trial_on_the_3d_sheet(tmp_path):
     """Trial k on the 3D sheet draws what the planar grid's trial k draws (seed, each half's friction, true
     L_gb), and its execution is :func:`execute_mujoco` of exactly that draw: the perturbation's L_gb, frictions
     and jittered poses given by hand give the same figures to the last bit."""
-    from paperfold.experiments.grid import TrialSettings, run_trial, trial_perturbation
-    from paperfold.referee.planar.execute import load_trajectory, perturbed_poses
+    from paperfold.experiments.grid import TrialSettings, run_trial
+    from paperfold.referee.core import perturbed_poses
+    from paperfold.referee.planar.execute import load_trajectory
 
     sc, path = _small_trial(tmp_path)
     st = TrialSettings(seed=3)
@@ -110,7 +112,7 @@ def test_a_3d_trial_is_the_grid_trial_on_the_3d_sheet(tmp_path):
     assert row["mu_s_left"] != row["mu_s_right"]
     assert row["status"] == "completed" and row["snap_events"] == -1 and math.isfinite(row["spin_error_deg"])
     poses, _ = load_trajectory(path)
-    pert = trial_perturbation(row["seed"], len(poses), st)
+    pert = st.perturbation(row["seed"], len(poses))
     jittered = perturbed_poses(poses, pert)
     by_hand = execute_mujoco(jittered, 0.1, 0.1, 0.05, LGB * pert.lgb_scale, mu_s=pert.mu_s[0],
                              mu_right=pert.mu_s[1], settings=width_settings(0.05, _FAST))
@@ -122,7 +124,7 @@ def test_a_3d_trial_is_the_grid_trial_on_the_3d_sheet(tmp_path):
 
 
 def test_a_perturbation_brings_its_own_frictions_and_the_closed_loop_stays_planar(tmp_path):
-    from paperfold.referee.planar.execute import Perturbation
+    from paperfold.referee.core import Perturbation
 
     with pytest.raises(ValueError, match="perturbation"):
         execute_mujoco(np.array([[0.005, 0.01, 0.3]]), 0.1, 0.1, 0.05, LGB, mu_s=0.3,
@@ -140,7 +142,7 @@ def _rows(scenario, width, method, folds, spins):
 
 
 def test_the_width_table_puts_both_engines_beside_the_paper():
-    from paperfold.referee.mujoco.width_table import width_study_3d
+    from paperfold.experiments.tables import width_study_3d
 
     planar = pd.DataFrame(_rows("A4_half", 0.21, "nfm_open", [0.1449, 0.1449], [0.0, 0.0])
                           + _rows("A4_half", 0.21, "closed_loop", [0.1485, 0.1485], [0.0, 0.0]))
@@ -198,7 +200,7 @@ def test_the_width_figure_draws_both_engines_and_the_paper(tmp_path):
 def test_the_width_table_is_written_with_its_provenance(tmp_path):
     import json
 
-    from paperfold.referee.mujoco.width_table import write_width_study_3d
+    from paperfold.experiments.tables import write_width_study_3d
 
     planar = pd.DataFrame(_rows("A4_half", 0.21, "nfm_open", [0.1449, 0.1449], [0.0, 0.0]))
     mujoco = pd.DataFrame(_rows("A4_half", 0.21, "nfm_open", [0.1440, 0.1460], [0.5, 1.5]))

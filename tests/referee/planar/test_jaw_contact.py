@@ -4,7 +4,8 @@ the gripper's force and work, and it changes nothing where the sheet does not re
 import numpy as np
 import pytest
 
-from paperfold.referee.planar import SheetSimulator, SheetSpec
+from paperfold.referee.planar.sheet import SheetSpec
+from paperfold.referee.planar.simulator import SheetSimulator
 from paperfold.rod.contact import Friction
 from paperfold.rod.selfcontact import SelfContact, layer_gaps
 

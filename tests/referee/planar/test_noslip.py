@@ -4,8 +4,9 @@ very sticky table (mu = 10) lets the simulated sheet slide."""
 import numpy as np
 import pytest
 
-from paperfold.referee.planar import SheetSimulator, SheetSpec
 from paperfold.referee.planar.noslip import no_slip_demand
+from paperfold.referee.planar.sheet import SheetSpec
+from paperfold.referee.planar.simulator import SheetSimulator
 from paperfold.rod.contact import Friction
 
 

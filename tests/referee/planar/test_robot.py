@@ -3,8 +3,9 @@
 import numpy as np
 import pytest
 
-from paperfold.referee.planar import SheetSimulator, SheetSpec
-from paperfold.referee.planar.execute import fold_length, spin_error
+from paperfold.referee.core import fold_length, spin_error
+from paperfold.referee.planar.sheet import SheetSpec
+from paperfold.referee.planar.simulator import SheetSimulator
 from paperfold.rod import RodModel, pin
 from paperfold.rod.contact import Friction, TableContact, TableState
 
@@ -282,7 +283,8 @@ def moves(monkeypatch):
 
 
 def test_the_perturbation_reaches_the_gripper_per_nominal_waypoint():
-    from paperfold.referee.planar.execute import Perturbation, SheetRobot
+    from paperfold.referee.core import Perturbation
+    from paperfold.referee.planar.execute import SheetRobot
 
     jm = np.column_stack([np.arange(7) * 1e-3, -np.arange(7) * 1e-3])
     jr = np.arange(7) * 1e-2
@@ -296,7 +298,8 @@ def test_the_perturbation_reaches_the_gripper_per_nominal_waypoint():
 
 
 def test_a_half_that_fails_stops_alone_in_execute_and_stops_the_gripper_on_a_robot(moves):
-    from paperfold.referee.planar.execute import Perturbation, SheetRobot
+    from paperfold.referee.core import Perturbation
+    from paperfold.referee.planar.execute import SheetRobot
 
     pert = Perturbation(mu_s=(0.10, 0.14), mu_k=(0.10, 0.14))
     poses = np.column_stack([np.linspace(0.01, 0.05, 5), np.linspace(0.01, 0.05, 5), np.linspace(0.1, 0.5, 5)])

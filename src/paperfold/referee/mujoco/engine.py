@@ -20,8 +20,26 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from paperfold.referee.mujoco.model import (MeshSpec, SheetMesh, modulus_from_lgb, ribbon_mesh, ribbon_width, sheet_xml,
-                                       square_mesh, strip_mesh)
+from paperfold.referee.core import (
+    ExecutionFrames,
+    Perturbation,
+    check_jaw,
+    check_reach,
+    fold_length,
+    no_fold_reason,
+    perturbed_poses,
+    spin_error,
+)
+from paperfold.referee.mujoco.model import (
+    MeshSpec,
+    SheetMesh,
+    modulus_from_lgb,
+    ribbon_mesh,
+    ribbon_width,
+    sheet_xml,
+    square_mesh,
+    strip_mesh,
+)
 from paperfold.units import JAW_DEPTH_M, MU_S
 
 __all__ = ["STRIP_WIDTH_M", "MujocoExecution", "MujocoSettings", "MujocoSheet", "execute_mujoco"]
@@ -203,11 +221,9 @@ class MujocoExecution:
     mesh_vertices: np.ndarray | None = field(default=None, repr=False)
 
     def side_frames(self, method: str = ""):
-        """The execution's side view as the planar engine's :class:`~paperfold.referee.planar.execute.ExecutionFrames`
-        (what :func:`paperfold.figures.experiments.write_animation` draws): per kept frame the ``(x, z)`` of the
-        sheet's left side edge (``y = 0``) from the free edge to the clamp line."""
-        from paperfold.referee.planar.execute import ExecutionFrames
-
+        """The execution's side view as :class:`~paperfold.referee.core.ExecutionFrames` (what
+        :func:`paperfold.figures.experiments.write_animation` draws): per kept frame the ``(x, z)`` of the sheet's
+        left side edge (``y = 0``) from the free edge to the clamp line."""
         rest = self.mesh_vertices
         side = np.flatnonzero((np.abs(rest[:, 1]) < 1e-12) & (rest[:, 0] >= -1e-12))
         side = side[np.argsort(-rest[side, 0])]  # the free edge first, the clamp line last
@@ -230,22 +246,21 @@ class MujocoExecution:
 def execute_mujoco(poses_m, c_m: float, length_m: float, width_m: float | None, lgb_m: float, mu_s: float = MU_S,
                    mu_right: float | None = None, jaw_depth_m: float = JAW_DEPTH_M,
                    settings: MujocoSettings = MujocoSettings(), keep_frames: bool = False,
-                   thickness_m: float = 1e-4, density: float = 800.0, perturbation=None) -> MujocoExecution:
+                   thickness_m: float = 1e-4, density: float = 800.0,
+                   perturbation: Perturbation | None = None) -> MujocoExecution:
     """Execute gripper states ``poses_m`` ``(n, 3)`` [m, m, rad] on the 3D sheet (module docstring).
 
     ``width_m`` is the simulated sheet's width (a strip's for the rectangles' referee). MuJoCo's contact has one
     friction coefficient: ``mu_s`` (``mu_right`` for the right half). Raises
-    :class:`~paperfold.referee.planar.execute.InfeasibleTrajectory` where a waypoint puts the jaw below the table (the
-    planar engine's check, its tolerance one triangle's column spacing).
+    :class:`~paperfold.referee.core.InfeasibleTrajectory` where a waypoint puts the jaw below the table
+    (:func:`~paperfold.referee.core.check_jaw`, its tolerance one triangle's column spacing).
 
-    ``perturbation`` (a :class:`~paperfold.referee.planar.execute.Perturbation`, the grid's draw of a trial) is applied
-    as the planar engine's :class:`~paperfold.referee.planar.execute.SheetRobot` applies it: the sheet's ``L_gb`` is
+    ``perturbation`` (a :class:`~paperfold.referee.core.Perturbation`, the grid's draw of a trial) is applied as
+    the planar engine's :class:`~paperfold.referee.planar.execute.SheetRobot` applies it: the sheet's ``L_gb`` is
     ``lgb_m * lgb_scale`` (``lgb_m`` the plan's), the left and right halves' tables have its ``mu_s`` (MuJoCo's
     one coefficient; ``mu_s`` and ``mu_right`` must then be left at their defaults), and every waypoint is missed
-    by its jitter (:func:`~paperfold.referee.planar.execute.perturbed_poses`). The fold's goal offset is the nominal
+    by its jitter (:func:`~paperfold.referee.core.perturbed_poses`). The fold's goal offset is the nominal
     trajectory's."""
-    from paperfold.referee.planar.execute import TrajectoryError, check_jaw, perturbed_poses
-
     t0 = time.process_time()
     nominal = np.asarray(poses_m, dtype=float).reshape(-1, 3)
     poses = nominal
@@ -255,10 +270,7 @@ def execute_mujoco(poses_m, c_m: float, length_m: float, width_m: float | None, 
         lgb_m = float(lgb_m) * float(perturbation.lgb_scale)
         mu_s, mu_right = float(perturbation.mu_s[0]), float(perturbation.mu_s[1])
         poses = perturbed_poses(nominal, perturbation)
-    reach = float(np.max(np.hypot(poses[:, 0], poses[:, 1])))
-    if reach > 2.0 * length_m:
-        raise TrajectoryError(f"the trajectory reaches {reach:.3f} m from the start, beyond the sheet's reach "
-                              f"(its length is {length_m:.3f} m)")
+    check_reach(poses, length_m)
     sheet = MujocoSheet(length_m, width_m, lgb_m, mu=mu_s, mu_right=mu_right, thickness_m=thickness_m,
                         density=density, settings=settings)
     # the planar engine's check, with one column spacing of tolerance, no looser than its 2 mm (one rod edge)
@@ -286,21 +298,17 @@ def execute_mujoco(poses_m, c_m: float, length_m: float, width_m: float | None, 
         d, dl, dr = xm - x0, xl - x0l, xr - x0r
         offset = c_m - nominal[-1, 0]  # the planner's goal offset (0 for the baselines)
         x_edge = float(sheet.pose[0]) + offset
-        fl, fr = 0.5 * (x_edge - dl), 0.5 * (x_edge - dr)
+        fl, fr = fold_length(x_edge, dl), fold_length(x_edge, dr)
         fold = 0.5 * (fl + fr)
         v = sheet.vertices()
         free = float(sheet.mesh.vertices[sheet.far, 0].mean())  # the free length from the clamp line
-        if float(v[sheet.far, 2].max()) > 0.1 * lgb_m:
-            status, reason = "no_fold", "the sheet left the table (its far edge is off the table)"
-        elif free + d < float(sheet.pose[0]) - tol:
-            status, reason = "no_fold", (f"the far edge ends at x = {1e3 * (free + d):.1f} mm, behind the grip "
-                                         f"at {1e3 * sheet.pose[0]:.1f} mm")
-        elif fold - (free - fold) > tol:
-            status, reason = "no_fold", (f"the top layer ({1e3 * fold:.1f} mm) is longer than the bottom one "
-                                         f"({1e3 * (free - fold):.1f} mm)")
+        reason = no_fold_reason(fold, free, free + d, float(sheet.pose[0]), tol,
+                                lost=float(v[sheet.far, 2].max()) > 0.1 * lgb_m, excess=False)
+        if reason is not None:
+            status = "no_fold"
         # the two side points' distance across: the width, the square's side corners sqrt(2) sides apart
         across = sheet.width_m * (math.sqrt(2.0) if settings.mesh == "square" else 1.0)
-        spin = float(np.degrees(np.arctan((fl - fr) / across)))
+        spin = spin_error(fl, fr, across)
         if status == "no_fold":
             fold = float("nan")
     m = sheet.mesh

@@ -7,7 +7,7 @@ flat, so the halves slide differently); without a perturbation the halves are id
 :class:`SheetRobot` is that gripper on those halves, with the perturbation, and computes the figures below:
 :func:`execute` moves it through a trajectory, the online loop's ``SimulatedRobot`` part by part.
 
-Metrics (one place for each, :func:`fold_length`, :func:`spin_error`):
+Metrics (:func:`~paperfold.referee.core.fold_length`, :func:`~paperfold.referee.core.spin_error`):
 
 - **Sliding** ``d``: displacement of the free edge ``q_0`` along ``+x`` at the end.
 - **Fold length**: the top layer's length after an ideal crease. The gripped edge is put down at
@@ -21,27 +21,28 @@ Metrics (one place for each, :func:`fold_length`, :func:`spin_error`):
 - **Spin error**: ``theta_err = atan((fold_left - fold_right) / w)``, ``w`` the sheet's width (for the
   square folded along its diagonal, its widest section).
 
-**The gripper's jaw** (:func:`check_jaw`): a rigid segment of depth ``d_jaw`` (config ``robot.jaw.depth_m``,
-default :data:`~paperfold.units.JAW_DEPTH_M`) continuing the sheet's tangent beyond the grip, along
-``(-cos alpha, sin alpha)``; its thickness is neglected, like the sheet's. A waypoint whose jaw tip is below the
+**The gripper's jaw** (:func:`~paperfold.referee.core.check_jaw`): a rigid segment of depth ``d_jaw`` (config
+``robot.jaw.depth_m``, default :data:`~paperfold.units.JAW_DEPTH_M`) continuing the sheet's tangent beyond the grip,
+along ``(-cos alpha, sin alpha)``; its thickness is neglected, like the sheet's. A waypoint whose jaw tip is below the
 table, ``z + d_jaw sin alpha < -tol`` with ``tol`` one edge of the sheet's rod (its resolution), is refused:
-:func:`execute` raises :class:`InfeasibleTrajectory` naming the waypoint and the depth before anything moves,
-and :class:`SheetRobot` stops the gripper there (status ``infeasible``). The flat grasp (``alpha = 0``) and a
-landing at ``alpha = pi`` put the jaw on the table and are allowed. The jaw is also a body the sheet cannot pass
-through: a smooth, two-sided segment in the simulator's exact contact (:mod:`paperfold.rod.selfcontact`), whose
-push on the sheet is part of the gripper's force and work.
+:func:`execute` raises :class:`~paperfold.referee.core.InfeasibleTrajectory` naming the waypoint and the depth before
+anything moves, and :class:`SheetRobot` stops the gripper there (status ``infeasible``). The flat grasp
+(``alpha = 0``) and a landing at ``alpha = pi`` put the jaw on the table and are allowed. The jaw is also a body the
+sheet cannot pass through: a smooth, two-sided segment in the simulator's exact contact
+(:mod:`paperfold.rod.selfcontact`), whose push on the sheet is part of the gripper's force and work.
 
-**No fold** (fold length NaN, :func:`half_fold`, status ``no_fold`` with the reason): a half whose sheet left
-the table (:class:`~paperfold.referee.planar.simulator.SheetLost`: lifted off whole, e.g. sprung up after a snap-through);
+**No fold** (fold length NaN, :func:`half_fold` by :func:`~paperfold.referee.core.no_fold_reason`, status
+``no_fold`` with the reason): a half whose sheet left the table
+(:class:`~paperfold.referee.planar.simulator.SheetLost`: lifted off whole, e.g. sprung up after a snap-through);
 a far edge that ends behind the grip (``l + d < x_grip - tol``: the loop was pushed back under the gripper); a
 top layer longer than the bottom one by more than ``tol`` (``x_e - x_k > l - (x_e - x_k) + tol``: the ideal
 crease would lay the gripped edge beyond the far one). ``(x_e - d) / 2`` means a fold length only where none of
 these holds.
 
-**Statuses** (:attr:`Execution.status`, the words of the experiment grid's rows): ``completed`` (every
+**Statuses** (:attr:`Execution.status`, the words of :data:`paperfold.referee.core.STATUSES`): ``completed`` (every
 waypoint followed, a fold), ``incomplete`` (stopped before the last waypoint, the edge put at ``C``),
 ``no_fold``, ``infeasible`` (the jaw below the table); ``error`` (the execution could not start) is the grid's
-and the CLI's for a :class:`TrajectoryError`.
+and the CLI's for a :class:`~paperfold.referee.core.TrajectoryError`.
 """
 
 from __future__ import annotations
@@ -52,106 +53,39 @@ from dataclasses import asdict, dataclass, field
 from pathlib import Path
 
 import numpy as np
+import pandas as pd
 
+from paperfold.referee.core import (
+    ExecutionFrames,
+    InfeasibleTrajectory,
+    Perturbation,
+    TrajectoryError,
+    check_jaw,
+    check_reach,
+    fold_length,
+    no_fold_reason,
+    perturbed_poses,
+    spin_error,
+)
 from paperfold.referee.planar.sheet import SheetSpec
 from paperfold.referee.planar.simulator import ExecutionError, SheetSimulator
 from paperfold.rod.contact import Friction
+from paperfold.trajectory import read_trajectory
 from paperfold.units import JAW_DEPTH_M, MU_K, MU_S
 
-__all__ = ["EXECUTION_STATUSES", "INFEASIBLE_PREFIX", "Execution", "ExecutionFrames", "HalfResult",
-           "InfeasibleTrajectory", "PERTURBATION_SPREAD", "Perturbation", "SheetRobot", "TrajectoryError", "check_jaw",
-           "draw_perturbation", "execute", "execution_frames", "fold_length", "half_fold", "jaw_tip_heights",
-           "load_trajectory", "perturbed_poses", "spin_error"]
-
-#: an execution's status (module docstring), the words of the grid's trial rows
-EXECUTION_STATUSES = ("completed", "incomplete", "no_fold", "infeasible", "error")
-#: how the refusal of a pose that puts the jaw below the table begins (a controller that reports the robot's
-#: failure as text keeps it, so a trial's row can say ``infeasible``)
-INFEASIBLE_PREFIX = "infeasible: waypoint"
-
-
-class TrajectoryError(ValueError):
-    """A file that is not a trajectory of the project's format, or one the sheet cannot follow."""
-
-
-class InfeasibleTrajectory(TrajectoryError):
-    """A waypoint puts the gripper's jaw below the table (:func:`check_jaw`): ``waypoint`` its index, ``pose``
-    ``(x [m], z [m], alpha [rad])``, ``depth_m`` how far the jaw's tip is below the table [m]."""
-
-    def __init__(self, message: str, waypoint: int, pose: tuple, depth_m: float):
-        super().__init__(message)
-        self.waypoint, self.pose, self.depth_m = int(waypoint), tuple(float(v) for v in pose), float(depth_m)
-
-
-def jaw_tip_heights(poses_m: np.ndarray, jaw_depth_m: float) -> np.ndarray:
-    """Height [m] of the jaw's tip, ``z + d_jaw sin alpha``, for each gripper state ``(x, z, alpha)`` (module
-    docstring)."""
-    p = np.asarray(poses_m, dtype=float).reshape(-1, 3)
-    return p[:, 1] + float(jaw_depth_m) * np.sin(p[:, 2])
-
-
-def check_jaw(poses_m: np.ndarray, jaw_depth_m: float, tolerance_m: float, index: int = 0) -> None:
-    """Raise :class:`InfeasibleTrajectory` for the first gripper state whose jaw tip lies more than
-    ``tolerance_m`` below the table (row ``j`` is waypoint ``index + j``)."""
-    tip = jaw_tip_heights(poses_m, jaw_depth_m)
-    bad = np.flatnonzero(tip < -float(tolerance_m))
-    if bad.size:
-        j = int(bad[0])
-        x, z, a = (float(v) for v in np.asarray(poses_m, dtype=float).reshape(-1, 3)[j])
-        k = int(index) + j
-        raise InfeasibleTrajectory(
-            f"{INFEASIBLE_PREFIX} {k} (x, z, alpha) = ({1e3 * x:.1f} mm, {1e3 * z:.1f} mm, {a:.3f} rad) puts the "
-            f"gripper's jaw (depth {1e3 * jaw_depth_m:.1f} mm) {-1e3 * tip[j]:.1f} mm below the table (tolerance "
-            f"{1e3 * tolerance_m:.2f} mm, one edge of the sheet's rod)", k, (x, z, a), -float(tip[j]))
-
-
-def fold_length(x_edge: float, sliding: float) -> float:
-    """Top-layer length after the ideal crease [m] (module docstring): ``(x_e - d) / 2``."""
-    return 0.5 * (x_edge - sliding)
+__all__ = ["Execution", "HalfResult", "SheetRobot", "execute", "execution_frames", "half_fold", "load_trajectory"]
 
 
 def half_fold(sim: SheetSimulator, x_edge: float, sliding: float, length_m: float, lgb_m: float,
               tolerance_m: float) -> tuple[float, str | None]:
-    """:func:`fold_length` of one simulated half and ``None``, or NaN and why there is no fold (module
-    docstring: the sheet left the table, the far edge ends behind the grip, the top layer is longer than the
-    bottom one by more than ``tolerance_m``). ``x_edge``, ``sliding``, ``length_m`` [m]; the simulator's grip
-    is in units of ``lgb_m``. A perfect half fold has ``x_e = l + d`` exactly: top and bottom equal."""
-    if sim.lost:
-        return float("nan"), "the sheet left the table (its far edge is off the table)"
-    x_far, x_grip = length_m + sliding, float(sim.grip[0]) * lgb_m
-    if x_far < x_grip - tolerance_m:
-        return float("nan"), (f"the far edge ends at x = {1e3 * x_far:.1f} mm, behind the grip at "
-                              f"{1e3 * x_grip:.1f} mm")
+    """:func:`~paperfold.referee.core.fold_length` of one simulated half and ``None``, or NaN and why there is no
+    fold (:func:`~paperfold.referee.core.no_fold_reason`: the sheet left the table, the far edge ends behind the
+    grip, the top layer is longer than the bottom one by more than ``tolerance_m``). ``x_edge``, ``sliding``,
+    ``length_m`` [m]; the simulator's grip is in units of ``lgb_m``. A perfect half fold has ``x_e = l + d``
+    exactly: top and bottom equal."""
     fold = fold_length(x_edge, sliding)
-    bottom = length_m - fold
-    if fold - bottom > tolerance_m:
-        return float("nan"), (f"the top layer ({1e3 * fold:.1f} mm) is longer than the bottom one "
-                              f"({1e3 * bottom:.1f} mm) by {1e3 * (fold - bottom):.1f} mm")
-    return fold, None
-
-
-def spin_error(fold_left: float, fold_right: float, width: float) -> float:
-    """Spin error [deg]: ``atan((fold_left - fold_right) / w)``."""
-    return float(np.degrees(np.arctan((fold_left - fold_right) / width)))
-
-
-@dataclass(frozen=True)
-class Perturbation:
-    """What differs in one trial from the nominal execution (all drawn by :mod:`paperfold.experiments.grid`).
-
-    ``mu_s``/``mu_k``: per half (left, right); ``lgb_scale``: the paper's true ``L_gb`` over the one the
-    planner used; ``jitter_m`` ``(n, 2)`` and ``jitter_rad`` ``(n,)``: gripper errors added per waypoint.
-    """
-
-    mu_s: tuple[float, float] = (MU_S, MU_S)
-    mu_k: tuple[float, float] = (MU_K, MU_K)
-    lgb_scale: float = 1.0
-    jitter_m: np.ndarray | None = None
-    jitter_rad: np.ndarray | None = None
-
-    @property
-    def symmetric(self) -> bool:
-        return self.mu_s[0] == self.mu_s[1] and self.mu_k[0] == self.mu_k[1]
+    why = no_fold_reason(fold, length_m, length_m + sliding, float(sim.grip[0]) * lgb_m, tolerance_m, lost=sim.lost)
+    return (float("nan"), why) if why is not None else (fold, None)
 
 
 @dataclass(frozen=True)
@@ -264,74 +198,17 @@ class Execution:
         }
 
 
-@dataclass
-class ExecutionFrames:
-    """Every accepted shape of one execution (``shapes_m``: ``(n_nodes, 2)`` arrays [m], node 0 the free edge,
-    the last node the gripped one) and its figures (one half's: the left one)."""
-
-    method: str
-    length_m: float
-    target_m: float
-    shapes_m: list = field(default_factory=list)
-    sliding_m: float = math.nan
-    fold_length_m: float = math.nan
-    completed_waypoints: int = 0
-    waypoints: int = 0
-    failure: str | None = None
-
-
 def _half_dict(h: HalfResult) -> dict:
     return {"sliding_m": h.sliding_m, "fold_length_m": h.fold_length_m, "snap_events": len(h.snaps),
             "completed_waypoints": h.completed_waypoints, "failure": h.failure, "no_fold": h.no_fold}
 
 
-#: spreads of a trial's perturbation (defaults of draw_perturbation): the friction of each half varies by
-#: 5 % around the table's (an assumption: the paper measured mu_s (MU_S) once, and blames a table that is not
-#: flat for the halves sliding differently); the paper's true L_gb differs from the planner's by 3.5 %
-#: (what a 1 mm error in the hanging-test drop does to an A4 sheet, `paperfold measure-lgb`); the gripper
-#: misses each waypoint by 0.1 mm (the Sawyer arm's stated repeatability) and 0.2 deg (an assumption)
-PERTURBATION_SPREAD = {"mu_rel": 0.05, "lgb_rel": 0.035, "jitter_m": 1e-4, "jitter_deg": 0.2}
-
-
-def draw_perturbation(rng: np.random.Generator, n_waypoints: int, mu_s: float = MU_S, mu_k: float = MU_K,
-                      spread: dict | None = None) -> Perturbation:
-    """One trial's perturbation, drawn from ``rng`` with the spreads of :data:`PERTURBATION_SPREAD`."""
-    sp = PERTURBATION_SPREAD | dict(spread or {})
-    scale = np.clip(1.0 + sp["mu_rel"] * rng.standard_normal(2), 0.5, 1.5)
-    return Perturbation(
-        mu_s=(float(mu_s * scale[0]), float(mu_s * scale[1])),
-        mu_k=(float(mu_k * scale[0]), float(mu_k * scale[1])),
-        lgb_scale=float(np.clip(1.0 + sp["lgb_rel"] * rng.standard_normal(), 0.8, 1.2)),
-        jitter_m=sp["jitter_m"] * rng.standard_normal((n_waypoints, 2)),
-        jitter_rad=np.deg2rad(sp["jitter_deg"]) * rng.standard_normal(n_waypoints),
-    )
-
-
-def perturbed_poses(poses_m: np.ndarray, perturbation: Perturbation | None, index: int = 0) -> np.ndarray:
-    """The poses ``(n, 3)`` [m, m, rad] a gripper reaches for ``poses_m``, row ``j`` commanded for nominal
-    waypoint ``index + j``: the perturbation's ``jitter_m[k]`` and ``jitter_rad[k]`` added (its last row for ``k``
-    beyond it), the height clamped to the table (``z = max(z, 0)``)."""
-    cmd = np.array(poses_m, dtype=float).reshape(-1, 3)
-    idx = int(index) + np.arange(len(cmd))
-    p = perturbation or Perturbation()
-    for jit, cols in ((p.jitter_m, slice(0, 2)), (p.jitter_rad, slice(2, 3))):
-        if jit is not None and len(jit):
-            j = np.asarray(jit, dtype=float)[np.minimum(idx, len(jit) - 1)]
-            cmd[:, cols] += j.reshape(len(cmd), -1)
-    cmd[:, 1] = np.maximum(cmd[:, 1], 0.0)
-    return cmd
-
-
 def load_trajectory(path) -> tuple[np.ndarray, dict]:
     """Waypoints ``(n, 3)`` of ``(x [m], z [m], alpha [rad])`` and the sidecar of a trajectory CSV.
 
-    Raises :class:`TrajectoryError` for a file that is not one (missing columns, non-finite values, a
-    header-only file of a failed baseline, no sidecar with its crease target).
+    Raises :class:`~paperfold.referee.core.TrajectoryError` for a file that is not one (missing columns, non-finite
+    values, a header-only file of a failed baseline, no sidecar with its crease target).
     """
-    import pandas as pd
-
-    from paperfold.trajectory import read_trajectory
-
     try:
         df, meta = read_trajectory(path)
     except FileNotFoundError:
@@ -360,7 +237,8 @@ class SheetRobot:
     perturbation. A pose commanded for waypoint ``k`` of the nominal trajectory is missed by the perturbation's
     ``jitter_m[k]`` and ``jitter_rad[k]`` (its last row for ``k`` beyond it), and a height below the table is
     put on the table (``z = max(z, 0)``). A pose whose jaw tip (depth ``jaw_depth_m``) lies more than one edge of
-    the rod below the table stops the gripper before it moves there (:func:`check_jaw`; :attr:`infeasible`).
+    the rod below the table stops the gripper before it moves there (:func:`~paperfold.referee.core.check_jaw`;
+    :attr:`infeasible`).
 
     ``halt_on_failure``: a half that cannot follow stops the gripper (a robot: both halves are one sheet, and
     nothing moves after the first failure). Otherwise only that half stops and the other goes on to the end
@@ -370,7 +248,7 @@ class SheetRobot:
     def __init__(self, length_m: float, width_m: float, lgb_m: float, profile: str = "uniform",
                  perturbation: Perturbation | None = None, resolution: dict | None = None,
                  simulator: dict | None = None, halt_on_failure: bool = False, jaw_depth_m: float = JAW_DEPTH_M):
-        p = perturbation or Perturbation()
+        p = perturbation or Perturbation.nominal()
         if not (np.isfinite(jaw_depth_m) and jaw_depth_m >= 0):
             raise ValueError(f"the jaw's depth must be >= 0, got {jaw_depth_m!r}")
         self.jaw_depth_m = float(jaw_depth_m)
@@ -380,7 +258,7 @@ class SheetRobot:
         self.spec = SheetSpec(length_m, self.lgb_true_m, profile, **(resolution or {}))
         #: the rod's resolution [m], one edge: the tolerance of the jaw's and the fold's checks
         self.tolerance_m = self.spec.length_m / self.spec.n_edges
-        #: the refusal of a pose that puts the jaw below the table (:func:`check_jaw`), else None
+        #: the refusal of a pose that puts the jaw below the table (core.check_jaw), else None
         self.infeasible: str | None = None
         pairs = [(p.mu_s[0], p.mu_k[0])] if p.symmetric else list(zip(p.mu_s, p.mu_k))
         #: the simulated halves: (left, right), or one run for both
@@ -398,7 +276,7 @@ class SheetRobot:
 
     def actual_poses(self, poses_m: np.ndarray, index: int = 0) -> np.ndarray:
         """The poses ``(n, 3)`` [m, m, rad] the gripper reaches for ``poses_m``, row ``j`` commanded for nominal
-        waypoint ``index + j``: :func:`perturbed_poses` of the robot's perturbation."""
+        waypoint ``index + j``: :func:`~paperfold.referee.core.perturbed_poses` of the robot's perturbation."""
         return perturbed_poses(poses_m, self.perturbation, index)
 
     def move(self, poses_m: np.ndarray, index: int = 0) -> str | None:
@@ -470,8 +348,8 @@ def execute(poses_m: np.ndarray, c_m: float, length_m: float, width_m: float, lg
             jaw_depth_m: float = JAW_DEPTH_M) -> Execution:
     """Execute gripper states ``poses_m`` ``(n, 3)`` [m, m, rad] on the sheet (module docstring).
 
-    Raises :class:`InfeasibleTrajectory` before anything moves where a waypoint puts the jaw of depth
-    ``jaw_depth_m`` below the table (:func:`check_jaw`).
+    Raises :class:`~paperfold.referee.core.InfeasibleTrajectory` before anything moves where a waypoint puts the
+    jaw of depth ``jaw_depth_m`` below the table (:func:`~paperfold.referee.core.check_jaw`).
 
     ``lgb_m`` is the ``L_gb`` the plan was made for; the sheet's true one is ``lgb_m * lgb_scale`` of the
     perturbation. ``resolution``: :class:`SheetSpec` fields (``min_edges``, ``max_edge_m``,
@@ -479,11 +357,8 @@ def execute(poses_m: np.ndarray, c_m: float, length_m: float, width_m: float, lg
     """
     t0 = time.process_time()
     poses_m = np.asarray(poses_m, dtype=float).reshape(-1, 3)
-    p = perturbation or Perturbation((mu_s, mu_s), (mu_k, mu_k))
-    reach = float(np.max(np.hypot(poses_m[:, 0], poses_m[:, 1])))
-    if reach > 2.0 * length_m:
-        raise TrajectoryError(f"the trajectory reaches {reach:.3f} m from the start, beyond the sheet's reach "
-                              f"(its length is {length_m:.3f} m)")
+    p = perturbation or Perturbation.nominal(mu_s, mu_k)
+    check_reach(poses_m, length_m)
     robot = SheetRobot(length_m, width_m, lgb_m, profile, p, resolution, simulator, jaw_depth_m=jaw_depth_m)
     check_jaw(poses_m, robot.jaw_depth_m, robot.tolerance_m)
     robot.move(poses_m)

@@ -7,9 +7,22 @@ number to tune: the table reports it as measured (docs/referee3d.md explains eac
 
 from __future__ import annotations
 
+import dataclasses
 import math
 import time
 from pathlib import Path
+
+import pandas as pd
+
+from paperfold.experiments.grid import get_method
+from paperfold.experiments.tables import write_md_csv
+from paperfold.planning.scenarios import Scenario
+from paperfold.provenance import file_sha256
+from paperfold.referee.core import InfeasibleTrajectory, TrajectoryError
+from paperfold.referee.mujoco.engine import STRIP_WIDTH_M, MujocoSettings, execute_mujoco
+from paperfold.referee.planar.execute import execute, load_trajectory
+from paperfold.referee.planar.simulator import ExecutionError
+from paperfold.units import JAW_DEPTH_M, MU_S
 
 __all__ = ["AGREEMENT_COLUMNS", "agreement_markdown", "agreement_rows", "write_agreement"]
 
@@ -21,9 +34,6 @@ AGREEMENT_COLUMNS = ("scenario", "paper", "crease", "method", "target_fold_lengt
 
 def _run(fn):
     """``(status, sliding, fold, cpu_s, failure)`` of one engine's execution ``fn()``."""
-    from paperfold.referee.planar.execute import InfeasibleTrajectory, TrajectoryError
-    from paperfold.referee.planar.simulator import ExecutionError
-
     t0 = time.process_time()
     try:
         s = fn().summary()
@@ -35,22 +45,15 @@ def _run(fn):
             s.get("no_fold_reason") or s.get("failure") or "")
 
 
-def agreement_rows(scenario, methods, root: str | Path = "results/trajectories", mu: float | None = None,
-                   jaw_depth_m: float | None = None, mu_pp: float | None = None, settings=None,
-                   log=print) -> list[dict]:
+def agreement_rows(scenario: Scenario, methods, root: str | Path = "results/trajectories", mu: float | None = None,
+                   jaw_depth_m: float | None = None, mu_pp: float | None = None,
+                   settings: MujocoSettings | None = None, log=print) -> list[dict]:
     """One row per method of ``scenario`` (a :class:`~paperfold.planning.scenarios.Scenario` of a rectangle):
     its trajectory executed unperturbed on both engines at friction ``mu`` (``mu_k = mu_s``, MuJoCo's one
     coefficient), the sheet's layers in contact with friction ``mu_pp`` in both (config ``robot.mu_pp``, as the
     grid's executions; None: the layers pass through each other in both). ``settings`` are the 3D engine's
     (:class:`~paperfold.referee.mujoco.engine.MujocoSettings`; its self-contact follows ``mu_pp``). A method without a
     trajectory is ``no_trajectory`` in both columns."""
-    import dataclasses
-    from paperfold.experiments.grid import get_method
-    from paperfold.provenance import file_sha256
-    from paperfold.referee.mujoco.engine import STRIP_WIDTH_M, MujocoSettings, execute_mujoco
-    from paperfold.referee.planar.execute import TrajectoryError, execute, load_trajectory
-    from paperfold.units import JAW_DEPTH_M, MU_S
-
     if scenario.profile != "uniform":
         raise ValueError(f"{scenario.name}: the 3D referee meshes rectangles only (profile {scenario.profile!r})")
     mu = MU_S if mu is None else float(mu)
@@ -111,10 +114,6 @@ def agreement_markdown(rows: list[dict], threshold_m: float = 2e-3) -> str:
 def write_agreement(rows: list[dict], md_path, csv_path, provenance: dict | None = None) -> None:
     """The agreement table as markdown and csv, each written atomically; ``provenance`` goes into the markdown's
     closing line and the csv's sidecar (:func:`paperfold.provenance.write_sidecar`)."""
-    import pandas as pd
-
-    from paperfold.referee.mujoco.tables import write_md_csv
-
     write_md_csv(pd.DataFrame(rows, columns=list(AGREEMENT_COLUMNS)), md_path, csv_path,
                  "# The referees side by side: planar engine and 3D ribbon\n\n" + agreement_markdown(rows),
                  provenance)

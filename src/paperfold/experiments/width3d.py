@@ -7,7 +7,7 @@ paper. Here each trial of a width-study scenario (a narrow strip ``A4n_half`` an
 trial's own perturbation: :func:`~paperfold.experiments.grid.run_trial` with the method's runner replaced by the
 3D engine's (:func:`mujoco_method`), so the seed, the draw and the row are the grid's (trial ``k`` of
 ``A4n_half`` meets the same table, paper and jitter on both engines).
-:func:`paperfold.referee.mujoco.width_table.width_study_3d` puts the two engines' summaries side by side with the
+:func:`paperfold.experiments.tables.width_study_3d` puts the two engines' summaries side by side with the
 paper's Table II.
 """
 
@@ -15,6 +15,11 @@ from __future__ import annotations
 
 import dataclasses
 import math
+from pathlib import Path
+
+from paperfold.experiments.grid import Method, TrialSettings, get_method, run_trial
+from paperfold.planning.scenarios import Scenario
+from paperfold.referee.mujoco.engine import MujocoSettings, execute_mujoco
 
 __all__ = ["WIDTH_EDGE_MAX_M", "WIDTH_MIN_ACROSS", "mujoco_method", "width_settings", "width_trials"]
 
@@ -25,14 +30,12 @@ WIDTH_EDGE_MAX_M = 0.015
 WIDTH_MIN_ACROSS = 5
 
 
-def width_settings(width_m: float, base=None, edge_max_m: float = WIDTH_EDGE_MAX_M,
-                   min_across: int = WIDTH_MIN_ACROSS):
+def width_settings(width_m: float, base: MujocoSettings | None = None, edge_max_m: float = WIDTH_EDGE_MAX_M,
+                   min_across: int = WIDTH_MIN_ACROSS) -> MujocoSettings:
     """The 3D engine's settings for a sheet ``width_m`` wide: the equilateral strip mesh (``mesh="strip"``) of
     ``across = max(min_across, ceil(width / edge_max_m))`` triangles across, their side ``width / across``, the
     clamp at the element's hinge (``hinge_clamp``: the last clamped column half a column inside the free length,
     so that the element is clamped at the clamp line), three columns in the jaw; the rest of ``base``'s."""
-    from paperfold.referee.mujoco.engine import MujocoSettings
-
     if not (math.isfinite(width_m) and width_m > 0):
         raise ValueError(f"the sheet's width must be positive, got {width_m!r}")
     across = max(int(min_across), int(math.ceil(width_m / edge_max_m - 1e-9)))
@@ -40,15 +43,12 @@ def width_settings(width_m: float, base=None, edge_max_m: float = WIDTH_EDGE_MAX
                                across=across, hinge_clamp=True, clamped_columns=3)
 
 
-def mujoco_method(name: str, base=None):
+def mujoco_method(name: str, base: MujocoSettings | None = None) -> Method:
     """The grid's open-loop method ``name`` with its runner on the 3D engine: the trial's trajectory executed on
     the full-width sheet of :func:`width_settings` (``base`` the engine's other settings), with the trial's
     perturbation, the layers in contact with the friction of the trial settings' ``simulator["mu_pp"]`` (config
     ``robot.mu_pp``; absent: none), as on the planar engine. The 3D engine counts no snaps: the row's
     ``snap_events`` is -1 and the snaps' energies NaN."""
-    from paperfold.experiments.grid import Method, get_method
-    from paperfold.referee.mujoco.engine import execute_mujoco
-
     m = get_method(name)
     if not m.open_loop:
         raise ValueError(f"method {name!r} is not open loop: the closed loop runs on the planar engine only")
@@ -73,15 +73,12 @@ def mujoco_method(name: str, base=None):
     return Method(m.name, m.trajectory, run, dict(m.inputs), f"{m.description} (on the 3D sheet)", True)
 
 
-def width_trials(scenario, methods, trials: int, settings, root="results/trajectories", base=None,
-                 config_digest: str = "", code_version: str = "", log=print) -> list[dict]:
+def width_trials(scenario: Scenario, methods, trials: int, settings: TrialSettings, root="results/trajectories",
+                 base: MujocoSettings | None = None, config_digest: str = "", code_version: str = "",
+                 log=print) -> list[dict]:
     """The rows (the grid's :data:`~paperfold.experiments.grid.COLUMNS`) of ``trials`` perturbed trials of each
     open-loop method of ``methods`` on the 3D sheet of ``scenario``'s width; ``settings`` the grid's
     :class:`~paperfold.experiments.grid.TrialSettings` (seed, frictions, spreads, jaw)."""
-    from pathlib import Path
-
-    from paperfold.experiments.grid import run_trial
-
     rows = []
     for name in methods:
         m = mujoco_method(name, base)
