@@ -9,14 +9,17 @@ import hashlib
 import json
 import os
 import tempfile
+import zipfile
 from pathlib import Path
 from typing import Any
+
+import numpy as np
 
 import paperfold
 
 __all__ = ["ArtifactError", "atomic_path", "atomic_write_text", "code_version", "config_digest", "file_sha256",
-           "module_closure", "provenance_record", "read_sidecar", "script_code_version", "sidecar_path", "utc_now",
-           "verify_artifact", "write_npz", "write_sidecar"]
+           "module_closure", "provenance_record", "read_sidecar", "recorded_hash", "script_code_version",
+           "sidecar_path", "utc_now", "verify_artifact", "write_npz", "write_sidecar"]
 
 _PACKAGE_DIR = Path(paperfold.__file__).resolve().parent
 
@@ -153,6 +156,12 @@ def provenance_record(config: dict[str, Any] | None = None, inputs: list[str | o
     }
 
 
+#: the sidecar conventions, in the order a file's sidecar is looked for: its suffix and the key of the file's
+#: content hash. An artifact's ``.prov.json`` (:func:`write_sidecar`) records ``sha256``; a trajectory's ``.json``
+#: (:func:`paperfold.trajectory.write_trajectory`) records ``csv_sha256`` beside the plan's figures.
+SIDECAR_CONVENTIONS = ((".prov.json", "sha256"), (".json", "csv_sha256"))
+
+
 def sidecar_path(target: str | os.PathLike) -> Path:
     """``results/model/nfm.pt`` -> ``results/model/nfm.prov.json``: an artifact's provenance sidecar."""
     return Path(target).with_suffix(".prov.json")
@@ -177,12 +186,29 @@ def write_sidecar(target: str | os.PathLike, record: dict, **volatile: Any) -> P
     return side
 
 
+def recorded_hash(path: str | os.PathLike) -> tuple[Path, str | None] | None:
+    """The sidecar of ``path`` (:data:`SIDECAR_CONVENTIONS`) and the content hash it records (``None`` where it
+    records none or cannot be read), or ``None`` where there is no sidecar: no ``.prov.json``, and no ``.json``
+    that records a ``csv_sha256`` (a ``.json`` without one is a sidecar of figures, not of the file's bytes)."""
+    for suffix, key in SIDECAR_CONVENTIONS:
+        side = Path(path).with_suffix(suffix)
+        if not (side.exists() or side.is_symlink()):
+            continue
+        body = read_sidecar(path, suffix)
+        recorded = body.get(key) if isinstance(body, dict) else None
+        if suffix == ".json" and recorded is None:
+            continue
+        return side, recorded if isinstance(recorded, str) and recorded else None
+    return None
+
+
 class ArtifactError(RuntimeError):
     """An artifact's bytes are not the ones its sidecar recorded when it was written (or its sidecar is damaged)."""
 
 
 def verify_artifact(path: str | os.PathLike) -> str | None:
-    """Check a file against the SHA-256 its sidecar (:func:`sidecar_path`) recorded when it was written.
+    """Check a file against the SHA-256 its sidecar (:func:`recorded_hash`: an artifact's ``.prov.json``, a
+    trajectory's ``.json``) recorded when it was written.
 
     Returns the file's hash when there was a record to check it against, ``None`` when there was none: no
     sidecar beside it (a file made outside the pipeline) or no file (the caller says it is missing). Raises
@@ -191,18 +217,17 @@ def verify_artifact(path: str | os.PathLike) -> str | None:
     ``results/model/nfm.pt`` is checked against ``results/model/nfm.prov.json``, both links into the store.
     """
     path = Path(path)
-    side = sidecar_path(path)
-    if not path.is_file() or not (side.exists() or side.is_symlink()):
+    found = recorded_hash(path) if path.is_file() else None
+    if found is None:
         return None
+    side, recorded = found
     where, fix = str(path), f"rebuild it (snakemake -j2 {path})"
     if path.is_symlink():  # a version in the output store: say which, and how to drop it
         real = Path(os.path.realpath(path))
         key = real.name.split("_")[0].split(".")[0]
         where, fix = f"{path} (-> {real})", f"delete that version (rm -f {real.parent}/{key}*) and rebuild it " \
                                              f"(snakemake -j2 {path})"
-    body = read_sidecar(path)
-    recorded = body.get("sha256") if isinstance(body, dict) else None
-    if not isinstance(recorded, str) or not recorded:
+    if recorded is None:
         raise ArtifactError(f"{where}: its sidecar {side} is unreadable or records no content hash, so the file "
                             f"cannot be checked; {fix}")
     actual = file_sha256(path)
@@ -215,10 +240,6 @@ def verify_artifact(path: str | os.PathLike) -> str | None:
 
 def write_npz(fh, arrays: dict) -> None:
     """``numpy.savez`` with fixed member timestamps, so the same arrays give the same bytes."""
-    import zipfile
-
-    import numpy as np
-
     with zipfile.ZipFile(fh, "w", compression=zipfile.ZIP_STORED) as zf:
         for name, arr in arrays.items():
             info = zipfile.ZipInfo(f"{name}.npy", date_time=(1980, 1, 1, 0, 0, 0))
@@ -259,8 +280,6 @@ def atomic_write_text(target: str | os.PathLike, text: str) -> None:
 
 
 def _json_default(o: Any):
-    import numpy as np
-
     if isinstance(o, np.generic):
         return o.item()
     if isinstance(o, np.ndarray):

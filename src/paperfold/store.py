@@ -20,10 +20,14 @@ from __future__ import annotations
 
 import json
 import os
+import stat
 from pathlib import Path
 from typing import Any
 
-from paperfold.provenance import file_sha256, read_sidecar
+import numpy as np
+import pyarrow.parquet as pq
+
+from paperfold.provenance import file_sha256, read_sidecar, recorded_hash
 
 __all__ = ["StoreError", "check_store", "default_store", "lineage", "list_versions", "format_lineage",
            "format_versions", "release_stale_locks", "seal_store"]
@@ -70,8 +74,6 @@ def seal_store(path: str | os.PathLike) -> list[Path]:
     left as they are. Read-only stops other users, not root: the readers of the expensive artifacts check their
     bytes against the hash in their sidecar as well (:func:`paperfold.provenance.verify_artifact`).
     """
-    import stat
-
     sealed = []
     for folder, _, files in os.walk(path):
         for name in files:
@@ -93,7 +95,7 @@ def release_stale_locks(workdir: str | os.PathLike) -> list[Path]:
     "Directory cannot be locked". Snakemake's locks do not say who holds them, so they count as stale only when
     no other process of this user whose command line names snakemake works in this directory.
     """
-    import psutil
+    import psutil  # the workflow's optional dependency (it comes with snakemake)
 
     workdir = Path(workdir).resolve()
     locks = sorted((workdir / ".snakemake" / "locks").glob("*.lock"))
@@ -127,15 +129,11 @@ def _cmdline(proc) -> list[str]:
 
 # -- reading what an artifact records ---------------------------------------------------------------------------
 def _parquet_record(path: Path) -> dict:
-    import pyarrow.parquet as pq
-
     md = pq.read_schema(path).metadata or {}
     return json.loads(md.get(b"paperfold.provenance", b"{}"))
 
 
 def _npz_record(path: Path) -> dict:
-    import numpy as np
-
     with np.load(path, allow_pickle=False) as d:
         return json.loads(str(d["_metadata"]))
 
@@ -172,10 +170,13 @@ def _link(kind: str, path: Path, expected_sha: str | None, read) -> tuple[dict, 
     if expected_sha is not None and sha != expected_sha:
         link["ok"] = False
         link["problems"].append(f"content hash {sha[:12]} is not the {expected_sha[:12]} its child was made from")
-    side = read_sidecar(path)
-    if side.get("sha256") and side["sha256"] != sha:
+    found = recorded_hash(path)  # either sidecar convention: an artifact's .prov.json, a trajectory's .json
+    if found and found[1] and found[1] != sha:
+        trajectory = not found[0].name.endswith(".prov.json")
         link["ok"] = False
-        link["problems"].append(f"changed after it was written (its sidecar records {side['sha256'][:12]})")
+        link["problems"].append(("CSV changed after it was written (sidecar records " if trajectory
+                                 else "changed after it was written (its sidecar records ") + f"{found[1][:12]})")
+    side = read_sidecar(path)
     try:
         rec = read(path)
     except Exception as e:  # a damaged or foreign file: the chain ends here
@@ -210,14 +211,9 @@ def lineage(trajectory: str | os.PathLike, root: str | os.PathLike | None = None
 
     def read_traj(p: Path) -> dict:
         side = json.loads(p.with_suffix(".json").read_text())
-        rec = dict(side.get("provenance") or {})
-        rec["_csv_sha256"] = side.get("csv_sha256")
-        return rec
+        return dict(side.get("provenance") or {})
 
     link, rec = _link("trajectory", traj, None, read_traj)
-    if rec.get("_csv_sha256") and link.get("sha256") != rec["_csv_sha256"]:
-        link["ok"] = False
-        link["problems"].append(f"CSV changed after it was written (sidecar records {rec['_csv_sha256'][:12]})")
     links.append(link)
     chain = (("manifold tabulation", ".npz", _npz_record), ("network", ".pt", _checkpoint_record),
              ("dataset", ".parquet", _parquet_record))

@@ -493,3 +493,34 @@ def test_a_closed_loop_row_carries_why_there_is_no_fold_and_the_snaps_energies()
     row = _row(out)
     assert row["no_fold_reason"] == "the top layer is longer" and row["snap_energy_total_m"] == 0.02
     assert "status" not in row and "steps" not in row  # the loop's word is not the execution's status
+
+
+# -- one trajectory on a chosen engine (what `paperfold execute` calls) ---------------------------------------
+
+def test_a_seeded_execution_repeats_the_grid_trial_with_the_config_spreads(tmp_path):
+    """A grid row's seed draws that row's table and paper again (with the spreads the grid had), and the planar
+    execution of the draw is the grid's open loop to the last bit."""
+    from paperfold.experiments.execution import execute_seeded, seeded_perturbation
+    from paperfold.referee.core import Perturbation
+    from paperfold.referee.planar.execute import load_trajectory
+
+    path = _trajectory(tmp_path / "A4_half.csv")
+    sc = experiment_scenario("A4_half", PAPERS)
+    spread = {"mu_rel": 0.2, "lgb_rel": 0.01, "jitter_m": 1e-4, "jitter_deg": 0.2}
+    coarse = {"min_edges": 60, "max_edge_m": 0.01}
+    st = TrialSettings(seed=4, spread=spread, resolution=coarse)
+    row = run_trial(sc, "nfm_open", 1, st, trajectory=path)
+    poses, meta = load_trajectory(path)
+    p = seeded_perturbation(row["seed"], len(poses), st.mu_s, st.mu_k, spread)
+    assert (p.mu_s[0], p.mu_s[1], p.lgb_scale) == (row["mu_s_left"], row["mu_s_right"], row["lgb_scale"])
+    assert seeded_perturbation(None, len(poses), 0.2, 0.1) == Perturbation.nominal(0.2, 0.1)
+    ex, drawn = execute_seeded("planar", poses, sc.c, sc.length, meta["scenario"]["lgb_m"], width_m=sc.width,
+                               seed=row["seed"], spread=spread, resolution=coarse)
+    assert drawn.mu_s == p.mu_s and ex.summary()["status"] == row["status"]
+    assert (ex.sliding_m, ex.fold_length_m, ex.spin_error_deg) == (row["sliding_m"], row["fold_length_m"],
+                                                                    row["spin_error_deg"])
+    for engine, kw, phrase in (("rod", {}, "unknown engine"), ("planar", {"mu_right": 0.2}, "mu_right"),
+                               ("planar", {}, "width"), ("mujoco", {"profile": "diagonal"}, "rectangles"),
+                               ("mujoco", {"seed": 1, "mu_right": 0.2}, "mu_right")):
+        with pytest.raises(ValueError, match=phrase):
+            execute_seeded(engine, poses, sc.c, sc.length, 0.048, **kw)

@@ -15,7 +15,7 @@ from pathlib import Path
 import pandas as pd
 
 from paperfold.experiments.grid import get_method
-from paperfold.experiments.tables import write_md_csv
+from paperfold.experiments.markdown import table_lines, write_md_csv
 from paperfold.planning.scenarios import Scenario
 from paperfold.provenance import file_sha256
 from paperfold.referee.core import InfeasibleTrajectory, TrajectoryError
@@ -95,9 +95,8 @@ def _mm(v) -> str:
 def agreement_markdown(rows: list[dict], threshold_m: float = 2e-3) -> str:
     """The agreement table: per cell the sliding and fold of both engines [mm], the differences, the statuses;
     a difference above ``threshold_m`` is marked for its explanation (docs/referee3d.md)."""
-    lines = ["| scenario | method | planar d | 3D d | diff d | planar fold | 3D fold | diff fold | statuses "
-             "| 3D CPU-s |",
-             "|---|---|---|---|---|---|---|---|---|---|"]
+    lines = table_lines("| scenario | method | planar d | 3D d | diff d | planar fold | 3D fold | diff fold | statuses "
+                        "| 3D CPU-s |", [])
     for r in rows:
         diff = r.get("sliding_diff_m", math.nan)
         flag = " **>2 mm**" if isinstance(diff, float) and math.isfinite(diff) and abs(diff) > threshold_m else ""

@@ -18,7 +18,13 @@ used as calibrated for every scenario. A ``sheet_closed`` trial runs the same lo
 
 from __future__ import annotations
 
+from paperfold.config import default_config
 from paperfold.experiments.grid import OPTIONAL_FIELDS, RESULT_FIELDS, Method, TrialInputs, register_method
+from paperfold.online.mpc import OnlineManifold
+from paperfold.online.sheet_loop import SheetClosedLoop
+from paperfold.online.trial import fold_trial
+from paperfold.planning.scenarios import PlanningSettings
+from paperfold.planning.sheet import SheetLimits, SheetManifold
 from paperfold.units import PENALTY_LS_BAR
 
 __all__ = ["run_closed_loop", "run_sheet_closed"]
@@ -29,8 +35,6 @@ _MANIFOLDS: dict = {}
 def _manifold(model_path: str, lgb: float, penalty: float, grid_path: str | None, spacing: float):
     """The network and its tabulation ``grid_path`` (the method's input, used where it was made from this network
     at this spacing, else tabulated again), loaded once per process for one ``L_gb``."""
-    from paperfold.online.mpc import OnlineManifold
-
     key = (str(model_path), float(lgb), float(penalty), str(grid_path), float(spacing))
     if key not in _MANIFOLDS:
         _MANIFOLDS.clear()
@@ -56,9 +60,6 @@ def _row(out: dict) -> dict:
 
 def run_closed_loop(inp: TrialInputs) -> dict:
     """One closed-loop trial (the fields of :data:`paperfold.experiments.grid.RESULT_FIELDS`)."""
-    from paperfold.online.trial import fold_trial
-    from paperfold.planning.scenarios import PlanningSettings
-
     sc = inp.scenario
     penalty = float(inp.meta["scenario"].get("penalty_ls_bar", PENALTY_LS_BAR))
     spacing = PlanningSettings.from_dict(inp.config.get("planning")).grid_spacing_bar
@@ -81,10 +82,6 @@ def run_sheet_closed(inp: TrialInputs) -> dict:
     """The sheet planner's plan with the camera in the loop: Algorithm 2 on ``{scenario}_sheet.csv`` whose replans
     use the sheet objective on the sheet manifold's fields (:class:`paperfold.online.sheet_loop.SheetClosedLoop`), with
     the plan's own limits (its sidecar's)."""
-    from paperfold.online.sheet_loop import SheetClosedLoop
-    from paperfold.online.trial import fold_trial
-    from paperfold.planning.sheet import SheetLimits, SheetManifold
-
     sc, meta = inp.scenario, inp.meta
     key = str(inp.extra["sheet_manifold"])
     if _SHEET_MANIFOLDS.get("path") != key:
@@ -98,7 +95,8 @@ def run_sheet_closed(inp: TrialInputs) -> dict:
                          else float(lim["kappa_bar_limit"]),
                          jaw_depth_bar=float(lim["jaw_depth_m"]) / lgb,
                          jaw_clearance_bar=float(lim["jaw_clearance_m"]) / lgb)
-    step_weight = float(((inp.config.get("planning") or {}).get("sheet") or {}).get("step_weight", 0.01))
+    step_weight = float(((inp.config.get("planning") or {}).get("sheet") or {}).get(
+        "step_weight", default_config().planning.sheet.step_weight))
 
     def controller(settings, perception):
         return SheetClosedLoop(sm, limits, lgb, int(meta["lift"]["points"]), settings, perception, step_weight)

@@ -26,8 +26,9 @@ import numpy as np
 import pandas as pd
 
 from paperfold.experiments.grid import get_method
+from paperfold.experiments.markdown import table_lines, write_md_csv
 from paperfold.experiments.reference import TABLE_II, TABLE_II_METHODS
-from paperfold.experiments.tables import METHOD_ORDER, write_md_csv
+from paperfold.experiments.tables import METHOD_ORDER
 from paperfold.planning.scenarios import Scenario
 from paperfold.provenance import file_sha256
 from paperfold.referee.core import InfeasibleTrajectory, TrajectoryError
@@ -156,7 +157,7 @@ def friction_table(rows, scenarios=None, reference: dict | None = None) -> tuple
     head = ("| scenario (C/2) | method | " + " | ".join(f"mu = {m:g}" + (" (paper's)" if m == MU_S else "")
                                                       for m in mus)
             + " | Table II [cm] | reproduced at mu |")
-    lines = [head, "|" + "---|" * (head.count("|") - 1)]
+    lines = table_lines(head, [])
     for (s, m), g in df.groupby(["scenario", "method"], sort=False):
         g = g.set_index("mu")
         cells = [_cell(g.loc[mu]) if mu in g.index else "-" for mu in mus]

@@ -17,8 +17,8 @@ its module in :data:`PLUGIN_MODULES` so :func:`get_method` (and the Snakefile) c
 **Seeding**: trial ``k`` of scenario ``s`` draws from the seed :func:`trial_seed` ``(experiments.seed, s, k)``
 -- not from the method -- so trial ``k`` of every method meets the same table (friction of each half) and the
 same paper (true ``L_gb``); only the jitter's length follows the trajectory's number of waypoints. The seed
-is recorded; :func:`execute_seeded` (``paperfold execute --trajectory ... --paper ... --seed <seed>``) repeats the
-trial's execution with the config's spreads.
+is recorded; :func:`paperfold.experiments.execution.execute_seeded` (``paperfold execute --trajectory ... --paper
+... --seed <seed>``) repeats the trial's execution with the config's spreads.
 
 **A failed baseline** (a header-only trajectory whose sidecar says ``"status": "failed"``) is a row with status
 ``no_trajectory``, NaN figures and the planner's reason, not a crash. An execution that follows every waypoint

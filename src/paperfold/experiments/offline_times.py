@@ -23,8 +23,22 @@ import time
 from dataclasses import dataclass, field
 
 import numpy as np
+import pandas as pd
 
+from paperfold.baselines.run import baseline_trajectory
+from paperfold.baselines.sota import BaselineError
+from paperfold.experiments.markdown import table_lines, write_md_csv
 from paperfold.experiments.reference import TABLE_I_MACHINE, table_i
+from paperfold.planning.scenarios import (
+    ScenarioError,
+    build_manifold_grid,
+    load_manifold_grid,
+    plan_scenario,
+    scenario,
+    split_scenario_name,
+)
+from paperfold.planning.sheet import plan_sheet_scenario
+from paperfold.provenance import code_version, file_sha256, utc_now
 
 __all__ = ["CSV_COLUMNS", "OfflineTimes", "machine_info", "measure_offline_times", "render_markdown",
            "write_offline_times"]
@@ -56,8 +70,6 @@ class OfflineTimes:
 
     def frame(self):
         """The rows as a :class:`pandas.DataFrame` with :data:`CSV_COLUMNS`."""
-        import pandas as pd
-
         return pd.DataFrame(self.rows, columns=list(CSV_COLUMNS))
 
 
@@ -104,18 +116,6 @@ def measure_offline_times(names, papers: dict, settings, *, model=None, model_pa
     :class:`~paperfold.planning.sheet.SheetManifold`), ``libraries`` (paper -> ``(LiftoffLibrary, its CPU
     seconds)``), ``config`` (``planning.sheet``), ``jaw`` (``robot.jaw``): the sheet planner is timed too.
     """
-    from paperfold.baselines.run import baseline_trajectory
-    from paperfold.baselines.sota import BaselineError
-    from paperfold.planning.scenarios import (
-        ScenarioError,
-        build_manifold_grid,
-        load_manifold_grid,
-        plan_scenario,
-        scenario,
-        split_scenario_name,
-    )
-    from paperfold.provenance import code_version, utc_now
-
     names = list(names)
     if not names:
         raise ValueError("no scenarios to time")
@@ -127,8 +127,6 @@ def measure_offline_times(names, papers: dict, settings, *, model=None, model_pa
     tab_s = nodes = grid = sha = None
     notes = []
     if model is not None:
-        from paperfold.provenance import file_sha256
-
         sha = file_sha256(model_path)
         grid = None
         if tabulate:
@@ -184,8 +182,6 @@ def measure_offline_times(names, papers: dict, settings, *, model=None, model_pa
                    speedup_paper=_ratio(row["sota_paper_s"], row["nfm_paper_s"]),
                    speedup_here=_ratio(row["sota_s"], row["nfm_s"]))
         if sheet is not None:
-            from paperfold.planning.sheet import plan_sheet_scenario
-
             lib, cpu = sheet["libraries"].get(sc.paper, (None, None))
             try:
                 _, s = plan_sheet_scenario(sc, sheet["manifold"], settings, sheet["config"], papers.get(sc.paper),
@@ -241,7 +237,7 @@ def render_markdown(res: OfflineTimes) -> str:
              f"OMP_NUM_THREADS={m.get('omp_num_threads')}, torch threads {m.get('torch_threads', 'n/a')}), "
              f"paperfold {res.code_version}, {res.created_utc}. Wall-clock seconds. "
              f"The paper's times: {TABLE_I_MACHINE}, Table I of Choi, Tong et al. (IEEE T-ASE 2024).", "",
-             head, "|" + "---|" * (head.count("|") - 1)]
+             *table_lines(head, [])]
     for r in rows:
         lines.append(f"| {r['scenario']} | {r['C_m']:.4g} | {_s(r['sota_paper_s'])} | {_s(r['sota_s'])} "
                      f"| {_g(r['sota_ratio'])} | {_s(r['nfm_paper_s'])} | {_s(r['nfm_s'])} | {_g(r['nfm_ratio'])} "
@@ -317,8 +313,4 @@ def _tab_range(rows, tab: float) -> str:
 
 def write_offline_times(res: OfflineTimes, md_path, csv_path) -> None:
     """Write ``offline_times.md`` and ``offline_times.csv`` (atomically)."""
-    from paperfold.provenance import atomic_path, atomic_write_text
-
-    atomic_write_text(md_path, render_markdown(res))
-    with atomic_path(csv_path) as tmp:
-        res.frame().to_csv(tmp, index=False, float_format="%.6g")
+    write_md_csv(res.frame(), md_path, csv_path, render_markdown(res), float_format="%.6g")

@@ -1,8 +1,7 @@
 """The experiment grid's tables: trials merged into ``results/experiments/trials.parquet``, the fold results per
 scenario and method (``results/tables/fold_results.{md,csv}``), the paper's Table II beside the simulated
 numbers (``results/tables/width_study.{md,csv}``) and beside both engines' (``results/tables/width_study_3d.{md,csv}``,
-docs/referee3d.md, "The width study in 3D"), and :func:`write_md_csv`, a markdown table and its csv written with
-their provenance.
+docs/referee3d.md, "The width study in 3D"), each a markdown table and its csv (:mod:`paperfold.experiments.markdown`).
 
 Statistics: mean and *sample* standard deviation (``ddof = 1``; NaN below two values) over the trials that have a
 figure, i.e. every trial except those with no trajectory (a failed plan), an execution that could not start, one
@@ -27,13 +26,14 @@ import pyarrow as pa
 import pyarrow.parquet as pq
 
 from paperfold.experiments.grid import schema
+from paperfold.experiments.markdown import table_lines, write_md_csv
 from paperfold.experiments.reference import TABLE_II, TABLE_II_METHODS
-from paperfold.provenance import atomic_path, atomic_write_text, dumps, file_sha256, write_sidecar
+from paperfold.provenance import atomic_path, dumps, file_sha256
 from paperfold.referee.core import FAILED
 
 __all__ = ["METHOD_ORDER", "QUANTITIES", "TrialsError", "fold_results", "merge_trials", "plus_minus", "read_trials",
-           "strip_scenario", "summarise", "width_study", "width_study_3d", "write_fold_results", "write_md_csv",
-           "write_width_study", "write_width_study_3d"]
+           "strip_scenario", "summarise", "width_study", "width_study_3d", "write_fold_results", "write_width_study",
+           "write_width_study_3d"]
 
 #: the figures summarised, with their unit scale for the markdown table
 QUANTITIES = {"fold_length": ("fold_length_m", 100.0, "cm"), "fold_error": ("fold_error_m", 1e3, "mm"),
@@ -151,7 +151,7 @@ def fold_results(df: pd.DataFrame, scenarios=None) -> tuple[pd.DataFrame, str]:
     head = ("| scenario | method | trials | failed | no fold | infeasible | incomplete | C/2 [cm] | fold length [cm] | "
             "fold error [mm] | sliding [mm] | spin error [deg] | snaps (largest energy [mm] / jump [mm]) | "
             "CPU-s / trial |")
-    lines = [head, "|" + "---|" * (head.count("|") - 1)]
+    lines = table_lines(head, [])
     for r in summ.itertuples():
         lines.append(
             f"| {r.scenario} | {r.method} | {r.n_trials} | {r.n_failed} | {r.n_no_fold} | {r.n_infeasible} | "
@@ -187,9 +187,7 @@ def fold_results(df: pd.DataFrame, scenarios=None) -> tuple[pd.DataFrame, str]:
 def write_fold_results(df: pd.DataFrame, md_path, csv_path, scenarios=None) -> pd.DataFrame:
     """:func:`fold_results` as markdown and csv, each written atomically."""
     summ, md = fold_results(df, scenarios)
-    with atomic_path(csv_path) as tmp:
-        summ.to_csv(tmp, index=False)
-    atomic_write_text(md_path, "# Fold results (simulated robot)\n\n" + md)
+    write_md_csv(summ, md_path, csv_path, "# Fold results (simulated robot)\n\n" + md)
     return summ
 
 
@@ -241,7 +239,7 @@ def width_study(df: pd.DataFrame, reference: dict | None = None) -> tuple[pd.Dat
     out = pd.DataFrame(rows)
     head = ("| paper | w [cm] | method | scenario | trials (failed) | fold sim [cm] | fold paper [cm] | "
             "sim − paper [cm] | spin sim [deg] | spin paper [deg] |")
-    lines = [head, "|" + "---|" * (head.count("|") - 1)]
+    lines = table_lines(head, [])
     for r in out.itertuples():
         ran = "not run" if not r.scenario or r.n_trials == 0 else f"{r.n_trials} ({r.n_failed})"
         if r.n_no_fold or r.n_infeasible:
@@ -270,9 +268,8 @@ def width_study(df: pd.DataFrame, reference: dict | None = None) -> tuple[pd.Dat
 def write_width_study(df: pd.DataFrame, md_path, csv_path) -> pd.DataFrame:
     """:func:`width_study` as markdown and csv, each written atomically."""
     out, md = width_study(df)
-    with atomic_path(csv_path) as tmp:
-        out.to_csv(tmp, index=False)
-    atomic_write_text(md_path, "# Influence of the paper's width (Table II), simulated beside the paper\n\n" + md)
+    write_md_csv(out, md_path, csv_path, "# Influence of the paper's width (Table II), simulated beside the paper\n\n"
+                 + md)
     return out
 
 
@@ -300,7 +297,7 @@ def width_study_3d(planar: pd.DataFrame, mujoco: pd.DataFrame,
                         how="left")
     head = ("| paper | w [cm] | method | 3D trials (failed) | fold planar [cm] | fold 3D [cm] | fold paper [cm] | "
             "spin planar [deg] | spin 3D [deg] | spin paper [deg] | sliding planar [mm] | sliding 3D [mm] |")
-    lines = [head, "|" + "---|" * (head.count("|") - 1)]
+    lines = table_lines(head, [])
     for r in out.itertuples():
         ran_s = f"{r.n_trials_3d} ({r.n_failed_3d})"
         if r.n_no_fold_3d or r.n_infeasible_3d:
@@ -332,19 +329,3 @@ def write_width_study_3d(planar: pd.DataFrame, mujoco: pd.DataFrame, md_path, cs
                  "# Influence of the paper's width (Table II) on both engines: planar rod and 3D sheet\n\n" + md,
                  provenance)
     return out
-
-
-def write_md_csv(df: pd.DataFrame, md_path, csv_path, text: str, provenance: dict | None = None,
-                 inline: tuple[str, ...] = ("code_version", "config_digest")) -> None:
-    """``df`` as ``csv_path`` and ``text`` as ``md_path``, each written atomically; ``provenance``'s keys ``inline``
-    (those it has) go into the markdown's closing line, the whole of it into the csv's sidecar
-    (:func:`paperfold.provenance.write_sidecar`: the markdown and the csv share a stem, so one sidecar, the
-    csv's)."""
-    with atomic_path(csv_path) as tmp:
-        df.to_csv(tmp, index=False)
-    if provenance:
-        keep = {k: provenance[k] for k in inline if k in provenance}
-        text += f"\n<!-- provenance: {dumps(keep)} -->\n"
-    atomic_write_text(md_path, text)
-    if provenance:
-        write_sidecar(csv_path, provenance)

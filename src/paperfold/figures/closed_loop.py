@@ -19,6 +19,7 @@ from __future__ import annotations
 import numpy as np
 
 from paperfold.figures import pyplot
+from paperfold.provenance import atomic_path
 
 __all__ = ["aimed_fold_error", "plot_closed_loop"]
 
@@ -45,7 +46,6 @@ def plot_closed_loop(trials: list[tuple[str, dict]], scenario: str, out_path, no
     """
     plt = pyplot()
 
-    from paperfold.provenance import atomic_path
 
     fig, (a1, a2) = plt.subplots(1, 2, figsize=(10.5, 4.0), constrained_layout=True)
     for label, tr in trials:

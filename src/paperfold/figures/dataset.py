@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import numpy as np
+from matplotlib.colors import PowerNorm
 
 from paperfold.figures import pyplot
 from paperfold.manifold.dataset import read_dataset
@@ -15,7 +16,6 @@ __all__ = ["plot_coverage", "plot_workspace"]
 def plot_coverage(dataset_path, out_path) -> None:
     """Grip positions of the dataset coloured by lambda (power-law colour norm), like the paper's Fig. 4(b)."""
     plt = pyplot()
-    from matplotlib.colors import PowerNorm
 
     cols, prov = read_dataset(dataset_path)
     fig, ax = plt.subplots(figsize=(9, 4.8), constrained_layout=True)

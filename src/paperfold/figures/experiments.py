@@ -12,9 +12,14 @@ from __future__ import annotations
 import math
 
 import numpy as np
+from matplotlib.animation import FuncAnimation, PillowWriter
+from matplotlib.gridspec import GridSpec
 
+from paperfold.experiments.tables import METHOD_ORDER
 from paperfold.figures import pyplot
-from paperfold.referee.core import ExecutionFrames
+from paperfold.provenance import atomic_path
+from paperfold.referee.core import FAILED, ExecutionFrames
+from paperfold.units import MU_S
 
 __all__ = ["METHOD_COLORS", "METHOD_LABELS", "plot_executions", "plot_fold_boxplots", "plot_friction_sensitivity",
            "write_animation"]
@@ -48,8 +53,6 @@ def plot_executions(frames: dict, scenario: str, out_path, instants: int = 5) ->
     ``frames``: method -> :class:`ExecutionFrames`, or a string (why that method has no execution, e.g. a
     failed plan), drawn as a note in its panel.
     """
-    from paperfold.provenance import atomic_path
-
     plt = pyplot()
     methods = list(frames)
     fig, axes = plt.subplots(len(methods), 1, figsize=(10.5, 2.4 * len(methods) + 0.6), squeeze=False)
@@ -99,10 +102,6 @@ def plot_executions(frames: dict, scenario: str, out_path, instants: int = 5) ->
 def write_animation(fr: ExecutionFrames, out_path, title: str = "", max_frames: int = 60, fps: int = 12) -> int:
     """A GIF of the side view of one execution (matplotlib ``FuncAnimation`` + ``PillowWriter``), written
     atomically. Returns the number of frames."""
-    from matplotlib.animation import FuncAnimation, PillowWriter
-
-    from paperfold.provenance import atomic_path
-
     plt = pyplot()
     if not fr.shapes_m:
         raise ValueError("the execution kept no shapes")
@@ -177,12 +176,6 @@ def plot_fold_boxplots(df, out_path, scenarios=None, methods=None) -> None:
     """Fold length [cm] (target ``C/2`` dashed) and spin error [deg] per scenario, the methods side by side, like
     the paper's Fig. 9; a scenario whose fold lengths fall in two clusters far apart (the intuitive baseline far
     below the rest) gets a broken axis. Trials without a figure (failed plans) are written as N/A."""
-    from matplotlib.gridspec import GridSpec
-
-    from paperfold.experiments.tables import METHOD_ORDER
-    from paperfold.provenance import atomic_path
-    from paperfold.referee.core import FAILED
-
     plt = pyplot()
     scen = list(dict.fromkeys(df["scenario"])) if scenarios is None else list(scenarios)
     present = set(df["method"])
@@ -244,10 +237,6 @@ def plot_friction_sensitivity(df, out_path, scenarios=None) -> None:
     one panel per scenario, the methods as lines (a cell without a fold is left out of its line and marked with
     its status at the panel's foot), the paper's Table II values as markers with their sigma at the measured
     ``mu_s``, ``C/2`` dashed and ``mu_s`` (the paper's measured friction) as a vertical line."""
-    from paperfold.experiments.tables import METHOD_ORDER
-    from paperfold.provenance import atomic_path
-    from paperfold.units import MU_S
-
     plt = pyplot()
     scen = list(dict.fromkeys(df["scenario"])) if scenarios is None else [s for s in scenarios
                                                                           if s in set(df["scenario"])]

@@ -3,8 +3,10 @@
 from __future__ import annotations
 
 import numpy as np
+import pyarrow.parquet as pq
 
 from paperfold.figures import pyplot
+from paperfold.provenance import atomic_path
 
 __all__ = ["plot_curve"]
 
@@ -12,9 +14,7 @@ __all__ = ["plot_curve"]
 def plot_curve(curve_path, out_path, papers: dict | None = None) -> None:
     """Figure of ``eps(lbar)`` with the small-deflection line (paper Fig. 8(b))."""
     plt = pyplot()
-    import pyarrow.parquet as pq
 
-    from paperfold.provenance import atomic_path
 
     t = pq.read_table(curve_path).to_pydict()
     lb, eps = np.asarray(t["lbar"]), np.asarray(t["eps"])

@@ -3,8 +3,12 @@ training loss curve."""
 
 from __future__ import annotations
 
+import pandas as pd
+
 from paperfold.figures import pyplot
+from paperfold.figures.trajectories import manifold_panel
 from paperfold.nfm.model import NFM
+from paperfold.provenance import atomic_path
 
 __all__ = ["plot_loss_curve", "plot_manifolds"]
 
@@ -18,8 +22,6 @@ def plot_manifolds(model: NFM, force_png, alpha_png, penalties: dict[str, float]
     """
     plt = pyplot()
 
-    from paperfold.figures.trajectories import manifold_panel
-    from paperfold.provenance import atomic_path
 
     ws = model.workspace_outline()
     x0, x1, z0, z1 = ws.bounds
@@ -41,9 +43,7 @@ def plot_manifolds(model: NFM, force_png, alpha_png, penalties: dict[str, float]
 def plot_loss_curve(metrics_csv, out_path) -> None:
     """Training and validation loss per epoch, with the optimiser/batch phases marked."""
     plt = pyplot()
-    import pandas as pd
 
-    from paperfold.provenance import atomic_path
 
     m = pd.read_csv(metrics_csv)
     fig, ax = plt.subplots(figsize=(8, 4.5), constrained_layout=True)

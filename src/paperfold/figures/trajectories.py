@@ -3,9 +3,11 @@
 from __future__ import annotations
 
 import numpy as np
+from matplotlib.colors import PowerNorm
 
 from paperfold.figures import pyplot
 from paperfold.manifold.quantities import share_above
+from paperfold.provenance import atomic_path
 from paperfold.units import MU_S, PENALTY_LS_BAR
 
 __all__ = ["manifold_panel", "plot_trajectory", "plot_half_folds", "plot_lgb_sweep", "plot_methods",
@@ -20,8 +22,6 @@ def manifold_panel(ax, f, ws, key, penalties: dict[str, float], xlim, zlim, h: f
     ``f`` is the network's ``predict`` or its tabulation; ``labels`` adds legend entries for the outline and the
     contours. Returns the colour mesh and its colour-bar label.
     """
-    from matplotlib.colors import PowerNorm
-
     xs = np.arange(xlim[0], xlim[1] + h, h)
     zs = np.arange(max(zlim[0], 0.0) + 0.5 * h, zlim[1] + h, h)
     X, Z = np.meshgrid(xs, zs)
@@ -57,8 +57,6 @@ def manifold_panel(ax, f, ws, key, penalties: dict[str, float], xlim, zlim, h: f
 
 def plot_trajectory(traj_df, meta: dict, grid, ws, out_path) -> None:
     """One scenario: the path on the lambda and alpha manifolds, in real space, and lambda along it."""
-    from paperfold.provenance import atomic_path
-
     plt = pyplot()
     sc = meta["scenario"]
     xb, zb = traj_df["x_bar"].to_numpy(), traj_df["z_bar"].to_numpy()
@@ -125,8 +123,6 @@ def plot_half_folds(trajs: list, grid, ws, out_path, penalty: float = PENALTY_LS
 
     ``trajs`` is a list of ``(DataFrame, sidecar dict)``; the penalty contours are those of their papers.
     """
-    from paperfold.provenance import atomic_path
-
     plt = pyplot()
     fig = plt.figure(figsize=(13, 9), constrained_layout=True)
     gs = fig.add_gridspec(2, 2)
@@ -166,8 +162,6 @@ def plot_lgb_sweep(results: list, out_path, start_m, goal_m) -> None:
 
     ``results``: list of ``(lgb, Trajectory or None, error message or None)``.
     """
-    from paperfold.provenance import atomic_path
-
     plt = pyplot()
     fig, ax = plt.subplots(figsize=(10, 5), constrained_layout=True)
     colors = plt.cm.viridis(np.linspace(0, 0.9, len(results)))
@@ -205,8 +199,6 @@ def plot_methods(paths: dict, model, out_path, mu_s: float = MU_S) -> None:
 
     ``paths`` maps a method name to ``(DataFrame, sidecar dict)``; a failed method has an empty frame.
     """
-    from paperfold.provenance import atomic_path
-
     plt = pyplot()
     fig, (ax, axl) = plt.subplots(1, 2, figsize=(13, 4.6), constrained_layout=True,
                                   gridspec_kw={"width_ratios": [1.4, 1]})

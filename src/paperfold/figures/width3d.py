@@ -7,7 +7,11 @@ import math
 
 import numpy as np
 
+from paperfold.experiments.reference import TABLE_II, TABLE_II_METHODS
+from paperfold.experiments.tables import METHOD_ORDER, strip_scenario
 from paperfold.figures import pyplot
+from paperfold.provenance import atomic_path
+from paperfold.referee.core import FAILED
 
 __all__ = ["plot_width_study_3d"]
 
@@ -17,11 +21,6 @@ def plot_width_study_3d(planar, mujoco, out_path, reference: dict | None = None)
     narrow strip, or the paper's own sheet); rows: fold length [cm] (target ``C/2`` dashed) and
     spin error [deg]. Per method the planar trials (circles, left), the 3D trials (triangles, right) and the
     paper's mean ± σ (black bar); a method whose trials all failed is written N/A."""
-    from paperfold.experiments.reference import TABLE_II, TABLE_II_METHODS
-    from paperfold.experiments.tables import METHOD_ORDER, strip_scenario
-    from paperfold.provenance import atomic_path
-    from paperfold.referee.core import FAILED
-
     reference = TABLE_II if reference is None else reference
     plt = pyplot()
     # the paper's (paper, width) rows and the grid's scenario of each (a narrow strip, or the paper's own sheet)
