@@ -447,7 +447,7 @@ def test_the_closed_loop_registers_on_demand_with_its_strip_camera():
 def test_the_closed_loop_uses_the_tabulation_it_declares(tmp_path, monkeypatch):
     """The method's ``grid`` input (manifold_grid.npz, made from this network at the config's spacing) is the
     table the closed loop plans on: the network is not tabulated again."""
-    import paperfold.online.trial
+    import paperfold.experiments.closed_loop
     import paperfold.planning.scenarios
     from paperfold.experiments.closed_loop import run_closed_loop
     from paperfold.experiments.grid import TrialInputs
@@ -472,7 +472,7 @@ def test_the_closed_loop_uses_the_tabulation_it_declares(tmp_path, monkeypatch):
         return {k: 0.0 for k in RESULT_FIELDS}
 
     monkeypatch.setattr(paperfold.planning.scenarios, "build_manifold_grid", no_tabulation)
-    monkeypatch.setattr(paperfold.online.trial, "fold_trial", trial)
+    monkeypatch.setattr(paperfold.experiments.closed_loop, "fold_trial", trial)
     poses, meta = load_trajectory(_trajectory(tmp_path / "A4_half.csv"))
     inp = TrialInputs(experiment_scenario("A4_half", PAPERS), "closed_loop", 0, poses, meta, Perturbation(),
                       TrialSettings(), {"model": str(tmp_path / "nfm.pt"), "grid": str(tmp_path / "manifold_grid.npz")},

@@ -6,9 +6,22 @@ import numpy as np
 import pytest
 
 from paperfold.config import PerturbationSpreadConfig
-from paperfold.referee.core import (EXECUTION_STATUSES, FAILED, SHEET_LOST, STATUSES, InfeasibleTrajectory,
-                                    Perturbation, TrajectoryError, check_jaw, check_reach, draw_perturbation,
-                                    fold_length, no_fold_reason, perturbed_poses, spin_error)
+from paperfold.referee.core import (
+    EXECUTION_STATUSES,
+    FAILED,
+    SHEET_LOST,
+    STATUSES,
+    InfeasibleTrajectory,
+    Perturbation,
+    TrajectoryError,
+    check_jaw,
+    check_reach,
+    draw_perturbation,
+    fold_length,
+    no_fold_reason,
+    perturbed_poses,
+    spin_error,
+)
 
 
 def test_the_status_words_and_those_without_a_figure():
@@ -25,17 +38,17 @@ def test_the_ideal_crease_and_the_spin():
 
 
 def test_each_no_fold_and_its_message():
-    l, tol = 0.3, 2e-3
-    assert no_fold_reason(0.15, l, 0.3, 0.15, tol) is None  # the perfect half fold
-    assert no_fold_reason(0.15, l, 0.3, 0.15, tol, lost=True) == SHEET_LOST
-    far = no_fold_reason(0.15, l, 0.1, 0.15, tol)
+    length, tol = 0.3, 2e-3
+    assert no_fold_reason(0.15, length, 0.3, 0.15, tol) is None  # the perfect half fold
+    assert no_fold_reason(0.15, length, 0.3, 0.15, tol, lost=True) == SHEET_LOST
+    far = no_fold_reason(0.15, length, 0.1, 0.15, tol)
     assert far == "the far edge ends at x = 100.0 mm, behind the grip at 150.0 mm"
-    assert no_fold_reason(0.15, l, 0.1485, 0.15, tol) is None  # within one tolerance of the grip
-    top = no_fold_reason(0.16, l, 0.3, 0.15, tol)
+    assert no_fold_reason(0.15, length, 0.1485, 0.15, tol) is None  # within one tolerance of the grip
+    top = no_fold_reason(0.16, length, 0.3, 0.15, tol)
     assert top == "the top layer (160.0 mm) is longer than the bottom one (140.0 mm) by 20.0 mm"
-    assert no_fold_reason(0.16, l, 0.3, 0.15, tol, excess=False) == ("the top layer (160.0 mm) is longer than the "
+    assert no_fold_reason(0.16, length, 0.3, 0.15, tol, excess=False) == ("the top layer (160.0 mm) is longer than the "
                                                                      "bottom one (140.0 mm)")
-    assert no_fold_reason(0.1505, l, 0.3, 0.15, tol) is None
+    assert no_fold_reason(0.1505, length, 0.3, 0.15, tol) is None
 
 
 def test_the_jaw_below_the_table_is_refused_with_its_waypoint():
