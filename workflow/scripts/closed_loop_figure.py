@@ -28,7 +28,7 @@ entry = config["papers"][paper]
 mf = OnlineManifold.load(snakemake.input.model, float(sc["lgb_m"]), float(sc.get("penalty_ls_bar", PENALTY_LS_BAR)),
                          snakemake.input.grid, float(config["planning"]["grid_spacing_bar"]))
 seed = int(snakemake.params.seed)
-draws = [("unperturbed", Perturbation((fr["mu_s"],) * 2, (fr["mu_k"],) * 2), 0),
+draws = [("unperturbed", Perturbation.nominal(fr["mu_s"], fr["mu_k"]), 0),
          (f"seed {seed}", draw_perturbation(np.random.default_rng(seed), len(poses), fr["mu_s"], fr["mu_k"]), seed)]
 trials = []
 for what, pert, cam_seed in draws:
