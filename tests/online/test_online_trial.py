@@ -20,7 +20,8 @@ from paperfold.online.mpc import OnlineManifold
 from paperfold.online.trial import fold_trial
 from paperfold.planning import plan
 from paperfold.planning.workspace import Workspace
-from paperfold.referee.planar.execute import draw_perturbation, load_trajectory
+from paperfold.referee.core import draw_perturbation
+from paperfold.referee.planar.execute import load_trajectory
 from paperfold.trajectory import Trajectory, write_trajectory
 
 ROOT = Path(__file__).resolve().parents[2]
@@ -164,7 +165,7 @@ def test_a_manifold_for_another_lgb_is_refused(setup):
 def test_the_jitter_follows_the_nominal_waypoints(monkeypatch):
     """Part i's point j is missed by nominal waypoint b_i + j's jitter; the pose reported is the commanded one."""
     from paperfold.online.simulated import SimulatedRobot
-    from paperfold.referee.planar.execute import Perturbation
+    from paperfold.referee.core import Perturbation
     from paperfold.referee.planar.simulator import ExecutionError, SheetSimulator
 
     sent, fail_at = [], [None]

@@ -9,8 +9,6 @@ import argparse
 import sys
 from pathlib import Path
 
-import numpy as np
-
 from paperfold.cli.options import (
     PAPER_HELP,
     TRAJECTORY_FILE,
@@ -25,17 +23,12 @@ from paperfold.cli.options import (
     output_path,
     positive_float,
 )
+from paperfold.experiments.execution import execute_seeded, seeded_perturbation
+from paperfold.experiments.width3d import width_settings
 from paperfold.figures.experiments import write_animation
-from paperfold.referee.mujoco.engine import STRIP_WIDTH_M, MujocoSettings, execute_mujoco
-from paperfold.referee.mujoco.width import width_settings
-from paperfold.referee.planar.execute import (
-    InfeasibleTrajectory,
-    Perturbation,
-    TrajectoryError,
-    draw_perturbation,
-    execute,
-    load_trajectory,
-)
+from paperfold.referee.core import InfeasibleTrajectory, TrajectoryError
+from paperfold.referee.mujoco.engine import STRIP_WIDTH_M, MujocoSettings
+from paperfold.referee.planar.execute import load_trajectory
 from paperfold.referee.planar.sheet import sheet_profile
 from paperfold.referee.planar.simulator import ExecutionError
 from paperfold.units import MU_K, MU_S
@@ -64,79 +57,49 @@ def _cmd_execute(args: argparse.Namespace) -> dict:
         if anim.suffix.lower() != ".gif":
             raise CliError(f"--animation {anim}: the animation is a GIF; give a path ending in .gif")
     profile = sheet_profile(args.paper)
-    pert = None
-    if args.seed is not None:  # a trial's draw; MuJoCo's contact has one coefficient, --mu-s
-        pert = draw_perturbation(np.random.default_rng(args.seed), len(poses), args.mu_s,
-                                 args.mu_s if args.engine == "mujoco" else args.mu_k)
-    if args.engine == "mujoco":
-        return _execute_mujoco(args, poses, sc, entry, jaw_depth, anim, profile, mu_pp, pert)
-    if args.mu_right is not None:
+    mujoco = args.engine == "mujoco"
+    # the command line's own refusals, in its options' names (the library refuses the same in its arguments')
+    if mujoco and profile != "uniform":
+        raise CliError(f"paper {args.paper!r}: the 3D engine meshes rectangles only (its strip referee)")
+    if mujoco and args.seed is not None and args.mu_right is not None:
+        raise CliError("--seed draws each half's friction around --mu-s (MuJoCo's one coefficient; --mu-k is not "
+                       "used): give no --mu-right")
+    if not mujoco and args.mu_right is not None:
         raise CliError("--mu-right: per-half table friction is the 3D engine's (--engine mujoco); the planar "
                        "engine's halves get their frictions from --seed's draw")
-    width = float(entry["width"]) if args.width is None else float(args.width)
+    if mujoco and args.width is not None:
+        try:
+            width_settings(float(args.width), MujocoSettings())
+        except ValueError as e:
+            raise CliError(f"--width {args.width}: {e}") from None
+    width = (STRIP_WIDTH_M if mujoco else float(entry["width"])) if args.width is None else float(args.width)
+    where = {"trajectory": str(args.trajectory), "paper": args.paper} | ({"engine": "mujoco"} if mujoco else {})
     try:
-        ex = execute(poses, float(sc["C_m"]), float(entry["length"]), width, float(sc["lgb_m"]),
-                     profile=profile, mu_s=args.mu_s, mu_k=args.mu_k, perturbation=pert,
-                     simulator=({"keep_shapes": True} if anim else {}) | ({"mu_pp": float(mu_pp)} if mu_pp is not None
-                                                                          else {}),
-                     keep_simulators=anim is not None, jaw_depth_m=jaw_depth)
+        ex, pert = execute_seeded(args.engine, poses, float(sc["C_m"]), float(entry["length"]), float(sc["lgb_m"]),
+                                  width_m=None if mujoco and args.width is None else width, profile=profile,
+                                  seed=args.seed, spread=cfg["experiments"].get("spread"), mu_s=args.mu_s,
+                                  mu_k=args.mu_k, mu_right=args.mu_right, jaw_depth_m=jaw_depth,
+                                  mu_pp=None if mu_pp is None else float(mu_pp),
+                                  resolution=cfg["experiments"].get("resolution"), keep_frames=anim is not None)
     except InfeasibleTrajectory as e:  # refused before anything moved: exit 2, with the status for --json
         raise CliError(str(e), {"status": "infeasible", "failure": str(e), "waypoint": e.waypoint,
                                 "pose": list(e.pose), "jaw_tip_below_table_m": e.depth_m,
-                                "jaw_depth_m": jaw_depth, "trajectory": str(args.trajectory),
-                                "paper": args.paper}) from None
+                                "jaw_depth_m": jaw_depth} | where) from None
     except (TrajectoryError, ExecutionError, ValueError) as e:
-        raise CliError(str(e), {"status": "error", "failure": str(e), "trajectory": str(args.trajectory),
-                                "paper": args.paper}) from None
-    out = ex.summary()
-    out |= {"trajectory": str(args.trajectory), "paper": args.paper, "mu_s": args.mu_s, "mu_k": args.mu_k,
-            "seed": args.seed, "width_m": width, "jaw_depth_m": jaw_depth, "mu_pp": mu_pp}
+        raise CliError(str(e), {"status": "error", "failure": str(e)} | where) from None
+    out = ex.summary() | {"trajectory": str(args.trajectory), "paper": args.paper}
+    if mujoco:
+        out |= {"mu_s": pert.mu_s[0] if pert else args.mu_s,
+                "mu_right": pert.mu_s[1] if pert else (args.mu_s if args.mu_right is None else args.mu_right)}
+    else:
+        out |= {"mu_s": args.mu_s, "mu_k": args.mu_k}
+    out |= {"seed": args.seed, "width_m": width, "jaw_depth_m": jaw_depth, "mu_pp": mu_pp}
     if anim is not None:
-        n = write_animation(ex.frames(), anim, title=f"{Path(args.trajectory).name} on {args.paper}"
-                                                + ("" if pert is None else f" (seed {args.seed}, left half)"))
-        out |= {"animation": str(anim), "animation_frames": n}
-    return out
-
-
-def _execute_mujoco(args: argparse.Namespace, poses, sc: dict, entry: dict, jaw_depth: float, anim,
-                    profile: str, mu_pp: float | None, pert=None) -> dict:
-    """``paperfold execute --engine mujoco``: the trajectory on the 3D shell sheet (docs/referee3d.md): the
-    referee's ribbon for a rectangle (its width cancels), or with ``--width`` the full-width sheet of the width
-    study (:func:`paperfold.referee.mujoco.width.width_settings`); one friction coefficient (``--mu-s``, ``--mu-right``
-    for the right half), or ``--seed``'s draw of a trial (the planar engine's and the grid's: each half's
-    friction, the true ``L_gb``, the jitter); the layers' friction on each other ``mu_pp`` (config
-    ``robot.mu_pp``; null: no self-contact). ``pert``: ``--seed``'s draw."""
-    if profile != "uniform":
-        raise CliError(f"paper {args.paper!r}: the 3D engine meshes rectangles only (its strip referee)")
-    if args.seed is not None and args.mu_right is not None:
-        raise CliError("--seed draws each half's friction around --mu-s (MuJoCo's one coefficient; --mu-k is not "
-                       "used): give no --mu-right")
-    base = MujocoSettings(selfcollide=mu_pp is not None, mu_pp=0.0 if mu_pp is None else float(mu_pp))
-    try:
-        settings = base if args.width is None else width_settings(float(args.width), base)
-    except ValueError as e:
-        raise CliError(f"--width {args.width}: {e}") from None
-    width = STRIP_WIDTH_M if args.width is None else float(args.width)
-    try:
-        ex = execute_mujoco(poses, float(sc["C_m"]), float(entry["length"]), width, float(sc["lgb_m"]),
-                            **({} if pert is not None else {"mu_s": args.mu_s, "mu_right": args.mu_right}),
-                            jaw_depth_m=jaw_depth, keep_frames=anim is not None, settings=settings,
-                            perturbation=pert)
-    except InfeasibleTrajectory as e:
-        raise CliError(str(e), {"status": "infeasible", "failure": str(e), "waypoint": e.waypoint,
-                                "pose": list(e.pose), "jaw_tip_below_table_m": e.depth_m, "engine": "mujoco",
-                                "jaw_depth_m": jaw_depth, "trajectory": str(args.trajectory),
-                                "paper": args.paper}) from None
-    except (TrajectoryError, ValueError) as e:
-        raise CliError(str(e), {"status": "error", "failure": str(e), "trajectory": str(args.trajectory),
-                                "paper": args.paper, "engine": "mujoco"}) from None
-    mu_left, mu_right = ((args.mu_s, args.mu_s if args.mu_right is None else args.mu_right) if pert is None
-                         else pert.mu_s)
-    out = ex.summary() | {"trajectory": str(args.trajectory), "paper": args.paper, "mu_s": mu_left,
-                          "mu_right": mu_right, "seed": args.seed, "width_m": width, "jaw_depth_m": jaw_depth,
-                          "mu_pp": mu_pp}
-    if anim is not None:  # matplotlib's side view of the ribbon (MuJoCo's renderer needs an OpenGL context)
-        n = write_animation(ex.side_frames(), anim, title=f"{Path(args.trajectory).name} on {args.paper} (3D)")
+        if mujoco:  # matplotlib's side view of the ribbon (MuJoCo's renderer needs an OpenGL context)
+            n = write_animation(ex.side_frames(), anim, title=f"{Path(args.trajectory).name} on {args.paper} (3D)")
+        else:
+            n = write_animation(ex.frames(), anim, title=f"{Path(args.trajectory).name} on {args.paper}"
+                                                    + ("" if pert is None else f" (seed {args.seed}, left half)"))
         out |= {"animation": str(anim), "animation_frames": n}
     return out
 
@@ -175,10 +138,8 @@ def _cmd_fold(args: argparse.Namespace) -> dict:
         args.mu_k = args.mu_s
     if not (0 <= args.mu_k <= args.mu_s):
         raise CliError(f"need 0 <= --mu-k <= --mu-s, got mu_s = {args.mu_s}, mu_k = {args.mu_k}")
-    if args.seed is not None:  # a trial's draw, gripper jitter included (as `paperfold execute --seed`)
-        pert = draw_perturbation(np.random.default_rng(args.seed), len(poses), args.mu_s, args.mu_k)
-    else:
-        pert = Perturbation((args.mu_s, args.mu_s), (args.mu_k, args.mu_k))
+    # a trial's draw with the config's spreads, gripper jitter included (as `paperfold execute --seed`)
+    pert = seeded_perturbation(args.seed, len(poses), args.mu_s, args.mu_k, cfg["experiments"].get("spread"))
     from paperfold.online.trial import fold_trial  # the closed loop renders and measures with cv2
 
     try:

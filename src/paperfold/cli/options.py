@@ -200,15 +200,15 @@ def add_json(p: argparse.ArgumentParser, keys: str | None = None) -> None:
 
 
 def config_sections(path: str | Path | None) -> dict:
-    """papers/planning/robot/online of a config file (default ./config.yaml, else the defaults), validated by
-    :func:`paperfold.config.load_config` as the Snakefile validates it."""
+    """papers/planning/robot/online/experiments of a config file (default ./config.yaml, else the defaults),
+    validated by :func:`paperfold.config.load_config` as the Snakefile validates it."""
     if path is None and Path("config.yaml").is_file():
         path = "config.yaml"
     try:
         cfg = load_config(path).as_dict()
     except ConfigError as e:
         raise CliError(str(e)) from None
-    return {k: cfg[k] for k in ("papers", "planning", "robot", "online")}
+    return {k: cfg[k] for k in ("papers", "planning", "robot", "online", "experiments")}
 
 
 def print_fields(out: dict) -> None:

@@ -19,7 +19,7 @@ edge fit), the fold figures are NaN: no fold was made.
 ``cpu_seconds`` is the process time of the trial itself: simulation, rendering, perception and replanning
 (not the loading of the network, which a grid job does once for all its trials).
 
-A :class:`~paperfold.referee.planar.execute.Perturbation` applies as in ``execute``: the friction of each half,
+A :class:`~paperfold.referee.core.Perturbation` applies as in ``execute``: the friction of each half,
 the sheet's true ``L_gb = lgb_scale * L_gb(plan)``, and the gripper's jitter: waypoint ``k`` of the nominal
 trajectory is missed by ``jitter_m[k]``, ``jitter_rad[k]``. A part of the closed loop has as many points as
 the nominal part it replaces (Algorithm 2), so its point ``j`` of part ``i`` takes the jitter of nominal
@@ -52,7 +52,7 @@ from paperfold.online.mpc import ClosedLoop, MPCSettings, OnlineManifold, split_
 from paperfold.online.perception import PerceptionSettings, draw_measurement
 from paperfold.online.simulated import SimulatedRobot
 from paperfold.provenance import atomic_path
-from paperfold.referee.planar.execute import Perturbation
+from paperfold.referee.core import Perturbation
 from paperfold.referee.planar.sheet import sheet_profile
 from paperfold.units import MU_S, PENALTY_LS_BAR
 
@@ -241,7 +241,7 @@ def fold_trial(poses: np.ndarray, meta: dict, paper_entry: dict, model, *, close
         ex = config.get("experiments") or {}
         mu_s = float(ex.get("mu_s", MU_S))
         mu_k = float(ex.get("mu_k", mu_s))
-        perturbation = Perturbation((mu_s, mu_s), (mu_k, mu_k))
+        perturbation = Perturbation.nominal(mu_s, mu_k)
     pert = perturbation
     t0 = time.process_time()
     bounds = split_indices(len(poses), settings.n_parts)
