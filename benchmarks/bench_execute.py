@@ -13,7 +13,7 @@ import time
 import yaml
 
 from paperfold.referee.planar.execute import execute, load_trajectory
-from paperfold.referee.planar.sheet import sheet_profile
+from paperfold.rod.sheet import sheet_profile
 
 
 def run(path, papers, resolution=None, simulator=None):

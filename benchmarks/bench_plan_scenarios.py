@@ -29,7 +29,7 @@ from pathlib import Path
 import numpy as np
 import yaml
 
-from paperfold.nfm import NFM
+from paperfold.nfm.model import NFM
 from paperfold.planning.scenarios import (
     PlanningSettings,
     load_manifold_grid,

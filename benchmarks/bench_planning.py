@@ -22,8 +22,10 @@ import numpy as np
 from scipy.interpolate import LinearNDInterpolator, NearestNDInterpolator
 
 from paperfold.manifold.dataset import read_dataset
-from paperfold.planning import DEFAULT_SEARCH, GridManifold, PlanningError, Workspace, discretise, plan
-from paperfold.planning.search import shortest_path, ucs
+from paperfold.manifold.workspace import Workspace
+from paperfold.planning.planner import DEFAULT_SEARCH, plan
+from paperfold.planning.search import PlanningError, shortest_path, ucs
+from paperfold.planning.tabulation import GridManifold, discretise
 
 DATASET = Path(__file__).resolve().parents[1] / "results" / "dataset" / "nfm_dataset.parquet"
 DELTA = 0.002  # m

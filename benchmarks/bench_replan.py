@@ -48,7 +48,7 @@ def main() -> None:
     mf = OnlineManifold.load(args.model, sc.lgb, sc.penalty_ls_bar, args.model.with_name("manifold_grid.npz"),
                              settings.grid_spacing_bar)
     print(f"network + tabulation loaded once in {time.perf_counter() - t:.2f} s")
-    from paperfold.nfm import NFM
+    from paperfold.nfm.model import NFM
 
     model = NFM.load(args.model)
     traj, _ = plan_scenario(sc, model, "", mf.table, settings)

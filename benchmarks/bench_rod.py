@@ -14,8 +14,9 @@ import time
 
 import numpy as np
 
-from paperfold.rod import Constraints, pin, solve_path
 from paperfold.rod.cantilever import hanging_strip_model, solve_hanging_strip
+from paperfold.rod.model import Constraints, pin
+from paperfold.rod.statics import solve_path
 
 
 def main() -> None:

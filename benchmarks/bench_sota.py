@@ -10,9 +10,10 @@ from __future__ import annotations
 
 import time
 
-from paperfold.baselines import BaselineError, scenario_path
+from paperfold.baselines.sota import scenario_path
 from paperfold.config import default_config, paper
 from paperfold.planning.scenarios import split_scenario_name
+from paperfold.rod.elastica import BaselineError
 
 
 def main() -> None:

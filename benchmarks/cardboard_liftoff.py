@@ -36,9 +36,9 @@ GOAL = (2.0, 0.8)
 def der_path(poses):
     """``(D, kappa, failure)`` per pose of ``poses`` ``(n, 3)`` on the table of friction STICK_MU."""
     from paperfold.planning.liftoff import STICK_MU, _kappa
-    from paperfold.referee.planar.sheet import SheetSpec
-    from paperfold.referee.planar.simulator import ExecutionError, SheetSimulator
     from paperfold.rod.contact import Friction
+    from paperfold.rod.sheet import SheetSpec
+    from paperfold.rod.sheet_simulator import ExecutionError, SheetSimulator
 
     sim = SheetSimulator(SheetSpec(LENGTH_M, LGB_M), Friction(STICK_MU, STICK_MU))
     sim.keep_shapes = True

@@ -17,11 +17,11 @@ import time
 import numpy as np
 import yaml
 
-from paperfold.referee.planar import ExecutionError, SheetSimulator, SheetSpec
 from paperfold.referee.planar.execute import load_trajectory
 from paperfold.referee.planar.noslip import no_slip_demand
-from paperfold.referee.planar.sheet import sheet_profile
 from paperfold.rod.contact import Friction
+from paperfold.rod.sheet import SheetSpec, sheet_profile
+from paperfold.rod.sheet_simulator import ExecutionError, SheetSimulator
 
 
 def decide(path, papers, mu: float, mu_pp: float | None = None):

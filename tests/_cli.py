@@ -39,9 +39,8 @@ def tiny_checkpoint(path: Path) -> Path:
     import numpy as np
     import torch
 
-    from paperfold.nfm import NFM
-    from paperfold.nfm.model import build_network
-    from paperfold.planning.workspace import Workspace
+    from paperfold.manifold.workspace import Workspace
+    from paperfold.nfm.model import NFM, build_network
 
     torch.manual_seed(0)
     x, z = (g.ravel() for g in np.meshgrid(np.linspace(0.0, 8.0, 33), np.linspace(0.0, 4.0, 17)))
@@ -57,8 +56,8 @@ def toy_model():
     [0.05, 2]; seeded): a trained checkpoint for tests that need one quickly."""
     import numpy as np
 
+    from paperfold.manifold.workspace import Workspace
     from paperfold.nfm.train import TrainConfig, train
-    from paperfold.planning.workspace import Workspace
 
     rng = np.random.default_rng(4)
     x, z = rng.uniform(0.0, 4.0, 600), rng.uniform(0.05, 2.0, 600)

@@ -108,7 +108,7 @@ def test_a_strip_that_fails_from_flat_is_solved_by_continuation(monkeypatch):
     """Where the solve from the flat strip does not converge, the curve continues from the neighbouring strip
     and finds the same equilibrium."""
     from paperfold import lgb as calibration
-    from paperfold.rod import SolveError
+    from paperfold.rod.statics import SolveError
 
     lbar = np.array([4.0, 4.1, 4.2])
     ref = calibration.calibration_curve(lbar, 100)

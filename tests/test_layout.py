@@ -89,7 +89,7 @@ def _imports(path: Path) -> set[str]:
 
 def test_units_know_no_config_and_physics_loads_no_config():
     assert not {m for m in _imports(PKG / "units.py") if m.startswith("paperfold") or m == "pydantic"}
-    code = ("import sys, paperfold.rod, paperfold.referee.planar.sheet, paperfold.manifold.sampling; "
+    code = ("import sys, paperfold.rod, paperfold.rod.sheet, paperfold.manifold.sampling; "
             "print(sorted(m for m in sys.modules if m in ('paperfold.config', 'pydantic')))")
     r = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True)
     assert r.stdout.strip() == "[]", r.stdout

@@ -3,7 +3,8 @@
 import numpy as np
 import pytest
 
-from paperfold.rod import Constraints, RodModel, pin, solve_path
+from paperfold.rod.model import Constraints, RodModel, pin
+from paperfold.rod.statics import solve_path
 from paperfold.units import Material, gravito_bending_length
 
 

@@ -91,7 +91,7 @@ def test_a_changed_dataset_and_tabulation_are_refused(tmp_path):
     with pytest.raises(ArtifactError, match="nfm_dataset.parquet"):
         read_dataset(ds)
 
-    from paperfold.nfm import NFM
+    from paperfold.nfm.model import NFM
 
     model_file = tiny_checkpoint(tmp_path / "nfm.pt")
     model = NFM.load(model_file)

@@ -182,8 +182,8 @@ CONFIG_FILE = input_file("config file")
 
 
 def _cmd_hang(args: argparse.Namespace) -> dict:
-    from paperfold.rod import SolveError
     from paperfold.rod.cantilever import solve_hanging_strip
+    from paperfold.rod.statics import SolveError
 
     try:
         hs = solve_hanging_strip(args.lbar, args.n_edges, max_total_iter=args.max_iter)
@@ -237,8 +237,8 @@ def _cmd_simulate_point(args: argparse.Namespace) -> dict:
 
 
 def _cmd_verify(args: argparse.Namespace) -> dict:
+    from paperfold.experiments.verification import verify_trajectory
     from paperfold.manifold.dataset import load_sample_config
-    from paperfold.manifold.verification import verify_trajectory
     from paperfold.provenance import atomic_write_text, dumps
 
     model = _load_model(args.model)
@@ -292,7 +292,7 @@ def _print_verify(out: dict) -> None:
 
 
 def _load_model(path):
-    from paperfold.nfm import NFM, CheckpointError
+    from paperfold.nfm.model import NFM, CheckpointError
 
     try:
         return NFM.load(path)
@@ -318,7 +318,7 @@ def _cmd_query(args: argparse.Namespace) -> dict:
         raise CliError("give --x-bar and --z-bar (or --input points.csv --output preds.csv)")
     p = model.predict(np.array([args.x_bar]), np.array([args.z_bar]))
     raw = model.raw(np.array([args.x_bar]), np.array([args.z_bar]))[0]
-    from paperfold.nfm import OUTPUTS
+    from paperfold.nfm.model import OUTPUTS
 
     return {
         "x_bar": args.x_bar, "z_bar": args.z_bar,
@@ -454,7 +454,8 @@ def _cmd_plan(args: argparse.Namespace) -> dict:
 
 
 def _cmd_baseline(args: argparse.Namespace) -> dict:
-    from paperfold.baselines import BaselineError, run_baseline
+    from paperfold.baselines.run import run_baseline
+    from paperfold.rod.elastica import BaselineError
     from paperfold.trajectory import RobotFrame
 
     sc, settings, cfg = _scenario_args(args)
@@ -470,7 +471,6 @@ def _cmd_baseline(args: argparse.Namespace) -> dict:
 def _cmd_execute(args: argparse.Namespace) -> dict:
     import numpy as np
 
-    from paperfold.referee.planar import ExecutionError
     from paperfold.referee.planar.execute import (
         InfeasibleTrajectory,
         TrajectoryError,
@@ -478,7 +478,8 @@ def _cmd_execute(args: argparse.Namespace) -> dict:
         execute,
         load_trajectory,
     )
-    from paperfold.referee.planar.sheet import sheet_profile
+    from paperfold.rod.sheet import sheet_profile
+    from paperfold.rod.sheet_simulator import ExecutionError
 
     cfg = _config_sections(args.config)
     jaw_depth = float(cfg["robot"]["jaw"]["depth_m"])
@@ -592,7 +593,7 @@ def _cmd_fold(args: argparse.Namespace) -> dict:
 
     from paperfold.online.trial import fold_trial
     from paperfold.referee.planar.execute import Perturbation, TrajectoryError, draw_perturbation, load_trajectory
-    from paperfold.referee.planar.sheet import sheet_profile
+    from paperfold.rod.sheet import sheet_profile
 
     cfg = _config_sections(args.config)
     papers = cfg.get("papers", {})

@@ -377,14 +377,14 @@ class PerturbationSpreadConfig(Section):
 
 
 class SheetResolutionConfig(Section):
-    """The simulated sheet's rod (paperfold.referee.planar.sheet.SheetSpec); null = the simulator's own default."""
+    """The simulated sheet's rod (paperfold.rod.sheet.SheetSpec); null = the simulator's own default."""
 
     min_edges: int | None = Field(None, ge=4, description="at least this many edges (simulator default 100)")
     max_edge_m: float | None = Field(None, gt=0, description="edges no longer than this [m] (default 0.002)")
 
 
 class SimulatorStepConfig(Section):
-    """Load stepping of the simulated robot (paperfold.referee.planar.simulator.SheetSimulator); null = its default."""
+    """Load stepping of the simulated robot (paperfold.rod.sheet_simulator.SheetSimulator); null = its default."""
 
     max_step: float | None = Field(None, gt=0, description="longest gripper step [L_gb] (default 0.05)")
     max_turn: float | None = Field(None, gt=0, description="largest grip turn per step [rad] (default 3 deg)")

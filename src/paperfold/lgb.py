@@ -12,8 +12,8 @@ from dataclasses import dataclass, field
 import numpy as np
 from scipy.optimize import brentq
 
-from paperfold.rod import SolveError
 from paperfold.rod.cantilever import HangingStrip, solve_hanging_strip
+from paperfold.rod.statics import SolveError
 
 __all__ = [
     "CALIBRATION_EDGES",

@@ -37,8 +37,11 @@ from dataclasses import dataclass, field
 from pathlib import Path
 
 import numpy as np
+import pandas as pd
+from scipy.spatial.transform import Rotation
 
 from paperfold.manifold.quantities import share_above
+from paperfold.provenance import atomic_path, atomic_write_text, dumps, file_sha256
 
 __all__ = ["COLUMNS", "Trajectory", "RobotFrame", "write_trajectory", "finish_plan", "read_trajectory",
            "path_stats", "path_summary"]
@@ -63,8 +66,6 @@ class RobotFrame:
 
     def poses(self, x: np.ndarray, z: np.ndarray, alpha: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         """Positions ``(n, 3)`` and quaternions ``(n, 4)`` (x, y, z, w) of the grip in the base frame."""
-        from scipy.spatial.transform import Rotation
-
         base = Rotation.from_euler(self.euler_order, self.base_rotation_deg, degrees=True)
         p_paper = np.column_stack([x, np.zeros_like(x), z])
         pos = base.apply(p_paper) + np.asarray(self.base_position)
@@ -100,8 +101,6 @@ class Trajectory:
             raise ValueError("a trajectory needs at least two points")
 
     def table(self, frame: RobotFrame = RobotFrame()):
-        import pandas as pd
-
         x, z = self.x_bar * self.lgb, self.z_bar * self.lgb
         pos, quat = frame.poses(x, z, self.alpha)
         data = {"index": np.arange(len(x)), "x_bar": self.x_bar, "z_bar": self.z_bar, "alpha": self.alpha,
@@ -151,8 +150,6 @@ def path_summary(traj: Trajectory, scenario: dict, method: str, mu_s: float, pla
 
 def write_trajectory(path, traj: Trajectory, frame: RobotFrame = RobotFrame()) -> Path:
     """Write ``path`` (CSV) and its sidecar ``.json`` atomically; returns the sidecar's path."""
-    from paperfold.provenance import atomic_path, atomic_write_text, dumps, file_sha256
-
     path = Path(path)
     side = path.with_suffix(".json")
     table = traj.table(frame)
@@ -180,8 +177,6 @@ def finish_plan(traj: Trajectory, summary: dict, out=None, frame: RobotFrame | N
 
 def read_trajectory(path) -> tuple:
     """``(DataFrame, sidecar dict)`` of a trajectory CSV."""
-    import pandas as pd
-
     path = Path(path)
     df = pd.read_csv(path)
     side = path.with_suffix(".json")

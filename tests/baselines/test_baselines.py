@@ -11,11 +11,13 @@ import yaml
 from _cli import run_cli
 
 from paperfold import cli
-from paperfold.baselines import METHODS, BaselineError, baseline_trajectory, intuitive_path, record_baseline
 from paperfold.baselines import run as bl_run
+from paperfold.baselines.intuitive import intuitive_path
+from paperfold.baselines.run import METHODS, baseline_trajectory, record_baseline
 from paperfold.experiments.offline_times import CSV_COLUMNS, measure_offline_times, render_markdown, write_offline_times
 from paperfold.experiments.reference import TABLE_I, table_i
 from paperfold.planning.scenarios import PlanningSettings, scenario
+from paperfold.rod.elastica import BaselineError
 from paperfold.trajectory import COLUMNS
 
 ROOT = Path(__file__).resolve().parents[2]
@@ -248,7 +250,7 @@ def test_offline_times_table_shows_na_for_a_failed_method(monkeypatch):
 def test_offline_times_with_the_trained_network():
     if not MODEL.exists():
         pytest.skip(f"{MODEL} not trained")
-    from paperfold.nfm import NFM
+    from paperfold.nfm.model import NFM
     from paperfold.planning.scenarios import load_manifold_grid, plan_scenario
 
     model = NFM.load(MODEL)

@@ -3,9 +3,10 @@
 import numpy as np
 import pytest
 
-from paperfold.baselines import BaselineError, scenario_path, sota_path
+from paperfold.baselines.sota import scenario_path, sota_path
 from paperfold.config import paper
 from paperfold.manifold.sampling import _shoot, simulate_point
+from paperfold.rod.elastica import BaselineError
 from paperfold.units import Material, gravito_bending_length
 
 A4 = paper("A4")

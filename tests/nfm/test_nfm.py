@@ -13,10 +13,9 @@ import torch
 from _cli import run_cli
 
 from paperfold.figures.nfm import plot_loss_curve
-from paperfold.nfm import CHECKPOINT_FORMAT, NFM, CheckpointError
-from paperfold.nfm.model import targets_from_columns
+from paperfold.manifold.workspace import Workspace
+from paperfold.nfm.model import CHECKPOINT_FORMAT, NFM, CheckpointError, targets_from_columns
 from paperfold.nfm.train import TrainConfig, largest_batch, split_by_family, train, write_metrics
-from paperfold.planning.workspace import Workspace
 
 SMALL = TrainConfig(hidden=(48, 48), epochs=40, final_epochs=10, patience=5, threads=1, batch_start=64)
 
@@ -88,7 +87,7 @@ def test_the_network_gives_both_force_components(trained):
 def test_sheet_demand_accuracy_measures_the_demand(trained):
     """``sheet_demand_accuracy`` compares the network's D with the DER's D = |F_x| / (F_n + l - l_s) on the rows
     the planner may use: a perfect prediction scores 0, a 10 % error of F_x scores 10 % of D."""
-    from paperfold.planning.sheet import sheet_demand
+    from paperfold.manifold.quantities import sheet_demand
     from paperfold.nfm.evaluate import sheet_demand_accuracy
 
     cols, model, _, _ = trained

@@ -11,6 +11,7 @@ import numpy as np
 import pytest
 from _cli import toy_model
 
+from paperfold.manifold.workspace import Workspace
 from paperfold.online.camera import SimulatedCamera, lifted_centreline, rectangle_halves
 from paperfold.online.interfaces import CameraModel, Robot
 from paperfold.online.mpc import (
@@ -21,9 +22,8 @@ from paperfold.online.mpc import (
     nominal_poses,
     split_indices,
 )
-from paperfold.planning import plan
+from paperfold.planning.planner import plan
 from paperfold.planning.tabulation import GridManifold
-from paperfold.planning.workspace import Workspace
 from paperfold.trajectory import Trajectory, write_trajectory
 
 LGB, LENGTH, WIDTH = 0.048, 0.297, 0.210  # A4

@@ -8,10 +8,10 @@ workspace has a hole and a penalty region, so that the mask, the costs and the s
 import numpy as np
 import pytest
 
+from paperfold.manifold.workspace import Workspace
 from paperfold.online.mpc import ClosedLoop, MPCSettings, OnlineManifold
-from paperfold.planning import discretise, plan
-from paperfold.planning.tabulation import GridManifold
-from paperfold.planning.workspace import Workspace
+from paperfold.planning.planner import plan
+from paperfold.planning.tabulation import GridManifold, discretise
 
 LGB = 0.048
 

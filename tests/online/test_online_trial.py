@@ -13,11 +13,11 @@ import pytest
 import yaml
 from _cli import run_cli
 
+from paperfold.manifold.workspace import Workspace
 from paperfold.online.interfaces import CameraModel, RobotError
 from paperfold.online.mpc import OnlineManifold
 from paperfold.online.trial import fold_trial
-from paperfold.planning import plan
-from paperfold.planning.workspace import Workspace
+from paperfold.planning.planner import plan
 from paperfold.referee.planar.execute import draw_perturbation, load_trajectory
 from paperfold.trajectory import Trajectory, write_trajectory
 
@@ -163,7 +163,7 @@ def test_the_jitter_follows_the_nominal_waypoints(monkeypatch):
     """Part i's point j is missed by nominal waypoint b_i + j's jitter; the pose reported is the commanded one."""
     from paperfold.online.simulated import SimulatedRobot
     from paperfold.referee.planar.execute import Perturbation
-    from paperfold.referee.planar.simulator import ExecutionError, SheetSimulator
+    from paperfold.rod.sheet_simulator import ExecutionError, SheetSimulator
 
     sent, fail_at = [], [None]
 
@@ -215,8 +215,8 @@ def test_closed_loop_lands_nearer_the_target_on_the_trained_network():
 def test_the_closed_loop_with_a_tilted_calibrated_camera(setup, cli_run, tmp_path):
     """online.camera.calibration names a camera 30 deg from straight down: the trial renders and measures through
     it (not the inline straight-down keys) and folds the seeded trial as the straight-down camera does."""
-    from paperfold.online.charuco import Calibration, read_camera, write_camera
     from paperfold.online.camera import tilted_camera
+    from paperfold.online.charuco import Calibration, read_camera, write_camera
     from paperfold.online.interfaces import Intrinsics
 
     cam = tilted_camera(Intrinsics(), 30.0, 0.6, target_m=(0.15, 0.0))

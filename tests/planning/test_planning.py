@@ -12,23 +12,11 @@ import scipy.sparse as sp
 from matplotlib.path import Path as MplPath
 from scipy.sparse.csgraph import shortest_path as cs_shortest_path
 
-from paperfold.planning import (
-    Grid,
-    GridManifold,
-    HeightPenalty,
-    PlanningError,
-    Workspace,
-    discretise,
-    path_cost,
-    plan,
-    resample,
-    shortest_path,
-    smooth_banded,
-    smooth_iterative,
-    smooth_within,
-    ucs,
-)
-from paperfold.planning.search import neighbour_graph
+from paperfold.manifold.workspace import Workspace
+from paperfold.planning.planner import plan
+from paperfold.planning.search import PlanningError, neighbour_graph, path_cost, shortest_path, ucs
+from paperfold.planning.smooth import resample, smooth_banded, smooth_iterative, smooth_within
+from paperfold.planning.tabulation import Grid, GridManifold, HeightPenalty, discretise
 
 DATASET = Path(__file__).resolve().parents[2] / "results" / "dataset" / "nfm_dataset.parquet"
 

@@ -15,11 +15,12 @@ from _cli import run_cli
 from scipy.spatial.transform import Rotation
 
 from paperfold.config import default_config
-from paperfold.nfm import NFM
+from paperfold.manifold.workspace import Workspace
+from paperfold.nfm.model import NFM
 from paperfold.nfm.train import TrainConfig, train
-from paperfold.planning import discretise, shortest_path
 from paperfold.planning.scenarios import ScenarioError, parse_crease, scenario
-from paperfold.planning.workspace import Workspace
+from paperfold.planning.search import shortest_path
+from paperfold.planning.tabulation import discretise
 from paperfold.trajectory import COLUMNS, RobotFrame, Trajectory, read_trajectory, write_trajectory
 
 LGB, LENGTH = 0.048, 0.297  # A4

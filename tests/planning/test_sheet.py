@@ -6,18 +6,12 @@ import pytest
 import scipy.sparse as sp
 from scipy.sparse.csgraph import connected_components
 
-from paperfold.planning import plan
+from paperfold.gripper import jaw_ok, jaw_tip_height
+from paperfold.manifold.quantities import sheet_demand
+from paperfold.manifold.workspace import Workspace
+from paperfold.planning.planner import plan
+from paperfold.planning.sheet import SheetLimits, SheetManifold, bottleneck_path, plan_sheet
 from paperfold.planning.tabulation import GridManifold
-from paperfold.planning.sheet import (
-    SheetLimits,
-    SheetManifold,
-    bottleneck_path,
-    jaw_ok,
-    jaw_tip_height,
-    plan_sheet,
-    sheet_demand,
-)
-from paperfold.planning.workspace import Workspace
 
 H = 0.02  # tabulation spacing of the hand-made manifolds [L_gb]
 LENGTH = 10.0  # the sheet [L_gb]; F_n = 1 and l_s = 1 everywhere, so D = |F_x| / 10
@@ -190,7 +184,7 @@ def test_the_grid_knows_the_sheet_plan_open_and_closed_loop():
 def test_a_plan_the_jaw_refuses_is_an_infeasible_row_of_the_prediction_table(tmp_path):
     """The referee refuses a plan whose jaw goes into the table before anything moves: the row says so and
     measures nothing (it does not stop the table)."""
-    from paperfold.planning.prediction import prediction_row, render_markdown
+    from paperfold.experiments.prediction import prediction_row, render_markdown
     from paperfold.trajectory import Trajectory, write_trajectory
 
     lgb = 0.048
@@ -276,7 +270,7 @@ def test_a_flip_of_the_library_is_a_departure_judged_by_its_solved_peak(tmp_path
 
 
 def test_a_library_for_another_paper_or_other_limits_is_refused():
-    from paperfold.planning import PlanningError
+    from paperfold.planning.search import PlanningError
 
     lib = _library([[3.0, 0.5, 1.0]], [0.05])
     lib.check({"name": "X", "length_m": 0.5, "lgb_m": 0.05, "profile": "uniform"}, _limits())

@@ -4,8 +4,9 @@ import numpy as np
 import pytest
 from elastica import clamped_pinned
 
-from paperfold.rod import Constraints, RodModel, SolveError, clamp, pin, solve_equilibrium, solve_path
 from paperfold.rod.cantilever import hanging_strip_model
+from paperfold.rod.model import Constraints, RodModel, clamp, pin
+from paperfold.rod.statics import SolveError, solve_equilibrium, solve_path
 
 
 def _clamped_pinned_der(length, end, n):
@@ -66,7 +67,7 @@ def test_unconverged_solve_is_flagged():
     m = hanging_strip_model(3.0, 100)
     dl = m.dl
     c = Constraints([0, 1], [[-dl / 2, 0], [dl / 2, 0]])
-    from paperfold.rod import SolverOptions
+    from paperfold.rod.statics import SolverOptions
 
     eq = solve_equilibrium(m, c, m.straight(start=(-dl / 2, 0)), SolverOptions(max_iter=2))
     assert not eq.converged and not eq.success

@@ -8,8 +8,9 @@ import pytest
 from scipy.linalg import solve_banded
 
 from paperfold.manifold import sampling as sm
-from paperfold.rod import SolverOptions, continuation
 from paperfold.rod import _continuation_kernels as ck
+from paperfold.rod import continuation
+from paperfold.rod.statics import SolverOptions
 
 CFG = sm.SampleConfig(min_edges=80, dl=0.05)
 

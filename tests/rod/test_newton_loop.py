@@ -10,19 +10,10 @@ import pytest
 from scipy.linalg import LinAlgError
 from scipy.linalg.lapack import dpbtrs
 
-from paperfold.rod import (
-    Constraints,
-    RodModel,
-    SolverOptions,
-    _kernels,
-    cantilever,
-    clamp,
-    continuation,
-    pin,
-    solve_path,
-    statics,
-)
+from paperfold.rod import _kernels, cantilever, continuation, statics
 from paperfold.rod.cantilever import hanging_strip_model, solve_hanging_strip
+from paperfold.rod.model import Constraints, RodModel, clamp, pin
+from paperfold.rod.statics import SolverOptions, solve_path
 
 #: converged states agree to this (relative to the rod's extent)
 RTOL = 1e-10

@@ -3,8 +3,8 @@
 import numpy as np
 import pytest
 
-from paperfold.rod import BandMatrix, RodModel, turning_angles
-from paperfold.rod.energy import BendingEnergy, GravityEnergy, StretchingEnergy
+from paperfold.rod.energy import BandMatrix, BendingEnergy, GravityEnergy, StretchingEnergy, turning_angles
+from paperfold.rod.model import RodModel
 
 
 def _configs():

@@ -6,8 +6,8 @@ import numpy as np
 import pytest
 from scipy.optimize import brentq
 
-from paperfold.rod import RodModel, fix, pin
 from paperfold.rod.contact import Friction, TableContact, TableState
+from paperfold.rod.model import RodModel, fix, pin
 from paperfold.rod.selfcontact import SelfContact, crossings, layer_gaps
 
 DL, KS = 0.05, 5.5e6
@@ -161,7 +161,8 @@ def test_a_strip_pressed_onto_another_does_not_pass_through_it(mu_pp):
 
 
 def test_self_contact_changes_nothing_where_no_layers_touch():
-    from paperfold.referee.planar import SheetSimulator, SheetSpec
+    from paperfold.rod.sheet import SheetSpec
+    from paperfold.rod.sheet_simulator import SheetSimulator
 
     out = []
     for mu_pp, jaw in ((None, 0.0), (0.3, 0.0), (0.3, 0.02 / 0.048), (None, 0.02 / 0.048)):  # and the jaw's 20 mm

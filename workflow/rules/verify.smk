@@ -1,5 +1,5 @@
 # Physics re-checks of every trajectory (planner and baselines): the DER solved again along each path, the
-# network's errors there, and the table of all of them (src/paperfold/manifold/verification.py, `paperfold verify`).
+# network's errors there, and the table of all of them (src/paperfold/experiments/verification.py, `paperfold verify`).
 
 
 rule verify_trajectory:

@@ -1003,7 +1003,7 @@ $defs:
     type: object
   SheetResolutionConfig:
     additionalProperties: false
-    description: The simulated sheet's rod (paperfold.referee.planar.sheet.SheetSpec); null = the simulator's own default.
+    description: The simulated sheet's rod (paperfold.rod.sheet.SheetSpec); null = the simulator's own default.
     properties:
       min_edges:
         anyOf:
@@ -1055,7 +1055,7 @@ $defs:
     type: object
   SimulatorStepConfig:
     additionalProperties: false
-    description: Load stepping of the simulated robot (paperfold.referee.planar.simulator.SheetSimulator); null = its default.
+    description: Load stepping of the simulated robot (paperfold.rod.sheet_simulator.SheetSimulator); null = its default.
     properties:
       max_step:
         anyOf:

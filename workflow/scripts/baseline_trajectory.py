@@ -4,7 +4,7 @@ from pathlib import Path
 sys.path.insert(0, str(Path(snakemake.scriptdir)))
 from _log import redirect
 
-from paperfold.baselines import record_baseline
+from paperfold.baselines.run import record_baseline
 from paperfold.planning.scenarios import PlanningSettings, scenario
 from paperfold.trajectory import RobotFrame
 

@@ -5,7 +5,7 @@ sys.path.insert(0, str(Path(snakemake.scriptdir)))
 from _log import redirect
 
 from paperfold.nfm.evaluate import evaluate_files
-from paperfold.referee.planar.sheet import sheet_profile
+from paperfold.rod.sheet import sheet_profile
 
 redirect(snakemake)
 # the sheets whose whole-sheet demand is checked: every rectangular paper (D assumes a uniform width), l_s up to

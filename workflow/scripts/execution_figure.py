@@ -9,7 +9,7 @@ from paperfold.figures.experiments import plot_executions
 from paperfold.planning.scenarios import Scenario
 from paperfold.provenance import read_sidecar
 from paperfold.referee.planar.execute import TrajectoryError, execution_frames, load_trajectory
-from paperfold.referee.planar.simulator import ExecutionError
+from paperfold.rod.sheet_simulator import ExecutionError
 
 redirect(snakemake)
 spec = Scenario(**dict(snakemake.params.spec))

@@ -4,7 +4,7 @@ from pathlib import Path
 sys.path.insert(0, str(Path(snakemake.scriptdir)))
 from _log import redirect
 
-from paperfold.nfm import NFM
+from paperfold.nfm.model import NFM
 from paperfold.planning.scenarios import PLAN_CODE, build_manifold_grid
 from paperfold.provenance import file_sha256, provenance_record, write_sidecar
 

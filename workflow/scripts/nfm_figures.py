@@ -5,7 +5,7 @@ sys.path.insert(0, str(Path(snakemake.scriptdir)))
 from _log import redirect
 
 from paperfold.figures.nfm import plot_loss_curve, plot_manifolds
-from paperfold.nfm import NFM
+from paperfold.nfm.model import NFM
 
 redirect(snakemake)
 plot_manifolds(NFM.load(snakemake.input.model), snakemake.output.force, snakemake.output.alpha,

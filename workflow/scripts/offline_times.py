@@ -5,7 +5,7 @@ sys.path.insert(0, str(Path(snakemake.scriptdir)))
 from _log import redirect
 
 from paperfold.experiments.offline_times import measure_offline_times, write_offline_times
-from paperfold.nfm import NFM
+from paperfold.nfm.model import NFM
 from paperfold.planning.liftoff import LiftoffLibrary
 from paperfold.planning.scenarios import PlanningSettings
 from paperfold.planning.sheet import SheetManifold

@@ -4,7 +4,7 @@ from pathlib import Path
 sys.path.insert(0, str(Path(snakemake.scriptdir)))
 from _log import redirect
 
-from paperfold.manifold.verification import write_verification_table
+from paperfold.experiments.verification import write_verification_table
 
 redirect(snakemake)
 write_verification_table(snakemake.input.reports, snakemake.output.table, snakemake.output.csv,

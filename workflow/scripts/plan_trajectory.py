@@ -4,7 +4,7 @@ from pathlib import Path
 sys.path.insert(0, str(Path(snakemake.scriptdir)))
 from _log import redirect
 
-from paperfold.nfm import NFM
+from paperfold.nfm.model import NFM
 from paperfold.planning.scenarios import PlanningSettings, load_manifold_grid, plan_scenario, scenario
 from paperfold.trajectory import RobotFrame
 

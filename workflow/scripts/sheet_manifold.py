@@ -5,9 +5,9 @@ sys.path.insert(0, str(Path(snakemake.scriptdir)))
 from _log import redirect
 
 from paperfold.manifold.dataset import read_dataset
+from paperfold.manifold.workspace import read_workspace
 from paperfold.nfm.model import NFM
 from paperfold.planning.sheet import SHEET_CODE, build_sheet_manifold
-from paperfold.planning.workspace import read_workspace
 from paperfold.provenance import file_sha256, provenance_record, write_sidecar
 
 redirect(snakemake)

@@ -5,7 +5,7 @@ sys.path.insert(0, str(Path(snakemake.scriptdir)))
 import pandas as pd
 from _log import redirect
 
-from paperfold.planning.prediction import COLUMNS, prediction_row, render_markdown
+from paperfold.experiments.prediction import COLUMNS, prediction_row, render_markdown
 from paperfold.planning.sheet import SheetManifold
 from paperfold.provenance import atomic_path, atomic_write_text, provenance_record, utc_now, write_sidecar
 

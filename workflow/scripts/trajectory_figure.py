@@ -5,7 +5,7 @@ sys.path.insert(0, str(Path(snakemake.scriptdir)))
 from _log import redirect
 
 from paperfold.figures.trajectories import plot_trajectory
-from paperfold.nfm import NFM
+from paperfold.nfm.model import NFM
 from paperfold.planning.tabulation import GridManifold
 from paperfold.trajectory import read_trajectory
 

@@ -6,9 +6,9 @@ sys.path.insert(0, str(Path(snakemake.scriptdir)))
 from _log import redirect
 
 from paperfold.figures.trajectories import plot_half_folds, plot_lgb_sweep
-from paperfold.nfm import NFM
-from paperfold.planning.tabulation import GridManifold
+from paperfold.nfm.model import NFM
 from paperfold.planning.scenarios import PlanningSettings, plan_lgb_sweep
+from paperfold.planning.tabulation import GridManifold
 from paperfold.provenance import file_sha256
 from paperfold.trajectory import read_trajectory
 

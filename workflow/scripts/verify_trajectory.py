@@ -4,9 +4,9 @@ from pathlib import Path
 sys.path.insert(0, str(Path(snakemake.scriptdir)))
 from _log import redirect
 
+from paperfold.experiments.verification import verify_trajectory
 from paperfold.manifold.dataset import sample_config
-from paperfold.manifold.verification import verify_trajectory
-from paperfold.nfm import NFM
+from paperfold.nfm.model import NFM
 from paperfold.provenance import atomic_write_text, dumps, file_sha256
 
 redirect(snakemake)

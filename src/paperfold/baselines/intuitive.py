@@ -15,7 +15,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from paperfold.baselines.sota import BaselineError
+from paperfold.rod.elastica import BaselineError
 
 __all__ = ["M_POINTS", "IntuitivePath", "intuitive_path"]
 
@@ -44,7 +44,7 @@ class IntuitivePath:
 def intuitive_path(c: float, m: int = M_POINTS) -> IntuitivePath:
     """The half circle of radius ``c / 2`` [m] from the grip at the origin to ``(c, 0)``, in ``m`` steps.
 
-    Raises :class:`~paperfold.baselines.sota.BaselineError` for a crease ``c`` that is not a finite positive
+    Raises :class:`~paperfold.rod.elastica.BaselineError` for a crease ``c`` that is not a finite positive
     distance or an ``m`` below 1.
     """
     if not (isinstance(c, (int, float, np.floating, np.integer)) and np.isfinite(c) and c > 0):

@@ -11,7 +11,7 @@ goal, out, scenario, method, provenance``), so that everything downstream reads 
   ``|F_x| / F_n`` *of the SOTA model itself* along its path (what it ignores when planning), ``ls_bar`` = its
   suspended length; ``cost`` = the sum of that column.
 
-Where a method cannot fold a scenario it raises :class:`~paperfold.baselines.sota.BaselineError`;
+Where a method cannot fold a scenario it raises :class:`~paperfold.rod.elastica.BaselineError`;
 :func:`run_baseline` passes it on (the CLI exits 2) and :func:`record_baseline` (the pipeline) writes a failure
 record instead: the CSV with only its header row (no made-up path) and a sidecar with ``"status": "failed"``
 and the ``"reason"``.
@@ -25,7 +25,10 @@ from pathlib import Path
 import numpy as np
 
 from paperfold.baselines.intuitive import M_POINTS, intuitive_path
-from paperfold.baselines.sota import BaselineError, sota_path
+from paperfold.baselines.sota import sota_path
+from paperfold.provenance import atomic_path, atomic_write_text, dumps, provenance_record, utc_now
+from paperfold.rod.elastica import BaselineError
+from paperfold.trajectory import COLUMNS, RobotFrame, Trajectory, path_summary, write_trajectory
 from paperfold.units import MU_S
 
 __all__ = ["METHODS", "SOTA_START_M", "SOTA_POINTS", "baseline_trajectory", "run_baseline", "record_baseline",
@@ -52,8 +55,6 @@ def _check_method(method: str) -> None:
 
 
 def _provenance(method: str, config: dict | None, scenario: str) -> dict:
-    from paperfold.provenance import provenance_record, utc_now
-
     # the scenario and the method are in what the version keys on: one config makes many trajectories
     rec = provenance_record({"scenario": scenario, "method": method, **(config or {})},
                             code=("paperfold.baselines.run",), kind="trajectory")
@@ -65,11 +66,9 @@ def baseline_trajectory(sc, method: str, *, mu_s: float = MU_S, config: dict | N
     """``(Trajectory, summary)`` of baseline ``method`` for the :class:`~paperfold.planning.scenarios.Scenario` ``sc``.
 
     ``plan_seconds`` is the wall time of the path computation alone. Raises
-    :class:`~paperfold.baselines.sota.BaselineError` where the method cannot fold ``sc`` and
+    :class:`~paperfold.rod.elastica.BaselineError` where the method cannot fold ``sc`` and
     :class:`ValueError` for an unknown ``method``.
     """
-    from paperfold.trajectory import Trajectory, path_summary
-
     _check_method(method)
     lgb = sc.lgb
     t0 = time.perf_counter()
@@ -98,10 +97,8 @@ def baseline_trajectory(sc, method: str, *, mu_s: float = MU_S, config: dict | N
 def run_baseline(sc, method: str, *, mu_s: float = MU_S, out=None, frame=None, config: dict | None = None) -> dict:
     """Compute baseline ``method`` for ``sc`` and (with ``out``) write its trajectory CSV + sidecar; the summary.
 
-    Raises :class:`~paperfold.baselines.sota.BaselineError` where the method fails; nothing is written then.
+    Raises :class:`~paperfold.rod.elastica.BaselineError` where the method fails; nothing is written then.
     """
-    from paperfold.trajectory import RobotFrame, write_trajectory
-
     traj, summary = baseline_trajectory(sc, method, mu_s=mu_s, config=config)
     summary["out"] = None if out is None else str(out)
     if out is not None:
@@ -115,9 +112,6 @@ def write_failure(out, sc, method: str, reason: str, *, mu_s: float = MU_S, seco
 
     ``seconds``: how long the method ran before it gave up (``plan_seconds``; null if not known).
     """
-    from paperfold.provenance import atomic_path, atomic_write_text, dumps
-    from paperfold.trajectory import COLUMNS
-
     _check_method(method)
     out = Path(out)
     summary = {"scenario": sc.as_dict(), "method": method, "status": "failed", "reason": str(reason), "points": 0,

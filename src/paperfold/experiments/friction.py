@@ -50,7 +50,7 @@ def sweep_scenario(scenario, methods, coefficients, root: str | Path = "results/
     from paperfold.experiments.grid import get_method
     from paperfold.provenance import file_sha256
     from paperfold.referee.planar.execute import InfeasibleTrajectory, TrajectoryError, execute, load_trajectory
-    from paperfold.referee.planar.simulator import ExecutionError
+    from paperfold.rod.sheet_simulator import ExecutionError
     from paperfold.units import JAW_DEPTH_M
 
     jaw = JAW_DEPTH_M if jaw_depth_m is None else float(jaw_depth_m)

@@ -260,7 +260,7 @@ def run_trial(scenario: Scenario, method: str | Method, trial: int, settings: Tr
     provenance the row carries."""
     from paperfold.provenance import file_sha256, read_sidecar
     from paperfold.referee.planar.execute import INFEASIBLE_PREFIX, InfeasibleTrajectory, TrajectoryError, load_trajectory
-    from paperfold.referee.planar.simulator import ExecutionError
+    from paperfold.rod.sheet_simulator import ExecutionError
 
     m = method if isinstance(method, Method) else get_method(method)
     path = Path(trajectory) if trajectory is not None else m.trajectory_path(scenario.plan)

@@ -96,7 +96,7 @@ def measure_offline_times(names, papers: dict, settings, *, model=None, model_pa
     """Time the NFM planner and the SOTA baseline on the scenarios ``names`` (``["A4_0.25", "A4_half"]``).
 
     ``papers`` and ``settings`` (:class:`~paperfold.planning.scenarios.PlanningSettings`) as in config.yaml. With
-    ``model`` (an :class:`~paperfold.nfm.NFM` loaded from ``model_path``) the NFM planner is timed on a table
+    ``model`` (an :class:`~paperfold.nfm.model.NFM` loaded from ``model_path``) the NFM planner is timed on a table
     of the network: with ``tabulate`` made (and its one-off cost timed) here, otherwise the one in
     ``grid_path`` (made anew where missing or stale); one untimed plan of the first scenario
     warms up the planner's imports before the timed plans. Without ``model`` only the SOTA baseline is timed
@@ -105,7 +105,6 @@ def measure_offline_times(names, papers: dict, settings, *, model=None, model_pa
     seconds)``), ``config`` (``planning.sheet``), ``jaw`` (``robot.jaw``): the sheet planner is timed too.
     """
     from paperfold.baselines.run import baseline_trajectory
-    from paperfold.baselines.sota import BaselineError
     from paperfold.planning.scenarios import (
         ScenarioError,
         build_manifold_grid,
@@ -115,6 +114,7 @@ def measure_offline_times(names, papers: dict, settings, *, model=None, model_pa
         split_scenario_name,
     )
     from paperfold.provenance import code_version, utc_now
+    from paperfold.rod.elastica import BaselineError
 
     names = list(names)
     if not names:

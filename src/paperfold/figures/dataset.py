@@ -6,7 +6,7 @@ import numpy as np
 
 from paperfold.figures import pyplot
 from paperfold.manifold.dataset import read_dataset
-from paperfold.planning.workspace import Workspace
+from paperfold.manifold.workspace import Workspace
 from paperfold.provenance import atomic_path
 
 __all__ = ["plot_coverage", "plot_workspace"]

@@ -17,8 +17,17 @@ import numpy as np
 import pyarrow as pa
 import pyarrow.parquet as pq
 
+from paperfold.config import load_config
 from paperfold.manifold.sampling import SAMPLE_COLUMNS, SampleConfig, sample_shard
-from paperfold.provenance import atomic_path, code_version, dumps, file_sha256, provenance_record, write_sidecar
+from paperfold.provenance import (
+    atomic_path,
+    code_version,
+    dumps,
+    file_sha256,
+    provenance_record,
+    verify_artifact,
+    write_sidecar,
+)
 from paperfold.units import Material
 
 __all__ = [
@@ -92,8 +101,6 @@ def sample_config(sampling: dict, sim: dict) -> SampleConfig:
 
 def load_sample_config(config_path=None) -> SampleConfig:
     """The sampling resolution of a config file (validated, :mod:`paperfold.config`), or of the defaults."""
-    from paperfold.config import load_config
-
     cfg = load_config(config_path).as_dict()
     return sample_config(cfg["sampling"], cfg["simulation"])
 
@@ -187,8 +194,6 @@ def merge_shards(shards, out_path, summary_path=None, config: dict | None = None
 def read_dataset(path) -> tuple[dict[str, np.ndarray], dict]:
     """Columns and provenance of a merged dataset; a damaged file is a :class:`ShardError` naming it, one changed
     since its sidecar recorded its hash an :class:`~paperfold.provenance.ArtifactError` (no sidecar: not checked)."""
-    from paperfold.provenance import verify_artifact
-
     verify_artifact(path)
     try:
         table = pq.read_table(path)

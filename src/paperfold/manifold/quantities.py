@@ -11,6 +11,8 @@ project), angles in radians.
   ``F_t = |F_x|``, valid samples have ``F_n >= 0``.
 - ``lambda = F_t / F_n`` (:func:`friction_demand`): the friction coefficient the table must supply so the
   flat part does not slide; ``inf`` where ``F_n <= 0``.
+- ``D = |F_x| / (F_n + l - l_s)`` (:func:`sheet_demand`, ``l`` the sheet's length): the whole sheet's friction
+  demand, the part still on the table pressed down by ``F_n`` and by its own weight (docs/planning.md).
 - ``psi = atan2(F_x, F_n)`` (:func:`force_direction`), signed, in ``(-pi/2, pi/2)`` where ``F_n > 0``;
   ``lambda = |tan psi|`` (:func:`lambda_from_direction`), what the network predicts instead of ``lambda``.
 - ``alpha = pi - theta_N`` (:func:`grip_angle`), ``theta_N`` the tangent angle of the last edge
@@ -23,7 +25,7 @@ from __future__ import annotations
 
 import numpy as np
 
-__all__ = ["friction_demand", "force_direction", "lambda_from_direction", "grip_angle", "grip_angle_of_edge",
+__all__ = ["friction_demand", "sheet_demand", "force_direction", "lambda_from_direction", "grip_angle", "grip_angle_of_edge",
            "share_above", "PSI_MARGIN"]
 
 #: ``psi`` is clipped this far inside ``+-pi/2`` before ``tan`` (``lambda`` stays finite, about 1e9)
@@ -36,6 +38,17 @@ def friction_demand(fx, fn):
     with np.errstate(divide="ignore", invalid="ignore"):
         lam = np.where(fn > 0, np.abs(fx) / np.where(fn > 0, fn, 1.0), np.inf)
     return float(lam) if lam.ndim == 0 else lam
+
+
+def sheet_demand(fx, fn, ls, length_bar: float):
+    """``D = |F_x| / (F_n + l - l_s)`` [-]: the whole sheet's friction demand; ``inf`` where the normal force on
+    the lying part is not positive (the sheet lifted off whole), NaN where an input is."""
+    fx, fn, ls = (np.asarray(a, dtype=float) for a in (fx, fn, ls))
+    normal = fn + float(length_bar) - ls
+    with np.errstate(divide="ignore", invalid="ignore"):
+        d = np.where(normal > 0, np.abs(fx) / np.where(normal > 0, normal, 1.0), np.inf)
+    d = np.where(np.isnan(normal) | np.isnan(fx), np.nan, d)
+    return float(d) if d.ndim == 0 else d
 
 
 def force_direction(fx, fn):

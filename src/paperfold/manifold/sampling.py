@@ -16,14 +16,19 @@ The grip is pinned (free rotation), so ``M_N = 0`` holds by construction.
 
 from __future__ import annotations
 
+from collections import Counter
 from dataclasses import dataclass
 from functools import cached_property
 
 import numpy as np
+from scipy.integrate import solve_ivp
+from scipy.optimize import brentq
+from tqdm import tqdm
 
 from paperfold.manifold.quantities import friction_demand, grip_angle_of_edge
-from paperfold.rod import Constraints, RodModel, SolverOptions
 from paperfold.rod import continuation as cont
+from paperfold.rod.model import Constraints, RodModel
+from paperfold.rod.statics import SolverOptions
 from paperfold.units import KB_BAR, WEIGHT_BAR
 
 __all__ = [
@@ -212,8 +217,6 @@ def _solve(problem, mu0: float, q0: np.ndarray, cfg: SampleConfig, ls: float | N
 
 def _shoot(ls: float, fx: float, fn: float):
     """Continuous elastica from q_C (tangent (-1, 0), zero moment) under the table force (fx, fn)."""
-    from scipy.integrate import solve_ivp
-
     def rhs(_s, y):
         c, sn = np.cos(y[2]), np.sin(y[2])
         return [c, sn, y[3] / KB_BAR, -(c * y[5] - sn * y[4]), 0.0, WEIGHT_BAR]
@@ -233,8 +236,6 @@ def _end_moments(ls: float, fxs: np.ndarray, fn: float) -> np.ndarray:
     """End moments of :func:`_shoot` for each ``F_x`` of ``fxs``: all the shots integrated together as one
     system (vectorised over the shots; its adaptive steps are those of the hardest shot), those within
     :data:`SCAN_RESHOOT` of zero shot again singly, so that their signs are the root search's."""
-    from scipy.integrate import solve_ivp
-
     m = len(fxs)
 
     def rhs(_s, y):
@@ -272,8 +273,6 @@ def seed_state(ls: float, cfg: SampleConfig, fn_fraction: float | None = None) -
     root search on single shots, then sample it at the DER nodes. The DER solve that follows corrects the
     O(dl^2) difference.
     """
-    from scipy.optimize import brentq
-
     if fn_fraction is None:
         fn_fraction = default_fn_fraction(ls)
     fn = fn_fraction * ls
@@ -461,10 +460,6 @@ def sample_shard(ls_values, cfg: SampleConfig = SampleConfig(), progress: bool =
     ``summary`` counts rows kept, rejected by reason, families, failed families and the families whose
     continuation from the neighbour stalled and were seeded afresh.
     """
-    from collections import Counter
-
-    from tqdm import tqdm
-
     ls_values = np.asarray(ls_values, dtype=float)
     if np.any(np.diff(ls_values) <= 0):
         raise ValueError("ls values of a shard must be strictly ascending")

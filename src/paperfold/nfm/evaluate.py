@@ -2,9 +2,14 @@
 
 from __future__ import annotations
 
+import json
+
 import numpy as np
 
+from paperfold.manifold.dataset import read_dataset
+from paperfold.manifold.quantities import sheet_demand
 from paperfold.nfm.model import NFM
+from paperfold.provenance import atomic_write_text, dumps, file_sha256, provenance_record, sidecar_path
 
 __all__ = ["accuracy", "sheet_demand_accuracy", "QUANTITIES", "SHEET_DEMAND_TARGET", "evaluate_files"]
 
@@ -40,8 +45,6 @@ def sheet_demand_accuracy(model: NFM, cols: dict[str, np.ndarray], length_bar: f
     ``length_bar`` on held-out DER samples where the DER's ``D < d_max`` and ``l_s <= ls_max_bar`` (the part of the
     manifold the sheet planner may use): median, 90th percentile and maximum ``|D_net - D_DER|``, and the same of
     ``F_n`` relative to ``1 + F_n``."""
-    from paperfold.planning.sheet import sheet_demand
-
     ls = np.asarray(cols["ls_bar"], dtype=float)
     d_true = sheet_demand(cols["fx_bar"], cols["fn_bar"], ls, length_bar)
     sel = (d_true < d_max) & (ls <= ls_max_bar)
@@ -60,10 +63,6 @@ def sheet_demand_accuracy(model: NFM, cols: dict[str, np.ndarray], length_bar: f
 
 def _train_seconds(model_path):
     """The training time from the model's sidecar (kept out of the checkpoint's bytes), or None."""
-    import json
-
-    from paperfold.provenance import sidecar_path
-
     side = sidecar_path(model_path)
     return json.loads(side.read_text()).get("train_seconds") if side.is_file() else None
 
@@ -71,9 +70,6 @@ def _train_seconds(model_path):
 def evaluate_files(model_path, holdout_path, out_json, sheets: dict | None = None) -> dict:
     """:func:`accuracy` of a checkpoint on a held-out file, written as JSON with provenance; with ``sheets``
     (``{paper: (length_bar, ls_max_bar)}``) also :func:`sheet_demand_accuracy` per paper, under ``sheet_demand``."""
-    from paperfold.manifold.dataset import read_dataset
-    from paperfold.provenance import atomic_write_text, dumps, file_sha256, provenance_record
-
     model = NFM.load(model_path)
     cols, hprov = read_dataset(holdout_path)
     acc = accuracy(model, cols)

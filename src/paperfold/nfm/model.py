@@ -31,6 +31,7 @@ the dataset's mean and standard deviation (eq. 15), and both travel in the check
 from __future__ import annotations
 
 import io
+import json
 from dataclasses import dataclass, field
 from pathlib import Path
 
@@ -38,6 +39,8 @@ import numpy as np
 
 from paperfold.config import PAPER_HIDDEN  # the paper's network (Sec. IV-B), declared with the config
 from paperfold.manifold.quantities import force_direction, lambda_from_direction
+from paperfold.manifold.workspace import Workspace
+from paperfold.provenance import atomic_path, dumps, verify_artifact
 
 __all__ = ["OUTPUTS", "FEATURES", "ACTIVATIONS", "CHECKPOINT_FORMAT", "CheckpointError", "NFM", "build_network",
            "input_features", "targets_from_columns"]
@@ -54,10 +57,6 @@ ACTIVATIONS = ("relu", "silu", "tanh", "gelu")
 
 def _plain(obj):
     """``obj`` as plain JSON types (numpy scalars and arrays converted), so ``weights_only`` loading works."""
-    import json
-
-    from paperfold.provenance import dumps
-
     return json.loads(dumps(obj))
 
 
@@ -161,9 +160,7 @@ class NFM:
         return np.asarray(self.workspace_outline().contains(x_bar, z_bar), dtype=bool)
 
     def workspace_outline(self):
-        """The :class:`paperfold.planning.workspace.Workspace` of the training data."""
-        from paperfold.planning.workspace import Workspace
-
+        """The :class:`paperfold.manifold.workspace.Workspace` of the training data."""
         if self.workspace is None:
             raise CheckpointError("this model carries no workspace outline")
         if not hasattr(self, "_ws"):
@@ -174,8 +171,6 @@ class NFM:
     def save(self, path) -> None:
         """Write the checkpoint atomically (weights, standardisation, architecture, workspace, meta)."""
         import torch
-
-        from paperfold.provenance import atomic_path
 
         blob = {
             "format": CHECKPOINT_FORMAT,
@@ -205,8 +200,6 @@ class NFM:
         path = Path(path)
         if not path.is_file():
             raise CheckpointError(f"{path}: no such model file (train one: snakemake -j2 results/model/nfm.pt)")
-        from paperfold.provenance import verify_artifact
-
         verify_artifact(path)  # its bytes are the ones its sidecar recorded (ArtifactError), where it has one
         try:
             blob = torch.load(path, map_location="cpu", weights_only=True)

@@ -22,15 +22,22 @@ Every loss measures each output in units of its accuracy target (``TrainConfig.t
 from __future__ import annotations
 
 import csv
+import ctypes
 import hashlib
 import math
 import time
 from dataclasses import asdict, dataclass
+from pathlib import Path
 
 import numpy as np
+from tqdm import tqdm
 
 from paperfold.config import TrainingConfig
+from paperfold.manifold.dataset import read_dataset
+from paperfold.manifold.quantities import friction_demand
+from paperfold.manifold.workspace import Workspace, read_workspace
 from paperfold.nfm.model import NFM, OUTPUTS, build_network, input_features, targets_from_columns
+from paperfold.provenance import atomic_path, dumps, file_sha256, provenance_record, write_sidecar
 
 __all__ = ["TrainConfig", "EpochRecord", "train", "write_metrics", "split_by_family",
            "validation_errors", "pin_threads"]
@@ -66,9 +73,6 @@ def pin_threads(threads: int) -> None:
     itself use fewer threads than it was given (its dynamic adjustment, on by default); a product split
     over another count of threads sums in another order. So MKL's adjustment is switched off here too.
     """
-    import ctypes
-    from pathlib import Path
-
     import torch
 
     torch.set_num_threads(int(threads))
@@ -98,8 +102,6 @@ def split_by_family(ls_bar: np.ndarray, val_fraction: float, seed: int) -> tuple
 def validation_errors(model: NFM, cols: dict[str, np.ndarray], idx: np.ndarray, lam_max: float = 1.0) -> dict:
     """Median, 90th percentile and worst error of ``lambda, alpha, ls_bar`` on the rows ``idx`` where the
     DER's ``lambda < lam_max`` (the same measure as :func:`paperfold.nfm.evaluate.accuracy`)."""
-    from paperfold.manifold.quantities import friction_demand
-
     idx = np.asarray(idx)
     lam = friction_demand(cols["fx_bar"][idx], cols["fn_bar"][idx])
     sel = idx[lam < lam_max]
@@ -194,8 +196,6 @@ def train(cols: dict[str, np.ndarray], cfg: TrainConfig = TrainConfig(), *, prog
     the per-epoch records (one per Adam epoch, one per L-BFGS iteration). Same data, config and thread
     count -> the same weights, bit for bit."""
     import torch
-    from tqdm import tqdm
-
     pin_threads(cfg.threads)
     torch.use_deterministic_algorithms(True)
     torch.manual_seed(cfg.seed)
@@ -306,8 +306,6 @@ def train(cols: dict[str, np.ndarray], cfg: TrainConfig = TrainConfig(), *, prog
 
 def write_metrics(history: list[EpochRecord], path) -> None:
     """The per-epoch metrics as CSV (atomic)."""
-    from paperfold.provenance import atomic_path
-
     with atomic_path(path) as tmp, open(tmp, "w", newline="") as f:
         # wall seconds are left out: the same schedule gives the same bytes (the total is in the model's sidecar)
         fields = [k for k in EpochRecord.__dataclass_fields__ if k != "seconds"]
@@ -323,16 +321,12 @@ def train_from_dataset(dataset_path, model_path, metrics_path, training: dict | 
 
     The checkpoint records the dataset version id and file hash, the training config, the code version and
     a copy of the dataset's workspace outline (for ``in_workspace`` and the planner): the dataset artifact
-    ``workspace_path`` (``results/dataset/workspace.json``, :func:`paperfold.planning.workspace.write_workspace`),
+    ``workspace_path`` (``results/dataset/workspace.json``, :func:`paperfold.manifold.workspace.write_workspace`),
     or, without one, the same outline built from the dataset here. What is recorded of the outline is its
     geometry and the hash of that geometry, not the file's hash: the file also carries its own provenance
     (the code version of the whole package), and the checkpoint's bytes must depend on the config, the
     dataset and the training code only.
     """
-    from paperfold.manifold.dataset import read_dataset
-    from paperfold.planning.workspace import Workspace, read_workspace
-    from paperfold.provenance import dumps, file_sha256, provenance_record, write_sidecar
-
     training = dict(training or {})
     if threads is not None:
         training["threads"] = int(threads)

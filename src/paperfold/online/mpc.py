@@ -37,11 +37,12 @@ from pathlib import Path
 
 import numpy as np
 
+from paperfold.manifold.workspace import Workspace
 from paperfold.online.interfaces import Camera, CameraModel, Robot, RobotError
 from paperfold.online.perception import Measurement, PerceptionError, PerceptionSettings, measure
-from paperfold.planning import PlanningError, discretise, plan
-from paperfold.planning.tabulation import Grid, ManifoldFunction
-from paperfold.planning.workspace import Workspace
+from paperfold.planning.planner import plan
+from paperfold.planning.search import PlanningError
+from paperfold.planning.tabulation import Grid, ManifoldFunction, discretise
 from paperfold.units import PENALTY_LS_BAR
 
 __all__ = ["MPCSettings", "OnlineManifold", "StepLog", "MPCResult", "ClosedLoop", "nominal_poses", "split_indices",
@@ -93,14 +94,14 @@ class OnlineManifold:
 
     @classmethod
     def from_model(cls, model, table, lgb: float, penalty_ls_bar: float = PENALTY_LS_BAR) -> OnlineManifold:
-        """From a loaded :class:`~paperfold.nfm.NFM` and its tabulation."""
+        """From a loaded :class:`~paperfold.nfm.model.NFM` and its tabulation."""
         return cls(table, network_alpha(model), model.workspace_outline(), float(lgb), float(penalty_ls_bar))
 
     @classmethod
     def load(cls, model_path, lgb: float, penalty_ls_bar: float = PENALTY_LS_BAR, grid_path=None,
              spacing: float = 0.01) -> OnlineManifold:
         """Load the network and its tabulation (``grid_path`` if it was made from this model, else made now)."""
-        from paperfold.nfm import NFM
+        from paperfold.nfm.model import NFM
         from paperfold.planning.scenarios import load_manifold_grid
 
         model = NFM.load(model_path)
@@ -180,7 +181,7 @@ class MPCResult:
 
 
 def network_alpha(model):
-    """``f(x̄, z̄) -> {"alpha"}`` straight from an :class:`~paperfold.nfm.NFM`'s network: the same numbers
+    """``f(x̄, z̄) -> {"alpha"}`` straight from an :class:`~paperfold.nfm.model.NFM`'s network: the same numbers
     as ``model.predict(...)["alpha"]`` without the other outputs and the workspace test, for the loop
     (evaluated on one thread; torch's thread setting is restored after each call)."""
     import torch

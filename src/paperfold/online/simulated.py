@@ -46,7 +46,7 @@ class SimulatedRobot:
         """Move the grip through ``(x [m], z [m], alpha [rad])`` rows in order (straight moves between them).
 
         Raises :class:`~paperfold.online.interfaces.RobotError` where the sheet has no equilibrium even with
-        bisected steps (:class:`~paperfold.referee.planar.simulator.ExecutionError`)."""
+        bisected steps (:class:`~paperfold.rod.sheet_simulator.ExecutionError`)."""
         poses = np.asarray(poses, dtype=float).reshape(-1, 3)
         if self.part_starts is None:
             start = self.sheet.commanded

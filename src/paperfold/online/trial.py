@@ -200,9 +200,9 @@ def fold_trial(poses: np.ndarray, meta: dict, paper_entry: dict, model, *, close
     frames_dir, animation : path, optional
         Write the annotated frames as PNGs into this folder / as a GIF (see the module docstring).
     profile : str, optional
-        ``uniform`` or ``diagonal``; default from the paper's name (:func:`paperfold.referee.planar.sheet.sheet_profile`).
+        ``uniform`` or ``diagonal``; default from the paper's name (:func:`paperfold.rod.sheet.sheet_profile`).
     resolution, simulator : dict, optional
-        :class:`~paperfold.referee.planar.sheet.SheetSpec` and :class:`~paperfold.referee.planar.simulator.SheetSimulator`
+        :class:`~paperfold.rod.sheet.SheetSpec` and :class:`~paperfold.rod.sheet_simulator.SheetSimulator`
         settings, as for ``execute``.
     keep_frames : bool
         Also return the annotated images (``"images"``, BGR arrays; not JSON).
@@ -225,7 +225,7 @@ def fold_trial(poses: np.ndarray, meta: dict, paper_entry: dict, model, *, close
     from paperfold.online.perception import PerceptionSettings
     from paperfold.online.simulated import SimulatedRobot
     from paperfold.referee.planar.execute import Perturbation
-    from paperfold.referee.planar.sheet import sheet_profile
+    from paperfold.rod.sheet import sheet_profile
 
     config = dict(config or {})
     poses = np.asarray(poses, dtype=float)

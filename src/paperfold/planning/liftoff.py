@@ -6,7 +6,7 @@ A *flip* lifts the sheet up the zero-horizontal-force lift curve to a suspended 
 grip angle down to an *entry* near the grasp, where the grid part of a plan begins: the lifted strip folded over
 into a loop. The move's poses lie off the zero-moment manifold (the grip is turned against its moment), so the
 dataset cannot say what the sheet's friction demand is there; the DER of the whole sheet on the table does
-(:class:`paperfold.referee.planar.simulator.SheetSimulator`, with a table friction of :data:`STICK_MU`, so that nothing
+(:class:`paperfold.rod.sheet_simulator.SheetSimulator`, with a table friction of :data:`STICK_MU`, so that nothing
 slides: ``D`` = the table's total ``|F_x| / F_n`` on every load step of the move, and the sheet's largest
 curvature on every accepted shape).
 
@@ -37,6 +37,15 @@ from dataclasses import asdict, dataclass, field
 from functools import cached_property
 
 import numpy as np
+
+from paperfold.gripper import jaw_ok
+from paperfold.manifold.quantities import sheet_demand
+from paperfold.planning.search import PlanningError
+from paperfold.planning.sheet import SheetCells, SheetLimits
+from paperfold.provenance import atomic_path, write_npz
+from paperfold.rod.contact import Friction
+from paperfold.rod.sheet import SheetSpec
+from paperfold.rod.sheet_simulator import ExecutionError, SheetSimulator
 
 __all__ = ["STICK_MU", "SEGMENTS", "LiftoffLibrary", "build_liftoff", "build_standups", "entry_lattice", "flip_up_poses",
            "standup_entries"]
@@ -83,8 +92,6 @@ class LiftoffLibrary:
     def standup_admissible(self, limits) -> np.ndarray:
         """The stand-ups solved to their entry with the curvature within ``limits`` and the jaw clear of the table
         at every pose."""
-        from paperfold.planning.sheet import jaw_ok
-
         su = self.standup
         if su is None or not len(su["entry"]):
             return np.zeros(0, dtype=bool)
@@ -104,15 +111,11 @@ class LiftoffLibrary:
     @cached_property
     def within(self) -> np.ndarray:
         """:meth:`admissible` under the limits the library was solved for."""
-        from paperfold.planning.sheet import SheetLimits
-
         return self.admissible(SheetLimits(**self.limits))
 
     def admissible(self, limits) -> np.ndarray:
         """The flips solved to their entry with the curvature within ``limits`` and the jaw clear of the table at
         every pose of the move."""
-        from paperfold.planning.sheet import jaw_ok
-
         if not len(self.start):
             return np.zeros(0, dtype=bool)
         mv = self.all_move_poses()
@@ -135,8 +138,6 @@ class LiftoffLibrary:
     def check(self, paper: dict, limits) -> None:
         """Raise :class:`~paperfold.planning.search.PlanningError` unless the library was solved for this paper and
         these limits."""
-        from paperfold.planning.search import PlanningError
-
         want = asdict(limits)
         for key in ("length_m", "lgb_m", "profile"):
             a, b = self.paper.get(key), paper.get(key)
@@ -149,8 +150,6 @@ class LiftoffLibrary:
                                     f"limit is {v} (rebuild it)")
 
     def save(self, path) -> None:
-        from paperfold.provenance import atomic_path, write_npz
-
         with atomic_path(path) as tmp, open(tmp, "wb") as fh:
             write_npz(fh, {"paper": np.array(json.dumps(self.paper, sort_keys=True)),
                            "limits": np.array(json.dumps(self.limits, sort_keys=True)),
@@ -171,8 +170,6 @@ class LiftoffLibrary:
 
     @classmethod
     def load(cls, path) -> LiftoffLibrary:
-        from paperfold.planning.sheet import SheetCells
-
         with np.load(path, allow_pickle=False) as d:
             cells = None
             if "cells_grid" in d:
@@ -223,10 +220,6 @@ def build_liftoff(sm, limits, paper: dict, *, radius_bar: float, ls_from, spacin
     DER finds no equilibrium, the sheet leaves the table, the curvature passes the limit, or the demand passes
     ``demand_cap`` (a flip that needs a friction coefficient above it is of no use to a plan on a real table; the
     cap bounds what is solved, since such moves are the ones the DER solves most slowly)."""
-    from paperfold.referee.planar.sheet import SheetSpec
-    from paperfold.referee.planar.simulator import ExecutionError, SheetSimulator
-    from paperfold.rod.contact import Friction
-
     t0 = time.process_time()
     L = sm.lift
     ok = limits.valid(L, L["z_bar"]) & (L["ls_bar"] <= limits.ls_max_bar)
@@ -287,8 +280,6 @@ def standup_entries(sm, limits, spacing_bar: float, demand_max: float) -> np.nda
     within every limit where its whole-sheet demand ``D`` is at most ``demand_max`` (where the zero-moment states
     need hardly any horizontal force, near where the ``F_x = 0`` surface of :func:`build_standups` meets them), with
     the dataset's ``alpha`` there: ``(n, 3)``."""
-    from paperfold.planning.sheet import sheet_demand
-
     h = float(spacing_bar)
     wx0, wx1, wz0, wz1 = sm.workspace.bounds
     gx = np.arange(1, int(np.floor(min(wx1, 2.0 * limits.ls_max_bar) / h)) + 1) * h
@@ -342,10 +333,6 @@ def build_standups(sm, limits, paper: dict, *, ls_from: float, stand: tuple[floa
     stand-up is abandoned (``inf`` from there on) where the DER finds no equilibrium, the sheet leaves the table, the
     curvature passes the limit or the demand passes ``demand_cap``. Returns the dict of
     :attr:`LiftoffLibrary.standup`."""
-    from paperfold.referee.planar.sheet import SheetSpec
-    from paperfold.referee.planar.simulator import ExecutionError, SheetSimulator
-    from paperfold.rod.contact import Friction
-
     t0 = time.process_time()
     entries = np.asarray(entries, dtype=float).reshape(-1, 3)
     n_pose = int(stand_poses) + int(roll_poses) + int(final_poses)

@@ -13,10 +13,10 @@ from dataclasses import dataclass, field
 import numpy as np
 from scipy.sparse.csgraph import breadth_first_order
 
-from paperfold.planning.tabulation import Grid, HeightPenalty, ManifoldFunction, discretise, ls_admissible
+from paperfold.manifold.workspace import Workspace
 from paperfold.planning.search import SEARCHES, PlanningError, neighbour_graph
 from paperfold.planning.smooth import WEIGHT_DATA, WEIGHT_SMOOTH, resample, smooth_within
-from paperfold.planning.workspace import Workspace
+from paperfold.planning.tabulation import Grid, HeightPenalty, ManifoldFunction, discretise, ls_admissible
 
 __all__ = ["PlanResult", "PlanningError", "plan", "DEFAULT_SEARCH"]
 

@@ -16,7 +16,13 @@ from pathlib import Path
 
 import numpy as np
 
-from paperfold.config import PlanningConfig
+from paperfold.config import PlanningConfig, validate_section
+from paperfold.planning.planner import plan
+from paperfold.planning.search import PlanningError
+from paperfold.planning.tabulation import GridManifold, HeightPenalty, discretise
+from paperfold.provenance import file_sha256, provenance_record, utc_now, verify_artifact, write_sidecar
+from paperfold.rod.sheet import sheet_profile
+from paperfold.trajectory import Trajectory, finish_plan, path_summary
 from paperfold.units import PENALTY_LS_BAR
 
 __all__ = ["ScenarioError", "Scenario", "PlanningSettings", "DEFAULT_PENALTY_LS_BAR", "parse_crease",
@@ -75,9 +81,7 @@ class Scenario:
 
     @property
     def profile(self) -> str:
-        """The simulated sheet's width profile (:func:`paperfold.referee.planar.sheet.sheet_profile`)."""
-        from paperfold.referee.planar.sheet import sheet_profile
-
+        """The simulated sheet's width profile (:func:`paperfold.rod.sheet.sheet_profile`)."""
         return sheet_profile(self.paper)
 
     def as_dict(self) -> dict:
@@ -107,8 +111,6 @@ class PlanningSettings:
 
     @classmethod
     def from_dict(cls, d: dict | None) -> PlanningSettings:
-        from paperfold.config import validate_section
-
         p = validate_section(PlanningConfig, dict(d or {}), "planning")
         return cls(p.delta_m, p.start_m, p.goal_offset_m, p.n_points, p.mu_s, p.grid_spacing_bar, p.search,
                    p.height_penalty.z_min_m, p.height_penalty.weight, p.length_margin_m, p.snap_start)
@@ -204,8 +206,6 @@ def experiment_scenario(name: str, papers: dict, narrow=(), settings: PlanningSe
 
 def build_manifold_grid(model, spacing: float, model_sha256: str | None = None):
     """The network tabulated over its workspace's bounding box (what the planner reads per cell)."""
-    from paperfold.planning.tabulation import GridManifold
-
     x0, x1, z0, z1 = model.workspace_outline().bounds
     h = float(spacing)
     bounds = (max(0.0, x0 - 2 * h), x1 + 2 * h, max(0.0, z0 - 2 * h), z1 + 2 * h)
@@ -220,9 +220,6 @@ def load_manifold_grid(model, model_path, grid_path=None, spacing: float = 0.01,
     A table changed since its sidecar recorded its hash is refused (:class:`~paperfold.provenance.ArtifactError`),
     not rebuilt over: a stored version that changed is a fault to report; a table without a sidecar is not checked.
     """
-    from paperfold.planning.tabulation import GridManifold
-    from paperfold.provenance import file_sha256, verify_artifact, write_sidecar
-
     sha = file_sha256(model_path)
     if grid_path is not None and Path(grid_path).exists():
         verify_artifact(grid_path)
@@ -241,15 +238,13 @@ def load_manifold_grid(model, model_path, grid_path=None, spacing: float = 0.01,
 
 def _nearest_valid_start(grid, ws, sc: Scenario, settings: PlanningSettings, hp) -> list[float] | None:
     """The centre [m] of the valid cell nearest to the scenario's start, on the cells the planner uses."""
-    from paperfold.planning import discretise
-
     cells = discretise(grid, ws, settings.delta_m / sc.lgb, penalty_ls_bar=sc.penalty_ls_bar, height_penalty=hp)
     c = cells.nearest_valid_cell(sc.start[0] / sc.lgb, sc.start[1] / sc.lgb)
     return None if c is None else [float(v) * sc.lgb for v in cells.centre(c)]
 
 
 #: the code that plans a scenario (the plan stage's code version, recorded in the sidecar)
-PLAN_CODE = ("paperfold.nfm", "paperfold.planning.scenarios", "paperfold.trajectory")
+PLAN_CODE = ("paperfold.nfm.model", "paperfold.planning.scenarios", "paperfold.trajectory")
 
 
 def plan_scenario(sc: Scenario, model, model_sha256: str, grid, settings: PlanningSettings, out=None, frame=None,
@@ -259,11 +254,6 @@ def plan_scenario(sc: Scenario, model, model_sha256: str, grid, settings: Planni
     ``grid`` is the :class:`GridManifold` of ``model`` (see :func:`load_manifold_grid`); ``alpha``,
     ``lambda`` and ``l_s`` along the smoothed path come from the network itself.
     """
-    from paperfold.planning import PlanningError, plan
-    from paperfold.planning.tabulation import HeightPenalty
-    from paperfold.provenance import provenance_record, utc_now
-    from paperfold.trajectory import Trajectory, finish_plan, path_summary
-
     ws = model.workspace_outline()
     lgb = sc.lgb
     hp = None

@@ -15,7 +15,7 @@ The plan (:func:`plan_sheet`):
 
 1. **Lift-off.** It starts at the flat grasp ``(0, 0)``, ``alpha = 0``, and lifts along the zero-horizontal-force
    lift curve (the heavy elastica with ``F_x = 0`` and no moment at either end, solved by the DER's continuous
-   twin, :mod:`paperfold.baselines.sota`): ``D = 0`` there. Where it leaves the curve is the planner's choice:
+   twin, :mod:`paperfold.rod.elastica`): ``D = 0`` there. Where it leaves the curve is the planner's choice:
    every valid cell the curve passes through is a departure. The *flips* (up the lift curve, then a straight
    move of position and grip angle down to an entry near the grasp), solved once per paper by the DER of the whole
    sheet (:mod:`paperfold.planning.liftoff`), are departures too, each with its solved peak demand, and so are the
@@ -36,52 +36,35 @@ The plan (:func:`plan_sheet`):
 from __future__ import annotations
 
 import json
+import sys
 import time
 from dataclasses import dataclass, field
 
 import numpy as np
 import scipy.sparse as sp
+from scipy.interpolate import LinearNDInterpolator
 from scipy.sparse.csgraph import breadth_first_order, dijkstra, minimum_spanning_tree
 
-from paperfold.planning.tabulation import GridManifold
+from paperfold.gripper import jaw_ok, jaw_tip_height
+from paperfold.manifold.quantities import grip_angle, sheet_demand
+from paperfold.manifold.workspace import Workspace
+from paperfold.planning.scenarios import ScenarioError
 from paperfold.planning.search import PlanningError
 from paperfold.planning.smooth import resample, smooth_within
-from paperfold.planning.workspace import Workspace
+from paperfold.planning.tabulation import GridManifold
+from paperfold.provenance import atomic_path, provenance_record, utc_now, write_npz
+from paperfold.rod.elastica import BaselineError, Lift
+from paperfold.rod.sheet import sheet_profile
+from paperfold.trajectory import Trajectory, finish_plan, path_summary
+from paperfold.units import KB_BAR
 
-__all__ = ["SHEET_FIELDS", "SheetManifold", "SheetLimits", "SheetPlan", "sheet_demand", "jaw_tip_height",
-           "jaw_ok", "build_sheet_manifold", "plan_sheet", "bottleneck_path", "lift_curve", "liftoff_paper",
-           "sheet_path", "SheetCells", "sheet_cells"]
+__all__ = ["SHEET_FIELDS", "SheetManifold", "SheetLimits", "SheetPlan", "build_sheet_manifold", "plan_sheet",
+           "bottleneck_path", "lift_curve", "liftoff_paper", "sheet_path", "SheetCells", "sheet_cells"]
 
 #: the fields the sheet planner reads (the network's forces, l_s and alpha; the dataset's curvature; nondimensional;
 #: ``fx_bar`` signed, ``fn_bar`` the table's upward force on the suspended region at the lift-off point)
 SHEET_FIELDS = ("fx_bar", "fn_bar", "ls_bar", "alpha", "kappa_bar_max")
 _GUARD = np.finfo(float).tiny  # a sparse graph drops exact zeros: a zero weight is stored as this
-
-
-def sheet_demand(fx, fn, ls, length_bar: float):
-    """``D = |F_x| / (F_n + l - l_s)`` [-]: the whole sheet's friction demand; ``inf`` where the normal force on
-    the lying part is not positive (the sheet lifted off whole), NaN where an input is."""
-    fx, fn, ls = (np.asarray(a, dtype=float) for a in (fx, fn, ls))
-    normal = fn + float(length_bar) - ls
-    with np.errstate(divide="ignore", invalid="ignore"):
-        d = np.where(normal > 0, np.abs(fx) / np.where(normal > 0, normal, 1.0), np.inf)
-    d = np.where(np.isnan(normal) | np.isnan(fx), np.nan, d)
-    return float(d) if d.ndim == 0 else d
-
-
-def jaw_tip_height(z, alpha, depth):
-    """Height of the jaw's tip, ``z + d sin(alpha)`` (same unit as ``z`` and ``depth``): the jaw continues the
-    sheet's tangent beyond the grip along ``(-cos alpha, sin alpha)``."""
-    return np.asarray(z, dtype=float) + float(depth) * np.sin(np.asarray(alpha, dtype=float))
-
-
-def jaw_ok(z, alpha, depth: float, clearance: float, tol: float = 1e-12):
-    """The jaw's tip on or above the table, and ``clearance`` above it where the jaw points down (``alpha > pi``).
-    The flat grasp and a landing at ``alpha = pi`` touch the table, which is allowed."""
-    tip = jaw_tip_height(z, alpha, depth)
-    a = np.asarray(alpha, dtype=float)
-    with np.errstate(invalid="ignore"):
-        return (tip >= -tol) & ((a <= np.pi) | (tip >= clearance - tol))
 
 
 @dataclass(frozen=True)
@@ -111,10 +94,7 @@ def lift_curve(ls_max: float = 6.84, ls_step: float = 0.01, ls_start: float = 0.
     """The zero-horizontal-force lift curve from the flat grasp: one heavy-elastica state per ``l_s`` of
     ``ls_start:ls_step:`` up to ``ls_max`` or where it leaves the primary branch (``F_x = 0``, no moment at the
     lift-off point nor at the grip). Columns ``ls_bar, x_bar, z_bar, alpha, fx_bar, fn_bar, kappa_bar_max``."""
-    from paperfold.baselines.sota import BaselineError, _Lift
-    from paperfold.units import KB_BAR
-
-    lift = _Lift(ls_start, ls_max)
+    lift = Lift(ls_start, ls_max)
     rows = []
     for ls in np.arange(ls_start, lift.l_max + 1e-9, ls_step):
         try:
@@ -122,7 +102,7 @@ def lift_curve(ls_max: float = 6.84, ls_step: float = 0.01, ls_start: float = 0.
         except BaselineError:
             break
         y = st.dense(401)
-        rows.append((st.ls, *st.grip, st.alpha, 0.0, st.fn, float(np.max(np.abs(y[3]))) / KB_BAR))
+        rows.append((st.ls, *st.grip, grip_angle(st.theta_grip), 0.0, st.fn, float(np.max(np.abs(y[3]))) / KB_BAR))
     a = np.array(rows, dtype=float)
     keys = ("ls_bar", "x_bar", "z_bar", "alpha", "fx_bar", "fn_bar", "kappa_bar_max")
     return {k: a[:, i].copy() for i, k in enumerate(keys)}
@@ -143,8 +123,6 @@ class SheetManifold:
         return out
 
     def save(self, path) -> None:
-        from paperfold.provenance import atomic_path, write_npz
-
         t = self.table
         with atomic_path(path) as tmp, open(tmp, "wb") as fh:
             write_npz(fh, {"_grid": np.array([t.x0, t.z0, t.hx, t.hz]), "_keys": np.array(list(t.fields), dtype=str),
@@ -176,8 +154,6 @@ def build_sheet_manifold(cols: dict, workspace: Workspace, spacing: float = 0.01
     triangles of its grip positions (:class:`scipy.interpolate.LinearNDInterpolator`). Without ``model`` every
     field is the dataset's, so interpolated, NaN outside their hull.
     """
-    from scipy.interpolate import LinearNDInterpolator
-
     missing = [k for k in SHEET_FIELDS if k not in cols]
     if missing:
         raise KeyError(f"the dataset has no {missing} (rebuild it: the sheet planner needs {list(SHEET_FIELDS)})")
@@ -720,8 +696,6 @@ def sheet_limits(sc, paper: dict | None, sheet_cfg: dict, jaw: dict) -> tuple[Sh
 def liftoff_paper(sc, paper: dict | None) -> dict:
     """What a lift-off library is solved for (:func:`paperfold.planning.liftoff.build_liftoff`): the scenario's
     paper, its length, ``L_gb`` and outline profile."""
-    from paperfold.referee.planar.sheet import sheet_profile
-
     width = (paper or {}).get("width")
     return {"name": sc.paper, "length_m": float(sc.length), "lgb_m": float(sc.lgb),
             "profile": sheet_profile(sc.paper) if width is not None else "uniform"}
@@ -734,17 +708,11 @@ def plan_sheet_scenario(sc, sm: SheetManifold, settings, sheet_cfg: dict, paper:
     to be this paper's under these limits), ``None``: the lift curve only. A plan whose peak demand exceeds
     ``mu_s - margin`` is written all the same, with a warning on stderr naming the waypoint and the value (the
     sidecar's ``peak_warning``)."""
-    import sys
-
-    from paperfold.planning.scenarios import ScenarioError
-    from paperfold.provenance import provenance_record, utc_now
-    from paperfold.trajectory import Trajectory, finish_plan, path_summary
-
     lgb = sc.lgb
     lim, lim_info = sheet_limits(sc, paper, sheet_cfg, jaw)
     z_lo, z_hi = (float(v) / lgb for v in sheet_cfg["goal_z_m"])
     goal_x = sc.goal[0] / lgb
-    want = liftoff_paper(sc, paper) if library is not None else None  # (imports the sheet's outline: not planning)
+    want = liftoff_paper(sc, paper) if library is not None else None
     t0 = time.perf_counter()
     try:
         if library is not None:

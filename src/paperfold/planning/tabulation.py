@@ -24,7 +24,7 @@ from pathlib import Path
 
 import numpy as np
 
-from paperfold.planning.workspace import Workspace
+from paperfold.manifold.workspace import Workspace
 from paperfold.provenance import atomic_path, write_npz
 
 __all__ = ["ManifoldFunction", "GridManifold", "HeightPenalty", "Grid", "discretise", "ls_admissible", "MANIFOLD_KEYS"]

@@ -1,28 +1,4 @@
-"""Planar discrete elastic rod: energies (paper eqs. 4-6), boundary conditions and static solves."""
-
-from paperfold.rod.energy import BandMatrix, EnergyTerm, edge_strains, turning_angles
-from paperfold.rod.model import Constraints, RodModel, clamp, fix, pin
-from paperfold.rod.statics import (
-    Equilibrium,
-    SolveError,
-    SolverOptions,
-    solve_equilibrium,
-    solve_path,
-)
-
-__all__ = [
-    "BandMatrix",
-    "Constraints",
-    "EnergyTerm",
-    "Equilibrium",
-    "RodModel",
-    "SolveError",
-    "SolverOptions",
-    "clamp",
-    "edge_strains",
-    "fix",
-    "pin",
-    "solve_equilibrium",
-    "solve_path",
-    "turning_angles",
-]
+"""Planar discrete elastic rod: energies (paper eqs. 4-6, :mod:`.energy`), the rod and its boundary conditions
+(:mod:`.model`), static solves (:mod:`.statics`, :mod:`.continuation`), the table's contact (:mod:`.contact`,
+:mod:`.selfcontact`), the heavy elastica's BVP (:mod:`.elastica`) and the whole sheet on the table (:mod:`.sheet`,
+:mod:`.sheet_simulator`)."""

@@ -65,7 +65,7 @@ def solve_hanging_strip(
     options: SolverOptions = SolverOptions(),
     max_total_iter: int = 500,
 ) -> HangingStrip:
-    """Solve the hanging strip; raises :class:`~paperfold.rod.SolveError` if it fails.
+    """Solve the hanging strip; raises :class:`~paperfold.rod.statics.SolveError` if it fails.
 
     Starts from ``q0`` or from the flat strip with a direct Newton solve (at most 30 iterations); if that
     fails (long strips, whose linearised deflection is far off), the weight is ramped up from a load whose

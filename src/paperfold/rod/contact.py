@@ -335,7 +335,7 @@ class TableContact:
         ``viscosity`` ``c > 0`` adds ``c / 2 |q - state.q|^2`` to the step's problem: one step of an implicit
         gradient flow, which exists (a convex problem near ``state.q`` for ``c`` large enough) where the
         equilibrium the sheet was on has vanished. A sequence of them follows a snap-through to the
-        equilibrium it ends in (:class:`paperfold.referee.planar.simulator.SheetSimulator`); the reported forces then
+        equilibrium it ends in (:class:`paperfold.rod.sheet_simulator.SheetSimulator`); the reported forces then
         include the viscous force ``c (q - state.q)``.
         """
         if not (np.isfinite(viscosity) and viscosity >= 0):

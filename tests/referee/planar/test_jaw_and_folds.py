@@ -6,7 +6,8 @@ from types import SimpleNamespace
 import numpy as np
 import pytest
 
-from paperfold.referee.planar.execute import InfeasibleTrajectory, SheetRobot, check_jaw, execute, half_fold, jaw_tip_heights
+from paperfold.gripper import jaw_tip_heights
+from paperfold.referee.planar.execute import InfeasibleTrajectory, SheetRobot, check_jaw, execute, half_fold
 
 COARSE = {"min_edges": 40, "max_edge_m": 0.01}
 

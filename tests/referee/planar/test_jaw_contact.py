@@ -4,9 +4,10 @@ the gripper's force and work, and it changes nothing where the sheet does not re
 import numpy as np
 import pytest
 
-from paperfold.referee.planar import SheetSimulator, SheetSpec
 from paperfold.rod.contact import Friction
 from paperfold.rod.selfcontact import SelfContact, layer_gaps
+from paperfold.rod.sheet import SheetSpec
+from paperfold.rod.sheet_simulator import SheetSimulator
 
 JAW = 1.2  # [L_gb]: a long jaw, so that the sheet's loop reaches it
 #: the grip turned over until the jaw points down beside the loop the sheet makes above its lying part, then moved

@@ -4,9 +4,10 @@ very sticky table (mu = 10) lets the simulated sheet slide."""
 import numpy as np
 import pytest
 
-from paperfold.referee.planar import SheetSimulator, SheetSpec
 from paperfold.referee.planar.noslip import no_slip_demand
 from paperfold.rod.contact import Friction
+from paperfold.rod.sheet import SheetSpec
+from paperfold.rod.sheet_simulator import SheetSimulator
 
 
 def test_no_slip_demand_equals_the_dataset_equilibrium():

@@ -3,10 +3,11 @@
 import numpy as np
 import pytest
 
-from paperfold.referee.planar import SheetSimulator, SheetSpec
 from paperfold.referee.planar.execute import fold_length, spin_error
-from paperfold.rod import RodModel, pin
 from paperfold.rod.contact import Friction, TableContact, TableState
+from paperfold.rod.model import RodModel, pin
+from paperfold.rod.sheet import SheetSpec
+from paperfold.rod.sheet_simulator import SheetSimulator
 
 
 def _pull(mu_s, mu_k, n_steps=140):
@@ -241,7 +242,7 @@ def test_cardboard_snaps_open_and_the_energy_it_releases_closes_the_work_balance
     simulator must say so: one snap event that jumps by more than an L_gb, then SheetLost. The snap releases
     energy (its step's work minus energy gained minus friction is positive: what a real snap turns into motion);
     the snap's own balance is that definition, so the 1 % check below tests every other step of the path."""
-    from paperfold.referee.planar.simulator import ExecutionError, SheetLost
+    from paperfold.rod.sheet_simulator import ExecutionError, SheetLost
 
     sim = SheetSimulator(SheetSpec(0.2794, 0.132), Friction(0.12, 0.12))
     path = [(0.3, 0.6, 1.3), (0.9, 0.55, 2.8), (1.2, 0.5, 3.15), (1.5, 0.6, 3.2), (1.7, 0.55, 3.5), (1.8, 0.5, 3.8)]
@@ -267,7 +268,7 @@ COARSE = {"min_edges": 40, "max_edge_m": 0.01}
 def moves(monkeypatch):
     """``SheetSimulator.move_to`` recorded per half (by its mu_s), not simulated; ``fail[mu_s] = k`` makes that
     half's call ``k`` (from 1) raise ExecutionError."""
-    from paperfold.referee.planar.simulator import ExecutionError
+    from paperfold.rod.sheet_simulator import ExecutionError
 
     log = {"calls": {}, "fail": {}}
 

@@ -22,7 +22,7 @@ AGREEMENT_COLUMNS = ("scenario", "paper", "crease", "method", "target_fold_lengt
 def _run(fn):
     """``(status, sliding, fold, cpu_s, failure)`` of one engine's execution ``fn()``."""
     from paperfold.referee.planar.execute import InfeasibleTrajectory, TrajectoryError
-    from paperfold.referee.planar.simulator import ExecutionError
+    from paperfold.rod.sheet_simulator import ExecutionError
 
     t0 = time.process_time()
     try:

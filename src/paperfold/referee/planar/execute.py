@@ -32,7 +32,7 @@ through: a smooth, two-sided segment in the simulator's exact contact (:mod:`pap
 push on the sheet is part of the gripper's force and work.
 
 **No fold** (fold length NaN, :func:`half_fold`, status ``no_fold`` with the reason): a half whose sheet left
-the table (:class:`~paperfold.referee.planar.simulator.SheetLost`: lifted off whole, e.g. sprung up after a snap-through);
+the table (:class:`~paperfold.rod.sheet_simulator.SheetLost`: lifted off whole, e.g. sprung up after a snap-through);
 a far edge that ends behind the grip (``l + d < x_grip - tol``: the loop was pushed back under the gripper); a
 top layer longer than the bottom one by more than ``tol`` (``x_e - x_k > l - (x_e - x_k) + tol``: the ideal
 crease would lay the gripped edge beyond the far one). ``(x_e - d) / 2`` means a fold length only where none of
@@ -53,15 +53,16 @@ from pathlib import Path
 
 import numpy as np
 
-from paperfold.referee.planar.sheet import SheetSpec
-from paperfold.referee.planar.simulator import ExecutionError, SheetSimulator
+from paperfold.gripper import jaw_tip_heights
 from paperfold.rod.contact import Friction
+from paperfold.rod.sheet import SheetSpec
+from paperfold.rod.sheet_simulator import ExecutionError, SheetSimulator
 from paperfold.units import JAW_DEPTH_M, MU_K, MU_S
 
 __all__ = ["EXECUTION_STATUSES", "INFEASIBLE_PREFIX", "Execution", "ExecutionFrames", "HalfResult",
            "InfeasibleTrajectory", "PERTURBATION_SPREAD", "Perturbation", "SheetRobot", "TrajectoryError", "check_jaw",
-           "draw_perturbation", "execute", "execution_frames", "fold_length", "half_fold", "jaw_tip_heights",
-           "load_trajectory", "perturbed_poses", "spin_error"]
+           "draw_perturbation", "execute", "execution_frames", "fold_length", "half_fold", "load_trajectory",
+           "perturbed_poses", "spin_error"]
 
 #: an execution's status (module docstring), the words of the grid's trial rows
 EXECUTION_STATUSES = ("completed", "incomplete", "no_fold", "infeasible", "error")
@@ -81,13 +82,6 @@ class InfeasibleTrajectory(TrajectoryError):
     def __init__(self, message: str, waypoint: int, pose: tuple, depth_m: float):
         super().__init__(message)
         self.waypoint, self.pose, self.depth_m = int(waypoint), tuple(float(v) for v in pose), float(depth_m)
-
-
-def jaw_tip_heights(poses_m: np.ndarray, jaw_depth_m: float) -> np.ndarray:
-    """Height [m] of the jaw's tip, ``z + d_jaw sin alpha``, for each gripper state ``(x, z, alpha)`` (module
-    docstring)."""
-    p = np.asarray(poses_m, dtype=float).reshape(-1, 3)
-    return p[:, 1] + float(jaw_depth_m) * np.sin(p[:, 2])
 
 
 def check_jaw(poses_m: np.ndarray, jaw_depth_m: float, tolerance_m: float, index: int = 0) -> None:

@@ -1,11 +1,11 @@
 """The no-slip decision: does a gripper path need the sheet to slide, whatever the table's friction?
 
-On a very sticky table the simulated sheet may still slide (:class:`~paperfold.referee.planar.simulator.SheetSimulator`):
+On a very sticky table the simulated sheet may still slide (:class:`~paperfold.rod.sheet_simulator.SheetSimulator`):
 a grip that pushes a barely lifted sheet forward must slide it or compress it, since a lifted region of length
 ``l_s`` and height ``h`` takes up only about ``h^2 / l_s`` of a push. Which one happens is decided here by solving
 the **no-slip problem** along the path: the lying part of the sheet held where it lies (each lying node at its
 flat position, ``x`` and ``z``), the lifted part in equilibrium under the gripper's clamp
-(:func:`~paperfold.referee.planar.sheet.grip_constraints`), the lift-off node moving so that every held node is pressed
+(:func:`~paperfold.rod.sheet.grip_constraints`), the lift-off node moving so that every held node is pressed
 on the table (its reaction ``R_z >= 0``) and no lifted node is below it. The **friction demand** of a state is
 what the lying block then needs against the normal force it has: ``|sum R_x| / sum R_z`` over the held nodes
 (a rigid block holds iff ``|sum T| <= mu sum N``, the simulator's block-slip rule).
@@ -24,8 +24,9 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from paperfold.referee.planar.sheet import SheetSpec, grip_constraints
-from paperfold.rod import SolverOptions, fix, solve_equilibrium
+from paperfold.rod.model import fix
+from paperfold.rod.sheet import SheetSpec, grip_constraints
+from paperfold.rod.statics import SolverOptions, solve_equilibrium
 
 __all__ = ["NoSlipPath", "no_slip_demand"]
 
@@ -73,7 +74,7 @@ def no_slip_demand(spec: SheetSpec, grips, max_step: float = 0.02, max_turn: flo
     ``grips`` ``(n, 3)`` (nondimensional, like :meth:`SheetSimulator.move_to`), split into steps of at most
     ``max_step`` [L_gb] and ``max_turn`` [rad].
 
-    ``start``: a :class:`~paperfold.referee.planar.simulator.SheetSimulator` whose state the path starts from instead (its
+    ``start``: a :class:`~paperfold.rod.sheet_simulator.SheetSimulator` whose state the path starts from instead (its
     grip, its shape, its lying run from ``q_0`` held where it lies): the decision from a state the sheet slid to.
     """
     model = spec.model()

@@ -1,7 +1,7 @@
 """Prediction against the referee: each plan's predicted peak whole-sheet demand beside the sliding the simulated
 robot measures when it executes the plan (``results/tables/sliding_prediction.{md,csv}``, docs/planning.md).
 
-The prediction is :func:`paperfold.planning.sheet.sheet_demand` along the plan's points: for a sheet plan its
+The prediction is :func:`paperfold.manifold.quantities.sheet_demand` along the plan's points: for a sheet plan its
 sidecar's ``peak_demand`` (the points sent, a flip's checked by the whole-sheet DER), for any other plan the dataset's
 fields (:class:`~paperfold.planning.sheet.SheetManifold`) read at its points (points outside ``W`` are not
 predicted; the share of them is a column). The measurement is :func:`paperfold.referee.planar.execute.execute`, unperturbed.
@@ -11,6 +11,11 @@ from __future__ import annotations
 
 import numpy as np
 
+from paperfold.manifold.quantities import sheet_demand
+from paperfold.referee.planar.execute import InfeasibleTrajectory, execute, load_trajectory
+from paperfold.rod.sheet import sheet_profile
+from paperfold.trajectory import read_trajectory
+
 __all__ = ["COLUMNS", "predicted_peak", "prediction_row", "render_markdown"]
 
 COLUMNS = ("scenario", "method", "predicted_peak_demand", "peak_index", "points_outside_w", "mu_s",
@@ -19,9 +24,6 @@ COLUMNS = ("scenario", "method", "predicted_peak_demand", "peak_index", "points_
 
 def predicted_peak(traj_path, sm, length_m: float) -> tuple[float, int, int, str]:
     """``(peak D, its row, points outside W, method)`` of a trajectory file."""
-    from paperfold.planning.sheet import sheet_demand
-    from paperfold.trajectory import read_trajectory
-
     df, meta = read_trajectory(traj_path)
     method = str(meta.get("method", "nfm"))
     if meta.get("objective") == "sheet":
@@ -39,9 +41,6 @@ def predicted_peak(traj_path, sm, length_m: float) -> tuple[float, int, int, str
 
 def prediction_row(scenario: str, traj_path, sm, paper: dict, mu_s: float, mu_k: float) -> dict:
     """One row of the table: the prediction and the unperturbed execution of ``traj_path`` on ``paper``."""
-    from paperfold.referee.planar.execute import InfeasibleTrajectory, execute, load_trajectory
-    from paperfold.referee.planar.sheet import sheet_profile
-
     peak, k, outside, method = predicted_peak(traj_path, sm, float(paper["length"]))
     poses, meta = load_trajectory(traj_path)
     sc = meta["scenario"]

@@ -1,6 +1,6 @@
 """The simulated sheet under a quasi-static gripper: load stepping, step bisection, snap-through events.
 
-:class:`SheetSimulator` holds one sheet (a :class:`~paperfold.referee.planar.sheet.SheetSpec` rod on the table of
+:class:`SheetSimulator` holds one sheet (a :class:`~paperfold.rod.sheet.SheetSpec` rod on the table of
 :mod:`paperfold.rod.contact`) and moves its clamped end through gripper states ``(x_bar, z_bar, alpha)``,
 nondimensional in the sheet's own ``L_gb``. A controller drives it one move at a time (:meth:`move_to`);
 every accepted equilibrium is recorded with the gripper's force and moment, the sheet's energy, the work
@@ -36,9 +36,9 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from paperfold.referee.planar.sheet import SheetSpec, grip_constraints, gripper_wrench
 from paperfold.rod.contact import Friction, TableContact, TableState
 from paperfold.rod.selfcontact import SelfContact
+from paperfold.rod.sheet import SheetSpec, grip_constraints, gripper_wrench
 
 __all__ = ["ExecutionError", "SheetLost", "SheetSimulator", "SnapEvent", "StepRecord"]
 

@@ -1,4 +1,4 @@
-"""`paperfold verify` and paperfold.manifold.verification on a small network trained on a few real DER families
+"""`paperfold verify` and paperfold.experiments.verification on a small network trained on a few real DER families
 (CI-sized).
 
 The path runs along a DER family the network never saw (l_s = 2.05, between its training families), so the
@@ -12,10 +12,10 @@ import numpy as np
 import pytest
 from _cli import run_cli
 
+from paperfold.experiments.verification import render_verification_markdown, verification_table, verify_trajectory
 from paperfold.manifold.sampling import SampleConfig, simulate_along, trace_family
-from paperfold.manifold.verification import render_verification_markdown, verification_table, verify_trajectory
+from paperfold.manifold.workspace import Workspace
 from paperfold.nfm.train import TrainConfig, train
-from paperfold.planning.workspace import Workspace
 from paperfold.trajectory import COLUMNS, Trajectory, write_trajectory
 
 CFG = SampleConfig(step=0.06)

@@ -20,12 +20,18 @@ along it, solves the suspended region there with the DER (:func:`paperfold.manif
 
 from __future__ import annotations
 
+import json
 import time
 from pathlib import Path
 
 import numpy as np
+import pandas as pd
 
-from paperfold.manifold.quantities import share_above
+from paperfold.gripper import jaw_ok, jaw_tip_height
+from paperfold.manifold.quantities import share_above, sheet_demand
+from paperfold.manifold.sampling import PointError, SampleConfig, simulate_along
+from paperfold.provenance import atomic_path, atomic_write_text, code_version, utc_now
+from paperfold.trajectory import read_trajectory
 from paperfold.units import MU_S
 
 __all__ = ["QUANTITIES", "verify_trajectory", "verification_table", "render_verification_markdown",
@@ -47,7 +53,7 @@ def verify_trajectory(trajectory_path, model, *, points: int = 16, sample_config
                       progress: bool = False, jaw: tuple[float, float] | None = None) -> dict:
     """Re-solve the DER at ``points`` rows spread evenly along a trajectory; the report (a JSON-able dict).
 
-    ``model`` is an :class:`~paperfold.nfm.NFM`; ``sample_config`` the DER resolution
+    ``model`` is an :class:`~paperfold.nfm.model.NFM`; ``sample_config`` the DER resolution
     (:class:`~paperfold.manifold.sampling.SampleConfig`, default the dataset's); ``mu_s`` defaults to the sidecar's.
     A trajectory with no rows (a baseline that failed) gives ``status: "no path"``.
 
@@ -56,10 +62,6 @@ def verify_trajectory(trajectory_path, model, *, points: int = 16, sample_config
     tip ``z + d sin(alpha)`` [m] at every row (``jaw = (depth_m, clearance_m)``, default the sidecar's limits; no jaw
     figures without either).
     """
-    from paperfold.manifold.sampling import PointError, SampleConfig, simulate_along
-    from paperfold.planning.sheet import jaw_ok, jaw_tip_height, sheet_demand
-    from paperfold.trajectory import read_trajectory
-
     t0 = time.perf_counter()
     df, meta = read_trajectory(trajectory_path)
     sc = meta.get("scenario", {})
@@ -174,8 +176,6 @@ def _table_row(rep: dict, trajectory_points: int | None = None) -> dict:
 
 def verification_table(reports: list[dict]):
     """The reports as a :class:`pandas.DataFrame` with :data:`TABLE_COLUMNS` (one row per trajectory)."""
-    import pandas as pd
-
     rows = []
     for rep in reports:
         n = None
@@ -244,10 +244,6 @@ def render_verification_markdown(df, accuracy: dict | None = None, note: str = "
 
 def write_verification_table(report_paths, md_path, csv_path, accuracy_path=None) -> None:
     """Gather per-trajectory reports (JSON files) into ``path_verification.{md,csv}`` (atomic)."""
-    import json
-
-    from paperfold.provenance import atomic_path, atomic_write_text, code_version, utc_now
-
     reports = [json.loads(Path(p).read_text()) for p in report_paths]
     df = verification_table(reports)
     acc = json.loads(Path(accuracy_path).read_text()) if accuracy_path else None

@@ -23,7 +23,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from paperfold.rod import Constraints, RodModel
+from paperfold.rod.model import Constraints, RodModel
 from paperfold.units import KB_BAR, stretch_stiffness_bar
 
 __all__ = ["DIAGONAL_PAPERS", "SheetSpec", "grip_constraints", "gripper_wrench", "sheet_profile", "width_profile"]

@@ -23,11 +23,16 @@ of the dataset (``results/dataset/workspace.json``, :func:`write_workspace`) and
 
 from __future__ import annotations
 
+import json
 from dataclasses import dataclass
+from pathlib import Path
 
 import numpy as np
 import shapely
 from scipy.spatial import Delaunay, cKDTree
+
+from paperfold.manifold.dataset import read_dataset
+from paperfold.provenance import atomic_write_text, dumps, file_sha256, provenance_record
 
 __all__ = ["Workspace", "alpha_shape", "read_workspace", "write_workspace"]
 
@@ -190,13 +195,10 @@ class Workspace:
 # ---------------------------------------------------------------------- the dataset artifact
 def write_workspace(dataset_path, out_json, scale: float | None = None) -> Workspace:
     """Build W from a merged dataset's grip positions and write it as JSON with provenance (atomic)."""
-    from paperfold.manifold.dataset import read_dataset
-    from paperfold.provenance import atomic_write_text, dumps, file_sha256, provenance_record
-
     cols, prov = read_dataset(dataset_path)
     ws = Workspace.from_points(cols["x_bar"], cols["z_bar"], scale=scale)
     d = ws.to_dict()
-    d["provenance"] = provenance_record(inputs=[dataset_path], code=("paperfold.planning.workspace",))
+    d["provenance"] = provenance_record(inputs=[dataset_path], code=("paperfold.manifold.workspace",))
     d["provenance"].update(dataset_version=prov.get("dataset_version"), dataset_sha256=file_sha256(dataset_path),
                            samples=int(len(cols["x_bar"])))
     d["area_bar"] = ws.area
@@ -207,9 +209,6 @@ def write_workspace(dataset_path, out_json, scale: float | None = None) -> Works
 
 def read_workspace(path) -> tuple[Workspace, dict]:
     """``(Workspace, the file's dict)`` of a ``workspace.json``."""
-    import json
-    from pathlib import Path
-
     d = json.loads(Path(path).read_text())
     return Workspace.from_dict(d), d
 

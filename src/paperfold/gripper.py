@@ -1,0 +1,37 @@
+"""The gripper's jaw, as geometry: a rigid segment of depth ``d`` (config ``robot.jaw.depth_m``, default
+:data:`~paperfold.units.JAW_DEPTH_M`) continuing the sheet's tangent beyond the grip along ``(-cos alpha, sin alpha)``,
+its thickness neglected like the sheet's.
+
+Its tip is at height ``z + d sin(alpha)`` (:func:`jaw_tip_height` for grip heights and angles,
+:func:`jaw_tip_heights` for gripper states ``(x, z, alpha)``). The planner keeps the tip on or above the table and a
+clearance above it where the jaw points down (:func:`jaw_ok`); the planar referee refuses a waypoint whose tip is
+below the table (:func:`paperfold.referee.planar.execute.check_jaw`).
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+__all__ = ["jaw_ok", "jaw_tip_height", "jaw_tip_heights"]
+
+
+def jaw_tip_height(z, alpha, depth):
+    """Height of the jaw's tip, ``z + d sin(alpha)`` (same unit as ``z`` and ``depth``): the jaw continues the
+    sheet's tangent beyond the grip along ``(-cos alpha, sin alpha)``."""
+    return np.asarray(z, dtype=float) + float(depth) * np.sin(np.asarray(alpha, dtype=float))
+
+
+def jaw_tip_heights(poses_m: np.ndarray, jaw_depth_m: float) -> np.ndarray:
+    """Height [m] of the jaw's tip, ``z + d_jaw sin alpha``, for each gripper state ``(x, z, alpha)`` (rows of
+    ``poses_m``, metres and radians)."""
+    p = np.asarray(poses_m, dtype=float).reshape(-1, 3)
+    return p[:, 1] + float(jaw_depth_m) * np.sin(p[:, 2])
+
+
+def jaw_ok(z, alpha, depth: float, clearance: float, tol: float = 1e-12):
+    """The jaw's tip on or above the table, and ``clearance`` above it where the jaw points down (``alpha > pi``).
+    The flat grasp and a landing at ``alpha = pi`` touch the table, which is allowed."""
+    tip = jaw_tip_height(z, alpha, depth)
+    a = np.asarray(alpha, dtype=float)
+    with np.errstate(invalid="ignore"):
+        return (tip >= -tol) & ((a <= np.pi) | (tip >= clearance - tol))
