@@ -10,6 +10,7 @@ from paperfold.manifold.quantities import (
     grip_angle_of_edge,
     lambda_from_direction,
     share_above,
+    sheet_demand,
 )
 
 
@@ -54,3 +55,11 @@ def test_method_figure_share_leaves_points_outside_w_unknown():
     lam, share, outside = network_lambda_along(Model(), x, np.ones_like(x), 0.12)
     assert share == pytest.approx(1.0) and outside == pytest.approx(0.5)
     assert np.all(np.isnan(lam[x >= 1])) and np.all(lam[x < 1] == 0.5)
+
+
+def test_demand_is_the_horizontal_force_over_all_the_normal_force_on_the_lying_part():
+    # F_x = 0.3, F_n = 0.5 pressing down, 6.19 - 2.19 = 4 of sheet lying: 0.3 / 4.5
+    assert sheet_demand(0.3, 0.5, 2.19, 6.19) == pytest.approx(0.3 / 4.5, rel=1e-12)
+    assert sheet_demand(-0.3, 0.5, 2.19, 6.19) == sheet_demand(0.3, 0.5, 2.19, 6.19)
+    assert sheet_demand(0.1, 0.0, 3.0, 3.0) == np.inf  # nothing presses the lying part: it cannot hold any force
+    assert np.isnan(sheet_demand(np.nan, 0.5, 1.0, 6.0))

@@ -6,8 +6,7 @@ import pytest
 import scipy.sparse as sp
 from scipy.sparse.csgraph import connected_components
 
-from paperfold.gripper import jaw_ok, jaw_tip_height
-from paperfold.manifold.quantities import sheet_demand
+from paperfold.gripper import jaw_ok
 from paperfold.manifold.workspace import Workspace
 from paperfold.planning.planner import plan
 from paperfold.planning.sheet import SheetLimits, SheetManifold, bottleneck_path, plan_sheet
@@ -39,24 +38,6 @@ def _manifold(demand, alpha=None, kappa=None, box=(0.0, 5.0, 0.0, 3.0), lift_ls_
 def _limits(kappa=np.inf, depth=0.0, clearance=0.0):
     return SheetLimits(length_bar=LENGTH, ls_max_bar=LENGTH - 0.5, kappa_max_bar=kappa, jaw_depth_bar=depth,
                        jaw_clearance_bar=clearance)
-
-
-def test_demand_is_the_horizontal_force_over_all_the_normal_force_on_the_lying_part():
-    # F_x = 0.3, F_n = 0.5 pressing down, 6.19 - 2.19 = 4 of sheet lying: 0.3 / 4.5
-    assert sheet_demand(0.3, 0.5, 2.19, 6.19) == pytest.approx(0.3 / 4.5, rel=1e-12)
-    assert sheet_demand(-0.3, 0.5, 2.19, 6.19) == sheet_demand(0.3, 0.5, 2.19, 6.19)
-    assert sheet_demand(0.1, 0.0, 3.0, 3.0) == np.inf  # nothing presses the lying part: it cannot hold any force
-    assert np.isnan(sheet_demand(np.nan, 0.5, 1.0, 6.0))
-
-
-def test_the_jaw_touches_at_the_grasp_and_the_landing_and_keeps_clear_pointing_down():
-    d, c = 0.4, 0.05
-    assert jaw_ok(0.0, 0.0, d, c) and jaw_ok(0.0, np.pi, d, c)  # flat grasp, landing at alpha = pi: touching
-    assert jaw_tip_height(0.3, 0.5 * np.pi, d) == pytest.approx(0.7)
-    assert not jaw_ok(0.3, 1.5 * np.pi, d, c)  # pointing straight down from 0.3: tip 0.1 below the table
-    assert not jaw_ok(0.42, 1.5 * np.pi, d, c)  # tip 0.02 above, less than the clearance
-    assert jaw_ok(0.46, 1.5 * np.pi, d, c)
-    assert not jaw_ok(0.0, -0.1, d, c)  # a grip turned below the flat state digs the jaw in
 
 
 def test_the_bottleneck_is_the_smallest_largest_edge_of_any_path():

@@ -25,8 +25,8 @@ from __future__ import annotations
 
 import numpy as np
 
-__all__ = ["friction_demand", "sheet_demand", "force_direction", "lambda_from_direction", "grip_angle", "grip_angle_of_edge",
-           "share_above", "PSI_MARGIN"]
+__all__ = ["friction_demand", "sheet_demand", "force_direction", "lambda_from_direction", "grip_angle",
+           "grip_angle_of_edge", "share_above", "PSI_MARGIN"]
 
 #: ``psi`` is clipped this far inside ``+-pi/2`` before ``tan`` (``lambda`` stays finite, about 1e9)
 PSI_MARGIN = 1e-9

@@ -196,6 +196,7 @@ def train(cols: dict[str, np.ndarray], cfg: TrainConfig = TrainConfig(), *, prog
     the per-epoch records (one per Adam epoch, one per L-BFGS iteration). Same data, config and thread
     count -> the same weights, bit for bit."""
     import torch
+
     pin_threads(cfg.threads)
     torch.use_deterministic_algorithms(True)
     torch.manual_seed(cfg.seed)
