@@ -102,8 +102,8 @@ class NFM:
     """A trained neural force manifold: network, standardisation, workspace outline and provenance.
 
     Call :meth:`predict` with arrays of ``x_bar, z_bar``; it returns ``lambda, alpha, ls_bar``, the force
-    components ``fx_bar, fn_bar``, the raw ``psi`` and ``in_workspace`` (a point outside the dataset's workspace is answered but flagged: the
-    network extrapolates there and a planner must not trust it).
+    components ``fx_bar, fn_bar``, the raw ``psi`` and ``in_workspace`` (a point outside the dataset's workspace is
+    answered but flagged: the network extrapolates there and a planner must not trust it).
     """
 
     net: object  # torch.nn.Sequential

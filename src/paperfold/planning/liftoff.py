@@ -47,8 +47,8 @@ from paperfold.rod.contact import Friction
 from paperfold.rod.sheet import SheetSpec
 from paperfold.rod.sheet_simulator import ExecutionError, SheetSimulator
 
-__all__ = ["STICK_MU", "SEGMENTS", "LiftoffLibrary", "build_liftoff", "build_standups", "entry_lattice", "flip_up_poses",
-           "standup_entries"]
+__all__ = ["STICK_MU", "SEGMENTS", "LiftoffLibrary", "build_liftoff", "build_standups", "entry_lattice",
+           "flip_up_poses", "standup_entries"]
 
 #: the friction coefficient of the flips' table: high enough that no node slides (demands stay below about 1)
 STICK_MU = 10.0

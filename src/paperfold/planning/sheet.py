@@ -109,8 +109,8 @@ def lift_curve(ls_max: float = 6.84, ls_step: float = 0.01, ls_start: float = 0.
 
 
 class SheetManifold:
-    """The sheet planner's fields on a regular grid (:class:`~paperfold.planning.tabulation.GridManifold`, bilinear), the
-    lift curve from the flat grasp, and the workspace ``W``; callable like a manifold function."""
+    """The sheet planner's fields on a regular grid (:class:`~paperfold.planning.tabulation.GridManifold`,
+    bilinear), the lift curve from the flat grasp, and the workspace ``W``; callable like a manifold function."""
 
     def __init__(self, table: GridManifold, lift: dict[str, np.ndarray], workspace: Workspace,
                  metadata: dict | None = None):
@@ -296,7 +296,8 @@ def _discretise(sm, limits, d, win, fields: dict | None = None):
 
 def _departures(sm, limits, library, d, ix0, iz0, valid):
     """The departures' cells, way lengths from the grasp, references (lift index / library entry / stand-up), kinds
-    (0: lift curve, 2: flip, 3: stand-up), peak demands and summed demands, and the lift curve's arc length and valid prefix."""
+    (0: lift curve, 2: flip, 3: stand-up), peak demands and summed demands, and the lift curve's arc length and
+    valid prefix."""
     nx, nz = valid.shape
     L = sm.lift
     lz_ok = limits.valid(L, L["z_bar"]) & (L["ls_bar"] <= limits.ls_max_bar)
@@ -408,9 +409,9 @@ def plan_sheet(sm: SheetManifold, limits: SheetLimits, goal_x_bar: float, goal_z
     """Plan from the flat grasp to the goal line ``x = goal_x_bar``, ``z`` in ``goal_z_bar`` (module docstring).
 
     ``library``: the paper's solved flips and stand-ups (:class:`~paperfold.planning.liftoff.LiftoffLibrary`); each
-    entry within the limits is a departure whose demand is its solved peak. ``None``: the lift curve only. ``cells``: the
-    paper's :class:`SheetCells` for these limits, library and ``delta_bar`` (solved with the library); made here
-    (the bottleneck stage for every cell) where not given.
+    entry within the limits is a departure whose demand is its solved peak. ``None``: the lift curve only.
+    ``cells``: the paper's :class:`SheetCells` for these limits, library and ``delta_bar`` (solved with the library);
+    made here (the bottleneck stage for every cell) where not given.
 
     Raises :class:`~paperfold.planning.search.PlanningError` where no valid cell of the goal line is reachable
     from the lift curve (the message says which limits leave it out)."""
