@@ -4,9 +4,11 @@ gravity onto the bottom layer; self-collision off and on.
 
     PYTHONPATH=src OMP_NUM_THREADS=1 python benchmarks/referee3d_selfcontact.py
 """
-import sys, numpy as np, mujoco
+import mujoco
+import numpy as np
 
-from paperfold.referee.mujoco.model import ribbon_mesh, sheet_xml, SheetMesh
+from paperfold.referee.mujoco.model import SheetMesh, ribbon_mesh, sheet_xml
+
 L = 0.1; mesh = ribbon_mesh(L, 0.005, 0.005)
 x = mesh.vertices[:, 0].copy()
 # fold about x = L/2 with a half circle of radius r: x > L/2 - ... map arc length to a U (top layer above)

@@ -13,13 +13,13 @@ import pytest
 import yaml
 from _cli import run_cli
 
+from paperfold.manifold.workspace import Workspace
 from paperfold.online.camera import tilted_camera
 from paperfold.online.camera_model import Calibration, CameraModel, Intrinsics, read_camera, write_camera
 from paperfold.online.interfaces import RobotError
 from paperfold.online.mpc import OnlineManifold
 from paperfold.online.trial import fold_trial
-from paperfold.planning import plan
-from paperfold.planning.workspace import Workspace
+from paperfold.planning.planner import plan
 from paperfold.referee.core import draw_perturbation
 from paperfold.referee.planar.execute import load_trajectory
 from paperfold.trajectory import Trajectory, write_trajectory
@@ -166,7 +166,7 @@ def test_the_jitter_follows_the_nominal_waypoints(monkeypatch):
     """Part i's point j is missed by nominal waypoint b_i + j's jitter; the pose reported is the commanded one."""
     from paperfold.online.simulated import SimulatedRobot
     from paperfold.referee.core import Perturbation
-    from paperfold.referee.planar.simulator import ExecutionError, SheetSimulator
+    from paperfold.rod.sheet_simulator import ExecutionError, SheetSimulator
 
     sent, fail_at = [], [None]
 

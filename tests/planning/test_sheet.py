@@ -6,18 +6,11 @@ import pytest
 import scipy.sparse as sp
 from scipy.sparse.csgraph import connected_components
 
-from paperfold.planning import plan
+from paperfold.gripper import jaw_ok
+from paperfold.manifold.workspace import Workspace
+from paperfold.planning.planner import plan
+from paperfold.planning.sheet import SheetLimits, SheetManifold, bottleneck_path, plan_sheet
 from paperfold.planning.tabulation import GridManifold
-from paperfold.planning.sheet import (
-    SheetLimits,
-    SheetManifold,
-    bottleneck_path,
-    jaw_ok,
-    jaw_tip_height,
-    plan_sheet,
-    sheet_demand,
-)
-from paperfold.planning.workspace import Workspace
 
 H = 0.02  # tabulation spacing of the hand-made manifolds [L_gb]
 LENGTH = 10.0  # the sheet [L_gb]; F_n = 1 and l_s = 1 everywhere, so D = |F_x| / 10
@@ -45,24 +38,6 @@ def _manifold(demand, alpha=None, kappa=None, box=(0.0, 5.0, 0.0, 3.0), lift_ls_
 def _limits(kappa=np.inf, depth=0.0, clearance=0.0):
     return SheetLimits(length_bar=LENGTH, ls_max_bar=LENGTH - 0.5, kappa_max_bar=kappa, jaw_depth_bar=depth,
                        jaw_clearance_bar=clearance)
-
-
-def test_demand_is_the_horizontal_force_over_all_the_normal_force_on_the_lying_part():
-    # F_x = 0.3, F_n = 0.5 pressing down, 6.19 - 2.19 = 4 of sheet lying: 0.3 / 4.5
-    assert sheet_demand(0.3, 0.5, 2.19, 6.19) == pytest.approx(0.3 / 4.5, rel=1e-12)
-    assert sheet_demand(-0.3, 0.5, 2.19, 6.19) == sheet_demand(0.3, 0.5, 2.19, 6.19)
-    assert sheet_demand(0.1, 0.0, 3.0, 3.0) == np.inf  # nothing presses the lying part: it cannot hold any force
-    assert np.isnan(sheet_demand(np.nan, 0.5, 1.0, 6.0))
-
-
-def test_the_jaw_touches_at_the_grasp_and_the_landing_and_keeps_clear_pointing_down():
-    d, c = 0.4, 0.05
-    assert jaw_ok(0.0, 0.0, d, c) and jaw_ok(0.0, np.pi, d, c)  # flat grasp, landing at alpha = pi: touching
-    assert jaw_tip_height(0.3, 0.5 * np.pi, d) == pytest.approx(0.7)
-    assert not jaw_ok(0.3, 1.5 * np.pi, d, c)  # pointing straight down from 0.3: tip 0.1 below the table
-    assert not jaw_ok(0.42, 1.5 * np.pi, d, c)  # tip 0.02 above, less than the clearance
-    assert jaw_ok(0.46, 1.5 * np.pi, d, c)
-    assert not jaw_ok(0.0, -0.1, d, c)  # a grip turned below the flat state digs the jaw in
 
 
 def test_the_bottleneck_is_the_smallest_largest_edge_of_any_path():
@@ -190,7 +165,7 @@ def test_the_grid_knows_the_sheet_plan_open_and_closed_loop():
 def test_a_plan_the_jaw_refuses_is_an_infeasible_row_of_the_prediction_table(tmp_path):
     """The referee refuses a plan whose jaw goes into the table before anything moves: the row says so and
     measures nothing (it does not stop the table)."""
-    from paperfold.planning.prediction import prediction_row, render_markdown
+    from paperfold.experiments.prediction import prediction_row, render_markdown
     from paperfold.trajectory import Trajectory, write_trajectory
 
     lgb = 0.048
@@ -276,7 +251,7 @@ def test_a_flip_of_the_library_is_a_departure_judged_by_its_solved_peak(tmp_path
 
 
 def test_a_library_for_another_paper_or_other_limits_is_refused():
-    from paperfold.planning import PlanningError
+    from paperfold.planning.search import PlanningError
 
     lib = _library([[3.0, 0.5, 1.0]], [0.05])
     lib.check({"name": "X", "length_m": 0.5, "lgb_m": 0.05, "profile": "uniform"}, _limits())

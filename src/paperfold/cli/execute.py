@@ -29,8 +29,8 @@ from paperfold.figures.experiments import write_animation
 from paperfold.referee.core import InfeasibleTrajectory, TrajectoryError
 from paperfold.referee.mujoco.engine import STRIP_WIDTH_M, MujocoSettings
 from paperfold.referee.planar.execute import load_trajectory
-from paperfold.referee.planar.sheet import sheet_profile
-from paperfold.referee.planar.simulator import ExecutionError
+from paperfold.rod.sheet import sheet_profile
+from paperfold.rod.sheet_simulator import ExecutionError
 from paperfold.units import MU_K, MU_S
 
 

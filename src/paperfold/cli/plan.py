@@ -29,8 +29,8 @@ from paperfold.cli.options import (
     print_fields,
     scenario_options,
 )
+from paperfold.experiments.verification import verify_trajectory
 from paperfold.manifold.dataset import load_sample_config
-from paperfold.manifold.verification import verify_trajectory
 from paperfold.nfm.model import NFM, OUTPUTS, CheckpointError
 from paperfold.planning.liftoff import LiftoffLibrary
 from paperfold.planning.scenarios import (

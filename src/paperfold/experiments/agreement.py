@@ -21,7 +21,7 @@ from paperfold.provenance import file_sha256
 from paperfold.referee.core import InfeasibleTrajectory, TrajectoryError
 from paperfold.referee.mujoco.engine import STRIP_WIDTH_M, MujocoSettings, execute_mujoco
 from paperfold.referee.planar.execute import execute, load_trajectory
-from paperfold.referee.planar.simulator import ExecutionError
+from paperfold.rod.sheet_simulator import ExecutionError
 from paperfold.units import JAW_DEPTH_M, MU_S
 
 __all__ = ["AGREEMENT_COLUMNS", "agreement_markdown", "agreement_rows", "write_agreement"]

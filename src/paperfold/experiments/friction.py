@@ -33,7 +33,7 @@ from paperfold.planning.scenarios import Scenario
 from paperfold.provenance import file_sha256
 from paperfold.referee.core import InfeasibleTrajectory, TrajectoryError
 from paperfold.referee.planar.execute import execute, load_trajectory
-from paperfold.referee.planar.simulator import ExecutionError
+from paperfold.rod.sheet_simulator import ExecutionError
 from paperfold.units import JAW_DEPTH_M, MU_S
 
 __all__ = ["COLUMNS", "REPRODUCE_FLOOR_CM", "friction_table", "paper_fold", "reproduced_at", "sweep_scenario",

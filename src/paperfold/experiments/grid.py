@@ -57,7 +57,7 @@ from paperfold.referee.core import (
     draw_perturbation,
 )
 from paperfold.referee.planar.execute import execute, load_trajectory
-from paperfold.referee.planar.simulator import ExecutionError
+from paperfold.rod.sheet_simulator import ExecutionError
 from paperfold.units import JAW_DEPTH_M, MU_K, MU_S
 
 __all__ = ["COLUMNS", "METHODS", "Method", "OPTIONAL_FIELDS", "PLUGIN_MODULES", "RESULT_FIELDS", "TrialInputs",

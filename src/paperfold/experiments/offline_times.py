@@ -108,7 +108,7 @@ def measure_offline_times(names, papers: dict, settings, *, model=None, model_pa
     """Time the NFM planner and the SOTA baseline on the scenarios ``names`` (``["A4_0.25", "A4_half"]``).
 
     ``papers`` and ``settings`` (:class:`~paperfold.planning.scenarios.PlanningSettings`) as in config.yaml. With
-    ``model`` (an :class:`~paperfold.nfm.NFM` loaded from ``model_path``) the NFM planner is timed on a table
+    ``model`` (an :class:`~paperfold.nfm.model.NFM` loaded from ``model_path``) the NFM planner is timed on a table
     of the network: with ``tabulate`` made (and its one-off cost timed) here, otherwise the one in
     ``grid_path`` (made anew where missing or stale); one untimed plan of the first scenario
     warms up the planner's imports before the timed plans. Without ``model`` only the SOTA baseline is timed

@@ -38,14 +38,15 @@ from pathlib import Path
 import numpy as np
 
 from paperfold.config import OnlineMPCConfig, PlanningConfig, validate_section
+from paperfold.manifold.workspace import Workspace
 from paperfold.nfm.model import NFM, OUTPUTS
 from paperfold.online.camera_model import CameraModel
 from paperfold.online.interfaces import Camera, Robot, RobotError
 from paperfold.online.perception import Measurement, PerceptionError, PerceptionSettings, measure
-from paperfold.planning import PlanningError, discretise, plan
+from paperfold.planning.planner import plan
 from paperfold.planning.scenarios import load_manifold_grid
-from paperfold.planning.tabulation import Grid, ManifoldFunction
-from paperfold.planning.workspace import Workspace
+from paperfold.planning.search import PlanningError
+from paperfold.planning.tabulation import Grid, ManifoldFunction, discretise
 from paperfold.trajectory import read_trajectory
 from paperfold.units import PENALTY_LS_BAR
 
@@ -102,7 +103,7 @@ class OnlineManifold:
 
     @classmethod
     def from_model(cls, model, table, lgb: float, penalty_ls_bar: float = PENALTY_LS_BAR) -> OnlineManifold:
-        """From a loaded :class:`~paperfold.nfm.NFM` and its tabulation."""
+        """From a loaded :class:`~paperfold.nfm.model.NFM` and its tabulation."""
         return cls(table, network_alpha(model), model.workspace_outline(), float(lgb), float(penalty_ls_bar))
 
     @classmethod
@@ -186,7 +187,7 @@ class MPCResult:
 
 
 def network_alpha(model):
-    """``f(x̄, z̄) -> {"alpha"}`` straight from an :class:`~paperfold.nfm.NFM`'s network: the same numbers
+    """``f(x̄, z̄) -> {"alpha"}`` straight from an :class:`~paperfold.nfm.model.NFM`'s network: the same numbers
     as ``model.predict(...)["alpha"]`` without the other outputs and the workspace test, for the loop
     (evaluated on one thread; torch's thread setting is restored after each call)."""
     import torch

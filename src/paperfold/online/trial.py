@@ -53,7 +53,7 @@ from paperfold.online.perception import PerceptionSettings, draw_measurement
 from paperfold.online.simulated import SimulatedRobot
 from paperfold.provenance import atomic_path
 from paperfold.referee.core import Perturbation
-from paperfold.referee.planar.sheet import sheet_profile
+from paperfold.rod.sheet import sheet_profile
 from paperfold.units import MU_S, PENALTY_LS_BAR
 
 __all__ = ["fold_trial", "annotate_frame", "write_frames", "write_gif", "check_output_path", "TRIAL_FIELDS"]
@@ -203,10 +203,10 @@ def fold_trial(poses: np.ndarray, meta: dict, paper_entry: dict, model, *, close
         Write the annotated frames as PNGs into this folder / as a GIF (see the module docstring).
     profile : str, optional
         ``uniform`` or ``diagonal``; default from the paper's name
-        (:func:`paperfold.referee.planar.sheet.sheet_profile`).
+        (:func:`paperfold.rod.sheet.sheet_profile`).
     resolution, simulator : dict, optional
-        :class:`~paperfold.referee.planar.sheet.SheetSpec` and
-        :class:`~paperfold.referee.planar.simulator.SheetSimulator` settings, as for ``execute``.
+        :class:`~paperfold.rod.sheet.SheetSpec` and
+        :class:`~paperfold.rod.sheet_simulator.SheetSimulator` settings, as for ``execute``.
     keep_frames : bool
         Also return the annotated images (``"images"``, BGR arrays; not JSON).
     controller : callable, optional

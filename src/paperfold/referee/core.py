@@ -35,11 +35,12 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from paperfold.config import PerturbationSpreadConfig
+from paperfold.gripper import jaw_tip_heights
 from paperfold.units import MU_K, MU_S
 
 __all__ = ["EXECUTION_STATUSES", "FAILED", "INFEASIBLE_PREFIX", "SHEET_LOST", "STATUSES", "ExecutionFrames",
            "InfeasibleTrajectory", "Perturbation", "TrajectoryError", "check_jaw", "check_reach",
-           "draw_perturbation", "fold_length", "jaw_tip_heights", "no_fold_reason", "perturbed_poses",
+           "draw_perturbation", "fold_length", "no_fold_reason", "perturbed_poses",
            "spin_error"]
 
 #: a trial's status (module docstring): the whole trajectory followed / stopped before its end / ended without a
@@ -67,13 +68,6 @@ class InfeasibleTrajectory(TrajectoryError):
     def __init__(self, message: str, waypoint: int, pose: tuple, depth_m: float):
         super().__init__(message)
         self.waypoint, self.pose, self.depth_m = int(waypoint), tuple(float(v) for v in pose), float(depth_m)
-
-
-def jaw_tip_heights(poses_m: np.ndarray, jaw_depth_m: float) -> np.ndarray:
-    """Height [m] of the jaw's tip, ``z + d_jaw sin alpha``, for each gripper state ``(x, z, alpha)`` (module
-    docstring)."""
-    p = np.asarray(poses_m, dtype=float).reshape(-1, 3)
-    return p[:, 1] + float(jaw_depth_m) * np.sin(p[:, 2])
 
 
 def check_jaw(poses_m: np.ndarray, jaw_depth_m: float, tolerance_m: float, index: int = 0) -> None:

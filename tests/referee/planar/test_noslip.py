@@ -5,9 +5,9 @@ import numpy as np
 import pytest
 
 from paperfold.referee.planar.noslip import no_slip_demand
-from paperfold.referee.planar.sheet import SheetSpec
-from paperfold.referee.planar.simulator import SheetSimulator
 from paperfold.rod.contact import Friction
+from paperfold.rod.sheet import SheetSpec
+from paperfold.rod.sheet_simulator import SheetSimulator
 
 
 def test_no_slip_demand_equals_the_dataset_equilibrium():

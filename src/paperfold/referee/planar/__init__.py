@@ -1,2 +1,3 @@
-"""The simulated robot: a whole sheet on a table with Coulomb friction, gripped at one end and moved
-quasi-statically through any trajectory of the project's format (docs/design.md section 7)."""
+"""The planar referee: the trajectories executed on the whole sheet of :mod:`paperfold.rod.sheet_simulator`
+(a DER sheet on a table with Coulomb friction, gripped at one end and moved quasi-statically; docs/design.md
+section 7)."""

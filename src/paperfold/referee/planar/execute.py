@@ -33,7 +33,7 @@ sheet cannot pass through: a smooth, two-sided segment in the simulator's exact 
 
 **No fold** (fold length NaN, :func:`half_fold` by :func:`~paperfold.referee.core.no_fold_reason`, status
 ``no_fold`` with the reason): a half whose sheet left the table
-(:class:`~paperfold.referee.planar.simulator.SheetLost`: lifted off whole, e.g. sprung up after a snap-through);
+(:class:`~paperfold.rod.sheet_simulator.SheetLost`: lifted off whole, e.g. sprung up after a snap-through);
 a far edge that ends behind the grip (``l + d < x_grip - tol``: the loop was pushed back under the gripper); a
 top layer longer than the bottom one by more than ``tol`` (``x_e - x_k > l - (x_e - x_k) + tol``: the ideal
 crease would lay the gripped edge beyond the far one). ``(x_e - d) / 2`` means a fold length only where none of
@@ -67,9 +67,9 @@ from paperfold.referee.core import (
     perturbed_poses,
     spin_error,
 )
-from paperfold.referee.planar.sheet import SheetSpec
-from paperfold.referee.planar.simulator import ExecutionError, SheetSimulator
 from paperfold.rod.contact import Friction
+from paperfold.rod.sheet import SheetSpec
+from paperfold.rod.sheet_simulator import ExecutionError, SheetSimulator
 from paperfold.trajectory import read_trajectory
 from paperfold.units import JAW_DEPTH_M, MU_K, MU_S
 
