@@ -6,7 +6,7 @@ gravity onto the bottom layer; self-collision off and on.
 """
 import sys, numpy as np, mujoco
 
-from paperfold.referee.mujoco.model import ribbon_mesh, sheet_xml, SheetMesh
+from paperfold.referee.mujoco.model import ribbon_mesh, sheet_spec, SheetMesh
 L = 0.1; mesh = ribbon_mesh(L, 0.005, 0.005)
 x = mesh.vertices[:, 0].copy()
 # fold about x = L/2 with a half circle of radius r: x > L/2 - ... map arc length to a U (top layer above)
@@ -22,9 +22,9 @@ for i, xi in enumerate(x):
         v[i, 0], v[i, 2] = s0 - (xi - s0 - arc), 2 * r
 m2 = SheetMesh(v, mesh.triangles, mesh.column, mesh.dx, 0, mesh.width_m, clamp_x=-1.0)  # nothing clamped
 for sc in (False, True):
-    xml = sheet_xml(m2, young=2e6, thickness_m=1e-4, density=800, mu_table=0.5, jaw_fixed=True, timestep=0.0025,
-                    selfcollide=sc, mu_pp=0.4, contact_timeconst_s=0.005)
-    m = mujoco.MjModel.from_xml_string(xml); d = mujoco.MjData(m)
+    m = sheet_spec(m2, young=2e6, thickness_m=1e-4, density=800, mu_table=0.5, jaw_fixed=True, timestep=0.0025,
+                   selfcollide=sc, mu_pp=0.4, contact_timeconst_s=0.005).compile()
+    d = mujoco.MjData(m)
     for _ in range(800):
         mujoco.mj_step(m, d)
     p = np.array(d.flexvert_xpos); top = x > s0 + arc + 0.01

@@ -3,11 +3,17 @@ clamp, from the bending matrices MuJoCo compiles (``model.flex_bending``, one 4 
 force ``-B x``), against Kirchhoff plate theory and the Euler-Bernoulli cantilever. No time stepping: each check
 is a quadratic form or one linear solve, a few milliseconds."""
 
-import mujoco
 import numpy as np
 import pytest
 
-from paperfold.referee.mujoco import RIBBON_BENDING_FACTOR, MeshSpec, SheetMesh, ribbon_mesh, sheet_xml, strip_mesh
+from paperfold.referee.mujoco.model import (
+    RIBBON_BENDING_FACTOR,
+    MeshSpec,
+    SheetMesh,
+    ribbon_mesh,
+    sheet_spec,
+    strip_mesh,
+)
 
 E, H, RHO, G = 2.08e9, 1e-4, 800.0, 9.81
 D = E * H**3 / 12
@@ -15,8 +21,7 @@ D = E * H**3 / 12
 
 def _stiffness(mesh: SheetMesh, young: float = E) -> tuple[np.ndarray, np.ndarray]:
     """MuJoCo's bending stiffness assembled on one coordinate ``(n, n)``, and each interior edge's midpoint."""
-    m = mujoco.MjModel.from_xml_string(sheet_xml(mesh, young=young, thickness_m=H, density=RHO, mu_table=0.0,
-                                                 table=False))
+    m = sheet_spec(mesh, young=young, thickness_m=H, density=RHO, mu_table=0.0, table=False).compile()
     b = m.flex_bending.reshape(-1, 17)
     edge, flap = m.flex_edge.reshape(-1, 2), m.flex_edgeflap.reshape(-1, 2)
     k = np.zeros((len(mesh.vertices), len(mesh.vertices)))
@@ -32,8 +37,7 @@ def _stiffness(mesh: SheetMesh, young: float = E) -> tuple[np.ndarray, np.ndarra
 def _energy_density(mesh: SheetMesh, w: np.ndarray, box) -> float:
     """MuJoCo's bending energy per area [J/m^2] of the displacement ``w`` (along z), from the interior edges
     whose four vertices lie inside ``box`` (x0, x1, y0, y1), over the box's area (away from the mesh's boundary)."""
-    m = mujoco.MjModel.from_xml_string(sheet_xml(mesh, young=E, thickness_m=H, density=RHO, mu_table=0.0,
-                                                 table=False))
+    m = sheet_spec(mesh, young=E, thickness_m=H, density=RHO, mu_table=0.0, table=False).compile()
     b = m.flex_bending.reshape(-1, 17)
     edge, flap = m.flex_edge.reshape(-1, 2), m.flex_edgeflap.reshape(-1, 2)
     x0, x1, y0, y1 = box

@@ -10,7 +10,7 @@ the layer's own weight, 0.07 mm under 11 times it."""
 import numpy as np
 
 from paperfold.referee.mujoco import MujocoSettings, modulus_from_lgb, ribbon_mesh
-from paperfold.referee.mujoco.model import RIBBON_BENDING_FACTOR, SheetMesh, sheet_xml
+from paperfold.referee.mujoco.model import RIBBON_BENDING_FACTOR, SheetMesh, sheet_spec
 from paperfold.units import G
 
 LGB, H, RHO = 0.048, 1e-4, 800.0  # A4
@@ -32,10 +32,9 @@ def _stack(drop_m=0.002, press=0.0, pull=0.0, seconds=1.0, timeconst_s=None, mu_
     t = np.vstack([base.triangles, base.triangles + n])
     col = np.r_[np.zeros(n, int), np.ones(n, int)]  # column 0 (the lower layer) is held: static bodies
     mesh = SheetMesh(v, t, col, base.dx, 1, base.width_m)
-    xml = sheet_xml(mesh, young=modulus_from_lgb(LGB, H, RHO) * RIBBON_BENDING_FACTOR, thickness_m=H, density=RHO,
-                    mu_table=1.0, jaw_fixed=True, timestep=ts, radius_m=r, impratio=s.impratio, selfcollide=True,
-                    mu_pp=mu_pp, contact_timeconst_s=2 * ts if timeconst_s is None else timeconst_s)
-    m = mujoco.MjModel.from_xml_string(xml)
+    m = sheet_spec(mesh, young=modulus_from_lgb(LGB, H, RHO) * RIBBON_BENDING_FACTOR, thickness_m=H, density=RHO,
+                   mu_table=1.0, jaw_fixed=True, timestep=ts, radius_m=r, impratio=s.impratio, selfcollide=True,
+                   mu_pp=mu_pp, contact_timeconst_s=2 * ts if timeconst_s is None else timeconst_s).compile()
     d = mujoco.MjData(m)
     top = [m.body(f"v{i}").id for i in range(n, 2 * n)]
     w = m.body_mass[top] * G

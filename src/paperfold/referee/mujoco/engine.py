@@ -20,8 +20,8 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from paperfold.referee.mujoco.model import (MeshSpec, SheetMesh, modulus_from_lgb, ribbon_mesh, ribbon_width, sheet_xml,
-                                       square_mesh, strip_mesh)
+from paperfold.referee.mujoco.model import (MeshSpec, SheetMesh, modulus_from_lgb, ribbon_mesh, ribbon_width,
+                                       sheet_spec, square_mesh, strip_mesh)
 from paperfold.units import JAW_DEPTH_M, MU_S
 
 __all__ = ["STRIP_WIDTH_M", "MujocoExecution", "MujocoSettings", "MujocoSheet", "execute_mujoco"]
@@ -92,15 +92,15 @@ class MujocoSheet:
         #: the sheet's modulus (from L_gb); MuJoCo gets it times the mesh's bending factor
         self.young = modulus_from_lgb(lgb_m, thickness_m, density)
         split = None if (mu_right is None or mu_right == mu) else 0.5 * self.width_m
-        xml = sheet_xml(self.mesh, young=self.young * self.mesh.bending_factor, thickness_m=thickness_m, density=density, mu_table=mu,
-                        jaw_pos=(jaw_pose[0], 0.0, jaw_pose[1]), jaw_angle=jaw_pose[2], timestep=settings.timestep,
-                        damping_s=settings.damping_s, radius_m=settings.radius_m, impratio=settings.impratio,
-                        jaw_fixed=jaw_fixed, table=table, friction_split_y=split, mu_table_right=mu_right,
-                        selfcollide=settings.selfcollide, mu_pp=settings.mu_pp,
-                        selfcollide_mode=settings.selfcollide_mode,
-                        contact_timeconst_s=(2.0 * settings.timestep if settings.contact_timeconst_s is None
-                                             else settings.contact_timeconst_s))
-        self.model = mujoco.MjModel.from_xml_string(xml)
+        spec = sheet_spec(self.mesh, young=self.young * self.mesh.bending_factor, thickness_m=thickness_m,
+                          density=density, mu_table=mu, jaw_pos=(jaw_pose[0], 0.0, jaw_pose[1]), jaw_angle=jaw_pose[2],
+                          timestep=settings.timestep, damping_s=settings.damping_s, radius_m=settings.radius_m,
+                          impratio=settings.impratio, jaw_fixed=jaw_fixed, table=table, friction_split_y=split,
+                          mu_table_right=mu_right, selfcollide=settings.selfcollide, mu_pp=settings.mu_pp,
+                          selfcollide_mode=settings.selfcollide_mode,
+                          contact_timeconst_s=(2.0 * settings.timestep if settings.contact_timeconst_s is None
+                                               else settings.contact_timeconst_s))
+        self.model = spec.compile()
         clamped = np.flatnonzero(self.mesh.clamped)
         #: the clamped vertices (held to the jaw; static where the jaw is fixed)
         self.clamped = clamped

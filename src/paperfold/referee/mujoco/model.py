@@ -1,8 +1,9 @@
-"""The MuJoCo model of the sheet on the table: an equilateral-triangle flex shell, the jaw, the table.
+"""The MuJoCo model of the sheet on the table: an equilateral-triangle flex shell, the jaw, the table, built as
+data with :class:`mujoco.MjSpec` (:func:`sheet_spec`).
 
-The sheet is a 2D flex (``<flex dim="2">``) of triangles, one body with three slide joints per free vertex
-(what ``flexcomp`` builds, written out so that the clamped vertices can belong to the jaw). Its shell elasticity
-is MuJoCo's bending and stretching model (``elastic2d="both"``) with Young's modulus derived from the paper's
+The sheet is a 2D flex (``dim=2``) of triangles, one body with three slide joints per free vertex (what
+``flexcomp`` builds, added body by body so that the clamped vertices can belong to the jaw). Its shell elasticity
+is MuJoCo's bending and stretching model (``elastic2d`` "both") with Young's modulus derived from the paper's
 ``L_gb`` and thickness, ``E = 24 rho g L_gb^3 / h^2`` (``L_gb = (E h^2 / (24 rho g))^(1/3)``), Poisson 0 (the
 planar rod's inextensible, width-free bending). Each vertex carries a third of its triangles' mass, so the
 areal weight ``rho g h`` is exact on the mesh. See docs/referee3d.md for the settings and why.
@@ -12,13 +13,17 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass
+from typing import TYPE_CHECKING
 
 import numpy as np
 
 from paperfold.units import G
 
+if TYPE_CHECKING:
+    import mujoco
+
 __all__ = ["RIBBON_BENDING_FACTOR", "MeshSpec", "SheetMesh", "modulus_from_lgb", "ribbon_mesh", "ribbon_width",
-           "square_mesh", "strip_mesh", "sheet_xml"]
+           "sheet_spec", "square_mesh", "strip_mesh"]
 
 #: The ribbon's bending correction (docs/referee3d.md, "The shell element"): MuJoCo's flex bending (the
 #: cotangent energy of Wardetzky et al. with the stiffness ``3 mu h^3 / (24 A_e)``, ``mu = E / (2 (1 + nu))``,
@@ -206,17 +211,25 @@ def ribbon_mesh(length_m: float, edge_m: float = 0.0025, back_m: float = 0.01) -
     return SheetMesh(v, t, column, a / 2, 0, w, clamp_x=0.5 * a, bending_factor=RIBBON_BENDING_FACTOR)
 
 
-def _fmt(a) -> str:
-    return " ".join(f"{float(x):.9g}" for x in np.ravel(a))
+#: MuJoCo's ``elastic2d`` keyword "both" (``none``, ``bend``, ``stretch``, ``both``: 0 to 3): the shell's bending and
+#: stretching
+_ELASTIC2D_BOTH = 3
 
 
-def sheet_xml(mesh: SheetMesh, *, young: float, thickness_m: float, density: float, mu_table: float,
-              jaw_pos=(0.0, 0.0, 0.0), jaw_angle: float = 0.0, timestep: float = 0.005, damping_s: float = 0.02,
-              radius_m: float = 5e-4, impratio: float = 100.0, jaw_fixed: bool = False, table: bool = True,
-              gravity: float = G, friction_split_y: float | None = None, mu_table_right: float | None = None,
-              selfcollide: bool = False, mu_pp: float = 0.0, contact_timeconst_s: float = 0.02,
-              selfcollide_mode: str = "auto") -> str:
-    """The MJCF of the sheet clamped in the jaw above the table (module docstring).
+def _g(x: float) -> float:
+    """``x`` rounded to 9 significant digits (``%.9g``): the precision of the scene's numbers."""
+    return float(f"{float(x):.9g}")
+
+
+def sheet_spec(mesh: SheetMesh, *, young: float, thickness_m: float, density: float, mu_table: float,
+               jaw_pos: tuple[float, float, float] = (0.0, 0.0, 0.0), jaw_angle: float = 0.0,
+               timestep: float = 0.005, damping_s: float = 0.02, radius_m: float = 5e-4, impratio: float = 100.0,
+               jaw_fixed: bool = False, table: bool = True, gravity: float = G,
+               friction_split_y: float | None = None, mu_table_right: float | None = None,
+               selfcollide: bool = False, mu_pp: float = 0.0, contact_timeconst_s: float = 0.02,
+               selfcollide_mode: str = "auto") -> mujoco.MjSpec:
+    """The :class:`mujoco.MjSpec` of the sheet clamped in the jaw above the table (module docstring); its
+    ``compile()`` is the model.
 
     Every vertex is a body with three slide joints; the sheet starts in the jaw's frame at ``jaw_pos`` rotated by
     ``jaw_angle`` about ``+y`` (the sheet's tangent at the clamp line is ``(cos a, 0, -sin a)``). The jaw is a
@@ -235,7 +248,12 @@ def sheet_xml(mesh: SheetMesh, *, young: float, thickness_m: float, density: flo
     not the larger of the two. ``contact_timeconst_s`` is the time constant (``solref``) of the table's contacts
     and of the layers' contacts on each other: MuJoCo's default 0.02 s lets the sheet sink into the table by
     about 0.34 mm under its weight (a penetration that scales with its square), and lets a layer falling onto
-    another pass through it (docs/referee3d.md, "Self-contact")."""
+    another pass through it (docs/referee3d.md, "Self-contact").
+
+    Every real number is rounded to 9 significant digits (:func:`_g`), as an MJCF file of the scene written with
+    ``%.9g`` carries it: the two compile to the same model, bit for bit."""
+    import mujoco
+
     if selfcollide_mode not in ("auto", "narrow", "bvh", "sap"):
         raise ValueError(f"unknown self-collision mode {selfcollide_mode!r} (auto, narrow, bvh or sap)")
     selfmode = selfcollide_mode if selfcollide else "none"
@@ -243,60 +261,64 @@ def sheet_xml(mesh: SheetMesh, *, young: float, thickness_m: float, density: flo
     mass = areas * density * thickness_m
     ca, sa = math.cos(jaw_angle), math.sin(jaw_angle)
     jx, jy, jz = jaw_pos
-    bodies, names = [], []
+    contact_solref = [_g(contact_timeconst_s), 1.0]
+    clamped = mesh.clamped
+
+    spec = mujoco.MjSpec()
+    spec.modelname = "sheet"
+    spec.compiler.autolimits = True
+    opt = spec.option
+    opt.timestep = _g(timestep)
+    opt.integrator = mujoco.mjtIntegrator.mjINT_DISCRETE
+    opt.solver = mujoco.mjtSolver.mjSOL_NEWTON
+    opt.cone = mujoco.mjtCone.mjCONE_ELLIPTIC
+    opt.impratio = _g(impratio)
+    opt.gravity = [0.0, 0.0, _g(-gravity)]
+    opt.iterations = 100
+    opt.tolerance = 1e-10
+    opt.disableflags |= mujoco.mjtDisableBit.mjDSBL_REFSAFE
+
+    world = spec.worldbody
+    if table:
+        if friction_split_y is None:
+            world.add_geom(name="table", type=mujoco.mjtGeom.mjGEOM_PLANE, size=[2.0, 2.0, 0.01],
+                           friction=[_g(mu_table), 0.0, 0.0], condim=3, priority=1, solref=contact_solref)
+        else:
+            right = mu_table if mu_table_right is None else mu_table_right
+            for name, y, mu in (("table_left", friction_split_y - 1, mu_table),
+                                ("table_right", friction_split_y + 1, right)):
+                world.add_geom(name=name, type=mujoco.mjtGeom.mjGEOM_BOX, size=[2.0, 1.0, 0.01],
+                               pos=[0.0, _g(y), -0.01], friction=[_g(mu), 0.0, 0.0], condim=3, priority=1,
+                               solref=contact_solref)
+    if not jaw_fixed:
+        quat = (math.cos(jaw_angle / 2), 0.0, math.sin(jaw_angle / 2), 0.0)
+        world.add_body(name="jaw", mocap=True, pos=[_g(jx), _g(jy), _g(jz + radius_m)], quat=[_g(q) for q in quat])
+    names = []
     for i, (p, m) in enumerate(zip(mesh.vertices, mass)):
         # the vertex's world position: the jaw's frame applied to its rest position
         wx, wz = jx + ca * p[0] + sa * p[2], jz - sa * p[0] + ca * p[2]
-        pos = f'pos="{wx:.9g} {jy + p[1]:.9g} {wz + radius_m:.9g}"'
+        pos = [_g(wx), _g(jy + p[1]), _g(wz + radius_m)]
         names.append(f"v{i}")
-        if mesh.clamped[i] and jaw_fixed:  # held by a fixed clamp: a static body
-            bodies.append(f'<body name="v{i}" {pos}/>')
+        if clamped[i] and jaw_fixed:  # held by a fixed clamp: a static body
+            world.add_body(name=f"v{i}", pos=pos)
             continue
-        bodies.append(f'<body name="v{i}" {pos}>'
-                      f'<inertial pos="0 0 0" mass="{m:.9g}" diaginertia="1e-12 1e-12 1e-12"/>'
-                      '<joint type="slide" axis="1 0 0"/><joint type="slide" axis="0 1 0"/>'
-                      '<joint type="slide" axis="0 0 1"/></body>')
-    tables = ""
-    if table:
-        if friction_split_y is None:
-            tables = (f'<geom name="table" type="plane" size="2 2 0.01" friction="{mu_table:.9g} 0 0" condim="3" '
-                      f'priority="1" solref="{contact_timeconst_s:.9g} 1"/>')
-        else:
-            right = mu_table if mu_table_right is None else mu_table_right
-            tables = (f'<geom name="table_left" type="box" size="2 1 0.01" pos="0 {friction_split_y - 1:.9g} -0.01" '
-                      f'friction="{mu_table:.9g} 0 0" condim="3" priority="1" solref="{contact_timeconst_s:.9g} 1"/>'
-                      f'<geom name="table_right" type="box" size="2 1 0.01" pos="0 {friction_split_y + 1:.9g} -0.01" '
-                      f'friction="{right:.9g} 0 0" condim="3" priority="1" solref="{contact_timeconst_s:.9g} 1"/>')
-    jaw, welds = "", ""
+        body = world.add_body(name=f"v{i}", pos=pos, explicitinertial=True, ipos=[0.0, 0.0, 0.0], mass=_g(m),
+                              inertia=[1e-12, 1e-12, 1e-12])
+        for axis in ([1.0, 0.0, 0.0], [0.0, 1.0, 0.0], [0.0, 0.0, 1.0]):
+            body.add_joint(type=mujoco.mjtJoint.mjJNT_SLIDE, axis=axis)
     if not jaw_fixed:
-        quat = (math.cos(jaw_angle / 2), 0.0, math.sin(jaw_angle / 2), 0.0)
-        jaw = f'<body name="jaw" mocap="true" pos="{jx:.9g} {jy:.9g} {jz + radius_m:.9g}" quat="{_fmt(quat)}"/>'
-        welds = "".join(f'<connect body1="v{i}" body2="jaw" anchor="0 0 0" solref="{0.02 * timestep:.9g} 1" '
-                        'solimp="0.9999 0.9999 0.001"/>' for i in np.flatnonzero(mesh.clamped))
-        welds = f"<equality>{welds}</equality>"
-    return f"""<mujoco model="sheet">
-  <compiler autolimits="true"/>
-  <option timestep="{timestep:.9g}" integrator="discrete" solver="Newton" cone="elliptic" impratio="{impratio:.9g}"
-          gravity="0 0 {-gravity:.9g}" iterations="100" tolerance="1e-10">
-    <flag refsafe="disable"/>
-  </option>
-  <worldbody>
-    {tables}
-    {jaw}
-    {"".join(bodies)}
-  </worldbody>
-  {welds}
-  <deformable>
-    <flex name="sheet" dim="2" radius="{radius_m:.9g}" body="{' '.join(names)}"
-          element="{_fmt(mesh.triangles.astype(float))}">
-      <contact condim="3" friction="{mu_pp if selfcollide else 0.0:.9g} 0 0" selfcollide="{selfmode}"
-               solref="{contact_timeconst_s:.9g} 1"/>
-      <elasticity young="{young:.9g}" poisson="0" thickness="{thickness_m:.9g}" damping="{damping_s:.9g}"
-                  elastic2d="both"/>
-    </flex>
-  </deformable>
-</mujoco>
-"""
+        for i in np.flatnonzero(clamped):
+            eq = spec.add_equality(type=mujoco.mjtEq.mjEQ_CONNECT, objtype=mujoco.mjtObj.mjOBJ_BODY, name1=f"v{i}",
+                                   name2="jaw", solref=[_g(0.02 * timestep), 1.0],
+                                   solimp=[0.9999, 0.9999, 0.001, 0.5, 2.0])
+            eq.data[:3] = 0.0  # the anchor: the vertex's origin
+    spec.add_flex(name="sheet", dim=2, radius=_g(radius_m), vertbody=names,
+                  elem=[int(k) for k in np.ravel(mesh.triangles)], condim=3,
+                  friction=[_g(mu_pp if selfcollide else 0.0), 0.0, 0.0],
+                  selfcollide=getattr(mujoco.mjtFlexSelf, f"mjFLEXSELF_{selfmode.upper()}"), solref=contact_solref,
+                  young=_g(young), poisson=0.0, thickness=_g(thickness_m), damping=_g(damping_s),
+                  elastic2d=_ELASTIC2D_BOTH)
+    return spec
 
 
 def square_mesh(side_m: float, edge_m: float = 0.01, corner_m: float = 0.02) -> SheetMesh:
