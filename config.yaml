@@ -199,7 +199,7 @@ experiments:
     - {name: CBn, paper: CB, width: 0.025, crease: half, camera_height_m: 0.45}
   mu_s: 0.12            # the table's friction: the paper measured mu_s = 0.12 (Sec. VI, a slick table)
   mu_k: 0.12            # not measured in the paper: taken equal to mu_s
-  # spreads (sigma) of each trial's perturbation, paperfold.referee.planar.execute.PERTURBATION_SPREAD:
+  # spreads (sigma) of each trial's perturbation, paperfold.referee.core.draw_perturbation:
   spread:
     mu_rel: 0.05        # each half's friction +-5 % around mu_s: an assumption (the paper blames an uneven table)
     lgb_rel: 0.035      # the true L_gb vs the planner's: what a 1 mm drop-reading error does to A4 (measure-lgb)

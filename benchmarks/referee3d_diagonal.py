@@ -12,11 +12,11 @@ import json
 import math
 
 from paperfold.config import paper
+from paperfold.defaults import JAW_DEPTH_M, MU_S
 from paperfold.experiments.grid import get_method
 from paperfold.referee.core import InfeasibleTrajectory
 from paperfold.referee.mujoco.engine import MujocoSettings, execute_mujoco
 from paperfold.referee.planar.execute import execute, load_trajectory
-from paperfold.units import JAW_DEPTH_M, MU_S
 
 KEYS = ("status", "sliding_m", "fold_length_m", "fold_left_m", "fold_right_m", "sliding_left_m", "sliding_right_m",
         "spin_error_deg", "cpu_seconds", "no_fold_reason")

@@ -10,9 +10,9 @@ import dataclasses
 import json
 
 from paperfold.config import paper
+from paperfold.defaults import MU_S
 from paperfold.referee.mujoco.engine import MujocoSettings, execute_mujoco
 from paperfold.referee.planar.execute import execute, load_trajectory
-from paperfold.units import MU_S
 
 
 def main() -> None:

@@ -77,8 +77,8 @@ def test_snakemake_gives_the_same_message(tmp_path):
 
 
 def test_the_simulated_robots_jaw_default_is_the_configs():
-    """Callers of paperfold.referee.planar that pass no config (units.JAW_DEPTH_M) get the config's default jaw."""
-    from paperfold.units import JAW_DEPTH_M
+    """Callers of paperfold.referee.planar that pass no config (defaults.JAW_DEPTH_M) get the config's default jaw."""
+    from paperfold.defaults import JAW_DEPTH_M
 
     assert default_config().robot.jaw.depth_m == JAW_DEPTH_M
 

@@ -88,7 +88,9 @@ def _imports(path: Path) -> set[str]:
 
 
 def test_units_know_no_config_and_physics_loads_no_config():
-    assert not {m for m in _imports(PKG / "units.py") if m.startswith("paperfold") or m == "pydantic"}
+    assert not {m for m in _imports(PKG / "defaults.py") if m.startswith("paperfold") or m == "pydantic"}
+    assert {m for m in _imports(PKG / "units.py") if m.startswith("paperfold") or m == "pydantic"} <= {
+        "paperfold.defaults"}
     code = ("import sys, paperfold.rod, paperfold.rod.sheet, paperfold.manifold.sampling; "
             "print(sorted(m for m in sys.modules if m in ('paperfold.config', 'pydantic')))")
     r = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True)
@@ -96,10 +98,10 @@ def test_units_know_no_config_and_physics_loads_no_config():
 
 
 def test_model_constants_are_named_once():
-    """The penalty threshold and the table's friction are :mod:`paperfold.units` constants, not literals."""
+    """The penalty threshold and the table's friction are :mod:`paperfold.defaults` constants, not literals."""
     pat = re.compile(r"(?<![\w.])(0\.958|1\.137)(?![\d])|(?:mu_[sk]|friction)\w*[\"']?\s*[:=,]\s*[^=\n]*?(?<![\w.])"
                      r"0\.12(?![\d])")
     hits = [f"{p.relative_to(ROOT)}:{k}: {line.strip()[:90]}" for p in [*PKG.rglob("*.py"),
             *(ROOT / "workflow").rglob("*.py"), *(ROOT / "workflow").rglob("*.smk")]
-            if p.name != "units.py" for k, line in enumerate(p.read_text().splitlines(), 1) if pat.search(line)]
+            if p.name != "defaults.py" for k, line in enumerate(p.read_text().splitlines(), 1) if pat.search(line)]
     assert not hits, "\n".join(hits)

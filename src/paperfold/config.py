@@ -21,7 +21,8 @@ from typing import Annotated, Any, Literal
 import yaml
 from pydantic import BaseModel, ConfigDict, Field, ValidationError, model_validator
 
-from paperfold.units import MU_K, MU_S, PENALTY_LS_BAR, PENALTY_LS_BAR_DIAGONAL, Paper
+from paperfold.defaults import MU_K, MU_S, PENALTY_LS_BAR, PENALTY_LS_BAR_DIAGONAL
+from paperfold.units import Paper
 
 __all__ = [
     "Config",
@@ -377,7 +378,7 @@ class NarrowStripConfig(Section):
 
 
 class PerturbationSpreadConfig(Section):
-    """Spreads of a trial's perturbation (paperfold.referee.planar.execute.PERTURBATION_SPREAD, where each comes from)."""
+    """Spreads of a trial's perturbation (paperfold.referee.core.draw_perturbation says where each comes from)."""
 
     mu_rel: float = Field(0.05, ge=0, le=0.5, description="relative sigma of each half's friction [-]")
     lgb_rel: float = Field(0.035, ge=0, le=0.2, description="relative sigma of the true L_gb vs the planner's [-]")

@@ -1,5 +1,5 @@
 """The gripper's jaw, as geometry: a rigid segment of depth ``d`` (config ``robot.jaw.depth_m``, default
-:data:`~paperfold.units.JAW_DEPTH_M`) continuing the sheet's tangent beyond the grip along ``(-cos alpha, sin alpha)``,
+:data:`~paperfold.defaults.JAW_DEPTH_M`) continuing the sheet's tangent beyond the grip along ``(-cos alpha, sin alpha)``,
 its thickness neglected like the sheet's.
 
 Its tip is at height ``z + d sin(alpha)`` (:func:`jaw_tip_height` for grip heights and angles,

@@ -11,15 +11,12 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from paperfold.defaults import PENALTY_LS_BAR
+
 __all__ = [
     "KB_BAR",
     "WEIGHT_BAR",
     "G",
-    "JAW_DEPTH_M",
-    "MU_K",
-    "MU_S",
-    "PENALTY_LS_BAR",
-    "PENALTY_LS_BAR_DIAGONAL",
     "Material",
     "Paper",
     "gravito_bending_length",
@@ -32,19 +29,6 @@ G = 9.81
 KB_BAR = 2.0
 #: weight per unit length in nondimensional units
 WEIGHT_BAR = 1.0
-#: the table's static friction coefficient the paper measured (Sec. VI) [-]: the default of every friction setting
-MU_S = 0.12
-#: the table's kinetic friction coefficient [-] (the paper gives one coefficient; kinetic = static by default)
-MU_K = 0.12
-#: the gripper jaw's depth beyond the grip [m]: the default of ``robot.jaw.depth_m`` (paperfold.config.JawConfig,
-#: where its source is stated), for the simulated robot's callers that pass no config
-JAW_DEPTH_M = 0.02
-#: the ``l_s`` penalty threshold of Sec. IV-C [-]: below it the suspended part is too short to fold reliably
-PENALTY_LS_BAR = 0.958
-#: the same threshold for the square folded along its diagonal (origami, the released code's value) [-]
-PENALTY_LS_BAR_DIAGONAL = 1.137
-
-
 def gravito_bending_length(E: float, h: float, rho: float, g: float = G) -> float:
     """Gravito-bending length ``L_gb = (E h^2 / (24 rho g))^(1/3)`` [m] (paper eq. 3)."""
     for name, v in (("E", E), ("h", h), ("rho", rho), ("g", g)):

@@ -609,7 +609,7 @@ $defs:
     type: object
   PerturbationSpreadConfig:
     additionalProperties: false
-    description: Spreads of a trial's perturbation (paperfold.referee.planar.execute.PERTURBATION_SPREAD, where each comes from).
+    description: Spreads of a trial's perturbation (paperfold.referee.core.draw_perturbation says where each comes from).
     properties:
       mu_rel:
         default: 0.05

@@ -7,13 +7,13 @@ sys.path.insert(0, str(Path(snakemake.scriptdir)))
 import numpy as np
 from _log import redirect
 
+from paperfold.defaults import PENALTY_LS_BAR
 from paperfold.figures.closed_loop import plot_closed_loop
 from paperfold.online.mpc import OnlineManifold
 from paperfold.online.trial import fold_trial
 from paperfold.provenance import atomic_write_text, dumps, provenance_record, write_sidecar
 from paperfold.referee.core import Perturbation, draw_perturbation
 from paperfold.referee.planar.execute import load_trajectory
-from paperfold.units import PENALTY_LS_BAR
 
 redirect(snakemake)
 config = {"papers": dict(snakemake.params.papers), "planning": dict(snakemake.params.planning),

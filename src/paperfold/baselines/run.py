@@ -26,10 +26,10 @@ import numpy as np
 
 from paperfold.baselines.intuitive import M_POINTS, intuitive_path
 from paperfold.baselines.sota import sota_path
+from paperfold.defaults import MU_S
 from paperfold.provenance import atomic_path, atomic_write_text, dumps, provenance_record, utc_now
 from paperfold.rod.elastica import BaselineError
 from paperfold.trajectory import COLUMNS, RobotFrame, Trajectory, path_summary, write_trajectory
-from paperfold.units import MU_S
 
 __all__ = ["METHODS", "SOTA_START_M", "SOTA_POINTS", "baseline_trajectory", "run_baseline", "record_baseline",
            "write_failure"]

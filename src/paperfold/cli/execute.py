@@ -23,6 +23,7 @@ from paperfold.cli.options import (
     output_path,
     positive_float,
 )
+from paperfold.defaults import MU_K, MU_S
 from paperfold.experiments.execution import execute_seeded, seeded_perturbation
 from paperfold.experiments.width3d import width_settings
 from paperfold.figures.experiments import write_animation
@@ -31,7 +32,6 @@ from paperfold.referee.mujoco.engine import STRIP_WIDTH_M, MujocoSettings
 from paperfold.referee.planar.execute import load_trajectory
 from paperfold.rod.sheet import sheet_profile
 from paperfold.rod.sheet_simulator import ExecutionError
-from paperfold.units import MU_K, MU_S
 
 
 def _cmd_execute(args: argparse.Namespace) -> dict:

@@ -12,7 +12,7 @@ from collections.abc import Callable
 from pathlib import Path
 
 from paperfold.config import ConfigError, load_config
-from paperfold.units import PENALTY_LS_BAR
+from paperfold.defaults import PENALTY_LS_BAR
 
 
 class CliError(Exception):

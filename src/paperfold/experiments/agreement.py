@@ -14,6 +14,7 @@ from pathlib import Path
 
 import pandas as pd
 
+from paperfold.defaults import JAW_DEPTH_M, MU_S
 from paperfold.experiments.grid import get_method
 from paperfold.experiments.markdown import table_lines, write_md_csv
 from paperfold.planning.scenarios import Scenario
@@ -22,7 +23,6 @@ from paperfold.referee.core import InfeasibleTrajectory, TrajectoryError
 from paperfold.referee.mujoco.engine import STRIP_WIDTH_M, MujocoSettings, execute_mujoco
 from paperfold.referee.planar.execute import execute, load_trajectory
 from paperfold.rod.sheet_simulator import ExecutionError
-from paperfold.units import JAW_DEPTH_M, MU_S
 
 __all__ = ["AGREEMENT_COLUMNS", "agreement_markdown", "agreement_rows", "write_agreement"]
 

@@ -19,13 +19,13 @@ used as calibrated for every scenario. A ``sheet_closed`` trial runs the same lo
 from __future__ import annotations
 
 from paperfold.config import default_config
+from paperfold.defaults import PENALTY_LS_BAR
 from paperfold.experiments.grid import OPTIONAL_FIELDS, RESULT_FIELDS, Method, TrialInputs, register_method
 from paperfold.online.mpc import OnlineManifold
 from paperfold.online.sheet_loop import SheetClosedLoop
 from paperfold.online.trial import fold_trial
 from paperfold.planning.scenarios import PlanningSettings
 from paperfold.planning.sheet import SheetLimits, SheetManifold
-from paperfold.units import PENALTY_LS_BAR
 
 __all__ = ["run_closed_loop", "run_sheet_closed"]
 

@@ -16,11 +16,11 @@ from collections.abc import Mapping
 import numpy as np
 
 from paperfold.config import PerturbationSpreadConfig
+from paperfold.defaults import JAW_DEPTH_M, MU_K, MU_S
 from paperfold.experiments.width3d import width_settings
 from paperfold.referee.core import Perturbation, draw_perturbation
 from paperfold.referee.mujoco.engine import STRIP_WIDTH_M, MujocoExecution, MujocoSettings, execute_mujoco
 from paperfold.referee.planar.execute import Execution, execute
-from paperfold.units import JAW_DEPTH_M, MU_K, MU_S
 
 __all__ = ["ENGINES", "execute_seeded", "seeded_perturbation"]
 

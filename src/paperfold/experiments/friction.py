@@ -1,6 +1,6 @@
 """How every open-loop result moves with the table's friction: the friction-sensitivity report.
 
-The paper measured the table's static friction once (:data:`~paperfold.units.MU_S`, "using an empirical
+The paper measured the table's static friction once (:data:`~paperfold.defaults.MU_S`, "using an empirical
 method") and the experiment grid uses that value. This report executes each scenario's open-loop trajectories
 (the methods of :data:`paperfold.experiments.grid.METHODS` with ``open_loop``) unperturbed at each coefficient of
 ``experiments.friction_sweep`` (``mu_k = mu_s = mu``), one execution per scenario, method and coefficient, and
@@ -25,6 +25,7 @@ from pathlib import Path
 import numpy as np
 import pandas as pd
 
+from paperfold.defaults import JAW_DEPTH_M, MU_S
 from paperfold.experiments.grid import get_method
 from paperfold.experiments.markdown import table_lines, write_md_csv
 from paperfold.experiments.reference import TABLE_II, TABLE_II_METHODS
@@ -34,7 +35,6 @@ from paperfold.provenance import file_sha256
 from paperfold.referee.core import InfeasibleTrajectory, TrajectoryError
 from paperfold.referee.planar.execute import execute, load_trajectory
 from paperfold.rod.sheet_simulator import ExecutionError
-from paperfold.units import JAW_DEPTH_M, MU_S
 
 __all__ = ["COLUMNS", "REPRODUCE_FLOOR_CM", "friction_table", "paper_fold", "reproduced_at", "sweep_scenario",
            "write_friction_report"]

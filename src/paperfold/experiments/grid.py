@@ -46,6 +46,7 @@ import pyarrow as pa
 import pyarrow.parquet as pq
 
 from paperfold.config import default_config
+from paperfold.defaults import JAW_DEPTH_M, MU_K, MU_S
 from paperfold.planning.scenarios import Scenario
 from paperfold.provenance import atomic_path, dumps, file_sha256, read_sidecar
 from paperfold.referee.core import (
@@ -58,7 +59,6 @@ from paperfold.referee.core import (
 )
 from paperfold.referee.planar.execute import execute, load_trajectory
 from paperfold.rod.sheet_simulator import ExecutionError
-from paperfold.units import JAW_DEPTH_M, MU_K, MU_S
 
 __all__ = ["COLUMNS", "METHODS", "Method", "OPTIONAL_FIELDS", "PLUGIN_MODULES", "RESULT_FIELDS", "TrialInputs",
            "TrialSettings", "get_method", "register_method", "run_open_loop", "run_trial", "run_trials", "schema",

@@ -27,12 +27,12 @@ from pathlib import Path
 import numpy as np
 import pandas as pd
 
+from paperfold.defaults import MU_S
 from paperfold.gripper import jaw_ok, jaw_tip_height
 from paperfold.manifold.quantities import share_above, sheet_demand
 from paperfold.manifold.sampling import PointError, SampleConfig, simulate_along
 from paperfold.provenance import atomic_path, atomic_write_text, code_version, utc_now
 from paperfold.trajectory import read_trajectory
-from paperfold.units import MU_S
 
 __all__ = ["QUANTITIES", "verify_trajectory", "verification_table", "render_verification_markdown",
            "write_verification_table", "TABLE_COLUMNS"]

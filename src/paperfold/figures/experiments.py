@@ -15,11 +15,11 @@ import numpy as np
 from matplotlib.animation import FuncAnimation, PillowWriter
 from matplotlib.gridspec import GridSpec
 
+from paperfold.defaults import MU_S
 from paperfold.experiments.tables import METHOD_ORDER
 from paperfold.figures import pyplot
 from paperfold.provenance import atomic_path
 from paperfold.referee.core import FAILED, ExecutionFrames
-from paperfold.units import MU_S
 
 __all__ = ["METHOD_COLORS", "METHOD_LABELS", "plot_executions", "plot_fold_boxplots", "plot_friction_sensitivity",
            "write_animation"]

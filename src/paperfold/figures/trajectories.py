@@ -5,10 +5,10 @@ from __future__ import annotations
 import numpy as np
 from matplotlib.colors import PowerNorm
 
+from paperfold.defaults import MU_S, PENALTY_LS_BAR
 from paperfold.figures import pyplot
 from paperfold.manifold.quantities import share_above
 from paperfold.provenance import atomic_path
-from paperfold.units import MU_S, PENALTY_LS_BAR
 
 __all__ = ["manifold_panel", "plot_trajectory", "plot_half_folds", "plot_lgb_sweep", "plot_methods",
            "network_lambda_along"]

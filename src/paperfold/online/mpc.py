@@ -38,6 +38,7 @@ from pathlib import Path
 import numpy as np
 
 from paperfold.config import OnlineMPCConfig, PlanningConfig, validate_section
+from paperfold.defaults import PENALTY_LS_BAR
 from paperfold.manifold.workspace import Workspace
 from paperfold.nfm.model import NFM, OUTPUTS
 from paperfold.online.camera_model import CameraModel
@@ -48,7 +49,6 @@ from paperfold.planning.scenarios import load_manifold_grid
 from paperfold.planning.search import PlanningError
 from paperfold.planning.tabulation import Grid, ManifoldFunction, discretise
 from paperfold.trajectory import read_trajectory
-from paperfold.units import PENALTY_LS_BAR
 
 __all__ = ["MPCSettings", "OnlineManifold", "StepLog", "MPCResult", "ClosedLoop", "nominal_poses", "split_indices",
            "blend_weights", "network_alpha"]

@@ -45,6 +45,7 @@ import numpy as np
 from PIL import Image
 
 from paperfold.config import PlanningConfig, validate_section
+from paperfold.defaults import MU_S, PENALTY_LS_BAR
 from paperfold.online.camera import RenderSettings, SimulatedCamera
 from paperfold.online.camera_model import CameraModel
 from paperfold.online.interfaces import Frame
@@ -54,7 +55,6 @@ from paperfold.online.simulated import SimulatedRobot
 from paperfold.provenance import atomic_path
 from paperfold.referee.core import Perturbation
 from paperfold.rod.sheet import sheet_profile
-from paperfold.units import MU_S, PENALTY_LS_BAR
 
 __all__ = ["fold_trial", "annotate_frame", "write_frames", "write_gif", "check_output_path", "TRIAL_FIELDS"]
 
@@ -193,7 +193,7 @@ def fold_trial(poses: np.ndarray, meta: dict, paper_entry: dict, model, *, close
         Replan after each part (Algorithm 2); ``False``: the same parts and frames, no replanning.
     perturbation : Perturbation, optional
         The trial's draw (:func:`paperfold.referee.planar.execute.draw_perturbation`); ``None``: nominal, the config's
-        ``experiments`` ``mu_s``/``mu_k`` (default :data:`paperfold.units.MU_S`) on both halves and the
+        ``experiments`` ``mu_s``/``mu_k`` (default :data:`paperfold.defaults.MU_S`) on both halves and the
         planner's ``L_gb``.
     config : dict, optional
         The config (``online``, ``planning``, ``experiments`` sections are read; defaults without).

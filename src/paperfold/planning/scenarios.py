@@ -17,13 +17,13 @@ from pathlib import Path
 import numpy as np
 
 from paperfold.config import PlanningConfig, validate_section
+from paperfold.defaults import PENALTY_LS_BAR
 from paperfold.planning.planner import plan
 from paperfold.planning.search import PlanningError
 from paperfold.planning.tabulation import GridManifold, HeightPenalty, discretise
 from paperfold.provenance import file_sha256, provenance_record, utc_now, verify_artifact, write_sidecar
 from paperfold.rod.sheet import sheet_profile
 from paperfold.trajectory import Trajectory, finish_plan, path_summary
-from paperfold.units import PENALTY_LS_BAR
 
 __all__ = ["ScenarioError", "Scenario", "PlanningSettings", "DEFAULT_PENALTY_LS_BAR", "parse_crease",
            "split_scenario_name", "scenario", "experiment_scenario", "plan_scenario", "load_manifold_grid",

@@ -35,8 +35,8 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from paperfold.config import PerturbationSpreadConfig
+from paperfold.defaults import MU_K, MU_S
 from paperfold.gripper import jaw_tip_heights
-from paperfold.units import MU_K, MU_S
 
 __all__ = ["EXECUTION_STATUSES", "FAILED", "INFEASIBLE_PREFIX", "SHEET_LOST", "STATUSES", "ExecutionFrames",
            "InfeasibleTrajectory", "Perturbation", "TrajectoryError", "check_jaw", "check_reach",

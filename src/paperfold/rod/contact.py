@@ -57,6 +57,7 @@ from typing import NamedTuple
 import numba
 import numpy as np
 
+from paperfold.defaults import MU_K, MU_S
 from paperfold.rod._contact_kernels import Pairs, PairSolver, StepContext, secant_step, update_sets
 from paperfold.rod._kernels import (
     NO_REF,
@@ -77,7 +78,6 @@ from paperfold.rod.statics import (
     solve_equilibrium,
     tolerances,
 )
-from paperfold.units import MU_K, MU_S
 
 __all__ = ["Friction", "TableContact", "TableState", "TableStep"]
 

@@ -20,6 +20,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
+from paperfold.defaults import JAW_DEPTH_M, MU_S
 from paperfold.referee.core import (
     ExecutionFrames,
     Perturbation,
@@ -40,7 +41,6 @@ from paperfold.referee.mujoco.model import (
     square_mesh,
     strip_mesh,
 )
-from paperfold.units import JAW_DEPTH_M, MU_S
 
 __all__ = ["STRIP_WIDTH_M", "MujocoExecution", "MujocoSettings", "MujocoSheet", "execute_mujoco"]
 

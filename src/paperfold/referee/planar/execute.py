@@ -22,7 +22,7 @@ Metrics (:func:`~paperfold.referee.core.fold_length`, :func:`~paperfold.referee.
   square folded along its diagonal, its widest section).
 
 **The gripper's jaw** (:func:`~paperfold.referee.core.check_jaw`): a rigid segment of depth ``d_jaw`` (config
-``robot.jaw.depth_m``, default :data:`~paperfold.units.JAW_DEPTH_M`) continuing the sheet's tangent beyond the grip,
+``robot.jaw.depth_m``, default :data:`~paperfold.defaults.JAW_DEPTH_M`) continuing the sheet's tangent beyond the grip,
 along ``(-cos alpha, sin alpha)``; its thickness is neglected, like the sheet's. A waypoint whose jaw tip is below the
 table, ``z + d_jaw sin alpha < -tol`` with ``tol`` one edge of the sheet's rod (its resolution), is refused:
 :func:`execute` raises :class:`~paperfold.referee.core.InfeasibleTrajectory` naming the waypoint and the depth before
@@ -55,6 +55,7 @@ from pathlib import Path
 import numpy as np
 import pandas as pd
 
+from paperfold.defaults import JAW_DEPTH_M, MU_K, MU_S
 from paperfold.referee.core import (
     ExecutionFrames,
     InfeasibleTrajectory,
@@ -71,7 +72,6 @@ from paperfold.rod.contact import Friction
 from paperfold.rod.sheet import SheetSpec
 from paperfold.rod.sheet_simulator import ExecutionError, SheetSimulator
 from paperfold.trajectory import read_trajectory
-from paperfold.units import JAW_DEPTH_M, MU_K, MU_S
 
 __all__ = ["Execution", "HalfResult", "SheetRobot", "execute", "execution_frames", "half_fold", "load_trajectory"]
 
