@@ -1,12 +1,11 @@
 # paperfold: neural force manifolds for robotic paper folding. See README.md and docs/design.md.
 import os
-import sys
 from pathlib import Path
 
 from snakemake.utils import min_version, validate
 
 from paperfold.config import load_config
-from paperfold.store import check_store, release_stale_locks, seal_store
+from paperfold.store import check_store, seal_store
 
 min_version("9.0")
 
@@ -33,9 +32,12 @@ envvars:
 # a stored version is immutable: the cache files each output with mode 666, so every file in the store is made
 # read-only when a run ends, and when one starts (a run killed with SIGKILL never reaches its end). The readers of
 # the checkpoint, the dataset and the tabulation also check each file's hash against its sidecar (root can write).
-if workflow.enable_cache:
-    check_store(os.environ["SNAKEMAKE_OUTPUT_CACHE"])
-    seal_store(os.environ["SNAKEMAKE_OUTPUT_CACHE"])
+# Hooks, not parse-time code: a dry run, --lint, --report or --unlock changes nothing in the store. A run killed
+# with SIGKILL leaves its directory locks in .snakemake/locks: `snakemake --unlock` releases them (README.md).
+onstart:
+    if workflow.enable_cache:
+        check_store(os.environ["SNAKEMAKE_OUTPUT_CACHE"])
+        seal_store(os.environ["SNAKEMAKE_OUTPUT_CACHE"])
 
 
 onsuccess:
@@ -46,11 +48,6 @@ onsuccess:
 onerror:
     if workflow.enable_cache:
         seal_store(os.environ["SNAKEMAKE_OUTPUT_CACHE"])
-
-
-# a run killed with SIGKILL leaves its directory locks behind; with no snakemake alive here they are stale
-for lock in release_stale_locks(Path.cwd()):
-    print(f"released the stale lock {lock.name} of a run that was killed", file=sys.stderr)
 
 
 report: "workflow/report/workflow.rst"

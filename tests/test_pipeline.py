@@ -196,7 +196,7 @@ def test_editing_a_figure_module_reruns_no_upstream_stage(repo_a):
 @pytest.mark.slow  # a third pipeline from scratch: about a minute on 2 idle cores
 def test_same_bytes_from_scratch_and_after_kill_9_mid_shards(repo_a, tmp_path):
     """A fresh clone with its own empty store: killed (SIGKILL, the whole process group) while the shards run,
-    the same command again completes, and every hashed artifact has clone A's bytes."""
+    unlocked (snakemake --unlock), the same command again completes, and every hashed artifact has clone A's bytes."""
     c = clone(tmp_path / "clone_c")
     cmd = [str(SNAKEMAKE), "-j2", TARGET, "--configfile", TINY]
     p = subprocess.Popen(cmd, cwd=c, env=env_for(c), stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL,
@@ -210,6 +210,7 @@ def test_same_bytes_from_scratch_and_after_kill_9_mid_shards(repo_a, tmp_path):
     os.killpg(p.pid, signal.SIGKILL)
     p.wait()
     assert not (c / "results/dataset/nfm_dataset.parquet").exists()
+    snake(c, "--unlock")  # the killed run's locks: the workflow removes none by itself
     snake(c, TARGET)
     assert digests(c) == digests(repo_a)
 

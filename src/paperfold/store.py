@@ -26,7 +26,7 @@ from typing import Any
 from paperfold.provenance import file_sha256, read_sidecar
 
 __all__ = ["StoreError", "check_store", "default_store", "lineage", "list_versions", "format_lineage",
-           "format_versions", "release_stale_locks", "seal_store"]
+           "format_versions", "seal_store"]
 
 STORE_ENVVAR = "SNAKEMAKE_OUTPUT_CACHE"
 
@@ -84,45 +84,6 @@ def seal_store(path: str | os.PathLike) -> list[Path]:
             except OSError:  # not ours to chmod, or gone (another run moved it meanwhile)
                 continue
     return sealed
-
-
-def release_stale_locks(workdir: str | os.PathLike) -> list[Path]:
-    """Remove Snakemake's directory locks when no Snakemake process is alive in ``workdir``; returns them.
-
-    A run killed with SIGKILL (or a node that died) cannot release its locks, and the next run would stop with
-    "Directory cannot be locked". Snakemake's locks do not say who holds them, so they count as stale only when
-    no other process of this user whose command line names snakemake works in this directory.
-    """
-    import psutil
-
-    workdir = Path(workdir).resolve()
-    locks = sorted((workdir / ".snakemake" / "locks").glob("*.lock"))
-    if not locks:
-        return []
-    me = psutil.Process(os.getpid())
-    parents = me.parents()
-    if any("snakemake" in " ".join(_cmdline(p)) for p in parents):
-        return []  # a job spawned by a running snakemake: its parent holds the locks
-    mine = {me.pid, *(p.pid for p in parents)}
-    for proc in psutil.process_iter(["pid", "cmdline", "cwd", "uids"]):
-        info = proc.info
-        if info["pid"] in mine or not info.get("cmdline"):
-            continue
-        try:
-            if any("snakemake" in part for part in info["cmdline"]) and Path(info["cwd"] or "/").resolve() == workdir:
-                return []  # someone is running here: the locks are theirs
-        except OSError:
-            continue
-    for lock in locks:
-        lock.unlink(missing_ok=True)
-    return locks
-
-
-def _cmdline(proc) -> list[str]:
-    try:
-        return proc.cmdline()
-    except Exception:  # gone, or not ours to read
-        return []
 
 
 # -- reading what an artifact records ---------------------------------------------------------------------------
