@@ -1,11 +1,12 @@
 """The workflow as Snakemake reads it, in copies of its files in temporary folders: a dry run changes nothing (no
-file mode in the store, no lock).
+file mode in the store, no lock), and one set of wildcard patterns serves every rule.
 
 Each copy is parsed with this checkout's ``src/paperfold`` (PYTHONPATH) and a store of its own."""
 
 from __future__ import annotations
 
 import os
+import re
 import shutil
 import stat
 import subprocess
@@ -13,6 +14,8 @@ import sys
 from pathlib import Path
 
 import pytest
+
+from paperfold.config import SCENARIO_PATTERN
 
 ROOT = Path(__file__).resolve().parents[1]
 SNAKEMAKE = Path(sys.executable).parent / "snakemake"
@@ -63,3 +66,16 @@ def test_a_dry_run_changes_no_mode_in_the_store_and_no_lock(tmp_path):
     modes = {f.name: oct(stat.S_IMODE(f.stat().st_mode)) for f in files}
     locks = {p.name: p.read_text() for p in lock.parent.iterdir()}
     assert (modes, locks) == ({f.name: "0o666" for f in files}, {lock.name: str(repo / "results/model/nfm.pt")})
+
+
+def test_one_scenario_pattern_for_every_rule():
+    """The global constraints (workflow/rules/common.smk) accept the scenarios the config model accepts."""
+    text = (ROOT / "workflow/rules/common.smk").read_text()
+    paper = re.search(r'^PAPER = r"(.*)"$', text, re.M).group(1)
+    crease = re.search(r'^CREASE = r"(.*)"$', text, re.M).group(1)
+    scenario = re.compile(f"{paper}_({crease})")
+    names = ["A4_half", "A4_0.25", "US_.2", "CB_3", "A4n_half", "OR_0.30", "A4_half_sota", "A4_", "A4-x_half",
+             "_half", "A4_0.2.5", "A4_quarter", "A4_1e-3", "a4_HALF"]
+    assert [bool(scenario.fullmatch(n)) for n in names] == [bool(re.match(SCENARIO_PATTERN, n)) for n in names]
+    rules = "\n".join(p.read_text() for p in sorted((ROOT / "workflow/rules").glob("*.smk")))
+    assert rules.count("wildcard_constraints:") == 2  # the global one, and the baselines' narrower `method`

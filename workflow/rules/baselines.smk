@@ -9,9 +9,9 @@ rule baseline_trajectory:
     output:
         trajectory="results/trajectories/{paper}_{crease}_{method}.csv",
         sidecar="results/trajectories/{paper}_{crease}_{method}.json",
+    # the baselines' methods: narrower than the global `method` (the experiment grid's), so that a sheet plan
+    # ({paper}_{crease}_sheet.csv) is not taken for a baseline's
     wildcard_constraints:
-        paper=r"[A-Za-z0-9]+",
-        crease=r"half|\d*\.?\d+",
         method=r"intuitive|sota",
     params:
         wildcards=job_wildcards,

@@ -1,9 +1,28 @@
-# Helpers shared by the rules: the code versions (so that edits in src/paperfold rerun what they shape).
+# Helpers shared by the rules: the wildcards' patterns, the code versions (so that edits in src/paperfold rerun what
+# they shape) and the workflow's final outputs.
 from pathlib import Path
 
 from paperfold.provenance import code_version, script_code_version
 from paperfold.experiments.grid import PLUGIN_MODULES, get_method
 from paperfold.planning.scenarios import PlanningSettings, experiment_scenario
+
+#: a paper's name and a crease (`half` or C in metres): a scenario is {paper}_{crease} (paperfold.config's
+#: SCENARIO_PATTERN accepts the same ASCII names; the config names no other)
+PAPER = r"[A-Za-z0-9]+"
+CREASE = r"half|\d*\.?\d+"
+SCENARIO = rf"{PAPER}_({CREASE})"
+
+
+# one set of patterns for every rule: a {paper}_{crease} output never matches a baseline's or a sheet plan's file
+# (`crease` holds no "_"), and a trajectory's {name} is a scenario with the suffix of its planner
+wildcard_constraints:
+    paper=PAPER,
+    crease=CREASE,
+    scenario=SCENARIO,
+    name=rf"{SCENARIO}(_intuitive|_sota|_sheet)?",
+    method=r"[a-z_]+",
+    shard=r"shard_\d{3}",
+
 
 #: the whole package's code version (for a rule whose code cannot be told apart; prefer stage_code)
 CODE_VERSION = code_version()
@@ -168,3 +187,55 @@ def width3d_scenarios():
 
 def width3d_shards():
     return [f"results/experiments/width3d/{s}/{m}.parquet" for s in width3d_scenarios() for m in friction_methods()]
+
+
+# -- the final outputs ----------------------------------------------------------------------------------------------
+def final_outputs():
+    """The files of the target `all`: every stage's outputs for the config's scenarios (`make run TARGET=all`)."""
+    scenarios = scenario_names()
+    return [
+        "results/calibration/lgb_curve.parquet",
+        "results/figures/lgb_calibration.png",
+        "results/dataset/nfm_dataset.parquet",
+        "results/figures/dataset_coverage.png",
+        "results/dataset/workspace.json",
+        "results/figures/workspace.png",
+        "results/model/nfm.pt",
+        "results/model/accuracy.json",
+        "results/figures/force_manifold.png",
+        "results/figures/alpha_manifold.png",
+        "results/figures/nfm_loss.png",
+        *expand("results/trajectories/{s}.csv", s=scenarios),
+        *expand("results/figures/trajectories/{s}.png", s=scenarios),
+        "results/figures/trajectories_half_manifolds.png",
+        "results/figures/trajectories_lgb_sweep.png",
+        *expand("results/trajectories/{s}_{m}.csv", s=scenarios, m=["intuitive", "sota"]),
+        *expand("results/trajectories/{s}_sheet.csv", s=scenarios),
+        "results/tables/sliding_prediction.md",
+        "results/tables/sliding_prediction.csv",
+        *expand("results/figures/methods/{s}.png", s=scenarios),
+        "results/tables/offline_times.md",
+        "results/tables/offline_times.csv",
+        "results/tables/path_verification.md",
+        "results/tables/path_verification.csv",
+        *experiment_outputs(),
+    ]
+
+
+def experiment_outputs():
+    """The files of the target `experiments`, the grid's trials, tables and figures, and the friction report."""
+    return [
+        "results/experiments/trials.parquet",
+        "results/tables/fold_results.md",
+        "results/tables/fold_results.csv",
+        "results/tables/width_study.md",
+        "results/tables/width_study.csv",
+        "results/figures/fold_boxplots.png",
+        *expand("results/figures/executions/{s}.png", s=experiment_base_scenarios()),
+        "results/tables/friction_sensitivity.md",
+    ]
+
+
+def closed_loop_outputs():
+    """The files of the target `closed_loop_figures`, the closed loop's figure of every scenario."""
+    return expand("results/figures/closed_loop/{s}.png", s=scenario_names())

@@ -12,9 +12,6 @@ rule experiment_trials:
         unpack(experiment_inputs),
     output:
         shard="results/experiments/shards/{scenario}/{method}.parquet",
-    wildcard_constraints:
-        scenario=r"[A-Za-z0-9]+_(half|\d*\.?\d+)",
-        method=r"[a-z_]+",
     params:
         spec=lambda wc: vars(experiment_spec(wc.scenario)),
         experiments=trial_settings(),
@@ -110,8 +107,6 @@ rule execution_figure:
         unpack(execution_figure_inputs),
     output:
         figure=report("results/figures/executions/{scenario}.png", caption="../report/execution_figure.rst", category="Experiments"),
-    wildcard_constraints:
-        scenario=r"[A-Za-z0-9]+_(half|\d*\.?\d+)",
     params:
         spec=lambda wc: vars(experiment_spec(wc.scenario)),
         experiments={k: config["experiments"][k] for k in ("mu_s", "mu_k", "resolution", "simulator", "figure_instants")},
@@ -128,9 +123,4 @@ rule execution_figure:
 
 rule experiments:
     input:
-        "results/experiments/trials.parquet",
-        "results/tables/fold_results.md",
-        "results/tables/width_study.md",
-        "results/figures/fold_boxplots.png",
-        expand("results/figures/executions/{s}.png", s=experiment_base_scenarios()),
-        "results/tables/friction_sensitivity.md",
+        experiment_outputs(),

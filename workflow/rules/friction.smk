@@ -9,8 +9,6 @@ rule friction_shard:
         unpack(friction_inputs),
     output:
         shard="results/experiments/friction/{scenario}.parquet",
-    wildcard_constraints:
-        scenario=r"[A-Za-z0-9]+_(half|\d*\.?\d+)",
     params:
         spec=lambda wc: vars(experiment_spec(wc.scenario)),
         methods=friction_methods(),

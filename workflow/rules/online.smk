@@ -38,4 +38,4 @@ rule closed_loop_figure:
 
 rule closed_loop_figures:
     input:
-        expand("results/figures/closed_loop/{s}.png", s=config["planning"]["scenarios"]),
+        closed_loop_outputs(),

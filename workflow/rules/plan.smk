@@ -1,11 +1,6 @@
 # Trajectories over the neural force manifold, one per {paper}_{crease} (docs/design.md section 4), and figures.
 
 
-wildcard_constraints:
-    paper=r"[A-Za-z0-9]+",
-    crease=r"half|\d*\.?\d+",
-
-
 rule manifold_grid:
     input:
         model="results/model/nfm.pt",

@@ -9,8 +9,6 @@ rule referee_shard:
         unpack(friction_inputs),
     output:
         shard="results/experiments/referee/{scenario}.json",
-    wildcard_constraints:
-        scenario=r"[A-Za-z0-9]+_(half|\d*\.?\d+)",
     params:
         spec=lambda wc: vars(experiment_spec(wc.scenario)),
         methods=friction_methods(),
@@ -60,9 +58,6 @@ rule width3d_trials:
         unpack(experiment_inputs),
     output:
         shard="results/experiments/width3d/{scenario}/{method}.parquet",
-    wildcard_constraints:
-        scenario=r"[A-Za-z0-9]+_(half|\d*\.?\d+)",
-        method=r"[a-z_]+",
     params:
         spec=lambda wc: vars(experiment_spec(wc.scenario)),
         experiments=trial_settings(),

@@ -10,8 +10,6 @@ rule simulate_shard:
         sampling=config["sampling"],
         simulation=config["simulation"],
         code=stage_code("simulate_shard"),
-    wildcard_constraints:
-        shard=r"shard_\d{3}",
     # versioned in the output store (SNAKEMAKE_OUTPUT_CACHE, ./store by default): see docs/provenance.md
     cache: True
     log:

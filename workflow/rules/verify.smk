@@ -8,8 +8,6 @@ rule verify_trajectory:
         trajectory="results/trajectories/{name}.csv",
     output:
         report="results/verification/{name}.json",
-    wildcard_constraints:
-        name=r"[A-Za-z0-9]+_(half|\d*\.?\d+)(_intuitive|_sota|_sheet)?",
     params:
         points=config["verification"]["points"],
         jaw=config["robot"]["jaw"],
