@@ -1,10 +1,12 @@
 """The workflow as Snakemake reads it, in copies of its files in temporary folders: a dry run changes nothing (no
-file mode in the store, no lock), and one set of wildcard patterns serves every rule.
+file mode in the store, no lock), and each job's params hold the config values of its own job only, so that an edit
+of one paper's entry changes the params of that paper's jobs (and of the tables over every paper), no other's.
 
 Each copy is parsed with this checkout's ``src/paperfold`` (PYTHONPATH) and a store of its own."""
 
 from __future__ import annotations
 
+import json
 import os
 import re
 import shutil
@@ -14,12 +16,16 @@ import sys
 from pathlib import Path
 
 import pytest
+import yaml
 
 from paperfold.config import SCENARIO_PATTERN
 
 ROOT = Path(__file__).resolve().parents[1]
 SNAKEMAKE = Path(sys.executable).parent / "snakemake"
 pytestmark = pytest.mark.skipif(not SNAKEMAKE.exists(), reason="needs snakemake in the venv")
+
+#: every rule's jobs: `all` and the targets outside it
+TARGETS = ("all", "closed_loop_figures", "results/tables/referee_agreement.md", "results/tables/width_study_3d.md")
 
 #: Python run before Snakemake in the subprocesses below: each workflow script's code version
 #: (paperfold.provenance.module_closure) parses every module of its closure again; one parse per source text
@@ -28,6 +34,28 @@ SPEEDUP = """
 import functools
 import paperfold.provenance as _prov
 _prov._imported_modules = functools.cache(_prov._imported_modules)
+"""
+
+#: run in a subprocess per call: every job of TARGETS (all jobs, as if nothing existed) and its params, per
+#: workflow copy given, through Snakemake's API (the DAG a dry run builds, with the params each job would get)
+JOB_PARAMS = SPEEDUP + r"""
+import json, sys
+from pathlib import Path
+from snakemake.api import SnakemakeApi
+from snakemake.settings.types import ConfigSettings, DAGSettings, OutputSettings, ResourceSettings
+
+targets, out = set(json.loads(sys.argv[1])), {}
+for root in map(Path, sys.argv[2:]):
+    with SnakemakeApi(OutputSettings()) as api:
+        wf_api = api.workflow(resource_settings=ResourceSettings(cores=1), config_settings=ConfigSettings(),
+                              snakefile=root / "Snakefile", workdir=root)
+        wf_api.dag(dag_settings=DAGSettings(targets=targets))
+        wf = wf_api._workflow
+        wf._prepare_dag(forceall=True, ignore_incomplete=True, lock_warn_only=True)
+        wf._build_dag()
+        out[str(root)] = {f"{job.rule.name}:" + ",".join(f"{k}={v}" for k, v in job.wildcards.items()):
+                          json.loads(json.dumps(dict(job.params.items()), default=str)) for job in wf.dag.jobs}
+print(json.dumps(out))
 """
 
 
@@ -66,6 +94,53 @@ def test_a_dry_run_changes_no_mode_in_the_store_and_no_lock(tmp_path):
     modes = {f.name: oct(stat.S_IMODE(f.stat().st_mode)) for f in files}
     locks = {p.name: p.read_text() for p in lock.parent.iterdir()}
     assert (modes, locks) == ({f.name: "0o666" for f in files}, {lock.name: str(repo / "results/model/nfm.pt")})
+
+
+def job_params(*roots: Path, store: Path) -> list[dict[str, dict]]:
+    r = subprocess.run([sys.executable, "-c", JOB_PARAMS, json.dumps(TARGETS), *map(str, roots)], cwd=roots[0],
+                       env=env_for(store), capture_output=True, text=True)
+    assert r.returncode == 0, (r.stdout + r.stderr)[-3000:]
+    out = json.loads(r.stdout.strip().splitlines()[-1])
+    return [out[str(root)] for root in roots]
+
+
+#: the rules with one job over every paper: a paper's edit changes theirs (each reads every paper's entry)
+OVER_EVERY_PAPER = {"lgb_figure", "evaluate_nfm", "offline_times", "sliding_prediction"}
+
+
+def paper_of(job: str) -> str | None:
+    """The paper a job's wildcards name (``paper``, or the paper of ``scenario``), else None."""
+    wildcards = dict(w.split("=", 1) for w in job.split(":", 1)[1].split(",") if w)
+    if "paper" in wildcards:
+        return wildcards["paper"]
+    if "scenario" in wildcards:
+        return wildcards["scenario"].split("_", 1)[0]
+    return None
+
+
+def test_editing_one_paper_changes_the_params_of_its_jobs_only(tmp_path):
+    base = copy_workflow(tmp_path / "base")
+    edited = copy_workflow(tmp_path / "edited")
+    cfg = yaml.safe_load((edited / "config.yaml").read_text())
+    assert not [n for n in cfg["experiments"]["narrow"] if n["paper"] == "US"]  # no strip cut from US
+    assert cfg["planning"]["lgb_sweep"]["paper"] != "US"
+    cfg["papers"]["US"]["lgb"] = 0.061  # US Letter's L_gb measured again
+    (edited / "config.yaml").write_text(yaml.safe_dump(cfg, sort_keys=False))
+    before, after = job_params(base, edited, store=tmp_path / "store")
+    assert before.keys() == after.keys()  # the same jobs
+    changed = sorted(job for job in before if before[job] != after[job])
+    per_paper = [job for job in changed if job.split(":")[0] not in OVER_EVERY_PAPER]
+    assert {paper_of(job) for job in per_paper} == {"US"}, changed
+    assert {job.split(":")[0] for job in changed} - {job.split(":")[0] for job in per_paper} == OVER_EVERY_PAPER
+    # US_0.20 and US_half: plan, two baselines, sheet plan, six methods' grid trials, execution figure, friction and
+    # referee shards, closed-loop figure; the paper's lift-off library; and the four jobs over every paper
+    assert len(per_paper) == 2 * (1 + 2 + 1 + 6 + 1 + 1 + 1 + 1) + 1, per_paper
+    assert len(changed) == len(per_paper) + len(OVER_EVERY_PAPER)
+    # every job of US whose own config values are the paper's entry is among them
+    us_jobs = {job for job in before if paper_of(job) == "US"}
+    assert us_jobs - set(changed) <= {job for job in us_jobs
+                                      if job.split(":")[0] in ("verify_trajectory", "trajectory_figure",
+                                                               "method_figure")}
 
 
 def test_one_scenario_pattern_for_every_rule():

@@ -15,9 +15,9 @@ rule baseline_trajectory:
         method=r"intuitive|sota",
     params:
         wildcards=job_wildcards,
-        papers=config["papers"],
-        planning=config["planning"],
-        robot=config["robot"],
+        papers=paper_entry,
+        planning=planner_settings(),
+        robot=robot_frame(),
         code=stage_code("baseline_trajectory"),
     # versioned in the output store (SNAKEMAKE_OUTPUT_CACHE, ./store by default): see docs/provenance.md
     cache: True

@@ -1,5 +1,5 @@
 # Helpers shared by the rules: the wildcards' patterns, the code versions (so that edits in src/paperfold rerun what
-# they shape) and the workflow's final outputs.
+# they shape), each job's params (only the config values that shape its output) and the workflow's final outputs.
 from pathlib import Path
 
 from paperfold.provenance import code_version, script_code_version
@@ -187,6 +187,37 @@ def width3d_scenarios():
 
 def width3d_shards():
     return [f"results/experiments/width3d/{s}/{m}.parquet" for s in width3d_scenarios() for m in friction_methods()]
+
+
+# -- params: the config values that shape one job's output, so that an edit reruns only the jobs it shapes ----------
+#: the keys of `planning` the planner's settings read (paperfold.planning.scenarios.PlanningSettings): not which
+#: scenarios the workflow plans, nor the figures' sweep, nor the sheet planner's own keys
+PLANNER_KEYS = ("delta_m", "start_m", "goal_offset_m", "n_points", "mu_s", "grid_spacing_bar", "search",
+                "height_penalty", "length_margin_m", "snap_start")
+
+#: the keys of `robot` that place the paper frame in the robot's base frame (paperfold.trajectory.RobotFrame)
+FRAME_KEYS = ("base_position", "base_rotation_deg", "euler_order")
+
+
+def paper_entry(wildcards):
+    """The job's paper (wildcard ``paper``) as ``{name: its config entry}``: a plan of one paper reads no other."""
+    return {wildcards.paper: config["papers"][wildcards.paper]}
+
+
+def planner_settings(*extra):
+    """The planner's keys of `planning` (PLANNER_KEYS), and the keys ``extra`` of it (``"sheet"``)."""
+    return {k: config["planning"][k] for k in (*PLANNER_KEYS, *extra)}
+
+
+def robot_frame(*extra):
+    """The robot frame's keys of `robot` (FRAME_KEYS), and the keys ``extra`` of it (``"jaw"``)."""
+    return {k: config["robot"][k] for k in (*FRAME_KEYS, *extra)}
+
+
+def sweep_paper():
+    """The paper of the L_gb sweep figure (planning.lgb_sweep.paper), as ``{name: its config entry}``."""
+    name = config["planning"]["lgb_sweep"]["paper"]
+    return {name: config["papers"][name]}
 
 
 # -- the final outputs ----------------------------------------------------------------------------------------------

@@ -19,8 +19,8 @@ rule closed_loop_figure:
         trials="results/figures/closed_loop/{paper}_{crease}.json",
     params:
         scenario=job_wildcards,
-        papers=config["papers"],
-        planning=config["planning"],
+        papers=paper_entry,
+        planning=planner_settings(),
         online=config["online"],
         friction=ONLINE_FRICTION,
         seed=0,

@@ -32,9 +32,9 @@ rule plan_trajectory:
         sidecar="results/trajectories/{paper}_{crease}.json",
     params:
         wildcards=job_wildcards,
-        papers=config["papers"],
-        planning=config["planning"],
-        robot=config["robot"],
+        papers=paper_entry,
+        planning=planner_settings(),
+        robot=robot_frame(),
         model_code=stage_code("train_nfm"),
         code=stage_code("plan_trajectory"),
     # versioned in the output store (SNAKEMAKE_OUTPUT_CACHE, ./store by default): see docs/provenance.md
@@ -57,7 +57,6 @@ rule trajectory_figure:
     output:
         figure=report("results/figures/trajectories/{paper}_{crease}.png", caption="../report/trajectory_figure.rst", category="Planning", subcategory="Trajectories"),
     params:
-        papers=config["papers"],
         code=stage_code("trajectory_figure"),
     log:
         "results/logs/plan/{paper}_{crease}_figure.log",
@@ -78,8 +77,8 @@ rule trajectory_overview:
         manifolds=report("results/figures/trajectories_half_manifolds.png", caption="../report/half_manifolds.rst", category="Planning"),
         lgb_sweep=report("results/figures/trajectories_lgb_sweep.png", caption="../report/lgb_sweep.rst", category="Planning"),
     params:
-        papers=config["papers"],
-        planning=config["planning"],
+        papers=sweep_paper(),
+        planning=planner_settings(),
         sweep=config["planning"]["lgb_sweep"],
         code=stage_code("trajectory_overview"),
     log:
@@ -124,8 +123,8 @@ rule sheet_liftoff:
         library="results/planning/{paper}_liftoff.npz",
     params:
         wildcards=job_wildcards,
-        papers=config["papers"],
-        planning=config["planning"],
+        papers=paper_entry,
+        planning=planner_settings("sheet"),
         jaw=config["robot"]["jaw"],
         code=stage_code("sheet_liftoff"),
     # versioned in the output store (SNAKEMAKE_OUTPUT_CACHE, ./store by default): see docs/provenance.md
@@ -149,9 +148,9 @@ rule plan_sheet_trajectory:
         sidecar="results/trajectories/{paper}_{crease}_sheet.json",
     params:
         wildcards=job_wildcards,
-        papers=config["papers"],
-        planning=config["planning"],
-        robot=config["robot"],
+        papers=paper_entry,
+        planning=planner_settings("sheet"),
+        robot=robot_frame("jaw"),
         code=stage_code("plan_sheet_trajectory"),
     log:
         "results/logs/plan/{paper}_{crease}_sheet.log",
