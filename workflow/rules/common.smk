@@ -6,8 +6,9 @@ from paperfold.provenance import code_version, script_code_version
 from paperfold.experiments.grid import PLUGIN_MODULES, get_method
 from paperfold.planning.scenarios import PlanningSettings, experiment_scenario
 
-#: a paper's name and a crease (`half` or C in metres): a scenario is {paper}_{crease} (paperfold.config's
-#: SCENARIO_PATTERN accepts the same ASCII names; the config names no other)
+#: a paper's name and a crease (`half` or C in metres): a scenario is {paper}_{crease}. Of ASCII names these accept
+#: what paperfold.config's SCENARIO_PATTERN accepts; `\d` also takes other scripts' digits (Python's re), which no
+#: config can name
 PAPER = r"[A-Za-z0-9]+"
 CREASE = r"half|\d*\.?\d+"
 SCENARIO = rf"{PAPER}_({CREASE})"

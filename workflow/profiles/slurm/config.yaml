@@ -2,7 +2,8 @@
 #   SNAKEMAKE_OUTPUT_CACHE=/shared/lab/paperfold-store snakemake --profile workflow/profiles/slurm all --configfile profiles/paper.yaml
 # The workflow profile (workflow/profiles/default) still applies underneath for what is not set here. The store
 # must be on a file system every node sees. Set the account and partition of your cluster below (or with
-# --default-resources slurm_account=... slurm_partition=...).
+# --default-resources slurm_account=... slurm_partition=...). The Snakefile's `localrules:` (merges, tables,
+# figures: jobs of seconds) run in this snakemake process, not through the queue.
 executor: slurm
 jobs: 100
 cache: []
