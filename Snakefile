@@ -1,12 +1,11 @@
 # paperfold: neural force manifolds for robotic paper folding. See README.md and docs/design.md.
 import os
-import sys
 from pathlib import Path
 
 from snakemake.utils import min_version, validate
 
 from paperfold.config import load_config
-from paperfold.store import check_store, release_stale_locks, seal_store
+from paperfold.store import check_store, seal_store
 
 min_version("9.0")
 
@@ -33,9 +32,12 @@ envvars:
 # a stored version is immutable: the cache files each output with mode 666, so every file in the store is made
 # read-only when a run ends, and when one starts (a run killed with SIGKILL never reaches its end). The readers of
 # the checkpoint, the dataset and the tabulation also check each file's hash against its sidecar (root can write).
-if workflow.enable_cache:
-    check_store(os.environ["SNAKEMAKE_OUTPUT_CACHE"])
-    seal_store(os.environ["SNAKEMAKE_OUTPUT_CACHE"])
+# Hooks, not parse-time code: a dry run, --lint, --report or --unlock changes nothing in the store. A run killed
+# with SIGKILL leaves its directory locks in .snakemake/locks: `snakemake --unlock` releases them (README.md).
+onstart:
+    if workflow.enable_cache:
+        check_store(os.environ["SNAKEMAKE_OUTPUT_CACHE"])
+        seal_store(os.environ["SNAKEMAKE_OUTPUT_CACHE"])
 
 
 onsuccess:
@@ -46,11 +48,6 @@ onsuccess:
 onerror:
     if workflow.enable_cache:
         seal_store(os.environ["SNAKEMAKE_OUTPUT_CACHE"])
-
-
-# a run killed with SIGKILL leaves its directory locks behind; with no snakemake alive here they are stale
-for lock in release_stale_locks(Path.cwd()):
-    print(f"released the stale lock {lock.name} of a run that was killed", file=sys.stderr)
 
 
 report: "workflow/report/workflow.rst"
@@ -70,37 +67,33 @@ include: "workflow/rules/referee3d.smk"
 include: "workflow/rules/online.smk"
 
 
+# the jobs that take seconds (merges, tables, figures, small JSON steps) run in the main process, not as
+# cluster jobs (workflow/profiles/slurm)
+localrules:
+    all,
+    lgb_figure,
+    merge_dataset,
+    dataset_coverage,
+    workspace,
+    evaluate_nfm,
+    nfm_figures,
+    trajectory_figure,
+    trajectory_overview,
+    plan_sheet_trajectory,
+    method_figure,
+    path_verification,
+    merge_trials,
+    fold_results,
+    width_study,
+    fold_boxplots,
+    friction_sensitivity,
+    referee_agreement,
+    width_study_3d,
+    experiments,
+    closed_loop_figures,
+
+
 rule all:
+    default_target: True
     input:
-        "results/calibration/lgb_curve.parquet",
-        "results/figures/lgb_calibration.png",
-        "results/dataset/nfm_dataset.parquet",
-        "results/figures/dataset_coverage.png",
-        "results/dataset/workspace.json",
-        "results/figures/workspace.png",
-        "results/model/nfm.pt",
-        "results/model/accuracy.json",
-        "results/figures/force_manifold.png",
-        "results/figures/alpha_manifold.png",
-        "results/figures/nfm_loss.png",
-        expand("results/trajectories/{s}.csv", s=config["planning"]["scenarios"]),
-        expand("results/figures/trajectories/{s}.png", s=config["planning"]["scenarios"]),
-        "results/figures/trajectories_half_manifolds.png",
-        "results/figures/trajectories_lgb_sweep.png",
-        expand("results/trajectories/{s}_{m}.csv", s=config["planning"]["scenarios"], m=["intuitive", "sota"]),
-        expand("results/trajectories/{s}_sheet.csv", s=config["planning"]["scenarios"]),
-        "results/tables/sliding_prediction.md",
-        "results/tables/sliding_prediction.csv",
-        expand("results/figures/methods/{s}.png", s=config["planning"]["scenarios"]),
-        "results/tables/offline_times.md",
-        "results/tables/offline_times.csv",
-        "results/tables/path_verification.md",
-        "results/tables/path_verification.csv",
-        "results/experiments/trials.parquet",
-        "results/tables/fold_results.md",
-        "results/tables/fold_results.csv",
-        "results/tables/width_study.md",
-        "results/tables/width_study.csv",
-        "results/figures/fold_boxplots.png",
-        expand("results/figures/executions/{s}.png", s=experiment_base_scenarios()),
-        "results/tables/friction_sensitivity.md",
+        final_outputs(),

@@ -19,8 +19,8 @@ rule closed_loop_figure:
         trials="results/figures/closed_loop/{paper}_{crease}.json",
     params:
         scenario=job_wildcards,
-        papers=config["papers"],
-        planning=config["planning"],
+        papers=paper_entry,
+        planning=planner_settings(),
         online=config["online"],
         friction=ONLINE_FRICTION,
         seed=0,
@@ -38,4 +38,4 @@ rule closed_loop_figure:
 
 rule closed_loop_figures:
     input:
-        expand("results/figures/closed_loop/{s}.png", s=config["planning"]["scenarios"]),
+        closed_loop_outputs(),

@@ -1,4 +1,4 @@
-# The 3D referee beside the planar engine (docs/referee3d.md, src/paperfold/referee/mujoco/agreement.py): every
+# The 3D referee beside the planar engine (docs/referee3d.md, src/paperfold/experiments/agreement.py): every
 # rectangle scenario's open-loop trajectories executed unperturbed on both engines, one job per scenario, then one
 # table (md, csv). Not part of TARGET=all: `make run TARGET=results/tables/referee_agreement.md`, or
 # snakemake -j2 results/tables/referee_agreement.md
@@ -9,8 +9,6 @@ rule referee_shard:
         unpack(friction_inputs),
     output:
         shard="results/experiments/referee/{scenario}.json",
-    wildcard_constraints:
-        scenario=r"[A-Za-z0-9]+_(half|\d*\.?\d+)",
     params:
         spec=lambda wc: vars(experiment_spec(wc.scenario)),
         methods=friction_methods(),
@@ -49,7 +47,7 @@ rule referee_agreement:
         "../scripts/referee_agreement.py"
 
 
-# The width study in 3D (docs/referee3d.md, src/paperfold/referee/mujoco/width.py): the grid's perturbed trials of each
+# The width study in 3D (docs/referee3d.md, src/paperfold/experiments/width3d.py): the grid's perturbed trials of each
 # narrow strip and its wide paper (the same seeds and draws) for every open-loop method, on the MuJoCo sheet of
 # the true width; one job per scenario and method, then the table beside the planar grid's. Not part of
 # TARGET=all: `make run TARGET=results/tables/width_study_3d.md` (about an hour on 2 cores).
@@ -60,9 +58,6 @@ rule width3d_trials:
         unpack(experiment_inputs),
     output:
         shard="results/experiments/width3d/{scenario}/{method}.parquet",
-    wildcard_constraints:
-        scenario=r"[A-Za-z0-9]+_(half|\d*\.?\d+)",
-        method=r"[a-z_]+",
     params:
         spec=lambda wc: vars(experiment_spec(wc.scenario)),
         experiments=trial_settings(),
