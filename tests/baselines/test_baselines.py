@@ -273,7 +273,7 @@ def test_offline_times_with_the_trained_network():
 
 
 def test_offline_times_lists_the_sheet_planner_and_its_libraries_one_off_cost(monkeypatch):
-    import paperfold.planning.sheet as sheet_mod
+    import paperfold.experiments.offline_times as times_mod
 
     seen = {}
 
@@ -282,7 +282,7 @@ def test_offline_times_lists_the_sheet_planner_and_its_libraries_one_off_cost(mo
         return None, {"plan_seconds": 0.0123, "peak_demand": 0.028}
 
     monkeypatch.setattr(bl_run, "sota_path", _fail)
-    monkeypatch.setattr(sheet_mod, "plan_sheet_scenario", fake)
+    monkeypatch.setattr(times_mod, "plan_sheet_scenario", fake)
     lib = object()
     res = measure_offline_times(["CB_half"], PAPERS, SETTINGS, log=lambda *a: None,
                                 sheet={"manifold": None, "libraries": {"CB": (lib, 344.4)}, "config": {}, "jaw": {}})

@@ -136,4 +136,6 @@ def test_unwrapped_angle_range_is_numpy_unwrap():
 def test_margins_are_the_tangent_angles(chain):
     for st in chain.states:
         th = st.tangent_angles()
-        assert st.margins == (st.q[2:, 1].min(), th.min(), th.max())
+        # the compiled margins against NumPy's angles: two implementations, equal to round-off (SIMD paths differ
+        # between CPUs)
+        np.testing.assert_allclose(st.margins, (st.q[2:, 1].min(), th.min(), th.max()), rtol=1e-14, atol=1e-14)
