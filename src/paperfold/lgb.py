@@ -10,8 +10,12 @@ from __future__ import annotations
 from dataclasses import dataclass, field
 
 import numpy as np
+import pyarrow as pa
+import pyarrow.parquet as pq
 from scipy.optimize import brentq
+from tqdm import tqdm
 
+from paperfold.provenance import atomic_path, dumps, provenance_record
 from paperfold.rod.cantilever import HangingStrip, solve_hanging_strip
 from paperfold.rod.statics import SolveError
 
@@ -190,12 +194,6 @@ def measure_lgb(
 def write_curve(path, lbar_min: float, lbar_max: float, n_points: int, n_edges: int = CALIBRATION_EDGES,
                 config: dict | None = None) -> None:
     """Compute the calibration curve and write it as parquet with units and provenance metadata."""
-    import pyarrow as pa
-    import pyarrow.parquet as pq
-    from tqdm import tqdm
-
-    from paperfold.provenance import atomic_path, dumps, provenance_record
-
     if not (0 < lbar_min < lbar_max) or n_points < 2:
         raise ValueError(f"need 0 < lbar_min < lbar_max and n_points >= 2, got {lbar_min}, {lbar_max}, {n_points}")
     grid = np.linspace(lbar_min, lbar_max, n_points)
