@@ -51,8 +51,8 @@ def execute_seeded(engine: str, poses_m: np.ndarray, c_m: float, length_m: float
     ``seed``/``spread``: the draw (:func:`seeded_perturbation`; the 3D engine draws with ``mu_k = mu_s``);
     ``mu_right``: the 3D table's friction under the right half (without a seed); ``mu_pp``: the sheet's layers'
     friction on each other (config ``robot.mu_pp``; ``None``: no self-contact); ``resolution``: the planar
-    sheet's (config ``experiments.resolution``, a null value the sheet's default); ``keep_frames``: keep the shapes for a side view (the planar
-    execution's ``frames()``, the 3D one's ``side_frames()``).
+    sheet's (config ``experiments.resolution``, a null value the sheet's default); ``keep_frames``: keep the
+    shapes for a side view (the planar execution's ``frames()``, the 3D one's ``side_frames()``).
 
     Raises ``ValueError`` for an unknown engine, a profile the 3D engine cannot mesh, ``mu_right`` with a seed or
     on the planar engine; the engines' :class:`~paperfold.referee.core.TrajectoryError` (and

@@ -12,16 +12,22 @@ little to its code version.
 
 from __future__ import annotations
 
+import math
 from collections.abc import Iterable
 
 import pandas as pd
 
 from paperfold.provenance import atomic_path, atomic_write_text, dumps, write_sidecar
 
-__all__ = ["PROVENANCE_INLINE", "table_lines", "write_md_csv"]
+__all__ = ["PROVENANCE_INLINE", "cell", "table_lines", "write_md_csv"]
 
 #: the keys of a report's provenance its markdown's closing line states
 PROVENANCE_INLINE = ("code_version", "config_digest")
+
+
+def cell(v, fmt: str = "{:.3g}") -> str:
+    """A table cell: ``v`` formatted by ``fmt``, or ``N/A`` for a missing (``None``) or non-finite float value."""
+    return "N/A" if v is None or (isinstance(v, float) and not math.isfinite(v)) else fmt.format(v)
 
 
 def table_lines(head: str, rows: Iterable[str]) -> list[str]:

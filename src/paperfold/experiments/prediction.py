@@ -4,15 +4,18 @@ robot measures when it executes the plan (``results/tables/sliding_prediction.{m
 The prediction is :func:`paperfold.manifold.quantities.sheet_demand` along the plan's points: for a sheet plan its
 sidecar's ``peak_demand`` (the points sent, a flip's checked by the whole-sheet DER), for any other plan the dataset's
 fields (:class:`~paperfold.planning.sheet.SheetManifold`) read at its points (points outside ``W`` are not
-predicted; the share of them is a column). The measurement is :func:`paperfold.referee.planar.execute.execute`, unperturbed.
+predicted; the share of them is a column). The measurement is :func:`paperfold.referee.planar.execute.execute`,
+unperturbed.
 """
 
 from __future__ import annotations
 
 import numpy as np
 
+from paperfold.experiments.markdown import cell, table_lines
 from paperfold.manifold.quantities import sheet_demand
-from paperfold.referee.planar.execute import InfeasibleTrajectory, execute, load_trajectory
+from paperfold.referee.core import InfeasibleTrajectory
+from paperfold.referee.planar.execute import execute, load_trajectory
 from paperfold.rod.sheet import sheet_profile
 from paperfold.trajectory import read_trajectory
 
@@ -59,32 +62,28 @@ def prediction_row(scenario: str, traj_path, sm, paper: dict, mu_s: float, mu_k:
                   "completed": bool(s["completed"]), "sheet_lost": bool(lost), "failure": s["failure"]}
 
 
-def _f(v, fmt="{:.3g}") -> str:
-    return "N/A" if v is None or (isinstance(v, float) and not np.isfinite(v)) else fmt.format(v)
-
-
 def render_markdown(rows: list[dict], note: str = "") -> str:
     """``sliding_prediction.md``: the table and what each column is."""
     head = ("| scenario | method | predicted peak D | at row | points outside W | predicted to slide (D > μ_s) "
             "| status | measured sliding [mm] | fold - C/2 [mm] | sheet on the table |")
-    lines = ["# Sliding: predicted peak whole-sheet demand against the simulated robot", "", head,
-             "|" + "---|" * (head.count("|") - 1)]
+    body = []
     for r in rows:
         pred = "N/A" if r["predicted_to_slide"] is None else ("yes" if r["predicted_to_slide"] else "no")
         flag = " **(predicted below μ_s, slid more than 0.5 mm)**" if (
             r["predicted_to_slide"] is False and abs(r["sliding_mm"]) > 0.5) else ""
-        lines.append(f"| {r['scenario']} | {r['method']} | {_f(r['predicted_peak_demand'], '{:.4f}')} "
+        body.append(f"| {r['scenario']} | {r['method']} | {cell(r['predicted_peak_demand'], '{:.4f}')} "
                      f"| {r['peak_index']} | {r['points_outside_w']} | {pred} | {r['status']} "
-                     f"| {_f(r['sliding_mm'], '{:.3f}')}{flag} | {_f(r['fold_error_mm'], '{:.3f}')} "
+                     f"| {cell(r['sliding_mm'], '{:.3f}')}{flag} | {cell(r['fold_error_mm'], '{:.3f}')} "
                      f"| {'N/A' if r['status'] == 'infeasible' else ('no' if r['sheet_lost'] else 'yes')} |")
-    lines += ["",
-              "- *predicted peak D*: the largest whole-sheet friction demand `|F_x| / (F_n + l̄ - l̄_s)` along the "
-              "plan: the sheet plans' own (`peak_demand` of the sidecar), the other plans' read from the DER "
-              "dataset's fields at their points inside `W` (*points outside W*: not predicted).",
-              "- *measured*: `paperfold.referee.planar.execute.execute` unperturbed, μ_s = μ_k as in the column; sliding of "
-              "the far edge, fold length after the ideal crease minus C/2; *status* `infeasible`: the gripper's "
-              "jaw refuses the plan before anything moves, so nothing is measured.",
-              ]
+    lines = ["# Sliding: predicted peak whole-sheet demand against the simulated robot", "",
+             *table_lines(head, body), "",
+             "- *predicted peak D*: the largest whole-sheet friction demand `|F_x| / (F_n + l̄ - l̄_s)` along the "
+             "plan: the sheet plans' own (`peak_demand` of the sidecar), the other plans' read from the DER "
+             "dataset's fields at their points inside `W` (*points outside W*: not predicted).",
+             "- *measured*: `paperfold.referee.planar.execute.execute` unperturbed, μ_s = μ_k as in the column; "
+             "sliding of the far edge, fold length after the ideal crease minus C/2; *status* `infeasible`: the "
+             "gripper's jaw refuses the plan before anything moves, so nothing is measured.",
+             ]
     if note:
         lines.append(f"- {note}")
     return "\n".join(lines) + "\n"

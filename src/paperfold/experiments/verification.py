@@ -28,10 +28,11 @@ import numpy as np
 import pandas as pd
 
 from paperfold.defaults import MU_S
+from paperfold.experiments.markdown import cell, table_lines, write_md_csv
 from paperfold.gripper import jaw_ok, jaw_tip_height
 from paperfold.manifold.quantities import share_above, sheet_demand
 from paperfold.manifold.sampling import PointError, SampleConfig, simulate_along
-from paperfold.provenance import atomic_path, atomic_write_text, code_version, utc_now
+from paperfold.provenance import code_version, utc_now
 from paperfold.trajectory import read_trajectory
 
 __all__ = ["QUANTITIES", "verify_trajectory", "verification_table", "render_verification_markdown",
@@ -189,32 +190,28 @@ def _mm(v) -> str:
     return "N/A" if v is None or (isinstance(v, float) and not np.isfinite(v)) else f"{1e3 * v:.1f}"
 
 
-def _f(v, fmt="{:.3g}") -> str:
-    return "N/A" if v is None or (isinstance(v, float) and not np.isfinite(v)) else fmt.format(v)
-
-
 def render_verification_markdown(df, accuracy: dict | None = None, note: str = "") -> str:
     """``path_verification.md``: the table, what each column is, and the held-out accuracy beside it."""
     head = ("| scenario | method | DER solved | in W | λ err median | λ err worst | α err median [rad] "
             "| α err worst [rad] | l̄_s err median | l̄_s err worst | path α err worst [rad] | DER max λ "
             "| DER λ > μ_s | DER max l̄_s / sheet | DER max D | DER max κ̄ / limit | jaw tip min [mm] |")
-    lines = ["# Path verification: the DER re-solved along every trajectory", "", head,
-             "|" + "---|" * (head.count("|") - 1)]
+    body = []
     for r in df.to_dict("records"):
         if r["status"] != "ok":
-            lines.append(f"| {r['scenario']} | {r['method']} | {r['status']} |" + " |" * 14)
+            body.append(f"| {r['scenario']} | {r['method']} | {r['status']} |" + " |" * 14)
             continue
         pct = "N/A" if r["der_share_above_mu_s"] is None or r["der_share_above_mu_s"] != r["der_share_above_mu_s"] \
             else f"{100 * r['der_share_above_mu_s']:.0f} %"
-        lines.append(
+        body.append(
             f"| {r['scenario']} | {r['method']} | {int(r['solved'])}/{int(r['points'])} | {int(r['judged'])} "
-            f"| {_f(r['lambda_median'])} | {_f(r['lambda_worst'])} | {_f(r['alpha_median'])} | {_f(r['alpha_worst'])} "
-            f"| {_f(r['ls_bar_median'])} | {_f(r['ls_bar_worst'])} | {_f(r['path_alpha_worst'])} "
-            f"| {_f(r['der_lambda_max'])} | {pct} "
-            f"| {_f(r['der_ls_bar_max'], '{:.2f}')} / {_f(r['sheet_length_bar'], '{:.2f}')} "
-            f"| {_f(r.get('der_demand_max'))} | {_f(r.get('der_kappa_bar_max'), '{:.2f}')} / "
-            f"{_f(r.get('kappa_bar_limit'), '{:.2f}')} | {_mm(r.get('jaw_min_tip_m'))} |")
-    lines += ["",
+            f"| {cell(r['lambda_median'])} | {cell(r['lambda_worst'])} | {cell(r['alpha_median'])} "
+            f"| {cell(r['alpha_worst'])} "
+            f"| {cell(r['ls_bar_median'])} | {cell(r['ls_bar_worst'])} | {cell(r['path_alpha_worst'])} "
+            f"| {cell(r['der_lambda_max'])} | {pct} "
+            f"| {cell(r['der_ls_bar_max'], '{:.2f}')} / {cell(r['sheet_length_bar'], '{:.2f}')} "
+            f"| {cell(r.get('der_demand_max'))} | {cell(r.get('der_kappa_bar_max'), '{:.2f}')} / "
+            f"{cell(r.get('kappa_bar_limit'), '{:.2f}')} | {_mm(r.get('jaw_min_tip_m'))} |")
+    lines = ["# Path verification: the DER re-solved along every trajectory", "", *table_lines(head, body), "",
               "- *DER solved*: the points (evenly spread over the path's rows) with a valid DER equilibrium on the "
               "primary branch (`paperfold.manifold.sampling.simulate_along`: `simulate_point`, warm-started along the "
               "path); "
@@ -233,10 +230,10 @@ def render_verification_markdown(df, accuracy: dict | None = None, note: str = "
               ]
     if accuracy:
         lines.append(f"- For comparison, the network on held-out DER families (results/model/accuracy.json, "
-                     f"λ < {accuracy.get('lambda_below', 1)}): median error λ {_f(accuracy['lambda']['median'])}, "
-                     f"α {_f(accuracy['alpha']['median'])} rad, l̄_s {_f(accuracy['ls_bar']['median'])}; worst "
-                     f"λ {_f(accuracy['lambda']['max'])}, α {_f(accuracy['alpha']['max'])} rad, "
-                     f"l̄_s {_f(accuracy['ls_bar']['max'])}.")
+                     f"λ < {accuracy.get('lambda_below', 1)}): median error λ {cell(accuracy['lambda']['median'])}, "
+                     f"α {cell(accuracy['alpha']['median'])} rad, l̄_s {cell(accuracy['ls_bar']['median'])}; worst "
+                     f"λ {cell(accuracy['lambda']['max'])}, α {cell(accuracy['alpha']['max'])} rad, "
+                     f"l̄_s {cell(accuracy['ls_bar']['max'])}.")
     if note:
         lines.append(f"- {note}")
     return "\n".join(lines) + "\n"
@@ -247,6 +244,5 @@ def write_verification_table(report_paths, md_path, csv_path, accuracy_path=None
     reports = [json.loads(Path(p).read_text()) for p in report_paths]
     df = verification_table(reports)
     acc = json.loads(Path(accuracy_path).read_text()) if accuracy_path else None
-    atomic_write_text(md_path, render_verification_markdown(df, acc, f"paperfold {code_version()}, {utc_now()}."))
-    with atomic_path(csv_path) as tmp:
-        df.to_csv(tmp, index=False, float_format="%.6g")
+    text = render_verification_markdown(df, acc, f"paperfold {code_version()}, {utc_now()}.")
+    write_md_csv(df, md_path, csv_path, text, float_format="%.6g")
