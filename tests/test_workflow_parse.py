@@ -27,18 +27,9 @@ pytestmark = pytest.mark.skipif(not SNAKEMAKE.exists(), reason="needs snakemake 
 #: every rule's jobs: `all` and the targets outside it
 TARGETS = ("all", "closed_loop_figures", "results/tables/referee_agreement.md", "results/tables/width_study_3d.md")
 
-#: Python run before Snakemake in the subprocesses below: each workflow script's code version
-#: (paperfold.provenance.module_closure) parses every module of its closure again; one parse per source text
-#: gives the same versions in a third of the time
-SPEEDUP = """
-import functools
-import paperfold.provenance as _prov
-_prov._imported_modules = functools.cache(_prov._imported_modules)
-"""
-
 #: run in a subprocess per call: every job of TARGETS (all jobs, as if nothing existed) and its params, per
 #: workflow copy given, through Snakemake's API (the DAG a dry run builds, with the params each job would get)
-JOB_PARAMS = SPEEDUP + r"""
+JOB_PARAMS = r"""
 import json, sys
 from pathlib import Path
 from snakemake.api import SnakemakeApi
@@ -87,7 +78,7 @@ def test_a_dry_run_changes_no_mode_in_the_store_and_no_lock(tmp_path):
     lock.parent.mkdir(parents=True)
     lock.write_text(str(repo / "results/model/nfm.pt"))  # a run's lock: nothing tells whether it is alive
     # the snakemake command (its console script's main), as a user's dry run
-    main = SPEEDUP + "import sys; from snakemake.cli import main; sys.argv[0] = 'snakemake'; sys.exit(main())"
+    main = "import sys; from snakemake.cli import main; sys.argv[0] = 'snakemake'; sys.exit(main())"
     r = subprocess.run([sys.executable, "-c", main, "-n", "-q", "all"], cwd=repo, env=env_for(store),
                        capture_output=True, text=True)
     assert r.returncode == 0, (r.stdout + r.stderr)[-3000:]

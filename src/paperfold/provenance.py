@@ -42,8 +42,10 @@ def _module_file(name: str) -> Path | None:
 _NOT_STAGE_CODE = {"paperfold.config"}
 
 
-def _imported_modules(source: str) -> set[str]:
-    """``paperfold`` modules a source text imports, at module level or inside functions (lazy imports count)."""
+@functools.cache
+def _imported_modules(source: str) -> frozenset[str]:
+    """``paperfold`` modules a source text imports, at module level or inside functions (lazy imports count).
+    Cached by the text itself: a workflow's parse asks for every stage's closure, each module's text is parsed once."""
     out: set[str] = set()
     for node in ast.walk(ast.parse(source)):
         if isinstance(node, ast.Import):
@@ -52,7 +54,7 @@ def _imported_modules(source: str) -> set[str]:
             out.add(node.module)
             # ``from paperfold.planning import manifold`` imports a submodule
             out.update(f"{node.module}.{a.name}" for a in node.names)
-    return {m for m in out if _module_file(m) is not None and m not in _NOT_STAGE_CODE}
+    return frozenset(m for m in out if _module_file(m) is not None and m not in _NOT_STAGE_CODE)
 
 
 @functools.cache
