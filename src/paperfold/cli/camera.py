@@ -7,6 +7,7 @@ from __future__ import annotations
 import argparse
 
 from paperfold.cli.options import (
+    COMMAND_HELP,
     CliError,
     add_config,
     add_json,
@@ -98,7 +99,7 @@ def add_parser(sub: argparse._SubParsersAction) -> None:
     """The family's commands on the top-level parser's subcommands ``sub``."""
     cc = sub.add_parser(
         "calibrate-camera",
-        help="the camera's intrinsics and pose above the table from images of a printed ChArUco board",
+        help=COMMAND_HELP["calibrate-camera"],
         description="Finds a ChArUco board (cv2.aruco.CharucoDetector) in every image, estimates the intrinsics and "
         "distortion from all of them (cv2.calibrateCamera) unless --intrinsics gives them, and the camera's pose from "
         "the LAST image (cv2.solvePnP), which shows the board lying flat, face up, on the table: the origin of its "
@@ -125,7 +126,7 @@ def add_parser(sub: argparse._SubParsersAction) -> None:
 
     me = sub.add_parser(
         "measure",
-        help="the paper's far edge on the table from one camera frame (perception through a calibrated camera)",
+        help=COMMAND_HELP["measure"],
         description="Segments the paper in the frame, maps its far edge to the table through the camera file's "
         "model (any pose) and fits lines there; prints the far edge's x [m], dx against --reference and the "
         "confidence. A frame with no measurable far edge, of another resolution than the camera's, or a camera "

@@ -10,6 +10,7 @@ import sys
 from pathlib import Path
 
 from paperfold.cli.options import (
+    COMMAND_HELP,
     PAPER_HELP,
     TRAJECTORY_FILE,
     CliError,
@@ -174,7 +175,7 @@ def add_parser(sub: argparse._SubParsersAction) -> None:
     """The family's commands on the top-level parser's subcommands ``sub``."""
     ex = sub.add_parser(
         "execute",
-        help="execute a trajectory on the simulated sheet (a whole paper on a table with Coulomb friction)",
+        help=COMMAND_HELP["execute"],
         description="Runs any trajectory file of the project's format (planner or baseline) on the simulated "
         "robot: the flat sheet gripped at (0, 0), a straight approach to the first waypoint, then the waypoints. "
         "Prints the fold length after an ideal crease, the sliding of the far edge, the spin error and snap "
@@ -207,7 +208,7 @@ def add_parser(sub: argparse._SubParsersAction) -> None:
 
     fo = sub.add_parser(
         "fold",
-        help="fold on the simulated robot with the simulated camera: the paper's open or closed loop (MPC)",
+        help=COMMAND_HELP["fold"],
         description="Executes a planned trajectory on the simulated sheet in N parts (config online.mpc); after "
         "each part the rendered top-down camera image is measured (perception) and, in closed loop, the next part "
         "is replanned from the shifted start (paper Algorithm 2). Prints the fold length, the sliding measured "

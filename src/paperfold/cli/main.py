@@ -5,21 +5,22 @@ bad argument or an error the user can act on, printed without a traceback; a com
 from __future__ import annotations
 
 import argparse
+import importlib
 import json
 import sys
 
 import paperfold
-from paperfold.cli import camera, execute, plan, simulate, store
-from paperfold.cli.options import CliError
+from paperfold.cli.options import COMMAND_HELP, FAMILIES, CliError
 from paperfold.provenance import ArtifactError
 
-#: the command families, in the order ``paperfold --help`` lists their commands
-FAMILIES = (simulate, plan, execute, camera, store)
 
-
-def build_parser() -> argparse.ArgumentParser:
+def build_parser(command: str | None = None) -> argparse.ArgumentParser:
     """The ``paperfold`` parser: each subcommand's defaults hold ``func`` (the handler: the parsed arguments to a
-    result dict), ``printer`` (the result as text) and, where it is not always 0, ``exit_status``."""
+    result dict), ``printer`` (the result as text) and, where it is not always 0, ``exit_status``.
+
+    ``command``: only the family of that command is imported and built in full, the other commands are listed with
+    their one-line help (a command loads its own family's libraries only; ``paperfold --help`` none); ``None``:
+    every family in full."""
     p = argparse.ArgumentParser(
         prog="paperfold",
         description="Neural force manifolds for single-arm robotic paper folding: "
@@ -27,14 +28,20 @@ def build_parser() -> argparse.ArgumentParser:
     )
     p.add_argument("--version", action="version", version=f"paperfold {paperfold.__version__}")
     sub = p.add_subparsers(dest="command", metavar="COMMAND")
-    for family in FAMILIES:
-        family.add_parser(sub)
+    for family, commands in FAMILIES.items():
+        if command is None or command in commands:
+            importlib.import_module(f"paperfold.cli.{family}").add_parser(sub)
+        else:
+            for name in commands:
+                sub.add_parser(name, help=COMMAND_HELP[name])
     return p
 
 
 def main(argv: list[str] | None = None) -> int:
     """Run one command; returns the exit status (2: a bad argument or an error the user can act on)."""
-    parser = build_parser()
+    argv = sys.argv[1:] if argv is None else list(argv)
+    # the command is the first word that is not an option (the top level has no option that takes a value)
+    parser = build_parser(next((a for a in argv if not a.startswith("-")), ""))
     try:
         args = parser.parse_args(argv)
     except SystemExit as e:  # argparse's message is printed; --help and --version end here too, with 0

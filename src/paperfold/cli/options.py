@@ -14,6 +14,33 @@ from pathlib import Path
 from paperfold.config import ConfigError, load_config
 from paperfold.defaults import PENALTY_LS_BAR
 
+#: the command families (modules of :mod:`paperfold.cli`), in the order ``paperfold --help`` lists them, each with
+#: its commands
+FAMILIES = {
+    "simulate": ("hang", "measure-lgb", "simulate-point"),
+    "plan": ("verify", "query", "plan", "baseline"),
+    "execute": ("execute", "fold"),
+    "camera": ("calibrate-camera", "measure"),
+    "store": ("lineage", "versions"),
+}
+#: each command's one-line help: ``paperfold --help`` lists every command without importing a family's library
+COMMAND_HELP = {
+    "hang": "solve the hanging strip (clamped horizontally, own weight) for one lbar",
+    "measure-lgb": "L_gb of a paper from a hanging test",
+    "simulate-point": "DER equilibrium of the suspended region for one grip position (nondimensional)",
+    "verify": "re-solve the DER along a trajectory and report the network's errors there",
+    "query": "the neural force manifold at a grip position (or a CSV of them)",
+    "plan": "plan a folding trajectory over the neural force manifold",
+    "baseline": "a baseline folding trajectory (intuitive half circle, or the SOTA static planner)",
+    "execute": "execute a trajectory on the simulated sheet (a whole paper on a table with Coulomb friction)",
+    "fold": "fold on the simulated robot with the simulated camera: the paper's open or closed loop (MPC)",
+    "calibrate-camera": "the camera's intrinsics and pose above the table from images of a printed ChArUco board",
+    "measure": "the paper's far edge on the table from one camera frame (perception through a calibrated camera)",
+    "lineage": "trace a trajectory to its manifold tabulation, network, dataset and shards; check every hash",
+    "versions": "the versions in the output store, with the config values in which they differ",
+}
+
+
 
 class CliError(Exception):
     """An error the user can act on: printed without a traceback, exit status 2. ``payload``: what ``--json``

@@ -15,6 +15,7 @@ import pandas as pd
 from paperfold.baselines.run import METHODS, run_baseline
 from paperfold.baselines.sota import BaselineError
 from paperfold.cli.options import (
+    COMMAND_HELP,
     MODEL_FILE,
     TRAJECTORY_FILE,
     CliError,
@@ -282,7 +283,7 @@ def add_parser(sub: argparse._SubParsersAction) -> None:
     """The family's commands on the top-level parser's subcommands ``sub``."""
     vf = sub.add_parser(
         "verify",
-        help="re-solve the DER along a trajectory and report the network's errors there",
+        help=COMMAND_HELP["verify"],
         description="Solves the suspended region with the DER (simulate-point, warm-started along the path) at "
         "points spread evenly along a trajectory CSV (any method's) and reports the network's errors there "
         "(lambda, alpha, ls_bar: median and worst, over the points inside W), the error of the trajectory's "
@@ -299,7 +300,7 @@ def add_parser(sub: argparse._SubParsersAction) -> None:
 
     q = sub.add_parser(
         "query",
-        help="the neural force manifold at a grip position (or a CSV of them)",
+        help=COMMAND_HELP["query"],
         description="Evaluates a trained network (results/model/nfm.pt) at (x_bar, z_bar) [units of L_gb]: "
         "lambda = F_t/F_n, the no-moment grip angle alpha [rad] and the suspended length ls_bar, plus the raw "
         "outputs. A point outside the training data's workspace is answered but flagged in_workspace: false.",
@@ -316,7 +317,7 @@ def add_parser(sub: argparse._SubParsersAction) -> None:
     pl = sub.add_parser(
         "plan",
         parents=[scenario_options()],
-        help="plan a folding trajectory over the neural force manifold",
+        help=COMMAND_HELP["plan"],
         description="Least-lambda gripper path (uniform cost search over the discretised manifold, smoothed) "
         "for a paper and crease, in L_gb units, metres and the robot base frame. The CSV's columns are "
         "documented in paperfold.trajectory; a sidecar JSON holds provenance and figures.",
@@ -337,7 +338,7 @@ def add_parser(sub: argparse._SubParsersAction) -> None:
     bl = sub.add_parser(
         "baseline",
         parents=[_baseline_method(), scenario_options()],
-        help="a baseline folding trajectory (intuitive half circle, or the SOTA static planner)",
+        help=COMMAND_HELP["baseline"],
         description="The paper's baselines in the planner's trajectory format (columns of "
         "paperfold.trajectory, sidecar JSON with the same keys as `plan`). intuitive: the half circle of "
         "radius C/2 (M = 250), no mechanics (lambda NaN). sota: Petrik et al.'s static heavy-elastica planner; "

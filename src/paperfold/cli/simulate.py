@@ -6,6 +6,7 @@ from __future__ import annotations
 import argparse
 
 from paperfold.cli.options import (
+    COMMAND_HELP,
     CliError,
     add_config,
     add_json,
@@ -82,7 +83,7 @@ def _cmd_simulate_point(args: argparse.Namespace) -> dict:
 
 def add_parser(sub: argparse._SubParsersAction) -> None:
     """The family's commands on the top-level parser's subcommands ``sub``."""
-    h = sub.add_parser("hang", help="solve the hanging strip (clamped horizontally, own weight) for one lbar")
+    h = sub.add_parser("hang", help=COMMAND_HELP["hang"])
     h.add_argument("--lbar", type=positive_float, required=True, help="strip length over L_gb [-]")
     h.add_argument("--n-edges", type=int_at_least(2), default=200, help="DER edges (default 200)")
     h.add_argument("--max-iter", type=positive_int, default=500,
@@ -92,7 +93,7 @@ def add_parser(sub: argparse._SubParsersAction) -> None:
 
     m = sub.add_parser(
         "measure-lgb",
-        help="L_gb of a paper from a hanging test",
+        help=COMMAND_HELP["measure-lgb"],
         description="Clamp the sheet horizontally along one edge, let the rest hang, measure the vertical "
         "drop l_h of the free edge below the clamp and the hanging length l. Gives L_gb = l / lbar(l_h / l).",
     )
@@ -106,7 +107,7 @@ def add_parser(sub: argparse._SubParsersAction) -> None:
 
     sp = sub.add_parser(
         "simulate-point",
-        help="DER equilibrium of the suspended region for one grip position (nondimensional)",
+        help=COMMAND_HELP["simulate-point"],
         description="Solves the suspended region (docs/design.md section 2) for the grip at (x_bar, z_bar) "
         "[units of L_gb], reached by continuation on the primary branch; prints lambda, alpha, ls_bar and "
         "the forces in units of rho g A L_gb. A position with no valid equilibrium exits non-zero.",

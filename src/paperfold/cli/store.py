@@ -6,7 +6,7 @@ from __future__ import annotations
 import argparse
 from pathlib import Path
 
-from paperfold.cli.options import CliError, add_json, input_dir
+from paperfold.cli.options import COMMAND_HELP, CliError, add_json, input_dir
 from paperfold.store import StoreError, format_lineage, format_versions, lineage, list_versions
 
 
@@ -55,7 +55,7 @@ def add_parser(sub: argparse._SubParsersAction) -> None:
     """The family's commands on the top-level parser's subcommands ``sub``."""
     li = sub.add_parser(
         "lineage",
-        help="trace a trajectory to its manifold tabulation, network, dataset and shards; check every hash",
+        help=COMMAND_HELP["lineage"],
         description="Prints the chain trajectory -> manifold tabulation -> network -> dataset -> shards, each with "
         "its version, content hash, config digest, code version and creation time, and checks each file on disk "
         "against the hash its child recorded. Exit status 1 when a link is missing or changed.",
@@ -69,7 +69,7 @@ def add_parser(sub: argparse._SubParsersAction) -> None:
 
     ve = sub.add_parser(
         "versions",
-        help="the versions in the output store, with the config values in which they differ",
+        help=COMMAND_HELP["versions"],
         description="Lists the versioned artifacts in the store ($SNAKEMAKE_OUTPUT_CACHE, default ./store) by "
         "kind, marks those results/ links to now, and shows the config values in which versions of a kind differ.",
     )
