@@ -14,7 +14,7 @@ import sys
 import traceback
 from pathlib import Path
 
-from paperfold.cli.main import main
+from paperfold.cli import main
 
 
 def run_cli_process(*args: str) -> subprocess.CompletedProcess:

@@ -44,5 +44,5 @@ def test_the_tabulation_does_not_rerun_for_the_referees():
     nothing."""
     grid = _closure("manifold_grid.py")
     assert "planning/tabulation.py" in grid
-    assert not {f for f in grid if f in ("rod/contact.py", "rod/selfcontact.py", "rod/_contact_kernels.py") or f.startswith("referee/")}, \
-        sorted(grid)
+    solvers = ("rod/contact.py", "rod/selfcontact.py", "rod/_contact_kernels.py")
+    assert not {f for f in grid if f in solvers or f.startswith("referee/")}, sorted(grid)

@@ -13,7 +13,7 @@ from _cli import run_cli
 from paperfold.baselines import run as bl_run
 from paperfold.baselines.intuitive import intuitive_path
 from paperfold.baselines.run import METHODS, baseline_trajectory, record_baseline
-from paperfold.cli.main import build_parser, main
+from paperfold.cli import build_parser, main
 from paperfold.experiments.offline_times import CSV_COLUMNS, measure_offline_times, render_markdown, write_offline_times
 from paperfold.experiments.reference import TABLE_I, table_i
 from paperfold.planning.scenarios import PlanningSettings, scenario

@@ -5,7 +5,7 @@ command imports its own family only."""
 import subprocess
 import sys
 
-from paperfold.cli.main import build_parser
+from paperfold.cli import build_parser
 from paperfold.cli.options import COMMAND_HELP, FAMILIES
 
 
@@ -32,7 +32,7 @@ def test_the_listing_is_the_full_parsers_and_a_command_builds_its_own_family():
 
 
 def test_help_imports_no_family_and_no_heavy_library():
-    code = ("import sys\nfrom paperfold.cli.main import main\nassert main(['--help']) == 0\n"
+    code = ("import sys\nfrom paperfold.cli import main\nassert main(['--help']) == 0\n"
             "print(sorted(m for m in ('torch', 'cv2', 'mujoco', 'numba', 'scipy', 'pandas', 'paperfold.cli.plan',"
             " 'paperfold.cli.execute', 'paperfold.rod') if m in sys.modules), file=sys.stderr)")
     r = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True)

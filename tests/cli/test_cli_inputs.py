@@ -8,7 +8,7 @@ the only thing wrong: code that let it through to the work would fail somewhere 
 import pytest
 from _cli import tiny_checkpoint
 
-from paperfold.cli.main import build_parser, main
+from paperfold.cli import build_parser, main
 
 #: per command, arguments that are fine on their own: {traj}, {model}, {csv}, {file}, {tmp} (shared files) and
 #: {case} (a folder of each case's own) are filled in below

@@ -339,7 +339,7 @@ def test_merge_refuses_a_shard_of_another_code_version_and_duplicates(tmp_path):
 # -- the animation --------------------------------------------------------------------------------------------
 
 def test_execute_animation_refusals_and_a_gif(tmp_path, capsys):
-    from paperfold.cli.main import main
+    from paperfold.cli import main
 
     good = _trajectory(tmp_path / "short.csv", n=8)
     before = sorted(p.name for p in tmp_path.iterdir())

@@ -9,7 +9,7 @@ import numpy as np
 import pytest
 import yaml
 
-from paperfold.cli.main import main
+from paperfold.cli import main
 from paperfold.online.camera import RenderSettings, board_views, lifted_halves, render, tilted_camera
 from paperfold.online.camera_model import (
     STRAIGHT_DOWN,

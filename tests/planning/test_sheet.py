@@ -135,7 +135,7 @@ def test_plan_objective_sheet_writes_the_plan_and_warns_above_the_margin(tmp_pat
     the plan is written from the grasp, and stderr names the waypoint and the value above mu_s - margin."""
     import json
 
-    from paperfold.cli.main import main
+    from paperfold.cli import main
 
     sm = _manifold(lambda x, z: 0.5 + 0.0 * x, box=(0.0, 7.0, 0.0, 3.5))
     path = tmp_path / "sheet_manifold.npz"

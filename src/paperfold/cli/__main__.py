@@ -2,6 +2,6 @@
 
 import sys
 
-from paperfold.cli.main import main
+from paperfold.cli import main
 
 sys.exit(main())

@@ -36,7 +36,7 @@ def test_the_diagonal_square_is_refused():
 def test_one_cell_runs_both_engines(tmp_path):
     import yaml
 
-    from paperfold.cli.main import main
+    from paperfold.cli import main
     from paperfold.experiments.grid import get_method
     from paperfold.planning.scenarios import PlanningSettings, experiment_scenario
 

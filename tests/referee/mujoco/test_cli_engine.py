@@ -5,7 +5,7 @@ import json
 
 import pytest
 
-from paperfold.cli.main import main
+from paperfold.cli import main
 
 
 @pytest.fixture(scope="module")

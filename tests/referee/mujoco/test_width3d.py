@@ -163,7 +163,7 @@ def test_a_3d_trial_repeats_from_the_command_line(tmp_path, capsys):
 
     import yaml
 
-    from paperfold.cli.main import main
+    from paperfold.cli import main
     from paperfold.config import default_config
     from paperfold.experiments.grid import TrialSettings, run_trial
 

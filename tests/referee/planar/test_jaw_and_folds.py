@@ -45,7 +45,7 @@ def test_jaw_tip_height_and_the_allowed_touches():
 
 
 def test_a_grip_lowered_to_5_mm_at_alpha_4_is_refused_before_anything_moves(tmp_path, capsys):
-    from paperfold.cli.main import main
+    from paperfold.cli import main
 
     poses = _lowering()
     tip = jaw_tip_heights(poses[-1:], 0.02)[0]

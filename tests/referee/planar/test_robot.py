@@ -138,7 +138,7 @@ def _short_trajectory(path, lgb=0.048):
 def test_execute_cli_json_and_refusals(tmp_path, capsys):
     import json
 
-    from paperfold.cli.main import main
+    from paperfold.cli import main
 
     good = _short_trajectory(tmp_path / "short.csv")
     assert main(["execute", "--trajectory", str(good), "--paper", "A4", "--json"]) == 0
