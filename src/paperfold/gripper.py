@@ -1,6 +1,6 @@
 """The gripper's jaw, as geometry: a rigid segment of depth ``d`` (config ``robot.jaw.depth_m``, default
-:data:`~paperfold.defaults.JAW_DEPTH_M`) continuing the sheet's tangent beyond the grip along ``(-cos alpha, sin alpha)``,
-its thickness neglected like the sheet's.
+:data:`~paperfold.defaults.JAW_DEPTH_M`) continuing the sheet's tangent beyond the grip along
+``(-cos alpha, sin alpha)``, its thickness neglected like the sheet's.
 
 Its tip is at height ``z + d sin(alpha)`` (:func:`jaw_tip_height` for grip heights and angles,
 :func:`jaw_tip_heights` for gripper states ``(x, z, alpha)``). The planner keeps the tip on or above the table and a
@@ -25,7 +25,7 @@ def jaw_tip_heights(poses_m: np.ndarray, jaw_depth_m: float) -> np.ndarray:
     """Height [m] of the jaw's tip, ``z + d_jaw sin alpha``, for each gripper state ``(x, z, alpha)`` (rows of
     ``poses_m``, metres and radians)."""
     p = np.asarray(poses_m, dtype=float).reshape(-1, 3)
-    return p[:, 1] + float(jaw_depth_m) * np.sin(p[:, 2])
+    return jaw_tip_height(p[:, 1], p[:, 2], jaw_depth_m)
 
 
 def jaw_ok(z, alpha, depth: float, clearance: float, tol: float = 1e-12):

@@ -7,7 +7,6 @@ number to tune: the table reports it as measured (docs/referee3d.md explains eac
 
 from __future__ import annotations
 
-import dataclasses
 import math
 import time
 from pathlib import Path
@@ -58,8 +57,7 @@ def agreement_rows(scenario: Scenario, methods, root: str | Path = "results/traj
         raise ValueError(f"{scenario.name}: the 3D referee meshes rectangles only (profile {scenario.profile!r})")
     mu = MU_S if mu is None else float(mu)
     jaw = JAW_DEPTH_M if jaw_depth_m is None else float(jaw_depth_m)
-    s3 = dataclasses.replace(MujocoSettings() if settings is None else settings, selfcollide=mu_pp is not None,
-                             mu_pp=0.0 if mu_pp is None else float(mu_pp))
+    s3 = (MujocoSettings() if settings is None else settings).with_mu_pp(mu_pp)
     simulator = {} if mu_pp is None else {"mu_pp": float(mu_pp)}
     rows = []
     for name in methods:

@@ -65,7 +65,7 @@ def execute_seeded(engine: str, poses_m: np.ndarray, c_m: float, length_m: float
             raise ValueError("a seed draws each half's friction around mu_s (MuJoCo's one coefficient): give no "
                              "mu_right")
         pert = None if seed is None else seeded_perturbation(seed, len(poses_m), mu_s, mu_s, spread)
-        base = MujocoSettings(selfcollide=mu_pp is not None, mu_pp=0.0 if mu_pp is None else float(mu_pp))
+        base = MujocoSettings().with_mu_pp(mu_pp)
         settings = base if width_m is None else width_settings(float(width_m), base)
         width = STRIP_WIDTH_M if width_m is None else float(width_m)
         ex = execute_mujoco(poses_m, float(c_m), float(length_m), width, float(lgb_m),

@@ -58,8 +58,7 @@ def mujoco_method(name: str, base: MujocoSettings | None = None) -> Method:
         if sc.profile != "uniform":
             raise ValueError(f"{sc.name}: the 3D width study meshes rectangles only (profile {sc.profile!r})")
         mu_pp = (inp.settings.simulator or {}).get("mu_pp")
-        st = dataclasses.replace(width_settings(sc.width, base), selfcollide=mu_pp is not None,
-                                 mu_pp=0.0 if mu_pp is None else float(mu_pp))
+        st = width_settings(sc.width, base).with_mu_pp(mu_pp)
         ex = execute_mujoco(inp.poses, inp.c_m, sc.length, sc.width, inp.lgb_plan_m,
                             jaw_depth_m=inp.settings.jaw_depth_m, settings=st, perturbation=inp.perturbation)
         done = ex.status != "error"

@@ -16,7 +16,7 @@ from __future__ import annotations
 
 import math
 import time
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 
 import numpy as np
 
@@ -74,6 +74,11 @@ class MujocoSettings:
     mu_pp: float = 0.5            # friction between the sheet's layers where they touch: robot.mu_pp's default (config.py)
     contact_timeconst_s: float | None = None  # the table's and the layers' contacts' solref time constant [s]
     #                                           (None: 2 timesteps)
+
+    def with_mu_pp(self, mu_pp: float | None) -> MujocoSettings:
+        """These settings with the layers' friction on each other ``mu_pp`` (config ``robot.mu_pp``; ``None``: no
+        self-contact)."""
+        return replace(self, selfcollide=mu_pp is not None, mu_pp=0.0 if mu_pp is None else float(mu_pp))
 
 
 class MujocoSheet:
