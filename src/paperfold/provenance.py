@@ -3,7 +3,9 @@
 from __future__ import annotations
 
 import ast
+import contextlib
 import datetime as _dt
+import fcntl
 import functools
 import hashlib
 import json
@@ -18,8 +20,8 @@ import numpy as np
 import paperfold
 
 __all__ = ["ArtifactError", "atomic_path", "atomic_write_text", "code_version", "config_digest", "file_sha256",
-           "module_closure", "provenance_record", "read_sidecar", "recorded_hash", "script_code_version",
-           "sidecar_path", "utc_now", "verify_artifact", "write_npz", "write_sidecar"]
+           "module_closure", "provenance_record", "read_pair", "read_sidecar", "recorded_hash", "script_code_version",
+           "settle_pair", "sidecar_path", "utc_now", "verify_artifact", "write_npz", "write_pair", "write_sidecar"]
 
 _PACKAGE_DIR = Path(paperfold.__file__).resolve().parent
 
@@ -188,6 +190,140 @@ def write_sidecar(target: str | os.PathLike, record: dict, **volatile: Any) -> P
     return side
 
 
+# -- a file and its sidecar written as one (docs/provenance.md, "A trajectory and its sidecar as one") ----------------
+#: where a pair's write stands, beside ``target``: the folder it is written into (``.<name>.pair-XXXX.tmp``) and, once
+#: the write has committed, that same folder renamed to the commit marker (``.<name>.pair-commit``)
+_PAIR_TMP, _PAIR_COMMIT = ".pair-", ".pair-commit"
+
+
+def _pair_marker(target: Path) -> Path:
+    return target.with_name(f".{target.name}{_PAIR_COMMIT}")
+
+
+def _fsync(path: Path) -> None:
+    fd = os.open(path, os.O_RDONLY)
+    try:
+        os.fsync(fd)
+    finally:
+        os.close(fd)
+
+
+#: a test's hook, called with the name of each step of :func:`write_pair` (``None``: no hook); it may end the
+#: process there (a kill between two steps)
+_PAIR_STEP_HOOK = None
+
+
+def _pair_step(name: str) -> None:
+    if _PAIR_STEP_HOOK is not None:
+        _PAIR_STEP_HOOK(name)
+
+
+@contextlib.contextmanager
+def _folder_lock(folder: Path, exclusive: bool):
+    """``flock`` on the folder itself (no lock file to leave behind): writers of a pair exclusive, readers shared.
+    The kernel releases it when the process ends, killed or not."""
+    fd = os.open(folder, os.O_RDONLY)
+    try:
+        fcntl.flock(fd, fcntl.LOCK_EX if exclusive else fcntl.LOCK_SH)
+        yield
+    finally:
+        os.close(fd)
+
+
+def _roll_forward(target: Path, sidecar: Path) -> None:
+    """Complete a committed write of the pair (its marker folder holds what is still to be moved into place) and
+    remove the folders of writes that never committed. Called with the folder's exclusive lock held."""
+    marker = _pair_marker(target)
+    if marker.is_dir():
+        for final in (target, sidecar):
+            staged = marker / final.name
+            if staged.exists():
+                os.replace(staged, final)
+        _fsync(target.parent)
+        marker.rmdir()
+    for stale in target.parent.glob(f".{target.name}{_PAIR_TMP}*.tmp"):
+        if stale.is_dir() and not stale.is_symlink():
+            for f in stale.iterdir():
+                f.unlink()
+            stale.rmdir()
+
+
+def settle_pair(target: str | os.PathLike, sidecar: str | os.PathLike | None = None) -> None:
+    """Finish a write of ``target`` and its sidecar (default ``target`` with ``.json``) that a kill cut short after
+    its commit point, and remove the temporary folder of one cut short before it (:func:`write_pair`). Nothing to do
+    (and nothing written) where no write was cut short."""
+    target = Path(target)
+    sidecar = target.with_suffix(".json") if sidecar is None else Path(sidecar)
+    folder = target.parent
+    if not folder.is_dir():
+        return
+    if not (_pair_marker(target).exists() or any(folder.glob(f".{target.name}{_PAIR_TMP}*.tmp"))):
+        return
+    with _folder_lock(folder, exclusive=True):
+        _roll_forward(target, sidecar)
+
+
+def write_pair(target: str | os.PathLike, sidecar: str | os.PathLike, write_target, sidecar_text) -> None:
+    """Write ``target`` and its ``sidecar`` so that a kill at any point leaves, as every reader
+    (:func:`read_pair`) sees it, either the old pair or the new one.
+
+    A roll-forward journal: both files are written (``write_target(path)``, then ``sidecar_text(path)`` for the
+    sidecar's text, given the new target's path) into a temporary folder beside ``target`` and flushed to disk;
+    renaming that folder to the commit marker is the commit point; then both files are moved into place and the
+    marker removed. A reader or the next writer that finds a marker completes the moves first; a temporary folder
+    that never committed is removed by the next write. Writers of one folder take turns (an exclusive ``flock`` of
+    the folder), readers share it, so no reader sees a write half done.
+    """
+    target, sidecar = Path(target), Path(sidecar)
+    if target == sidecar or target.parent != sidecar.parent:
+        raise ValueError(f"{target} and its sidecar {sidecar}: two names in one folder are needed")
+    folder = target.parent
+    folder.mkdir(parents=True, exist_ok=True)
+    umask = os.umask(0)
+    os.umask(umask)
+    with _folder_lock(folder, exclusive=True):
+        _roll_forward(target, sidecar)
+        tmp = Path(tempfile.mkdtemp(prefix=f".{target.name}{_PAIR_TMP}", suffix=".tmp", dir=folder))
+        _pair_step("folder")
+        staged = tmp / target.name
+        write_target(staged)
+        _pair_step("target")
+        (tmp / sidecar.name).write_text(sidecar_text(staged))
+        _pair_step("sidecar")
+        for f in (staged, tmp / sidecar.name):
+            os.chmod(f, 0o666 & ~umask)  # the permissions a plain open() would give
+            _fsync(f)
+        _fsync(tmp)
+        _pair_step("flushed")
+        os.rename(tmp, _pair_marker(target))  # the commit point
+        _fsync(folder)
+        _pair_step("committed")
+        marker = _pair_marker(target)
+        os.replace(marker / target.name, target)
+        _pair_step("target moved")
+        os.replace(marker / sidecar.name, sidecar)
+        _pair_step("sidecar moved")
+        _fsync(folder)
+        marker.rmdir()
+        _pair_step("done")
+
+
+def read_pair(target: str | os.PathLike, sidecar: str | os.PathLike) -> tuple[bytes, bytes | None]:
+    """The bytes of ``target`` and of its ``sidecar`` (``None`` where there is none), read as one: a write cut short
+    after its commit point is completed first (:func:`settle_pair`), and no write runs while they are read.
+    Raises :class:`FileNotFoundError` where ``target`` does not exist."""
+    target, sidecar = Path(target), Path(sidecar)
+    settle_pair(target, sidecar)
+    folder = target.parent
+    with _folder_lock(folder, exclusive=False) if folder.is_dir() else contextlib.nullcontext():
+        data = target.read_bytes()
+        try:
+            side = sidecar.read_bytes()
+        except FileNotFoundError:
+            side = None
+    return data, side
+
+
 def recorded_hash(path: str | os.PathLike) -> tuple[Path, str | None] | None:
     """The sidecar of ``path`` (:data:`SIDECAR_CONVENTIONS`) and the content hash it records (``None`` where it
     records none or cannot be read), or ``None`` where there is no sidecar: no ``.prov.json``, and no ``.json``
@@ -219,6 +355,7 @@ def verify_artifact(path: str | os.PathLike) -> str | None:
     ``results/model/nfm.pt`` is checked against ``results/model/nfm.prov.json``, both links into the store.
     """
     path = Path(path)
+    settle_pair(path)  # a trajectory's write a kill cut short after its commit point
     found = recorded_hash(path) if path.is_file() else None
     if found is None:
         return None

@@ -27,9 +27,16 @@ import numpy as np
 from paperfold.baselines.intuitive import M_POINTS, intuitive_path
 from paperfold.baselines.sota import sota_path
 from paperfold.defaults import MU_S
-from paperfold.provenance import atomic_path, atomic_write_text, dumps, provenance_record, utc_now
+from paperfold.provenance import provenance_record, utc_now
 from paperfold.rod.elastica import BaselineError
-from paperfold.trajectory import COLUMNS, RobotFrame, Trajectory, path_summary, write_trajectory
+from paperfold.trajectory import (
+    COLUMNS,
+    RobotFrame,
+    Trajectory,
+    path_summary,
+    write_trajectory,
+    write_trajectory_record,
+)
 
 __all__ = ["METHODS", "SOTA_START_M", "SOTA_POINTS", "baseline_trajectory", "run_baseline", "record_baseline",
            "write_failure"]
@@ -119,9 +126,7 @@ def write_failure(out, sc, method: str, reason: str, *, mu_s: float = MU_S, seco
                "plan_seconds": seconds, "start": None, "goal": None, "out": str(out),
                "lambda_source": LAMBDA_SOURCE[method], "columns": list(COLUMNS),
                "provenance": _provenance(method, config, sc.name)}
-    with atomic_path(out) as tmp:
-        tmp.write_text(",".join(COLUMNS) + "\n")
-    atomic_write_text(out.with_suffix(".json"), dumps(summary))
+    write_trajectory_record(out, ",".join(COLUMNS) + "\n", summary)  # the header and its sidecar, as one pair
     return summary
 
 

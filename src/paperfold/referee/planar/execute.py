@@ -53,7 +53,6 @@ from dataclasses import asdict, dataclass, field
 from pathlib import Path
 
 import numpy as np
-import pandas as pd
 
 from paperfold.defaults import JAW_DEPTH_M, MU_K, MU_S
 from paperfold.referee.core import (
@@ -71,7 +70,7 @@ from paperfold.referee.core import (
 from paperfold.rod.contact import Friction
 from paperfold.rod.sheet import SheetSpec
 from paperfold.rod.sheet_simulator import ExecutionError, SheetSimulator
-from paperfold.trajectory import read_trajectory
+from paperfold.trajectory import TrajectoryFileError, read_trajectory
 
 __all__ = ["Execution", "HalfResult", "SheetRobot", "execute", "execution_frames", "half_fold", "load_trajectory"]
 
@@ -210,11 +209,11 @@ def load_trajectory(path) -> tuple[np.ndarray, dict]:
     values, a header-only file of a failed baseline, no sidecar with its crease target).
     """
     try:
-        df, meta = read_trajectory(path)
+        df, meta = read_trajectory(path)  # the pair checked (TrajectoryPairError), every row validated
     except FileNotFoundError:
         raise TrajectoryError(f"{path}: no such trajectory file") from None
-    except (pd.errors.ParserError, pd.errors.EmptyDataError, UnicodeDecodeError) as e:
-        raise TrajectoryError(f"{path}: not a trajectory CSV ({e})") from None
+    except TrajectoryFileError as e:
+        raise TrajectoryError(str(e)) from None
     missing = [c for c in ("x", "z", "alpha") if c not in df.columns]
     if missing:
         raise TrajectoryError(f"{path}: not a trajectory of the project's format (missing columns {missing})")
