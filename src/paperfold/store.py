@@ -27,7 +27,7 @@ from typing import Any
 import numpy as np
 import pyarrow.parquet as pq
 
-from paperfold.provenance import file_sha256, read_sidecar, recorded_hash
+from paperfold.provenance import file_sha256, read_sidecar, recorded_hash, settle_pair
 
 __all__ = ["StoreError", "check_store", "default_store", "lineage", "list_versions", "format_lineage",
            "format_versions", "seal_store"]
@@ -164,6 +164,7 @@ def lineage(trajectory: str | os.PathLike, root: str | os.PathLike | None = None
     the trajectory's ``results/``, else the working directory).
     """
     traj = Path(trajectory)
+    settle_pair(traj)  # a write of the trajectory and its sidecar that a kill cut short: finished first
     if root is None:
         parts = traj.resolve().parts
         root = Path(*parts[:parts.index("results")]) if "results" in parts else Path.cwd()

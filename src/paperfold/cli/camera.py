@@ -11,6 +11,7 @@ from paperfold.cli.options import (
     CliError,
     add_config,
     add_json,
+    check_outputs,
     config_sections,
     finite_float,
     input_file,
@@ -32,6 +33,7 @@ def _read_image(path: str, what: str):
 
 
 def _cmd_calibrate_camera(args: argparse.Namespace) -> dict:
+    check_outputs({"--out": args.out}, {"--images": list(args.images), "--intrinsics": args.intrinsics})
     try:
         board = Board(Board.parse_squares(args.board), args.square_m, args.marker_m, args.dictionary)
         intr = None if args.intrinsics is None else read_intrinsics(args.intrinsics)

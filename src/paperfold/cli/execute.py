@@ -17,6 +17,7 @@ from paperfold.cli.options import (
     add_config,
     add_json,
     add_model,
+    check_outputs,
     config_sections,
     crease,
     non_negative_float,
@@ -28,14 +29,33 @@ from paperfold.defaults import MU_K, MU_S
 from paperfold.experiments.execution import execute_seeded, seeded_perturbation
 from paperfold.experiments.width3d import width_settings
 from paperfold.figures.experiments import write_animation
+from paperfold.gripper import TABLE_TOLERANCE_M, jaw_tip_heights, table_violations
 from paperfold.referee.core import InfeasibleTrajectory, TrajectoryError
 from paperfold.referee.mujoco.engine import STRIP_WIDTH_M, MujocoSettings
 from paperfold.referee.planar.execute import load_trajectory
 from paperfold.rod.sheet import sheet_profile
 from paperfold.rod.sheet_simulator import ExecutionError
+from paperfold.trajectory import sidecar_of
+
+
+def _table_rule(poses, jaw_depth: float, where: dict) -> None:
+    """Refuse (exit 2, status infeasible) a trajectory whose jaw tip is below the table by the table rule every
+    command applies (:func:`paperfold.gripper.table_violations`, as ``verify``'s ``violations``)."""
+    bad = table_violations(poses[:, 1], poses[:, 2], jaw_depth)
+    if bad.size:
+        k = int(bad[0])
+        tip = float(jaw_tip_heights(poses[k], jaw_depth)[0])
+        pose = [float(v) for v in poses[k]]
+        msg = (f"{where['trajectory']}: waypoint {k} (x {pose[0]:.4g} m, z {pose[1]:.4g} m, alpha {pose[2]:.4g} rad) "
+               f"puts the jaw's tip (depth {jaw_depth:.4g} m) {-tip:.3g} m below the table (more than "
+               f"{TABLE_TOLERANCE_M:g} m): {bad.size} waypoint(s) break the table rule; nothing was run")
+        raise CliError(msg, {"status": "infeasible", "failure": msg, "waypoint": k, "pose": pose,
+                             "jaw_tip_below_table_m": -tip, "jaw_depth_m": jaw_depth} | where)
 
 
 def _cmd_execute(args: argparse.Namespace) -> dict:
+    check_outputs({"--animation": args.animation}, {"--trajectory": [args.trajectory, sidecar_of(args.trajectory)],
+                                                    "--config": args.config})
     cfg = config_sections(args.config)
     jaw_depth = float(cfg["robot"]["jaw"]["depth_m"])
     mu_pp = cfg["robot"].get("mu_pp")  # the sheet on itself (None: no self-contact)
@@ -75,6 +95,7 @@ def _cmd_execute(args: argparse.Namespace) -> dict:
             raise CliError(f"--width {args.width}: {e}") from None
     width = (STRIP_WIDTH_M if mujoco else float(entry["width"])) if args.width is None else float(args.width)
     where = {"trajectory": str(args.trajectory), "paper": args.paper} | ({"engine": "mujoco"} if mujoco else {})
+    _table_rule(poses, jaw_depth, where)
     try:
         ex, pert = execute_seeded(args.engine, poses, float(sc["C_m"]), float(entry["length"]), float(sc["lgb_m"]),
                                   width_m=None if mujoco and args.width is None else width, profile=profile,
@@ -121,6 +142,10 @@ def _print_execute(out: dict) -> None:
 
 
 def _cmd_fold(args: argparse.Namespace) -> dict:
+    traj_in = args.trajectory or f"results/trajectories/{args.paper}_{args.crease}.csv"
+    check_outputs({"--frames": args.frames, "--animation": args.animation},
+                  {"--trajectory": [traj_in, sidecar_of(traj_in)], "--model": args.model, "--config": args.config},
+                  folders=("--frames",))
     cfg = config_sections(args.config)
     papers = cfg.get("papers", {})
     if args.paper not in papers:
@@ -135,6 +160,7 @@ def _cmd_fold(args: argparse.Namespace) -> dict:
         poses, meta = load_trajectory(traj)
     except TrajectoryError as e:
         raise CliError(f"{e} (plan it first: snakemake -j2 {traj})") from None
+    _table_rule(poses, float(cfg["robot"]["jaw"]["depth_m"]), {"trajectory": str(traj), "paper": args.paper})
     if args.mu_k is None:
         args.mu_k = args.mu_s
     if not (0 <= args.mu_k <= args.mu_s):

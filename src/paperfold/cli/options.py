@@ -177,6 +177,71 @@ def output_path(directory: bool = False) -> Callable[[str], str]:
     return writable
 
 
+def _real(p) -> str:
+    return os.path.realpath(os.fspath(p))
+
+
+def _same(a, b) -> bool:
+    """The same file: one resolved path (through links), or one inode (a hard link)."""
+    if _real(a) == _real(b):
+        return True
+    try:
+        return os.path.samefile(a, b)
+    except OSError:
+        return False
+
+
+def check_outputs(outputs: dict, inputs: dict | None = None, *, pairs: tuple[str, ...] = (),
+                  folders: tuple[str, ...] = ()) -> None:
+    """Refuse (:class:`CliError`, exit status 2, before anything is written or any folder created) the outputs of a
+    command that would overwrite something or write where the user did not say: every command that writes calls
+    this first (docs/provenance.md, "Outputs never overwrite inputs").
+
+    ``outputs``: option name -> path to write (``None``: not given); ``inputs``: option name -> a path or a list of
+    paths the command reads (``None``: not given); ``pairs``: the outputs that are trajectory CSVs, written with a
+    sidecar ``.json`` beside them; ``folders``: the outputs that are folders. Refused: an output whose folder does not
+    exist as written (``new/../x.csv`` would create ``new/``), a file output that is an existing folder (a folder
+    output that is an existing file), an output that is one of the inputs (compared through links and hard links)
+    or another output, and a trajectory whose sidecar would be itself (``--out X.json``), one of the inputs or
+    another output, or an existing folder.
+    """
+    ins = []
+    for opt, v in (inputs or {}).items():
+        for p in ([] if v is None else v if isinstance(v, list | tuple) else [v]):
+            ins.append((opt, p))
+    outs = [(opt, p) for opt, p in outputs.items() if p is not None]
+    written = []
+    for opt, p in outs:
+        text = os.fspath(p)
+        parent = os.path.dirname(text) or "."
+        if not os.path.isdir(parent):
+            raise CliError(f"{opt} {text}: its folder {parent}/ does not exist as written (a folder is not created, "
+                           "nor through '..'); nothing was run or written")
+        if opt in folders:
+            if os.path.exists(text) and not os.path.isdir(text):
+                raise CliError(f"{opt} {text}: exists and is not a folder; nothing was run or written")
+        elif os.path.isdir(text):
+            raise CliError(f"{opt} {text}: is a folder, not a file name; nothing was run or written")
+        written.append((opt, Path(text), opt))
+        if opt in pairs:
+            side = Path(text).with_suffix(".json")
+            if _real(side) == _real(text):
+                raise CliError(f"{opt} {text}: its sidecar would be {side} itself and overwrite the trajectory; "
+                               "name the trajectory .csv; nothing was run or written")
+            if side.is_dir():
+                raise CliError(f"{opt} {text}: its sidecar {side} is a folder; nothing was run or written")
+            written.append((f"the sidecar of {opt}", side, opt))
+    for what, path, opt in written:
+        for iopt, ip in ins:
+            if _same(path, ip):
+                raise CliError(f"{what} {path} is the command's input {iopt} {ip}: it would be overwritten; give "
+                               "another path; nothing was run or written")
+    for i, (what, path, opt) in enumerate(written):
+        for what2, path2, opt2 in written[i + 1:]:
+            if opt2 != opt and _same(path, path2):
+                raise CliError(f"{what} and {what2} are one file, {path}; nothing was run or written")
+
+
 #: not a string, so that argparse does not check it when the option is not given (the command says what is missing,
 #: after what the user did give: a config error comes first)
 DEFAULT_MODEL = Path("results/model/nfm.pt")

@@ -6,7 +6,9 @@ manifold) and ``baseline`` (the paper's baselines in the same format). They shar
 from __future__ import annotations
 
 import argparse
+import os
 import sys
+import zipfile
 from pathlib import Path
 
 import numpy as np
@@ -22,6 +24,7 @@ from paperfold.cli.options import (
     add_config,
     add_json,
     add_model,
+    check_outputs,
     config_sections,
     finite_float,
     input_file,
@@ -37,13 +40,14 @@ from paperfold.planning.liftoff import LiftoffLibrary
 from paperfold.planning.scenarios import (
     PlanningSettings,
     ScenarioError,
-    load_manifold_grid,
+    build_manifold_grid,
     plan_scenario,
     scenario,
 )
 from paperfold.planning.sheet import SheetManifold, plan_sheet_scenario
-from paperfold.provenance import atomic_path, atomic_write_text, dumps
-from paperfold.trajectory import RobotFrame
+from paperfold.planning.tabulation import GridManifold
+from paperfold.provenance import atomic_path, atomic_write_text, dumps, file_sha256, verify_artifact, write_sidecar
+from paperfold.trajectory import RobotFrame, sidecar_of
 
 DEFAULT_SHEET_MANIFOLD = Path("results/dataset/sheet_manifold.npz")
 SHEET_MANIFOLD_FILE = input_file("sheet manifold", "make one: snakemake -j2 results/dataset/sheet_manifold.npz")
@@ -58,6 +62,8 @@ def _load_model(path):
 
 
 def _cmd_verify(args: argparse.Namespace) -> dict:
+    check_outputs({"--out": args.out}, {"--trajectory": [args.trajectory, sidecar_of(args.trajectory)],
+                                        "--model": args.model, "--config": args.config})
     model = _load_model(args.model)
     try:
         cfg = load_sample_config(args.config)
@@ -103,7 +109,8 @@ def _print_verify(out: dict) -> None:
     if out.get("jaw"):
         j = out["jaw"]
         print(f"  jaw tip (depth {1e3 * j['depth_m']:g} mm): lowest {1e3 * j['min_tip_m']:.2f} mm above the table at "
-              f"row {j['min_tip_index']}; {j['violations']} rows below it or within the clearance pointing down")
+              f"row {j['min_tip_index']}; {j['violations']} rows below the table (what execute refuses), "
+              f"{j.get('within_clearance', 0)} within the {1e3 * j['clearance_m']:g} mm clearance or below")
     for r in out["no_equilibrium"]:
         print(f"  row {r['index']}: no DER equilibrium: {r['reason']}")
 
@@ -119,6 +126,7 @@ def _pt(p) -> str:
 
 
 def _cmd_query(args: argparse.Namespace) -> dict:
+    check_outputs({"--output": args.output}, {"--model": args.model, "--input": args.input})
     model = _load_model(args.model)
     if args.input is not None:
         if args.x_bar is not None or args.z_bar is not None:
@@ -193,19 +201,81 @@ def _plan_json(summary: dict) -> dict:
     return {k: summary.get(k) for k in keys} | {k: v for k, v in summary.items() if k not in keys}
 
 
+def default_cache_dir() -> Path:
+    """``plan``'s cache folder: ``$XDG_CACHE_HOME/paperfold``, else ``~/.cache/paperfold``."""
+    base = os.environ.get("XDG_CACHE_HOME") or str(Path.home() / ".cache")
+    return Path(base) / "paperfold"
+
+
+def _grid_cache_file(cache_dir: Path, model_sha: str, spacing: float) -> Path:
+    return Path(cache_dir) / f"manifold_grid-{model_sha[:16]}-{spacing:.6g}.npz"
+
+
+def _matching_grid(path: Path, sha: str, spacing: float):
+    """The table at ``path`` when it was made from the model of hash ``sha`` at ``spacing`` (checked against its
+    sidecar's hash, :func:`~paperfold.provenance.verify_artifact`), else None."""
+    if not path.is_file():
+        return None
+    verify_artifact(path)
+    try:
+        g = GridManifold.load(path)
+    except (OSError, ValueError, KeyError, zipfile.BadZipFile) as e:
+        raise CliError(f"{path}: not a tabulated network ({str(e)[:120]})") from None
+    ok = g.metadata.get("model_sha256") == sha and abs(float(g.metadata.get("spacing", -1)) - spacing) < 1e-12
+    return g if ok else None
+
+
+def _plan_inputs(args: argparse.Namespace) -> dict:
+    return {"--model": args.model, "--grid": args.grid, "--config": args.config or (
+        "config.yaml" if Path("config.yaml").is_file() else None), "--sheet-manifold": args.sheet_manifold,
+        "--liftoff": args.liftoff}
+
+
 def _cmd_plan(args: argparse.Namespace) -> dict:
+    check_outputs({"--out": args.out}, _plan_inputs(args), pairs=("--out",))
     sc, settings, cfg = _scenario_args(args)
     if args.objective == "sheet":
         return _cmd_plan_sheet(args, sc, settings, cfg)
     model = _load_model(args.model)
-    grid_path = args.grid if args.grid is not None else Path(args.model).with_name("manifold_grid.npz")
-    grid, sha = load_manifold_grid(model, args.model, grid_path, settings.grid_spacing_bar, cache=True)
+    sha, spacing = file_sha256(args.model), settings.grid_spacing_bar
+    cache_file = _grid_cache_file(args.cache_dir or default_cache_dir(), sha, spacing)
+    if args.grid is not None:  # read, never written
+        grid = _matching_grid(Path(args.grid), sha, spacing)
+        if grid is None:
+            raise CliError(f"--grid {args.grid}: not a tabulation of {args.model} at the grid spacing {spacing:g} "
+                           "(planning.grid_spacing_bar); leave --grid out and plan makes one")
+        made = False
+    else:  # the pipeline's table beside the model, then the cache folder's, else made now
+        grid = _matching_grid(Path(args.model).with_name("manifold_grid.npz"), sha, spacing) \
+            or _matching_grid(cache_file, sha, spacing)
+        made = grid is None
+        if made:
+            grid = build_manifold_grid(model, spacing, sha)
     try:
         _, summary = plan_scenario(sc, model, sha, grid, settings, out=args.out,
                                    frame=RobotFrame.from_dict(cfg["robot"]), config=cfg)
     except ScenarioError as e:
         raise CliError(str(e)) from None
+    if made:  # only after the plan succeeded, into the cache folder only, atomically; a place not writable is no error
+        try:
+            cache_file.parent.mkdir(parents=True, exist_ok=True)
+            grid.save(cache_file)
+            write_sidecar(cache_file, {"model_sha256": sha, "spacing": spacing})
+        except OSError:
+            pass
     summary.setdefault("out", None)
+    return _plan_json(summary)
+
+
+def _cmd_baseline(args: argparse.Namespace) -> dict:
+    check_outputs({"--out": args.out}, {"--config": args.config}, pairs=("--out",))
+    sc, settings, cfg = _scenario_args(args)
+    try:
+        summary = run_baseline(sc, args.method, mu_s=settings.mu_s, out=args.out,
+                               frame=RobotFrame.from_dict(cfg["robot"]), config=cfg)
+    except BaselineError as e:
+        raise CliError(f"the {args.method} baseline cannot fold {sc.name} (C = {sc.c} m, L_gb = {sc.lgb} m): "
+                       f"{e}") from None
     return _plan_json(summary)
 
 
@@ -240,17 +310,6 @@ def _cmd_plan_sheet(args: argparse.Namespace, sc, settings, cfg) -> dict:
         raise CliError(str(e)) from None
     summary.setdefault("out", None)
     summary.pop("demand", None)  # per point: in the sidecar
-    return _plan_json(summary)
-
-
-def _cmd_baseline(args: argparse.Namespace) -> dict:
-    sc, settings, cfg = _scenario_args(args)
-    try:
-        summary = run_baseline(sc, args.method, mu_s=settings.mu_s, out=args.out,
-                               frame=RobotFrame.from_dict(cfg["robot"]), config=cfg)
-    except BaselineError as e:
-        raise CliError(f"the {args.method} baseline cannot fold {sc.name} (C = {sc.c} m, L_gb = {sc.lgb} m): "
-                       f"{e}") from None
     return _plan_json(summary)
 
 
@@ -323,8 +382,13 @@ def add_parser(sub: argparse._SubParsersAction) -> None:
         "documented in paperfold.trajectory; a sidecar JSON holds provenance and figures.",
     )
     add_model(pl)
-    pl.add_argument("--grid", default=None, type=output_path(),
-                    help="tabulated network (default: manifold_grid.npz beside the model; made if missing or stale)")
+    pl.add_argument("--grid", default=None, type=input_file("tabulated network"),
+                    help="a tabulated network of --model to read (never written; default: manifold_grid.npz beside "
+                         "the model where it is this model's at the config's spacing, else the cache folder's, else "
+                         "made and, once the plan succeeded, kept in the cache folder)")
+    pl.add_argument("--cache-dir", default=None, type=Path, metavar="DIR",
+                    help="the cache folder of the tables plan makes (default $XDG_CACHE_HOME/paperfold, else "
+                         "~/.cache/paperfold)")
     pl.add_argument("--objective", default="paper", choices=("paper", "sheet"),
                     help="paper: the paper's sum of lambda (default); sheet: the whole sheet's friction demand from "
                          "the flat grasp, its peak minimised first (docs/planning.md)")

@@ -29,7 +29,7 @@ import pandas as pd
 
 from paperfold.defaults import MU_S
 from paperfold.experiments.markdown import cell, table_lines, write_md_csv
-from paperfold.gripper import jaw_ok, jaw_tip_height
+from paperfold.gripper import TABLE_TOLERANCE_M, jaw_ok, jaw_tip_height, table_violations
 from paperfold.manifold.quantities import share_above, sheet_demand
 from paperfold.manifold.sampling import PointError, SampleConfig, simulate_along
 from paperfold.provenance import code_version, utc_now
@@ -61,7 +61,10 @@ def verify_trajectory(trajectory_path, model, *, points: int = 16, sample_config
     Beside the paper's figures it reports what the sheet planner limits: the whole sheet's friction demand
     ``D = |F_x| / (F_n + l - l_s)`` and the largest curvature ``kappa_bar_max`` of each DER solution, and the jaw's
     tip ``z + d sin(alpha)`` [m] at every row (``jaw = (depth_m, clearance_m)``, default the sidecar's limits; no jaw
-    figures without either).
+    figures without either). Its ``violations`` are the rows that break the table rule every command applies
+    (:func:`paperfold.gripper.table_violations`: the tip below the table), the rows ``paperfold execute`` refuses;
+    ``within_clearance`` counts those (and the rows above the table closer than ``clearance_m`` where the jaw points
+    down, the planners' margin), which no command refuses.
     """
     t0 = time.perf_counter()
     df, meta = read_trajectory(trajectory_path)
@@ -116,9 +119,12 @@ def verify_trajectory(trajectory_path, model, *, points: int = 16, sample_config
     if jaw is not None:
         zs, al = df["z"].to_numpy(float), df["alpha"].to_numpy(float)
         tip = jaw_tip_height(zs, al, jaw[0])
-        ok = jaw_ok(zs, al, jaw[0], jaw[1])
+        # violations: the table rule every command applies (paperfold.gripper.table_violations, as execute);
+        # within_clearance: rows inside the planners' margin where the jaw points down, reported, not refused
+        within = np.flatnonzero(~jaw_ok(zs, al, jaw[0], jaw[1], tol=TABLE_TOLERANCE_M))
         jaw_rep = {"depth_m": jaw[0], "clearance_m": jaw[1], "min_tip_m": float(np.min(tip)),
-                   "min_tip_index": int(np.argmin(tip)), "violations": int(np.count_nonzero(~ok))}
+                   "min_tip_index": int(np.argmin(tip)), "violations": int(table_violations(zs, al, jaw[0]).size),
+                   "within_clearance": int(within.size)}
     report.update(
         status="ok",
         points=len(rows),
