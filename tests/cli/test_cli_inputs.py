@@ -55,6 +55,7 @@ CASES = [
     *[("plan", o, v, None) for o, v in SCENARIO],
     ("plan", "--model", MISSING, ["--paper", "A4"]),
     ("plan", "--grid", NO_DIR + ".npz", None),
+    ("plan", "--cache-dir", "{file}", None),
     ("plan", "--sheet-manifold", MISSING, ["--paper", "A4", "--objective", "sheet"]),
     ("plan", "--liftoff", MISSING, ["--paper", "A4", "--objective", "sheet"]),
     ("plan", "--objective", "lambda", None),
@@ -95,7 +96,7 @@ CASES = [
 ]
 #: the options that name files or folders (argparse cannot tell them from other text)
 PATH_OPTIONS = {"--config", "--trajectory", "--model", "--out", "--input", "--output", "--grid", "--sheet-manifold",
-                "--liftoff", "--animation", "--frames", "--root", "--store", "--results", "trajectory", "--images",
+                "--liftoff", "--cache-dir", "--animation", "--frames", "--root", "--store", "--results", "trajectory", "--images",
                 "--intrinsics", "--image", "--camera", "--reference"}
 
 

@@ -16,7 +16,7 @@ from paperfold.experiments.verification import render_verification_markdown, ver
 from paperfold.manifold.sampling import SampleConfig, simulate_along, trace_family
 from paperfold.manifold.workspace import Workspace
 from paperfold.nfm.train import TrainConfig, train
-from paperfold.trajectory import COLUMNS, Trajectory, write_trajectory
+from paperfold.trajectory import COLUMNS, Trajectory, write_trajectory, write_trajectory_record
 
 CFG = SampleConfig(step=0.06)
 TRAIN_LS = (1.8, 1.9, 2.0, 2.1, 2.2, 2.3)
@@ -109,8 +109,7 @@ def test_verify_cli(setup, tmp_path):
     r = run_cli("verify", "--trajectory", str(csv), "--model", str(model_path), "--points", "2")
     assert r.returncode == 0 and "network ls_bar error: median" in r.stdout and "DER lambda profile" in r.stdout
     empty = tmp_path / "X_half_sota.csv"
-    empty.write_text(",".join(COLUMNS) + "\n")
-    (tmp_path / "X_half_sota.json").write_text(json.dumps({"status": "failed", "reason": "cannot fold"}))
+    write_trajectory_record(empty, ",".join(COLUMNS) + "\n", {"status": "failed", "reason": "cannot fold"})
     r = run_cli("verify", "--trajectory", str(empty), "--model", str(model_path), "--json")
     assert r.returncode == 0 and json.loads(r.stdout)["status"] == "no path"
     r = run_cli("verify", "--trajectory", str(tmp_path / "missing.csv"), "--model", str(model_path))

@@ -97,7 +97,7 @@ def test_trajectory_round_trip_and_atomic(tmp_path):
 def test_plan_cli_end_to_end(model_path, tmp_path):
     out = tmp_path / "A4_like.csv"
     r = run_cli("plan", "--lgb", str(LGB), "--length", str(LENGTH), "--crease", "half", "--model", str(model_path),
-                "--out", str(out), "--json")
+                "--out", str(out), "--json", "--cache-dir", str(tmp_path / "cache"))
     assert r.returncode == 0, r.stderr
     res = json.loads(r.stdout)
     assert list(res)[:7] == ["points", "cost", "max_lambda", "plan_seconds", "start", "goal", "out"]
@@ -118,7 +118,9 @@ def test_plan_cli_end_to_end(model_path, tmp_path):
     # the reported cost is the shortest-path cost on the same grid
     from paperfold.planning.tabulation import GridManifold
 
-    grid = GridManifold.load(model_path.with_name("manifold_grid.npz"))
+    assert not model_path.with_name("manifold_grid.npz").exists()  # nothing beside the model: the cache folder's
+    (cached,) = (tmp_path / "cache").glob("manifold_grid-*.npz")
+    grid = GridManifold.load(cached)
     g = discretise(grid, model.workspace_outline(), delta / LGB, penalty_ls_bar=0.958)
     s, e = g.cell_of(0.01 / LGB, 0.03 / LGB), g.cell_of((LENGTH - 0.01) / LGB, 0.03 / LGB)
     assert shortest_path(g, s, e)[1] == pytest.approx(res["cost"], rel=1e-9)

@@ -207,6 +207,13 @@ def default_cache_dir() -> Path:
     return Path(base) / "paperfold"
 
 
+def _cache_dir(text: str) -> Path:
+    """``--cache-dir``: a folder, or a path where none exists yet (made when the first table is kept)."""
+    if not text or (Path(text).exists() and not Path(text).is_dir()):
+        raise argparse.ArgumentTypeError(f"{text!r} is not a folder")
+    return Path(text)
+
+
 def _grid_cache_file(cache_dir: Path, model_sha: str, spacing: float) -> Path:
     return Path(cache_dir) / f"manifold_grid-{model_sha[:16]}-{spacing:.6g}.npz"
 
@@ -386,7 +393,7 @@ def add_parser(sub: argparse._SubParsersAction) -> None:
                     help="a tabulated network of --model to read (never written; default: manifold_grid.npz beside "
                          "the model where it is this model's at the config's spacing, else the cache folder's, else "
                          "made and, once the plan succeeded, kept in the cache folder)")
-    pl.add_argument("--cache-dir", default=None, type=Path, metavar="DIR",
+    pl.add_argument("--cache-dir", default=None, type=_cache_dir, metavar="DIR",
                     help="the cache folder of the tables plan makes (default $XDG_CACHE_HOME/paperfold, else "
                          "~/.cache/paperfold)")
     pl.add_argument("--objective", default="paper", choices=("paper", "sheet"),

@@ -60,8 +60,14 @@ def test_a_grip_lowered_to_5_mm_at_alpha_4_is_refused_before_anything_moves(tmp_
     assert main(["execute", "--trajectory", str(path), "--paper", "A4", "--json"]) == 2
     cap = capsys.readouterr()
     out = json.loads(cap.out)
-    assert out["status"] == "infeasible" and out["waypoint"] == e.value.waypoint
-    assert f"waypoint {e.value.waypoint}" in cap.err and "below the table" in cap.err
+    # the command refuses by the table rule every command applies (paperfold.gripper.table_violations, as verify's
+    # violations): the first waypoint whose jaw tip is below the table, before the referee's one-edge tolerance
+    from paperfold.gripper import table_violations
+
+    rule = int(table_violations(poses[:, 1], poses[:, 2], 0.02)[0])
+    assert rule <= e.value.waypoint
+    assert out["status"] == "infeasible" and out["waypoint"] == rule
+    assert f"waypoint {rule}" in cap.err and "below the table" in cap.err
     assert sorted(p.name for p in tmp_path.iterdir()) == before  # nothing written
     # the same path with the grip kept at 30 mm keeps the jaw's tip above the table: it is executed
     ok = execute(_lowering(z_end=0.03), 0.2, 0.297, 0.21, 0.048, resolution=COARSE)
