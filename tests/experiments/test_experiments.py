@@ -17,6 +17,7 @@ import pandas as pd
 import pytest
 from _cli import toy_model
 from _clone import clone
+from _pair import reseal
 
 from paperfold.config import default_config, load_config
 from paperfold.experiments.grid import (
@@ -112,7 +113,7 @@ def test_the_jaws_refusal_is_an_infeasible_row_from_any_runner(tmp_path):
     traj = _trajectory(tmp_path / "A4_half.csv", n=6)
     df = pd.read_csv(traj)
     df.loc[5, ["z_bar", "z", "alpha"]] = [0.1, 0.0048, 4.0]  # the last waypoint: the jaw 10 mm into the table
-    df.to_csv(traj, index=False)
+    reseal(df.to_csv(traj, index=False) or traj)  # a hand edit, its sidecar made to record it
     sc = experiment_scenario("A4_half", PAPERS)
     r = run_trial(sc, "nfm_open", 0, TrialSettings(), trajectory=traj)
     assert r["status"] == "infeasible" and "waypoint 5" in r["failure"] and math.isnan(r["fold_length_m"])
@@ -221,7 +222,7 @@ def test_an_execution_that_cannot_start_is_an_error_row(tmp_path):
     path = _trajectory(tmp_path / "A4_half.csv")
     df = pd.read_csv(path)
     df["x"] = df["x"] + 5.0  # beyond the sheet's reach (execute refuses it)
-    df.to_csv(path, index=False)
+    reseal(df.to_csv(path, index=False) or path)
     sc = experiment_scenario("A4_half", PAPERS)
     r = run_trial(sc, "nfm_open", 0, TrialSettings(), trajectory=path)
     assert r["status"] == "error" and "reach" in r["failure"] and math.isnan(r["fold_length_m"])
@@ -377,6 +378,7 @@ def test_experiment_rules_end_to_end_on_the_tiny_config(tmp_path):
     run_baseline(sc, "intuitive", out=trj / "TT_0.25_intuitive.csv")
     semi = pd.read_csv(trj / "TT_0.25_intuitive.csv")  # its first half: the last quarter circle is the slow part
     semi.iloc[: len(semi) // 2].to_csv(trj / "TT_0.25_intuitive.csv", index=False)
+    reseal(trj / "TT_0.25_intuitive.csv")
     write_failure(trj / "TT_0.25_sota.csv", sc, "sota", "made to fail by the test")
     _trajectory(trj / "TT_0.25.csv", c_m=0.25, lgb=0.1, n=12)
     env = {**os.environ, "PYTHONPATH": str(repo / "src"), "OMP_NUM_THREADS": "1",
