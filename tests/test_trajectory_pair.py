@@ -255,6 +255,13 @@ def test_the_writer_refuses_a_csv_named_like_its_sidecar(tmp_path):
     assert list(tmp_path.iterdir()) == []
 
 
+def test_a_sidecar_path_that_is_a_folder_writes_nothing(tmp_path):
+    (tmp_path / "t.json").mkdir()
+    with pytest.raises(IsADirectoryError, match="t.json is a folder"):
+        write_trajectory(tmp_path / "t.csv", _traj())
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["t.json"]  # no orphan CSV, no temporary file
+
+
 def test_columns_are_the_format(tmp_path):
     df, meta = _good(tmp_path)
     path = _hand_written(tmp_path / "few.csv", df.drop(columns=["qw"]), meta)

@@ -283,6 +283,9 @@ def write_pair(target: str | os.PathLike, sidecar: str | os.PathLike, write_targ
     os.umask(umask)
     with _folder_lock(folder, exclusive=True):
         _roll_forward(target, sidecar)
+        for f in (target, sidecar):  # a rename onto a folder would fail half way: refused before anything is written
+            if f.is_dir():
+                raise IsADirectoryError(f"{f} is a folder: {target} and its sidecar {sidecar} are not written")
         tmp = Path(tempfile.mkdtemp(prefix=f".{target.name}{_PAIR_TMP}", suffix=".tmp", dir=folder))
         _pair_step("folder")
         staged = tmp / target.name
