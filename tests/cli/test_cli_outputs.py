@@ -58,6 +58,13 @@ def test_verify_out_that_is_its_trajectory_or_sidecar_is_refused(tmp_path, model
     read_trajectory(traj)  # still one pair
 
 
+def test_query_output_that_is_its_input_is_refused(tmp_path, model):
+    pts = tmp_path / "points.csv"
+    pts.write_text("x_bar,z_bar\n0.6,0.4\n")
+    _refused(tmp_path, "query", "--model", str(model), "--input", str(pts), "--output", str(pts),
+             message="is the command's input --input")
+
+
 def test_calibrate_camera_out_that_is_an_image_is_refused_through_a_link_too(tmp_path):
     img = tmp_path / "board.png"
     img.write_bytes(b"\x89PNG not really")
