@@ -118,6 +118,18 @@ def test_a_kill_between_any_two_steps_leaves_the_old_pair_or_the_new(tmp_path, m
     assert _is_a_pair(path) == 0.25 and _leftovers(tmp_path) == []
 
 
+def test_a_name_with_glob_characters_is_a_pair_too(tmp_path, monkeypatch):
+    path = tmp_path / "A4 [half]*.csv"
+    write_trajectory(path, _traj(c=0.297))
+    monkeypatch.setattr(provenance, "_PAIR_STEP_HOOK", lambda name: (_ for _ in ()).throw(Killed) if name == "flushed"
+                        else None)
+    with pytest.raises(Killed):
+        write_trajectory(path, _traj(c=0.2))
+    monkeypatch.setattr(provenance, "_PAIR_STEP_HOOK", None)
+    write_trajectory(path, _traj(c=0.25))
+    assert _is_a_pair(path) == 0.25 and _leftovers(tmp_path) == []
+
+
 def test_a_real_sigkill_after_the_commit_point_is_rolled_forward(tmp_path):
     """The writer's process killed by SIGKILL after the commit point, with the CSV moved and the sidecar not yet."""
     path = tmp_path / "A4_half.csv"

@@ -7,6 +7,7 @@ import contextlib
 import datetime as _dt
 import fcntl
 import functools
+import glob as _glob
 import hashlib
 import json
 import os
@@ -241,7 +242,7 @@ def _roll_forward(target: Path, sidecar: Path) -> None:
                 os.replace(staged, final)
         _fsync(target.parent)
         marker.rmdir()
-    for stale in target.parent.glob(f".{target.name}{_PAIR_TMP}*.tmp"):
+    for stale in target.parent.glob(f".{_glob.escape(target.name)}{_PAIR_TMP}*.tmp"):
         if stale.is_dir() and not stale.is_symlink():
             for f in stale.iterdir():
                 f.unlink()
@@ -257,7 +258,7 @@ def settle_pair(target: str | os.PathLike, sidecar: str | os.PathLike | None = N
     folder = target.parent
     if not folder.is_dir():
         return
-    if not (_pair_marker(target).exists() or any(folder.glob(f".{target.name}{_PAIR_TMP}*.tmp"))):
+    if not (_pair_marker(target).exists() or any(folder.glob(f".{_glob.escape(target.name)}{_PAIR_TMP}*.tmp"))):
         return
     with _folder_lock(folder, exclusive=True):
         _roll_forward(target, sidecar)
