@@ -155,6 +155,36 @@ def test_a_real_sigkill_after_the_commit_point_is_rolled_forward(tmp_path):
     assert (data, side) == (b"new csv\n", b"new sidecar") and _leftovers(tmp_path) == []
 
 
+def test_writers_and_readers_at_once_see_whole_pairs(tmp_path):
+    """Two writers of one trajectory and a reader, in threads (each takes the folder's lock through its own open
+    file, as processes do): every read is a whole pair, and the last write is what stays."""
+    import threading
+
+    path = tmp_path / "A4_half.csv"
+    write_trajectory(path, _traj(c=0.297))
+    errors, reads = [], []
+
+    def writer(c):
+        for _ in range(15):
+            write_trajectory(path, _traj(c=c))
+
+    def reader():
+        for _ in range(40):
+            try:
+                df, meta = read_trajectory(path)
+                reads.append(meta["scenario"]["C_m"])
+            except Exception as e:  # noqa: BLE001 -- any failure is the test's
+                errors.append(e)
+
+    threads = [threading.Thread(target=writer, args=(c,)) for c in (0.2, 0.25)] + [threading.Thread(target=reader)]
+    for t in threads:
+        t.start()
+    for t in threads:
+        t.join()
+    assert errors == [] and len(reads) == 40 and set(reads) <= {0.297, 0.2, 0.25}
+    assert _is_a_pair(path) in (0.2, 0.25) and _leftovers(tmp_path) == []
+
+
 def test_a_csv_copied_over_another_plans_is_refused(tmp_path):
     a, b = tmp_path / "A4_half.csv", tmp_path / "A4_0.2.csv"
     write_trajectory(a, _traj(c=0.297))
