@@ -44,6 +44,8 @@ __all__ = [
     "paper",
     "paper_from_entry",
     "load_config",
+    "MAX_YAML_VALUES",
+    "read_yaml",
     "schema",
     "SCHEMA_PATH",
     "validate_section",
@@ -53,12 +55,62 @@ __all__ = [
 PAPER_HIDDEN = (392, 392, 392, 392)
 #: a scenario is named {paper}_{crease}: crease ``half`` or C in metres
 SCENARIO_PATTERN = r"^[A-Za-z0-9]+_(half|[0-9]*\.?[0-9]+)$"
+#: the bounds of the config's sizes, so that what they size fits in 24 GiB of memory (most far below; docs/cli.md,
+#: "Exit statuses, bounds and JSON"): DER edges of a rod, points of a curve or a plan, the finest spacing of a grid
+#: or a family of samples [L_gb], and the other counts (epochs, batches)
+MAX_EDGES = 100_000
+MAX_POINTS = 100_000
+MIN_SPACING_BAR = 1e-3
+MAX_COUNT = 10_000_000
 #: where the generated schema lives, relative to the repository root
 SCHEMA_PATH = Path("workflow/schemas/config.schema.yaml")
 
 
 class ConfigError(ValueError):
     """A config that does not fit the model; the message names every wrong key."""
+
+
+#: the most values (mappings, lists and scalars, with every YAML alias expanded) a config or camera file may hold:
+#: far more than config.yaml's few hundred, far less than an alias bomb's millions
+MAX_YAML_VALUES = 100_000
+
+
+def read_yaml(path: str | Path, what: str = "config file", error: type[Exception] = ConfigError) -> Any:
+    """The YAML of a file, read as ``yaml.safe_load`` reads it; ``error`` (a message naming the file) for a file
+    that cannot be read, is not UTF-8 text or YAML, or holds more than :data:`MAX_YAML_VALUES` values once its
+    aliases are expanded (an alias bomb: a few hundred bytes that expand to gigabytes)."""
+    p = Path(path)
+    try:
+        raw = p.read_bytes()
+    except OSError as e:
+        raise error(f"{p}: cannot read the {what} ({e.strerror or type(e).__name__})") from None
+    try:
+        text = raw.decode("utf-8")
+    except UnicodeDecodeError as e:
+        raise error(f"{p}: not UTF-8 text (byte 0x{raw[e.start]:02x} at position {e.start}); a {what} is "
+                    "UTF-8 YAML") from None
+    try:
+        data = yaml.safe_load(text)
+    except yaml.YAMLError as e:
+        raise error(f"{p}: not valid YAML ({_cut(str(e))})") from None
+    todo, seen = [data], 0
+    while todo:  # every value, a shared (aliased) one each time it is reached
+        v = todo.pop()
+        seen += 1
+        if seen > MAX_YAML_VALUES:
+            raise error(f"{p}: more than {MAX_YAML_VALUES} values once its YAML aliases are expanded (a {what} "
+                        "holds a few hundred; is it an alias bomb?)")
+        if isinstance(v, dict):
+            todo.extend(v.keys())
+            todo.extend(v.values())
+        elif isinstance(v, list):
+            todo.extend(v)
+    return data
+
+
+def _cut(text: str, limit: int = 300) -> str:
+    """``text``, at most ``limit`` characters."""
+    return text if len(text) <= limit else text[:limit] + " ..."
 
 
 class Section(BaseModel):
@@ -83,16 +135,16 @@ class PaperConfig(Section):
 
 
 class RodConfig(Section):
-    n_edges: int = Field(100, ge=10, description="DER edges of a rod")
+    n_edges: int = Field(100, ge=10, le=MAX_EDGES, description="DER edges of a rod")
 
 
 class CalibrationConfig(Section):
     """The hanging-test curve eps(lbar) (results/calibration/lgb_curve.parquet)."""
 
-    n_edges: int = Field(400, ge=50)
+    n_edges: int = Field(400, ge=50, le=MAX_EDGES)
     lbar_min: float = Field(0.1, gt=0)
     lbar_max: float = Field(10.0, gt=0, le=12)
-    n_points: int = Field(100, ge=2)
+    n_points: int = Field(100, ge=2, le=MAX_POINTS)
 
     @model_validator(mode="after")
     def _range(self):
@@ -115,11 +167,11 @@ class SamplingConfig(Section):
 
     ls_min: float = Field(0.3, gt=0)
     ls_max: float = Field(6.84, gt=0, le=6.84)
-    ls_step: float = Field(0.05, gt=0)
-    step: float = Field(0.06, gt=0, le=0.5, description="spacing of samples along a family [L_gb]")
-    dl: float = Field(0.0125, gt=0, le=0.1, description="DER edge length [L_gb]")
-    min_edges: int = Field(80, ge=8)
-    n_shards: int = Field(8, ge=1)
+    ls_step: float = Field(0.05, ge=MIN_SPACING_BAR)
+    step: float = Field(0.06, ge=MIN_SPACING_BAR, le=0.5, description="spacing of samples along a family [L_gb]")
+    dl: float = Field(0.0125, ge=1e-4, le=0.1, description="DER edge length [L_gb]")
+    min_edges: int = Field(80, ge=8, le=MAX_EDGES)
+    n_shards: int = Field(8, ge=1, le=1000)
 
     @model_validator(mode="after")
     def _range(self):
@@ -136,24 +188,24 @@ class TrainingConfig(Section):
     """The training of the neural force manifold (paperfold.nfm.train; the network of paper Sec. IV-B)."""
 
     seed: int = 0
-    hidden: tuple[int, ...] = Field((192, 192, 192), min_length=1, description="hidden layer widths")
+    hidden: tuple[Annotated[int, Field(ge=1, le=4096)], ...] = Field((192, 192, 192), min_length=1, max_length=16, description="hidden layer widths")
     activation: Literal["relu", "silu", "tanh", "gelu"] = "silu"
     features: Literal["cartesian", "polar"] = Field(
         "cartesian", description="inputs: x_bar, z_bar (cartesian), and r_bar, theta about the origin (polar)")
     val_fraction: float = Field(0.2, gt=0, lt=1)
-    batch_start: int = Field(256, ge=1, description="the split phase's first mini-batch (doubles up to batch_max)")
-    batch_max: int = Field(2048, ge=1)
+    batch_start: int = Field(256, ge=1, le=MAX_COUNT, description="the split phase's first mini-batch (doubles up to batch_max)")
+    batch_max: int = Field(2048, ge=1, le=MAX_COUNT)
     lr_adam: float = Field(3e-3, gt=0, description="Adam's peak rate (one-cycle schedule)")
-    epochs: int = Field(250, ge=1, description="Adam epochs on the split (train on 80 %, validate on 20 %)")
-    patience: int = Field(250, ge=1, description="epochs without a 1 % better validation error end the split phase")
-    final_epochs: int = Field(50, ge=0, description="the phase on the whole dataset: Adam epochs or L-BFGS iterations")
+    epochs: int = Field(250, ge=1, le=MAX_COUNT, description="Adam epochs on the split (train on 80 %, validate on 20 %)")
+    patience: int = Field(250, ge=1, le=MAX_COUNT, description="epochs without a 1 % better validation error end the split phase")
+    final_epochs: int = Field(50, ge=0, le=MAX_COUNT, description="the phase on the whole dataset: Adam epochs or L-BFGS iterations")
     final_optimizer: Literal["adam", "lbfgs"] = Field(
         "adam", description="adam: batch_max, rate final_lr cosine-annealed; lbfgs: full-batch, pseudo-Huber loss")
     final_lr: float = Field(3e-4, gt=0, description="the Adam full phase's first rate")
     final_float64: bool = Field(True, description="the L-BFGS phase in float64")
-    lbfgs_history: int = Field(50, ge=1, description="L-BFGS memory (pairs of steps)")
+    lbfgs_history: int = Field(50, ge=1, le=1000, description="L-BFGS memory (pairs of steps)")
     huber_delta: float = Field(0.1, gt=0, description="L-BFGS loss: pseudo-Huber scale, in tolerance units")
-    threads: int = Field(1, ge=1, description="torch threads (the weights depend on the count)")
+    threads: int = Field(1, ge=1, le=1024, description="torch threads (the weights depend on the count)")
     tolerance: tuple[float, float, float, float] = Field(
         (0.0015, 0.001, 0.005, 0.006), description="accuracy targets of psi [rad], alpha [rad], ls_bar, "
                                                     "fn_log = log(1 + fn_bar) (a relative error of 1 + F_n)")
@@ -196,7 +248,7 @@ class LgbSweepConfig(Section):
 class VerificationConfig(Section):
     """Physics re-check of every trajectory (rule verify_trajectory, `paperfold verify`)."""
 
-    points: int = Field(16, ge=2, description="DER re-solves (simulate-point) along each trajectory")
+    points: int = Field(16, ge=2, le=MAX_POINTS, description="DER re-solves (simulate-point) along each trajectory")
 
 
 #: a colour channel or an 8-bit HSV value
@@ -207,7 +259,7 @@ class OnlineCameraConfig(Section):
     """The camera: a calibrated camera file (``calibration``, any pose), else the inline straight-down one
     (RealSense D435 colour stream): pinhole intrinsics [px], distortion, pose [m]."""
 
-    resolution: tuple[int, int] = (640, 480)
+    resolution: tuple[Annotated[int, Field(ge=16, le=4096)], Annotated[int, Field(ge=16, le=4096)]] = (640, 480)
     fx: float = Field(615.0, gt=0)
     fy: float = Field(615.0, gt=0)
     cx: float = 319.5
@@ -221,7 +273,7 @@ class OnlineCameraConfig(Section):
 
 
 class OnlineRenderConfig(Section):
-    supersample: int = Field(4, ge=1)
+    supersample: int = Field(4, ge=1, le=8)
     noise_sigma: float = Field(2.0, ge=0)
     gradient: float = Field(0.15, ge=0, lt=1)
     gradient_deg: float = 30.0
@@ -238,7 +290,7 @@ class OnlinePerceptionConfig(Section):
 
 
 class OnlineMPCConfig(Section):
-    n_parts: int = Field(5, ge=1)
+    n_parts: int = Field(5, ge=1, le=1000)
     max_start_shift_m: float = Field(0.005, ge=0)
     window_margin_m: float = Field(0.03, gt=0)
 
@@ -261,14 +313,14 @@ class SheetPlanningConfig(Section):
                                                                 "r_min = thickness / (2 yield_strain)")
     goal_z_m: tuple[float, float] = Field((0.01, 0.15), description="[m] the goal height range above the crease line")
     step_weight: float = Field(0.01, ge=0, description="the sum stage's cost of a cell entered, beside its demand")
-    spacing_bar: float = Field(0.01, gt=0, description="tabulation spacing of the dataset's fields [L_gb]")
+    spacing_bar: float = Field(0.01, ge=MIN_SPACING_BAR, description="tabulation spacing of the dataset's fields [L_gb]")
     flip_radius_bar: float = Field(1.5, ge=0, description="[L_gb] a flip's entry lies this near the grasp (0: "
                                                           "no flip, the lift curve only)")
     flip_ls_fraction: tuple[float, ...] = Field(
         (0.5, 0.6, 0.7, 0.8, 0.9),
         description="where on the lift curve a flip may start: l_s as a share of the sheet's limit (each one "
                     "solved by the DER, once per paper: rule sheet_liftoff)")
-    flip_spacing_bar: float = Field(0.1, gt=0, description="[L_gb] the lattice of the flips' entries (each start x "
+    flip_spacing_bar: float = Field(0.1, ge=MIN_SPACING_BAR, description="[L_gb] the lattice of the flips' entries (each start x "
                                                            "each entry is one DER solve of the lift-off library)")
     flip_demand_cap: float = Field(1.0, gt=0, description="a flip's move is abandoned where its demand passes this "
                                                           "(no table the planner serves has mu_s near 1)")
@@ -301,12 +353,12 @@ class SheetPlanningConfig(Section):
 class PlanningConfig(Section):
     """Planning over the neural force manifold (docs/design.md section 4)."""
 
-    delta_m: float = Field(0.002, gt=0, description="cell size [m]")
+    delta_m: float = Field(0.002, ge=1e-4, description="cell size [m]")
     start_m: tuple[float, float] = Field((0.01, 0.03), description="start (x, z) [m]")
     goal_offset_m: tuple[float, float] = Field((0.01, 0.03), description="goal = (C - [0], [1]) [m]")
-    n_points: int = Field(240, ge=2)
+    n_points: int = Field(240, ge=2, le=MAX_POINTS)
     mu_s: float = Field(MU_S, ge=0, description="the table's static friction")
-    grid_spacing_bar: float = Field(0.01, gt=0, description="tabulation spacing of the network [L_gb]")
+    grid_spacing_bar: float = Field(0.01, ge=MIN_SPACING_BAR, description="tabulation spacing of the network [L_gb]")
     search: Literal["dijkstra", "ucs"] = "dijkstra"
     height_penalty: HeightPenaltyConfig = HeightPenaltyConfig()
     snap_start: bool = Field(True, description="a start in the penalty region or outside W moves to the nearest "
@@ -389,17 +441,17 @@ class PerturbationSpreadConfig(Section):
 class SheetResolutionConfig(Section):
     """The simulated sheet's rod (paperfold.rod.sheet.SheetSpec); null = the simulator's own default."""
 
-    min_edges: int | None = Field(None, ge=4, description="at least this many edges (simulator default 100)")
-    max_edge_m: float | None = Field(None, gt=0, description="edges no longer than this [m] (default 0.002)")
+    min_edges: int | None = Field(None, ge=4, le=MAX_EDGES, description="at least this many edges (simulator default 100)")
+    max_edge_m: float | None = Field(None, ge=1e-5, description="edges no longer than this [m] (default 0.002)")
 
 
 class SimulatorStepConfig(Section):
     """Load stepping of the simulated robot (paperfold.rod.sheet_simulator.SheetSimulator); null = its default."""
 
-    max_step: float | None = Field(None, gt=0, description="longest gripper step [L_gb] (default 0.05)")
-    max_turn: float | None = Field(None, gt=0, description="largest grip turn per step [rad] (default 3 deg)")
+    max_step: float | None = Field(None, ge=1e-5, description="longest gripper step [L_gb] (default 0.05)")
+    max_turn: float | None = Field(None, ge=1e-5, description="largest grip turn per step [rad] (default 3 deg)")
     snap_jump: float | None = Field(None, gt=0, description="node jump that triggers bisection [L_gb] (default 0.1)")
-    max_bisections: int | None = Field(None, ge=0, description="step bisections before giving up (default 6)")
+    max_bisections: int | None = Field(None, ge=0, le=30, description="step bisections before giving up (default 6)")
 
 
 def _default_narrow() -> tuple[NarrowStripConfig, ...]:
@@ -411,8 +463,8 @@ def _default_narrow() -> tuple[NarrowStripConfig, ...]:
 class ExperimentsConfig(Section):
     """The simulated experiments of paper Sec. VI (workflow/rules/experiments.smk, paperfold.experiments.grid)."""
 
-    trials: int = Field(10, ge=1, description="trials per scenario and method (the paper: 10)")
-    seed: int = Field(0, ge=0, description="trial k of a scenario draws from (seed, scenario, k)")
+    trials: int = Field(10, ge=1, le=10_000, description="trials per scenario and method (the paper: 10)")
+    seed: int = Field(0, ge=0, le=2**32 - 1, description="trial k of a scenario draws from (seed, scenario, k)")
     methods: tuple[Literal[EXPERIMENT_METHODS], ...] = Field(
         ("intuitive", "sota", "nfm_open", "closed_loop", "sheet_open", "sheet_closed"), min_length=1,
         description="the paper's four (Sec. VI-B) and the sheet planner's plan open loop and closed loop "
@@ -566,7 +618,7 @@ def _messages(e: ValidationError, model: type[BaseModel], prefix: str) -> list[s
             lines.append(f"config key {key}: required, missing")
         else:
             msg = err["msg"].removeprefix("Value error, ")
-            seen = "" if err["type"] == "value_error" else f", got {err['input']!r}"
+            seen = "" if err["type"] == "value_error" else f", got {_cut(repr(err['input']), 80)}"
             lines.append(f"config key {key or '(top level)'}: {msg}{seen}")
     return lines
 
@@ -592,10 +644,7 @@ def load_config(source: str | Path | dict | None = None, overlays: tuple = ()) -
         p = Path(src)
         if not p.is_file():
             raise ConfigError(f"{p}: no such config file")
-        try:
-            data = yaml.safe_load(p.read_text()) or {}
-        except yaml.YAMLError as e:
-            raise ConfigError(f"{p}: not valid YAML ({e})") from None
+        data = read_yaml(p) or {}
         if not isinstance(data, dict):
             raise ConfigError(f"{p}: a config is a mapping of sections, got {type(data).__name__}")
         return data, str(p)

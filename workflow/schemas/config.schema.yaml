@@ -8,6 +8,7 @@ $defs:
     properties:
       n_edges:
         default: 400
+        maximum: 100000
         minimum: 50
         title: N Edges
         type: integer
@@ -24,6 +25,7 @@ $defs:
         type: number
       n_points:
         default: 100
+        maximum: 100000
         minimum: 2
         title: N Points
         type: integer
@@ -47,12 +49,14 @@ $defs:
       trials:
         default: 10
         description: 'trials per scenario and method (the paper: 10)'
+        maximum: 10000
         minimum: 1
         title: Trials
         type: integer
       seed:
         default: 0
         description: trial k of a scenario draws from (seed, scenario, k)
+        maximum: 4294967295
         minimum: 0
         title: Seed
         type: integer
@@ -275,8 +279,12 @@ $defs:
         maxItems: 2
         minItems: 2
         prefixItems:
-        - type: integer
-        - type: integer
+        - maximum: 4096
+          minimum: 16
+          type: integer
+        - maximum: 4096
+          minimum: 16
+          type: integer
         title: Resolution
         type: array
       fx:
@@ -411,6 +419,7 @@ $defs:
     properties:
       n_parts:
         default: 5
+        maximum: 1000
         minimum: 1
         title: N Parts
         type: integer
@@ -484,6 +493,7 @@ $defs:
     properties:
       supersample:
         default: 4
+        maximum: 8
         minimum: 1
         title: Supersample
         type: integer
@@ -646,7 +656,7 @@ $defs:
       delta_m:
         default: 0.002
         description: cell size [m]
-        exclusiveMinimum: 0
+        minimum: 0.0001
         title: Delta M
         type: number
       start_m:
@@ -675,6 +685,7 @@ $defs:
         type: array
       n_points:
         default: 240
+        maximum: 100000
         minimum: 2
         title: N Points
         type: integer
@@ -687,7 +698,7 @@ $defs:
       grid_spacing_bar:
         default: 0.01
         description: tabulation spacing of the network [L_gb]
-        exclusiveMinimum: 0
+        minimum: 0.001
         title: Grid Spacing Bar
         type: number
       search:
@@ -837,6 +848,7 @@ $defs:
       n_edges:
         default: 100
         description: DER edges of a rod
+        maximum: 100000
         minimum: 10
         title: N Edges
         type: integer
@@ -859,30 +871,32 @@ $defs:
         type: number
       ls_step:
         default: 0.05
-        exclusiveMinimum: 0
+        minimum: 0.001
         title: Ls Step
         type: number
       step:
         default: 0.06
         description: spacing of samples along a family [L_gb]
-        exclusiveMinimum: 0
         maximum: 0.5
+        minimum: 0.001
         title: Step
         type: number
       dl:
         default: 0.0125
         description: DER edge length [L_gb]
-        exclusiveMinimum: 0
         maximum: 0.1
+        minimum: 0.0001
         title: Dl
         type: number
       min_edges:
         default: 80
+        maximum: 100000
         minimum: 8
         title: Min Edges
         type: integer
       n_shards:
         default: 8
+        maximum: 1000
         minimum: 1
         title: N Shards
         type: integer
@@ -929,7 +943,7 @@ $defs:
       spacing_bar:
         default: 0.01
         description: tabulation spacing of the dataset's fields [L_gb]
-        exclusiveMinimum: 0
+        minimum: 0.001
         title: Spacing Bar
         type: number
       flip_radius_bar:
@@ -955,7 +969,7 @@ $defs:
         default: 0.1
         description: '[L_gb] the lattice of the flips'' entries (each start x each entry is one DER solve of the lift-off
           library)'
-        exclusiveMinimum: 0
+        minimum: 0.001
         title: Flip Spacing Bar
         type: number
       flip_demand_cap:
@@ -1007,7 +1021,8 @@ $defs:
     properties:
       min_edges:
         anyOf:
-        - minimum: 4
+        - maximum: 100000
+          minimum: 4
           type: integer
         - type: 'null'
         default: null
@@ -1015,7 +1030,7 @@ $defs:
         title: Min Edges
       max_edge_m:
         anyOf:
-        - exclusiveMinimum: 0
+        - minimum: 1.0e-05
           type: number
         - type: 'null'
         default: null
@@ -1059,7 +1074,7 @@ $defs:
     properties:
       max_step:
         anyOf:
-        - exclusiveMinimum: 0
+        - minimum: 1.0e-05
           type: number
         - type: 'null'
         default: null
@@ -1067,7 +1082,7 @@ $defs:
         title: Max Step
       max_turn:
         anyOf:
-        - exclusiveMinimum: 0
+        - minimum: 1.0e-05
           type: number
         - type: 'null'
         default: null
@@ -1083,7 +1098,8 @@ $defs:
         title: Snap Jump
       max_bisections:
         anyOf:
-        - minimum: 0
+        - maximum: 30
+          minimum: 0
           type: integer
         - type: 'null'
         default: null
@@ -1106,7 +1122,10 @@ $defs:
         - 192
         description: hidden layer widths
         items:
+          maximum: 4096
+          minimum: 1
           type: integer
+        maxItems: 16
         minItems: 1
         title: Hidden
         type: array
@@ -1136,11 +1155,13 @@ $defs:
       batch_start:
         default: 256
         description: the split phase's first mini-batch (doubles up to batch_max)
+        maximum: 10000000
         minimum: 1
         title: Batch Start
         type: integer
       batch_max:
         default: 2048
+        maximum: 10000000
         minimum: 1
         title: Batch Max
         type: integer
@@ -1153,18 +1174,21 @@ $defs:
       epochs:
         default: 250
         description: Adam epochs on the split (train on 80 %, validate on 20 %)
+        maximum: 10000000
         minimum: 1
         title: Epochs
         type: integer
       patience:
         default: 250
         description: epochs without a 1 % better validation error end the split phase
+        maximum: 10000000
         minimum: 1
         title: Patience
         type: integer
       final_epochs:
         default: 50
         description: 'the phase on the whole dataset: Adam epochs or L-BFGS iterations'
+        maximum: 10000000
         minimum: 0
         title: Final Epochs
         type: integer
@@ -1190,6 +1214,7 @@ $defs:
       lbfgs_history:
         default: 50
         description: L-BFGS memory (pairs of steps)
+        maximum: 1000
         minimum: 1
         title: Lbfgs History
         type: integer
@@ -1202,6 +1227,7 @@ $defs:
       threads:
         default: 1
         description: torch threads (the weights depend on the count)
+        maximum: 1024
         minimum: 1
         title: Threads
         type: integer
@@ -1231,6 +1257,7 @@ $defs:
       points:
         default: 16
         description: DER re-solves (simulate-point) along each trajectory
+        maximum: 100000
         minimum: 2
         title: Points
         type: integer

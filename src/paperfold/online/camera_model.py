@@ -21,7 +21,7 @@ from typing import Any
 import numpy as np
 import yaml
 
-from paperfold.config import OnlineCameraConfig, validate_section
+from paperfold.config import OnlineCameraConfig, read_yaml, validate_section
 from paperfold.provenance import atomic_write_text, provenance_record
 
 __all__ = ["CalibrationError", "Intrinsics", "CameraModel", "STRAIGHT_DOWN", "Calibration", "write_camera",
@@ -29,6 +29,10 @@ __all__ = ["CalibrationError", "Intrinsics", "CameraModel", "STRAIGHT_DOWN", "Ca
 
 #: config.yaml's ``online.camera`` defaults: the inline camera's, and so :class:`Intrinsics`' and :class:`CameraModel`'s
 _CAMERA = OnlineCameraConfig()
+#: the largest image side a camera file may give [px] (a 16384 x 16384 colour frame is 0.8 GB)
+MAX_IMAGE_SIDE_PX = 16384
+#: how far from the paper frame's origin a camera may be [m] (a table's camera is within a metre or two)
+MAX_CAMERA_DISTANCE_M = 100.0
 #: the camera file's format (its ``format`` key)
 CAMERA_FORMAT = "paperfold-camera/1"
 
@@ -67,10 +71,14 @@ class Intrinsics:
     distortion: tuple[float, float, float, float, float] = (0.0, 0.0, 0.0, 0.0, 0.0)
 
     def __post_init__(self) -> None:
-        if not (self.width >= 16 and self.height >= 16 and self.fx > 0 and self.fy > 0):
-            raise ValueError(f"intrinsics need width, height >= 16 px and fx, fy > 0; got {self}")
-        if len(self.distortion) != 5:
-            raise ValueError(f"distortion is (k1, k2, p1, p2, k3), got {self.distortion}")
+        if not (16 <= self.width <= MAX_IMAGE_SIDE_PX and 16 <= self.height <= MAX_IMAGE_SIDE_PX):
+            raise ValueError(f"intrinsics need 16 <= width, height <= {MAX_IMAGE_SIDE_PX} px; got {self.width} x "
+                             f"{self.height}")
+        if not all(np.isfinite(v) for v in (self.fx, self.fy, self.cx, self.cy)) or not (self.fx > 0 and self.fy > 0):
+            raise ValueError(f"intrinsics need finite fx, fy > 0 and a finite cx, cy; got fx {self.fx:.4g}, "
+                             f"fy {self.fy:.4g}, cx {self.cx:.4g}, cy {self.cy:.4g}")
+        if len(self.distortion) != 5 or not all(np.isfinite(v) for v in self.distortion):
+            raise ValueError(f"distortion is 5 finite numbers (k1, k2, p1, p2, k3), got {self.distortion}")
 
     @property
     def matrix(self) -> np.ndarray:
@@ -112,8 +120,13 @@ class CameraModel:
     rotation: tuple[tuple[float, float, float], ...] | None = None
 
     def __post_init__(self) -> None:
-        if not (np.isfinite(self.height_m) and self.height_m > 0):
-            raise ValueError(f"the camera's height above the table must be positive, got {self.height_m} m")
+        if not (np.isfinite(self.height_m) and 0 < self.height_m <= MAX_CAMERA_DISTANCE_M):
+            raise ValueError(f"the camera's height above the table must be positive and at most "
+                             f"{MAX_CAMERA_DISTANCE_M:g} m, got {self.height_m:.4g} m")
+        if len(self.position_m) != 2 or not all(np.isfinite(v) and abs(v) <= MAX_CAMERA_DISTANCE_M
+                                                for v in self.position_m):
+            raise ValueError(f"the camera's position on the table must be (x, y) within {MAX_CAMERA_DISTANCE_M:g} m "
+                             f"of the paper frame's origin, got {tuple(f'{v:.4g}' for v in self.position_m)}")
         if self.rotation is not None:
             r = np.asarray(self.rotation, dtype=float)
             if r.shape != (3, 3) or not np.all(np.isfinite(r)):
@@ -319,12 +332,7 @@ def write_camera(path: str | Path, cal: Calibration, settings: dict, inputs: Seq
 
 def _load(path: str | Path) -> dict:
     p = Path(path)
-    try:
-        d = yaml.safe_load(p.read_text())
-    except OSError as e:
-        raise CalibrationError(f"{p}: cannot read the camera file ({e.strerror or e})") from None
-    except yaml.YAMLError as e:
-        raise CalibrationError(f"{p}: not a YAML camera file ({e})") from None
+    d = read_yaml(p, "camera file", CalibrationError)
     if not isinstance(d, dict) or "camera_matrix" not in d or "resolution" not in d:
         raise CalibrationError(f"{p}: not a camera file (no resolution and camera_matrix; write one with "
                                "paperfold calibrate-camera)")
