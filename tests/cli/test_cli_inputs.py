@@ -83,6 +83,7 @@ CASES = [
     ("versions", "--results", "{file}", None),
     ("calibrate-camera", "--images", MISSING, ["--board-origin-m", "0.25", "0.08", "--out", "{case}/camera.yaml"]),
     ("calibrate-camera", "--square-m", "0", None),
+    ("calibrate-camera", "--board", "100000x100000", None),
     ("calibrate-camera", "--marker-m", "-0.02", None),
     ("calibrate-camera", "--board-origin-m", "nan", ["--images", "{file}", "--out", "{case}/camera.yaml"]),
     ("calibrate-camera", "--intrinsics", MISSING, None),

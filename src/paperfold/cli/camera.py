@@ -12,14 +12,38 @@ from paperfold.cli.options import (
     add_config,
     add_json,
     config_sections,
-    finite_float,
+    ERROR_PX_MAX,
+    MAX_BOARD_SQUARES,
+    TABLE_M,
     input_file,
+    number_in,
     output_path,
-    positive_float,
     positive_length,
 )
 from paperfold.online.camera_model import CalibrationError, read_camera, read_intrinsics, write_camera
 from paperfold.online.charuco import Board, calibrate
+
+
+def _board(text: str) -> str:
+    """``--board``: squares X x Y, each from 2 to :data:`MAX_BOARD_SQUARES`."""
+    try:
+        x, y = Board.parse_squares(text)
+    except CalibrationError as e:
+        raise argparse.ArgumentTypeError(str(e)) from None
+    if not (2 <= x <= MAX_BOARD_SQUARES and 2 <= y <= MAX_BOARD_SQUARES):
+        raise argparse.ArgumentTypeError(f"a board has 2 to {MAX_BOARD_SQUARES} squares along each side, got {x} x {y}")
+    return text
+
+
+def _check_markers(board: Board) -> None:
+    """A board whose markers (one on every other square) the dictionary has."""
+    import cv2
+
+    have = cv2.aruco.getPredefinedDictionary(getattr(cv2.aruco, board.dictionary)).bytesList.shape[0]
+    need = board.squares[0] * board.squares[1] // 2
+    if need > have:
+        raise CliError(f"--board {board.squares[0]}x{board.squares[1]} needs {need} markers; --dictionary "
+                       f"{board.dictionary} has {have}")
 
 
 def _read_image(path: str, what: str):
@@ -34,6 +58,7 @@ def _read_image(path: str, what: str):
 def _cmd_calibrate_camera(args: argparse.Namespace) -> dict:
     try:
         board = Board(Board.parse_squares(args.board), args.square_m, args.marker_m, args.dictionary)
+        _check_markers(board)
         intr = None if args.intrinsics is None else read_intrinsics(args.intrinsics)
         images = [_read_image(p, "--images") for p in args.images]
         cal = calibrate(images, board, tuple(args.board_origin_m), intr, names=list(args.images),
@@ -110,15 +135,17 @@ def add_parser(sub: argparse._SubParsersAction) -> None:
     )
     cc.add_argument("--images", nargs="+", required=True, type=input_file("image"), metavar="IMG",
                     help="views of the board; the last one lies flat on the table and gives the pose")
-    cc.add_argument("--board", default="7x5", help="squares X x Y, as cv2.aruco.CharucoBoard counts them (default 7x5)")
+    cc.add_argument("--board", default="7x5", type=_board,
+                    help="squares X x Y, as cv2.aruco.CharucoBoard counts them (default 7x5; at most "
+                    f"{MAX_BOARD_SQUARES} along each side, and no more markers than --dictionary has)")
     cc.add_argument("--square-m", type=positive_length("the square"), default=0.030, help="square side [m] (0.030)")
     cc.add_argument("--marker-m", type=positive_length("the marker"), default=0.022, help="marker side [m] (0.022)")
     cc.add_argument("--dictionary", default="DICT_5X5_100", help="ArUco dictionary (default DICT_5X5_100)")
-    cc.add_argument("--board-origin-m", type=finite_float, nargs=2, required=True, metavar=("X", "Y"),
+    cc.add_argument("--board-origin-m", type=number_in(-TABLE_M, TABLE_M, " m"), nargs=2, required=True, metavar=("X", "Y"),
                     help="where the board frame's origin lies on the table, in the paper frame [m]")
     cc.add_argument("--intrinsics", default=None, type=input_file("camera file"), metavar="CAMERA.yaml",
                     help="take the intrinsics from this camera file and solve only the pose (any number of images)")
-    cc.add_argument("--max-error-px", type=positive_float, default=1.0,
+    cc.add_argument("--max-error-px", type=number_in(0.0, ERROR_PX_MAX, " px", low_open=True), default=1.0,
                     help="refuse a calibration whose RMS reprojection error exceeds this [px] (default 1.0)")
     cc.add_argument("--out", required=True, type=output_path(), metavar="CAMERA.yaml", help="camera file to write")
     add_json(cc, "reprojection_error_px, height_m, tilt_deg, centre_m, out, ...")

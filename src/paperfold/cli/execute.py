@@ -19,10 +19,10 @@ from paperfold.cli.options import (
     add_model,
     config_sections,
     crease,
-    non_negative_float,
-    non_negative_int,
+    friction,
     output_path,
-    positive_float,
+    positive_length,
+    seed,
 )
 from paperfold.defaults import MU_K, MU_S
 from paperfold.experiments.execution import execute_seeded, seeded_perturbation
@@ -33,6 +33,20 @@ from paperfold.referee.mujoco.engine import STRIP_WIDTH_M, MujocoSettings
 from paperfold.referee.planar.execute import load_trajectory
 from paperfold.rod.sheet import sheet_profile
 from paperfold.rod.sheet_simulator import ExecutionError
+
+
+def _frames_folder(text: str) -> str:
+    """``fold --frames``: a folder to write (its parent exists) that holds no frames of an earlier run (a frame
+    of that run with a number this run does not reach would be taken for one of this run's)."""
+    output_path(directory=True)(text)
+    old = sorted(Path(text).glob("frame_*.png")) if Path(text).is_dir() else []
+    if old:
+        raise argparse.ArgumentTypeError(f"{text}: holds {len(old)} frames of an earlier run ({old[0].name}, ...); "
+                                         "remove them or give another folder")
+    return text
+
+
+_frames_folder.__name__ = "output_dir"
 
 
 def _cmd_execute(args: argparse.Namespace) -> dict:
@@ -185,19 +199,19 @@ def add_parser(sub: argparse._SubParsersAction) -> None:
     )
     ex.add_argument("--trajectory", required=True, type=TRAJECTORY_FILE, help="trajectory CSV (with its sidecar JSON)")
     ex.add_argument("--paper", required=True, help=PAPER_HELP)
-    ex.add_argument("--mu-s", type=non_negative_float, default=MU_S,
+    ex.add_argument("--mu-s", type=friction, default=MU_S,
                     help=f"static friction coefficient (default {MU_S})")
-    ex.add_argument("--mu-k", type=non_negative_float, default=MU_K,
+    ex.add_argument("--mu-k", type=friction, default=MU_K,
                     help=f"kinetic friction coefficient (default {MU_K})")
-    ex.add_argument("--seed", type=non_negative_int, default=None, help="draw a trial's perturbation with this seed")
-    ex.add_argument("--mu-right", type=non_negative_float, default=None,
+    ex.add_argument("--seed", type=seed, default=None, help="draw a trial's perturbation with this seed")
+    ex.add_argument("--mu-right", type=friction, default=None,
                     help="--engine mujoco: the table's friction under the sheet's right half (y > w/2; default "
                     "--mu-s): a friction difference between the halves spins the sheet")
     ex.add_argument("--engine", choices=("planar", "mujoco"), default="planar",
                     help="planar: the planar rod (default); mujoco: the 3D shell sheet of docs/referee3d.md (the "
                     "ribbon referee of a rectangle, or with --width the full-width sheet; one friction coefficient, "
                     "--mu-s and --mu-right, or --seed's draw)")
-    ex.add_argument("--width", type=positive_float, default=None, metavar="W",
+    ex.add_argument("--width", type=positive_length("the width"), default=None, metavar="W",
                     help="the sheet's width [m] (default the paper's): the spin error's w; with --engine mujoco the "
                     "full-width sheet of the width study (a narrow strip: 0.025)")
     add_config(ex, "config file for the papers (default ./config.yaml)")
@@ -222,12 +236,12 @@ def add_parser(sub: argparse._SubParsersAction) -> None:
     fo.add_argument("--trajectory", default=None, type=TRAJECTORY_FILE,
                     help="default results/trajectories/{paper}_{crease}.csv")
     add_model(fo)
-    fo.add_argument("--mu-s", type=non_negative_float, default=MU_S, help=f"static friction (default {MU_S})")
-    fo.add_argument("--mu-k", type=non_negative_float, default=None, help="kinetic friction (default: --mu-s)")
-    fo.add_argument("--seed", type=non_negative_int, default=None,
+    fo.add_argument("--mu-s", type=friction, default=MU_S, help=f"static friction (default {MU_S})")
+    fo.add_argument("--mu-k", type=friction, default=None, help="kinetic friction (default: --mu-s)")
+    fo.add_argument("--seed", type=seed, default=None,
                     help="draw a trial's perturbation: friction per half, true L_gb, gripper jitter")
     add_config(fo, "config file (default ./config.yaml)")
-    fo.add_argument("--frames", default=None, type=output_path(directory=True), metavar="DIR",
+    fo.add_argument("--frames", default=None, type=_frames_folder, metavar="DIR",
                     help="write each camera frame as DIR/frame_NN.png with the detected far edge, the desired "
                     "end-effector line (solid green, x = C + measured dx) and the crease line (dashed blue, x = C/2) "
                     "(the folder's parent must exist)")

@@ -56,7 +56,7 @@ def _float(text: str) -> float:
     try:
         v = float(text)
     except ValueError:
-        raise argparse.ArgumentTypeError(f"not a number: {text!r}") from None
+        raise argparse.ArgumentTypeError(f"not a number: {text[:40]!r}" + ("..." if len(text) > 40 else "")) from None
     if not math.isfinite(v):
         raise argparse.ArgumentTypeError(f"must be a finite number, got {text}")
     return v
@@ -65,8 +65,41 @@ def _float(text: str) -> float:
 def _int(text: str) -> int:
     try:
         return int(text)
-    except ValueError:
-        raise argparse.ArgumentTypeError(f"not an integer: {text!r}") from None
+    except ValueError:  # a text of more than 4300 digits too (Python's limit on an int's digits)
+        raise argparse.ArgumentTypeError(f"not an integer: {text[:40]!r}" + ("..." if len(text) > 40 else "")) from None
+
+
+#: the ranges of the number options (docs/cli.md, "Exit statuses, bounds and JSON"): physical for a quantity
+#: with a unit, and within what 24 GiB of memory holds for a size (most far below)
+LENGTH_M = (1e-4, 10.0)  # a paper's length, width, L_gb, crease distance, board square [m]
+TABLE_M = 10.0  # a position on the table, |x|, |y| [m]
+GRIP_BAR = 1000.0  # a grip coordinate |x_bar|, |z_bar| [L_gb]
+LBAR = (1e-3, 1000.0)  # a strip's length over L_gb [-]
+FRICTION = 10.0  # a friction coefficient [-]
+PENALTY_LS_BAR_MAX = 1000.0  # [L_gb]
+ERROR_PX_MAX = 1e4  # a reprojection error limit [px]
+SEED_MAX = 2**32 - 1
+MAX_ITER = 1_000_000  # Newton iterations
+MAX_N_EDGES = 100_000  # DER edges of a strip (a few hundred bytes each)
+MAX_POINTS = 10_000  # DER solves along a trajectory
+MAX_BOARD_SQUARES = 100  # squares of a ChArUco board along each side
+
+#: the ``__name__`` of the option types that name files or folders (:func:`paperfold.cli.main` names them in the
+#: message of an input it cannot read)
+PATH_TYPES = frozenset({"input_file", "input_dir", "output_file", "output_dir", "lineage_target", "results_folder"})
+
+
+def number_in(low: float, high: float, unit: str = "", low_open: bool = False) -> Callable[[str], float]:
+    """The type of a number option in ``[low, high]`` (``(low, high]`` with ``low_open``); ``unit`` for the message."""
+    def bounded(text: str) -> float:
+        v = _float(text)
+        if not ((v > low if low_open else v >= low) and v <= high):
+            raise argparse.ArgumentTypeError(f"must be {'>' if low_open else '>='} {low:g} and <= {high:g}{unit}, "
+                                             f"got {text}")
+        return v
+
+    bounded.__name__ = "number_in"
+    return bounded
 
 
 def finite_float(text: str) -> float:
@@ -83,11 +116,12 @@ def positive_float(text: str) -> float:
 
 
 def positive_length(what: str) -> Callable[[str], float]:
-    """The type of an option giving a length [m]: a finite number > 0."""
+    """The type of an option giving a length [m]: a number in :data:`LENGTH_M`."""
     def length(text: str) -> float:
         v = _float(text)
-        if not v > 0:
-            raise argparse.ArgumentTypeError(f"{what} must be a positive length in metres, got {text}")
+        if not LENGTH_M[0] <= v <= LENGTH_M[1]:
+            raise argparse.ArgumentTypeError(f"{what} must be a length from {LENGTH_M[0]:g} to {LENGTH_M[1]:g} m, "
+                                             f"got {text}")
         return v
 
     length.__name__ = "positive_length"
@@ -102,13 +136,15 @@ def non_negative_float(text: str) -> float:
     return v
 
 
-def int_at_least(low: int) -> Callable[[str], int]:
-    """The type of an integer option whose smallest allowed value is ``low``."""
+def int_at_least(low: int, high: int | None = None) -> Callable[[str], int]:
+    """The type of an integer option whose smallest allowed value is ``low`` (and largest ``high``)."""
     def at_least(text: str) -> int:
         v = _int(text)
         if v < low:
             what = {0: "a non-negative integer", 1: "a positive integer"}.get(low, f"an integer >= {low}")
             raise argparse.ArgumentTypeError(f"must be {what}, got {text}")
+        if high is not None and v > high:
+            raise argparse.ArgumentTypeError(f"must be at most {high}, got {text}")
         return v
 
     at_least.__name__ = f"int_at_least_{low}"
@@ -117,15 +153,18 @@ def int_at_least(low: int) -> Callable[[str], int]:
 
 non_negative_int = int_at_least(0)
 positive_int = int_at_least(1)
+seed = int_at_least(0, SEED_MAX)
+friction = number_in(0.0, FRICTION)
 
 
 def crease(text: str) -> str:
-    """``half``, or the crease's distance C [m] from the gripped edge: a positive number."""
+    """``half``, or the crease's distance C [m] from the gripped edge: a length in :data:`LENGTH_M`."""
     if text != "half":
         try:
-            positive_float(text)
+            positive_length("C")(text)
         except argparse.ArgumentTypeError:
-            raise argparse.ArgumentTypeError(f"must be 'half' or a positive distance in metres, got {text!r}") from None
+            raise argparse.ArgumentTypeError(f"must be 'half' or a distance from {LENGTH_M[0]:g} to {LENGTH_M[1]:g} m, "
+                                             f"got {text!r}") from None
     return text
 
 
@@ -177,6 +216,18 @@ def output_path(directory: bool = False) -> Callable[[str], str]:
     return writable
 
 
+def trajectory_output(text: str) -> str:
+    """The type of a trajectory CSV to write (:func:`output_path`), whose sidecar ``.json`` is not a folder."""
+    output_path()(text)
+    side = Path(text).with_suffix(".json")
+    if side.is_dir():
+        raise argparse.ArgumentTypeError(f"{text}: its sidecar {side} is a folder (nothing was run or written)")
+    return text
+
+
+trajectory_output.__name__ = "output_file"
+
+
 #: not a string, so that argparse does not check it when the option is not given (the command says what is missing,
 #: after what the user did give: a config error comes first)
 DEFAULT_MODEL = Path("results/model/nfm.pt")
@@ -196,12 +247,12 @@ def scenario_options() -> argparse.ArgumentParser:
     p.add_argument("--lgb", type=positive_length("L_gb"), help="L_gb [m] of a paper not in the config (with --length)")
     p.add_argument("--length", type=positive_length("length"),
                    help="length [m] of a paper not in the config (with --lgb)")
-    p.add_argument("--penalty-ls-bar", type=non_negative_float, default=None,
+    p.add_argument("--penalty-ls-bar", type=number_in(0.0, PENALTY_LS_BAR_MAX), default=None,
                    help="l_s penalty threshold of the paper (default: its config entry's penalty_ls_bar, "
                         f"else {PENALTY_LS_BAR}; 0: no penalty region)")
     p.add_argument("--config", default=None, type=CONFIG_FILE,
                    help="config file for papers/planning/robot (default ./config.yaml)")
-    p.add_argument("--out", default=None, type=output_path(),
+    p.add_argument("--out", default=None, type=trajectory_output,
                    help="trajectory CSV to write (a sidecar .json goes beside it)")
     p.add_argument("--json", action="store_true",
                    help="print one JSON object (points, cost, max_lambda, plan_seconds, start, goal, out, ...)")

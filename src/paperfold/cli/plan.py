@@ -23,9 +23,11 @@ from paperfold.cli.options import (
     add_json,
     add_model,
     config_sections,
-    finite_float,
+    GRIP_BAR,
+    MAX_POINTS,
     input_file,
     int_at_least,
+    number_in,
     output_path,
     print_fields,
     scenario_options,
@@ -292,7 +294,8 @@ def add_parser(sub: argparse._SubParsersAction) -> None:
     vf.add_argument("--trajectory", required=True, type=TRAJECTORY_FILE,
                     help="trajectory CSV (its sidecar .json beside it)")
     add_model(vf)
-    vf.add_argument("--points", type=int_at_least(2), default=16, help="DER solves along the path (default 16)")
+    vf.add_argument("--points", type=int_at_least(2, MAX_POINTS), default=16,
+                    help=f"DER solves along the path (default 16, at most {MAX_POINTS})")
     add_config(vf, "config.yaml whose sampling/simulation sections set the DER resolution (default: built-in)")
     vf.add_argument("--out", default=None, type=output_path(), help="write the full report (JSON) here")
     add_json(vf, "the full report")
@@ -306,8 +309,8 @@ def add_parser(sub: argparse._SubParsersAction) -> None:
         "outputs. A point outside the training data's workspace is answered but flagged in_workspace: false.",
     )
     q.add_argument("--model", required=True, type=MODEL_FILE, help="checkpoint written by the training rule")
-    q.add_argument("--x-bar", type=finite_float)
-    q.add_argument("--z-bar", type=finite_float)
+    q.add_argument("--x-bar", type=number_in(-GRIP_BAR, GRIP_BAR), help="[L_gb]")
+    q.add_argument("--z-bar", type=number_in(-GRIP_BAR, GRIP_BAR), help="[L_gb]")
     q.add_argument("--input", help="CSV with columns x_bar,z_bar (other columns are kept)")
     q.add_argument("--output", type=output_path(),
                    help="CSV to write: the input plus lambda,alpha,ls_bar,psi,in_workspace")

@@ -7,13 +7,16 @@ import argparse
 
 from paperfold.cli.options import (
     COMMAND_HELP,
+    GRIP_BAR,
+    LBAR,
+    MAX_ITER,
+    MAX_N_EDGES,
     CliError,
     add_config,
     add_json,
-    finite_float,
     int_at_least,
-    positive_float,
-    positive_int,
+    number_in,
+    positive_length,
     print_fields,
 )
 from paperfold.lgb import MeasurementError, measure_lgb
@@ -84,9 +87,11 @@ def _cmd_simulate_point(args: argparse.Namespace) -> dict:
 def add_parser(sub: argparse._SubParsersAction) -> None:
     """The family's commands on the top-level parser's subcommands ``sub``."""
     h = sub.add_parser("hang", help=COMMAND_HELP["hang"])
-    h.add_argument("--lbar", type=positive_float, required=True, help="strip length over L_gb [-]")
-    h.add_argument("--n-edges", type=int_at_least(2), default=200, help="DER edges (default 200)")
-    h.add_argument("--max-iter", type=positive_int, default=500,
+    h.add_argument("--lbar", type=number_in(*LBAR), required=True,
+                   help=f"strip length over L_gb [-], {LBAR[0]:g} to {LBAR[1]:g}")
+    h.add_argument("--n-edges", type=int_at_least(2, MAX_N_EDGES), default=200,
+                   help=f"DER edges (default 200, at most {MAX_N_EDGES})")
+    h.add_argument("--max-iter", type=int_at_least(1, MAX_ITER), default=500,
                    help="limit on the Newton iterations of all load steps together (default 500)")
     add_json(h)
     h.set_defaults(func=_cmd_hang, printer=print_fields)
@@ -97,10 +102,10 @@ def add_parser(sub: argparse._SubParsersAction) -> None:
         description="Clamp the sheet horizontally along one edge, let the rest hang, measure the vertical "
         "drop l_h of the free edge below the clamp and the hanging length l. Gives L_gb = l / lbar(l_h / l).",
     )
-    m.add_argument("--length", type=positive_float, required=True, help="hanging length l [m]")
-    m.add_argument("--drop", type=positive_float, action="append", required=True,
+    m.add_argument("--length", type=positive_length("the hanging length"), required=True, help="hanging length l [m]")
+    m.add_argument("--drop", type=positive_length("the drop"), action="append", required=True,
                    help="measured drop l_h [m]; repeat for several measurements")
-    m.add_argument("--drop-uncertainty", type=positive_float, default=1e-3,
+    m.add_argument("--drop-uncertainty", type=positive_length("the drop's uncertainty"), default=1e-3,
                    help="how well a drop is read [m] (default 0.001)")
     add_json(m, "keys lgb, lbar, eps, ...")
     m.set_defaults(func=_cmd_measure_lgb, printer=_print_measure_lgb)
@@ -112,8 +117,8 @@ def add_parser(sub: argparse._SubParsersAction) -> None:
         "[units of L_gb], reached by continuation on the primary branch; prints lambda, alpha, ls_bar and "
         "the forces in units of rho g A L_gb. A position with no valid equilibrium exits non-zero.",
     )
-    sp.add_argument("--x-bar", type=finite_float, required=True)
-    sp.add_argument("--z-bar", type=finite_float, required=True)
+    sp.add_argument("--x-bar", type=number_in(-GRIP_BAR, GRIP_BAR), required=True, help="[L_gb]")
+    sp.add_argument("--z-bar", type=number_in(-GRIP_BAR, GRIP_BAR), required=True, help="[L_gb]")
     add_config(sp, "config.yaml whose sampling/simulation sections set the resolution (default: built-in)")
     add_json(sp)
     sp.set_defaults(func=_cmd_simulate_point, printer=print_fields)
