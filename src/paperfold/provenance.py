@@ -5,9 +5,13 @@ from __future__ import annotations
 import ast
 import datetime as _dt
 import functools
+import glob
 import hashlib
 import json
+import math
 import os
+import re
+import socket
 import tempfile
 import zipfile
 from pathlib import Path
@@ -18,7 +22,7 @@ import numpy as np
 import paperfold
 
 __all__ = ["ArtifactError", "atomic_path", "atomic_write_text", "code_version", "config_digest", "file_sha256",
-           "module_closure", "provenance_record", "read_sidecar", "recorded_hash", "script_code_version",
+           "json_safe", "module_closure", "provenance_record", "read_sidecar", "recorded_hash", "script_code_version",
            "sidecar_path", "utc_now", "verify_artifact", "write_npz", "write_sidecar"]
 
 _PACKAGE_DIR = Path(paperfold.__file__).resolve().parent
@@ -249,10 +253,36 @@ def write_npz(fh, arrays: dict) -> None:
                 np.lib.format.write_array(f, np.asanyarray(arr), allow_pickle=False)
 
 
+def _host() -> str:
+    return re.sub(r"[^A-Za-z0-9-]", "-", socket.gethostname())[:40] or "host"
+
+
+def _alive(pid: int) -> bool:
+    try:
+        os.kill(pid, 0)
+    except ProcessLookupError:
+        return False
+    except PermissionError:  # another user's
+        return True
+    return True
+
+
+def _sweep_temporaries(target: Path) -> None:
+    """Remove the temporaries of ``target`` that a killed writer on this machine left: ``.NAME.HOST-PID.*SUFFIX``
+    whose process is gone (a live writer's, or another machine's, stay)."""
+    stem = f".{target.name}.{_host()}-"
+    for f in target.parent.glob(f"{glob.escape(stem)}*{glob.escape(target.suffix)}"):
+        pid = f.name[len(stem):].split(".", 1)[0]
+        if pid.isdigit() and int(pid) != os.getpid() and not _alive(int(pid)):
+            f.unlink(missing_ok=True)
+
+
 class atomic_path:
     """Context manager yielding a temporary path beside ``target``; renamed onto it only on success.
 
-    Nothing half-written is left behind when the body raises.
+    Nothing half-written is left behind when the body raises. The temporary is ``.NAME.HOST-PID.XXXX.SUFFIX``:
+    a writer that was killed leaves it, and the next write of the same target removes it once that process is
+    gone.
     """
 
     def __init__(self, target: str | os.PathLike):
@@ -260,7 +290,9 @@ class atomic_path:
 
     def __enter__(self) -> Path:
         self.target.parent.mkdir(parents=True, exist_ok=True)
-        fd, tmp = tempfile.mkstemp(prefix=f".{self.target.name}.", suffix=self.target.suffix, dir=self.target.parent)
+        _sweep_temporaries(self.target)
+        fd, tmp = tempfile.mkstemp(prefix=f".{self.target.name}.{_host()}-{os.getpid()}.", suffix=self.target.suffix,
+                                   dir=self.target.parent)
         os.close(fd)
         self.tmp = Path(tmp)
         return self.tmp
@@ -270,8 +302,12 @@ class atomic_path:
             # mkstemp makes the file private (0600); give the artifact the permissions a plain open() would
             umask = os.umask(0)
             os.umask(umask)
-            os.chmod(self.tmp, 0o666 & ~umask)
-            os.replace(self.tmp, self.target)
+            try:
+                os.chmod(self.tmp, 0o666 & ~umask)
+                os.replace(self.tmp, self.target)
+            except BaseException:  # the target is a folder, say: the temporary goes, the error stays
+                self.tmp.unlink(missing_ok=True)
+                raise
         else:
             self.tmp.unlink(missing_ok=True)
 
@@ -289,6 +325,23 @@ def _json_default(o: Any):
     return str(o)
 
 
+def json_safe(obj: Any) -> Any:
+    """``obj`` as strict JSON's types: numpy scalars and arrays as plain numbers and lists, a NaN or an infinity
+    as ``None`` (JSON's ``null``; strict JSON has no such numbers), tuples as lists, other objects as text."""
+    if isinstance(obj, dict):
+        return {k: json_safe(v) for k, v in obj.items()}
+    if isinstance(obj, (list, tuple)):
+        return [json_safe(v) for v in obj]
+    if isinstance(obj, (np.generic, np.ndarray)):
+        return json_safe(_json_default(obj))
+    if isinstance(obj, float):
+        return obj if math.isfinite(obj) else None
+    if obj is None or isinstance(obj, (str, int, bool)):
+        return obj
+    return _json_default(obj)
+
+
 def dumps(obj: Any) -> str:
-    """JSON text of ``obj`` (numpy scalars and arrays as plain numbers and lists)."""
-    return json.dumps(obj, indent=2, sort_keys=True, default=_json_default)
+    """Strict JSON text of ``obj`` (:func:`json_safe`: numpy scalars and arrays as plain numbers and lists, a NaN
+    or an infinity as ``null``)."""
+    return json.dumps(json_safe(obj), indent=2, sort_keys=True, allow_nan=False)

@@ -89,14 +89,23 @@ def seal_store(path: str | os.PathLike) -> list[Path]:
 
 
 # -- reading what an artifact records ---------------------------------------------------------------------------
+def _object(record: Any, path: Path) -> dict:
+    """``record`` where it is a JSON object; else a ``ValueError`` (the chain reports the file as unreadable)."""
+    if not isinstance(record, dict):
+        raise ValueError(f"{path}: its provenance record is not a JSON object")
+    return record
+
+
 def _parquet_record(path: Path) -> dict:
     md = pq.read_schema(path).metadata or {}
-    return json.loads(md.get(b"paperfold.provenance", b"{}"))
+    return _object(json.loads(md.get(b"paperfold.provenance", b"{}")), path)
 
 
 def _npz_record(path: Path) -> dict:
+    """The record inside an ``.npz`` (a truncated or foreign archive raises ``zipfile.BadZipFile``, a missing
+    record ``KeyError``: :func:`_link` reports the file as unreadable)."""
     with np.load(path, allow_pickle=False) as d:
-        return json.loads(str(d["_metadata"]))
+        return _object(json.loads(str(d["_metadata"])), path)
 
 
 def _checkpoint_record(path: Path) -> dict:

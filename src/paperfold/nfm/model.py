@@ -64,6 +64,16 @@ class CheckpointError(ValueError):
     """A checkpoint that cannot be loaded: missing, foreign, another format or another architecture."""
 
 
+def _load_failure(e: Exception) -> str:
+    """What ``torch.load`` said of a file it could not load, without its advice to load with
+    ``weights_only=False`` (which would run the file's code: a checkpoint is only ever read as weights)."""
+    first = str(e).strip().splitlines()[0] if str(e).strip() else ""
+    first = first.split(". If you ")[0].split(" This is an internal ")[0]
+    if "weights_only" in first or not first:
+        first = "it holds objects other than tensors and plain values (not written by paperfold)"
+    return f"{type(e).__name__}: {first[:200]}"
+
+
 def targets_from_columns(cols: dict[str, np.ndarray]) -> np.ndarray:
     """The training targets :data:`OUTPUTS` of dataset columns, shape ``(n, 4)``."""
     psi = force_direction(cols["fx_bar"], cols["fn_bar"])
@@ -204,7 +214,7 @@ class NFM:
         try:
             blob = torch.load(path, map_location="cpu", weights_only=True)
         except Exception as e:  # torch raises several types for a foreign or damaged file
-            raise CheckpointError(f"{path}: not a readable paperfold model checkpoint ({type(e).__name__}: {e})")
+            raise CheckpointError(f"{path}: not a paperfold model: {_load_failure(e)}") from None
         if not isinstance(blob, dict) or "format" not in blob:
             raise CheckpointError(f"{path}: not a paperfold model checkpoint (no 'format' field)")
         if blob["format"] != CHECKPOINT_FORMAT:

@@ -25,6 +25,7 @@ import csv
 import ctypes
 import hashlib
 import math
+import sys
 import time
 from dataclasses import asdict, dataclass
 from pathlib import Path
@@ -190,6 +191,33 @@ def _lbfgs_on_all_rows(torch, cfg, net, Xt, Yt, scale, evaluate, val_idx, histor
     net.to(torch.float32)  # stored and evaluated in float32: its rounding is far below the accuracy asked for
 
 
+class _LogLines:
+    """The progress of a run whose stderr is a log file, not a terminal: a plain line every ``every`` epochs
+    (tqdm's redraws are carriage returns, one long line in a file)."""
+
+    def __init__(self, total: int, every: int):
+        self.total, self.every, self.n, self.post = total, every, 0, ""
+
+    def update(self, k: int) -> None:
+        self.n += k
+        if self.n % self.every == 0 or self.n == self.total:
+            print(f"train NFM: epoch {self.n}/{self.total} {self.post}".rstrip(), file=sys.stderr, flush=True)
+
+    def set_postfix(self, **kw) -> None:
+        self.post = ", ".join(f"{k}={v}" for k, v in kw.items())
+
+    def close(self) -> None:
+        pass
+
+
+def _progress_bar(total: int, progress: bool):
+    """tqdm's bar on a terminal; a line every 10 % of the epochs where stderr is a file; nothing without
+    ``progress``."""
+    if progress and not sys.stderr.isatty():
+        return _LogLines(total, max(1, math.ceil(total / 10)))
+    return tqdm(total=total, desc="train NFM", unit="epoch", disable=not progress, mininterval=2.0)
+
+
 def train(cols: dict[str, np.ndarray], cfg: TrainConfig = TrainConfig(), *, progress: bool = False,
           meta: dict | None = None, workspace: dict | None = None) -> tuple[NFM, list[EpochRecord]]:
     """Train on dataset columns (``x_bar, z_bar, fx_bar, fn_bar, alpha, ls_bar``); returns the model and
@@ -232,8 +260,7 @@ def train(cols: dict[str, np.ndarray], cfg: TrainConfig = TrainConfig(), *, prog
 
     t0 = time.perf_counter()
     history: list[EpochRecord] = []
-    bar = tqdm(total=cfg.epochs + cfg.final_epochs, desc="train NFM", unit="epoch", disable=not progress,
-               mininterval=2.0)
+    bar = _progress_bar(cfg.epochs + cfg.final_epochs, progress)
 
     # -- split phase: Adam, one-cycle rate, growing batches, on the training families ----------------------
     batches = batch_schedule(cfg, len(tr_idx))
