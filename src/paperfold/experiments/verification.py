@@ -33,7 +33,7 @@ from paperfold.gripper import jaw_ok, jaw_tip_height
 from paperfold.manifold.quantities import share_above, sheet_demand
 from paperfold.manifold.sampling import PointError, SampleConfig, simulate_along
 from paperfold.provenance import code_version, utc_now
-from paperfold.trajectory import read_trajectory
+from paperfold.trajectory import COLUMNS, read_trajectory
 
 __all__ = ["QUANTITIES", "verify_trajectory", "verification_table", "render_verification_markdown",
            "write_verification_table", "TABLE_COLUMNS"]
@@ -65,6 +65,8 @@ def verify_trajectory(trajectory_path, model, *, points: int = 16, sample_config
     """
     t0 = time.perf_counter()
     df, meta = read_trajectory(trajectory_path)
+    if not isinstance(meta, dict):
+        raise ValueError(f"its sidecar {Path(trajectory_path).with_suffix('.json')} is not a JSON object")
     sc = meta.get("scenario", {})
     mu = float(meta.get("mu_s", MU_S) if mu_s is None else mu_s)
     name = f"{sc['paper']}_{sc['crease']}" if "paper" in sc and "crease" in sc else Path(trajectory_path).stem
@@ -74,6 +76,9 @@ def verify_trajectory(trajectory_path, model, *, points: int = 16, sample_config
         return report
     if points < 2:
         raise ValueError(f"points must be >= 2, got {points}")
+    text = [c for c in df.columns if c in COLUMNS and df[c].dtype.kind not in "biuf"]
+    if text:  # every column of the format is a number: text in one is not a trajectory this code wrote
+        raise ValueError(f"text in its number column(s) {', '.join(text)}")
     n = len(df)
     idx = np.unique(np.round(np.linspace(0, n - 1, min(points, n))).astype(int))
     x, z = df["x_bar"].to_numpy(float)[idx], df["z_bar"].to_numpy(float)[idx]

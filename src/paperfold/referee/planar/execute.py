@@ -215,12 +215,17 @@ def load_trajectory(path) -> tuple[np.ndarray, dict]:
         raise TrajectoryError(f"{path}: no such trajectory file") from None
     except (pd.errors.ParserError, pd.errors.EmptyDataError, UnicodeDecodeError) as e:
         raise TrajectoryError(f"{path}: not a trajectory CSV ({e})") from None
+    if not isinstance(meta, dict):
+        raise TrajectoryError(f"{path}: its sidecar {Path(path).with_suffix('.json')} is not a JSON object")
     missing = [c for c in ("x", "z", "alpha") if c not in df.columns]
     if missing:
         raise TrajectoryError(f"{path}: not a trajectory of the project's format (missing columns {missing})")
     if meta.get("status") == "failed" or len(df) == 0:
         raise TrajectoryError(f"{path}: the trajectory is empty (a failed plan: {meta.get('error', 'no rows')})")
-    poses = df[["x", "z", "alpha"]].to_numpy(dtype=float)
+    try:
+        poses = df[["x", "z", "alpha"]].to_numpy(dtype=float)
+    except ValueError as e:  # text in a number column
+        raise TrajectoryError(f"{path}: not a number in its x, z or alpha column ({e})") from None
     if not np.all(np.isfinite(poses)):
         raise TrajectoryError(f"{path}: non-finite gripper states")
     if "scenario" not in meta or "C_m" not in meta.get("scenario", {}):
