@@ -131,7 +131,7 @@ def test_bad_checkpoints_give_clear_errors(trained, tmp_path):
         NFM.load(tmp_path / "missing.pt")
     junk = tmp_path / "junk.pt"
     junk.write_text("not a checkpoint")
-    with pytest.raises(CheckpointError, match="not a readable"):
+    with pytest.raises(CheckpointError, match="not a paperfold model"):
         NFM.load(junk)
     blob = torch.load(path, weights_only=True)
     other = dict(blob, format="paperfold-nfm/0")

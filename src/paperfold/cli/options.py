@@ -94,8 +94,9 @@ def number_in(low: float, high: float, unit: str = "", low_open: bool = False) -
     def bounded(text: str) -> float:
         v = _float(text)
         if not ((v > low if low_open else v >= low) and v <= high):
-            raise argparse.ArgumentTypeError(f"must be {'>' if low_open else '>='} {low:g} and <= {high:g}{unit}, "
-                                             f"got {text}")
+            sign = "positive, " if low > 0 or (low == 0 and low_open) else "non-negative, " if low == 0 else ""
+            raise argparse.ArgumentTypeError(f"must be {sign}{'above' if low_open else 'from'} {low:g} to {high:g}"
+                                             f"{unit}, got {text}")
         return v
 
     bounded.__name__ = "number_in"
@@ -120,8 +121,8 @@ def positive_length(what: str) -> Callable[[str], float]:
     def length(text: str) -> float:
         v = _float(text)
         if not LENGTH_M[0] <= v <= LENGTH_M[1]:
-            raise argparse.ArgumentTypeError(f"{what} must be a length from {LENGTH_M[0]:g} to {LENGTH_M[1]:g} m, "
-                                             f"got {text}")
+            raise argparse.ArgumentTypeError(f"{what} must be a positive length from {LENGTH_M[0]:g} to "
+                                             f"{LENGTH_M[1]:g} m, got {text}")
         return v
 
     length.__name__ = "positive_length"

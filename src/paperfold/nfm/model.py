@@ -32,6 +32,7 @@ from __future__ import annotations
 
 import io
 import json
+import re
 from dataclasses import dataclass, field
 from pathlib import Path
 
@@ -65,13 +66,17 @@ class CheckpointError(ValueError):
 
 
 def _load_failure(e: Exception) -> str:
-    """What ``torch.load`` said of a file it could not load, without its advice to load with
-    ``weights_only=False`` (which would run the file's code: a checkpoint is only ever read as weights)."""
-    first = str(e).strip().splitlines()[0] if str(e).strip() else ""
-    first = first.split(". If you ")[0].split(" This is an internal ")[0]
-    if "weights_only" in first or not first:
-        first = "it holds objects other than tensors and plain values (not written by paperfold)"
-    return f"{type(e).__name__}: {first[:200]}"
+    """What ``torch.load`` said of a file it could not load: the unpickler's own reason, without torch's advice
+    to load it with ``weights_only=False`` (which would run the file's code: a checkpoint is read as weights
+    only) or to allow its classes."""
+    text = str(e)
+    m = re.search(r"WeightsUnpickler error:\s*(.+?)(?:\.\s|\n|$)", text, re.S)
+    if m:  # a pickle that is not plain tensors and values: name what it holds, not how to load it anyway
+        reason = m.group(1).strip()
+        reason = re.sub(r"\s*Please use .*", "", reason, flags=re.S)
+        return f"not a weights-only checkpoint ({reason[:200]})"
+    first = text.strip().splitlines()[0] if text.strip() else type(e).__name__
+    return f"{type(e).__name__}: " + first.split(". If you ")[0].split(" This is an internal ")[0][:200]
 
 
 def targets_from_columns(cols: dict[str, np.ndarray]) -> np.ndarray:
