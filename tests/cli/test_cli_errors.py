@@ -28,8 +28,9 @@ def model(tmp_path_factory):
 def refused(r, *words):
     """Exit status 2, one message naming ``words``, no traceback."""
     assert r.returncode == 2, (r.args, r.returncode, r.stderr[-2000:])
-    last = r.stderr.strip().splitlines()[-1]  # argparse's usage may come first
-    assert "Traceback" not in r.stderr and last.startswith(f"paperfold {r.args[1]}: error: "), r.stderr[-2000:]
+    lines = r.stderr.strip().splitlines()  # argparse's usage may come first, a config's keys after
+    assert "Traceback" not in r.stderr and any(ln.startswith(f"paperfold {r.args[1]}: error: ") for ln in lines), \
+        r.stderr[-2000:]
     assert len(r.stderr) < MESSAGE_LIMIT + 400, len(r.stderr)
     for w in words:
         assert w in r.stderr, (w, r.stderr)
@@ -194,3 +195,13 @@ def test_temporaries_go_with_a_failed_rename_and_a_killed_writers_are_swept(tmp_
     live.write_text("half")
     atomic_write_text(tmp_path / "a.json", "{}")
     assert not stale.exists() and live.exists() and (tmp_path / "a.json").read_text() == "{}"
+
+
+def test_a_bad_config_is_blamed_on_the_config_not_the_trajectory(tmp_path, model):
+    traj = tmp_path / "t.csv"
+    assert run_cli("baseline", "--method", "intuitive", "--paper", "A4", "--out", str(traj)).returncode == 0
+    bad = tmp_path / "bad.yaml"
+    bad.write_text("sampling: {dl: 5}\n")
+    err = refused(run_cli("verify", "--trajectory", str(traj), "--model", str(model), "--config", str(bad)),
+                  "sampling.dl")
+    assert err.splitlines()[0] == f"paperfold verify: error: {bad}: invalid configuration", err

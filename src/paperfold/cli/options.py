@@ -86,7 +86,7 @@ MAX_BOARD_SQUARES = 100  # squares of a ChArUco board along each side
 
 #: the ``__name__`` of the option types that name files or folders (:func:`paperfold.cli.main` names them in the
 #: message of an input it cannot read)
-PATH_TYPES = frozenset({"input_file", "input_dir", "output_file", "output_dir", "lineage_target", "results_folder"})
+PATH_TYPES = frozenset({"input_file", "input_dir", "output_file", "output_dir", "_lineage_target", "_results_folder"})
 
 
 def number_in(low: float, high: float, unit: str = "", low_open: bool = False) -> Callable[[str], float]:

@@ -63,7 +63,10 @@ def _cmd_verify(args: argparse.Namespace) -> dict:
     model = _load_model(args.model)
     try:
         cfg = load_sample_config(args.config)
-        jaw = config_sections(args.config)["robot"]["jaw"]
+    except ValueError as e:  # the config's own message, which names the config
+        raise CliError(str(e)) from None
+    jaw = config_sections(args.config)["robot"]["jaw"]
+    try:
         rep = verify_trajectory(args.trajectory, model, points=args.points, sample_config=cfg,
                                 jaw=(float(jaw["depth_m"]), float(jaw["clearance_m"])))
     except (ValueError, KeyError) as e:
