@@ -32,6 +32,7 @@ from __future__ import annotations
 
 import io
 import json
+import re
 from dataclasses import dataclass, field
 from pathlib import Path
 
@@ -62,6 +63,20 @@ def _plain(obj):
 
 class CheckpointError(ValueError):
     """A checkpoint that cannot be loaded: missing, foreign, another format or another architecture."""
+
+
+def _load_failure(e: Exception) -> str:
+    """What ``torch.load`` said of a file it could not load: the unpickler's own reason, without torch's advice
+    to load it with ``weights_only=False`` (which would run the file's code: a checkpoint is read as weights
+    only) or to allow its classes."""
+    text = str(e)
+    m = re.search(r"WeightsUnpickler error:\s*(.+?)(?:\.\s|\n|$)", text, re.S)
+    if m:  # a pickle that is not plain tensors and values: name what it holds, not how to load it anyway
+        reason = m.group(1).strip()
+        reason = re.sub(r"\s*Please use .*", "", reason, flags=re.S)
+        return f"not a weights-only checkpoint ({reason[:200]})"
+    first = text.strip().splitlines()[0] if text.strip() else type(e).__name__
+    return f"{type(e).__name__}: " + first.split(". If you ")[0].split(" This is an internal ")[0][:200]
 
 
 def targets_from_columns(cols: dict[str, np.ndarray]) -> np.ndarray:
@@ -204,7 +219,7 @@ class NFM:
         try:
             blob = torch.load(path, map_location="cpu", weights_only=True)
         except Exception as e:  # torch raises several types for a foreign or damaged file
-            raise CheckpointError(f"{path}: not a readable paperfold model checkpoint ({type(e).__name__}: {e})")
+            raise CheckpointError(f"{path}: not a paperfold model: {_load_failure(e)}") from None
         if not isinstance(blob, dict) or "format" not in blob:
             raise CheckpointError(f"{path}: not a paperfold model checkpoint (no 'format' field)")
         if blob["format"] != CHECKPOINT_FORMAT:
