@@ -216,7 +216,14 @@ def _cache_dir(text: str) -> Path:
     """``--cache-dir``: a folder, or a path where none exists yet (made when the first table is kept)."""
     if not text or (Path(text).exists() and not Path(text).is_dir()):
         raise argparse.ArgumentTypeError(f"{text!r} is not a folder")
+    parent = os.path.dirname(os.path.normpath(text)) or "."
+    if not Path(text).is_dir() and not os.path.isdir(parent):
+        raise argparse.ArgumentTypeError(f"{text!r}: its folder {parent}/ does not exist (only the cache folder "
+                                         "itself is made)")
     return Path(text)
+
+
+_cache_dir.__name__ = "output_dir"  # a folder to write, for the messages and the command line's property test
 
 
 def _grid_cache_file(cache_dir: Path, model_sha: str, spacing: float) -> Path:
