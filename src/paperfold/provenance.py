@@ -18,7 +18,7 @@ import numpy as np
 import paperfold
 
 __all__ = ["ArtifactError", "atomic_path", "atomic_write_text", "code_version", "config_digest", "file_sha256",
-           "module_closure", "provenance_record", "read_sidecar", "recorded_hash", "script_code_version",
+           "module_closure", "PINNED_NUMERIC_ENV", "provenance_record", "read_sidecar", "recorded_hash", "script_code_version",
            "sidecar_path", "utc_now", "verify_artifact", "write_npz", "write_sidecar"]
 
 _PACKAGE_DIR = Path(paperfold.__file__).resolve().parent
@@ -133,11 +133,30 @@ def config_digest(values: Any) -> str:
     return hashlib.sha256(text.encode()).hexdigest()[:16]
 
 
+#: the numeric paths the pipeline pins for every job (the Snakefile sets each one it finds unset; values a user sets
+#: are kept), so that one config gives the same bytes on any x86-64 machine with AVX2 (docs/provenance.md, "Pinned
+#: numeric paths"): NumPy's SIMD dispatch up to X86_V3 (AVX2, FMA3), Numba's kernels compiled for Haswell, PyTorch's
+#: ATen kernels, oneDNN and MKL on their AVX2 paths, OpenBLAS's Haswell kernels
+PINNED_NUMERIC_ENV = {
+    "NPY_DISABLE_CPU_FEATURES": "X86_V4 AVX512_ICL AVX512_SPR",
+    "NUMBA_CPU_NAME": "haswell",
+    "NUMBA_CPU_FEATURES": "+64bit,+avx,+avx2,+bmi,+bmi2,+cmov,+cx16,+cx8,+f16c,+fma,+fsgsbase,+fxsr,+lzcnt,+mmx,"
+                          "+movbe,+pclmul,+popcnt,+rdrnd,+sahf,+sse,+sse2,+sse3,+sse4.1,+sse4.2,+ssse3,+xsave,"
+                          "+xsaveopt,-avx512f",
+    "ATEN_CPU_CAPABILITY": "avx2",
+    "ONEDNN_MAX_CPU_ISA": "AVX2",
+    "MKL_CBWR": "AVX2",
+    "MKL_ENABLE_INSTRUCTIONS": "AVX2",
+    "OPENBLAS_CORETYPE": "Haswell",
+}
+
+
 def provenance_record(config: dict[str, Any] | None = None, inputs: list[str | os.PathLike] = (),
                       code: tuple[str, ...] = (), kind: str = "artifact") -> dict:
     """What an artifact records about its origin, inside its own bytes: config values and their digest, the
     stage's code version (:func:`code_version` of the modules ``code``; the whole package without), the input
-    files' hashes, and a version id derived from those three (``<kind>-<hash>``).
+    files' hashes, and a version id derived from those three (``<kind>-<hash>``); also the numeric paths the
+    process ran on (``numeric_env``: each variable of :data:`PINNED_NUMERIC_ENV` as set, ``None`` where unset).
 
     Nothing here depends on when or how fast it ran, so the same config and inputs give the same bytes; the
     creation time and timings go into the sidecar (:func:`write_sidecar`).
@@ -155,6 +174,7 @@ def provenance_record(config: dict[str, Any] | None = None, inputs: list[str | o
         "config_digest": digest,
         "inputs": ins,
         "version": f"{kind}-{version}",
+        "numeric_env": {name: os.environ.get(name) for name in PINNED_NUMERIC_ENV},
     }
 
 
