@@ -10,7 +10,7 @@ JOBS ?= 2
 CONFIG ?=
 PROFILE ?=
 
-.PHONY: venv run check-args test test-slow bench clean
+.PHONY: venv run check-args test test-portable test-slow bench clean
 
 $(BIN)/python:
 	$(PYTHON) -m venv $(VENV)
@@ -50,6 +50,17 @@ run: check-args venv
 # 3 min 54 s warm on 2 cores)
 test: venv
 	OMP_NUM_THREADS=1 $(BIN)/python -m pytest -n 2 --dist loadfile
+
+# the default tests on other numeric paths than this CPU's, one run after the other: Numba's kernels compiled for a
+# generic x86-64 (in a fresh cache folder, so that no kernel compiled for this CPU is reused), then NumPy with every
+# optional SIMD path it dispatches to turned off (the names NumPy accepts: its __cpu_dispatch__)
+test-portable: venv
+	@cache=$$(mktemp -d) && echo "NUMBA_CPU_NAME=generic NUMBA_CACHE_DIR=$$cache" && \
+	  NUMBA_CPU_NAME=generic NUMBA_CACHE_DIR=$$cache OMP_NUM_THREADS=1 $(BIN)/python -m pytest -n 2 --dist loadfile; \
+	  rc=$$?; rm -rf $$cache; exit $$rc
+	@off="$$($(BIN)/python -c "from numpy._core._multiarray_umath import __cpu_dispatch__ as d; print(' '.join(d))")" && \
+	  echo "NPY_DISABLE_CPU_FEATURES=$$off" && \
+	  NPY_DISABLE_CPU_FEATURES="$$off" OMP_NUM_THREADS=1 $(BIN)/python -m pytest -n 2 --dist loadfile
 
 test-slow: venv
 	$(BIN)/python -m pytest -m slow

@@ -29,18 +29,21 @@ os.environ.setdefault("SNAKEMAKE_OUTPUT_CACHE", str(Path(workflow.basedir) / "st
 # the numeric paths every job takes (docs/provenance.md#pinned-numeric-paths): NumPy's SIMD dispatch, Numba's target
 # CPU, PyTorch's kernels (ATen, oneDNN, MKL) and OpenBLAS on their AVX2 paths, so that one config gives the same
 # bytes on any x86-64 machine with AVX2. Set here, when the workflow is read and before any job starts, where the
-# environment leaves them unset (a value a user exports is kept); PAPERFOLD_PIN_NUMERIC=0 sets none of them. Each
-# artifact's provenance records the values its job ran with (`numeric_env`).
+# environment leaves them unset (a value a user exports is kept, and a NUMBA_CPU_NAME of the user's own comes without
+# the Haswell feature list); PAPERFOLD_PIN_NUMERIC=0 sets none of them. Each artifact's provenance records the values
+# its job ran with (`numeric_env`).
 PIN_NUMERIC = os.environ.get("PAPERFOLD_PIN_NUMERIC", "1") != "0"
 if PIN_NUMERIC:
     for _name, _value in PINNED_NUMERIC_ENV.items():
+        if _name == "NUMBA_CPU_FEATURES" and "NUMBA_CPU_NAME" in os.environ:
+            continue
         os.environ.setdefault(_name, _value)
 
 
 # passed on to the jobs of cluster executors (workflow/profiles/slurm)
 envvars:
     "SNAKEMAKE_OUTPUT_CACHE",
-    *(PINNED_NUMERIC_ENV if PIN_NUMERIC else ()),
+    *(name for name in PINNED_NUMERIC_ENV if PIN_NUMERIC and name in os.environ),
 
 
 # a stored version is immutable: the cache files each output with mode 666, so every file in the store is made

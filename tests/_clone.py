@@ -7,8 +7,10 @@ from pathlib import Path
 ROOT = Path(__file__).resolve().parents[1]
 
 
-def clone(dest: Path) -> Path:
-    """A copy of this working tree's tracked and new files (what a clone of this branch would hold)."""
+def clone(dest: Path, kernels_from: Path = ROOT) -> Path:
+    """A copy of this working tree's tracked and new files (what a clone of this branch would hold), with the
+    compiled kernels of ``kernels_from`` (this tree, or a copy whose pipeline has run: the pipeline's jobs compile
+    them for its pinned CPU, docs/provenance.md#pinned-numeric-paths, which this tree's tests do not)."""
     files = subprocess.run(["git", "ls-files", "-co", "--exclude-standard", "-z"], cwd=ROOT, capture_output=True,
                            check=True).stdout.split(b"\0")
     for f in filter(None, files):
@@ -19,8 +21,8 @@ def clone(dest: Path) -> Path:
     # Numba's compiled kernels (cache=True) beside their sources: numba reuses an entry only while its source's
     # modification time and size match, which copy2 keeps, so a copy does not compile the kernels again in every
     # process it starts (tens of CPU-seconds each); a stale entry is recompiled as in any checkout
-    for cached in (ROOT / "src").rglob("__pycache__/*.nb[ic]"):
-        target = dest / cached.relative_to(ROOT)
+    for cached in (kernels_from / "src").rglob("__pycache__/*.nb[ic]"):
+        target = dest / cached.relative_to(kernels_from)
         target.parent.mkdir(parents=True, exist_ok=True)
         shutil.copy2(cached, target)
     return dest

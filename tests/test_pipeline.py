@@ -93,6 +93,26 @@ def test_versions_live_in_the_store_and_a_rerun_does_nothing(repo_a):
     assert sorted(v["config_differences"]["scenario"] for v in trajectories) == ["TT_0.2", "TT_0.25"]
 
 
+def test_every_job_runs_on_the_pinned_numeric_paths(repo_a):
+    """The Snakefile pins NumPy's, Numba's, PyTorch's and OpenBLAS's numeric paths for every job where the
+    environment leaves them unset (a value set there is kept), and each artifact records the values it was made
+    with: the dataset, the network and the trajectory."""
+    import pyarrow.parquet as pq
+    import torch
+
+    from paperfold.provenance import PINNED_NUMERIC_ENV
+
+    want = {name: os.environ.get(name, value) for name, value in PINNED_NUMERIC_ENV.items()}
+    if "NUMBA_CPU_NAME" in os.environ:  # a CPU name of the user's own keeps its own feature list
+        want["NUMBA_CPU_FEATURES"] = os.environ.get("NUMBA_CPU_FEATURES")
+    dataset = json.loads(pq.read_schema(repo_a / "results/dataset/nfm_dataset.parquet").metadata[
+        b"paperfold.provenance"])
+    model = torch.load(repo_a / "results/model/nfm.pt", map_location="cpu", weights_only=True)["meta"]
+    trajectory = json.loads((repo_a / TARGET).with_suffix(".json").read_text())["provenance"]
+    for record in (dataset, model, trajectory):
+        assert record["numeric_env"] == want
+
+
 def test_lineage_of_a_trajectory(repo_a, tmp_path):
     r = cli(repo_a, "lineage", TARGET, "--json")
     assert r.returncode == 0, r.stderr
@@ -197,7 +217,7 @@ def test_editing_a_figure_module_reruns_no_upstream_stage(repo_a):
 def test_same_bytes_from_scratch_and_after_kill_9_mid_shards(repo_a, tmp_path):
     """A fresh clone with its own empty store: killed (SIGKILL, the whole process group) while the shards run,
     unlocked (snakemake --unlock), the same command again completes, and every hashed artifact has clone A's bytes."""
-    c = clone(tmp_path / "clone_c")
+    c = clone(tmp_path / "clone_c", kernels_from=repo_a)
     cmd = [str(SNAKEMAKE), "-j2", TARGET, "--configfile", TINY]
     p = subprocess.Popen(cmd, cwd=c, env=env_for(c), stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL,
                          start_new_session=True)

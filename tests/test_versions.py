@@ -55,6 +55,17 @@ def test_provenance_record_has_no_time_and_a_version_from_what_made_it(tmp_path)
     assert rec({"x": 1})["version"] != a["version"]
 
 
+def test_provenance_record_names_the_numeric_paths_it_ran_on(tmp_path, monkeypatch):
+    from paperfold.provenance import PINNED_NUMERIC_ENV
+
+    for name in PINNED_NUMERIC_ENV:
+        monkeypatch.delenv(name, raising=False)
+    monkeypatch.setenv("NUMBA_CPU_NAME", "haswell")
+    env = provenance_record({"x": 1})["numeric_env"]
+    assert set(env) == set(PINNED_NUMERIC_ENV) and env["NUMBA_CPU_NAME"] == "haswell"
+    assert env["ATEN_CPU_CAPABILITY"] is None  # unset is recorded as unset
+
+
 def test_store_checks(tmp_path):
     assert check_store(tmp_path / "new").is_dir()
     ro = tmp_path / "ro"

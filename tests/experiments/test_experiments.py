@@ -379,7 +379,9 @@ def test_experiment_rules_end_to_end_on_the_tiny_config(tmp_path):
     semi.iloc[: len(semi) // 2].to_csv(trj / "TT_0.25_intuitive.csv", index=False)
     write_failure(trj / "TT_0.25_sota.csv", sc, "sota", "made to fail by the test")
     _trajectory(trj / "TT_0.25.csv", c_m=0.25, lgb=0.1, n=12)
-    env = {**os.environ, "PYTHONPATH": str(repo / "src"), "OMP_NUM_THREADS": "1",
+    # this process's numeric paths, not the pipeline's pinned ones (tests/test_pipeline.py checks those): the jobs
+    # reuse the kernels the tests compiled instead of compiling every referee kernel again for the pinned CPU
+    env = {**os.environ, "PYTHONPATH": str(repo / "src"), "OMP_NUM_THREADS": "1", "PAPERFOLD_PIN_NUMERIC": "0",
            "SNAKEMAKE_OUTPUT_CACHE": str(repo / "store"), "PATH": f"{BIN}{os.pathsep}{os.environ.get('PATH', '')}"}
     targets = ["results/tables/fold_results.md", "results/tables/width_study.md", "results/figures/fold_boxplots.png",
                "results/figures/executions/TT_0.25.png", "results/figures/friction_sensitivity.png",

@@ -40,14 +40,22 @@ def _grip_problems(fam):
 def test_compiled_grip_line_solve_is_the_numpy_iteration(chain):
     opts = SolverOptions(rtol=CFG.rtol, xtol=1e-8, max_iter=CFG.max_iter)
     problems = _grip_problems(chain)
+    same_iterations = 0
     for line, guess in problems:
         a = continuation.solve_augmented(line, 0.0, guess, sm.Z2, opts, lambda mu: chain.ls)
         b = continuation.solve_augmented_numpy(line, 0.0, guess, sm.Z2, opts, lambda mu: chain.ls)
-        assert a.converged == b.converged and a.iterations == b.iterations
-        assert abs(a.mu - b.mu) <= 1e-12 * chain.ls
-        assert np.max(np.abs(a.q - b.q)) <= 1e-12 * chain.ls
-        assert np.max(np.abs(a.grad - b.grad)) <= 1e-6 * np.max(np.abs(b.grad))
-        assert a.residual_norm == pytest.approx(b.residual_norm, rel=1e-6, abs=1e-9)
+        # two implementations (compiled LU against LAPACK's, each CPU's SIMD path in NumPy): the same verdict, and
+        # the same iteration count but where round-off decides whether one more Newton step is needed
+        assert a.converged == b.converged and abs(a.iterations - b.iterations) <= 1
+        same_iterations += a.iterations == b.iterations
+        # to round-off after the same steps; one step more or less moves the answer by less than xtol
+        tol = 1e-12 if a.iterations == b.iterations else opts.xtol
+        assert abs(a.mu - b.mu) <= tol * chain.ls
+        assert np.max(np.abs(a.q - b.q)) <= tol * chain.ls
+        if a.iterations == b.iterations:
+            assert np.max(np.abs(a.grad - b.grad)) <= 1e-6 * np.max(np.abs(b.grad))
+            assert a.residual_norm == pytest.approx(b.residual_norm, rel=1e-6, abs=1e-9)
+    assert same_iterations >= len(problems) - max(2, len(problems) // 20)
     assert sum(a.converged for a in (continuation.solve_augmented(ln, 0.0, g, sm.Z2, opts) for ln, g in problems))
 
 
@@ -61,7 +69,8 @@ def test_a_failed_solve_fails_in_both():
     a = continuation.solve_augmented(line, 0.0, q, sm.Z2, opts, lambda mu: ls)
     b = continuation.solve_augmented_numpy(line, 0.0, q, sm.Z2, opts, lambda mu: ls)
     assert not a.converged and not b.converged
-    assert a.iterations == b.iterations
+    # two implementations: where the iteration gives up may move by one step with round-off
+    assert abs(a.iterations - b.iterations) <= 1
 
 
 def test_band_lu_solves_like_lapack():
@@ -85,6 +94,7 @@ def test_band_lu_solves_like_lapack():
     for j in range(n):
         for i in range(max(0, j - u), min(n, j + u + 1)):
             ref_dense[i, j] = ref_band[u + i - j, j]
+    # copies and a boolean mask, no arithmetic: equal to the last bit in both implementations on any CPU
     assert np.array_equal(dense, ref_dense)
     b = rng.normal(size=(n, 2))
     ipiv = np.empty(n, dtype=np.int64)
@@ -130,7 +140,9 @@ def test_unwrapped_angle_range_is_numpy_unwrap():
         e = np.diff(q, axis=0)
         th = np.unwrap(np.arctan2(e[:, 1], e[:, 0]))
         th0, lo, hi = continuation.unwrapped_angle_range(q)
-        assert (th0, lo, hi) == (th[0], th.min(), th.max())
+        # the compiled kernel's atan2 (libm) against NumPy's arctan2 (its own SIMD path on some CPUs, a few ULPs
+        # apart): the same angles to round-off, the same 2 pi corrections
+        np.testing.assert_allclose((th0, lo, hi), (th[0], th.min(), th.max()), rtol=1e-14, atol=1e-14)
 
 
 def test_margins_are_the_tangent_angles(chain):
