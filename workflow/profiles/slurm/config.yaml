@@ -3,7 +3,9 @@
 # The workflow profile (workflow/profiles/default) still applies underneath for what is not set here. The store
 # must be on a file system every node sees. Set the account and partition of your cluster below (or with
 # --default-resources slurm_account=... slurm_partition=...). The Snakefile's `localrules:` (merges, tables,
-# figures: jobs of seconds) run in this snakemake process, not through the queue.
+# figures: jobs of seconds) run in this snakemake process, not through the queue. The numeric paths every job takes
+# (NumPy, Numba, PyTorch, OpenBLAS on their AVX2 paths) are set by the Snakefile and passed to each cluster job
+# through its `envvars:`, so mixed x86-64 nodes with AVX2 give the same bytes (docs/provenance.md#pinned-numeric-paths).
 executor: slurm
 jobs: 100
 cache: []
