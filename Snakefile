@@ -34,10 +34,10 @@ os.environ.setdefault("SNAKEMAKE_OUTPUT_CACHE", str(Path(workflow.basedir) / "st
 # its job ran with (`numeric_env`).
 PIN_NUMERIC = os.environ.get("PAPERFOLD_PIN_NUMERIC", "1") != "0"
 if PIN_NUMERIC:
+    _own_numba_cpu = "NUMBA_CPU_NAME" in os.environ
     for _name, _value in PINNED_NUMERIC_ENV.items():
-        if _name == "NUMBA_CPU_FEATURES" and "NUMBA_CPU_NAME" in os.environ:
-            continue
-        os.environ.setdefault(_name, _value)
+        if not (_name == "NUMBA_CPU_FEATURES" and _own_numba_cpu):
+            os.environ.setdefault(_name, _value)
 
 
 # passed on to the jobs of cluster executors (workflow/profiles/slurm)
