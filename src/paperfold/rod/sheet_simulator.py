@@ -33,6 +33,7 @@ gripper); there is no fold to measure, and :class:`SheetLost` stops the executio
 from __future__ import annotations
 
 from dataclasses import dataclass, field
+from functools import cached_property
 
 import numpy as np
 
@@ -62,9 +63,16 @@ class StepRecord:
     work: float  # work done by the gripper since the start
     dissipation: float  # friction dissipation since the start
     far_x: float  # x of the free end q_0
-    liftoff: float  # suspended length l_s (arc from the grip to the lift-off point)
     table_force: tuple[float, float]  # total horizontal and normal force of the table on the sheet
     passes: int  # active-set passes of the step
+    #: what :attr:`liftoff` is fitted from: :func:`liftoff_length`'s arguments (the sheet's nodes and contact
+    #: flags at this equilibrium, the rod's edge, the fit's stiffness and weight), fitted when it is first read
+    liftoff_of: tuple = field(default=(), repr=False, compare=False)
+
+    @cached_property
+    def liftoff(self) -> float:
+        """The suspended length ``l_s`` (arc from the grip to the lift-off point, :func:`liftoff_length`)."""
+        return liftoff_length(*self.liftoff_of)
 
 
 @dataclass(frozen=True)
@@ -228,7 +236,7 @@ class SheetSimulator:
         eq = res.equilibrium
         # gripper work over the step by the trapezoidal rule on the two clamped nodes (q_N, q_{N-1})
         work = float(0.5 * np.sum((self._reactions + eq.reactions) * (eq.q[self._clamped] - old_q[self._clamped])))
-        energy_old = self.model.energy(old_q)
+        energy_old = self.records[-1].energy  # the energy of old_q, recorded when it was accepted
         self._work += work
         self._diss += res.dissipation + extra_dissipation
         self._grip = target.copy()
@@ -277,8 +285,8 @@ class SheetSimulator:
         self.records.append(StepRecord(
             grip=self.grip, force=(float(force[0]), float(force[1])), moment=moment,
             energy=float(self.model.energy(st.q)), work=self._work, dissipation=self._diss,
-            far_x=float(st.q[0, 0]),
-            liftoff=liftoff_length(st.q[:-1], st.contact[:-1], self.model.dl, *self._liftoff_args),
-            table_force=(float(st.tangential.sum()), float(st.normal.sum())), passes=res.passes))
+            far_x=float(st.q[0, 0]), table_force=(float(st.tangential.sum()), float(st.normal.sum())),
+            passes=res.passes,
+            liftoff_of=(st.q[:-1].copy(), st.contact[:-1].copy(), self.model.dl, *self._liftoff_args)))
         if self.keep_shapes:
             self.shapes.append(st.q[:-1].copy())

@@ -322,3 +322,22 @@ def test_a_half_that_fails_stops_alone_in_execute_and_stops_the_gripper_on_a_rob
     assert stopped.left.fold_length_m == 0.5 * (0.297 - stopped.left.sliding_m)  # both edges go down at C
     never = SheetRobot(0.297, 0.21, 0.048, perturbation=pert, resolution=COARSE).result(0.297, poses, stopped=True)
     assert np.isnan(never.fold_length_m) and never.sliding_m == 0.0  # never moved: no fold
+
+
+def test_a_records_liftoff_is_the_fit_of_its_own_equilibrium():
+    """A step's record fits its lift-off point when it is read: the fit of the equilibrium accepted at that step
+    (:func:`~paperfold.rod.sheet_simulator.liftoff_length` of that state, bit for bit: one function on the same
+    nodes), however many steps later it is read; the simulator's work balance reads the recorded energy."""
+    from paperfold.rod.sheet_simulator import liftoff_length
+
+    sim = SheetSimulator(SheetSpec(0.297, 0.048), Friction(0.6, 0.5))
+    fitted = []
+    for g in [(0.3, 0.8, 0.6), (0.9, 1.0, 1.0), (1.8, 0.9, 1.6)]:
+        sim.move_to(*g)
+        st = sim.state
+        fitted.append((len(sim.records) - 1, liftoff_length(st.q[:-1], st.contact[:-1], sim.model.dl,
+                                                            *sim._liftoff_args)))
+        assert sim.records[-1].energy == float(sim.model.energy(st.q))
+    assert len({v for _, v in fitted}) == 3  # three different shapes: the fits differ
+    for i, expected in fitted:
+        assert sim.records[i].liftoff == expected
