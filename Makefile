@@ -24,12 +24,14 @@ $(VENV)/.installed: environment.lock pyproject.toml | $(BIN)/python
 
 # pip's byte-compilation of every installed file (torch's thousands) is most of a venv's time, so the install
 # skips it; then every paperfold module and the libraries it loads are imported once, which writes their
-# bytecode, and Snakemake's packages (its jobs load other parts of it) are compiled whole
+# bytecode, and Snakemake's and Numba's packages are compiled whole (a job loads other parts of them: Numba's
+# typing and lowering modules on the first call of a cached kernel, half a CPU-second a job without bytecode)
 PRECOMPILE = env -u PYTHONDONTWRITEBYTECODE $(BIN)/python -c "import importlib, pkgutil, paperfold; \
 	[importlib.import_module(m.name) for m in pkgutil.walk_packages(paperfold.__path__, 'paperfold.')]; \
 	import torch, numba, scipy.integrate, scipy.optimize, scipy.sparse.csgraph, pandas, pyarrow.parquet, \
 	matplotlib.pyplot, shapely, cv2, pytest" && env -u PYTHONDONTWRITEBYTECODE $(BIN)/python -m compileall -q \
-	$$($(BIN)/python -c "import snakemake, os; print(os.path.dirname(os.path.dirname(snakemake.__file__)))")/snakemake* >/dev/null
+	$$($(BIN)/python -c "import snakemake, os; print(os.path.dirname(os.path.dirname(snakemake.__file__)))")/snakemake* \
+	$$($(BIN)/python -c "import numba, os; print(os.path.dirname(numba.__file__))") >/dev/null
 
 venv: $(VENV)/.installed
 
