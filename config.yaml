@@ -214,3 +214,9 @@ experiments:
   # the friction-sensitivity report (results/tables/friction_sensitivity.md, docs/experiments.md): one unperturbed
   # execution per scenario, open-loop method and table friction mu (mu_k = mu_s); the grid above keeps mu_s
   friction_sweep: [0.08, 0.12, 0.18, 0.25, 0.35]
+  # every trial's inputs (waypoints, drawn perturbation, the sheet's length and width) scaled by 1 + rel * u, u uniform
+  # in [-1, 1] per value (paperfold.experiments.grid.nudge_inputs): 0 is the nominal grid
+  input_perturbation_rel: 0.0
+  # the rule grid_sensitivity (not part of `all`) runs the grid a second time nudged by this much and lists every trial
+  # whose status or fold changes (results/tables/grid_sensitivity.md, docs/experiments.md)
+  sensitivity_rel: 1.0e-12

@@ -429,6 +429,15 @@ class ExperimentsConfig(Section):
         (0.08, 0.12, 0.18, 0.25, 0.35), min_length=1,
         description="table friction coefficients (mu_k = mu_s) of the friction-sensitivity report: one unperturbed "
         "execution per scenario, open-loop method and coefficient (a report, not a fit: the grid keeps mu_s)")
+    input_perturbation_rel: float = Field(
+        0.0, ge=0, le=1e-3, allow_inf_nan=False,
+        description="every trial's inputs (waypoints, drawn perturbation, the sheet's length and width) scaled by "
+                    "1 + rel * u, u uniform in [-1, 1] per value (paperfold.experiments.grid.nudge_inputs); 0: the "
+                    "nominal grid")
+    sensitivity_rel: float = Field(
+        1e-12, gt=0, le=1e-3, allow_inf_nan=False,
+        description="the nudge of the grid_sensitivity rule's second grid (results/tables/grid_sensitivity.md): "
+                    "a trial whose status changes under it sits at a knife's edge")
 
     @model_validator(mode="after")
     def _checks(self):

@@ -134,13 +134,23 @@ def execution_figure_inputs(wildcards):
 
 
 #: the keys of `experiments` that shape a trial's row (not which scenarios or methods the grid lists, nor figures)
-TRIAL_KEYS = ("trials", "seed", "mu_s", "mu_k", "spread", "resolution", "simulator")
+TRIAL_KEYS = ("trials", "seed", "mu_s", "mu_k", "spread", "resolution", "simulator", "input_perturbation_rel")
 
 
 def trial_settings():
     """The trial-shaping keys of `experiments`, and the gripper jaw's depth (robot.jaw) every execution checks."""
     return {k: config["experiments"][k] for k in TRIAL_KEYS} | {"jaw_depth_m": config["robot"]["jaw"]["depth_m"],
                                                                 "mu_pp": config["robot"]["mu_pp"]}
+
+
+def sensitivity_settings():
+    """The trial settings of the grid_sensitivity rule's second grid: the grid's, nudged by experiments.sensitivity_rel."""
+    return trial_settings() | {"input_perturbation_rel": config["experiments"]["sensitivity_rel"]}
+
+
+def sensitivity_shards():
+    return [f"results/experiments/sensitivity/{s}/{m}.parquet" for s in experiment_scenarios()
+            for m in config["experiments"]["methods"]]
 
 
 def method_code(wildcards):

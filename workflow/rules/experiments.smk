@@ -28,6 +28,49 @@ rule experiment_trials:
         "../scripts/experiment_trials.py"
 
 
+# The grid again with every trial's inputs nudged by experiments.sensitivity_rel (paperfold.experiments.grid.nudge_inputs),
+# and the trials whose status or fold changes (docs/experiments.md, "A grid robust to round-off"); not part of `all`.
+rule sensitivity_trials:
+    input:
+        unpack(experiment_inputs),
+    output:
+        shard="results/experiments/sensitivity/{scenario}/{method}.parquet",
+    params:
+        spec=lambda wc: vars(experiment_spec(wc.scenario)),
+        experiments=sensitivity_settings(),
+        method_config=method_config,
+        code=stage_code("experiment_trials"),
+        method_code=method_code,
+    log:
+        "results/logs/experiments/sensitivity/{scenario}/{method}.log",
+    threads: 1
+    resources:
+        mem_mb=1500,
+        runtime=30,
+    script:
+        "../scripts/experiment_trials.py"
+
+
+rule grid_sensitivity:
+    input:
+        trials="results/experiments/trials.parquet",
+        shards=sensitivity_shards(),
+    output:
+        table="results/tables/grid_sensitivity.md",
+        csv="results/tables/grid_sensitivity.csv",
+    params:
+        rel=config["experiments"]["sensitivity_rel"],
+        code=stage_code("grid_sensitivity"),
+    log:
+        "results/logs/tables/grid_sensitivity.log",
+    threads: 1
+    resources:
+        mem_mb=1000,
+        runtime=5,
+    script:
+        "../scripts/grid_sensitivity.py"
+
+
 rule merge_trials:
     input:
         shards=experiment_shards(),

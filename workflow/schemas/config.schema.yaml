@@ -144,6 +144,22 @@ $defs:
         minItems: 1
         title: Friction Sweep
         type: array
+      input_perturbation_rel:
+        default: 0.0
+        description: 'every trial''s inputs (waypoints, drawn perturbation, the sheet''s length and width) scaled by 1 + rel
+          * u, u uniform in [-1, 1] per value (paperfold.experiments.grid.nudge_inputs); 0: the nominal grid'
+        maximum: 0.001
+        minimum: 0
+        title: Input Perturbation Rel
+        type: number
+      sensitivity_rel:
+        default: 1.0e-12
+        description: 'the nudge of the grid_sensitivity rule''s second grid (results/tables/grid_sensitivity.md): a trial
+          whose status changes under it sits at a knife''s edge'
+        exclusiveMinimum: 0
+        maximum: 0.001
+        title: Sensitivity Rel
+        type: number
     title: ExperimentsConfig
     type: object
   HeightPenaltyConfig:
@@ -1429,6 +1445,8 @@ properties:
       - 0.18
       - 0.25
       - 0.35
+      input_perturbation_rel: 0.0
+      sensitivity_rel: 1.0e-12
   online:
     $ref: '#/$defs/OnlineConfig'
     default:

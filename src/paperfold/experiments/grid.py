@@ -33,6 +33,7 @@ flat sheet, a trajectory beyond the sheet's reach) has status ``error`` and NaN 
 
 from __future__ import annotations
 
+import dataclasses
 import hashlib
 import importlib
 import math
@@ -60,9 +61,9 @@ from paperfold.referee.core import (
 from paperfold.referee.planar.execute import execute, load_trajectory
 from paperfold.rod.sheet_simulator import ExecutionError
 
-__all__ = ["COLUMNS", "METHODS", "Method", "OPTIONAL_FIELDS", "PLUGIN_MODULES", "RESULT_FIELDS", "TrialInputs",
-           "TrialSettings", "get_method", "register_method", "run_open_loop", "run_trial", "run_trials", "schema",
-           "trial_seed", "write_shard"]
+__all__ = ["COLUMNS", "METHODS", "Method", "NUDGE_TAG", "OPTIONAL_FIELDS", "PLUGIN_MODULES", "RESULT_FIELDS",
+           "TrialInputs", "TrialSettings", "get_method", "nudge_inputs", "register_method", "run_open_loop", "run_trial",
+           "run_trials", "schema", "trial_seed", "write_shard"]
 
 #: what a runner returns (the execution's figures; ``run_trial`` adds the rest of the row)
 RESULT_FIELDS = ("fold_length_m", "fold_left_m", "fold_right_m", "sliding_m", "sliding_left_m", "sliding_right_m",
@@ -104,6 +105,9 @@ class TrialSettings:
     simulator: dict = field(default_factory=dict)
     #: the gripper jaw's depth [m] (config robot.jaw.depth_m)
     jaw_depth_m: float = JAW_DEPTH_M
+    #: the relative size of the nudge of every trial's inputs (config experiments.input_perturbation_rel,
+    #: :func:`nudge_inputs`); 0: the nominal grid
+    input_perturbation_rel: float = 0.0
 
     @classmethod
     def from_config(cls, experiments: dict) -> TrialSettings:
@@ -120,7 +124,8 @@ class TrialSettings:
         simulator = _set(e.get("simulator")) | _set({"mu_pp": e.get("mu_pp")})
         return cls(int(e.get("seed", defaults.experiments.seed)), float(e.get("mu_s", defaults.experiments.mu_s)),
                    float(e.get("mu_k", defaults.experiments.mu_k)), dict(e.get("spread") or {}),
-                   _set(e.get("resolution")), simulator, float(e.get("jaw_depth_m", defaults.robot.jaw.depth_m)))
+                   _set(e.get("resolution")), simulator, float(e.get("jaw_depth_m", defaults.robot.jaw.depth_m)),
+                   float(e.get("input_perturbation_rel") or 0.0))
 
     def perturbation(self, seed: int, n_waypoints: int) -> Perturbation:
         """The perturbation of the trial with ``seed`` (:func:`~paperfold.referee.core.draw_perturbation` around
@@ -246,6 +251,37 @@ def trial_seed(base_seed: int, scenario: str, trial: int) -> int:
     return int(ss.generate_state(1, np.uint64)[0] >> np.uint64(1))
 
 
+#: the entropy that sets :func:`nudge_inputs`'s draw apart from the trial's perturbation (same seed, another stream)
+NUDGE_TAG = 0x6E75646765
+
+
+def nudge_inputs(rel: float, seed: int, poses: np.ndarray, perturbation: Perturbation,
+                 scenario: Scenario) -> tuple[np.ndarray, Perturbation, Scenario]:
+    """Every input of one trial's execution scaled by ``1 + rel * u``, each value with its own ``u`` drawn
+    uniformly from ``[-1, 1]`` (the trial's ``seed`` with :data:`NUDGE_TAG`: the same nudge on every run and machine):
+    the waypoints (``x``, ``z``, ``alpha`` of every pose), the drawn perturbation (each half's ``mu_s`` and ``mu_k``,
+    the ``L_gb`` scale, every jitter value) and the sheet (its length and width). The crease target ``C`` is left
+    as it is (the figure a fold is judged against). ``rel = 0`` returns the inputs unchanged."""
+    if not rel:
+        return poses, perturbation, scenario
+    rng = np.random.default_rng(np.random.SeedSequence([int(seed), NUDGE_TAG]))
+
+    def nudge(a):
+        a = np.asarray(a, dtype=float)
+        return a * (1.0 + rel * rng.uniform(-1.0, 1.0, a.shape))
+
+    p = perturbation
+    mu_s, mu_k, lgb_scale = nudge(p.mu_s), nudge(p.mu_k), float(nudge(p.lgb_scale))
+    jitter_m = None if p.jitter_m is None else nudge(p.jitter_m)
+    jitter_rad = None if p.jitter_rad is None else nudge(p.jitter_rad)
+    poses = nudge(poses)
+    length = float(nudge(scenario.length))
+    width = None if scenario.width is None else float(nudge(scenario.width))
+    pert = Perturbation((float(mu_s[0]), float(mu_s[1])), (float(mu_k[0]), float(mu_k[1])), lgb_scale, jitter_m,
+                        jitter_rad)
+    return poses, pert, dataclasses.replace(scenario, length=length, width=width)
+
+
 def _nan_result(n_waypoints: int, failure: str) -> dict:
     nan = math.nan
     return {"fold_length_m": nan, "fold_left_m": nan, "fold_right_m": nan, "sliding_m": nan, "sliding_left_m": nan,
@@ -283,7 +319,8 @@ def run_trial(scenario: Scenario, method: str | Method, trial: int, settings: Tr
         res, status = _nan_result(0, f"no trajectory: {reason}"), "no_trajectory"
     else:
         pert = settings.perturbation(seed, len(poses))
-        inp = TrialInputs(scenario, m.name, int(trial), poses, meta, pert, settings, dict(extra or {}),
+        poses, pert, executed = nudge_inputs(settings.input_perturbation_rel, seed, poses, pert, scenario)
+        inp = TrialInputs(executed, m.name, int(trial), poses, meta, pert, settings, dict(extra or {}),
                           dict(config or {}))
         row["lgb_plan_m"] = inp.lgb_plan_m
         if abs(inp.c_m - scenario.c) > 1e-9:

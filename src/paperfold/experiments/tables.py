@@ -26,14 +26,14 @@ import pyarrow as pa
 import pyarrow.parquet as pq
 
 from paperfold.experiments.grid import schema
-from paperfold.experiments.markdown import table_lines, write_md_csv
+from paperfold.experiments.markdown import cell, table_lines, write_md_csv
 from paperfold.experiments.reference import TABLE_II, TABLE_II_METHODS
 from paperfold.provenance import atomic_path, dumps, file_sha256
 from paperfold.referee.core import FAILED
 
-__all__ = ["METHOD_ORDER", "QUANTITIES", "TrialsError", "fold_results", "merge_trials", "plus_minus", "read_trials",
-           "strip_scenario", "summarise", "width_study", "width_study_3d", "write_fold_results", "write_width_study",
-           "write_width_study_3d"]
+__all__ = ["METHOD_ORDER", "QUANTITIES", "TrialsError", "fold_results", "grid_sensitivity", "merge_trials", "plus_minus", "read_trials",
+           "strip_scenario", "summarise", "width_study", "width_study_3d", "write_fold_results",
+           "write_grid_sensitivity", "write_width_study", "write_width_study_3d"]
 
 #: the figures summarised, with their unit scale for the markdown table
 QUANTITIES = {"fold_length": ("fold_length_m", 100.0, "cm"), "fold_error": ("fold_error_m", 1e3, "mm"),
@@ -327,5 +327,65 @@ def write_width_study_3d(planar: pd.DataFrame, mujoco: pd.DataFrame, md_path, cs
     out, md = width_study_3d(planar, mujoco)
     write_md_csv(out, md_path, csv_path,
                  "# Influence of the paper's width (Table II) on both engines: planar rod and 3D sheet\n\n" + md,
+                 provenance)
+    return out
+
+
+#: a fold length that moves by more than this under the nudge is listed (a continuous figure moves by round-off,
+#: about rel times the sheet's length; a jump of a millimetre is a different branch)
+SENSITIVITY_FOLD_TOL_M = 1e-6
+
+
+def grid_sensitivity(nominal: pd.DataFrame, nudged: pd.DataFrame, rel: float,
+                     fold_tol_m: float = SENSITIVITY_FOLD_TOL_M) -> tuple[pd.DataFrame, str]:
+    """Every trial of the nominal grid beside the same trial with its inputs nudged by ``rel``
+    (:func:`paperfold.experiments.grid.nudge_inputs`): both statuses, both fold lengths, and whether the status
+    changed (``status_changed``) or the fold length moved by more than ``fold_tol_m`` (``fold_moved``). Returns the
+    per-trial frame and its markdown (a summary per scenario and method, then every changed trial)."""
+    keys = ["scenario", "method", "trial"]
+    cols = keys + ["status", "fold_length_m", "fold_error_m", "completed_waypoints", "waypoints", "no_fold_reason",
+                   "failure"]
+    m = nominal[cols].merge(nudged[cols], on=keys, how="outer", suffixes=("_nominal", "_nudged"), indicator=True)
+    missing = m[m["_merge"] != "both"]
+    if len(missing):
+        r = missing.iloc[0]
+        raise TrialsError(f"trial {r['trial']} of {r['scenario']} / {r['method']} is in only one of the two grids")
+    m = m.drop(columns="_merge")
+    a, b = m["fold_length_m_nominal"].to_numpy(float), m["fold_length_m_nudged"].to_numpy(float)
+    both = np.isfinite(a) & np.isfinite(b)
+    m["fold_change_m"] = np.where(both, b - a, np.where(np.isfinite(a) == np.isfinite(b), 0.0, np.nan))
+    m["status_changed"] = m["status_nominal"] != m["status_nudged"]
+    m["fold_moved"] = ~(np.abs(m["fold_change_m"].fillna(np.inf)) <= fold_tol_m)
+    m = m.sort_values(keys, kind="stable").reset_index(drop=True)
+    head = "| scenario | method | trials | status changed | fold moved > 1 µm | largest fold change [mm] |"
+    lines = table_lines(head, [])
+    for (s, meth), g in m.groupby(["scenario", "method"], sort=False):
+        ch = g["fold_change_m"].abs()
+        big = "N/A" if not np.isfinite(ch).any() else f"{1e3 * np.nanmax(ch.where(np.isfinite(ch))):.3g}"
+        lines.append(f"| {s} | {meth} | {len(g)} | {int(g['status_changed'].sum())} | {int(g['fold_moved'].sum())} "
+                     f"| {big} |")
+    changed = m[m["status_changed"] | m["fold_moved"]]
+    notes = ["", f"- Every trial's inputs nudged by a relative {rel:g} (experiments.sensitivity_rel: the waypoints, "
+             "the drawn perturbation, the sheet's length and width; paperfold.experiments.grid.nudge_inputs). "
+             f"{int(m['status_changed'].sum())} of {len(m)} trials change their status, "
+             f"{int(m['fold_moved'].sum())} move their fold by more than {1e6 * fold_tol_m:g} µm."]
+    if len(changed):
+        notes += ["", "| scenario | method | trial | status (nominal → nudged) | fold [mm] (nominal → nudged) | "
+                  "waypoints followed | reason (nominal / nudged) |", "|---|---|---|---|---|---|---|"]
+        for r in changed.itertuples():
+            why = " / ".join(str(x or "-")[:90] for x in (r.no_fold_reason_nominal or r.failure_nominal,
+                                                          r.no_fold_reason_nudged or r.failure_nudged))
+            notes.append(f"| {r.scenario} | {r.method} | {r.trial} | {r.status_nominal} → {r.status_nudged} | "
+                         f"{cell(1e3 * r.fold_length_m_nominal, '{:.3f}')} → {cell(1e3 * r.fold_length_m_nudged, '{:.3f}')} | "
+                         f"{r.completed_waypoints_nominal} → {r.completed_waypoints_nudged} of {r.waypoints_nominal} | "
+                         f"{why} |")
+    return m, "\n".join(lines + notes) + "\n"
+
+
+def write_grid_sensitivity(nominal: pd.DataFrame, nudged: pd.DataFrame, rel: float, md_path, csv_path,
+                           provenance: dict | None = None) -> pd.DataFrame:
+    """:func:`grid_sensitivity` as markdown and csv, each written atomically."""
+    out, md = grid_sensitivity(nominal, nudged, rel)
+    write_md_csv(out, md_path, csv_path, "# The grid under a nudge of its inputs (round-off sensitivity)\n\n" + md,
                  provenance)
     return out
