@@ -21,15 +21,19 @@ from paperfold.figures import pyplot
 from paperfold.provenance import atomic_path
 from paperfold.referee.core import FAILED, ExecutionFrames
 
-__all__ = ["METHOD_COLORS", "METHOD_LABELS", "plot_executions", "plot_fold_boxplots", "plot_friction_sensitivity",
-           "write_animation"]
+__all__ = ["METHOD_COLORS", "METHOD_LABELS", "MIN_FOLD_SPAN_CM", "fold_boxplots_figure", "friction_sensitivity_figure",
+           "plot_executions", "plot_fold_boxplots", "plot_friction_sensitivity", "write_animation"]
 
 METHOD_LABELS = {"intuitive": "intuitive", "sota": "SOTA", "nfm_open": "NFM open loop",
                  "closed_loop": "NFM closed loop", "sheet_open": "sheet plan open loop",
                  "sheet_closed": "sheet plan closed loop"}
-#: tick labels of the boxplots (the paper's Table II abbreviations)
-METHOD_SHORT = {"intuitive": "INT", "sota": "SOTA", "nfm_open": "NFM\nopen", "closed_loop": "NFM\nclosed",
-                "sheet_open": "sheet\nopen", "sheet_closed": "sheet\nclosed"}
+#: tick labels of the boxplots (the paper's Table II abbreviations), written upright: six side by side in a panel
+#: of under 2 inches leave each about a fifth of an inch, less than one word's width at any readable size
+METHOD_SHORT = {"intuitive": "INT", "sota": "SOTA", "nfm_open": "NFM open", "closed_loop": "NFM closed",
+                "sheet_open": "sheet open", "sheet_closed": "sheet closed"}
+#: the smallest fold-length span [cm] of a panel's y axis: a line of folds equal to a few micrometres is drawn flat
+#: at its value, not stretched over the panel's height
+MIN_FOLD_SPAN_CM = 1.0
 METHOD_COLORS = {"intuitive": "tab:red", "sota": "tab:orange", "nfm_open": "tab:blue", "closed_loop": "tab:green",
                  "sheet_open": "tab:purple", "sheet_closed": "tab:brown"}
 
@@ -172,10 +176,40 @@ def _na(ax, data: list, methods: list) -> None:
                     transform=ax.get_xaxis_transform())
 
 
+def _method_ticks(ax, methods: list) -> None:
+    """The methods' short names under a panel, upright (:data:`METHOD_SHORT`), and its values without an offset."""
+    ax.set_xticks(range(len(methods)), [METHOD_SHORT.get(m, m) for m in methods], fontsize=7, rotation=90)
+    _plain_axis(ax)
+
+
+def _plain_axis(ax) -> None:
+    """The y axis's tick labels as plain numbers: no offset (``1e-5+9.9999``) and no scientific notation."""
+    try:
+        ax.ticklabel_format(axis="y", useOffset=False, style="plain")
+    except AttributeError:  # a formatter of another kind (not ScalarFormatter): nothing to turn off
+        pass
+
+
+def _min_span(ax, span: float) -> None:
+    """Widen the y axis about its middle to at least ``span`` (data units)."""
+    lo, hi = ax.get_ylim()
+    if hi - lo < span:
+        mid = 0.5 * (lo + hi)
+        ax.set_ylim(mid - 0.5 * span, mid + 0.5 * span)
+
+
 def plot_fold_boxplots(df, out_path, scenarios=None, methods=None) -> None:
     """Fold length [cm] (target ``C/2`` dashed) and spin error [deg] per scenario, the methods side by side, like
     the paper's Fig. 9; a scenario whose fold lengths fall in two clusters far apart (the intuitive baseline far
     below the rest) gets a broken axis. Trials without a figure (failed plans) are written as N/A."""
+    fig = fold_boxplots_figure(df, scenarios, methods)
+    with atomic_path(out_path) as tmp:
+        fig.savefig(tmp, dpi=110, format="png", bbox_inches="tight")
+    pyplot().close(fig)
+
+
+def fold_boxplots_figure(df, scenarios=None, methods=None):
+    """The figure of :func:`plot_fold_boxplots` (open: the caller saves and closes it)."""
     plt = pyplot()
     scen = list(dict.fromkeys(df["scenario"])) if scenarios is None else list(scenarios)
     present = set(df["method"])
@@ -214,8 +248,7 @@ def plot_fold_boxplots(df, out_path, scenarios=None, methods=None) -> None:
             axs[1].plot([0, 1], [1, 1], transform=axs[1].transAxes, **kw)
         _na(axs[0], fold, meth)
         axs[0].set_title(s, fontsize=10)
-        axs[-1].set_xticks(range(len(meth)), [METHOD_SHORT.get(m, m) for m in meth],
-                           fontsize=7)
+        _method_ticks(axs[-1], meth)
         if j == 0:
             axs[0].set_ylabel("fold length [cm]")
             axs[0].legend(loc="best", fontsize=7, frameon=False)
@@ -223,20 +256,27 @@ def plot_fold_boxplots(df, out_path, scenarios=None, methods=None) -> None:
         _boxes(ax, spin, meth)
         ax.axhline(0.0, color="k", lw=0.8)
         _na(ax, spin, meth)
-        ax.set_xticks(range(len(meth)), [METHOD_SHORT.get(m, m) for m in meth], fontsize=7)
+        _method_ticks(ax, meth)
         if j == 0:
             ax.set_ylabel("spin error [deg]")
     fig.suptitle("Simulated fold length (target C/2 dashed) and spin error per scenario and method", fontsize=11)
-    with atomic_path(out_path) as tmp:
-        fig.savefig(tmp, dpi=110, format="png", bbox_inches="tight")
-    plt.close(fig)
+    return fig
 
 
 def plot_friction_sensitivity(df, out_path, scenarios=None) -> None:
     """Fold length [cm] against the table's friction ``mu`` (:mod:`paperfold.experiments.friction`'s long table),
     one panel per scenario, the methods as lines (a cell without a fold is left out of its line and marked with
     its status at the panel's foot), the paper's Table II values as markers with their sigma at the measured
-    ``mu_s``, ``C/2`` dashed and ``mu_s`` (the paper's measured friction) as a vertical line."""
+    ``mu_s``, ``C/2`` dashed and ``mu_s`` (the paper's measured friction) as a vertical line. The fold-length axis
+    shows plain values and spans at least :data:`MIN_FOLD_SPAN_CM`, so a line of equal folds is drawn flat."""
+    fig = friction_sensitivity_figure(df, scenarios)
+    with atomic_path(out_path) as tmp:
+        fig.savefig(tmp, dpi=110, format="png", bbox_inches="tight")
+    pyplot().close(fig)
+
+
+def friction_sensitivity_figure(df, scenarios=None):
+    """The figure of :func:`plot_friction_sensitivity` (open: the caller saves and closes it)."""
     plt = pyplot()
     scen = list(dict.fromkeys(df["scenario"])) if scenarios is None else [s for s in scenarios
                                                                           if s in set(df["scenario"])]
@@ -271,6 +311,8 @@ def plot_friction_sensitivity(df, out_path, scenarios=None) -> None:
         ax.set_xlabel("table friction mu (mu_k = mu_s)", fontsize=8)
         ax.set_ylabel("fold length [cm]", fontsize=8)
         ax.tick_params(labelsize=7)
+        _plain_axis(ax)
+        _min_span(ax, MIN_FOLD_SPAN_CM)
     for ax in list(axes.flat)[len(scen):]:
         ax.set_visible(False)
     handles, labels = {}, []
@@ -284,6 +326,4 @@ def plot_friction_sensitivity(df, out_path, scenarios=None) -> None:
     fig.suptitle("Open-loop fold length against the table's friction (one unperturbed execution per point; "
                  "markers at the foot: no fold x, infeasible v)", fontsize=10)
     fig.tight_layout(rect=(0, 0.04, 1, 0.96))
-    with atomic_path(out_path) as tmp:
-        fig.savefig(tmp, dpi=110, format="png", bbox_inches="tight")
-    plt.close(fig)
+    return fig
