@@ -117,3 +117,40 @@ def test_a_checkpoint_changed_in_the_store_is_refused_by_plan_and_query(layout):
         assert r.returncode == 2, (args, r.returncode, r.stderr)
         assert str(model) in r.stderr and real in r.stderr and "content hash" in r.stderr, r.stderr
         assert "Traceback" not in r.stderr and len(r.stderr.strip().splitlines()) == 1, r.stderr
+
+
+@pytest.mark.slow  # the tiny pipeline once, then two switches of the training seed: about 90 CPU-s
+def test_switching_the_training_seed_and_back_plans_no_job(tmp_path):
+    """After the main job's downstream is made, another training seed's main job, then the first seed's again
+    (restored from the store: new links, new mtimes), a dry run of the downstream plans no job. The tabulation is
+    made finer than tiny.yaml's so that it is above Snakemake's default checksum limit of 1 MB, as the default
+    config's (14 MB) is; a plan of another scenario is made from it."""
+    import subprocess
+    import sys
+
+    from _clone import clone
+
+    repo = clone(tmp_path / "repo")
+    snakemake = Path(sys.executable).parent / "snakemake"
+    env = {**os.environ, "PYTHONPATH": str(repo / "src"), "OMP_NUM_THREADS": "1",
+           "SNAKEMAKE_OUTPUT_CACHE": str(repo / "store"), "PATH": f"{Path(sys.executable).parent}:{os.environ['PATH']}"}
+    main = "results/trajectories/TT_0.25.csv"
+    downstream = [main, "results/trajectories/TT_0.2.csv", "results/model/accuracy.json",
+                  "results/experiments/shards/TT_0.25/nfm_open.parquet"]
+
+    def snake(seed, *targets, dry=False):
+        cmd = [str(snakemake), "-j1", *(["-n"] if dry else []), "--configfile", "tests/data/tiny.yaml", "--config",
+               "planning={grid_spacing_bar: 0.025}", f"training={{seed: {seed}}}", "--", *targets]
+        r = subprocess.run(cmd, cwd=repo, env=env, capture_output=True, text=True)
+        assert r.returncode == 0, (r.stdout + r.stderr)[-3000:]
+        return r.stdout + r.stderr
+
+    snake(0, *downstream)
+    assert (repo / "results/model/manifold_grid.npz").stat().st_size > 1_000_000
+    first = os.readlink(repo / main)
+    snake(1, main)
+    assert os.readlink(repo / main) != first
+    out = snake(0, main)
+    assert os.readlink(repo / main) == first and "from cache" in out
+    out = snake(0, *downstream, dry=True)
+    assert "Nothing to be done" in out, out[-3000:]

@@ -84,3 +84,63 @@ def test_versions_show_config_differences(tmp_path):
     res = list_versions(store, tmp_path / "results")
     nets = res["kinds"]["network"]
     assert [v["config_differences"] for v in nets] == [{"training.epochs": 10}, {"training.epochs": 12}]
+
+
+# -- switching versions and back: a restored link into the store makes nothing stale that was made from it ---------
+_MINI = '''
+rule make:
+    output: "results/big.bin"
+    params: seed=config["seed"]
+    cache: True
+    shell: "{PYTHON} -c 'import sys; sys.stdout.buffer.write(bytes([{params.seed}]) * 2_000_000)' > {output}"
+
+rule use:
+    input: "results/big.bin"
+    output: "results/use.txt"
+    shell: "{PYTHON} -c 'print(open(\\"{input}\\", \\"rb\\").read(1)[0])' > {output}"
+'''
+
+
+def _mini(folder: Path, seed: int, *targets: str, dry: bool = False) -> str:
+    """A run of the two-rule workflow in ``folder`` under the project's default profile (its cache on, its store
+    in ``folder/store``): ``make`` (cached) writes 2 MB, above Snakemake's default checksum limit, as the dataset
+    and the tabulation are; ``use`` reads it."""
+    import os
+    import subprocess
+    import sys
+
+    snakemake = Path(sys.executable).parent / "snakemake"
+    env = {**os.environ, "SNAKEMAKE_OUTPUT_CACHE": str(folder / "store")}
+    r = subprocess.run([str(snakemake), "-s", str(folder / "Snakefile"), "-d", str(folder), "--workflow-profile",
+                        str(ROOT / "workflow/profiles/default"), *(["-n"] if dry else []), "--config", f"seed={seed}",
+                        "--", *targets],
+                       cwd=folder, env=env, capture_output=True, text=True)
+    assert r.returncode == 0, (r.stdout + r.stderr)[-3000:]
+    return r.stdout + r.stderr
+
+
+def test_switching_back_to_a_stored_version_leaves_nothing_stale(tmp_path):
+    """Snakemake restores a cached output as a link into the store with a new mtime of its own (``os.utime(link,
+    follow_symlinks=False)``), and takes an input's mtime as the later of the link's and its target's: the jobs made
+    from the restored version look older than their input. With the profile's checksum limit above the artifacts'
+    sizes, Snakemake compares the input's checksum with the one recorded when each job ran: a job made from the
+    restored version is not redone, one made from the other version is."""
+    import sys
+
+    (tmp_path / "store").mkdir()
+    (tmp_path / "Snakefile").write_text(_MINI.replace("{PYTHON}", sys.executable))
+    _mini(tmp_path, 0, "results/use.txt")
+    _mini(tmp_path, 1, "results/big.bin")  # another version of `make`, linked from results/
+    out = _mini(tmp_path, 0, "results/big.bin")  # back: restored from the store
+    assert "from cache" in out
+    link = tmp_path / "results/big.bin"
+    assert link.is_symlink() and link.lstat().st_mtime > (tmp_path / "results/use.txt").stat().st_mtime
+    out = _mini(tmp_path, 0, "results/use.txt", dry=True)
+    assert "Nothing to be done" in out, out[-2000:]
+
+    # `use` made from the other version is redone once the first version is back
+    _mini(tmp_path, 1, "results/use.txt")
+    assert (tmp_path / "results/use.txt").read_text().strip() == "1"
+    _mini(tmp_path, 0, "results/big.bin")
+    out = _mini(tmp_path, 0, "results/use.txt", dry=True)
+    assert "rule use:" in out and "Nothing to be done" not in out, out[-2000:]

@@ -259,8 +259,9 @@ def nudge_inputs(rel: float, seed: int, poses: np.ndarray, perturbation: Perturb
                  scenario: Scenario) -> tuple[np.ndarray, Perturbation, Scenario]:
     """Every input of one trial's execution scaled by ``1 + rel * u``, each value with its own ``u`` drawn
     uniformly from ``[-1, 1]`` (the trial's ``seed`` with :data:`NUDGE_TAG`: the same nudge on every run and machine):
-    the waypoints (``x``, ``z``, ``alpha`` of every pose), the drawn perturbation (each half's ``mu_s`` and ``mu_k``,
-    the ``L_gb`` scale, every jitter value) and the sheet (its length and width). The crease target ``C`` is left
+    the waypoints (``x``, ``z``, ``alpha`` of every pose), the drawn perturbation (each half's friction, ``mu_s`` and
+    ``mu_k`` by one factor so that ``mu_k <= mu_s`` holds as drawn; the ``L_gb`` scale; every jitter value) and the
+    sheet (its length and width). The crease target ``C`` is left
     as it is (the figure a fold is judged against). ``rel = 0`` returns the inputs unchanged."""
     if not rel:
         return poses, perturbation, scenario
@@ -271,7 +272,8 @@ def nudge_inputs(rel: float, seed: int, poses: np.ndarray, perturbation: Perturb
         return a * (1.0 + rel * rng.uniform(-1.0, 1.0, a.shape))
 
     p = perturbation
-    mu_s, mu_k, lgb_scale = nudge(p.mu_s), nudge(p.mu_k), float(nudge(p.lgb_scale))
+    half = nudge(np.ones(2))  # one factor per half for mu_s and mu_k: mu_k <= mu_s holds as drawn
+    mu_s, mu_k, lgb_scale = np.multiply(p.mu_s, half), np.multiply(p.mu_k, half), float(nudge(p.lgb_scale))
     jitter_m = None if p.jitter_m is None else nudge(p.jitter_m)
     jitter_rad = None if p.jitter_rad is None else nudge(p.jitter_rad)
     poses = nudge(poses)
