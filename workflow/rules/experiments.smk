@@ -56,6 +56,7 @@ rule grid_sensitivity:
         trials="results/experiments/trials.parquet",
         shards=sensitivity_shards(),
     output:
+        trials="results/experiments/sensitivity/trials.parquet",
         table="results/tables/grid_sensitivity.md",
         csv="results/tables/grid_sensitivity.csv",
     params:

@@ -8,8 +8,7 @@ from paperfold.experiments.tables import merge_trials, read_trials, write_grid_s
 
 redirect(snakemake)
 nominal = read_trials(snakemake.input.trials)
-nudged = merge_trials(snakemake.input.shards, Path(snakemake.output.csv).with_suffix(".trials.parquet"),
-                      {"code_version": snakemake.params.code})
+nudged = merge_trials(snakemake.input.shards, snakemake.output.trials, {"code_version": snakemake.params.code})
 out = write_grid_sensitivity(nominal, nudged, float(snakemake.params.rel), snakemake.output.table,
                              snakemake.output.csv, {"code_version": snakemake.params.code,
                                                     "sensitivity_rel": float(snakemake.params.rel)})

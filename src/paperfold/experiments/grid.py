@@ -62,8 +62,8 @@ from paperfold.referee.planar.execute import execute, load_trajectory
 from paperfold.rod.sheet_simulator import ExecutionError
 
 __all__ = ["COLUMNS", "METHODS", "Method", "NUDGE_TAG", "OPTIONAL_FIELDS", "PLUGIN_MODULES", "RESULT_FIELDS",
-           "TrialInputs", "TrialSettings", "get_method", "nudge_inputs", "register_method", "run_open_loop", "run_trial",
-           "run_trials", "schema", "trial_seed", "write_shard"]
+           "TrialInputs", "TrialSettings", "get_method", "nudge_inputs", "register_method", "run_open_loop",
+           "run_trial", "run_trials", "schema", "trial_seed", "write_shard"]
 
 #: what a runner returns (the execution's figures; ``run_trial`` adds the rest of the row)
 RESULT_FIELDS = ("fold_length_m", "fold_left_m", "fold_right_m", "sliding_m", "sliding_left_m", "sliding_right_m",
@@ -261,8 +261,8 @@ def nudge_inputs(rel: float, seed: int, poses: np.ndarray, perturbation: Perturb
     uniformly from ``[-1, 1]`` (the trial's ``seed`` with :data:`NUDGE_TAG`: the same nudge on every run and machine):
     the waypoints (``x``, ``z``, ``alpha`` of every pose), the drawn perturbation (each half's friction, ``mu_s`` and
     ``mu_k`` by one factor so that ``mu_k <= mu_s`` holds as drawn; the ``L_gb`` scale; every jitter value) and the
-    sheet (its length and width). The crease target ``C`` is left
-    as it is (the figure a fold is judged against). ``rel = 0`` returns the inputs unchanged."""
+    sheet (its length and width). The crease target ``C`` is left as it is (the figure a fold is judged against).
+    ``rel = 0`` returns the inputs unchanged."""
     if not rel:
         return poses, perturbation, scenario
     rng = np.random.default_rng(np.random.SeedSequence([int(seed), NUDGE_TAG]))
