@@ -123,6 +123,30 @@ def general_band(system: System) -> np.ndarray:
     return ab
 
 
+def _band_solve(system: System, g: np.ndarray, col: np.ndarray) -> np.ndarray:
+    """``solve_banded((u, u), general_band(system), np.stack([g, col], axis=1))``, the matrix factored once for
+    both right-hand sides. At the rod's own bandwidth by the compiled LU
+    (:func:`paperfold.rod._continuation_kernels.band_lu_factor` and ``band_lu_solve``: LAPACK's ``dgbtf2`` and
+    ``dgbtrs`` written out, which agree with ``solve_banded`` to round-off and, on the x86-64 machines measured,
+    to the last bit; SciPy's checks of its arguments cost more than a LAPACK solve of a few hundred DOFs);
+    at any other by ``solve_banded``. Raises :class:`~scipy.linalg.LinAlgError` for a singular matrix, as
+    ``solve_banded`` does."""
+    band = system.band
+    u, n = band.u, band.n
+    if u != _continuation_kernels.BAND:
+        return solve_banded((u, u), general_band(system), np.stack([g, col], axis=1), check_finite=False)
+    lu = np.empty((n, 3 * u + 1))
+    _continuation_kernels.general_band(band.ab, system.mask, system.free, lu)
+    ipiv = np.empty(n, dtype=np.int64)
+    if _continuation_kernels.band_lu_factor(lu, ipiv) != 0:
+        raise LinAlgError("singular matrix")
+    rhs = np.empty((n, 2))
+    rhs[:, 0] = g
+    rhs[:, 1] = col
+    _continuation_kernels.band_lu_solve(lu, ipiv, rhs)
+    return rhs
+
+
 def solve_augmented(problem: ContinuationProblem, mu0: float, q0: np.ndarray, dof: int,
                     options: SolverOptions, length: Callable[[float], float] | None = None) -> Augmented:
     """Bordered Newton on ``(free DOFs, mu)`` with the extra equation ``q.ravel()[dof] = 0``.
@@ -193,8 +217,8 @@ def solve_augmented_numpy(problem: ContinuationProblem, mu0: float, q0: np.ndarr
     model = problem.model(mu)
     c = problem.constraints(mu)
     system = System(model, c.nodes)
+    system_nodes = c.nodes
     free = system.free
-    u = system.band.u
     tol, _, _ = tolerances(model, options)
     if length is None:
         length = _rod_length(problem)
@@ -215,7 +239,7 @@ def solve_augmented_numpy(problem: ContinuationProblem, mu0: float, q0: np.ndarr
         g = grad.ravel() * free
         col = problem.column(q, mu, model, system.band) * free
         try:
-            sol = solve_banded((u, u), general_band(system), np.stack([-g, col], axis=1), check_finite=False)
+            sol = _band_solve(system, -g, col)
         except (LinAlgError, ValueError):
             break
         a, b = sol[:, 0], sol[:, 1]
@@ -237,8 +261,16 @@ def solve_augmented_numpy(problem: ContinuationProblem, mu0: float, q0: np.ndarr
         # corrections after the shape predictor are small: a plain update, constrained nodes moved
         q = c.apply(q + dq_free)
         if new_model is not model:
+            # a rod of the same size and bandwidth under the same nodes keeps the system (its Hessian is
+            # written afresh by every evaluation)
+            same = (new_model.n_dof == model.n_dof and new_model.bandwidth == model.bandwidth
+                    and np.array_equal(c.nodes, system_nodes))
             model = new_model
-            system = System(model, c.nodes)
+            if same:
+                system.model = model
+            else:
+                system = System(model, c.nodes)
+                system_nodes = c.nodes
         if done:
             converged = True
             break

@@ -46,21 +46,31 @@ class RodModel:
             if not getattr(self, name) > 0:
                 raise ValueError(f"{name} must be positive, got {getattr(self, name)!r}")
         kb = np.asarray(self.kb, dtype=float)
-        if kb.shape not in ((), (self.n_edges - 1,)) or not np.all(kb > 0):
-            raise ValueError(f"kb must be positive, one value or one per interior node ({self.n_edges - 1}), "
-                             f"got shape {kb.shape}, min {np.min(kb) if kb.size else None}")
-        if kb.ndim:
+        # one stiffness (the common case: the continuation builds a rod per iteration) is checked and spread
+        # without NumPy's reductions, which cost more than the rest of the construction on a scalar
+        scalar = kb.ndim == 0
+        if scalar:
+            kb_max = float(kb)
+            if not kb_max > 0:
+                raise ValueError(f"kb must be positive, one value or one per interior node ({self.n_edges - 1}), "
+                                 f"got shape {kb.shape}, min {kb_max}")
+            kb_nodes = np.full(self.n_edges - 1, kb_max)
+        else:
+            if kb.shape != (self.n_edges - 1,) or not np.all(kb > 0):
+                raise ValueError(f"kb must be positive, one value or one per interior node ({self.n_edges - 1}), "
+                                 f"got shape {kb.shape}, min {np.min(kb) if kb.size else None}")
             object.__setattr__(self, "kb", kb)
+            kb_max = float(np.max(kb))
+            kb_nodes = np.ascontiguousarray(kb, dtype=float)
         w = np.asarray(self.node_weights, dtype=float)
         if w.shape != (self.n_edges + 1,):
             raise ValueError(f"node_weights must have {self.n_edges + 1} entries, got shape {w.shape}")
         object.__setattr__(self, "node_weights", w)
         base = (StretchingEnergy(self.ks, self.dl), BendingEnergy(self.kb, self.dl), GravityEnergy(w))
-        object.__setattr__(self, "_kb_nodes", np.ascontiguousarray(np.broadcast_to(kb, (self.n_edges - 1,)),
-                                                                   dtype=float))
+        object.__setattr__(self, "_kb_nodes", kb_nodes)
         object.__setattr__(self, "terms", base + tuple(self.extra_terms))
         length = self.n_edges * self.dl
-        object.__setattr__(self, "_force_scale", max(float(w.sum()), float(np.max(self.kb)) / length**2))
+        object.__setattr__(self, "_force_scale", max(float(w.sum()), kb_max / length**2))
 
     @classmethod
     def uniform(
@@ -169,9 +179,10 @@ class Constraints:
         pos = np.asarray(self.positions, dtype=float).reshape(-1, 2)
         if len(nodes) != len(pos):
             raise ValueError(f"{len(nodes)} nodes but {len(pos)} positions")
-        if len(np.unique(nodes)) != len(nodes):
+        # a set of a few nodes, and the array's own method: NumPy's unique and all cost more on a handful
+        if len(set(nodes.tolist())) != len(nodes):
             raise ValueError(f"a node is constrained twice: {nodes.tolist()}")
-        if not np.all(np.isfinite(pos)):
+        if not np.isfinite(pos).all():
             raise ValueError(f"prescribed positions must be finite, got {pos.tolist()}")
         object.__setattr__(self, "nodes", nodes)
         object.__setattr__(self, "positions", pos)
