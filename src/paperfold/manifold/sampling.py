@@ -196,7 +196,12 @@ def _free_length(grip, cfg: SampleConfig, n: int) -> cont.FreeLength:
     """The augmented unknown ``mu``: ``l_s`` itself at a fixed grip, with ``n`` edges (the unknowns keep their
     size while ``l_s`` changes)."""
     grip = np.asarray(grip, dtype=float)
-    return cont.FreeLength(lambda mu: suspended_model(mu, cfg, n), lambda mu: _constraints(mu, mu / n, grip))
+    # suspended_model(mu, cfg, n) and _constraints(mu, mu / n, grip), as a rod scaled by mu (solved compiled)
+    factors = np.ones(n + 2)
+    factors[0], factors[1], factors[-1] = 0.0, 0.5, 0.5
+    zero = np.zeros(2)
+    return cont.ScaledRod(n + 1, n, cfg.ks, KB_BAR, WEIGHT_BAR, factors, [0, 1, -1], [zero, zero, grip],
+                          [[1.0, 0.0], [1.0, 0.0], zero], [[1.0, 0.0], zero, zero])
 
 
 def _solve(problem, mu0: float, q0: np.ndarray, cfg: SampleConfig, ls: float | None = None

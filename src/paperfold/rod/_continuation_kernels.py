@@ -21,6 +21,7 @@ import numpy as np
 from paperfold.rod._kernels import _free_max, _polar_back, _polar_chain, band_mask, rod_evaluate
 
 __all__ = ["BAND", "band_lu_factor", "band_lu_solve", "general_band", "grip_line_solve", "polar_predictor",
+           "scaled_rod_solve",
            "unwrapped_angle_range"]
 
 
@@ -288,3 +289,117 @@ def unwrapped_angle_range(q):
         if v > hi:
             hi = v
     return math.atan2(q[1, 1] - q[0, 1], q[1, 0] - q[0, 0]), lo, hi
+
+
+@numba.njit(cache=True, inline="always", error_model="numpy")
+def _scaled_rod(mu, divisor, wpl, factors, base, per_mu, per_dl, w, positions):
+    """Into ``w`` and ``positions``: the node weights ``(wpl dl) factors`` and the constrained positions
+    ``(base + per_mu mu) + per_dl dl`` of a :class:`~paperfold.rod.continuation.ScaledRod` at ``mu``; returns
+    ``dl = mu / divisor``."""
+    dl = mu / divisor
+    c = wpl * dl
+    for i in range(w.shape[0]):
+        w[i] = c * factors[i]
+    for k in range(positions.shape[0]):
+        for r in range(2):
+            positions[k, r] = (base[k, r] + per_mu[k, r] * mu) + per_dl[k, r] * dl
+    return dl
+
+
+@numba.njit(cache=True, error_model="numpy")
+def scaled_rod_solve(q0, divisor, ks, kb, wpl, factors, nodes, base, per_mu, per_dl, mu0, dof, tol, xtol, size,
+                     max_iter):
+    """Bordered Newton on ``(free DOFs, mu)`` of a :class:`~paperfold.rod.continuation.ScaledRod` (a rod whose
+    edge length, node weights and constrained positions :func:`_scaled_rod` gives from ``mu``), with the extra
+    equation ``q.ravel()[dof] = 0``: :func:`paperfold.rod.continuation.solve_augmented_numpy`'s iteration with its
+    arithmetic (the column ``d grad / d mu`` by its central difference, the rod's own three energies of bandwidth
+    :data:`BAND`, the band LU of :func:`band_lu_factor`, the same stopping rules; ``xtol`` absolute, ``size`` the
+    length a step may not exceed half of).
+
+    Returns ``(q, mu, grad, converged, iterations)``, ``grad`` evaluated at the answer; ``converged`` is the Newton
+    loop's verdict (the caller checks the residual's floor and the strain).
+    """
+    n_nodes = q0.shape[0]
+    n = 2 * n_nodes
+    u = BAND
+    ab = np.zeros((u + 1, n))
+    no_band = np.zeros((u + 1, 1))
+    free = np.ones(n, dtype=np.bool_)
+    for k in range(nodes.shape[0]):
+        free[2 * nodes[k]] = False
+        free[2 * nodes[k] + 1] = False
+    mask = band_mask(free, np.zeros((u + 1, n), dtype=np.bool_))
+    lu = np.empty((n, 3 * u + 1))
+    ipiv = np.empty(n, dtype=np.int64)
+    rhs = np.empty((n, 2))
+    w = np.empty(n_nodes)
+    positions = np.empty((nodes.shape[0], 2))
+    mu = mu0
+    dl = _scaled_rod(mu, divisor, wpl, factors, base, per_mu, per_dl, w, positions)
+    q = q0.copy()
+    for k in range(nodes.shape[0]):
+        q[nodes[k], 0] = positions[k, 0]
+        q[nodes[k], 1] = positions[k, 1]
+    prev_step = 0.0
+    converged = False
+    it = 0
+    for it in range(1, max_iter + 1):
+        _, grad = rod_evaluate(q, dl, ks, kb, w, ab, True)
+        gf = grad.ravel()
+        res = _free_max(gf, free)
+        if res <= tol and abs(q.ravel()[dof]) <= 1e-5 * xtol:
+            converged = True
+            it -= 1
+            break
+        # the column: the gradient's central difference in mu, the constrained nodes moved with it
+        h = 1e-5 * mu
+        wm = np.empty(n_nodes)
+        pm = np.empty((nodes.shape[0], 2))
+        gpm = np.empty((2, n))
+        for s in range(2):
+            m = mu + h if s == 0 else mu - h
+            dlm = _scaled_rod(m, divisor, wpl, factors, base, per_mu, per_dl, wm, pm)
+            qm = q.copy()
+            for k in range(nodes.shape[0]):
+                qm[nodes[k], 0] = pm[k, 0]
+                qm[nodes[k], 1] = pm[k, 1]
+            _, gm = rod_evaluate(qm, dlm, ks, kb, wm, no_band, False)
+            gpm[s] = gm.ravel()
+        for i in range(n):
+            f = 1.0 if free[i] else 0.0
+            rhs[i, 0] = -(gf[i] * f)
+            rhs[i, 1] = ((gpm[0, i] - gpm[1, i]) / (2 * h)) * f
+        general_band(ab, mask, free, lu)
+        if band_lu_factor(lu, ipiv) != 0:
+            break
+        band_lu_solve(lu, ipiv, rhs)
+        # H dq + col dmu = -g and q_dof + dq_dof = 0, with dq = a - b dmu
+        dmu = (q.ravel()[dof] + rhs[dof, 0]) / rhs[dof, 1]
+        dq = np.empty(n)
+        step_norm = 0.0
+        finite = True
+        for i in range(n):
+            dq[i] = rhs[i, 0] - rhs[i, 1] * dmu
+            a = abs(dq[i])
+            if not np.isfinite(a):
+                finite = False
+            elif a > step_norm:
+                step_norm = a
+        if abs(dmu) > step_norm:
+            step_norm = abs(dmu)
+        if not (finite and np.isfinite(dmu) and np.isfinite(step_norm)) or step_norm > 0.5 * size:
+            break
+        forecast = math.pow(step_norm, 3.0) / math.pow(prev_step, 2.0) if prev_step else np.inf
+        done = step_norm <= xtol or forecast <= xtol
+        prev_step = step_norm
+        mu = mu + dmu
+        dl = _scaled_rod(mu, divisor, wpl, factors, base, per_mu, per_dl, w, positions)
+        q = q + dq.reshape(q.shape)
+        for k in range(nodes.shape[0]):
+            q[nodes[k], 0] = positions[k, 0]
+            q[nodes[k], 1] = positions[k, 1]
+        if done:
+            converged = True
+            break
+    _, grad = rod_evaluate(q, dl, ks, kb, w, no_band, False)
+    return q, mu, grad, converged, it

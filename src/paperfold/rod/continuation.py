@@ -30,7 +30,7 @@ _EPS = float(np.finfo(float).eps)
 unwrapped_angle_range = _continuation_kernels.unwrapped_angle_range
 
 __all__ = ["Augmented", "ContinuationProblem", "FreeLength", "GripLine", "family_tangent", "general_band",
-           "polar_predictor", "polar_predictor_numpy", "solve_augmented", "solve_augmented_numpy",
+           "polar_predictor", "polar_predictor_numpy", "ScaledRod", "solve_augmented", "solve_augmented_numpy",
            "unwrapped_angle_range"]
 
 
@@ -95,6 +95,38 @@ class FreeLength:
         for m in (mu + h, mu - h):
             out.append(self.model(m).evaluate(self.constraints(m).apply(q))[1].ravel())
         return (out[0] - out[1]) / (2 * h)
+
+
+class ScaledRod(FreeLength):
+    """A :class:`FreeLength` whose rod is one of fixed ``n_edges`` and stiffnesses, scaled by ``mu``: edge length
+    ``dl = mu / divisor``, node weights ``(weight_per_length dl) weight_factors`` and the constrained ``nodes`` at
+    ``(base + per_mu mu) + per_dl dl`` (``(k, 2)`` arrays each). :func:`solve_augmented` solves it compiled
+    (:func:`paperfold.rod._continuation_kernels.scaled_rod_solve`, the NumPy loop's arithmetic); :meth:`model`
+    and :meth:`constraints` build the same rod and constraints for the NumPy loop and the callers."""
+
+    def __init__(self, n_edges: int, divisor: float, ks: float, kb: float, weight_per_length: float,
+                 weight_factors, nodes, base, per_mu, per_dl):
+        self.n_edges = int(n_edges)
+        self.divisor = float(divisor)
+        self.ks, self.kb, self.weight_per_length = float(ks), float(kb), float(weight_per_length)
+        self.weight_factors = np.ascontiguousarray(weight_factors, dtype=float)
+        if self.weight_factors.shape != (self.n_edges + 1,):
+            raise ValueError(f"weight_factors must have {self.n_edges + 1} entries, got {self.weight_factors.shape}")
+        self.nodes = np.asarray(nodes, dtype=int).reshape(-1)
+        self.base, self.per_mu, self.per_dl = (np.ascontiguousarray(np.reshape(a, (-1, 2)), dtype=float)
+                                               for a in (base, per_mu, per_dl))
+        if not len(self.nodes) == len(self.base) == len(self.per_mu) == len(self.per_dl):
+            raise ValueError("nodes, base, per_mu and per_dl must have one entry per constrained node")
+        super().__init__(self._model, self._constraints)
+
+    def _model(self, mu: float) -> RodModel:
+        dl = mu / self.divisor
+        return RodModel(n_edges=self.n_edges, dl=dl, ks=self.ks, kb=self.kb,
+                        node_weights=(self.weight_per_length * dl) * self.weight_factors)
+
+    def _constraints(self, mu: float) -> Constraints:
+        dl = mu / self.divisor
+        return Constraints(self.nodes, (self.base + self.per_mu * mu) + self.per_dl * dl)
 
 
 class Augmented(NamedTuple):
@@ -164,6 +196,8 @@ def solve_augmented(problem: ContinuationProblem, mu0: float, q0: np.ndarray, do
     if (isinstance(problem, GripLine) and not problem.model(mu0).extra_terms
             and problem.model(mu0).bandwidth == _continuation_kernels.BAND):
         return _solve_grip_line(problem, mu0, q0, dof, options, length)
+    if isinstance(problem, ScaledRod):
+        return _solve_scaled_rod(problem, mu0, q0, dof, options, length)
     return solve_augmented_numpy(problem, mu0, q0, dof, options, length)
 
 
@@ -207,6 +241,33 @@ def _solve_grip_line(problem: GripLine, mu0: float, q0: np.ndarray, dof: int, op
     # a non-finite q has an infinite strain
     converged = converged and res <= _residual_floor(model, float(length(mu))) and strain <= options.max_strain
     return Augmented(q, float(mu), grad, bool(converged), int(it), float(res))
+
+
+def _solve_scaled_rod(problem: ScaledRod, mu0: float, q0: np.ndarray, dof: int, options: SolverOptions,
+                      length: Callable[[float], float] | None) -> Augmented:
+    """:func:`solve_augmented` of a :class:`ScaledRod` by the compiled kernel."""
+    mu0 = float(mu0)
+    model = problem.model(mu0)
+    tol, _, _ = tolerances(model, options)
+    length = length or _rod_length(problem)
+    size = float(length(mu0))
+    q0 = np.ascontiguousarray(q0, dtype=float)
+    if q0.shape != (model.n_nodes, 2):
+        raise ValueError(f"q0 must have shape {(model.n_nodes, 2)}, got {q0.shape}")
+    problem.constraints(mu0).check(model.n_nodes)
+    q, mu, grad, converged, it = _continuation_kernels.scaled_rod_solve(
+        q0, problem.divisor, problem.ks, model._kb_nodes, problem.weight_per_length, problem.weight_factors,
+        np.mod(problem.nodes, model.n_nodes), problem.base, problem.per_mu, problem.per_dl, mu0, int(dof), tol,
+        options.xtol * size, size, int(options.max_iter))
+    final = problem.model(float(mu))
+    free = np.ones(q.size, dtype=bool)
+    nodes = np.mod(problem.nodes, model.n_nodes)
+    free[2 * nodes] = False
+    free[2 * nodes + 1] = False
+    res = residual(grad, free)
+    converged = (converged and bool(np.all(np.isfinite(q))) and res <= _residual_floor(final, float(length(mu)))
+                 and final.max_strain(q) <= options.max_strain)
+    return Augmented(q, float(mu), grad, bool(converged), int(it), res)
 
 
 def solve_augmented_numpy(problem: ContinuationProblem, mu0: float, q0: np.ndarray, dof: int,
