@@ -139,3 +139,75 @@ def test_margins_are_the_tangent_angles(chain):
         # the compiled margins against NumPy's angles: two implementations, equal to round-off (SIMD paths differ
         # between CPUs)
         np.testing.assert_allclose(st.margins, (st.q[2:, 1].min(), th.min(), th.max()), rtol=1e-14, atol=1e-14)
+
+
+def _length_problems(fam):
+    """Moves of l_s at a fixed grip (the sampler's and the path verification's free-length solves): from each
+    state to grips a short way off its own, along and across the family."""
+    out = []
+    for a, b in zip(fam.states[:-1:3], fam.states[1::3]):
+        n = len(a.q) - 2
+        for h in (0.5, 1.0, 2.0):
+            out.append((sm._free_length(a.grip + h * (b.grip - a.grip), CFG, n), a))
+        out.append((sm._free_length(a.grip + 0.02 * np.array([1.0, -1.0]), CFG, n), a))
+    return out
+
+
+def test_the_scaled_rod_is_the_suspended_region():
+    """ScaledRod's rod and constraints at any l_s are suspended_model's and the sampler's (to 2 ulps)."""
+    grip = np.array([0.9, 0.55])
+    for ls, n in ((1.3, 104), (2.7777, 223)):
+        p = sm._free_length(grip, CFG, n)
+        a, b = p.model(ls), sm.suspended_model(ls, CFG, n)
+        assert isinstance(p, continuation.ScaledRod)
+        assert a.n_edges == b.n_edges and a.kb == b.kb and a.ks == b.ks
+        np.testing.assert_array_max_ulp(a.dl, b.dl, maxulp=2)
+        np.testing.assert_array_max_ulp(a.node_weights, b.node_weights, maxulp=2)
+        c = sm._constraints(ls, ls / n, grip)
+        assert np.array_equal(p.constraints(ls).nodes, c.nodes)
+        np.testing.assert_array_max_ulp(p.constraints(ls).positions, c.positions, maxulp=2)
+
+
+def test_compiled_free_length_solve_is_the_numpy_iteration(chain):
+    opts = SolverOptions(rtol=CFG.rtol, xtol=1e-8, max_iter=CFG.max_iter)
+    problems = _length_problems(chain)
+    verdicts = []
+    for prob, st in problems:
+        a = continuation.solve_augmented(prob, st.ls, st.q, sm.Z2, opts, lambda mu: mu)
+        b = continuation.solve_augmented_numpy(prob, st.ls, st.q, sm.Z2, opts, lambda mu: mu)
+        assert a.converged == b.converged and a.iterations == b.iterations
+        assert abs(a.mu - b.mu) <= 1e-12 * st.ls
+        assert np.max(np.abs(a.q - b.q)) <= 1e-12 * st.ls
+        assert np.max(np.abs(a.grad - b.grad)) <= 1e-6 * np.max(np.abs(b.grad))
+        assert a.residual_norm == pytest.approx(b.residual_norm, rel=1e-6, abs=1e-9)
+        verdicts.append(a.converged)
+    assert any(verdicts)
+
+
+def test_a_free_length_solve_runs_compiled(chain, monkeypatch):
+    """solve_augmented of the sampler's free-length problem takes the compiled kernel, not the NumPy loop."""
+    opts = SolverOptions(rtol=CFG.rtol, xtol=1e-8, max_iter=CFG.max_iter)
+    prob, st = _length_problems(chain)[0]
+    expected = continuation.solve_augmented_numpy(prob, st.ls, st.q, sm.Z2, opts, lambda mu: mu)
+
+    def refuse(*args, **kwargs):
+        raise AssertionError("the NumPy loop ran")
+
+    monkeypatch.setattr(continuation, "solve_augmented_numpy", refuse)
+    got = continuation.solve_augmented(prob, st.ls, st.q, sm.Z2, opts, lambda mu: mu)
+    assert got.converged == expected.converged and abs(got.mu - expected.mu) <= 1e-12 * st.ls
+
+
+def test_the_numpy_loop_solves_like_solve_banded(chain):
+    """The NumPy loop's factor-once solve of its two right-hand sides is scipy's solve_banded's (to round-off)."""
+    from paperfold.rod.statics import System
+
+    st = chain.states[len(chain.states) // 2]
+    model = sm.suspended_model(chain.ls, CFG, len(st.q) - 2)
+    system = System(model, np.array([0, 1, len(st.q) - 1]))
+    model.evaluate(st.q, system.band)
+    rng = np.random.default_rng(3)
+    g, col = (rng.standard_normal(system.band.n) * system.free for _ in range(2))
+    want = solve_banded((5, 5), continuation.general_band(system), np.stack([g, col], axis=1))
+    got = continuation._band_solve(system, g, col)
+    np.testing.assert_allclose(got, want, rtol=1e-9, atol=1e-12 * np.max(np.abs(want)))
