@@ -8,8 +8,10 @@ fixed, so the linear systems are banded LU solves, not the Cholesky factors of t
 position tolerances are the loop's (:func:`paperfold.rod.statics.tolerances`' ``rtol`` and ``xtol``).
 
 A :class:`GripLine` on a rod with only its own three energies is solved by the compiled kernel
-(:func:`paperfold.rod._continuation_kernels.grip_line_solve`, the force-manifold sampler's hot loop); every other
-problem by the same iteration in NumPy and LAPACK (:func:`solve_augmented_numpy`, also the kernel's reference).
+(:func:`paperfold.rod._continuation_kernels.grip_line_solve`, the force-manifold sampler's hot loop), a
+:class:`ScaledRod` (the suspended region's length moved at a fixed grip: the sampler's and the path verification's
+second move) by :func:`paperfold.rod._continuation_kernels.scaled_rod_solve`; every other problem by the same
+iteration in NumPy (:func:`solve_augmented_numpy`, also the kernels' reference).
 """
 
 from __future__ import annotations
