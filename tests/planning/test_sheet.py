@@ -437,35 +437,3 @@ def test_the_cardboard_stand_up_keeps_the_horizontal_force_zero_and_does_not_sli
     ex = execute(poses, length, length, 0.2159, lgb, mu_s=0.12, mu_k=0.12)
     assert ex.status == "completed" and ex.snap_events == 0
     assert abs(ex.summary()["sliding_m"]) < 1e-4
-
-
-def test_the_flips_copies_carry_no_records_of_the_way_up(monkeypatch):
-    """Each flip's move is a copy of the simulator at the top of the lift curve: the copy carries only its last
-    record (the simulator reads no other, the move only its own), so that copying it costs no more than its state."""
-    import copy
-    import types
-
-    from paperfold.planning import liftoff
-    from paperfold.planning.sheet import lift_curve
-    from paperfold.rod.sheet_simulator import SheetSimulator
-
-    lift = lift_curve(ls_max=2.0, ls_step=0.02)
-    xs, zs = np.arange(0.0, 3.0 + 1e-9, H), np.arange(0.0, 2.0 + 1e-9, H)
-    X, Z = np.meshgrid(xs, zs, indexing="ij")
-    fields = {"fx_bar": np.zeros_like(X), "fn_bar": np.ones_like(X), "ls_bar": np.ones_like(X),
-              "alpha": 1.0 + 0 * X, "kappa_bar_max": np.full_like(X, 0.5)}
-    sm = SheetManifold(GridManifold(0.0, 0.0, H, H, fields), lift, Workspace.from_rings([[[0, 0], [3, 0], [3, 2],
-                                                                                          [0, 2]]]))
-    lim = SheetLimits(length_bar=3.0, ls_max_bar=2.8, kappa_max_bar=20.0, jaw_depth_bar=0.0, jaw_clearance_bar=0.0)
-    copied = []
-
-    def counting(obj, *a):
-        if isinstance(obj, SheetSimulator):
-            copied.append(len(obj.records))
-        return copy.deepcopy(obj, *a)
-
-    monkeypatch.setattr(liftoff, "copy", types.SimpleNamespace(deepcopy=counting))
-    lib = liftoff.build_liftoff(sm, lim, {"name": "X", "length_m": 0.15, "lgb_m": 0.05, "profile": "uniform"},
-                                radius_bar=0.9, ls_from=[1.9], spacing_bar=0.4, demand_cap=2 * liftoff.STICK_MU)
-    assert len(copied) == len(lib.entry) == 3 and max(copied) == 1
-    assert np.isfinite(lib.move_demand).all(axis=1).any()

@@ -239,9 +239,6 @@ def build_liftoff(sm, limits, paper: dict, *, radius_bar: float, ls_from, spacin
         except ExecutionError as e:
             up_failed.append({"ls_bar": ls_f, "error": str(e)})
             continue
-        # each entry's move reads only its own records, and the simulator only the last one (the energy of a
-        # snap): the copies below need not carry the way up's
-        sim.records = sim.records[-1:]
         for e_pose in entries:
             s = copy.deepcopy(sim)
             s.keep_shapes, s.shapes = True, []
@@ -355,7 +352,6 @@ def build_standups(sm, limits, paper: dict, *, ls_from: float, stand: tuple[floa
             s2.move_to(*target)
         tf = np.array([r.table_force for r in s2.records[n0:]]).reshape(-1, 2)
         d = float(np.max(np.abs(tf[:, 0]) / np.maximum(tf[:, 1], 1e-300))) if len(tf) else 0.0
-        s2.records = s2.records[-1:]  # the next step's copies need only the last (as the flips' do)
         return s2, np.array(s2.grip), d, _kappa(s2.sheet_q, s2.model.dl)
 
     shared: list = []
