@@ -8,8 +8,10 @@ fixed, so the linear systems are banded LU solves, not the Cholesky factors of t
 position tolerances are the loop's (:func:`paperfold.rod.statics.tolerances`' ``rtol`` and ``xtol``).
 
 A :class:`GripLine` on a rod with only its own three energies is solved by the compiled kernel
-(:func:`paperfold.rod._continuation_kernels.grip_line_solve`, the force-manifold sampler's hot loop); every other
-problem by the same iteration in NumPy and LAPACK (:func:`solve_augmented_numpy`, also the kernel's reference).
+(:func:`paperfold.rod._continuation_kernels.grip_line_solve`, the force-manifold sampler's hot loop), a
+:class:`ScaledRod` (the suspended region's length moved at a fixed grip: the sampler's and the path verification's
+second move) by :func:`paperfold.rod._continuation_kernels.scaled_rod_solve`; every other problem by the same
+iteration in NumPy (:func:`solve_augmented_numpy`, also the kernels' reference).
 """
 
 from __future__ import annotations
@@ -30,7 +32,7 @@ _EPS = float(np.finfo(float).eps)
 unwrapped_angle_range = _continuation_kernels.unwrapped_angle_range
 
 __all__ = ["Augmented", "ContinuationProblem", "FreeLength", "GripLine", "family_tangent", "general_band",
-           "polar_predictor", "polar_predictor_numpy", "solve_augmented", "solve_augmented_numpy",
+           "polar_predictor", "polar_predictor_numpy", "ScaledRod", "solve_augmented", "solve_augmented_numpy",
            "unwrapped_angle_range"]
 
 
@@ -97,6 +99,38 @@ class FreeLength:
         return (out[0] - out[1]) / (2 * h)
 
 
+class ScaledRod(FreeLength):
+    """A :class:`FreeLength` whose rod is one of fixed ``n_edges`` and stiffnesses, scaled by ``mu``: edge length
+    ``dl = mu / divisor``, node weights ``(weight_per_length dl) weight_factors`` and the constrained ``nodes`` at
+    ``(base + per_mu mu) + per_dl dl`` (``(k, 2)`` arrays each). :func:`solve_augmented` solves it compiled
+    (:func:`paperfold.rod._continuation_kernels.scaled_rod_solve`, the NumPy loop's arithmetic); :meth:`model`
+    and :meth:`constraints` build the same rod and constraints for the NumPy loop and the callers."""
+
+    def __init__(self, n_edges: int, divisor: float, ks: float, kb: float, weight_per_length: float,
+                 weight_factors, nodes, base, per_mu, per_dl):
+        self.n_edges = int(n_edges)
+        self.divisor = float(divisor)
+        self.ks, self.kb, self.weight_per_length = float(ks), float(kb), float(weight_per_length)
+        self.weight_factors = np.ascontiguousarray(weight_factors, dtype=float)
+        if self.weight_factors.shape != (self.n_edges + 1,):
+            raise ValueError(f"weight_factors must have {self.n_edges + 1} entries, got {self.weight_factors.shape}")
+        self.nodes = np.asarray(nodes, dtype=int).reshape(-1)
+        self.base, self.per_mu, self.per_dl = (np.ascontiguousarray(np.reshape(a, (-1, 2)), dtype=float)
+                                               for a in (base, per_mu, per_dl))
+        if not len(self.nodes) == len(self.base) == len(self.per_mu) == len(self.per_dl):
+            raise ValueError("nodes, base, per_mu and per_dl must have one entry per constrained node")
+        super().__init__(self._model, self._constraints)
+
+    def _model(self, mu: float) -> RodModel:
+        dl = mu / self.divisor
+        return RodModel(n_edges=self.n_edges, dl=dl, ks=self.ks, kb=self.kb,
+                        node_weights=(self.weight_per_length * dl) * self.weight_factors)
+
+    def _constraints(self, mu: float) -> Constraints:
+        dl = mu / self.divisor
+        return Constraints(self.nodes, (self.base + self.per_mu * mu) + self.per_dl * dl)
+
+
 class Augmented(NamedTuple):
     """The answer of :func:`solve_augmented`."""
 
@@ -123,6 +157,30 @@ def general_band(system: System) -> np.ndarray:
     return ab
 
 
+def _band_solve(system: System, g: np.ndarray, col: np.ndarray) -> np.ndarray:
+    """``solve_banded((u, u), general_band(system), np.stack([g, col], axis=1))``, the matrix factored once for
+    both right-hand sides. At the rod's own bandwidth by the compiled LU
+    (:func:`paperfold.rod._continuation_kernels.band_lu_factor` and ``band_lu_solve``: LAPACK's ``dgbtf2`` and
+    ``dgbtrs`` written out, which agree with ``solve_banded`` to round-off and, on the x86-64 machines measured,
+    to the last bit; SciPy's checks of its arguments cost more than a LAPACK solve of a few hundred DOFs);
+    at any other by ``solve_banded``. Raises :class:`~scipy.linalg.LinAlgError` for a singular matrix, as
+    ``solve_banded`` does."""
+    band = system.band
+    u, n = band.u, band.n
+    if u != _continuation_kernels.BAND:
+        return solve_banded((u, u), general_band(system), np.stack([g, col], axis=1), check_finite=False)
+    lu = np.empty((n, 3 * u + 1))
+    _continuation_kernels.general_band(band.ab, system.mask, system.free, lu)
+    ipiv = np.empty(n, dtype=np.int64)
+    if _continuation_kernels.band_lu_factor(lu, ipiv) != 0:
+        raise LinAlgError("singular matrix")
+    rhs = np.empty((n, 2))
+    rhs[:, 0] = g
+    rhs[:, 1] = col
+    _continuation_kernels.band_lu_solve(lu, ipiv, rhs)
+    return rhs
+
+
 def solve_augmented(problem: ContinuationProblem, mu0: float, q0: np.ndarray, dof: int,
                     options: SolverOptions, length: Callable[[float], float] | None = None) -> Augmented:
     """Bordered Newton on ``(free DOFs, mu)`` with the extra equation ``q.ravel()[dof] = 0``.
@@ -140,6 +198,8 @@ def solve_augmented(problem: ContinuationProblem, mu0: float, q0: np.ndarray, do
     if (isinstance(problem, GripLine) and not problem.model(mu0).extra_terms
             and problem.model(mu0).bandwidth == _continuation_kernels.BAND):
         return _solve_grip_line(problem, mu0, q0, dof, options, length)
+    if isinstance(problem, ScaledRod):
+        return _solve_scaled_rod(problem, mu0, q0, dof, options, length)
     return solve_augmented_numpy(problem, mu0, q0, dof, options, length)
 
 
@@ -185,6 +245,33 @@ def _solve_grip_line(problem: GripLine, mu0: float, q0: np.ndarray, dof: int, op
     return Augmented(q, float(mu), grad, bool(converged), int(it), float(res))
 
 
+def _solve_scaled_rod(problem: ScaledRod, mu0: float, q0: np.ndarray, dof: int, options: SolverOptions,
+                      length: Callable[[float], float] | None) -> Augmented:
+    """:func:`solve_augmented` of a :class:`ScaledRod` by the compiled kernel."""
+    mu0 = float(mu0)
+    model = problem.model(mu0)
+    tol, _, _ = tolerances(model, options)
+    length = length or _rod_length(problem)
+    size = float(length(mu0))
+    q0 = np.ascontiguousarray(q0, dtype=float)
+    if q0.shape != (model.n_nodes, 2):
+        raise ValueError(f"q0 must have shape {(model.n_nodes, 2)}, got {q0.shape}")
+    problem.constraints(mu0).check(model.n_nodes)
+    q, mu, grad, converged, it = _continuation_kernels.scaled_rod_solve(
+        q0, problem.divisor, problem.ks, model._kb_nodes, problem.weight_per_length, problem.weight_factors,
+        np.mod(problem.nodes, model.n_nodes), problem.base, problem.per_mu, problem.per_dl, mu0, int(dof), tol,
+        options.xtol * size, size, int(options.max_iter))
+    final = problem.model(float(mu))
+    free = np.ones(q.size, dtype=bool)
+    nodes = np.mod(problem.nodes, model.n_nodes)
+    free[2 * nodes] = False
+    free[2 * nodes + 1] = False
+    res = residual(grad, free)
+    converged = (converged and bool(np.all(np.isfinite(q))) and res <= _residual_floor(final, float(length(mu)))
+                 and final.max_strain(q) <= options.max_strain)
+    return Augmented(q, float(mu), grad, bool(converged), int(it), res)
+
+
 def solve_augmented_numpy(problem: ContinuationProblem, mu0: float, q0: np.ndarray, dof: int,
                           options: SolverOptions, length: Callable[[float], float] | None = None) -> Augmented:
     """:func:`solve_augmented` in NumPy and LAPACK, for any :class:`ContinuationProblem` (the compiled
@@ -193,8 +280,8 @@ def solve_augmented_numpy(problem: ContinuationProblem, mu0: float, q0: np.ndarr
     model = problem.model(mu)
     c = problem.constraints(mu)
     system = System(model, c.nodes)
+    system_nodes = c.nodes
     free = system.free
-    u = system.band.u
     tol, _, _ = tolerances(model, options)
     if length is None:
         length = _rod_length(problem)
@@ -215,7 +302,7 @@ def solve_augmented_numpy(problem: ContinuationProblem, mu0: float, q0: np.ndarr
         g = grad.ravel() * free
         col = problem.column(q, mu, model, system.band) * free
         try:
-            sol = solve_banded((u, u), general_band(system), np.stack([-g, col], axis=1), check_finite=False)
+            sol = _band_solve(system, -g, col)
         except (LinAlgError, ValueError):
             break
         a, b = sol[:, 0], sol[:, 1]
@@ -237,8 +324,16 @@ def solve_augmented_numpy(problem: ContinuationProblem, mu0: float, q0: np.ndarr
         # corrections after the shape predictor are small: a plain update, constrained nodes moved
         q = c.apply(q + dq_free)
         if new_model is not model:
+            # a rod of the same size and bandwidth under the same nodes keeps the system (its Hessian is
+            # written afresh by every evaluation)
+            same = (new_model.n_dof == model.n_dof and new_model.bandwidth == model.bandwidth
+                    and np.array_equal(c.nodes, system_nodes))
             model = new_model
-            system = System(model, c.nodes)
+            if same:
+                system.model = model
+            else:
+                system = System(model, c.nodes)
+                system_nodes = c.nodes
         if done:
             converged = True
             break
