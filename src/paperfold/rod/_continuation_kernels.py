@@ -167,6 +167,22 @@ def _place(q, nodes, positions, grip_k, gx, gz):
 
 
 @numba.njit(cache=True, error_model="numpy")
+def _bordered_workspace(n_nodes, nodes):
+    """The arrays of a bordered Newton solve on a rod of ``n_nodes`` whose ``nodes`` are held: the free DOFs, the
+    Hessian's band (bandwidth :data:`BAND`), the mask of its free entries, the band LU's factors and pivots, the two right-hand
+    sides."""
+    n = 2 * n_nodes
+    u = BAND
+    free = np.ones(n, dtype=np.bool_)
+    for k in range(nodes.shape[0]):
+        free[2 * nodes[k]] = False
+        free[2 * nodes[k] + 1] = False
+    mask = band_mask(free, np.zeros((u + 1, n), dtype=np.bool_))
+    return (free, np.zeros((u + 1, n)), mask, np.empty((n, 3 * u + 1)), np.empty(n, dtype=np.int64),
+            np.empty((n, 2)))
+
+
+@numba.njit(cache=True, error_model="numpy")
 def grip_line_solve(q0, dl, ks, kb, w, nodes, positions, grip_k, point, direction, mu0, dof, tol, xtol, size,
                     max_iter):
     """Bordered Newton on ``(free DOFs, mu)``: the constrained nodes ``nodes`` at ``positions``, the last node
@@ -180,15 +196,7 @@ def grip_line_solve(q0, dl, ks, kb, w, nodes, positions, grip_k, point, directio
     n_nodes = q0.shape[0]
     n = 2 * n_nodes
     u = BAND
-    ab = np.zeros((u + 1, n))
-    free = np.ones(n, dtype=np.bool_)
-    for k in range(nodes.shape[0]):
-        free[2 * nodes[k]] = False
-        free[2 * nodes[k] + 1] = False
-    mask = band_mask(free, np.zeros((u + 1, n), dtype=np.bool_))
-    lu = np.empty((n, 3 * u + 1))
-    ipiv = np.empty(n, dtype=np.int64)
-    rhs = np.empty((n, 2))
+    free, ab, mask, lu, ipiv, rhs = _bordered_workspace(n_nodes, nodes)
     mu = mu0
     q = q0.copy()
     _place(q, nodes, positions, grip_k, point[0] + mu * direction[0], point[1] + mu * direction[1])
@@ -322,16 +330,8 @@ def scaled_rod_solve(q0, divisor, ks, kb, wpl, factors, nodes, base, per_mu, per
     n_nodes = q0.shape[0]
     n = 2 * n_nodes
     u = BAND
-    ab = np.zeros((u + 1, n))
+    free, ab, mask, lu, ipiv, rhs = _bordered_workspace(n_nodes, nodes)
     no_band = np.zeros((u + 1, 1))
-    free = np.ones(n, dtype=np.bool_)
-    for k in range(nodes.shape[0]):
-        free[2 * nodes[k]] = False
-        free[2 * nodes[k] + 1] = False
-    mask = band_mask(free, np.zeros((u + 1, n), dtype=np.bool_))
-    lu = np.empty((n, 3 * u + 1))
-    ipiv = np.empty(n, dtype=np.int64)
-    rhs = np.empty((n, 2))
     w = np.empty(n_nodes)
     positions = np.empty((nodes.shape[0], 2))
     mu = mu0

@@ -218,6 +218,19 @@ def _residual_floor(model: RodModel, size: float) -> float:
     return 1e-4 * model.force_scale + 1e3 * _EPS * model.ks * (size + 1.0) / model.dl
 
 
+def _kernel_inputs(problem, model, options: SolverOptions, length: Callable[[float], float] | None, mu0: float,
+                   q0: np.ndarray) -> tuple:
+    """What a compiled solve of ``problem`` at ``mu0`` takes beside the rod: ``(tol, length, size, q0)``, the
+    tolerance, the length function and its value at ``mu0``, ``q0`` contiguous and of the rod's shape."""
+    tol, _, _ = tolerances(model, options)
+    length = length or _rod_length(problem)
+    size = float(length(mu0))
+    q0 = np.ascontiguousarray(q0, dtype=float)
+    if q0.shape != (model.n_nodes, 2):
+        raise ValueError(f"q0 must have shape {(model.n_nodes, 2)}, got {q0.shape}")
+    return tol, length, size, q0
+
+
 def _solve_grip_line(problem: GripLine, mu0: float, q0: np.ndarray, dof: int, options: SolverOptions,
                      length: Callable[[float], float] | None) -> Augmented:
     """:func:`solve_augmented` of a :class:`GripLine` by the compiled kernel."""
@@ -230,12 +243,7 @@ def _solve_grip_line(problem: GripLine, mu0: float, q0: np.ndarray, dof: int, op
     grip_k = np.flatnonzero(nodes == last)
     if not grip_k.size:
         raise ValueError(f"a GripLine's constraints must hold the last node ({last}), got nodes {c.nodes.tolist()}")
-    tol, _, _ = tolerances(model, options)
-    length = length or _rod_length(problem)
-    size = float(length(mu0))
-    q0 = np.ascontiguousarray(q0, dtype=float)
-    if q0.shape != (model.n_nodes, 2):
-        raise ValueError(f"q0 must have shape {(model.n_nodes, 2)}, got {q0.shape}")
+    tol, length, size, q0 = _kernel_inputs(problem, model, options, length, mu0, q0)
     q, mu, grad, converged, it, res, strain = _continuation_kernels.grip_line_solve(
         q0, model.dl, model.ks, model._kb_nodes, model.node_weights, nodes, c.positions,
         int(grip_k[0]), problem.point, problem.direction, mu0, int(dof), tol, options.xtol * size, size,
@@ -250,12 +258,7 @@ def _solve_scaled_rod(problem: ScaledRod, mu0: float, q0: np.ndarray, dof: int, 
     """:func:`solve_augmented` of a :class:`ScaledRod` by the compiled kernel."""
     mu0 = float(mu0)
     model = problem.model(mu0)
-    tol, _, _ = tolerances(model, options)
-    length = length or _rod_length(problem)
-    size = float(length(mu0))
-    q0 = np.ascontiguousarray(q0, dtype=float)
-    if q0.shape != (model.n_nodes, 2):
-        raise ValueError(f"q0 must have shape {(model.n_nodes, 2)}, got {q0.shape}")
+    tol, length, size, q0 = _kernel_inputs(problem, model, options, length, mu0, q0)
     problem.constraints(mu0).check(model.n_nodes)
     q, mu, grad, converged, it = _continuation_kernels.scaled_rod_solve(
         q0, problem.divisor, problem.ks, model._kb_nodes, problem.weight_per_length, problem.weight_factors,
