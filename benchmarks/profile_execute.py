@@ -20,7 +20,7 @@ sys.path.insert(0, str(Path(__file__).parent))
 from bench_execute import run  # noqa: E402  (the same execution as the speed benchmark)
 
 
-def profile(path, papers):
+def profile(path, config):
     """Execute ``path`` unperturbed, counting per step (``TableContact``'s counters): (summary, CPU seconds,
     Counter of solves, Newton iterations and energy evaluations)."""
     counts = Counter()
@@ -40,15 +40,15 @@ def profile(path, papers):
 
     contact.TableContact._step = counted_step
     try:
-        return (*run(path, papers), counts)
+        return (*run(path, config), counts)
     finally:
         contact.TableContact._step = step
 
 
 def main(paths):
-    papers = yaml.safe_load(open("config.yaml"))["papers"]
+    config = yaml.safe_load(open("config.yaml"))
     for path in paths:
-        s, cpu, c = profile(path, papers)
+        s, cpu, c = profile(path, config)
         kinds = ", ".join(f"{k} {c[k]} ({c[k + ' steps']} steps)" for k in
                           ("plain ok", "plain failed", "viscous ok", "viscous failed"))
         print(f"{path}: {cpu:.2f} CPU-s, {c['solves']} solves, {c['newton']} Newton iterations "
