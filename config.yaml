@@ -217,6 +217,8 @@ experiments:
   # every trial's inputs (waypoints, drawn perturbation, the sheet's length and width) scaled by 1 + rel * u, u uniform
   # in [-1, 1] per value (paperfold.experiments.grid.nudge_inputs): 0 is the nominal grid
   input_perturbation_rel: 0.0
-  # the rule grid_sensitivity (not part of `all`) runs the grid a second time nudged by this much and lists every trial
-  # whose status or fold changes (results/tables/grid_sensitivity.md, docs/experiments.md)
+  # every incomplete trial of the grid is run a second time nudged by this much, and fold_results marks it sensitive
+  # where its status then differs; the rule grid_sensitivity (not part of `all`) runs the whole grid a second time
+  # nudged by this much and lists every trial whose status or fold changes (results/tables/grid_sensitivity.md,
+  # docs/experiments.md)
   sensitivity_rel: 1.0e-12

@@ -488,8 +488,10 @@ class ExperimentsConfig(Section):
                     "nominal grid")
     sensitivity_rel: float = Field(
         1e-12, gt=0, le=1e-3, allow_inf_nan=False,
-        description="the nudge of the grid_sensitivity rule's second grid (results/tables/grid_sensitivity.md): "
-                    "a trial whose status changes under it sits at a knife's edge")
+        description="the nudge every incomplete trial of the grid is run again with (fold_results marks it "
+                    "sensitive where its status changes), and that of the grid_sensitivity rule's second grid "
+                    "(results/tables/grid_sensitivity.md): a trial whose status changes under it sits at a knife's "
+                    "edge")
 
     @model_validator(mode="after")
     def _checks(self):

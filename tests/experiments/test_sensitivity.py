@@ -100,3 +100,75 @@ def test_the_sensitivity_table_lists_each_trial_whose_status_or_fold_changes():
     assert "| CB_half | sheet_closed | 3 | completed → completed | 140.600 → 141.600 |" in md
     with pytest.raises(TrialsError, match="only one of the two grids"):
         grid_sensitivity(a, b.iloc[:3], 1e-12)
+
+
+def _probe_trajectory(tmp_path):
+    from paperfold.trajectory import Trajectory, write_trajectory
+
+    t = np.linspace(0, 1, 12)
+    path = tmp_path / "A4_half.csv"
+    write_trajectory(path, Trajectory(x_bar=0.2 + 0.6 * t, z_bar=0.6 + 0.9 * t, alpha=0.4 + 0.6 * t, lgb=0.048,
+                                      meta={"scenario": {"paper": "A4", "C_m": 0.297, "lgb_m": 0.048,
+                                                         "length_m": 0.297}}))
+    return path
+
+
+def _knife_edge(flip: bool, calls: list, completed: bool = False):
+    """A runner that stops at waypoint 5 on its nominal inputs; nudged (the sheet's length no longer the scenario's
+    0.297 m), it completes when ``flip``."""
+
+    def runner(inp):
+        nudged = inp.scenario.length != 0.297
+        calls.append(nudged)
+        done = completed or (flip and nudged)
+        n = len(inp.poses)
+        return {k: 0.0 for k in RESULT_FIELDS} | {
+            "fold_length_m": 0.1484 if done else 0.1512, "completed": done, "completed_waypoints": n if done else 5,
+            "waypoints": n, "snap_events": 0,
+            "failure": None if done else "no equilibrium at grip ... (residual 1.3e-03, tol 2.0e-10)"}
+
+    return runner
+
+
+@pytest.mark.parametrize("flip", [True, False])
+def test_an_incomplete_trial_is_run_again_nudged_and_marked_sensitive_where_its_status_flips(tmp_path, flip):
+    path = _probe_trajectory(tmp_path)
+    sc = experiment_scenario("A4_half", PAPERS)
+    calls = []
+    m = Method("probe", "{scenario}.csv", _knife_edge(flip, calls), open_loop=True)
+    r = run_trial(sc, m, 3, TrialSettings(seed=5, sensitivity_rel=1e-12), trajectory=path)
+    assert calls == [False, True]  # the nominal run, then the nudged one
+    assert r["status"] == "incomplete" and r["completed_waypoints"] == 5 and r["fold_length_m"] == 0.1512
+    assert r["sensitive"] is flip
+    assert r["nudged_status"] == ("completed" if flip else "incomplete")
+    assert r["nudged_fold_length_m"] == (0.1484 if flip else 0.1512)
+    # no second run: without a sensitivity_rel, on the nudged grid itself, or for a completed trial
+    for settings, completed in ((TrialSettings(seed=5), False),
+                                (TrialSettings(seed=5, input_perturbation_rel=1e-12, sensitivity_rel=1e-12), False),
+                                (TrialSettings(seed=5, sensitivity_rel=1e-12), True)):
+        calls.clear()
+        m2 = Method("probe", "{scenario}.csv", _knife_edge(True, calls, completed), open_loop=True)
+        r2 = run_trial(sc, m2, 3, settings, trajectory=path)
+        assert len(calls) == 1 and r2["sensitive"] is False and r2["nudged_status"] == ""
+        assert math.isnan(r2["nudged_fold_length_m"])
+    assert TrialSettings.from_config({"sensitivity_rel": 1e-12}).sensitivity_rel == 1e-12
+
+
+def test_the_fold_results_mark_the_sensitive_trials_with_what_decided_them(tmp_path):
+    from paperfold.experiments.tables import fold_results
+
+    path = _probe_trajectory(tmp_path)
+    sc = experiment_scenario("A4_half", PAPERS)
+    rows = []
+    for k, flip in enumerate((True, False, True)):
+        m = Method("sheet_open", "{scenario}.csv", _knife_edge(flip, []), open_loop=True)
+        rows.append(run_trial(sc, m, k, TrialSettings(seed=5, sensitivity_rel=1e-12), trajectory=path))
+    summ, md = fold_results(pd.DataFrame(rows))
+    assert summ["n_incomplete"].tolist() == [3] and summ["n_sensitive"].tolist() == [2]
+    assert "| 3 (2 sensitive) |" in md
+    marked = [line for line in md.splitlines() if line.startswith("- Sensitive: ")]
+    assert len(marked) == 2 and "trial 0" in marked[0] and "trial 2" in marked[1]
+    assert "nudged completed (fold 148.40 mm)" in marked[0] and "residual 1.3e-03, tol 2.0e-10" in marked[0]
+    # a table without the column (a grid of an older schema read back) marks nothing
+    _, plain = fold_results(pd.DataFrame(rows).drop(columns=["sensitive"]))
+    assert "| 3 |" in plain and "- Sensitive: " not in plain

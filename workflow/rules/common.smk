@@ -134,7 +134,8 @@ def execution_figure_inputs(wildcards):
 
 
 #: the keys of `experiments` that shape a trial's row (not which scenarios or methods the grid lists, nor figures)
-TRIAL_KEYS = ("trials", "seed", "mu_s", "mu_k", "spread", "resolution", "simulator", "input_perturbation_rel")
+TRIAL_KEYS = ("trials", "seed", "mu_s", "mu_k", "spread", "resolution", "simulator", "input_perturbation_rel",
+              "sensitivity_rel")
 
 
 def trial_settings():

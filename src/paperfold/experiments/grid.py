@@ -61,8 +61,8 @@ from paperfold.referee.core import (
 from paperfold.referee.planar.execute import execute, load_trajectory
 from paperfold.rod.sheet_simulator import ExecutionError
 
-__all__ = ["COLUMNS", "METHODS", "Method", "NUDGE_TAG", "OPTIONAL_FIELDS", "PLUGIN_MODULES", "RESULT_FIELDS",
-           "TrialInputs", "TrialSettings", "get_method", "nudge_inputs", "register_method", "run_open_loop",
+__all__ = ["COLUMNS", "METHODS", "Method", "NUDGE_TAG", "OPTIONAL_FIELDS", "PLUGIN_MODULES", "RECHECKED",
+           "RESULT_FIELDS", "TrialInputs", "TrialSettings", "get_method", "nudge_inputs", "register_method", "run_open_loop",
            "run_trial", "run_trials", "schema", "trial_seed", "write_shard"]
 
 #: what a runner returns (the execution's figures; ``run_trial`` adds the rest of the row)
@@ -88,6 +88,7 @@ COLUMNS = {
     "snap_energy_total_m": "float64", "snap_jump_max_m": "float64", "max_gripper_force_over_weight": "float64",
     "completed": "bool", "completed_waypoints": "int64", "waypoints": "int64", "failure": "string",
     "no_fold_reason": "string",
+    "sensitive": "bool", "nudged_status": "string", "nudged_fold_length_m": "float64",
     "cpu_seconds": "float64",
     "trajectory": "string", "trajectory_sha256": "string", "config_digest": "string", "code_version": "string",
 }
@@ -108,6 +109,9 @@ class TrialSettings:
     #: the relative size of the nudge of every trial's inputs (config experiments.input_perturbation_rel,
     #: :func:`nudge_inputs`); 0: the nominal grid
     input_perturbation_rel: float = 0.0
+    #: the nudge a trial of a :data:`RECHECKED` status is run again with (config experiments.sensitivity_rel,
+    #: :func:`run_trial`); 0: no second run
+    sensitivity_rel: float = 0.0
 
     @classmethod
     def from_config(cls, experiments: dict) -> TrialSettings:
@@ -125,7 +129,7 @@ class TrialSettings:
         return cls(int(e.get("seed", defaults.experiments.seed)), float(e.get("mu_s", defaults.experiments.mu_s)),
                    float(e.get("mu_k", defaults.experiments.mu_k)), dict(e.get("spread") or {}),
                    _set(e.get("resolution")), simulator, float(e.get("jaw_depth_m", defaults.robot.jaw.depth_m)),
-                   float(e.get("input_perturbation_rel") or 0.0))
+                   float(e.get("input_perturbation_rel") or 0.0), float(e.get("sensitivity_rel") or 0.0))
 
     def perturbation(self, seed: int, n_waypoints: int) -> Perturbation:
         """The perturbation of the trial with ``seed`` (:func:`~paperfold.referee.core.draw_perturbation` around
@@ -297,12 +301,61 @@ def _rms(a) -> float:
     return float(np.sqrt(np.mean(a ** 2))) if a.size else 0.0
 
 
+#: the statuses :func:`run_trial` checks against a nudge of the trial's inputs: an execution stopped short, where a
+#: solver ran out of its budget (no equilibrium, no settling) or a controller out of its margin
+RECHECKED = ("incomplete",)
+
+
+def _outcome(m: Method, scenario: Scenario, trial: int, path: Path, seed: int, settings: TrialSettings,
+             extra: dict | None, config: dict | None) -> tuple[dict, str, Perturbation, float | None]:
+    """One execution of a trial: the runner's result, the trial's status, the perturbation it ran with and the
+    ``L_gb`` its trajectory was planned for (None where there is no trajectory)."""
+    try:
+        poses, meta = load_trajectory(path)
+    except TrajectoryError as e:
+        meta = read_sidecar(path, ".json")
+        reason = meta.get("reason") or meta.get("error") or str(e)
+        return _nan_result(0, f"no trajectory: {reason}"), "no_trajectory", settings.perturbation(seed, 0), None
+    pert = settings.perturbation(seed, len(poses))
+    poses, pert, executed = nudge_inputs(settings.input_perturbation_rel, seed, poses, pert, scenario)
+    inp = TrialInputs(executed, m.name, int(trial), poses, meta, pert, settings, dict(extra or {}), dict(config or {}))
+    if abs(inp.c_m - scenario.c) > 1e-9:
+        raise ValueError(f"{path}: planned for C = {inp.c_m} m, but scenario {scenario.name} folds at "
+                         f"{scenario.c} m")
+    try:
+        res = m.runner(inp)
+    except InfeasibleTrajectory as e:  # refused before anything moved
+        return _nan_result(len(poses), str(e)), "infeasible", pert, inp.lgb_plan_m
+    except (TrajectoryError, ExecutionError, ValueError) as e:
+        return _nan_result(len(poses), f"{type(e).__name__}: {e}"), "error", pert, inp.lgb_plan_m
+    missing = [k for k in RESULT_FIELDS if k not in res]
+    if missing:
+        raise KeyError(f"method {m.name!r}'s runner returned no {missing}")
+    if res.get("status") in STATUSES:
+        status = res["status"]
+    elif INFEASIBLE_PREFIX in str(res.get("failure") or ""):  # a controller stopped by the jaw's refusal
+        status = "infeasible"
+    elif np.isnan(res["fold_length_m"]):
+        status = "no_fold"
+    else:
+        status = "completed" if res["completed"] else "incomplete"
+    if status == "no_fold" and not res.get("no_fold_reason") and res.get("failure"):
+        res = dict(res) | {"no_fold_reason": str(res["failure"])}
+    return res, status, pert, inp.lgb_plan_m
+
+
 def run_trial(scenario: Scenario, method: str | Method, trial: int, settings: TrialSettings,
               trajectory: str | Path | None = None, extra: dict | None = None, config: dict | None = None,
               config_digest: str = "", code_version: str = "") -> dict:
     """One trial's row (:data:`COLUMNS`). ``trajectory`` defaults to the method's file under
     ``results/trajectories``; ``extra`` the method's further inputs; ``config_digest``/``code_version`` are the
-    provenance the row carries."""
+    provenance the row carries.
+
+    A trial of a :data:`RECHECKED` status on the nominal grid is executed a second time with its inputs nudged by
+    ``settings.sensitivity_rel`` (:func:`nudge_inputs`): ``sensitive`` says whether that run's status differs (the
+    verdict is one of round-off), ``nudged_status`` and ``nudged_fold_length_m`` are its outcome; the row's figures
+    and ``cpu_seconds`` stay the nominal run's. Any other trial has ``sensitive`` False and no nudged outcome
+    (``grid_sensitivity`` nudges every trial)."""
     m = method if isinstance(method, Method) else get_method(method)
     path = Path(trajectory) if trajectory is not None else m.trajectory_path(scenario.plan)
     seed = trial_seed(settings.seed, scenario.name, trial)
@@ -312,43 +365,16 @@ def run_trial(scenario: Scenario, method: str | Method, trial: int, settings: Tr
            "trajectory": str(path), "trajectory_sha256": file_sha256(path) if path.is_file() else "",
            "config_digest": config_digest, "code_version": code_version}
     t0 = time.process_time()
-    try:
-        poses, meta = load_trajectory(path)
-    except TrajectoryError as e:
-        meta = read_sidecar(path, ".json")
-        reason = meta.get("reason") or meta.get("error") or str(e)
-        pert = settings.perturbation(seed, 0)
-        res, status = _nan_result(0, f"no trajectory: {reason}"), "no_trajectory"
-    else:
-        pert = settings.perturbation(seed, len(poses))
-        poses, pert, executed = nudge_inputs(settings.input_perturbation_rel, seed, poses, pert, scenario)
-        inp = TrialInputs(executed, m.name, int(trial), poses, meta, pert, settings, dict(extra or {}),
-                          dict(config or {}))
-        row["lgb_plan_m"] = inp.lgb_plan_m
-        if abs(inp.c_m - scenario.c) > 1e-9:
-            raise ValueError(f"{path}: planned for C = {inp.c_m} m, but scenario {scenario.name} folds at "
-                             f"{scenario.c} m")
-        try:
-            res = m.runner(inp)
-        except InfeasibleTrajectory as e:  # refused before anything moved
-            res, status = _nan_result(len(poses), str(e)), "infeasible"
-        except (TrajectoryError, ExecutionError, ValueError) as e:
-            res, status = _nan_result(len(poses), f"{type(e).__name__}: {e}"), "error"
-        else:
-            missing = [k for k in RESULT_FIELDS if k not in res]
-            if missing:
-                raise KeyError(f"method {m.name!r}'s runner returned no {missing}")
-            if res.get("status") in STATUSES:
-                status = res["status"]
-            elif INFEASIBLE_PREFIX in str(res.get("failure") or ""):  # a controller stopped by the jaw's refusal
-                status = "infeasible"
-            elif np.isnan(res["fold_length_m"]):
-                status = "no_fold"
-            else:
-                status = "completed" if res["completed"] else "incomplete"
-            if status == "no_fold" and not res.get("no_fold_reason") and res.get("failure"):
-                res = dict(res) | {"no_fold_reason": str(res["failure"])}
+    res, status, pert, lgb_plan = _outcome(m, scenario, trial, path, seed, settings, extra, config)
     cpu = time.process_time() - t0
+    if lgb_plan is not None:
+        row["lgb_plan_m"] = lgb_plan
+    row |= {"sensitive": False, "nudged_status": "", "nudged_fold_length_m": math.nan}
+    if status in RECHECKED and settings.sensitivity_rel > 0 and not settings.input_perturbation_rel:
+        nudged = dataclasses.replace(settings, input_perturbation_rel=settings.sensitivity_rel, sensitivity_rel=0.0)
+        res2, status2, _, _ = _outcome(m, scenario, trial, path, seed, nudged, extra, config)
+        row |= {"sensitive": status2 != status, "nudged_status": status2,
+                "nudged_fold_length_m": float(res2["fold_length_m"])}
     row |= {"mu_s_left": pert.mu_s[0], "mu_s_right": pert.mu_s[1], "mu_k_left": pert.mu_k[0],
             "mu_k_right": pert.mu_k[1], "lgb_scale": pert.lgb_scale,
             "jitter_rms_m": _rms(pert.jitter_m) if pert.jitter_m is not None and pert.jitter_m.size else 0.0,

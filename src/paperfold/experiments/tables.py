@@ -105,6 +105,7 @@ def summarise(df: pd.DataFrame, scenarios=None) -> pd.DataFrame:
                "n_incomplete": int((g["status"] == "incomplete").sum()),
                "n_no_fold": int((g["status"] == "no_fold").sum()),
                "n_infeasible": int((g["status"] == "infeasible").sum()),
+               "n_sensitive": int(g["sensitive"].fillna(False).astype(bool).sum()) if "sensitive" in g else 0,
                "snap_events": int(g["snap_events"].fillna(0).sum()),
                "snap_energy_max_m": _max(g, "snap_energy_max_m"), "snap_jump_max_m": _max(g, "snap_jump_max_m"),
                "cpu_seconds_mean": _stats(g["cpu_seconds"])[0]}
@@ -155,7 +156,7 @@ def fold_results(df: pd.DataFrame, scenarios=None) -> tuple[pd.DataFrame, str]:
     for r in summ.itertuples():
         lines.append(
             f"| {r.scenario} | {r.method} | {r.n_trials} | {r.n_failed} | {r.n_no_fold} | {r.n_infeasible} | "
-            f"{r.n_incomplete} | "
+            f"{r.n_incomplete}{f' ({r.n_sensitive} sensitive)' if r.n_sensitive else ''} | "
             f"{100 * r.target_fold_length_m:.2f} | {plus_minus(r.fold_length_mean, r.fold_length_std, 100, 2)} | "
             f"{plus_minus(r.fold_error_mean, r.fold_error_std, 1e3, 1)} | "
             f"{plus_minus(r.sliding_mean, r.sliding_std, 1e3, 1)} | "
@@ -178,9 +179,19 @@ def fold_results(df: pd.DataFrame, scenarios=None) -> tuple[pd.DataFrame, str]:
         "friction (this project's model of the paper's uneven table). In an incomplete trial the two halves may "
         "have stopped at different waypoints; its spin error then compares unlike states and can be large.",
     ]
+    notes.append("- *Sensitive*: an incomplete trial run a second time with every input nudged by "
+                 "experiments.sensitivity_rel (paperfold.experiments.grid.run_trial) whose status then differs: its "
+                 "verdict is one of round-off (the rule grid_sensitivity nudges every trial).")
     bad = summ[summ["failures"] != ""]
     for r in bad.itertuples():
         notes.append(f"- {r.scenario} / {r.method}: {r.failures}")
+    if "sensitive" in df:
+        flipped = df[df["sensitive"].fillna(False).astype(bool)]
+        for r in flipped.sort_values(["scenario", "method", "trial"], kind="stable").itertuples():
+            notes.append(f"- Sensitive: {r.scenario} / {r.method} trial {r.trial}: {r.status} "
+                         f"({r.completed_waypoints} of {r.waypoints} waypoints, fold {cell(1e3 * r.fold_length_m, '{:.2f}')} "
+                         f"mm), nudged {r.nudged_status} (fold {cell(1e3 * r.nudged_fold_length_m, '{:.2f}')} mm); "
+                         f"decided by: {str(r.failure)[:240]}")
     return summ, "\n".join(lines + notes) + "\n"
 
 
