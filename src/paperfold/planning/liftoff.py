@@ -30,7 +30,6 @@ by the same DER; the planner takes each stand-up within the limits as one more d
 
 from __future__ import annotations
 
-import copy
 import json
 import time
 from dataclasses import asdict, dataclass, field
@@ -240,7 +239,7 @@ def build_liftoff(sm, limits, paper: dict, *, radius_bar: float, ls_from, spacin
             up_failed.append({"ls_bar": ls_f, "error": str(e)})
             continue
         for e_pose in entries:
-            s = copy.deepcopy(sim)
+            s = sim.branch()
             s.keep_shapes, s.shapes = True, []
             d_k = np.full(len(t), np.inf)
             k_k = np.full(len(t), np.inf)
@@ -297,7 +296,7 @@ def _fx_zero(sim, z: float, alpha: float, x_guess: float, tol: float, max_iter: 
     vanish (within ``tol``), by the secant method from ``x_guess``; each trial is a move from ``sim``'s state."""
 
     def trial(x):
-        s = copy.deepcopy(sim)
+        s = sim.branch()
         s.move_to(x, z, alpha)
         return s.records[-1].force[0], s
 
@@ -348,7 +347,7 @@ def build_standups(sm, limits, paper: dict, *, ls_from: float, stand: tuple[floa
         if fx_zero:
             s2 = _fx_zero(s, target[0], target[1], x_guess, tol)
         else:
-            s2 = copy.deepcopy(s)
+            s2 = s.branch()
             s2.move_to(*target)
         tf = np.array([r.table_force for r in s2.records[n0:]]).reshape(-1, 2)
         d = float(np.max(np.abs(tf[:, 0]) / np.maximum(tf[:, 1], 1e-300))) if len(tf) else 0.0

@@ -32,6 +32,7 @@ gripper); there is no fold to measure, and :class:`SheetLost` stops the executio
 
 from __future__ import annotations
 
+import copy
 from dataclasses import dataclass, field
 from functools import cached_property
 
@@ -204,6 +205,20 @@ class SheetSimulator:
         n = int(max(1, np.ceil(max(np.hypot(*delta[:2]) / self.max_step, abs(delta[2]) / self.max_turn) - 1e-12)))
         for k in range(1, n + 1):
             self._advance(start + delta * (k / n), self.max_bisections)
+
+    def branch(self) -> SheetSimulator:
+        """A simulator in this one's state that moves on by itself: what :func:`copy.deepcopy` gives, without
+        copying what no move changes. It has its own lists of records, snaps and shapes (holding this one's
+        items, which are never changed), its own grip, work and dissipation; it shares the spec, the rod model
+        and the table contact, whose :meth:`~paperfold.rod.contact.TableContact.step` depends on nothing but
+        its arguments (the contact's solver caches and its counters of solves and iterations are shared: the
+        counters count the steps of every branch). Both simulators can be moved on, one step at a time."""
+        new = copy.copy(self)
+        new.records = list(self.records)
+        new.snaps = list(self.snaps)
+        new.shapes = list(self.shapes)
+        new._grip = self._grip.copy()
+        return new
 
     def run(self, grips: np.ndarray) -> None:
         """:meth:`move_to` each row ``(x_bar, z_bar, alpha)`` in turn."""

@@ -105,6 +105,29 @@ def test_work_balance_over_a_sliding_path():
     assert abs(balance) < 0.01 * abs(rec.work)
 
 
+def test_a_branch_moves_on_as_a_deep_copy_does_and_leaves_its_parent_as_it_was():
+    import copy
+
+    sim = SheetSimulator(SheetSpec(0.297, 0.048), Friction(0.12, 0.12))
+    sim.move_to(0.2, 1.0, 0.6)
+    n, q, grip = len(sim.records), sim.sheet_q.copy(), sim.grip
+    ways = [(0.6, 2.0, 1.2), (0.1, 1.5, 0.9)]
+    copies = [copy.deepcopy(sim) for _ in ways]
+    branches = [sim.branch() for _ in ways]
+    for a, b, g in zip(copies, branches, ways):  # the branches moved in turn, each on the shared table contact
+        a.move_to(*g)
+        b.move_to(*g)
+    for a, b in zip(copies, branches):
+        assert len(b.records) == len(a.records) > n + 1 and b.grip == a.grip
+        assert np.array_equal(b.sheet_q, a.sheet_q) and np.array_equal(b.state.contact, a.state.contact)
+        assert [(r.force, r.energy, r.work, r.dissipation, r.table_force) for r in b.records] == \
+            [(r.force, r.energy, r.work, r.dissipation, r.table_force) for r in a.records]
+    assert not np.array_equal(branches[0].sheet_q, branches[1].sheet_q)
+    assert len(sim.records) == n and sim.grip == grip and np.array_equal(sim.sheet_q, q)
+    sim.move_to(*ways[0])  # the parent moves on as its branch did
+    assert np.array_equal(sim.sheet_q, branches[0].sheet_q) and len(sim.records) == len(branches[0].records)
+
+
 def test_no_fold_where_the_sheet_left_the_table_and_a_fold_otherwise():
     from types import SimpleNamespace
 
