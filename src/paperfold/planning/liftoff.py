@@ -217,8 +217,8 @@ def build_liftoff(sm, limits, paper: dict, *, radius_bar: float, ls_from, spacin
     lift curve to each :func:`entry_lattice` point (module docstring). A flip is driven up the lift curve once per
     start, then each entry's move from a branch of that state (:meth:`SheetSimulator.branch`); a move is abandoned
     (``inf`` from there on) where the DER finds no equilibrium, the sheet leaves the table, the curvature passes the
-    limit, or the demand passes ``demand_cap`` (a flip that needs a friction coefficient above it is of no use to a plan on a real table; the
-    cap bounds what is solved, since such moves are the ones the DER solves most slowly)."""
+    limit, or the demand passes ``demand_cap`` (a flip that needs a friction coefficient above it is of no use to a
+    plan on a real table; the cap bounds what is solved, since such moves are the ones the DER solves most slowly)."""
     t0 = time.process_time()
     L = sm.lift
     ok = limits.valid(L, L["z_bar"]) & (L["ls_bar"] <= limits.ls_max_bar)
