@@ -179,7 +179,11 @@ def update_sets(q, forces, anchor, contact, stick, sign, normal, mu, eligible, n
 @numba.njit(cache=True, error_model="numpy")
 def secant_step(xp, gp, has_history, x, g):
     """One secant update of the lagged normal forces' fixed point ``x = g(x)`` from the last pass's ``(xp, gp)``
-    (none: plain iteration), clipped at 0 (:func:`paperfold.rod.contact._secant` says why a slope per node)."""
+    (none: plain iteration), clipped at 0.
+
+    Each node's normal force depends mostly on its own lagged friction force, so a diagonal secant
+    ``b_i = dg_i / dx_i`` from the last pass solves the map ``g_i ~ a_i + b_i x_i`` in about two passes,
+    including where plain iteration oscillates (``b_i < -1``)."""
     new = g.copy()
     if has_history:
         for i in range(x.shape[0]):

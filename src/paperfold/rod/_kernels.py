@@ -41,15 +41,30 @@ def rod_evaluate(q, dl, ks, kb, w, ab, hess):
     """Energy and gradient ``(n, 2)`` of stretching + bending + gravity at ``q``; with ``hess`` the Hessian
     is written into ``ab`` (reset first). ``kb`` holds one stiffness per interior node."""
     n = q.shape[0]
+    grad = np.empty((n, 2))
+    energy = _rod_evaluate_into(q, dl, ks, kb, w, ab, hess, grad, _Workspace(n))
+    return energy, grad
+
+
+@numba.njit(cache=True, error_model="numpy")
+def _Workspace(n):
+    """The scratch arrays of :func:`_rod_evaluate_into` for a rod of ``n`` nodes: edge vectors, squared lengths,
+    the bending coefficients per edge, one bending stencil."""
+    return np.empty(n - 1), np.empty(n - 1), np.empty(n - 1), np.empty(n - 1), np.empty(6)
+
+
+@numba.njit(cache=True, error_model="numpy")
+def _rod_evaluate_into(q, dl, ks, kb, w, ab, hess, grad, ws):
+    """:func:`rod_evaluate` into ``grad`` (overwritten) with the scratch arrays ``ws`` (:func:`_Workspace`): the
+    energy."""
+    n = q.shape[0]
     ne = n - 1
     u = ab.shape[0] - 1
-    grad = np.zeros((n, 2))
+    grad[:, :] = 0.0
     if hess:
         ab[:, :] = 0.0
     energy = 0.0
-    ex = np.empty(ne)
-    ez = np.empty(ne)
-    r2 = np.empty(ne)
+    ex, ez, r2, coef, g6 = ws
     # stretching: 1/2 k_s (|e| / dl - 1)^2 dl per edge
     for j in range(ne):
         x = q[j + 1, 0] - q[j, 0]
@@ -75,8 +90,7 @@ def rod_evaluate(q, dl, ks, kb, w, ab, hess):
             _add_edge_block(ab, u, j, a * tx * tx + b * (1.0 - tx * tx), (a - b) * tx * tz,
                             a * tz * tz + b * (1.0 - tz * tz))
     # bending: 1/2 k_b (2 tan(phi / 2))^2 / dl per interior node, phi = theta_{k+1} - theta_k
-    coef = np.zeros(ne)
-    g6 = np.empty(6)
+    coef[:] = 0.0
     for k in range(ne - 1):
         cross = ex[k] * ez[k + 1] - ez[k] * ex[k + 1]
         dot = ex[k] * ex[k + 1] + ez[k] * ez[k + 1]
@@ -121,7 +135,7 @@ def rod_evaluate(q, dl, ks, kb, w, ab, hess):
     for i in range(n):
         energy += w[i] * q[i, 1]
         grad[i, 1] += w[i]
-    return energy, grad
+    return energy
 
 
 @numba.njit(cache=True, error_model="numpy")
@@ -165,6 +179,50 @@ def _total(q, dl, ks, kb, w, fr_anchor, fr_weight, fr_sign, fr_smooth, fr_eps, p
         e += e3
         g += g3
     return e, g
+
+
+@numba.njit(cache=True, error_model="numpy")
+def _total_into(q, dl, ks, kb, w, fr_anchor, fr_weight, fr_sign, fr_smooth, fr_eps, pr_c, pr_ref, ab, hess, grad, ws):
+    """:func:`_total` into ``grad`` (overwritten), with the scratch arrays ``ws`` (:func:`_Workspace`): the same
+    sums in the same order (each term's energy summed apart and added, its gradient added to every entry), without
+    allocating."""
+    e = _rod_evaluate_into(q, dl, ks, kb, w, ab, hess, grad, ws)
+    n = q.shape[0]
+    u = ab.shape[0] - 1
+    if fr_weight.shape[0]:  # friction_evaluate, added
+        e2 = 0.0
+        for i in range(n):
+            gx = 0.0
+            wi = fr_weight[i]
+            if wi != 0.0:
+                dx = q[i, 0] - fr_anchor[i]
+                if not fr_smooth:
+                    gx = wi * fr_sign[i]
+                    e2 += wi * fr_sign[i] * dx
+                else:
+                    a = abs(dx)
+                    if a < fr_eps:
+                        e2 += wi * 0.5 * dx * dx / fr_eps
+                        gx = wi * dx / fr_eps
+                        if hess:
+                            ab[u, 2 * i] += wi / fr_eps
+                    else:
+                        e2 += wi * (a - 0.5 * fr_eps)
+                        gx = wi if dx > 0 else -wi
+            grad[i, 0] += gx
+            grad[i, 1] += 0.0
+        e += e2
+    if pr_c > 0.0:  # proximal_evaluate, added
+        e3 = 0.0
+        for i in range(n):
+            for k in range(2):
+                d = q[i, k] - pr_ref[i, k]
+                e3 += 0.5 * pr_c * d * d
+                grad[i, k] += pr_c * d
+                if hess:
+                    ab[u, 2 * i + k] += pr_c
+        e += e3
+    return e
 
 
 @numba.njit(cache=True, error_model="numpy")
@@ -219,9 +277,17 @@ def _band_cholesky(ab, mask, free, shift, out):
 @numba.njit(cache=True, error_model="numpy")
 def _band_solve(chol, b):
     """Solve ``U^T U x = b`` with the factor of :func:`_band_cholesky`."""
+    y = np.empty_like(b)
+    _band_solve_into(chol, b, y)
+    return y
+
+
+@numba.njit(cache=True, error_model="numpy")
+def _band_solve_into(chol, b, y):
+    """:func:`_band_solve` into ``y`` (overwritten)."""
     u = chol.shape[0] - 1
     n = chol.shape[1]
-    y = b.copy()
+    y[:] = b
     for j in range(n):  # U^T y = b
         s = y[j]
         for k in range(max(0, j - u), j):
@@ -232,7 +298,6 @@ def _band_solve(chol, b):
         for i in range(j + 1, min(n, j + u + 1)):
             s -= chol[u + j - i, i] * y[i]
         y[j] = s / chol[u, j]
-    return y
 
 
 @numba.njit(cache=True, error_model="numpy")
@@ -263,10 +328,13 @@ def _polar_chain(q, d, step, qn, a, b, closed):
     Newton step (:func:`polar_trial`'s runs); ``closed``: ``qn[b]`` is placed too, and
     the chain is closed onto it by the smallest change of its edge angles, the rest spread along it."""
     m = b - a
-    rn = np.empty(m)
-    th = np.empty(m)
-    sx = np.empty(m)
-    sz = np.empty(m)
+    _polar_chain_ws(q, d, step, qn, a, b, closed, np.empty(m), np.empty(m), np.empty(m), np.empty(m))
+
+
+@numba.njit(cache=True, error_model="numpy")
+def _polar_chain_ws(q, d, step, qn, a, b, closed, rn, th, sx, sz):
+    """:func:`_polar_chain` with scratch arrays of at least ``b - a`` entries."""
+    m = b - a
     for k in range(m):
         rn[k], th[k] = _turned_edge(q, d, step, a + k)
         sx[k] = rn[k] * np.cos(th[k])
@@ -322,7 +390,18 @@ def polar_trial(q, d, step, free):
     every edge, which is what makes the plain step of a nearly inextensible rod crawl (steps of 1/64 for tens
     of iterations)."""
     n = q.shape[0]
-    qn = q + step * d
+    qn = np.empty_like(q)
+    polar_trial_into(q, d, step, free, qn, np.empty(n), np.empty(n), np.empty(n), np.empty(n))
+    return qn
+
+
+@numba.njit(cache=True, error_model="numpy")
+def polar_trial_into(q, d, step, free, qn, rn, th, sx, sz):
+    """:func:`polar_trial` into ``qn`` (overwritten), with four scratch arrays of ``n`` entries."""
+    n = q.shape[0]
+    for i in range(n):
+        qn[i, 0] = q[i, 0] + step * d[i, 0]
+        qn[i, 1] = q[i, 1] + step * d[i, 1]
     prev = -1
     for i in range(n):
         if free[2 * i + 1]:
@@ -331,13 +410,12 @@ def polar_trial(q, d, step, free):
             if i >= 1:  # free nodes before the first held one: built backwards from it
                 _polar_back(q, d, step, qn, i)
         elif i - prev >= 2:
-            _polar_chain(q, d, step, qn, prev, i, True)
+            _polar_chain_ws(q, d, step, qn, prev, i, True, rn, th, sx, sz)
         prev = i
     if prev < 0:
-        _polar_chain(q, d, step, qn, 0, n - 1, False)
+        _polar_chain_ws(q, d, step, qn, 0, n - 1, False, rn, th, sx, sz)
     elif prev < n - 1:
-        _polar_chain(q, d, step, qn, prev, n - 1, False)
-    return qn
+        _polar_chain_ws(q, d, step, qn, prev, n - 1, False, rn, th, sx, sz)
 
 
 @numba.njit(cache=True, error_model="numpy")
@@ -406,8 +484,20 @@ def newton_loop(q, dl, ks, kb, w, fr_anchor, fr_weight, fr_sign, fr_smooth, fr_e
     positive definite.
     """
     n = ab.shape[1]
+    nn = q.shape[0]
     chol = np.empty_like(ab)
-    energy, grad = _total(q, dl, ks, kb, w, fr_anchor, fr_weight, fr_sign, fr_smooth, fr_eps, pr_c, pr_ref, ab, True)
+    # the iterate and the trial point, their gradients and the scratch arrays: two buffers each, swapped when a
+    # trial is accepted, so that no evaluation allocates
+    q = q.copy()
+    qn = np.empty_like(q)
+    grad = np.empty_like(q)
+    gn = np.empty_like(q)
+    ws = _Workspace(nn)
+    rn_, th_, sx_, sz_ = np.empty(nn), np.empty(nn), np.empty(nn), np.empty(nn)
+    y = np.empty(n)
+    d = np.empty(n)
+    energy = _total_into(q, dl, ks, kb, w, fr_anchor, fr_weight, fr_sign, fr_smooth, fr_eps, pr_c, pr_ref, ab, True,
+                         grad, ws)
     evals = 1
     res = _free_max(grad.ravel(), free)
     # the round-off of the energy and the floor of the Levenberg shift, from the starting point
@@ -423,6 +513,7 @@ def newton_loop(q, dl, ks, kb, w, fr_anchor, fr_weight, fr_sign, fr_smooth, fr_e
     prev_dnorm = 0.0
     state = NEWTON_MAXITER
     g = np.empty(n)
+    d2 = d.reshape(q.shape)
     while not converged and it < max_iter:
         it += 1
         shift = 0.0
@@ -438,13 +529,24 @@ def newton_loop(q, dl, ks, kb, w, fr_anchor, fr_weight, fr_sign, fr_smooth, fr_e
         gf = grad.ravel()
         for i in range(n):
             g[i] = gf[i] if free[i] else 0.0
-        d = -_band_solve(chol, g)
-        dnorm = np.max(np.abs(d))
-        d2 = d.reshape(q.shape)
+        _band_solve_into(chol, g, y)
+        dnorm = 0.0  # np.max(np.abs(d)), NaN included
+        for i in range(n):
+            d[i] = -y[i]
+            a = abs(d[i])
+            if i == 0 or a > dnorm or np.isnan(a):
+                dnorm = a
+                if np.isnan(a):
+                    for k in range(i + 1, n):
+                        d[k] = -y[k]
+                    break
         if shift == 0.0 and res <= noise and dnorm <= xtol:
-            q = q + d2
-            energy, grad = _total(q, dl, ks, kb, w, fr_anchor, fr_weight, fr_sign, fr_smooth, fr_eps, pr_c, pr_ref,
-                                  ab, True)
+            for i in range(nn):
+                qn[i, 0] = q[i, 0] + d2[i, 0]
+                qn[i, 1] = q[i, 1] + d2[i, 1]
+            q, qn = qn, q
+            energy = _total_into(q, dl, ks, kb, w, fr_anchor, fr_weight, fr_sign, fr_smooth, fr_eps, pr_c, pr_ref,
+                                 ab, True, grad, ws)
             evals += 1
             res = _free_max(grad.ravel(), free)
             converged = True
@@ -452,9 +554,7 @@ def newton_loop(q, dl, ks, kb, w, fr_anchor, fr_weight, fr_sign, fr_smooth, fr_e
         slope = np.dot(g, d)
         step = 1.0
         accepted = False
-        qn = q
         en = energy
-        gn = grad
         rn = res
         turn = turned_first
         second = False  # trying the second kind of trial
@@ -466,12 +566,17 @@ def newton_loop(q, dl, ks, kb, w, fr_anchor, fr_weight, fr_sign, fr_smooth, fr_e
                 second = True  # the turned trial found no descent: the plain one from the full step down
                 turn = False
                 step = 1.0
-            qn = polar_trial(q, d2, step, free) if turn else q + step * d2
+            if turn:
+                polar_trial_into(q, d2, step, free, qn, rn_, th_, sx_, sz_)
+            else:
+                for i in range(nn):
+                    qn[i, 0] = q[i, 0] + step * d2[i, 0]
+                    qn[i, 1] = q[i, 1] + step * d2[i, 1]
             # the Hessian with the full step of the first trial (the one most often accepted; with the turned
             # trial first, also the plain one's full step); others recompute it if accepted
             with_hessian = step == 1.0 and (turned_first or not turn)
-            en, gn = _total(qn, dl, ks, kb, w, fr_anchor, fr_weight, fr_sign, fr_smooth, fr_eps, pr_c, pr_ref, ab,
-                            with_hessian)
+            en = _total_into(qn, dl, ks, kb, w, fr_anchor, fr_weight, fr_sign, fr_smooth, fr_eps, pr_c, pr_ref, ab,
+                             with_hessian, gn, ws)
             evals += 1
             if np.isfinite(en):
                 rn = _free_max(gn.ravel(), free)
@@ -491,11 +596,12 @@ def newton_loop(q, dl, ks, kb, w, fr_anchor, fr_weight, fr_sign, fr_smooth, fr_e
             state = NEWTON_LINESEARCH
             break
         if not with_hessian:
-            en, gn = _total(qn, dl, ks, kb, w, fr_anchor, fr_weight, fr_sign, fr_smooth, fr_eps, pr_c, pr_ref, ab, True)
+            en = _total_into(qn, dl, ks, kb, w, fr_anchor, fr_weight, fr_sign, fr_smooth, fr_eps, pr_c, pr_ref, ab,
+                             True, gn, ws)
             evals += 1
-        q = qn
+        q, qn = qn, q
+        grad, gn = gn, grad
         energy = en
-        grad = gn
         res = rn
         converged = res <= tol
         if shift == 0.0 and step == 1.0:

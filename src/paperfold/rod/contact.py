@@ -62,9 +62,7 @@ from paperfold.rod._contact_kernels import Pairs, PairSolver, StepContext, secan
 from paperfold.rod._kernels import (
     NO_REF,
     band_mask,
-    friction_evaluate,
     newton_loop,
-    proximal_evaluate,
     roundoff_noise,
 )
 from paperfold.rod.energy import BandMatrix
@@ -75,7 +73,6 @@ from paperfold.rod.statics import (
     System,
     kernel_equilibrium,
     predict,
-    solve_equilibrium,
     tolerances,
 )
 
@@ -209,36 +206,6 @@ class _Passes(NamedTuple):
     total_evaluations: int
 
 
-class _FrictionTerm:
-    """Friction of the step as an energy term: linear (slip nodes) or Huber-smoothed (identification); with
-    ``viscous = (c, q_ref)`` also the viscous term ``c / 2 |q - q_ref|^2`` of a step of a snap
-    (:meth:`TableContact.step`)."""
-
-    stencil_nodes = 1
-
-    def __init__(self, anchor: np.ndarray, weight: np.ndarray, sign: np.ndarray, smooth: bool, eps: float,
-                 viscous: tuple[float, np.ndarray] | None = None):
-        self.anchor, self.weight, self.sign, self.smooth, self.eps = anchor, weight, sign, smooth, eps
-        self.c, self.ref = (0.0, NO_REF) if viscous is None else (float(viscous[0]), viscous[1])
-
-    @property
-    def kernel_args(self) -> tuple:
-        """The term for :func:`paperfold.rod._kernels.newton_loop`."""
-        return (self.anchor, self.weight, np.asarray(self.sign, dtype=float), bool(self.smooth), float(self.eps),
-                self.c, self.ref)
-
-    def evaluate(self, q: np.ndarray, band: BandMatrix | None = None) -> tuple[float, np.ndarray]:
-        ab = band.ab if band is not None else _NO_BAND
-        e, g = friction_evaluate(q, self.anchor, self.weight, self.sign, self.smooth, self.eps, ab, band is not None)
-        if self.c > 0.0:
-            e2, g2 = proximal_evaluate(q, self.c, self.ref, ab, band is not None)
-            e, g = e + e2, g + g2
-        return e, g
-
-
-_NO_BAND = np.zeros((1, 1))
-
-
 @dataclass
 class TableContact:
     """Steps a rod on a rigid table at ``z = 0`` with Coulomb friction (module docstring).
@@ -316,17 +283,6 @@ class TableContact:
             sys_ = System(self.model, self._grip_nodes, extra, band=self._band)
             self._systems[key] = sys_
         return sys_, sys_.extra_dofs
-
-    def _solve(self, grip: Constraints, q0, contact, stick, term) -> tuple[Equilibrium, np.ndarray]:
-        sys_, extra = self._system(contact, stick)
-        model = self.model.with_extra_terms((term,))
-        eq = solve_equilibrium(model, grip, q0, self._budget[0], sys_)
-        self.iterations += eq.iterations
-        self.evaluations += eq.evaluations
-        self.solves += 1
-        forces = np.zeros(2 * self.model.n_nodes)
-        forces[extra] = eq.dof_reactions
-        return eq, forces.reshape(-1, 2)
 
     # -- one step -----------------------------------------------------------------------------------------
     def step(self, state: TableState, grip: Constraints, viscosity: float = 0.0) -> TableStep:
@@ -452,7 +408,7 @@ class TableContact:
         - with the sets unchanged, the lagged normal forces' fixed point ``N = G(N)``: only slip nodes' friction
           depends on it (stick nodes take theirs); a slip node's friction moves its own normal force, and plain
           iteration can oscillate (``|dG/dN| > 1`` at a lift-off node), so a secant slope per node
-          (:func:`_secant`) solves the nearly affine map in a few passes;
+          (:func:`paperfold.rod._contact_kernels.secant_step`) solves the nearly affine map in a few passes;
         - sets that hold the rod compressed (or stretched) and that no rule changes: a stick node the grip pushes
           into at a shallow angle is pressed on the table by the compression itself and, with ``mu_s`` above its
           slope, never slips (a wedge). The physical answer lifts it: the contact nodes at the most strained edge
@@ -480,40 +436,134 @@ class TableContact:
                      out.passes)
 
     def _identify(self, grip, guess, anchor, contact, normal, mu_thr):
-        """Sets from the Huber-smoothed problem (module docstring): slip where ``|dx| > smoothing``."""
-        contact = contact.copy()
-        normal = normal.copy()
-        q = guess
-        no_stick = np.zeros_like(contact)
-        history: list = []
-        settled = False
-        for k in range(1, self._budget[2] + 1):
-            q0 = q.copy()
-            q0[contact, 1] = 0.0
-            weight = np.where(contact, mu_thr * normal, 0.0)
-            term = _FrictionTerm(anchor, weight, np.zeros(len(q)), True, self.smoothing, self._viscous)
-            eq, forces = self._solve(grip, q0, contact, no_stick, term)
-            if not eq.converged:
-                break
-            q = eq.q
-            nz = forces[:, 1]
-            release = contact & (normal <= self._ntol) & (nz < -self._ftol)
-            land = ~contact & self._eligible & (q[:, 1] < -self._ztol)
-            contact = (contact & ~release) | land
-            raw = np.where(contact, nz, 0.0)
-            raw[land] = 0.0
-            if release.any() or land.any():
-                history.clear()
-                normal = np.maximum(raw, 0.0)
-            elif np.max(np.abs(raw - normal), initial=0.0) > self._ntol:
-                normal = _secant(history, normal, raw)
-            else:
-                settled = True
-                break
+        """Sets from the Huber-smoothed problem (module docstring): slip where ``|dx| > smoothing``. At most
+        ``identify_passes`` passes, compiled (:func:`_identify_passes`): each solves the rod with the contact
+        nodes' heights held and the friction of every contact node smoothed, from the lagged normal forces, then
+        releases and lands nodes as :meth:`_exact` does; with the contact set unchanged, the lagged normal forces'
+        secant update, until they agree (settled)."""
+        opts = self._budget[0]
+        model = self.model
+        tol, xtol, e_scale = tolerances(model, opts)
+        c, ref = self._viscous if self._viscous is not None else (0.0, NO_REF)
+        (q, q_eq, energy, grad, res, converged, it, state, strain, evals, solved, contact, normal, settled, k,
+         total_its, total_evals) = _identify_passes(
+            np.ascontiguousarray(guess, dtype=float), anchor, contact, normal, mu_thr, self._eligible, grip.nodes,
+            grip.positions, model.dl, model.ks, model._kb_nodes, model.node_weights, c, ref, self._band.ab, tol, xtol,
+            e_scale, opts.max_iter, opts.armijo, opts.min_step, self._budget[2], self._ntol, self._ftol, self._ztol,
+            self.smoothing)
+        self.iterations += total_its
+        self.evaluations += total_evals
+        self.solves += k
+        extra = 2 * np.flatnonzero(solved) + 1  # the held coordinates of the last solve: the contact heights
+        eq = kernel_equilibrium(q_eq, grip, converged, it, state, strain, energy, grad, res, opts, tol, extra, evals)
+        forces = np.zeros((len(q), 2))
+        forces[solved, 1] = grad[solved, 1]
         dx = q[:, 0] - anchor
         stick = contact & (np.abs(dx) <= self.smoothing)
         sign = np.where(contact & ~stick, np.sign(dx), 0.0)
         return _Identified(contact, stick, sign, normal, q, eq, forces, bool(eq.success and settled), k)
+
+
+@numba.njit(cache=True, error_model="numpy")
+def _identify_passes(guess, anchor, contact, normal, mu, eligible, grip_nodes, grip_pos, dl, ks, kb, w, visc_c,
+                     visc_ref, ab, tol, xtol, e_scale, max_iter, armijo, min_step, max_passes, ntol, ftol, ztol,
+                     smoothing):
+    """:meth:`TableContact._identify`'s passes compiled, each pass's solve the compiled Newton loop
+    (:func:`paperfold.rod._kernels.newton_loop`) with the contact nodes' heights held and the Huber-smoothed
+    friction of width ``smoothing``. Returns the answer of the last converged pass (the guess if none), the fields
+    of the last solve (its ``q`` and the contact set it held), the sets after it, whether the normal forces
+    settled, the passes and what they cost in all."""
+    n = guess.shape[0]
+    ndof = 2 * n
+    contact = contact.copy()
+    normal = normal.copy()
+    q = guess
+    xp = np.zeros(n)
+    gp = np.zeros(n)
+    has_history = False
+    no_sign = np.zeros(n)
+    free = np.ones(ndof, dtype=np.bool_)
+    mask = np.zeros(ab.shape, dtype=np.bool_)
+    solved = contact.copy()
+    total_its = 0
+    total_evals = 0
+    q_eq = guess
+    energy = 0.0
+    grad = np.zeros((n, 2))
+    res = 0.0
+    converged = False
+    it = 0
+    state = 0
+    strain = 0.0
+    evals = 0
+    settled = False
+    k = 0
+    for k in range(1, max_passes + 1):
+        q0 = q.copy()
+        weight = np.zeros(n)
+        for i in range(n):
+            if contact[i]:
+                q0[i, 1] = 0.0
+                weight[i] = mu[i] * normal[i]
+        for m in range(grip_nodes.shape[0]):
+            q0[grip_nodes[m], 0] = grip_pos[m, 0]
+            q0[grip_nodes[m], 1] = grip_pos[m, 1]
+        # the free DOFs and the Hessian's mask of the contact set (statics.System)
+        held = False
+        for i in range(n):
+            free[2 * i] = True
+            free[2 * i + 1] = not contact[i]
+            held |= contact[i]
+            solved[i] = contact[i]
+        for m in range(grip_nodes.shape[0]):
+            free[2 * grip_nodes[m]] = False
+            free[2 * grip_nodes[m] + 1] = False
+        band_mask(free, mask)
+        noise = roundoff_noise(q0, ks, dl)
+        # with no coordinate held but the grip's, the turned trial first (statics.solve_equilibrium)
+        q_eq, energy, grad, res, converged, it, state, strain, evals = newton_loop(
+            q0, dl, ks, kb, w, anchor, weight, no_sign, True, smoothing, visc_c, visc_ref, ab, mask, free, tol, xtol,
+            noise, e_scale, max_iter, armijo, min_step, not held)
+        total_its += it
+        total_evals += evals
+        if not converged:
+            break
+        q = q_eq
+        release = np.zeros(n, dtype=np.bool_)
+        land = np.zeros(n, dtype=np.bool_)
+        moved = False
+        for i in range(n):
+            nz = grad[i, 1] if contact[i] else 0.0
+            release[i] = contact[i] and normal[i] <= ntol and nz < -ftol
+            land[i] = not contact[i] and eligible[i] and q[i, 1] < -ztol
+            moved |= release[i] or land[i]
+        raw = np.zeros(n)
+        for i in range(n):
+            contact[i] = (contact[i] and not release[i]) or land[i]
+            if contact[i] and not land[i]:
+                raw[i] = grad[i, 1]
+        if moved:
+            has_history = False
+            normal = np.maximum(raw, 0.0)
+            continue
+        gap = 0.0  # np.max(np.abs(raw - normal)), NaN included
+        for i in range(n):
+            a = abs(raw[i] - normal[i])
+            if a > gap or np.isnan(a):
+                gap = a
+                if np.isnan(a):
+                    break
+        if gap > ntol:
+            new = secant_step(xp, gp, has_history, normal, raw)
+            xp = normal.copy()
+            gp = raw.copy()
+            has_history = True
+            normal = new
+        else:
+            settled = True
+            break
+    return (q, q_eq, energy, grad, res, converged, it, state, strain, evals, solved, contact, normal, settled, k,
+            total_its, total_evals)
 
 
 #: how :func:`_exact_passes` ended (besides settling)
@@ -652,16 +702,3 @@ def _exact_passes(guess, anchor, contact, stick, sign, normal, mu, eligible, gri
             break
     return (q, energy, grad, res, converged, it, state, strain, forces, contact, stick, sign, normal, end, k,
             total_its, total_evals)
-
-
-def _secant(history: list, x: np.ndarray, g: np.ndarray) -> np.ndarray:
-    """One update of the fixed point ``x = g(x)`` with a secant slope per component, clipped at 0.
-
-    Each node's normal force depends mostly on its own lagged friction force, so a diagonal secant
-    ``b_i = dg_i / dx_i`` from the last pass solves the map ``g_i ~ a_i + b_i x_i`` in about two passes,
-    including where plain iteration oscillates (``b_i < -1``). ``history`` holds the last ``(x, g)``.
-    """
-    xp, gp = history[-1] if history else (x, g)
-    new = secant_step(xp, gp, bool(history), x, g)
-    history[:] = [(x.copy(), g.copy())]
-    return new
