@@ -207,3 +207,66 @@ def test_clamped_clamped_stretched_and_unconverged(compared):
 def test_hanging_strip_and_its_load_stepping(compared, length):
     solve_hanging_strip(length, 120)
     _check(compared)
+
+
+def _random_rod(seed, n=40):
+    """A wavy rod of ``n`` nodes with a friction anchor, weights and a viscous reference near it."""
+    rng = np.random.default_rng(seed)
+    model = hanging_strip_model(1.5, n - 1)
+    q = model.straight() + 0.2 * model.dl * rng.normal(size=(n, 2))
+    anchor = q[:, 0] + 1e-7 * rng.normal(size=n)
+    weight = np.where(rng.random(n) < 0.5, rng.random(n), 0.0)
+    sign = rng.choice([-1.0, 0.0, 1.0], size=n)
+    ref = q + 1e-3 * rng.normal(size=q.shape)
+    return model, q, anchor, weight, sign, ref
+
+
+@pytest.mark.parametrize("smooth", [False, True])
+@pytest.mark.parametrize("hess", [False, True])
+def test_evaluation_into_buffers_is_the_allocating_one(smooth, hess):
+    """The Newton loop's evaluation into its buffers (``_total_into``) computes what ``_total`` does (energy,
+    gradient and Hessian, with friction and a viscous term), whatever the buffers held before."""
+    model, q, anchor, weight, sign, ref = _random_rod(3)
+    args = (q, model.dl, model.ks, model._kb_nodes, model.node_weights, anchor, weight, sign, smooth, 1e-7, 0.3, ref)
+    ab = np.zeros((model.bandwidth + 1, model.n_dof))
+    e, g = _kernels._total(*args, ab, hess)
+    ab2 = np.full_like(ab, np.nan) if hess else ab.copy()
+    g2 = np.full_like(q, np.nan)
+    e2 = _kernels._total_into(*args, ab2, hess, g2, _kernels._Workspace(len(q)))
+    np.testing.assert_allclose(e2, e, rtol=1e-15)
+    np.testing.assert_allclose(g2, g, rtol=1e-15, atol=1e-15 * np.max(np.abs(g)))
+    np.testing.assert_allclose(ab2, ab, rtol=1e-15, atol=1e-15 * np.max(np.abs(ab)))
+
+
+def test_turned_trial_into_buffers_is_the_allocating_one():
+    """``polar_trial_into`` (scratch arrays given, the trial point overwritten) gives ``polar_trial``'s point, with
+    held heights inside the rod, at its start and none at all."""
+    model, q, *_ = _random_rod(4)
+    n = len(q)
+    d = 0.05 * model.dl * np.random.default_rng(5).normal(size=q.shape)
+    for held in ([0, 7, 8, 20, n - 1], [10, 25], []):
+        free = np.ones(2 * n, dtype=bool)
+        free[2 * np.asarray(held, dtype=int) + 1] = False
+        qn = np.full_like(q, np.nan)
+        _kernels.polar_trial_into(q, d, 0.5, free, qn, *(np.full(n, np.nan) for _ in range(4)))
+        np.testing.assert_allclose(qn, _kernels.polar_trial(q, d, 0.5, free), rtol=1e-15, atol=1e-15)
+
+
+def test_newton_loop_leaves_its_start_and_repeats_itself():
+    """The loop works in its own buffers: its starting point is left as it was, and the same solve twice gives the
+    same bits (answer, gradient, counts)."""
+    model, q, *_ = _random_rod(6)
+    c = clamp(0, (0.0, 0.0), (1.0, 0.0), model.dl)
+    system = statics.System(model, c.normalised(model.n_nodes).nodes)
+    q0 = np.ascontiguousarray(c.apply(model.straight()))
+    start = q0.copy()
+    tol, xtol, e_scale = statics.tolerances(model, SolverOptions())
+    empty = np.zeros(0)
+    runs = [_kernels.newton_loop(q0, model.dl, model.ks, model._kb_nodes, model.node_weights, empty, empty, empty,
+                                 False, 0.0, 0.0, _kernels.NO_REF, system.band.ab, system.mask, system.free, tol, xtol,
+                                 _kernels.roundoff_noise(q0, model.ks, model.dl), e_scale, 50, 1e-4, 1e-10, True)
+            for _ in range(2)]
+    assert np.array_equal(q0, start)
+    assert runs[0][4] and runs[0][5] > 1  # converged, in several iterations
+    for a, b in zip(*runs):
+        assert np.array_equal(a, b)
