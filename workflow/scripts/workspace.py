@@ -5,7 +5,7 @@ sys.path.insert(0, str(Path(snakemake.scriptdir)))
 from _log import redirect
 
 from paperfold.figures.dataset import plot_workspace
-from paperfold.manifold.workspace import write_workspace
+from paperfold.manifold.workspace_file import write_workspace
 
 redirect(snakemake)
 ws = write_workspace(snakemake.input.dataset, snakemake.output.workspace)

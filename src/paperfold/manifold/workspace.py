@@ -18,7 +18,8 @@ The geometry is a ``shapely`` (2.x) polygon or multipolygon: :meth:`Workspace.co
 :meth:`Workspace.nearest_inside` uses ``shapely.shortest_line`` (the nearest points). The boundary rings
 (outer boundaries counter-clockwise, holes clockwise; a point is in W if it lies inside an odd number of
 them) are plain lists of floats in :meth:`Workspace.to_dict`, so the workspace travels as a JSON artifact
-of the dataset (``results/dataset/workspace.json``, :func:`write_workspace`) and in a model checkpoint.
+of the dataset (``results/dataset/workspace.json``, :func:`paperfold.manifold.workspace_file.write_workspace`)
+and in a model checkpoint.
 """
 
 from __future__ import annotations
@@ -31,10 +32,8 @@ import numpy as np
 import shapely
 from scipy.spatial import Delaunay, cKDTree
 
-from paperfold.manifold.dataset import read_dataset
-from paperfold.provenance import atomic_write_text, dumps, file_sha256, provenance_record
 
-__all__ = ["Workspace", "alpha_shape", "read_workspace", "write_workspace"]
+__all__ = ["Workspace", "alpha_shape", "read_workspace"]
 
 #: the workspace's format in to_dict / workspace.json
 WORKSPACE_KIND = "paperfold.planning.Workspace"
@@ -192,21 +191,7 @@ class Workspace:
         return xo.reshape(x.shape), zo.reshape(x.shape)
 
 
-# ---------------------------------------------------------------------- the dataset artifact
-def write_workspace(dataset_path, out_json, scale: float | None = None) -> Workspace:
-    """Build W from a merged dataset's grip positions and write it as JSON with provenance (atomic)."""
-    cols, prov = read_dataset(dataset_path)
-    ws = Workspace.from_points(cols["x_bar"], cols["z_bar"], scale=scale)
-    d = ws.to_dict()
-    d["provenance"] = provenance_record(inputs=[dataset_path], code=("paperfold.manifold.workspace",))
-    d["provenance"].update(dataset_version=prov.get("dataset_version"), dataset_sha256=file_sha256(dataset_path),
-                           samples=int(len(cols["x_bar"])))
-    d["area_bar"] = ws.area
-    d["bounds_bar"] = list(ws.bounds)
-    atomic_write_text(out_json, dumps(d))
-    return ws
-
-
+# ---------------------------------------------------------------------- the JSON artifact
 def read_workspace(path) -> tuple[Workspace, dict]:
     """``(Workspace, the file's dict)`` of a ``workspace.json``."""
     d = json.loads(Path(path).read_text())

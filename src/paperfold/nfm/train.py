@@ -349,7 +349,7 @@ def train_from_dataset(dataset_path, model_path, metrics_path, training: dict | 
 
     The checkpoint records the dataset version id and file hash, the training config, the code version and
     a copy of the dataset's workspace outline (for ``in_workspace`` and the planner): the dataset artifact
-    ``workspace_path`` (``results/dataset/workspace.json``, :func:`paperfold.manifold.workspace.write_workspace`),
+    ``workspace_path`` (``results/dataset/workspace.json``, :func:`paperfold.manifold.workspace_file.write_workspace`),
     or, without one, the same outline built from the dataset here. What is recorded of the outline is its
     geometry and the hash of that geometry, not the file's hash: the file also carries its own provenance
     (the code version of the whole package), and the checkpoint's bytes must depend on the config, the
