@@ -14,7 +14,7 @@ from _cli import run_cli
 
 from paperfold.figures.nfm import plot_loss_curve
 from paperfold.manifold.workspace import Workspace
-from paperfold.nfm.model import CHECKPOINT_FORMAT, NFM, CheckpointError, targets_from_columns
+from paperfold.nfm.model import CHECKPOINT_FORMAT, NFM, CheckpointError, checkpoint_workspace, targets_from_columns
 from paperfold.nfm.train import TrainConfig, largest_batch, split_by_family, train, write_metrics
 
 SMALL = TrainConfig(hidden=(48, 48), epochs=40, final_epochs=10, patience=5, threads=1, batch_start=64)
@@ -322,3 +322,29 @@ def test_truncated_dataset_is_named_and_no_model_is_written(tmp_path):
     with pytest.raises(ShardError, match="nfm_dataset.parquet: not a readable parquet dataset"):
         train_from_dataset(bad, tmp_path / "nfm.pt", tmp_path / "metrics.csv", {"epochs": 1}, progress=False)
     assert sorted(p.name for p in tmp_path.iterdir()) == ["nfm_dataset.parquet"]
+
+
+def test_checkpoint_workspace_reads_the_outline_without_torch(trained, tmp_path):
+    """The outline read without torch is the one the loaded model carries; a file that is not a checkpoint of this
+    format, or one that names a global other than a tensor's, is refused."""
+    _, _, _, path = trained
+    ws, ref = checkpoint_workspace(path), NFM.load(path).workspace_outline()
+    assert ws.to_dict() == ref.to_dict()
+    x, z = np.meshgrid(np.linspace(0, 7, 41), np.linspace(0, 4, 23))
+    assert np.array_equal(ws.contains(x, z), ref.contains(x, z))
+    with pytest.raises(CheckpointError, match="no such model file"):
+        checkpoint_workspace(tmp_path / "missing.pt")
+    junk = tmp_path / "junk.pt"
+    junk.write_text("not a checkpoint")
+    with pytest.raises(CheckpointError, match="not a paperfold model"):
+        checkpoint_workspace(junk)
+    blob = torch.load(path, weights_only=True)
+    torch.save(dict(blob, format="paperfold-nfm/1"), tmp_path / "v1.pt")
+    with pytest.raises(CheckpointError, match="format 'paperfold-nfm/1'"):
+        checkpoint_workspace(tmp_path / "v1.pt")
+    torch.save(dict(blob, workspace=None), tmp_path / "bare.pt")
+    with pytest.raises(CheckpointError, match="no workspace outline"):
+        checkpoint_workspace(tmp_path / "bare.pt")
+    torch.save(dict(blob, meta={"path": Path("x")}), tmp_path / "foreign.pt")  # pickles a pathlib global
+    with pytest.raises(CheckpointError, match="not a value of a paperfold checkpoint"):
+        checkpoint_workspace(tmp_path / "foreign.pt")

@@ -30,9 +30,12 @@ the dataset's mean and standard deviation (eq. 15), and both travel in the check
 
 from __future__ import annotations
 
+import collections
 import io
 import json
+import pickle
 import re
+import zipfile
 from dataclasses import dataclass, field
 from pathlib import Path
 
@@ -44,7 +47,7 @@ from paperfold.manifold.workspace import Workspace
 from paperfold.provenance import atomic_path, dumps, verify_artifact
 
 __all__ = ["OUTPUTS", "FEATURES", "ACTIVATIONS", "CHECKPOINT_FORMAT", "CheckpointError", "NFM", "build_network",
-           "input_features", "targets_from_columns"]
+           "checkpoint_workspace", "input_features", "targets_from_columns"]
 
 #: the network's raw outputs, in order
 OUTPUTS = ("psi", "alpha", "ls_bar", "fn_log")
@@ -77,6 +80,52 @@ def _load_failure(e: Exception) -> str:
         return f"not a weights-only checkpoint ({reason[:200]})"
     first = text.strip().splitlines()[0] if text.strip() else type(e).__name__
     return f"{type(e).__name__}: " + first.split(". If you ")[0].split(" This is an internal ")[0][:200]
+
+
+class _OutlineUnpickler(pickle.Unpickler):
+    """Unpickles a checkpoint's ``data.pkl`` without torch: plain values as they are, every tensor as ``None``.
+
+    It resolves the three globals a checkpoint of :meth:`NFM.save` names (tensor rebuild, float storage,
+    ``OrderedDict``) and refuses any other, so a foreign pickle runs no code here either."""
+
+    _GLOBALS = {("torch._utils", "_rebuild_tensor_v2"): lambda *args: None,
+                ("torch", "FloatStorage"): None,
+                ("collections", "OrderedDict"): collections.OrderedDict}
+
+    def find_class(self, module, name):
+        if (module, name) not in self._GLOBALS:
+            raise pickle.UnpicklingError(f"global {module}.{name} is not a value of a paperfold checkpoint")
+        return self._GLOBALS[module, name]
+
+    def persistent_load(self, pid):
+        return None  # a tensor's storage: not read
+
+
+def checkpoint_workspace(path):
+    """The :class:`paperfold.manifold.workspace.Workspace` a checkpoint of :meth:`NFM.save` carries, read
+    without torch and without building the network (for a figure that draws the outline only).
+
+    The same checks of the file as :meth:`NFM.load` up to its format (present, its sidecar's bytes, a paperfold
+    checkpoint of :data:`CHECKPOINT_FORMAT`, with an outline); :class:`CheckpointError` says what is wrong.
+    """
+    path = Path(path)
+    if not path.is_file():
+        raise CheckpointError(f"{path}: no such model file (train one: snakemake -j2 results/model/nfm.pt)")
+    verify_artifact(path)
+    try:
+        with zipfile.ZipFile(path) as z:
+            names = [n for n in z.namelist() if n.endswith("/data.pkl")]
+            blob = _OutlineUnpickler(io.BytesIO(z.read(names[0]))).load() if len(names) == 1 else None
+    except (zipfile.BadZipFile, pickle.UnpicklingError, EOFError, ValueError, TypeError, AttributeError) as e:
+        raise CheckpointError(f"{path}: not a paperfold model: {type(e).__name__}: {str(e)[:200]}") from None
+    if not isinstance(blob, dict) or "format" not in blob:
+        raise CheckpointError(f"{path}: not a paperfold model checkpoint (no 'format' field)")
+    if blob["format"] != CHECKPOINT_FORMAT:
+        raise CheckpointError(f"{path}: checkpoint format {blob['format']!r}, this code reads "
+                              f"{CHECKPOINT_FORMAT!r}; retrain with this version")
+    if blob.get("workspace") is None:
+        raise CheckpointError(f"{path}: this model carries no workspace outline")
+    return Workspace.from_dict(blob["workspace"])
 
 
 def targets_from_columns(cols: dict[str, np.ndarray]) -> np.ndarray:
