@@ -158,8 +158,9 @@ $defs:
         type: number
       sensitivity_rel:
         default: 1.0e-12
-        description: 'the nudge of the grid_sensitivity rule''s second grid (results/tables/grid_sensitivity.md): a trial
-          whose status changes under it sits at a knife''s edge'
+        description: 'the nudge every incomplete trial of the grid is run again with (fold_results marks it sensitive where
+          its status changes), and that of the grid_sensitivity rule''s second grid (results/tables/grid_sensitivity.md):
+          a trial whose status changes under it sits at a knife''s edge'
         exclusiveMinimum: 0
         maximum: 0.001
         title: Sensitivity Rel
