@@ -21,7 +21,9 @@ def clone(dest: Path, kernels_from: Path = ROOT) -> Path:
     # Numba's compiled kernels (cache=True) beside their sources: numba reuses an entry only while its source's
     # modification time and size match, which copy2 keeps, so a copy does not compile the kernels again in every
     # process it starts (tens of CPU-seconds each); a stale entry is recompiled as in any checkout
-    for cached in (kernels_from / "src").rglob("__pycache__/*.nb[ic]"):
+    # (and the digest of the kernel sources they were compiled from, paperfold.rod._kernel_cache)
+    for cached in [*(kernels_from / "src").rglob("__pycache__/*.nb[ic]"),
+                   *(kernels_from / "src").rglob("__pycache__/paperfold-kernels.sha256")]:
         target = dest / cached.relative_to(kernels_from)
         target.parent.mkdir(parents=True, exist_ok=True)
         shutil.copy2(cached, target)

@@ -16,7 +16,17 @@ from __future__ import annotations
 import numba
 import numpy as np
 
+from paperfold.rod import _kernel_cache
+
 __all__ = ["NO_REF", "newton_loop", "polar_trial", "rod_evaluate", "roundoff_noise"]
+
+
+def _source_anchor():
+    """A plain function of this module: where its cache folders are (:func:`paperfold.rod._kernel_cache.check`)."""
+
+
+# before any kernel is loaded from the cache: entries compiled from other kernel sources are removed
+_kernel_cache.check(_source_anchor)
 
 
 @numba.njit(cache=True, inline="always", error_model="numpy")
