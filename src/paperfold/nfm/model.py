@@ -101,6 +101,15 @@ class _OutlineUnpickler(pickle.Unpickler):
         return None  # a tensor's storage: not read
 
 
+def _check_format(path, blob) -> None:
+    """A checkpoint's loaded dict is one of this code's format (:class:`CheckpointError` otherwise)."""
+    if not isinstance(blob, dict) or "format" not in blob:
+        raise CheckpointError(f"{path}: not a paperfold model checkpoint (no 'format' field)")
+    if blob["format"] != CHECKPOINT_FORMAT:
+        raise CheckpointError(f"{path}: checkpoint format {blob['format']!r}, this code reads "
+                              f"{CHECKPOINT_FORMAT!r}; retrain with this version")
+
+
 def checkpoint_workspace(path):
     """The :class:`paperfold.manifold.workspace.Workspace` a checkpoint of :meth:`NFM.save` carries, read
     without torch and without building the network (for a figure that draws the outline only).
@@ -118,11 +127,7 @@ def checkpoint_workspace(path):
             blob = _OutlineUnpickler(io.BytesIO(z.read(names[0]))).load() if len(names) == 1 else None
     except (zipfile.BadZipFile, pickle.UnpicklingError, EOFError, ValueError, TypeError, AttributeError) as e:
         raise CheckpointError(f"{path}: not a paperfold model: {type(e).__name__}: {str(e)[:200]}") from None
-    if not isinstance(blob, dict) or "format" not in blob:
-        raise CheckpointError(f"{path}: not a paperfold model checkpoint (no 'format' field)")
-    if blob["format"] != CHECKPOINT_FORMAT:
-        raise CheckpointError(f"{path}: checkpoint format {blob['format']!r}, this code reads "
-                              f"{CHECKPOINT_FORMAT!r}; retrain with this version")
+    _check_format(path, blob)
     if blob.get("workspace") is None:
         raise CheckpointError(f"{path}: this model carries no workspace outline")
     return Workspace.from_dict(blob["workspace"])
@@ -269,11 +274,7 @@ class NFM:
             blob = torch.load(path, map_location="cpu", weights_only=True)
         except Exception as e:  # torch raises several types for a foreign or damaged file
             raise CheckpointError(f"{path}: not a paperfold model: {_load_failure(e)}") from None
-        if not isinstance(blob, dict) or "format" not in blob:
-            raise CheckpointError(f"{path}: not a paperfold model checkpoint (no 'format' field)")
-        if blob["format"] != CHECKPOINT_FORMAT:
-            raise CheckpointError(f"{path}: checkpoint format {blob['format']!r}, this code reads "
-                                  f"{CHECKPOINT_FORMAT!r}; retrain with this version")
+        _check_format(path, blob)
         arch = blob.get("architecture", {})
         activation = str(arch.get("kind", "")).removeprefix("mlp-")
         features = next((f for f, names in FEATURES.items() if list(names) == arch.get("inputs")), None)
