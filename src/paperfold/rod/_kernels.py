@@ -150,8 +150,9 @@ def _rod_evaluate_into(q, dl, ks, kb, w, ab, hess, grad, ws):
 
 @numba.njit(cache=True, error_model="numpy")
 def friction_evaluate(q, anchor, weight, sign, smooth, eps, ab, hess):
-    """The step's friction as an energy (:class:`paperfold.rod.contact._FrictionTerm`): ``weight * sign * dx``
-    per node, or its Huber smoothing ``weight * huber_eps(dx)``; adds the Hessian's diagonal into ``ab``."""
+    """A table-contact step's friction as an energy (the passes of :func:`paperfold.rod.contact._exact_passes` and
+    :func:`paperfold.rod.contact._identify_passes`): ``weight * sign * dx`` per node, or its Huber smoothing
+    ``weight * huber_eps(dx)``; adds the Hessian's diagonal into ``ab``."""
     n = q.shape[0]
     u = ab.shape[0] - 1
     grad = np.zeros((n, 2))
